@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.22)
+project(metrobot VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(METROBOT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(METROBOT_BUILD_BENCH "Build the benchmarks" ON)
+
+# The CLI lands at build/metrobot (documented path).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(fcl REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
+find_library(TINYXML_LIBRARY tinyxml REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Data shipped with the project (robots, tools). The CLI finds it relative to
+# the executable at build time and under share/metrobot once installed.
+set(METROBOT_SOURCE_DATA_DIR ${CMAKE_SOURCE_DIR}/data)
+
+# metrobot_add_module(name SOURCES ... DEPS ...)
+function(metrobot_add_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(metrobot_${name} ${M_SOURCES})
+  add_library(metrobot::${name} ALIAS metrobot_${name})
+  target_include_directories(metrobot_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(metrobot_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  set_target_properties(metrobot_${name} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS metrobot_${name} EXPORT metrobotTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()
+
+add_subdirectory(src/core)
+add_subdirectory(src/robot)
+add_subdirectory(src/calibration)
+add_subdirectory(src/report)
+
+# Umbrella target: find_package(metrobot) -> metrobot::metrobot
+add_library(metrobot_all INTERFACE)
+add_library(metrobot::metrobot ALIAS metrobot_all)
+set_target_properties(metrobot_all PROPERTIES EXPORT_NAME metrobot)
+target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_report)
+install(TARGETS metrobot_all EXPORT metrobotTargets)
+
+add_subdirectory(apps/metrobot)
+
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/metrobot)
+install(EXPORT metrobotTargets NAMESPACE metrobot:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
+configure_package_config_file(cmake/metrobotConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/metrobotConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/metrobotConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/metrobotConfig.cmake ${CMAKE_BINARY_DIR}/metrobotConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
+
+if(METROBOT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(METROBOT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

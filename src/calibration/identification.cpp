@@ -1,0 +1,311 @@
+#include "metrobot/calibration/identification.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <ceres/ceres.h>
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "metrobot/core/error.hpp"
+
+namespace metrobot::calib {
+
+void IdentifyOptions::validate() const {
+  if (robust_loss != "none" && robust_loss != "huber" && robust_loss != "cauchy")
+    throw InputError("", 0, "robust_loss", "must be none, huber or cauchy", robust_loss);
+  if (!(robust_scale_m > 0 && robust_scale_m < 1))
+    throw InputError("", 0, "robust_scale_m", "must be in (0, 1) m", std::to_string(robust_scale_m));
+  if (max_iterations < 1) throw InputError("", 0, "max_iterations", "must be >= 1", std::to_string(max_iterations));
+  if (!(rank_tolerance > 0 && rank_tolerance < 1e-2))
+    throw InputError("", 0, "rank_tolerance", "must be in (0, 1e-2)", std::to_string(rank_tolerance));
+  if (threads < 1) throw InputError("", 0, "threads", "must be >= 1", std::to_string(threads));
+}
+
+namespace {
+
+// One observed marker (Points) or one pose (FullPose; not used by the CSV path).
+class MarkerCost final : public ceres::CostFunction {
+ public:
+  MarkerCost(const CalibrationModel& model, const Iso3& T_tb, const Eigen::VectorXd& base_values,
+             const std::vector<int>& est, const Observation& obs, int marker)
+      : model_(model), T_tb_(T_tb), base_(base_values), est_(est), obs_(obs), marker_(marker) {
+    set_num_residuals(3);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(est.size()));
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    Eigen::VectorXd v = base_;
+    for (size_t i = 0; i < est_.size(); ++i) v[est_[i]] = params[0][i];
+    std::vector<Vec3> pts;
+    if (jacobians && jacobians[0]) {
+      Eigen::MatrixXd J;
+      model_.jacobian(T_tb_, v, obs_.q, est_, J, &pts);
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Jo(
+          jacobians[0], 3, static_cast<Eigen::Index>(est_.size()));
+      Jo = J.middleRows(3 * marker_, 3);
+    } else {
+      model_.predict(T_tb_, v, obs_.q, pts);
+    }
+    Eigen::Map<Eigen::Vector3d> res(residuals);
+    res = pts[marker_] - obs_.markers[marker_];
+    return true;
+  }
+
+ private:
+  const CalibrationModel& model_;
+  const Iso3 T_tb_;
+  const Eigen::VectorXd& base_;
+  const std::vector<int>& est_;
+  const Observation& obs_;
+  const int marker_;
+};
+
+// Orthonormal-basis greedy rank test over columns in priority order.
+std::vector<int> greedy_independent(const Eigen::MatrixXd& A, const std::vector<int>& order, double tol) {
+  std::vector<int> kept;
+  Eigen::MatrixXd Q(A.rows(), 0);
+  for (int c : order) {
+    Eigen::VectorXd r = A.col(c);
+    const double n0 = r.norm();
+    if (n0 <= 0) continue;
+    r /= n0;
+    for (int pass = 0; pass < 2; ++pass) r -= Q * (Q.transpose() * r);
+    const double n = r.norm();
+    if (n > tol) {
+      Q.conservativeResize(Eigen::NoChange, Q.cols() + 1);
+      Q.col(Q.cols() - 1) = r / n;
+      kept.push_back(c);
+    }
+  }
+  return kept;
+}
+
+}  // namespace
+
+bool fit_base(const CalibrationModel& model, const Eigen::VectorXd& values, const std::vector<Observation>& data,
+              Iso3& T) {
+  std::vector<Vec3> src, dst;
+  std::vector<Vec3> pts;
+  for (const auto& o : data) {
+    model.predict(Iso3::Identity(), values, o.q, pts);
+    for (size_t m = 0; m < pts.size() && m < o.markers.size(); ++m)
+      if (o.markers[m].allFinite()) {
+        src.push_back(pts[m]);
+        dst.push_back(o.markers[m]);
+      }
+  }
+  return fit_rigid(src, dst, T);
+}
+
+Iso3 IdentificationResult::T_tracker_base(const CalibrationModel& model) const {
+  return T_tracker_base_fit * model.base_correction(values);
+}
+
+IdentificationResult identify(const CalibrationModel& model, const std::vector<Observation>& data,
+                              const IdentifyOptions& o) {
+  o.validate();
+  MB_DEMAND(model.kind() == MeasurementKind::Points, "identify() handles marker (point) measurements");
+  const auto t0 = std::chrono::steady_clock::now();
+  IdentificationResult res;
+  res.values = model.nominal_values();
+  for (const auto& ob : data) res.n_observations += ob.observed_count();
+  if (res.n_observations < 3 || !fit_base(model, res.values, data, res.T_tracker_base_fit))
+    throw InputError("", 0, "measurements",
+                     "cannot fit the base: need at least 3 observed, non-colinear marker positions");
+
+  // Data-driven identifiability: which minimal-set members do these data fix?
+  const std::vector<int> free = model.free_indices();
+  Eigen::MatrixXd J;
+  std::vector<Eigen::MatrixXd> blocks;
+  int rows = 0;
+  for (const auto& ob : data) {
+    model.jacobian(res.T_tracker_base_fit, res.values, ob.q, free, J);
+    for (int m = 0; m < model.n_markers(); ++m)
+      if (ob.markers[m].allFinite()) {
+        blocks.push_back(J.middleRows(3 * m, 3));
+        rows += 3;
+      }
+  }
+  Eigen::MatrixXd A(rows, free.size());
+  for (size_t b = 0; b < blocks.size(); ++b) A.middleRows(3 * b, 3) = blocks[b];
+  // Parameters of joints that never move go last: they are the ones to hold.
+  const int n = model.dof();
+  std::vector<bool> still(n, true);
+  for (int i = 0; i < n; ++i) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& ob : data) {
+      lo = std::min(lo, ob.q[i]);
+      hi = std::max(hi, ob.q[i]);
+    }
+    still[i] = !(hi - lo > 1e-6);
+  }
+  const auto& P = model.parameters();
+  std::vector<int> order_cols, late;
+  for (size_t c = 0; c < free.size(); ++c) {
+    const int jq = P[free[c]].joint_q;
+    (jq >= 0 && still[jq] ? late : order_cols).push_back(static_cast<int>(c));
+  }
+  order_cols.insert(order_cols.end(), late.begin(), late.end());
+  std::vector<int> kept_cols = greedy_independent(A, order_cols, o.rank_tolerance);
+  std::vector<bool> is_kept(free.size(), false);
+  for (int c : kept_cols) is_kept[c] = true;
+  for (size_t c = 0; c < free.size(); ++c) {
+    if (is_kept[c]) {
+      res.estimated.push_back(free[c]);
+      continue;
+    }
+    const int jq = P[free[c]].joint_q;
+    std::string why;
+    if (jq >= 0 && still[jq])
+      why = fmt::format("joint q{} ({}) never moves in the data", jq + 1, model.chain().joints[model.chain().active[jq]].name);
+    else
+      why = "not identifiable from these data (rank-deficient identification Jacobian: marker layout or "
+            "configurations hide it)";
+    res.unidentifiable.push_back({free[c], why});
+  }
+  std::sort(res.estimated.begin(), res.estimated.end());
+
+  // Levenberg-Marquardt.
+  Eigen::VectorXd x(res.estimated.size());
+  for (size_t i = 0; i < res.estimated.size(); ++i) x[i] = res.values[res.estimated[i]];
+  ceres::Problem::Options popt;
+  popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(popt);
+  const Eigen::VectorXd base_values = res.values;
+  for (const auto& ob : data)
+    for (int m = 0; m < model.n_markers(); ++m) {
+      if (!ob.markers[m].allFinite()) continue;
+      ceres::LossFunction* loss = nullptr;
+      if (o.robust_loss == "huber") loss = new ceres::HuberLoss(o.robust_scale_m);
+      if (o.robust_loss == "cauchy") loss = new ceres::CauchyLoss(o.robust_scale_m);
+      problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, m),
+                               loss, x.data());
+    }
+  ceres::Solver::Options sopt;
+  sopt.minimizer_type = ceres::TRUST_REGION;
+  sopt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  sopt.linear_solver_type = ceres::DENSE_QR;
+  sopt.max_num_iterations = o.max_iterations;
+  sopt.function_tolerance = o.function_tolerance;
+  sopt.gradient_tolerance = o.gradient_tolerance;
+  sopt.parameter_tolerance = o.parameter_tolerance;
+  sopt.num_threads = o.threads;
+  sopt.logging_type = ceres::SILENT;
+  sopt.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(sopt, &problem, &summary);
+  for (size_t i = 0; i < res.estimated.size(); ++i) res.values[res.estimated[i]] = x[i];
+  res.iterations = static_cast<int>(summary.iterations.size());
+  res.converged = summary.termination_type == ceres::CONVERGENCE;
+  res.termination = summary.message;
+  res.n_residuals = summary.num_residuals;
+  res.initial_rms_mm = 1e3 * std::sqrt(2 * summary.initial_cost / std::max(1, res.n_residuals));
+  res.final_rms_mm = 1e3 * std::sqrt(2 * summary.final_cost / std::max(1, res.n_residuals));
+
+  // Covariance: sigma^2 (J^T J)^-1 at the solution, on the column-scaled J.
+  const int p = static_cast<int>(res.estimated.size());
+  Eigen::MatrixXd Js(res.n_residuals, p);
+  Eigen::VectorXd r(res.n_residuals);
+  int row = 0;
+  std::vector<Vec3> pts;
+  for (const auto& ob : data) {
+    model.jacobian(res.T_tracker_base_fit, res.values, ob.q, res.estimated, J, &pts);
+    for (int m = 0; m < model.n_markers(); ++m)
+      if (ob.markers[m].allFinite()) {
+        Js.middleRows(row, 3) = J.middleRows(3 * m, 3);
+        r.segment<3>(row) = pts[m] - ob.markers[m];
+        row += 3;
+      }
+  }
+  const int dof_res = std::max(1, res.n_residuals - p);
+  res.sigma_m = std::sqrt(r.squaredNorm() / dof_res);
+  Eigen::VectorXd scale = Js.colwise().norm().transpose().cwiseMax(1e-300);
+  Eigen::MatrixXd Jn = Js * scale.cwiseInverse().asDiagonal();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jn, Eigen::ComputeThinV);
+  Eigen::VectorXd s = svd.singularValues();
+  Eigen::VectorXd sinv2(s.size());
+  for (int i = 0; i < s.size(); ++i) sinv2[i] = s[i] > 1e-12 * s[0] ? 1.0 / (s[i] * s[i]) : 0.0;
+  Eigen::MatrixXd Cn = svd.matrixV() * sinv2.asDiagonal() * svd.matrixV().transpose();
+  res.covariance = res.sigma_m * res.sigma_m * scale.cwiseInverse().asDiagonal() * Cn * scale.cwiseInverse().asDiagonal();
+  res.stddev = Eigen::VectorXd::Zero(model.n_candidates());
+  for (int i = 0; i < p; ++i) res.stddev[res.estimated[i]] = std::sqrt(std::max(0.0, res.covariance(i, i)));
+  res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+Verification verify(const CalibrationModel& model, const Iso3& T_tb, const Eigen::VectorXd& values,
+                    const std::vector<Observation>& data) {
+  Verification v;
+  const int M = model.n_markers();
+  std::vector<double> sum(M, 0), sum2(M, 0), mx(M, 0);
+  std::vector<int> cnt(M, 0);
+  std::vector<Vec3> pts;
+  for (const auto& ob : data) {
+    model.predict(T_tb, values, ob.q, pts);
+    for (int m = 0; m < M; ++m) {
+      if (!ob.markers[m].allFinite()) continue;
+      const double e = 1e3 * (pts[m] - ob.markers[m]).norm();
+      v.errors_mm.push_back(e);
+      sum[m] += e;
+      sum2[m] += e * e;
+      mx[m] = std::max(mx[m], e);
+      cnt[m]++;
+    }
+  }
+  double S = 0, S2 = 0, MX = 0;
+  int C = 0;
+  for (int m = 0; m < M; ++m) {
+    ErrorStats s;
+    s.count = cnt[m];
+    if (cnt[m]) {
+      s.mean_mm = sum[m] / cnt[m];
+      s.rms_mm = std::sqrt(sum2[m] / cnt[m]);
+      s.max_mm = mx[m];
+    }
+    v.per_marker.push_back(s);
+    S += sum[m];
+    S2 += sum2[m];
+    MX = std::max(MX, mx[m]);
+    C += cnt[m];
+  }
+  v.overall.count = C;
+  if (C) {
+    v.overall.mean_mm = S / C;
+    v.overall.rms_mm = std::sqrt(S2 / C);
+    v.overall.max_mm = MX;
+  }
+  return v;
+}
+
+double predicted_rms_error(const CalibrationModel& model, const IdentificationResult& res,
+                           const std::vector<Eigen::VectorXd>& qs) {
+  if (qs.empty() || res.estimated.empty()) return 0.0;
+  double acc = 0;
+  int cnt = 0;
+  Eigen::MatrixXd J;
+  for (const auto& q : qs) {
+    model.jacobian(res.T_tracker_base_fit, res.values, q, res.estimated, J);
+    Eigen::MatrixXd C = J * res.covariance * J.transpose();
+    for (int m = 0; m < model.n_markers(); ++m) {
+      acc += C.block<3, 3>(3 * m, 3 * m).trace();
+      ++cnt;
+    }
+  }
+  return std::sqrt(acc / cnt);
+}
+
+std::string IdentificationResult::brief_report(const CalibrationModel& model) const {
+  std::string s = fmt::format(
+      "identification: {} parameters estimated ({} in the minimal set, {} held), {} marker observations\n"
+      "  LM: {} iterations, {} ({}), {:.3f} s\n"
+      "  calibration-set RMS residual per coordinate: {:.4f} mm -> {:.4f} mm (sigma {:.4f} mm)\n",
+      estimated.size(), model.n_free(), unidentifiable.size(), n_observations, iterations,
+      converged ? "converged" : "NOT converged", termination, time_s, initial_rms_mm, final_rms_mm, 1e3 * sigma_m);
+  for (const auto& h : unidentifiable)
+    s += fmt::format("  held at nominal: {} — {}\n", model.parameters()[h.index].name, h.reason);
+  return s;
+}
+
+}  // namespace metrobot::calib

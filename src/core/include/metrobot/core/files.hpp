@@ -1,0 +1,20 @@
+#pragma once
+// File helpers. Every result file is written atomically: to a temporary name
+// in the same directory, fsynced, renamed over the target, then the directory
+// is fsynced, so a crash leaves either the old or the new file, never half.
+#include <string>
+
+namespace metrobot {
+
+/// Whole file as text; InputError (naming the path) if it cannot be read.
+std::string read_text_file(const std::string& path);
+
+/// Atomic write (temp + fsync + rename + directory fsync). Creates missing
+/// parent directories. Throws std::runtime_error on I/O failure.
+void write_file_atomic(const std::string& path, const std::string& content);
+
+/// Creates a directory (and parents); InputError naming `flag` if the path
+/// exists and is not a directory.
+void ensure_directory(const std::string& path, const std::string& flag = "--output");
+
+}  // namespace metrobot

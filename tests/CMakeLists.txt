@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+function(metrobot_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE metrobot::metrobot GTest::gtest GTest::gtest_main fmt::fmt)
+  target_compile_definitions(${name} PRIVATE METROBOT_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
+    METROBOT_BINARY="$<TARGET_FILE:metrobot>" METROBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+add_subdirectory(core)
+add_subdirectory(robot)
+add_subdirectory(calibration)

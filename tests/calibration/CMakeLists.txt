@@ -1,0 +1,1 @@
+metrobot_test(test_calibration test_model.cpp)

@@ -1,0 +1,1 @@
+metrobot_test(test_robot test_kinematics.cpp)
