@@ -1,4 +1,5 @@
 metrobot_add_module(calibration
-  SOURCES model.cpp measurements.cpp identification.cpp
+  SOURCES model.cpp measurements.cpp identification.cpp sampling.cpp selection.cpp simulation.cpp integration.cpp
   PUBLIC_DEPS metrobot_robot metrobot_core
-  PRIVATE_DEPS Ceres::ceres fmt::fmt spdlog::spdlog)
+  PRIVATE_DEPS Ceres::ceres ${TINYXML_LIBRARY} fmt::fmt spdlog::spdlog)
+target_include_directories(metrobot_calibration PRIVATE ${TINYXML_INCLUDE_DIR})

@@ -224,7 +224,12 @@ void CalibrationModel::numeric_check(const ModelOptions& o) {
   Rng rng(o.check_seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const Eigen::VectorXd lo = chain_.lower(), hi = chain_.upper();
-  const Eigen::VectorXd values = nominal_values();
+  // The rules are structural: check them with a generic (non-degenerate)
+  // marker layout, so that a degenerate real layout is reported by the
+  // data-driven identifiability test instead of silently changing the model.
+  Eigen::VectorXd values = nominal_values();
+  for (int i = 0; i < n_markers_; ++i)
+    values.segment<3>(marker_param0_ + 3 * i) = Vec3(0.1 * std::cos(2.4 * i), 0.1 * std::sin(2.4 * i), 0.05 + 0.03 * i);
   std::vector<int> all(params_.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const int rows = residual_rows();

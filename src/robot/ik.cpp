@@ -31,29 +31,32 @@ IkResult solve_from(const KinematicChain& chain, const Iso3& target, Eigen::Vect
     J.bottomRows(3) *= o.rotation_weight_m;
     Eigen::Matrix<double, 6, 6> A = J * J.transpose();
     bool improved = false;
-    for (int tries = 0; tries < 12; ++tries) {
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
       Eigen::Matrix<double, 6, 6> Ad = A;
       Ad.diagonal().array() += lambda + o.damping * 1e-3;
-      Eigen::VectorXd dq = J.transpose() * Ad.ldlt().solve(e);
-      if (o.centering_gain > 0 && n > 6) {
-        // Null-space pull towards mid-range (redundant arms only).
-        Eigen::MatrixXd Jp = J.transpose() * Ad.ldlt().solve(Eigen::MatrixXd::Identity(6, 6));
-        Eigen::MatrixXd Nmat = Eigen::MatrixXd::Identity(n, n) - Jp * J;
-        Eigen::VectorXd g = -o.centering_gain * (q - mid).cwiseQuotient(span.cwiseProduct(span)) * 0.1;
-        dq += Nmat * g;
+      const auto ldlt = Ad.ldlt();
+      const Eigen::VectorXd dq_task = J.transpose() * ldlt.solve(e);
+      // First try the step with a null-space pull towards mid-range
+      // (redundant arms), then the plain task step.
+      for (int variant = (o.centering_gain > 0 && n > 6) ? 0 : 1; variant < 2 && !improved; ++variant) {
+        Eigen::VectorXd dq = dq_task;
+        if (variant == 0) {
+          Eigen::MatrixXd Jp = J.transpose() * ldlt.solve(Eigen::MatrixXd::Identity(6, 6));
+          Eigen::MatrixXd Nmat = Eigen::MatrixXd::Identity(n, n) - Jp * J;
+          dq += Nmat * (-o.centering_gain * (q - mid).cwiseQuotient(span));
+        }
+        Eigen::VectorXd qn = (q + dq).cwiseMax(lo).cwiseMin(hi);
+        Eigen::Matrix<double, 6, 1> en;
+        double cn = error_of(qn, en);
+        if (cn < cost) {
+          q = qn;
+          e = en;
+          cost = cn;
+          lambda = std::max(lambda * 0.3, 1e-9);
+          improved = true;
+        }
       }
-      Eigen::VectorXd qn = (q + dq).cwiseMax(lo).cwiseMin(hi);
-      Eigen::Matrix<double, 6, 1> en;
-      double cn = error_of(qn, en);
-      if (cn < cost) {
-        q = qn;
-        e = en;
-        cost = cn;
-        lambda = std::max(lambda * 0.3, 1e-9);
-        improved = true;
-        break;
-      }
-      lambda *= 10;
+      if (!improved) lambda *= 10;
     }
     if (!improved) break;
   }

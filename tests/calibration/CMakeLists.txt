@@ -1,1 +1,1 @@
-metrobot_test(test_calibration test_model.cpp)
+metrobot_test(test_calibration test_model.cpp test_identification.cpp)
