@@ -58,12 +58,13 @@ add_subdirectory(src/core)
 add_subdirectory(src/robot)
 add_subdirectory(src/calibration)
 add_subdirectory(src/report)
+add_subdirectory(src/jobs)
 
 # Umbrella target: find_package(metrobot) -> metrobot::metrobot
 add_library(metrobot_all INTERFACE)
 add_library(metrobot::metrobot ALIAS metrobot_all)
 set_target_properties(metrobot_all PROPERTIES EXPORT_NAME metrobot)
-target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_report)
+target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_report metrobot_jobs)
 install(TARGETS metrobot_all EXPORT metrobotTargets)
 
 add_subdirectory(apps/metrobot)

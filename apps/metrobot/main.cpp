@@ -1,1 +1,190 @@
-int main(){return 0;}
+// metrobot command-line interface: parses flags into job structs and calls
+// one library function per command. Exit status: 0 success, 2 bad input
+// (message names file, line and field), 1 internal failure.
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/progress.hpp"
+#include "metrobot/jobs/calibrate_jobs.hpp"
+#include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/run_job.hpp"
+
+using namespace metrobot;
+using namespace metrobot::jobs;
+
+namespace {
+
+void print_selection(const nlohmann::json& j) {
+  const auto& s = j["selected_index"];
+  const auto& r = j["random_subset_index"];
+  std::printf("selected %d of %d candidates (%s sampler, seed %lu), %d parameters\n", j["selected"].get<int>(),
+              j["candidates"].get<int>(), j["sampler"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
+              j["n_parameters"].get<int>());
+  std::printf("  %-16s %12s %12s %12s %12s %12s %12s\n", "", "O1", "O2", "O3", "O4", "O5", "condition");
+  for (auto [name, x] : {std::pair{"selected", &s}, std::pair{"random subset", &r}})
+    std::printf("  %-16s %12.5g %12.5g %12.5g %12.5g %12.5g %12.5g\n", name, (*x)["O1"].get<double>(),
+                (*x)["O2"].get<double>(), (*x)["O3"].get<double>(), (*x)["O4"].get<double>(), (*x)["O5"].get<double>(),
+                (*x)["condition"].get<double>());
+}
+
+void print_identify(const nlohmann::json& j, const std::string& out) {
+  const auto& id = j["identification"];
+  std::printf("identified %d of %d parameters from %d configurations in %.3f s (%d LM iterations, %s)\n",
+              j["n_estimated"].get<int>(), j["n_parameters"].get<int>(), id["n_configurations"].get<int>(),
+              id["time_s"].get<double>(), id["iterations"].get<int>(),
+              id["converged"].get<bool>() ? "converged" : "NOT converged");
+  for (const auto& u : j["unidentifiable"])
+    std::printf("  held at nominal: %s (%s)\n", u["name"].get<std::string>().c_str(),
+                u["reason"].get<std::string>().c_str());
+  if (j.contains("validation")) {
+    const auto& v = j["validation"];
+    std::printf("validation (%d configurations), marker error mean / RMS / max:\n", v["n_configurations"].get<int>());
+    auto line = [](const char* name, const nlohmann::json& s) {
+      std::printf("  %-28s %8.4f / %8.4f / %8.4f mm\n", name, s["mean_mm"].get<double>(), s["rms_mm"].get<double>(),
+                  s["max_mm"].get<double>());
+    };
+    line("before (nominal model)", v["before"]);
+    line("after (calibrated)", v["after"]);
+    if (v.contains("truth_after")) {
+      line("before, vs noise-free truth", v["truth_before"]);
+      line("after, vs noise-free truth", v["truth_after"]);
+    }
+    std::printf("  predicted RMS error from the covariance: %.4f mm\n", v["predicted_rms_mm"].get<double>());
+  }
+  std::printf("wrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", out.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  auto logger = spdlog::stderr_color_mt("metrobot");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("[%H:%M:%S] %v");
+
+  CLI::App app{"metrobot: robotized metrology — kinematic calibration (more capabilities to come)"};
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no progress messages");
+  app.set_version_flag("--version", version_string());
+
+  // metrobot run
+  auto* run = app.add_subcommand("run", "the main job on the embedded simulated default: calibrate, (scan, acoustics), report");
+  std::string run_config, run_output = "out/run";
+  unsigned long run_seed = 0;
+  run->add_option("config", run_config, "YAML configuration (optional; defaults are built in)")->check(CLI::ExistingFile);
+  run->add_option("-o,--output", run_output, "output directory")->capture_default_str();
+  run->add_option("--seed", run_seed, "override the configuration's seed");
+
+  // metrobot calibrate ...
+  auto* cal = app.add_subcommand("calibrate", "kinematic calibration");
+  cal->require_subcommand(1);
+
+  SelectJob sj;
+  auto* sel = cal->add_subcommand("select", "pick the K most informative of N reachable candidate configurations");
+  sel->add_option("--robot", sj.robot, "URDF file (or shipped name: panda, ur10e)")->required();
+  sel->add_option("--tool-link", sj.tool_link, "link carrying the markers")->required();
+  sel->add_option("--markers", sj.markers, "markers YAML (key markers: list of [x,y,z] m, tool-link frame)")->required();
+  sel->add_option("--candidates", sj.candidates, "number of reachable candidates")->capture_default_str();
+  sel->add_option("--select", sj.select, "number of configurations to keep")->capture_default_str();
+  sel->add_option("--sampler", sj.sampling.sampler, "random | scan")->capture_default_str();
+  sel->add_option("--seed", sj.seed, "random seed")->capture_default_str();
+  sel->add_option("--output", sj.output, "output CSV (q1..qN)")->required();
+
+  SimulateJob mj;
+  double noise_mm = 0.2;
+  auto* sim = cal->add_subcommand("simulate", "measure a simulated robot with a simulated tracker");
+  sim->add_option("--robot", mj.robot, "URDF file (or shipped name)")->required();
+  sim->add_option("--tool-link", mj.tool_link, "link carrying the markers (default: the longest chain's leaf)");
+  sim->add_option("--markers", mj.markers, "markers YAML")->required();
+  auto* oc = sim->add_option("--configs", mj.configs, "number of random reachable configurations");
+  auto* of = sim->add_option("--configs-file", mj.configs_file, "configurations to measure (CSV q1..qN)");
+  oc->excludes(of);
+  sim->add_option("--validation-configs", mj.validation_configs, "fresh validation configurations")->capture_default_str();
+  sim->add_option("--noise-mm", noise_mm, "tracker noise per axis, mm")->capture_default_str();
+  sim->add_option("--occlusion", mj.simulation.occlusion_probability, "probability that a marker is not seen");
+  sim->add_option("--outliers", mj.simulation.outlier_probability, "probability of an outlier measurement");
+  sim->add_option("--seed", mj.seed, "random seed")->capture_default_str();
+  sim->add_option("--output", mj.output, "output directory")->required();
+
+  IdentifyJob ij;
+  double robust_scale_mm = 1.0;
+  auto* idf = cal->add_subcommand("identify", "identify the kinematic parameters from tracker measurements");
+  idf->add_option("--robot", ij.robot, "URDF file (or shipped name)")->required();
+  idf->add_option("--tool-link", ij.tool_link, "link carrying the markers")->required();
+  idf->add_option("--markers", ij.markers, "markers YAML (nominal marker positions)")->required();
+  idf->add_option("--measurements", ij.measurements, "measurement CSV (q1..qN,m1_x..mM_z)")->required();
+  idf->add_option("--validation", ij.validation, "validation measurement CSV (fresh configurations)");
+  idf->add_option("--validation-truth", ij.validation_truth, "noise-free validation positions (simulation only)");
+  idf->add_option("--robust-loss", ij.identify.robust_loss, "none | huber | cauchy")->capture_default_str();
+  idf->add_option("--robust-scale-mm", robust_scale_mm, "robust loss scale, mm")->capture_default_str();
+  idf->add_option("--seed", ij.seed, "seed of the model's numeric checks")->capture_default_str();
+  idf->add_option("--output", ij.output, "output directory")->required();
+
+  CompensateJob cj;
+  auto* cmp = cal->add_subcommand("compensate", "joint commands that bring the calibrated robot to target poses");
+  cmp->add_option("--calibration", cj.calibration_dir, "directory written by calibrate identify")->required();
+  cmp->add_option("--targets", cj.targets, "CSV x,y,z,qx,qy,qz,qw (base frame) or q1..qN (nominal commands)")->required();
+  cmp->add_option("--seed", cj.seed, "random seed (IK restarts)")->capture_default_str();
+  cmp->add_option("--output", cj.output, "output CSV")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  set_progress_enabled(!quiet);
+  if (quiet) spdlog::set_level(spdlog::level::warn);
+
+  try {
+    if (run->parsed()) {
+      RunConfig cfg = run_config.empty() ? RunConfig{} : RunConfig::from_yaml(run_config);
+      if (run->count("--seed")) cfg.seed = run_seed;
+      auto s = run_main(cfg, run_output);
+      std::printf("metrobot run (seed %lu): %s, %d parameters, %d configurations\n", s["seed"].get<unsigned long>(),
+                  s["robot"].get<std::string>().c_str(), s["n_parameters"].get<int>(), s["configurations"].get<int>());
+      std::printf("  calibration accuracy on %d fresh configurations (mean marker error vs truth): %.3f mm -> %.4f mm "
+                  "(RMS %.3f -> %.4f mm), identification %.3f s\n",
+                  s["validation_configurations"].get<int>(), s["before_mean_mm"].get<double>(),
+                  s["after_mean_mm"].get<double>(), s["before_rms_mm"].get<double>(), s["after_rms_mm"].get<double>(),
+                  s["identification_time_s"].get<double>());
+      for (const auto& c : s["curve"])
+        std::printf("  %3d configurations: selected %.4f mm, random %.4f ± %.4f mm (validation RMS vs truth)\n",
+                    c["configurations"].get<int>(), c["selected_rms_mm"].get<double>(), c["random_rms_mm"].get<double>(),
+                    c["random_std_mm"].get<double>());
+      std::printf("  scan: not yet available; acoustics: not yet available\n");
+      std::printf("report: %s\n", s["report"].get<std::string>().c_str());
+    } else if (sel->parsed()) {
+      print_selection(run_select(sj));
+      std::printf("wrote %s\n", sj.output.c_str());
+    } else if (sim->parsed()) {
+      mj.simulation.tracker_noise_m = noise_mm * 1e-3;
+      auto j = run_simulate(mj);
+      std::printf("simulated %zu calibration and %zu validation configurations (seed %lu); wrote %s/{calibration.csv, "
+                  "validation.csv, calibration_truth.csv, validation_truth.csv, truth.json}\n",
+                  j["calibration_configs"].get<size_t>(), j["validation_configs"].get<size_t>(), mj.seed,
+                  mj.output.c_str());
+    } else if (idf->parsed()) {
+      ij.identify.robust_scale_m = robust_scale_mm * 1e-3;
+      print_identify(run_identify(ij), ij.output);
+    } else if (cmp->parsed()) {
+      auto j = run_compensate(cj);
+      std::printf("compensated %d targets: %d reached (worst position error %.2e mm); wrote %s\n",
+                  j["targets"].get<int>(), j["reached"].get<int>(), j["worst_position_error_mm"].get<double>(),
+                  cj.output.c_str());
+      if (j["reached"].get<int>() != j["targets"].get<int>()) return 3;
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "metrobot: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "metrobot: internal error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

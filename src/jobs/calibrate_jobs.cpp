@@ -1,0 +1,320 @@
+#include "metrobot/jobs/calibrate_jobs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "metrobot/calibration/integration.hpp"
+#include "metrobot/calibration/measurements.hpp"
+#include "metrobot/core/csv.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/jobs/calibration_report.hpp"
+#include "metrobot/jobs/common.hpp"
+#include "metrobot/report/html.hpp"
+#include "metrobot/robot/kinematics.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace metrobot::jobs {
+namespace {
+
+json index_json(const calib::Identifiability& i) {
+  return {{"O1", i.O1}, {"O2", i.O2}, {"O3", i.O3}, {"O4", i.O4}, {"O5", i.O5}, {"condition", i.condition},
+          {"configurations", i.configurations}};
+}
+
+json stats_json(const calib::Verification& v) {
+  json per = json::array();
+  for (const auto& s : v.per_marker)
+    per.push_back({{"mean_mm", s.mean_mm}, {"rms_mm", s.rms_mm}, {"max_mm", s.max_mm}, {"count", s.count}});
+  return {{"mean_mm", v.overall.mean_mm}, {"rms_mm", v.overall.rms_mm}, {"max_mm", v.overall.max_mm},
+          {"count", v.overall.count},     {"per_marker", per}};
+}
+
+void require_markers(const RobotInputs& in) {
+  if (in.markers.empty()) throw InputError("", 0, "--markers", "a markers YAML file is required");
+}
+
+}  // namespace
+
+json run_select(const SelectJob& job) {
+  if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
+  RobotInputs in = load_robot(job.robot, job.tool_link, job.markers);
+  require_markers(in);
+  if (job.select < 1 || job.select > job.candidates)
+    throw InputError("", 0, "--select", fmt::format("must be between 1 and --candidates ({})", job.candidates),
+                     std::to_string(job.select));
+  Rng rng(job.seed);
+  auto model = calib::CalibrationModel::build(in.chain, in.markers, calib::MeasurementKind::Points);
+  auto pool = calib::sample_configurations(in.robot, in.chain, in.markers, job.candidates, job.sampling, rng);
+  spdlog::info("{}", pool.summary());
+  auto sel = calib::select_configurations(model, pool.configurations, job.select, job.selection);
+  // Reference: a random subset of the same size.
+  std::vector<int> idx(pool.configurations.size());
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
+  std::shuffle(idx.begin(), idx.end(), rng);
+  idx.resize(job.select);
+  auto js = calib::candidate_jacobians(model, pool.configurations);
+  auto scale = calib::column_scale(js);
+  auto rnd = calib::identifiability(js, idx, scale);
+  std::vector<Eigen::VectorXd> chosen;
+  for (int i : sel.selected) chosen.push_back(pool.configurations[i]);
+  const std::string comment = fmt::format(
+      "{}: {} of {} {} candidates selected by O1 for {} (tool link {}), seed {}\nO1 {:.6g} (random subset {:.6g}), "
+      "condition {:.4g} (random {:.4g})",
+      version_string(), job.select, job.candidates, job.sampling.sampler, in.robot.name(), in.tool_link, job.seed,
+      sel.index.O1, rnd.O1, sel.index.condition, rnd.condition);
+  write_file_atomic(job.output, calib::format_configurations(chosen, comment));
+  return {{"seed", job.seed},
+          {"candidates", job.candidates},
+          {"selected", job.select},
+          {"sampler", job.sampling.sampler},
+          {"n_parameters", model.n_free()},
+          {"sampling", pool.summary()},
+          {"swaps", sel.swaps},
+          {"selected_index", index_json(sel.index)},
+          {"random_subset_index", index_json(rnd)},
+          {"pool_index", index_json(sel.pool_index)}};
+}
+
+json run_simulate(const SimulateJob& job) {
+  RobotInputs in = load_robot(job.robot, job.tool_link, job.markers);
+  require_markers(in);
+  OutputSet out(job.output);
+  if ((job.configs > 0) == !job.configs_file.empty())
+    throw InputError("", 0, "--configs", "give exactly one of --configs N or --configs-file CSV");
+  if (job.validation_configs < 0) throw InputError("", 0, "--validation-configs", "must be >= 0");
+  job.simulation.validate();
+  Rng rng(job.seed);
+  std::vector<Eigen::VectorXd> qcal;
+  if (!job.configs_file.empty())
+    qcal = calib::read_configurations(job.configs_file, in.chain);
+  else
+    qcal = calib::sample_configurations(in.robot, in.chain, in.markers, job.configs, job.sampling, rng).configurations;
+  std::vector<Eigen::VectorXd> qval;
+  if (job.validation_configs > 0)
+    qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng)
+               .configurations;
+  calib::TrueRobot truth = calib::make_true_robot(in.chain, in.markers, job.simulation, rng);
+  std::vector<calib::Observation> cal_truth, val_truth;
+  auto cal = calib::simulate_measurements(truth, qcal, job.simulation, rng, &cal_truth);
+  auto val = calib::simulate_measurements(truth, qval, job.simulation, rng, &val_truth);
+  const int M = static_cast<int>(in.markers.size());
+  const std::string c = fmt::format("{}: simulated tracker measurements of {} (tool link {}), seed {}, noise {} mm/axis",
+                                    version_string(), in.robot.name(), in.tool_link, job.seed,
+                                    1e3 * job.simulation.tracker_noise_m);
+  out.add("calibration.csv", calib::format_measurements(cal, in.chain.dof(), M, c));
+  out.add("validation.csv", calib::format_measurements(val, in.chain.dof(), M, c));
+  out.add("calibration_truth.csv", calib::format_measurements(cal_truth, in.chain.dof(), M, c + " (noise-free truth)"));
+  out.add("validation_truth.csv", calib::format_measurements(val_truth, in.chain.dof(), M, c + " (noise-free truth)"));
+  out.add("truth.json", calib::true_robot_json(truth, in.chain, job.seed, job.simulation));
+  out.commit();
+  return {{"seed", job.seed}, {"calibration_configs", qcal.size()}, {"validation_configs", qval.size()},
+          {"output", job.output}};
+}
+
+json run_identify(const IdentifyJob& job, std::string* html_section) {
+  // Read and check every input before computing or writing anything.
+  RobotInputs in = load_robot(job.robot, job.tool_link, job.markers);
+  require_markers(in);
+  OutputSet out(job.output);
+  if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
+  job.identify.validate();
+  const int M = static_cast<int>(in.markers.size());
+  auto data = calib::read_measurements(job.measurements, in.chain, M);
+  std::vector<calib::Observation> val, val_truth;
+  if (!job.validation.empty()) val = calib::read_measurements(job.validation, in.chain, M);
+  if (!job.validation_truth.empty()) {
+    if (job.validation.empty()) throw InputError("", 0, "--validation-truth", "needs --validation");
+    val_truth = calib::read_measurements(job.validation_truth, in.chain, M);
+    if (val_truth.size() != val.size())
+      throw InputError(job.validation_truth, 0, "rows", "must have as many rows as the validation file");
+  }
+  calib::ModelOptions mo = job.model;
+  mo.check_seed = static_cast<unsigned>(job.seed);
+  auto model = calib::CalibrationModel::build(in.chain, in.markers, calib::MeasurementKind::Points, mo);
+  auto res = calib::identify(model, data, job.identify);
+  spdlog::info("identified {} parameters in {:.3f} s", res.estimated.size(), res.time_s);
+
+  CalibrationSummary s;
+  s.robot_name = in.robot.name();
+  s.tool_link = in.tool_link;
+  s.model = &model;
+  s.result = &res;
+  s.n_configurations = static_cast<int>(data.size());
+  s.seed = job.seed;
+  const Iso3 T_fit = res.T_tracker_base_fit;
+  if (!val.empty()) {
+    s.has_validation = true;
+    s.before = calib::verify(model, T_fit, model.nominal_values(), val);
+    s.after = calib::verify(model, T_fit, res.values, val);
+    std::vector<Eigen::VectorXd> qs;
+    for (auto& o : val) qs.push_back(o.q);
+    s.predicted_rms_mm = 1e3 * calib::predicted_rms_error(model, res, qs);
+    if (!val_truth.empty()) {
+      s.has_truth = true;
+      s.truth_before = calib::verify(model, T_fit, model.nominal_values(), val_truth);
+      s.truth_after = calib::verify(model, T_fit, res.values, val_truth);
+    }
+  }
+
+  json j;
+  j["metrobot"] = version_string();
+  j["robot"] = fs::absolute(in.robot_path).string();
+  j["robot_name"] = in.robot.name();
+  j["tool_link"] = in.tool_link;
+  j["joints"] = in.chain.active_joint_names();
+  j["seed"] = job.seed;
+  j["base_in_tracker"] = rows_json(res.T_tracker_base(model));
+  j["base_in_tracker_note"] = "maps calibrated-base-frame coordinates to tracker coordinates";
+  j["markers"] = json::array();
+  for (const auto& mk : model.markers(res.values)) j["markers"].push_back({mk.x(), mk.y(), mk.z()});
+  j["n_parameters"] = model.n_free();
+  j["n_estimated"] = res.estimated.size();
+  std::vector<bool> held(model.n_candidates(), false);
+  for (const auto& h : res.unidentifiable) held[h.index] = true;
+  j["parameters"] = json::array();
+  for (int i : model.free_indices()) {
+    const auto& p = model.parameters()[i];
+    j["parameters"].push_back({{"name", p.name}, {"value", res.values[i]}, {"nominal", p.nominal},
+                               {"std", res.stddev[i]}, {"unit", p.unit}, {"status", held[i] ? "held" : "estimated"}});
+  }
+  j["unidentifiable"] = json::array();
+  for (const auto& h : res.unidentifiable)
+    j["unidentifiable"].push_back({{"name", model.parameters()[h.index].name}, {"reason", h.reason}});
+  j["dropped_by_rules"] = json::array();
+  for (const auto& p : model.parameters())
+    if (!p.free) j["dropped_by_rules"].push_back({{"name", p.name}, {"reason", p.reason}});
+  j["identification"] = {{"iterations", res.iterations},       {"converged", res.converged},
+                         {"termination", res.termination},     {"time_s", res.time_s},
+                         {"sigma_mm", 1e3 * res.sigma_m},      {"n_observations", res.n_observations},
+                         {"n_configurations", data.size()},    {"calibration_rms_before_mm", res.initial_rms_mm},
+                         {"calibration_rms_after_mm", res.final_rms_mm}};
+  if (s.has_validation) {
+    j["validation"] = {{"before", stats_json(s.before)},
+                       {"after", stats_json(s.after)},
+                       {"predicted_rms_mm", s.predicted_rms_mm},
+                       {"n_configurations", val.size()}};
+    if (s.has_truth) {
+      j["validation"]["truth_before"] = stats_json(s.truth_before);
+      j["validation"]["truth_after"] = stats_json(s.truth_after);
+    }
+  }
+  j["options"] = {{"robot", job.robot},
+                  {"tool_link", in.tool_link},
+                  {"markers", job.markers},
+                  {"measurements", job.measurements},
+                  {"validation", job.validation},
+                  {"validation_truth", job.validation_truth},
+                  {"robust_loss", job.identify.robust_loss},
+                  {"robust_scale_m", job.identify.robust_scale_m},
+                  {"max_iterations", job.identify.max_iterations},
+                  {"rank_tolerance", job.identify.rank_tolerance},
+                  {"parallel_tolerance", mo.parallel_tolerance},
+                  {"seed", job.seed}};
+
+  const std::string note = fmt::format("calibrated by {} from {} ({} configurations); joint origins corrected, "
+                                       "joint offsets folded in; base_in_tracker in calibration.json",
+                                       version_string(), job.measurements, data.size());
+  out.add("calibrated.urdf", calib::calibrated_urdf(in.robot, model, res.values, note));
+  out.add("calibration.json", j.dump(2) + "\n");
+  out.add("report.md", calibration_markdown(s));
+  report::HtmlReport html("metrobot: kinematic calibration");
+  const std::string section = calibration_html_section(s);
+  if (html_section) *html_section = section;
+  html.raw(section);
+  out.add("report.html", html.str());
+  out.commit();
+  return j;
+}
+
+json run_compensate(const CompensateJob& job) {
+  const std::string cal_json_path = (fs::path(job.calibration_dir) / "calibration.json").string();
+  json cj;
+  try {
+    cj = json::parse(read_text_file(cal_json_path));
+  } catch (const json::exception& e) {
+    throw InputError(cal_json_path, 0, "", std::string("not a calibration.json: ") + e.what());
+  }
+  if (!cj.contains("tool_link") || !cj.contains("robot"))
+    throw InputError(cal_json_path, 0, "tool_link", "missing: not a metrobot calibration");
+  const std::string urdf = (fs::path(job.calibration_dir) / "calibrated.urdf").string();
+  RobotModel cal_robot = RobotModel::from_urdf_file(urdf);
+  KinematicChain cal = cal_robot.chain(cj["tool_link"].get<std::string>());
+  if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
+  const CsvTable t = read_csv(job.targets);
+  const bool pose_mode = t.column("x") >= 0;
+  std::vector<Iso3> targets;
+  std::vector<Eigen::VectorXd> seeds;
+  const int n = cal.dof();
+  std::vector<int> qc;
+  for (int i = 0; i < n; ++i) qc.push_back(t.column(fmt::format("q{}", i + 1)));
+  const bool have_q = std::all_of(qc.begin(), qc.end(), [](int c) { return c >= 0; });
+  if (t.rows.empty()) throw InputError(job.targets, 2, "rows", "no target rows");
+  std::optional<KinematicChain> nominal;
+  if (!pose_mode) {
+    if (!have_q)
+      throw InputError(job.targets, 1, "header", fmt::format("expected x,y,z,qx,qy,qz,qw (pose targets) or q1..q{} "
+                                                             "(nominal joint commands)", n));
+    nominal = RobotModel::from_urdf_file(cj["robot"].get<std::string>()).chain(cj["tool_link"].get<std::string>());
+  }
+  std::vector<int> pc;
+  if (pose_mode)
+    for (const char* c : {"x", "y", "z", "qx", "qy", "qz", "qw"}) pc.push_back(t.require_column(c));
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const auto& row = t.rows[r];
+    Eigen::VectorXd q(n);
+    if (have_q)
+      for (int i = 0; i < n; ++i) {
+        q[i] = row[qc[i]];
+        if (!std::isfinite(q[i]))
+          throw InputError(job.targets, t.line_of_row[r], fmt::format("q{}", i + 1), "missing or NaN");
+      }
+    if (pose_mode) {
+      for (int k = 0; k < 7; ++k)
+        if (!std::isfinite(row[pc[k]]))
+          throw InputError(job.targets, t.line_of_row[r], t.header[pc[k]], "missing or NaN");
+      Eigen::Quaterniond qt(row[pc[6]], row[pc[3]], row[pc[4]], row[pc[5]]);
+      if (std::abs(qt.norm() - 1.0) > 1e-3)
+        throw InputError(job.targets, t.line_of_row[r], "qx,qy,qz,qw", "quaternion is not unit (Hamilton, scalar last)",
+                         fmt::format("norm {}", qt.norm()));
+      Iso3 T = Iso3::Identity();
+      T.translation() = Vec3(row[pc[0]], row[pc[1]], row[pc[2]]);
+      T.linear() = qt.normalized().toRotationMatrix();
+      targets.push_back(T);
+    } else {
+      targets.push_back(forward_kinematics(*nominal, q));
+    }
+    if (have_q) seeds.push_back(q);
+  }
+  Rng rng(job.seed);
+  auto res = calib::compensate(cal, targets, seeds, rng);
+  std::vector<std::vector<double>> rows;
+  int ok = 0;
+  double worst = 0;
+  for (const auto& c : res) {
+    std::vector<double> r(c.q.data(), c.q.data() + c.q.size());
+    r.push_back(1e3 * c.position_error_m);
+    r.push_back(1e3 * c.rotation_error_rad);
+    r.push_back(c.ok ? 1 : 0);
+    rows.push_back(r);
+    ok += c.ok;
+    worst = std::max(worst, c.position_error_m);
+  }
+  auto header = calib::joint_header(n);
+  header.insert(header.end(), {"position_error_mm", "rotation_error_mrad", "ok"});
+  write_file_atomic(job.output,
+                    format_csv(header, rows,
+                               fmt::format("{}: compensated joint commands for the calibrated robot in {}; seed {}\n"
+                                           "ok = 1 when FK(calibrated, q) reaches the target within limits",
+                                           version_string(), job.calibration_dir, job.seed)));
+  return {{"targets", res.size()}, {"reached", ok}, {"worst_position_error_mm", 1e3 * worst}, {"seed", job.seed}};
+}
+
+}  // namespace metrobot::jobs

@@ -1,0 +1,88 @@
+#include "metrobot/jobs/common.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+
+#include <fmt/format.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace metrobot::jobs {
+
+std::string find_data_file(const std::string& rel) {
+  std::vector<std::string> roots;
+  if (const char* env = std::getenv("METROBOT_DATA_DIR")) roots.push_back(env);
+  roots.push_back(METROBOT_SOURCE_DATA_DIR);
+  roots.push_back(METROBOT_INSTALL_DATA_DIR);
+  for (const auto& r : roots) {
+    fs::path p = fs::path(r) / rel;
+    if (fs::exists(p)) return p.string();
+  }
+  throw InputError("", 0, "data", "shipped data file not found (set METROBOT_DATA_DIR)", rel);
+}
+
+std::string resolve_robot(const std::string& arg) {
+  if (arg.find('/') == std::string::npos && arg.find('.') == std::string::npos)
+    return find_data_file("robots/" + arg + ".urdf");
+  return arg;
+}
+
+std::string default_tool_link(const RobotModel& robot) {
+  std::string best;
+  int best_dof = -1;
+  for (const auto& link : robot.links()) {
+    bool leaf = true;
+    for (const auto& j : robot.joints())
+      if (j.parent_link == link) leaf = false;
+    if (!leaf || link == robot.root_link()) continue;
+    int dof = 0;
+    try {
+      dof = robot.chain(link).dof();
+    } catch (const InputError&) {
+      continue;
+    }
+    if (dof > best_dof || (dof == best_dof && link < best)) {
+      best = link;
+      best_dof = dof;
+    }
+  }
+  if (best.empty()) throw InputError(robot.source(), 0, "--tool-link", "the URDF has no movable chain");
+  return best;
+}
+
+RobotInputs load_robot(const std::string& urdf, const std::string& tool_link, const std::string& markers_yaml) {
+  const std::string path = resolve_robot(urdf);
+  RobotModel robot = RobotModel::from_urdf_file(path);
+  const std::string tip = tool_link.empty() ? default_tool_link(robot) : tool_link;
+  KinematicChain chain = robot.chain(tip);
+  std::vector<Vec3> markers;
+  if (!markers_yaml.empty()) markers = read_point_list_yaml(markers_yaml, "markers");
+  return {std::move(robot), std::move(chain), std::move(markers), path, tip, markers_yaml};
+}
+
+OutputSet::OutputSet(std::string dir) : dir_(std::move(dir)) {
+  if (dir_.empty()) throw InputError("", 0, "--output", "an output directory is required");
+  std::error_code ec;
+  if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
+    throw InputError("", 0, "--output", "exists and is not a directory", dir_);
+}
+
+void OutputSet::add(const std::string& name, std::string content) { files_.emplace_back(name, std::move(content)); }
+
+std::string OutputSet::path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
+
+void OutputSet::commit() const {
+  ensure_directory(dir_);
+  for (const auto& [name, content] : files_) write_file_atomic(path(name), content);
+}
+
+std::string version_string() { return "metrobot 0.1.0"; }
+
+nlohmann::json rows_json(const Iso3& T) { return to_rows(T); }
+
+}  // namespace metrobot::jobs

@@ -1,0 +1,49 @@
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/robot/robot_model.hpp"
+
+namespace metrobot::jobs {
+
+/// Locates a shipped data file (e.g. "robots/panda.urdf"): $METROBOT_DATA_DIR,
+/// then the source tree's data/, then the installed share/metrobot/.
+std::string find_data_file(const std::string& relative);
+
+/// Resolves a robot argument: a path to a URDF, or a shipped name ("panda", "ur10e").
+std::string resolve_robot(const std::string& arg);
+
+/// The leaf link with the longest chain from the root (the usual tool link).
+std::string default_tool_link(const RobotModel& robot);
+
+struct RobotInputs {
+  RobotModel robot;
+  KinematicChain chain;
+  std::vector<Vec3> markers;
+  std::string robot_path, tool_link, markers_path;
+};
+/// Loads URDF, chain and markers (InputError on any problem; nothing written).
+RobotInputs load_robot(const std::string& urdf, const std::string& tool_link, const std::string& markers_yaml);
+
+/// Output files staged in memory and written (each atomically) only once
+/// everything has been computed, so bad input never leaves partial output.
+class OutputSet {
+ public:
+  explicit OutputSet(std::string dir);
+  void add(const std::string& name, std::string content);
+  void commit() const;  ///< creates the directory and writes every file
+  const std::string& dir() const { return dir_; }
+  std::string path(const std::string& name) const;
+
+ private:
+  std::string dir_;
+  std::vector<std::pair<std::string, std::string>> files_;
+};
+
+std::string version_string();
+nlohmann::json rows_json(const Iso3& T);
+
+}  // namespace metrobot::jobs

@@ -1,0 +1,288 @@
+#include "metrobot/jobs/run_job.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include "metrobot/calibration/measurements.hpp"
+#include "metrobot/calibration/selection.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/jobs/calibrate_jobs.hpp"
+#include "metrobot/jobs/calibration_report.hpp"
+#include "metrobot/jobs/common.hpp"
+#include "metrobot/report/html.hpp"
+#include "metrobot/report/svg.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace metrobot::jobs {
+
+void RunConfig::validate() const {
+  if (candidates < 10) throw InputError("", 0, "calibration.candidates", "must be at least 10");
+  if (select < 1 || select > candidates)
+    throw InputError("", 0, "calibration.select", "must be between 1 and calibration.candidates");
+  if (validation < 1) throw InputError("", 0, "calibration.validation", "must be at least 1");
+  for (int b : budgets)
+    if (b < 1 || b > candidates) throw InputError("", 0, "calibration.budgets", "each budget must be in [1, candidates]");
+  if (random_draws < 1) throw InputError("", 0, "calibration.random_draws", "must be at least 1");
+  simulation.validate();
+  sampling.validate();
+  identify.validate();
+}
+
+namespace {
+template <class T>
+void get(const YAML::Node& n, const std::string& key, T& out, const std::string& path, const std::string& section,
+         std::set<std::string>& seen) {
+  seen.insert(key);
+  if (!n[key]) return;
+  try {
+    out = n[key].as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError(path, n[key].Mark().line + 1, section + "." + key, "wrong type", YAML::Dump(n[key]));
+  }
+}
+void check_unknown(const YAML::Node& n, const std::set<std::string>& seen, const std::string& path,
+                   const std::string& section) {
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string k = it->first.as<std::string>();
+    if (!seen.count(k))
+      throw InputError(path, it->first.Mark().line + 1, section.empty() ? k : section + "." + k, "unknown key");
+  }
+}
+}  // namespace
+
+RunConfig RunConfig::from_yaml(const std::string& path) {
+  RunConfig c;
+  YAML::Node root;
+  try {
+    root = YAML::Load(read_text_file(path));
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+  }
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
+  std::set<std::string> top;
+  get(root, "seed", c.seed, path, "", top);
+  top.insert("calibration");
+  top.insert("scan");
+  top.insert("acoustics");
+  check_unknown(root, top, path, "");
+  if (YAML::Node cal = root["calibration"]) {
+    if (!cal.IsMap()) throw InputError(path, cal.Mark().line + 1, "calibration", "expected a mapping");
+    std::set<std::string> s;
+    const std::string sec = "calibration";
+    get(cal, "robot", c.robot, path, sec, s);
+    get(cal, "tool_link", c.tool_link, path, sec, s);
+    get(cal, "markers", c.markers, path, sec, s);
+    get(cal, "candidates", c.candidates, path, sec, s);
+    get(cal, "select", c.select, path, sec, s);
+    get(cal, "validation", c.validation, path, sec, s);
+    get(cal, "budgets", c.budgets, path, sec, s);
+    get(cal, "random_draws", c.random_draws, path, sec, s);
+    get(cal, "sampler", c.sampling.sampler, path, sec, s);
+    get(cal, "tracker_noise_m", c.simulation.tracker_noise_m, path, sec, s);
+    get(cal, "occlusion_probability", c.simulation.occlusion_probability, path, sec, s);
+    get(cal, "outlier_probability", c.simulation.outlier_probability, path, sec, s);
+    get(cal, "origin_translation_sigma_m", c.simulation.origin_translation_sigma_m, path, sec, s);
+    get(cal, "origin_rotation_sigma_rad", c.simulation.origin_rotation_sigma_rad, path, sec, s);
+    get(cal, "joint_offset_sigma_rad", c.simulation.joint_offset_sigma_rad, path, sec, s);
+    get(cal, "robust_loss", c.identify.robust_loss, path, sec, s);
+    get(cal, "robust_scale_m", c.identify.robust_scale_m, path, sec, s);
+    check_unknown(cal, s, path, sec);
+  }
+  try {
+    c.validate();
+  } catch (const InputError& e) {
+    throw InputError(path, 0, e.field(), e.message(), e.value());
+  }
+  return c;
+}
+
+std::string RunConfig::to_yaml() const {
+  YAML::Emitter e;
+  e << YAML::BeginMap << YAML::Key << "seed" << YAML::Value << seed;
+  e << YAML::Key << "calibration" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "robot" << YAML::Value << robot << YAML::Key << "tool_link" << YAML::Value << tool_link;
+  e << YAML::Key << "markers" << YAML::Value << markers << YAML::Key << "candidates" << YAML::Value << candidates;
+  e << YAML::Key << "select" << YAML::Value << select << YAML::Key << "validation" << YAML::Value << validation;
+  e << YAML::Key << "budgets" << YAML::Value << YAML::Flow << budgets;
+  e << YAML::Key << "random_draws" << YAML::Value << random_draws;
+  e << YAML::Key << "sampler" << YAML::Value << sampling.sampler;
+  e << YAML::Key << "tracker_noise_m" << YAML::Value << simulation.tracker_noise_m;
+  e << YAML::Key << "occlusion_probability" << YAML::Value << simulation.occlusion_probability;
+  e << YAML::Key << "outlier_probability" << YAML::Value << simulation.outlier_probability;
+  e << YAML::Key << "origin_translation_sigma_m" << YAML::Value << simulation.origin_translation_sigma_m;
+  e << YAML::Key << "origin_rotation_sigma_rad" << YAML::Value << simulation.origin_rotation_sigma_rad;
+  e << YAML::Key << "joint_offset_sigma_rad" << YAML::Value << simulation.joint_offset_sigma_rad;
+  e << YAML::Key << "robust_loss" << YAML::Value << identify.robust_loss;
+  e << YAML::Key << "robust_scale_m" << YAML::Value << identify.robust_scale_m;
+  e << YAML::EndMap << YAML::EndMap;
+  return std::string("# metrobot run: effective configuration (defaults live in the C++ RunConfig)\n") + e.c_str() +
+         "\n";
+}
+
+json run_main(const RunConfig& cfg, const std::string& output) {
+  cfg.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string markers = cfg.markers.empty() ? find_data_file("tools/markers7.yaml") : cfg.markers;
+  RobotInputs in = load_robot(cfg.robot, cfg.tool_link, markers);
+  const fs::path out(output);
+  const fs::path caldir = out / "calibration";
+  Rng rng(cfg.seed);
+
+  // 1. Candidates and selection.
+  spdlog::info("calibration: sampling {} candidate configurations of {}", cfg.candidates, in.robot.name());
+  auto model = calib::CalibrationModel::build(in.chain, in.markers, calib::MeasurementKind::Points);
+  auto pool = calib::sample_configurations(in.robot, in.chain, in.markers, cfg.candidates, cfg.sampling, rng);
+  spdlog::info("calibration: selecting the {} most informative configurations (O1)", cfg.select);
+  auto sel = calib::select_configurations(model, pool.configurations, cfg.select);
+  std::vector<Eigen::VectorXd> qsel;
+  for (int i : sel.selected) qsel.push_back(pool.configurations[i]);
+  auto qval = calib::sample_configurations(in.robot, in.chain, in.markers, cfg.validation, cfg.sampling, rng)
+                  .configurations;
+
+  // 2. Simulated hardware: the true robot and the tracker.
+  calib::TrueRobot truth = calib::make_true_robot(in.chain, in.markers, cfg.simulation, rng);
+  std::vector<calib::Observation> cal_truth, val_truth;
+  auto cal = calib::simulate_measurements(truth, qsel, cfg.simulation, rng, &cal_truth);
+  auto val = calib::simulate_measurements(truth, qval, cfg.simulation, rng, &val_truth);
+  const int M = static_cast<int>(in.markers.size());
+  const int n = in.chain.dof();
+  OutputSet sim(caldir.string());
+  const std::string c = fmt::format("{}: simulated run, seed {}", version_string(), cfg.seed);
+  sim.add("candidates.csv", calib::format_configurations(pool.configurations, c));
+  sim.add("selected.csv", calib::format_configurations(qsel, c));
+  sim.add("calibration.csv", calib::format_measurements(cal, n, M, c));
+  sim.add("validation.csv", calib::format_measurements(val, n, M, c));
+  sim.add("validation_truth.csv", calib::format_measurements(val_truth, n, M, c + " (noise-free truth)"));
+  sim.add("truth.json", calib::true_robot_json(truth, in.chain, cfg.seed, cfg.simulation));
+  sim.commit();
+
+  // 3. Identification through the same path as `metrobot calibrate identify`.
+  IdentifyJob ij;
+  ij.robot = in.robot_path;
+  ij.tool_link = in.tool_link;
+  ij.markers = markers;
+  ij.measurements = sim.path("calibration.csv");
+  ij.validation = sim.path("validation.csv");
+  ij.validation_truth = sim.path("validation_truth.csv");
+  ij.output = caldir.string();
+  ij.seed = cfg.seed;
+  ij.identify = cfg.identify;
+  std::string ident_html;
+  json ident = run_identify(ij, &ident_html);
+
+  // 4. Accuracy versus budget: selected vs random configurations.
+  spdlog::info("calibration: accuracy versus number of configurations ({} budgets)", cfg.budgets.size());
+  BudgetCurve curve;
+  curve.metric = "validation RMS error vs truth (mm)";
+  auto js = calib::candidate_jacobians(model, pool.configurations);
+  auto scale = calib::column_scale(js);
+  auto err_for = [&](const std::vector<Eigen::VectorXd>& qs) {
+    auto obs = calib::simulate_measurements(truth, qs, cfg.simulation, rng);
+    auto r = calib::identify(model, obs, cfg.identify);
+    return calib::verify(model, r.T_tracker_base_fit, r.values, val_truth).overall.rms_mm;
+  };
+  json curve_json = json::array();
+  for (int b : cfg.budgets) {
+    calib::SelectionOptions so;
+    so.exchange_passes = 1;
+    auto sb = calib::select_configurations(model, pool.configurations, b, so);
+    std::vector<Eigen::VectorXd> qs;
+    for (int i : sb.selected) qs.push_back(pool.configurations[i]);
+    // Same number of noise draws for both, so the comparison is not one
+    // noise realisation against an average.
+    double es = 0;
+    for (int d = 0; d < cfg.random_draws; ++d) es += err_for(qs) / cfg.random_draws;
+    double sum = 0, sum2 = 0;
+    for (int d = 0; d < cfg.random_draws; ++d) {
+      std::vector<int> idx(pool.configurations.size());
+      for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
+      std::shuffle(idx.begin(), idx.end(), rng);
+      std::vector<Eigen::VectorXd> qr;
+      for (int k = 0; k < b; ++k) qr.push_back(pool.configurations[idx[k]]);
+      const double er = err_for(qr);
+      sum += er;
+      sum2 += er * er;
+    }
+    const double mean = sum / cfg.random_draws;
+    const double sd = std::sqrt(std::max(0.0, sum2 / cfg.random_draws - mean * mean));
+    curve.budgets.push_back(b);
+    curve.selected_mm.push_back(es);
+    curve.random_mm.push_back(mean);
+    curve.random_std_mm.push_back(sd);
+    curve_json.push_back({{"configurations", b}, {"selected_rms_mm", es}, {"random_rms_mm", mean}, {"random_std_mm", sd}});
+  }
+  std::vector<int> ridx(pool.configurations.size());
+  for (size_t i = 0; i < ridx.size(); ++i) ridx[i] = static_cast<int>(i);
+  std::shuffle(ridx.begin(), ridx.end(), rng);
+  ridx.resize(cfg.select);
+  auto rnd_index = calib::identifiability(js, ridx, scale);
+
+  // 5. Report.
+  const auto& vb = ident["validation"]["truth_before"];
+  const auto& va = ident["validation"]["truth_after"];
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report::HtmlReport html("metrobot run report");
+  html.paragraph(fmt::format("{} — simulated hardware (embedded default), seed {}, {:.1f} s in total.",
+                             version_string(), cfg.seed, elapsed));
+  html.heading("1. Kinematic calibration");
+  html.raw(fmt::format("<p><b>Accuracy on {} fresh configurations: mean marker error {:.3f} mm before, {:.4f} mm "
+                       "after calibration</b> (RMS {:.3f} → {:.4f} mm, max {:.3f} → {:.4f} mm, against the "
+                       "simulator's noise-free truth; tracker noise {:.2f} mm per axis).</p>\n",
+                       cfg.validation, vb["mean_mm"].get<double>(), va["mean_mm"].get<double>(),
+                       vb["rms_mm"].get<double>(), va["rms_mm"].get<double>(), vb["max_mm"].get<double>(),
+                       va["max_mm"].get<double>(), 1e3 * cfg.simulation.tracker_noise_m));
+  html.raw(ident_html);
+  html.raw(fmt::format("<p>Details: <a href=\"calibration/report.html\">calibration report</a>, "
+                       "<a href=\"calibration/calibration.json\">calibration.json</a>, "
+                       "<a href=\"calibration/calibrated.urdf\">calibrated.urdf</a>.</p>\n"));
+  html.figure(budget_curve_svg(curve),
+              "Validation RMS error (vs truth) after calibration with K configurations: chosen by maximising the "
+              "identifiability index O1 from the candidate pool, or drawn at random from it (mean ± std over " +
+              std::to_string(cfg.random_draws) + " draws).");
+  html.table({"index (scaled Jacobian)", "O1", "O2", "O3", "O4", "O5", "condition"},
+             {{"selected " + std::to_string(cfg.select), fmt::format("{:.4g}", sel.index.O1),
+               fmt::format("{:.3g}", sel.index.O2), fmt::format("{:.3g}", sel.index.O3),
+               fmt::format("{:.3g}", sel.index.O4), fmt::format("{:.3g}", sel.index.O5),
+               fmt::format("{:.3g}", sel.index.condition)},
+              {"random " + std::to_string(cfg.select), fmt::format("{:.4g}", rnd_index.O1),
+               fmt::format("{:.3g}", rnd_index.O2), fmt::format("{:.3g}", rnd_index.O3),
+               fmt::format("{:.3g}", rnd_index.O4), fmt::format("{:.3g}", rnd_index.O5),
+               fmt::format("{:.3g}", rnd_index.condition)}});
+  html.heading("2. Geometric characterisation (3D scan)");
+  html.note("Not part of this version yet: hand-eye calibration, depth-camera scan and reconstruction are tracked "
+            "as a separate issue.");
+  html.heading("3. Acoustic characterisation");
+  html.note("Not part of this version yet: microphone campaigns and field reconstruction are tracked as a separate "
+            "issue.");
+  OutputSet rep(output);
+  rep.add("report.html", html.str());
+  rep.add("effective_config.yaml", cfg.to_yaml());
+  json summary = {{"seed", cfg.seed},
+                  {"robot", in.robot.name()},
+                  {"n_parameters", model.n_free()},
+                  {"configurations", cfg.select},
+                  {"validation_configurations", cfg.validation},
+                  {"before_mean_mm", vb["mean_mm"]},
+                  {"after_mean_mm", va["mean_mm"]},
+                  {"before_rms_mm", vb["rms_mm"]},
+                  {"after_rms_mm", va["rms_mm"]},
+                  {"identification_time_s", ident["identification"]["time_s"]},
+                  {"curve", curve_json},
+                  {"elapsed_s", elapsed},
+                  {"report", (out / "report.html").string()}};
+  rep.add("summary.json", summary.dump(2) + "\n");
+  rep.commit();
+  return summary;
+}
+
+}  // namespace metrobot::jobs

@@ -1,0 +1,23 @@
+#pragma once
+// A self-contained HTML report (inline CSS and SVG, no external assets).
+#include <string>
+#include <vector>
+
+namespace metrobot::report {
+
+class HtmlReport {
+ public:
+  explicit HtmlReport(std::string title);
+  void heading(const std::string& text, int level = 2);
+  void paragraph(const std::string& text);       ///< escaped
+  void raw(const std::string& html);             ///< inserted as is (SVG, tables)
+  void table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows);
+  void figure(const std::string& svg, const std::string& caption);
+  void note(const std::string& text);            ///< highlighted box
+  std::string str() const;
+
+ private:
+  std::string title_, body_;
+};
+
+}  // namespace metrobot::report
