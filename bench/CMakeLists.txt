@@ -1,1 +1,5 @@
-
+find_package(benchmark REQUIRED)
+add_executable(bench_calibration bench_calibration.cpp)
+target_link_libraries(bench_calibration PRIVATE metrobot::metrobot benchmark::benchmark)
+target_compile_definitions(bench_calibration PRIVATE METROBOT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+set_target_properties(bench_calibration PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

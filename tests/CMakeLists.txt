@@ -5,8 +5,26 @@ function(metrobot_test name)
   target_link_libraries(${name} PRIVATE metrobot::metrobot GTest::gtest GTest::gtest_main fmt::fmt)
   target_compile_definitions(${name} PRIVATE METROBOT_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
     METROBOT_BINARY="$<TARGET_FILE:metrobot>" METROBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 add_subdirectory(core)
 add_subdirectory(robot)
 add_subdirectory(calibration)
+add_subdirectory(cli)
+
+# The exported CMake package works from an install tree.
+add_test(NAME Package.ConsumerBuildsAgainstInstalledTree
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/package/check_install.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(Package.ConsumerBuildsAgainstInstalledTree PROPERTIES TIMEOUT 600)
+
+# URDFs against the manufacturers' DH tables, collision-shape clearances and
+# the marker body, checked by an independent Python implementation.
+add_test(NAME Data.UrdfMatchesDhAndMarkerBodyIsSound
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/data/check_urdf_dh.py ${CMAKE_SOURCE_DIR})
+
+# Identification on data made by an independent generator (Python, its own
+# forward kinematics and error model): validation error against its truth.
+add_test(NAME Calibration.IndependentGeneratorRoundTrip
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/calibration/independent_generator.sh ${CMAKE_SOURCE_DIR}
+                 $<TARGET_FILE:metrobot>)

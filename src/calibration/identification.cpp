@@ -5,7 +5,7 @@
 
 #include <ceres/ceres.h>
 #include <Eigen/Cholesky>
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
@@ -25,30 +25,36 @@ void IdentifyOptions::validate() const {
 
 namespace {
 
-// One observed marker (Points) or one pose (FullPose; not used by the CSV path).
+// Residuals of one configuration: all its observed markers (marker < 0), or
+// a single marker (marker >= 0, so that a robust loss acts per marker).
 class MarkerCost final : public ceres::CostFunction {
  public:
   MarkerCost(const CalibrationModel& model, const Iso3& T_tb, const Eigen::VectorXd& base_values,
              const std::vector<int>& est, const Observation& obs, int marker)
       : model_(model), T_tb_(T_tb), base_(base_values), est_(est), obs_(obs), marker_(marker) {
-    set_num_residuals(3);
+    for (int m = 0; m < model.n_markers(); ++m)
+      if ((marker < 0 || m == marker) && obs.markers[m].allFinite()) seen_.push_back(m);
+    set_num_residuals(3 * static_cast<int>(seen_.size()));
     mutable_parameter_block_sizes()->push_back(static_cast<int>(est.size()));
   }
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     Eigen::VectorXd v = base_;
     for (size_t i = 0; i < est_.size(); ++i) v[est_[i]] = params[0][i];
     std::vector<Vec3> pts;
+    const bool one = marker_ >= 0;
     if (jacobians && jacobians[0]) {
       Eigen::MatrixXd J;
-      model_.jacobian(T_tb_, v, obs_.q, est_, J, &pts);
+      model_.jacobian(T_tb_, v, obs_.q, est_, J, &pts, nullptr, marker_);
       Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Jo(
-          jacobians[0], 3, static_cast<Eigen::Index>(est_.size()));
-      Jo = J.middleRows(3 * marker_, 3);
+          jacobians[0], num_residuals(), static_cast<Eigen::Index>(est_.size()));
+      for (size_t k = 0; k < seen_.size(); ++k) Jo.middleRows(3 * k, 3) = J.middleRows(one ? 0 : 3 * seen_[k], 3);
     } else {
       model_.predict(T_tb_, v, obs_.q, pts);
     }
-    Eigen::Map<Eigen::Vector3d> res(residuals);
-    res = pts[marker_] - obs_.markers[marker_];
+    for (size_t k = 0; k < seen_.size(); ++k) {
+      const int m = seen_[k];
+      Eigen::Map<Eigen::Vector3d>(residuals + 3 * k) = pts[one && jacobians && jacobians[0] ? 0 : m] - obs_.markers[m];
+    }
     return true;
   }
 
@@ -59,6 +65,7 @@ class MarkerCost final : public ceres::CostFunction {
   const std::vector<int>& est_;
   const Observation& obs_;
   const int marker_;
+  std::vector<int> seen_;
 };
 
 // Orthonormal-basis greedy rank test over columns in priority order.
@@ -147,7 +154,19 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
     (jq >= 0 && still[jq] ? late : order_cols).push_back(static_cast<int>(c));
   }
   order_cols.insert(order_cols.end(), late.begin(), late.end());
-  std::vector<int> kept_cols = greedy_independent(A, order_cols, o.rank_tolerance);
+  // Fast path: a well-conditioned scaled Gram matrix proves full rank (its
+  // eigenvalues are the squared singular values); only otherwise run the
+  // exact Gram-Schmidt elimination on the Jacobian itself.
+  std::vector<int> kept_cols;
+  {
+    Eigen::VectorXd cn = A.colwise().norm().transpose().cwiseMax(1e-300);
+    Eigen::MatrixXd G = cn.cwiseInverse().asDiagonal() * (A.transpose() * A) * cn.cwiseInverse().asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(G, Eigen::EigenvaluesOnly);
+    const Eigen::VectorXd& ev = es.eigenvalues();
+    const bool clearly_full = ev.size() > 0 && ev[0] > 1e-10 * ev[ev.size() - 1] &&
+                              A.colwise().norm().minCoeff() > 0;
+    kept_cols = clearly_full ? order_cols : greedy_independent(A, order_cols, o.rank_tolerance);
+  }
   std::vector<bool> is_kept(free.size(), false);
   for (int c : kept_cols) is_kept[c] = true;
   for (size_t c = 0; c < free.size(); ++c) {
@@ -174,7 +193,13 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   popt.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(popt);
   const Eigen::VectorXd base_values = res.values;
-  for (const auto& ob : data)
+  for (const auto& ob : data) {
+    if (ob.observed_count() == 0) continue;
+    if (o.robust_loss == "none") {  // one block per configuration: the chain is walked once
+      problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, -1),
+                               nullptr, x.data());
+      continue;
+    }
     for (int m = 0; m < model.n_markers(); ++m) {
       if (!ob.markers[m].allFinite()) continue;
       ceres::LossFunction* loss = nullptr;
@@ -183,10 +208,14 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
       problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, m),
                                loss, x.data());
     }
+  }
   ceres::Solver::Options sopt;
   sopt.minimizer_type = ceres::TRUST_REGION;
   sopt.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  sopt.linear_solver_type = ceres::DENSE_QR;
+  // Normal equations of a few dozen columns: far cheaper than a QR of the
+  // tall Jacobian each iteration, and well conditioned with Ceres' Jacobi
+  // column scaling on the minimal (full-rank) set.
+  sopt.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   sopt.max_num_iterations = o.max_iterations;
   sopt.function_tolerance = o.function_tolerance;
   sopt.gradient_tolerance = o.gradient_tolerance;
@@ -223,11 +252,13 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   res.sigma_m = std::sqrt(r.squaredNorm() / dof_res);
   Eigen::VectorXd scale = Js.colwise().norm().transpose().cwiseMax(1e-300);
   Eigen::MatrixXd Jn = Js * scale.cwiseInverse().asDiagonal();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jn, Eigen::ComputeThinV);
-  Eigen::VectorXd s = svd.singularValues();
-  Eigen::VectorXd sinv2(s.size());
-  for (int i = 0; i < s.size(); ++i) sinv2[i] = s[i] > 1e-12 * s[0] ? 1.0 / (s[i] * s[i]) : 0.0;
-  Eigen::MatrixXd Cn = svd.matrixV() * sinv2.asDiagonal() * svd.matrixV().transpose();
+  // The estimated set has full rank (checked above), so the scaled normal
+  // matrix is well conditioned: invert it through its eigen-decomposition.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Jn.transpose() * Jn);
+  Eigen::VectorXd ev = es.eigenvalues();
+  Eigen::VectorXd inv(ev.size());
+  for (int i = 0; i < ev.size(); ++i) inv[i] = ev[i] > 1e-24 * ev[ev.size() - 1] ? 1.0 / ev[i] : 0.0;
+  Eigen::MatrixXd Cn = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
   res.covariance = res.sigma_m * res.sigma_m * scale.cwiseInverse().asDiagonal() * Cn * scale.cwiseInverse().asDiagonal();
   res.stddev = Eigen::VectorXd::Zero(model.n_candidates());
   for (int i = 0; i < p; ++i) res.stddev[res.estimated[i]] = std::sqrt(std::max(0.0, res.covariance(i, i)));

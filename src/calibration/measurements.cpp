@@ -114,8 +114,7 @@ std::vector<Eigen::VectorXd> read_configurations(const std::string& path, const 
   return out;
 }
 
-std::string format_measurements(const std::vector<Observation>& obs, int dof, int n_markers,
-                                const std::string& comment) {
+std::string format_measurements(const std::vector<Observation>& obs, int dof, int n_markers) {
   std::vector<std::vector<double>> rows;
   for (const auto& o : obs) {
     std::vector<double> r(o.q.data(), o.q.data() + o.q.size());
@@ -123,13 +122,13 @@ std::string format_measurements(const std::vector<Observation>& obs, int dof, in
       for (int ax = 0; ax < 3; ++ax) r.push_back(m[ax]);
     rows.push_back(std::move(r));
   }
-  return format_csv(measurement_header(dof, n_markers), rows, comment);
+  return format_csv(measurement_header(dof, n_markers), rows);
 }
 
-std::string format_configurations(const std::vector<Eigen::VectorXd>& qs, const std::string& comment) {
+std::string format_configurations(const std::vector<Eigen::VectorXd>& qs) {
   std::vector<std::vector<double>> rows;
   for (const auto& q : qs) rows.emplace_back(q.data(), q.data() + q.size());
-  return format_csv(joint_header(qs.empty() ? 0 : int(qs.front().size())), rows, comment);
+  return format_csv(joint_header(qs.empty() ? 0 : int(qs.front().size())), rows);
 }
 
 }  // namespace metrobot::calib

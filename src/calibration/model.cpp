@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -22,7 +23,11 @@ void ModelOptions::validate() const {
 namespace {
 int numeric_rank(const Eigen::MatrixXd& A, double tol) {
   if (A.cols() == 0) return 0;
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A);
+  // Singular values of the small triangular factor equal those of A.
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
+  const Eigen::Index k = std::min(A.rows(), A.cols());
+  Eigen::MatrixXd R = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(R);
   const auto& s = svd.singularValues();
   if (s.size() == 0 || s[0] <= 0) return 0;
   int r = 0;
@@ -325,7 +330,7 @@ void CalibrationModel::predict(const Iso3& T_tb, const Eigen::VectorXd& values, 
 
 void CalibrationModel::jacobian(const Iso3& T_tb, const Eigen::VectorXd& values, const Eigen::VectorXd& q,
                                 const std::vector<int>& cols, Eigen::MatrixXd& J, std::vector<Vec3>* points_out,
-                                Iso3* T_tool) const {
+                                Iso3* T_tool, int only_marker) const {
   std::vector<int> colmap(params_.size(), -1);
   for (size_t c = 0; c < cols.size(); ++c) colmap[cols[c]] = static_cast<int>(c);
   struct Rec {
@@ -341,17 +346,20 @@ void CalibrationModel::jacobian(const Iso3& T_tb, const Eigen::VectorXd& values,
     recs.push_back({rot, Tb.linear() * f.dir, Tb.translation(), colmap[f.param]});
   });
   if (T_tool) *T_tool = T;
-  const int rows = residual_rows();
+  const bool one = kind_ == MeasurementKind::Points && only_marker >= 0;
+  const int rows = one ? 3 : residual_rows();
   J.setZero(rows, static_cast<Eigen::Index>(cols.size()));
   std::vector<Vec3> pts;
   if (kind_ == MeasurementKind::Points) {
-    for (int mi = 0; mi < n_markers_; ++mi) {
+    const int m0 = one ? only_marker : 0, m1 = one ? only_marker + 1 : n_markers_;
+    for (int mi = m0; mi < m1; ++mi) {
+      const int row = 3 * (mi - m0);
       const Vec3 p = T * Vec3(values.segment<3>(marker_param0_ + 3 * mi));
       pts.push_back(p);
-      for (const Rec& r : recs) J.block<3, 1>(3 * mi, r.col) = r.rot ? Vec3(r.w.cross(p - r.o)) : r.w;
+      for (const Rec& r : recs) J.block<3, 1>(row, r.col) = r.rot ? Vec3(r.w.cross(p - r.o)) : r.w;
       for (int ax = 0; ax < 3; ++ax) {
         const int c = colmap[marker_param0_ + 3 * mi + ax];
-        if (c >= 0) J.block<3, 1>(3 * mi, c) = T.linear().col(ax);
+        if (c >= 0) J.block<3, 1>(row, c) = T.linear().col(ax);
       }
     }
   } else {

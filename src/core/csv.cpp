@@ -111,13 +111,8 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
 CsvTable read_csv(const std::string& path) { return parse_csv(read_text_file(path), path); }
 
 std::string format_csv(const std::vector<std::string>& header,
-                       const std::vector<std::vector<double>>& rows, const std::string& comment) {
+                       const std::vector<std::vector<double>>& rows) {
   std::string out;
-  if (!comment.empty()) {
-    std::istringstream c(comment);
-    std::string l;
-    while (std::getline(c, l)) out += "# " + l + "\n";
-  }
   for (size_t i = 0; i < header.size(); ++i) out += (i ? "," : "") + header[i];
   out += "\n";
   for (const auto& r : rows) {

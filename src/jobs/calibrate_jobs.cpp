@@ -70,8 +70,9 @@ json run_select(const SelectJob& job) {
       "condition {:.4g} (random {:.4g})",
       version_string(), job.select, job.candidates, job.sampling.sampler, in.robot.name(), in.tool_link, job.seed,
       sel.index.O1, rnd.O1, sel.index.condition, rnd.condition);
-  write_file_atomic(job.output, calib::format_configurations(chosen, comment));
-  return {{"seed", job.seed},
+  json summary = {{"metrobot", version_string()},
+                  {"comment", comment},
+                  {"seed", job.seed},
           {"candidates", job.candidates},
           {"selected", job.select},
           {"sampler", job.sampling.sampler},
@@ -81,6 +82,9 @@ json run_select(const SelectJob& job) {
           {"selected_index", index_json(sel.index)},
           {"random_subset_index", index_json(rnd)},
           {"pool_index", index_json(sel.pool_index)}};
+  write_file_atomic(job.output, calib::format_configurations(chosen));
+  write_file_atomic(job.output + ".json", summary.dump(2) + "\n");
+  return summary;
 }
 
 json run_simulate(const SimulateJob& job) {
@@ -109,11 +113,14 @@ json run_simulate(const SimulateJob& job) {
   const std::string c = fmt::format("{}: simulated tracker measurements of {} (tool link {}), seed {}, noise {} mm/axis",
                                     version_string(), in.robot.name(), in.tool_link, job.seed,
                                     1e3 * job.simulation.tracker_noise_m);
-  out.add("calibration.csv", calib::format_measurements(cal, in.chain.dof(), M, c));
-  out.add("validation.csv", calib::format_measurements(val, in.chain.dof(), M, c));
-  out.add("calibration_truth.csv", calib::format_measurements(cal_truth, in.chain.dof(), M, c + " (noise-free truth)"));
-  out.add("validation_truth.csv", calib::format_measurements(val_truth, in.chain.dof(), M, c + " (noise-free truth)"));
-  out.add("truth.json", calib::true_robot_json(truth, in.chain, job.seed, job.simulation));
+  out.add("calibration.csv", calib::format_measurements(cal, in.chain.dof(), M));
+  out.add("validation.csv", calib::format_measurements(val, in.chain.dof(), M));
+  out.add("calibration_truth.csv", calib::format_measurements(cal_truth, in.chain.dof(), M));
+  out.add("validation_truth.csv", calib::format_measurements(val_truth, in.chain.dof(), M));
+  json t = json::parse(calib::true_robot_json(truth, in.chain, job.seed, job.simulation));
+  t["metrobot"] = version_string();
+  t["comment"] = c;
+  out.add("truth.json", t.dump(2) + "\n");
   out.commit();
   return {{"seed", job.seed}, {"calibration_configs", qcal.size()}, {"validation_configs", qval.size()},
           {"output", job.output}};
@@ -309,12 +316,18 @@ json run_compensate(const CompensateJob& job) {
   }
   auto header = calib::joint_header(n);
   header.insert(header.end(), {"position_error_mm", "rotation_error_mrad", "ok"});
-  write_file_atomic(job.output,
-                    format_csv(header, rows,
-                               fmt::format("{}: compensated joint commands for the calibrated robot in {}; seed {}\n"
-                                           "ok = 1 when FK(calibrated, q) reaches the target within limits",
-                                           version_string(), job.calibration_dir, job.seed)));
-  return {{"targets", res.size()}, {"reached", ok}, {"worst_position_error_mm", 1e3 * worst}, {"seed", job.seed}};
+  json summary = {{"metrobot", version_string()},
+                  {"calibration", job.calibration_dir},
+                  {"targets_file", job.targets},
+                  {"mode", pose_mode ? "poses" : "nominal joint commands"},
+                  {"note", "ok = 1 when FK(calibrated, q) reaches the target within the joint limits"},
+                  {"targets", res.size()},
+                  {"reached", ok},
+                  {"worst_position_error_mm", 1e3 * worst},
+                  {"seed", job.seed}};
+  write_file_atomic(job.output, format_csv(header, rows));
+  write_file_atomic(job.output + ".json", summary.dump(2) + "\n");
+  return summary;
 }
 
 }  // namespace metrobot::jobs

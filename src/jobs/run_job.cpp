@@ -157,12 +157,11 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   const int M = static_cast<int>(in.markers.size());
   const int n = in.chain.dof();
   OutputSet sim(caldir.string());
-  const std::string c = fmt::format("{}: simulated run, seed {}", version_string(), cfg.seed);
-  sim.add("candidates.csv", calib::format_configurations(pool.configurations, c));
-  sim.add("selected.csv", calib::format_configurations(qsel, c));
-  sim.add("calibration.csv", calib::format_measurements(cal, n, M, c));
-  sim.add("validation.csv", calib::format_measurements(val, n, M, c));
-  sim.add("validation_truth.csv", calib::format_measurements(val_truth, n, M, c + " (noise-free truth)"));
+  sim.add("candidates.csv", calib::format_configurations(pool.configurations));
+  sim.add("selected.csv", calib::format_configurations(qsel));
+  sim.add("calibration.csv", calib::format_measurements(cal, n, M));
+  sim.add("validation.csv", calib::format_measurements(val, n, M));
+  sim.add("validation_truth.csv", calib::format_measurements(val_truth, n, M));
   sim.add("truth.json", calib::true_robot_json(truth, in.chain, cfg.seed, cfg.simulation));
   sim.commit();
 

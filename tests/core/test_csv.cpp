@@ -39,7 +39,7 @@ TEST(Csv, RaggedRowIsAnError) {
 
 TEST(Csv, FormatRoundTripsExactly) {
   std::vector<std::vector<double>> rows = {{0.1, 1.0 / 3.0, NAN}, {-1e-300, 12345.678901234567, 2}};
-  auto t = parse_csv(format_csv({"x", "y", "z"}, rows, "hdr"), "rt");
+  auto t = parse_csv(format_csv({"x", "y", "z"}, rows), "rt");
   ASSERT_EQ(t.rows.size(), 2u);
   EXPECT_EQ(t.rows[0][1], 1.0 / 3.0);
   EXPECT_EQ(t.rows[1][1], 12345.678901234567);

@@ -31,8 +31,8 @@ std::vector<Observation> read_measurements(const std::string& path, const Kinema
 /// Reads joint configurations (header q1..qN; extra columns are an error).
 std::vector<Eigen::VectorXd> read_configurations(const std::string& path, const KinematicChain& chain);
 
-std::string format_measurements(const std::vector<Observation>& obs, int dof, int n_markers,
-                                const std::string& comment = {});
-std::string format_configurations(const std::vector<Eigen::VectorXd>& qs, const std::string& comment = {});
+/// Plain CSV (header row, no comment lines: other tools read these files).
+std::string format_measurements(const std::vector<Observation>& obs, int dof, int n_markers);
+std::string format_configurations(const std::vector<Eigen::VectorXd>& qs);
 
 }  // namespace metrobot::calib

@@ -88,9 +88,10 @@ class CalibrationModel {
   /// Identification Jacobian d(residual rows)/d(values[cols[j]]), rows as in
   /// residual_rows() (points stacked; full pose: position then rotation in
   /// the tracker frame). Analytic; checked against finite differences in tests.
+  /// With `only_marker` >= 0 (Points), J has the 3 rows of that marker only.
   void jacobian(const Iso3& T_tracker_base, const Eigen::VectorXd& values, const Eigen::VectorXd& q,
                 const std::vector<int>& cols, Eigen::MatrixXd& J, std::vector<Vec3>* points = nullptr,
-                Iso3* T_tracker_tool = nullptr) const;
+                Iso3* T_tracker_tool = nullptr, int only_marker = -1) const;
   /// Jacobian of the marker points with respect to q (3M x N).
   Eigen::MatrixXd joint_jacobian(const Iso3& T_tracker_base, const Eigen::VectorXd& values,
                                  const Eigen::VectorXd& q) const;

@@ -25,8 +25,9 @@ CsvTable read_csv(const std::string& path);
 CsvTable parse_csv(const std::string& text, const std::string& source);
 
 /// Formats a table as CSV text (17 significant digits, NaN written as "nan").
+/// The reader accepts '#' comment lines, but result files carry none:
+/// provenance goes into a JSON file beside them.
 std::string format_csv(const std::vector<std::string>& header,
-                       const std::vector<std::vector<double>>& rows,
-                       const std::string& comment = {});
+                       const std::vector<std::vector<double>>& rows);
 
 }  // namespace metrobot

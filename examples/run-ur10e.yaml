@@ -1,0 +1,10 @@
+# metrobot run: calibrate a simulated UR10e with the seed's budget (90 configurations).
+seed: 7
+calibration:
+  robot: ur10e
+  candidates: 600
+  select: 90
+  validation: 60
+  budgets: [15, 30, 45, 60, 90]
+  tracker_noise_m: 0.0002      # 0.2 mm per axis
+  occlusion_probability: 0.05  # some markers hidden by the arm

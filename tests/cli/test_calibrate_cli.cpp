@@ -1,0 +1,243 @@
+// End-to-end tests of the `metrobot calibrate` commands through the real
+// binary: file formats, round trips, and bad input (exit status 2, a message
+// naming file, line and field, and no output written).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/calibration/measurements.hpp"
+#include "metrobot/core/csv.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/robot/kinematics.hpp"
+
+namespace fs = std::filesystem;
+using namespace metrobot;
+
+namespace {
+const std::string kBin = METROBOT_BINARY;
+const std::string kData = METROBOT_DATA_DIR;
+const std::string kPanda = kData + "/robots/panda.urdf";
+const std::string kMarkers = kData + "/tools/markers7.yaml";
+
+struct CliResult {
+  int status;
+  std::string out;  // stdout + stderr
+};
+
+CliResult run(const std::string& args) {
+  std::string cmd = kBin + " -q " + args + " 2>&1";
+  std::array<char, 4096> buf{};
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path scratch(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("metrobot_cli_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+// A small valid simulated data set shared by the tests (made once).
+const fs::path& dataset() {
+  static fs::path d = [] {
+    fs::path dir = scratch("data");
+    CliResult r = run("calibrate simulate --robot " + kPanda + " --markers " + kMarkers +
+                " --configs 40 --validation-configs 15 --seed 3 --output " + (dir / "sim").string());
+    EXPECT_EQ(r.status, 0) << r.out;
+    return dir / "sim";
+  }();
+  return d;
+}
+
+std::string identify_args(const std::string& meas, const std::string& out, const std::string& robot = kPanda,
+                          const std::string& tool = "panda_link8", const std::string& markers = kMarkers) {
+  return "calibrate identify --robot " + robot + " --tool-link " + tool + " --markers " + markers +
+         " --measurements " + meas + " --output " + out;
+}
+
+void expect_bad_input(const CliResult& r, const fs::path& out, const std::vector<std::string>& must_contain) {
+  EXPECT_EQ(r.status, 2) << r.out;
+  for (const auto& s : must_contain) EXPECT_NE(r.out.find(s), std::string::npos) << "missing '" << s << "' in: " << r.out;
+  EXPECT_FALSE(fs::exists(out)) << "output written despite bad input";
+}
+
+std::string read_lines(const fs::path& p) { return read_text_file(p.string()); }
+}  // namespace
+
+TEST(CalibrateCli, SimulateIdentifyCompensateRoundTrip) {
+  const fs::path d = dataset();
+  const fs::path out = scratch("ident") / "cal";
+  CliResult r = run(identify_args((d / "calibration.csv").string(), out.string()) + " --validation " +
+              (d / "validation.csv").string() + " --validation-truth " + (d / "validation_truth.csv").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* f : {"calibrated.urdf", "calibration.json", "report.md", "report.html"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  auto j = nlohmann::json::parse(read_lines(out / "calibration.json"));
+  EXPECT_EQ(j["n_parameters"], 49);
+  EXPECT_EQ(j["parameters"].size(), 49u);
+  EXPECT_EQ(j["markers"].size(), 7u);
+  EXPECT_EQ(j["base_in_tracker"].size(), 4u);
+  EXPECT_EQ(j["seed"], 1);
+  EXPECT_TRUE(j.contains("options"));
+  for (const auto& p : j["parameters"]) EXPECT_TRUE(p.contains("std"));
+  EXPECT_LT(j["validation"]["truth_after"]["mean_mm"].get<double>(), 0.1);
+  EXPECT_GT(j["validation"]["truth_before"]["mean_mm"].get<double>(), 1.0);
+
+  // The calibrated URDF keeps names and limits, and with base_in_tracker and
+  // the calibrated markers it reproduces the noise-free truth.
+  auto nominal = RobotModel::from_urdf_file(kPanda);
+  auto cal = RobotModel::from_urdf_file((out / "calibrated.urdf").string());
+  ASSERT_EQ(cal.joints().size(), nominal.joints().size());
+  for (const auto& jn : nominal.joints()) {
+    bool found = false;
+    for (const auto& jc : cal.joints())
+      if (jc.name == jn.name) {
+        found = true;
+        EXPECT_EQ(jc.lower, jn.lower);
+        EXPECT_EQ(jc.upper, jn.upper);
+        EXPECT_EQ(jc.parent_link, jn.parent_link);
+      }
+    EXPECT_TRUE(found) << jn.name;
+  }
+  auto chain = cal.chain("panda_link8");
+  Eigen::Matrix4d Tm;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) Tm(a, b) = j["base_in_tracker"][a][b];
+  Iso3 T_tb;
+  T_tb.matrix() = Tm;
+  auto truth = calib::read_measurements((d / "validation_truth.csv").string(), chain, 7);
+  double worst = 0;
+  for (const auto& o : truth) {
+    Iso3 F = T_tb * forward_kinematics(chain, o.q);
+    for (int m = 0; m < 7; ++m) {
+      Vec3 mk(j["markers"][m][0], j["markers"][m][1], j["markers"][m][2]);
+      worst = std::max(worst, (F * mk - o.markers[m]).norm());
+    }
+  }
+  EXPECT_LT(worst, 0.5e-3);  // 0.2 mm noise: well below the nominal's several mm
+
+  // Compensation of nominal joint commands.
+  const fs::path targets = out.parent_path() / "targets.csv";
+  write(targets, "q1,q2,q3,q4,q5,q6,q7\n0.1,-0.5,0.2,-2.0,0.3,1.6,0.5\n-0.4,0.2,-0.3,-1.5,-0.2,2.0,-0.8\n");
+  const fs::path comp = out.parent_path() / "comp.csv";
+  r = run("calibrate compensate --calibration " + out.string() + " --targets " + targets.string() + " --output " +
+          comp.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto ct = parse_csv(read_lines(comp), comp.string());
+  ASSERT_EQ(ct.rows.size(), 2u);
+  for (const auto& row : ct.rows) {
+    EXPECT_EQ(row[ct.require_column("ok")], 1.0);
+    EXPECT_LT(row[ct.require_column("position_error_mm")], 1e-3);
+  }
+}
+
+TEST(CalibrateCli, SelectWritesTheRequestedConfigurations) {
+  const fs::path out = scratch("select") / "sel.csv";
+  CliResult r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+              " --candidates 120 --select 30 --seed 5 --output " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto t = parse_csv(read_lines(out), out.string());
+  EXPECT_EQ(t.header.size(), 7u);
+  EXPECT_EQ(t.header[0], "q1");
+  EXPECT_EQ(t.rows.size(), 30u);
+  EXPECT_NE(r.out.find("O1"), std::string::npos);
+  // Same seed, same result.
+  const fs::path out2 = out.parent_path() / "sel2.csv";
+  run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+      " --candidates 120 --select 30 --seed 5 --output " + out2.string());
+  EXPECT_EQ(read_lines(out), read_lines(out2));
+  // Scan sampler.
+  r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+          " --candidates 60 --select 20 --sampler scan --seed 5 --output " + (out.parent_path() / "scan.csv").string());
+  EXPECT_EQ(r.status, 0) << r.out;
+}
+
+TEST(CalibrateCli, BadMeasurementFilesNameFileLineAndField) {
+  const fs::path d = dataset();
+  const fs::path dir = scratch("bad");
+  std::string good = read_lines(d / "calibration.csv");
+  std::vector<std::string> lines;
+  std::istringstream ss(good);
+  for (std::string l; std::getline(ss, l);) lines.push_back(l);
+  // Locate the header and the first data line.
+  size_t h = 0;
+  while (lines[h][0] == '#') ++h;
+  auto with_line = [&](size_t idx, const std::string& repl) {
+    std::string s;
+    for (size_t i = 0; i < lines.size(); ++i) s += (i == idx ? repl : lines[i]) + "\n";
+    return s;
+  };
+  const std::string row = lines[h + 2];
+  const int lineno = static_cast<int>(h + 3);
+  // 1. Wrong column count.
+  write(dir / "cols.csv", with_line(h + 2, row + ",1.0"));
+  expect_bad_input(run(identify_args((dir / "cols.csv").string(), (dir / "o1").string())), dir / "o1",
+                   {"cols.csv:" + std::to_string(lineno), "columns"});
+  // 2. Text in a number field (m3_y).
+  {
+    std::string r2 = row;
+    size_t pos = 0;
+    for (int c = 0; c < 7 + 7; ++c) pos = r2.find(',', pos) + 1;
+    size_t end = r2.find(',', pos);
+    r2 = r2.substr(0, pos) + "abc" + r2.substr(end);
+    write(dir / "text.csv", with_line(h + 2, r2));
+    expect_bad_input(run(identify_args((dir / "text.csv").string(), (dir / "o2").string())), dir / "o2",
+                     {"text.csv:" + std::to_string(lineno), "m3_y", "abc"});
+  }
+  // 3. NaN joint.
+  write(dir / "nanq.csv", with_line(h + 2, "nan" + row.substr(row.find(','))));
+  expect_bad_input(run(identify_args((dir / "nanq.csv").string(), (dir / "o3").string())), dir / "o3",
+                   {"nanq.csv:" + std::to_string(lineno), "q1", "NaN"});
+  // 4. Joints in degrees.
+  write(dir / "deg.csv", with_line(h + 2, "95.0" + row.substr(row.find(','))));
+  expect_bad_input(run(identify_args((dir / "deg.csv").string(), (dir / "o4").string())), dir / "o4",
+                   {"deg.csv:" + std::to_string(lineno), "q1", "degrees"});
+  // 5. Marker count mismatch: a markers file with 6 markers.
+  write(dir / "m6.yaml",
+        "markers:\n  - [0.05, 0.02, 0.045]\n  - [-0.045, 0.055, 0.05]\n  - [-0.055, -0.06, 0.065]\n"
+        "  - [0.085, -0.05, 0.09]\n  - [0.005, 0.1, 0.13]\n  - [-0.1, -0.015, 0.155]\n");
+  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o5").string(), kPanda, "panda_link8",
+                                     (dir / "m6.yaml").string())),
+                   dir / "o5", {"calibration.csv:1", "7 markers", "defines 6"});
+}
+
+TEST(CalibrateCli, BadRobotInputsAreReported) {
+  const fs::path d = dataset();
+  const fs::path dir = scratch("badrobot");
+  // Unknown tool link.
+  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o1").string(), kPanda, "panda_hand")),
+                   dir / "o1", {"--tool-link", "panda_hand", "no such link"});
+  // Non-URDF file given as the robot (an HTML page, then a YAML file).
+  write(dir / "page.urdf", "<?xml version=\"1.0\"?>\n<html>\n<body/></html>\n");
+  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o2").string(),
+                                     (dir / "page.urdf").string())),
+                   dir / "o2", {"page.urdf:2", "not a URDF"});
+  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o3").string(), kMarkers)), dir / "o3",
+                   {"markers7.yaml:", "URDF"});
+  // Malformed markers YAML.
+  write(dir / "bad.yaml", "markers:\n  - [0.1, 0.2\n");
+  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o4").string(), kPanda, "panda_link8",
+                                     (dir / "bad.yaml").string())),
+                   dir / "o4", {"bad.yaml:", "YAML"});
+  // Missing file.
+  expect_bad_input(run(identify_args((dir / "nope.csv").string(), (dir / "o5").string())), dir / "o5",
+                   {"nope.csv", "cannot open"});
+  // Unknown flag value.
+  CliResult r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+              " --sampler grid --output " + (dir / "s.csv").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("--sampler"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "s.csv"));
+}
