@@ -32,7 +32,7 @@ find_package(Threads REQUIRED)
 find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
 find_library(TINYXML_LIBRARY tinyxml REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
 # Data shipped with the project (robots, tools). The CLI finds it relative to
 # the executable at build time and under share/metrobot once installed.

@@ -77,7 +77,7 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
   bool rules_apply = true;
   Iso3 T = Iso3::Identity();  // nominal frame at q = 0, base frame
   bool have_prev = false;
-  Vec3 prev_axis_w, prev_origin_w;
+  Vec3 prev_axis_w = Vec3::Zero(), prev_origin_w = Vec3::Zero();
   int last_offset_param = -1;
   int qi = 0;
   m.joint_first_factor_.assign(chain.joints.size(), -1);

@@ -58,12 +58,18 @@ std::string axes(const Frame& f, const ChartOptions& o, bool draw_x_ticks) {
                    f.W - f.L - f.R, f.H - f.T - f.B);
   // y ticks
   if (f.logy) {
+    // Decades always; 2x and 5x as well when the axis spans few decades.
+    const bool sub = f.y1 - f.y0 <= 2.5;
     for (int e = int(std::floor(f.y0)); e <= int(std::ceil(f.y1)); ++e) {
-      if (e < f.y0 - 1e-9 || e > f.y1 + 1e-9) continue;
-      double y = f.py(std::pow(10.0, e));
-      s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#ddd\"/>\n", f.L, f.W - f.R, y, y);
-      s += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", f.L - 6, y + 4,
-                       fmt_tick(std::pow(10.0, e)));
+      for (double m : {1.0, 2.0, 5.0}) {
+        if (m != 1.0 && !sub) continue;
+        const double v = m * std::pow(10.0, e), lv = std::log10(v);
+        if (lv < f.y0 - 1e-9 || lv > f.y1 + 1e-9) continue;
+        double y = f.py(v);
+        s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\"/>\n", f.L, f.W - f.R,
+                         y, y, m == 1.0 ? "#ccc" : "#eee");
+        s += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", f.L - 6, y + 4, fmt_tick(v));
+      }
     }
   } else {
     double st = nice_step(f.y1 - f.y0, 5);
@@ -123,8 +129,21 @@ void y_range(const std::vector<Series>& series, const ChartOptions& o, double& y
     y1 = 1;
   }
   if (o.log_y) {
-    y0 = std::floor(y0);
-    y1 = std::ceil(y1);
+    // Round out to 1-2-5 steps so the axis hugs the data.
+    auto down = [](double lv) {
+      const double e = std::floor(lv);
+      for (double m : {5.0, 2.0, 1.0})
+        if (std::log10(m) + e <= lv + 1e-12) return e + std::log10(m);
+      return e;
+    };
+    auto up = [](double lv) {
+      const double e = std::floor(lv);
+      for (double m : {1.0, 2.0, 5.0, 10.0})
+        if (std::log10(m) + e >= lv - 1e-12) return e + std::log10(m);
+      return e + 1;
+    };
+    y0 = down(y0);
+    y1 = up(y1);
     if (y1 <= y0) y1 = y0 + 1;
   } else {
     if (o.y_from_zero) y0 = std::min(0.0, y0);

@@ -158,7 +158,9 @@ TEST(SelfCollision, HomeIsFreeAndFoldedArmCollides) {
     Eigen::VectorXd q = random_q(chain, rng);
     bool c = checker.in_collision(q);
     colliding += c;
-    if (!c) EXPECT_GT(checker.min_distance(q), 0.0);
+    if (!c) {
+      EXPECT_GT(checker.min_distance(q), 0.0);
+    }
   }
   EXPECT_GT(colliding, 5);   // random configurations do fold the arm onto itself
   EXPECT_LT(colliding, 250);
