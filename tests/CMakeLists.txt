@@ -12,6 +12,9 @@ add_subdirectory(core)
 add_subdirectory(robot)
 add_subdirectory(calibration)
 add_subdirectory(cli)
+add_subdirectory(planning)
+add_subdirectory(execution)
+add_subdirectory(devices)
 
 # The exported CMake package works from an install tree.
 add_test(NAME Package.ConsumerBuildsAgainstInstalledTree

@@ -8,6 +8,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "commands.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
@@ -132,6 +133,10 @@ int main(int argc, char** argv) {
   cmp->add_option("--seed", cj.seed, "random seed (IK restarts)")->capture_default_str();
   cmp->add_option("--output", cj.output, "output CSV")->required();
 
+  std::vector<CommandHook> hooks;
+  for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands})
+    for (auto& h : (*add)(app)) hooks.push_back(h);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -142,6 +147,8 @@ int main(int argc, char** argv) {
   if (quiet) spdlog::set_level(spdlog::level::warn);
 
   try {
+    for (auto& h : hooks)
+      if (h.command->parsed()) return h.run();
     if (run->parsed()) {
       RunConfig cfg = run_config.empty() ? RunConfig{} : RunConfig::from_yaml(run_config);
       if (run->count("--seed")) cfg.seed = run_seed;

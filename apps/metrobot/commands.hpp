@@ -1,0 +1,17 @@
+#pragma once
+// Command groups register their subcommands here; main() runs the one parsed.
+// Each group lives in its own cmd_<group>.cpp. A command returns its exit
+// status; InputError thrown from it becomes exit status 2 in main().
+#include <functional>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+struct CommandHook {
+  CLI::App* command = nullptr;
+  std::function<int()> run;
+};
+
+std::vector<CommandHook> add_campaign_commands(CLI::App& app);
+std::vector<CommandHook> add_plan_commands(CLI::App& app);
+std::vector<CommandHook> add_tool_commands(CLI::App& app);
