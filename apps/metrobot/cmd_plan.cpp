@@ -1,9 +1,41 @@
-// `metrobot plan` (reachability of a measurement trajectory in a cell).
+// `metrobot plan` (reachability of a measurement trajectory in a cell) and
+// `metrobot tool` (tools from meshes).
+#include <cstdio>
+#include <memory>
+
 #include "commands.hpp"
+#include "metrobot/jobs/plan_jobs.hpp"
+
+using namespace metrobot;
 
 std::vector<CommandHook> add_plan_commands(CLI::App& app) {
-  (void)app;
-  return {};
+  auto job = std::make_shared<jobs::PlanJob>();
+  auto* cmd = app.add_subcommand("plan", "which waypoints of a measurement trajectory are reachable in a cell, and why not");
+  cmd->add_option("--robot", job->robot, "URDF file (or shipped name: panda, ur10e)")->required();
+  cmd->add_option("--tool-link", job->tool_link, "tip link (default: the longest chain's leaf)");
+  cmd->add_option("--cell", job->cell, "cell YAML (objects, studied_object)");
+  cmd->add_option("--trajectory", job->trajectory, "trajectory YAML (type: sphere|circle|line|rings|mesh)")->required();
+  cmd->add_option("--home", job->home, "start configuration q1,...,qN (rad)");
+  cmd->add_option("--seed", job->seed, "random seed (IK restarts, planner)")->capture_default_str();
+  cmd->add_flag("!--no-paths", job->plan_paths, "only check the waypoints, do not plan paths between them");
+  cmd->add_option("--output", job->output, "directory for plan.json and reachability.svg");
+  CommandHook h;
+  h.command = cmd;
+  h.run = [job]() {
+    auto j = jobs::run_plan(*job);
+    std::printf("%s trajectory, %d waypoints: %d reachable (seed %lu)\n", j["trajectory"].get<std::string>().c_str(),
+                j["total"].get<int>(), j["reachable"].get<int>(), j["seed"].get<unsigned long>());
+    for (auto& [k, v] : j["counts"].items()) std::printf("  %-12s %d\n", k.c_str(), v.get<int>());
+    std::printf("  median IK time per pose %.2f ms, median planning time per waypoint %.2f ms\n",
+                1e3 * j["median_ik_time_s"].get<double>(), 1e3 * j["median_planning_time_s"].get<double>());
+    int shown = 0;
+    for (const auto& w : j["waypoints"])
+      if (!w["reachable"].get<bool>() && shown++ < 10)
+        std::printf("  waypoint %d: %s\n", w["id"].get<int>(), w["reason"].get<std::string>().c_str());
+    if (!job->output.empty()) std::printf("wrote %s/{plan.json, reachability.svg}\n", job->output.c_str());
+    return 0;
+  };
+  return {h};
 }
 
 std::vector<CommandHook> add_tool_commands(CLI::App& app) {

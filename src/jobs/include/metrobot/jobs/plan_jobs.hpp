@@ -1,0 +1,31 @@
+#pragma once
+// `metrobot plan`: reachability of a measurement trajectory in a robot cell.
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/planning/environment.hpp"
+#include "metrobot/planning/trajectory_plan.hpp"
+
+namespace metrobot::jobs {
+
+struct PlanJob {
+  std::string robot, tool_link, cell, trajectory, output;  ///< output: directory (optional)
+  std::string home;          ///< "q1,q2,..." (rad); default: robot.home of the shipped robots or zeros
+  bool plan_paths = true;
+  unsigned long seed = 1;
+  plan::TrajectoryPlanOptions options;
+};
+
+/// Plans; writes DIR/plan.json and DIR/reachability.svg when `output` is set.
+nlohmann::json run_plan(const PlanJob& job);
+
+/// Default start configuration of a chain (a "ready" pose for the shipped
+/// Panda and UR10e, otherwise zeros clamped to the limits).
+Eigen::VectorXd default_home(const KinematicChain& chain);
+
+/// Top and side views of the cell with reachable (green) and unreachable
+/// (by reason) waypoints, as one SVG document.
+std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& plan);
+
+}  // namespace metrobot::jobs

@@ -1,0 +1,208 @@
+#include "metrobot/planning/trajectories.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+
+namespace fs = std::filesystem;
+
+namespace metrobot::plan {
+
+Iso3 look_frame(const Vec3& p, const Vec3& dir, const Vec3& x_hint) {
+  Vec3 z = dir.normalized();
+  Vec3 x = x_hint - x_hint.dot(z) * z;
+  if (x.norm() < 1e-6) x = any_orthogonal(z);
+  x.normalize();
+  Iso3 T = Iso3::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = p;
+  return T;
+}
+
+namespace {
+int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
+double num(const YAML::Node& n, const std::string& src, const std::string& f) {
+  try {
+    double v = n.as<double>();
+    if (!std::isfinite(v)) throw InputError(src, line_of(n), f, "not finite", n.Scalar());
+    return v;
+  } catch (const YAML::Exception&) {
+    throw InputError(src, line_of(n), f, "not a number", n.Scalar());
+  }
+}
+Vec3 vec3(const YAML::Node& n, const std::string& src, const std::string& f) {
+  if (!n.IsSequence() || n.size() != 3) throw InputError(src, line_of(n), f, "expected [x, y, z] (m)");
+  return Vec3(num(n[0], src, f), num(n[1], src, f), num(n[2], src, f));
+}
+}  // namespace
+
+TrajectorySpec TrajectorySpec::from_yaml_file(const std::string& path) {
+  return from_yaml_string(read_text_file(path), path, fs::path(path).parent_path().string());
+}
+
+TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const std::string& src,
+                                                const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(src, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+  }
+  YAML::Node t = root.IsMap() && root["trajectory"] ? root["trajectory"] : root;
+  const std::string pre = root.IsMap() && root["trajectory"] ? "trajectory." : "";
+  if (!t.IsMap()) throw InputError(src, line_of(t), pre.empty() ? "trajectory" : "trajectory", "expected a mapping");
+  TrajectorySpec s;
+  s.source = src;
+  s.source_line = line_of(t);
+  static const char* known[] = {"type", "center", "diameter", "resolution", "min_elevation", "latitude", "radius",
+                                "count", "latitudes", "start", "end", "file", "pose", "offset"};
+  for (auto it = t.begin(); it != t.end(); ++it) {
+    const std::string k = it->first.as<std::string>();
+    if (std::find(std::begin(known), std::end(known), k) == std::end(known))
+      throw InputError(src, line_of(it->first), pre + k, "unknown key");
+  }
+  if (!t["type"]) throw InputError(src, line_of(t), pre + "type", "missing (sphere, circle, line, rings, mesh)");
+  s.type = t["type"].as<std::string>();
+  if (t["center"]) {
+    s.center = vec3(t["center"], src, pre + "center");
+    s.center_given = true;
+  }
+  auto getd = [&](const char* k, double& out) {
+    if (t[k]) out = num(t[k], src, pre + k);
+  };
+  getd("diameter", s.diameter);
+  getd("resolution", s.resolution);
+  getd("min_elevation", s.min_elevation);
+  getd("latitude", s.latitude);
+  getd("radius", s.radius);
+  getd("offset", s.offset);
+  if (t["count"]) {
+    double c = num(t["count"], src, pre + "count");
+    if (c != std::floor(c) || c < 1) throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
+    s.count = static_cast<int>(c);
+  }
+  if (t["latitudes"]) {
+    if (!t["latitudes"].IsSequence()) throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
+    for (const auto& v : t["latitudes"]) s.latitudes.push_back(num(v, src, pre + "latitudes"));
+  }
+  if (t["start"]) s.start = vec3(t["start"], src, pre + "start");
+  if (t["end"]) s.end = vec3(t["end"], src, pre + "end");
+  if (t["file"]) {
+    fs::path p = t["file"].as<std::string>();
+    if (p.is_relative()) p = fs::path(base_dir) / p;
+    s.file = p.string();
+  }
+  if (t["pose"]) {
+    const YAML::Node p = t["pose"];
+    if (!p.IsSequence() || p.size() != 6) throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
+    double v[6];
+    for (int i = 0; i < 6; ++i) v[i] = num(p[i], src, pre + "pose");
+    s.mesh_pose = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+  }
+  try {
+    s.validate();
+  } catch (const InputError& e) {
+    YAML::Node n = t[e.field()];
+    throw InputError(src, n ? line_of(n) : line_of(t), pre + e.field(), e.message(), e.value());
+  }
+  return s;
+}
+
+void TrajectorySpec::validate() const {
+  if (type != "sphere" && type != "circle" && type != "line" && type != "rings" && type != "mesh")
+    throw InputError("", 0, "type", "unknown trajectory type (sphere, circle, line, rings, mesh)", type);
+  if (type == "sphere") {
+    if (!(diameter > 0 && diameter < 10)) throw InputError("", 0, "diameter", "must be in (0, 10) m", fmt::format("{}", diameter));
+    if (!(resolution > 0 && resolution < diameter))
+      throw InputError("", 0, "resolution", "must be positive and below the diameter (m)", fmt::format("{}", resolution));
+    if (diameter / resolution > 2000) throw InputError("", 0, "resolution", "too fine: more than ~10 million points");
+  }
+  if ((type == "circle" || type == "rings") && !(radius > 0 && radius < 10))
+    throw InputError("", 0, "radius", "must be in (0, 10) m", fmt::format("{}", radius));
+  if (type == "rings" && latitudes.empty()) throw InputError("", 0, "latitudes", "needs at least one latitude (rad)");
+  for (double l : latitudes)
+    if (std::abs(l) > M_PI / 2 + 1e-9) throw InputError("", 0, "latitudes", "latitudes must be within +-pi/2 rad (not degrees)", fmt::format("{}", l));
+  if (std::abs(latitude) > M_PI / 2 + 1e-9) throw InputError("", 0, "latitude", "must be within +-pi/2 rad (not degrees)");
+  if (type == "line" && (end - start).norm() < 1e-9) throw InputError("", 0, "end", "line start and end coincide");
+  if (type == "mesh" && file.empty()) throw InputError("", 0, "file", "a mesh trajectory needs a file");
+}
+
+std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const Environment& env) {
+  s.validate();
+  if (!s.center_given && !env.studied.defined && s.type != "mesh")
+    throw InputError(s.source, s.source_line, "center", "no centre: give trajectory.center or a studied_object in the cell");
+  const Vec3 c = s.center_given ? s.center : env.studied.center();
+  std::vector<MeasurementPose> out;
+  auto add = [&](const Vec3& p, const Vec3& dir, const Vec3& xh) {
+    MeasurementPose m;
+    m.id = static_cast<int>(out.size());
+    m.T_base_sensor = look_frame(p, dir, xh);
+    out.push_back(m);
+  };
+  auto on_sphere = [&](double r, double elev, double az) -> Vec3 {
+    return c + r * Vec3(std::cos(elev) * std::cos(az), std::cos(elev) * std::sin(az), std::sin(elev));
+  };
+  if (s.type == "sphere") {
+    // Triangular-lattice spacing: rings h*sqrt(3)/2 apart, points h apart on
+    // each ring (about area / (sqrt(3)/2 h^2) points: 0.5 m, 5 cm -> ~370).
+    const double r = s.diameter / 2;
+    const int rings = std::max(2, static_cast<int>(std::lround(M_PI * r / (s.resolution * std::sqrt(3.0) / 2))));
+    for (int i = 0; i <= rings; ++i) {
+      const double elev = M_PI / 2 - M_PI * i / rings;  // top to bottom
+      if (elev < s.min_elevation - 1e-12) continue;
+      const int n = (i == 0 || i == rings) ? 1
+                                           : std::max(1, static_cast<int>(std::lround(2 * M_PI * r * std::cos(elev) / s.resolution)));
+      for (int k = 0; k < n; ++k) {
+        const int kk = (i % 2 == 0) ? k : n - 1 - k;  // serpentine
+        const double az = 2 * M_PI * (kk + 0.5 * (i % 2)) / n;
+        const Vec3 p = on_sphere(r, elev, az);
+        add(p, c - p, Vec3(-std::sin(az), std::cos(az), 0));
+      }
+    }
+  } else if (s.type == "circle" || s.type == "rings") {
+    std::vector<double> lats = s.type == "circle" ? std::vector<double>{s.latitude} : s.latitudes;
+    for (size_t i = 0; i < lats.size(); ++i)
+      for (int k = 0; k < s.count; ++k) {
+        const int kk = (i % 2 == 0) ? k : s.count - 1 - k;
+        const double az = 2 * M_PI * kk / s.count;
+        const Vec3 p = on_sphere(s.radius, lats[i], az);
+        add(p, c - p, Vec3(-std::sin(az), std::cos(az), 0));
+      }
+  } else if (s.type == "line") {
+    const int n = std::max(1, s.count);
+    for (int k = 0; k < n; ++k) {
+      const Vec3 p = n == 1 ? s.start : Vec3(s.start + (s.end - s.start) * (double(k) / (n - 1)));
+      add(p, c - p, s.end - s.start);
+    }
+  } else {  // mesh: vertices, probe along the inward normal
+    Mesh m = Mesh::load(s.file, "trajectory.file");
+    std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
+    for (const auto& t : m.triangles) {
+      const Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+      for (int j = 0; j < 3; ++j) n[t[j]] += fn;  // area-weighted
+    }
+    Vec3 centroid = Vec3::Zero();
+    for (const auto& v : m.vertices) centroid += v;
+    centroid /= double(m.vertices.size());
+    double outward = 0;  // orientation check: normals should point away from the centroid
+    for (size_t i = 0; i < n.size(); ++i) outward += n[i].dot(m.vertices[i] - centroid);
+    const double sign = outward >= 0 ? 1.0 : -1.0;
+    for (size_t i = 0; i < m.vertices.size(); ++i) {
+      if (n[i].norm() < 1e-12) continue;
+      const Vec3 nn = sign * n[i].normalized();
+      const Vec3 p = s.mesh_pose * Vec3(m.vertices[i] + s.offset * nn);
+      add(p, -(s.mesh_pose.linear() * nn), Vec3::UnitZ());
+    }
+  }
+  return out;
+}
+
+}  // namespace metrobot::plan
