@@ -185,9 +185,14 @@ std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const 
   } else {  // mesh: vertices, probe along the inward normal
     Mesh m = Mesh::load(s.file, "trajectory.file");
     std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
-    for (const auto& t : m.triangles) {
+    for (const auto& t : m.triangles) {  // angle-weighted vertex normals (independent of the triangulation)
       const Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
-      for (int j = 0; j < 3; ++j) n[t[j]] += fn;  // area-weighted
+      if (fn.norm() < 1e-300) continue;
+      for (int j = 0; j < 3; ++j) {
+        const Vec3 e1 = m.vertices[t[(j + 1) % 3]] - m.vertices[t[j]], e2 = m.vertices[t[(j + 2) % 3]] - m.vertices[t[j]];
+        const double ang = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
+        n[t[j]] += ang * fn.normalized();
+      }
     }
     Vec3 centroid = Vec3::Zero();
     for (const auto& v : m.vertices) centroid += v;
