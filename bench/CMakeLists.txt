@@ -3,3 +3,8 @@ add_executable(bench_calibration bench_calibration.cpp)
 target_link_libraries(bench_calibration PRIVATE metrobot::metrobot benchmark::benchmark)
 target_compile_definitions(bench_calibration PRIVATE METROBOT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
 set_target_properties(bench_calibration PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+add_executable(bench_planning bench_planning.cpp)
+target_link_libraries(bench_planning PRIVATE metrobot::metrobot)
+target_compile_definitions(bench_planning PRIVATE METROBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(bench_planning PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

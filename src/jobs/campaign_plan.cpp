@@ -8,6 +8,8 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/plan_jobs.hpp"
+#include "metrobot/planning/trajectory_plan.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
 namespace fs = std::filesystem;
@@ -33,12 +35,58 @@ CampaignPlan plan_campaign(const std::string& path) {
   plan.tool_link = robot["tool_link"] ? robot["tool_link"].as<std::string>() : default_tool_link(model);
   KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");
   plan.dof = chain.dof();
-  plan.home = Eigen::VectorXd::Zero(plan.dof).cwiseMax(chain.lower()).cwiseMin(chain.upper());
+  plan.home = default_home(chain);
+  if (YAML::Node h = robot["home"]) {
+    if (!h.IsSequence() || int(h.size()) != plan.dof)
+      throw InputError(path, h.Mark().line + 1, "robot.home", fmt::format("expected {} joint values (rad)", plan.dof));
+    for (int k = 0; k < plan.dof; ++k) {
+      try {
+        plan.home[k] = h[k].as<double>();
+      } catch (const YAML::Exception&) {
+        throw InputError(path, h[k].Mark().line + 1, "robot.home", "not a number", h[k].Scalar());
+      }
+    }
+    if (!chain.within_limits(plan.home)) throw InputError(path, h.Mark().line + 1, "robot.home", "outside the joint limits");
+  }
   YAML::Node traj = root["trajectory"];
   if (!traj || !traj["type"]) throw InputError(path, 1, "trajectory.type", "missing");
   const std::string type = traj["type"].as<std::string>();
-  if (type != "joints")
-    throw InputError(path, traj["type"].Mark().line + 1, "trajectory.type", "unknown trajectory type", type);
+  if (type != "joints") {
+    // Measurement trajectory in a cell: reachability and paths by the planning module.
+    plan::Environment env;
+    if (YAML::Node c = root["cell"]) {
+      fs::path cp = c.as<std::string>();
+      if (cp.is_relative()) cp = fs::path(path).parent_path() / cp;
+      env = plan::Environment::from_yaml_file(cp.string());
+    }
+    const std::string text = read_text_file(path);
+    auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
+    auto poses = plan::generate_trajectory(spec, env);
+    plan::CollisionWorld world(model, chain, env);
+    plan::Contact contact;
+    if (world.in_collision(plan.home, &contact))
+      throw InputError(path, robot.Mark().line + 1, "robot.home", "the start configuration collides: " + contact.describe());
+    plan::TrajectoryPlanOptions po;
+    unsigned long seed = 1;
+    if (root["campaign"] && root["campaign"]["seed"]) seed = root["campaign"]["seed"].as<unsigned long>();
+    po.seed = seed;
+    auto tp = plan::plan_trajectory(chain, world, poses, plan.home, po);
+    for (size_t i = 0; i < poses.size(); ++i) {
+      PlannedWaypoint w;
+      w.id = poses[i].id;
+      w.T_base_tool = poses[i].T_base_sensor;
+      w.reachable = tp.waypoints[i].verdict == plan::Verdict::Reachable;
+      w.reason = tp.waypoints[i].reason;
+      if (w.reachable) {
+        w.q = tp.waypoints[i].q;
+        w.path = tp.paths[i].points;
+      }
+      plan.waypoints.push_back(std::move(w));
+    }
+    plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", tp.reachable},
+                    {"seed", seed}};
+    return plan;
+  }
   YAML::Node wps = traj["waypoints"];
   if (!wps || !wps.IsSequence() || wps.size() == 0)
     throw InputError(path, traj.Mark().line + 1, "trajectory.waypoints", "expected a list of joint vectors");
