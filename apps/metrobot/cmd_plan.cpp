@@ -14,6 +14,7 @@ std::vector<CommandHook> add_plan_commands(CLI::App& app) {
   cmd->add_option("--robot", job->robot, "URDF file (or shipped name: panda, ur10e)")->required();
   cmd->add_option("--tool-link", job->tool_link, "tip link (default: the longest chain's leaf)");
   cmd->add_option("--cell", job->cell, "cell YAML (objects, studied_object)");
+  cmd->add_option("--tool", job->tool, "tool directory from `metrobot tool create` (collision mesh, TCP)");
   cmd->add_option("--trajectory", job->trajectory, "trajectory YAML (type: sphere|circle|line|rings|mesh)")->required();
   cmd->add_option("--home", job->home, "start configuration q1,...,qN (rad)");
   cmd->add_option("--seed", job->seed, "random seed (IK restarts, planner)")->capture_default_str();
@@ -39,6 +40,28 @@ std::vector<CommandHook> add_plan_commands(CLI::App& app) {
 }
 
 std::vector<CommandHook> add_tool_commands(CLI::App& app) {
-  (void)app;
-  return {};
+  auto job = std::make_shared<jobs::ToolCreateJob>();
+  auto* tool = app.add_subcommand("tool", "tools made from meshes");
+  tool->require_subcommand(1);
+  auto* create = tool->add_subcommand("create", "tool description (inflated collision mesh, TCP) from an STL/OBJ mesh");
+  create->add_option("--mesh", job->mesh, "tool mesh (STL/OBJ, flange frame, metres)")->required();
+  create->add_option("--tcp", job->tcp, "TCP pose in the flange frame: x,y,z,roll,pitch,yaw (m, rad)")->capture_default_str();
+  create->add_option("--safety-distance", job->safety_distance_m, "collision mesh inflation, m")->capture_default_str();
+  create->add_option("--mass", job->mass_kg, "tool mass, kg")->capture_default_str();
+  create->add_option("--scale", job->scale, "mesh unit scale (0.001 for a mesh in mm)")->capture_default_str();
+  create->add_option("--name", job->name, "tool name")->capture_default_str();
+  create->add_option("--robot", job->robot, "also write a URDF of this robot with the tool attached");
+  create->add_option("--flange-link", job->flange_link, "link the tool mounts on (default: the longest chain's leaf)");
+  create->add_option("--output", job->output, "output directory")->required();
+  CommandHook h;
+  h.command = create;
+  h.run = [job]() {
+    auto j = jobs::run_tool_create(*job);
+    std::printf("tool '%s': %zu triangles, collision mesh grown by %.4f m; wrote %s/{tool.yaml, visual.stl, "
+                "collision.stl%s}\n",
+                j["name"].get<std::string>().c_str(), j["triangles"].get<size_t>(), j["safety_distance_m"].get<double>(),
+                job->output.c_str(), j.contains("urdf") ? (", " + j["urdf"].get<std::string>()).c_str() : "");
+    return 0;
+  };
+  return {h};
 }

@@ -10,6 +10,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
+#include "metrobot/planning/tool.hpp"
 #include "metrobot/report/svg.hpp"
 
 using nlohmann::json;
@@ -124,6 +125,42 @@ std::string reachability_svg(const plan::Environment& env, const plan::Trajector
          "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
 }
 
+json run_tool_create(const ToolCreateJob& job) {
+  if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
+  OutputSet out(job.output);
+  std::vector<double> v;
+  {
+    std::stringstream ss(job.tcp);
+    std::string tok;
+    while (std::getline(ss, tok, ',')) {
+      try {
+        size_t used = 0;
+        v.push_back(std::stod(tok, &used));
+        if (used != tok.size()) throw std::invalid_argument(tok);
+      } catch (const std::exception&) {
+        throw InputError("", 0, "--tcp", "expected x,y,z,roll,pitch,yaw (m, rad)", job.tcp);
+      }
+    }
+  }
+  if (v.size() != 6) throw InputError("", 0, "--tcp", "expected 6 values x,y,z,roll,pitch,yaw (m, rad)", job.tcp);
+  const Iso3 tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+  auto tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
+  out.add("tool.yaml", tool.yaml());
+  out.add("visual.stl", plan::stl_text(tool.visual, job.name));
+  out.add("collision.stl", plan::stl_text(tool.collision, job.name + "_collision"));
+  json j = {{"name", job.name}, {"triangles", tool.visual.triangles.size()}, {"safety_distance_m", job.safety_distance_m},
+            {"output", job.output}};
+  if (!job.robot.empty()) {
+    RobotInputs in = load_robot(job.robot, job.flange_link, "");
+    const std::string urdf_name = fmt::format("{}_with_{}.urdf", in.robot.name(), job.name);
+    out.add(urdf_name, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
+    j["urdf"] = urdf_name;
+    j["flange_link"] = in.tool_link;
+  }
+  out.commit();
+  return j;
+}
+
 json run_plan(const PlanJob& job) {
   RobotInputs in = load_robot(job.robot, job.tool_link, "");
   plan::Environment env = job.cell.empty() ? plan::Environment{} : plan::Environment::from_yaml_file(job.cell);
@@ -133,13 +170,19 @@ json run_plan(const PlanJob& job) {
   Eigen::VectorXd home = job.home.empty() ? default_home(in.chain) : parse_home(job.home, in.chain);
   std::optional<OutputSet> out;
   if (!job.output.empty()) out.emplace(job.output);
-  plan::CollisionWorld world(in.robot, in.chain, env);
+  plan::ToolGeometry tool_geom;
+  plan::TrajectoryPlanOptions o = job.options;
+  if (!job.tool.empty()) {
+    plan::ToolDescription tool = plan::ToolDescription::load(job.tool);
+    tool_geom = tool.geometry();
+    o.reachability.T_tip_sensor = tool.T_flange_tcp;
+  }
+  plan::CollisionWorld world(in.robot, in.chain, env, tool_geom);
   {
     plan::Contact c;
     if (world.in_collision(home, &c))
       throw InputError(job.cell, 0, "--home", "the start configuration collides: " + c.describe());
   }
-  plan::TrajectoryPlanOptions o = job.options;
   o.plan_paths = job.plan_paths;
   o.seed = job.seed;
   spdlog::info("planning {} waypoints of a {} trajectory", poses.size(), spec.type);

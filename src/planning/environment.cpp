@@ -1,6 +1,8 @@
 #include "metrobot/planning/environment.hpp"
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <filesystem>
 
 #include <assimp/Importer.hpp>
@@ -47,6 +49,33 @@ Mesh Mesh::load(const std::string& path, const std::string& field) {
     }
   }
   if (m.triangles.empty()) throw InputError(path, 0, field, "mesh has no triangles");
+  // Weld vertices that share a position (STL stores one copy per face), so
+  // that vertex normals and offsets see the connected surface.
+  {
+    std::map<std::array<long long, 3>, int> index;
+    std::vector<Vec3> welded;
+    std::vector<int> remap(m.vertices.size());
+    Vec3 lo = m.vertices[0], hi = m.vertices[0];
+    for (const auto& v : m.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    const double q = std::max(1e-12, 1e-9 * (hi - lo).norm());
+    for (size_t i = 0; i < m.vertices.size(); ++i) {
+      const Vec3& v = m.vertices[i];
+      std::array<long long, 3> key = {std::llround(v.x() / q), std::llround(v.y() / q), std::llround(v.z() / q)};
+      auto [it, fresh] = index.emplace(key, static_cast<int>(welded.size()));
+      if (fresh) welded.push_back(v);
+      remap[i] = it->second;
+    }
+    std::vector<Eigen::Vector3i> tris;
+    for (const auto& t : m.triangles) {
+      Eigen::Vector3i r(remap[t[0]], remap[t[1]], remap[t[2]]);
+      if (r[0] != r[1] && r[1] != r[2] && r[0] != r[2]) tris.push_back(r);
+    }
+    m.vertices = std::move(welded);
+    m.triangles = std::move(tris);
+  }
   for (const auto& v : m.vertices)
     if (!v.allFinite()) throw InputError(path, 0, field, "mesh has non-finite vertices");
   return m;

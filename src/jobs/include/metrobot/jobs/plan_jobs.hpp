@@ -11,6 +11,7 @@ namespace metrobot::jobs {
 
 struct PlanJob {
   std::string robot, tool_link, cell, trajectory, output;  ///< output: directory (optional)
+  std::string tool;          ///< tool directory (metrobot tool create): collision mesh + TCP on the tip link
   std::string home;          ///< "q1,q2,..." (rad); default: robot.home of the shipped robots or zeros
   bool plan_paths = true;
   unsigned long seed = 1;
@@ -19,6 +20,14 @@ struct PlanJob {
 
 /// Plans; writes DIR/plan.json and DIR/reachability.svg when `output` is set.
 nlohmann::json run_plan(const PlanJob& job);
+
+struct ToolCreateJob {
+  std::string mesh, tcp = "0,0,0,0,0,0", name = "tool", output;
+  double safety_distance_m = 0.01, mass_kg = 0.0, scale = 1.0;
+  std::string robot, flange_link;  ///< optional: also write a URDF of robot + tool
+};
+/// Writes DIR/tool.yaml, visual.stl, collision.stl (and DIR/<robot>_with_<tool>.urdf).
+nlohmann::json run_tool_create(const ToolCreateJob& job);
 
 /// Default start configuration of a chain (a "ready" pose for the shipped
 /// Panda and UR10e, otherwise zeros clamped to the limits).

@@ -1,0 +1,40 @@
+#pragma once
+// Tools made from a mesh (STL/OBJ): visual mesh, collision mesh inflated by a
+// safety distance, TCP frame and mass; they attach to any robot's flange.
+// A tool directory holds tool.yaml, visual.stl, collision.stl.
+#include <string>
+
+#include "metrobot/planning/collision_world.hpp"
+#include "metrobot/robot/robot_model.hpp"
+
+namespace metrobot::plan {
+
+struct ToolDescription {
+  std::string name = "tool";
+  Mesh visual;                               ///< flange frame, m
+  Mesh collision;                            ///< visual grown by safety_distance_m along vertex normals
+  Iso3 T_flange_tcp = Iso3::Identity();      ///< TCP (sensor) frame in the flange frame
+  double safety_distance_m = 0.0;
+  double mass_kg = 0.0;
+  std::string dir;                           ///< where it was loaded from
+
+  /// Builds a tool from a mesh file (units: m; use `scale` for mm files).
+  static ToolDescription from_mesh(const std::string& mesh_path, const Iso3& T_flange_tcp, double safety_distance_m,
+                                   double mass_kg, const std::string& name = "tool", double scale = 1.0);
+  /// Loads DIR/tool.yaml (+ its meshes). InputError naming file/line/field.
+  static ToolDescription load(const std::string& dir);
+  /// tool.yaml text (meshes are referenced as visual.stl / collision.stl).
+  std::string yaml() const;
+  ToolGeometry geometry() const;
+};
+
+/// ASCII STL of a mesh.
+std::string stl_text(const Mesh& mesh, const std::string& name);
+
+/// The robot URDF with the tool attached to `flange_link` (fixed joint), a
+/// `<name>` link with visual / collision meshes and inertial, and a
+/// `<name>_tcp` link at the TCP. Mesh paths are written as given.
+std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& flange_link, const ToolDescription& tool,
+                                 const std::string& visual_uri, const std::string& collision_uri);
+
+}  // namespace metrobot::plan

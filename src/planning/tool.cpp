@@ -1,0 +1,166 @@
+#include "metrobot/planning/tool.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+
+namespace fs = std::filesystem;
+
+namespace metrobot::plan {
+namespace {
+
+std::vector<Vec3> vertex_normals(const Mesh& m) {
+  std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
+  for (const auto& t : m.triangles) {
+    const Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    if (fn.norm() < 1e-300) continue;
+    for (int j = 0; j < 3; ++j) {
+      const Vec3 e1 = m.vertices[t[(j + 1) % 3]] - m.vertices[t[j]], e2 = m.vertices[t[(j + 2) % 3]] - m.vertices[t[j]];
+      n[t[j]] += std::atan2(e1.cross(e2).norm(), e1.dot(e2)) * fn.normalized();
+    }
+  }
+  for (auto& v : n)
+    if (v.norm() > 0) v.normalize();
+  return n;
+}
+
+}  // namespace
+
+ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& tcp, double safety, double mass,
+                                           const std::string& name, double scale) {
+  if (!(safety >= 0 && safety < 0.5)) throw InputError("", 0, "--safety-distance", "must be in [0, 0.5) m", fmt::format("{}", safety));
+  if (!(mass >= 0 && mass < 100)) throw InputError("", 0, "--mass", "must be in [0, 100) kg", fmt::format("{}", mass));
+  if (!(scale > 0)) throw InputError("", 0, "--scale", "must be positive");
+  ToolDescription t;
+  t.name = name;
+  t.visual = Mesh::load(path, "--mesh");
+  for (auto& v : t.visual.vertices) v *= scale;
+  const double extent = (t.visual.max() - t.visual.min()).norm();
+  if (extent > 3.0)
+    throw InputError(path, 0, "--mesh", fmt::format("mesh is {:.1f} m across: units must be metres (use --scale 0.001 for mm)", extent));
+  t.T_flange_tcp = tcp;
+  t.safety_distance_m = safety;
+  t.mass_kg = mass;
+  // Grow every vertex along its (angle-weighted) normal by d / min cos, the
+  // smallest offset that moves each adjacent face plane out by at least d
+  // (a cube corner moves d*sqrt(3) along its diagonal); capped at 3d on
+  // very sharp features. The normals' orientation is checked globally.
+  t.collision = t.visual;
+  auto n = vertex_normals(t.visual);
+  Vec3 c = Vec3::Zero();
+  for (const auto& v : t.visual.vertices) c += v;
+  c /= double(t.visual.vertices.size());
+  double out = 0;
+  for (size_t i = 0; i < n.size(); ++i) out += n[i].dot(t.visual.vertices[i] - c);
+  const double sign = out >= 0 ? 1.0 : -1.0;
+  std::vector<double> min_cos(n.size(), 1.0);
+  for (const auto& tr : t.visual.triangles) {
+    Vec3 fn = (t.visual.vertices[tr[1]] - t.visual.vertices[tr[0]]).cross(t.visual.vertices[tr[2]] - t.visual.vertices[tr[0]]);
+    if (fn.norm() < 1e-300) continue;
+    fn.normalize();
+    for (int j = 0; j < 3; ++j) min_cos[tr[j]] = std::min(min_cos[tr[j]], n[tr[j]].dot(fn));
+  }
+  for (size_t i = 0; i < n.size(); ++i)
+    t.collision.vertices[i] += sign * safety / std::max(min_cos[i], 1.0 / 3.0) * n[i];
+  return t;
+}
+
+std::string stl_text(const Mesh& m, const std::string& name) {
+  std::string s = "solid " + name + "\n";
+  for (const auto& t : m.triangles) {
+    Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    if (fn.norm() > 0) fn.normalize();
+    s += fmt::format(" facet normal {:.9g} {:.9g} {:.9g}\n  outer loop\n", fn.x(), fn.y(), fn.z());
+    for (int j = 0; j < 3; ++j) {
+      const Vec3& v = m.vertices[t[j]];
+      s += fmt::format("   vertex {:.9g} {:.9g} {:.9g}\n", v.x(), v.y(), v.z());
+    }
+    s += "  endloop\n endfacet\n";
+  }
+  return s + "endsolid " + name + "\n";
+}
+
+std::string ToolDescription::yaml() const {
+  const Vec3 p = T_flange_tcp.translation();
+  const Vec3 rpy = matrix_to_rpy(T_flange_tcp.linear());
+  return fmt::format(
+      "# metrobot tool: meshes in the flange frame (m); TCP pose in the flange frame [x, y, z, roll, pitch, yaw]\n"
+      "name: {}\nvisual: visual.stl\ncollision: collision.stl\ntcp: [{:.17g}, {:.17g}, {:.17g}, {:.17g}, {:.17g}, {:.17g}]\n"
+      "safety_distance: {:.17g}\nmass: {:.17g}\n",
+      name, p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z(), safety_distance_m, mass_kg);
+}
+
+ToolDescription ToolDescription::load(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "tool.yaml").string();
+  YAML::Node y;
+  try {
+    y = YAML::Load(read_text_file(path));
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+  }
+  ToolDescription t;
+  t.dir = dir;
+  auto need = [&](const char* k) {
+    if (!y[k]) throw InputError(path, 1, k, "missing");
+    return y[k];
+  };
+  t.name = need("name").as<std::string>();
+  YAML::Node tcp = need("tcp");
+  if (!tcp.IsSequence() || tcp.size() != 6) throw InputError(path, tcp.Mark().line + 1, "tcp", "expected 6 numbers");
+  double v[6];
+  for (int i = 0; i < 6; ++i) {
+    try {
+      v[i] = tcp[i].as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path, tcp[i].Mark().line + 1, "tcp", "not a number", tcp[i].Scalar());
+    }
+  }
+  t.T_flange_tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+  t.safety_distance_m = need("safety_distance").as<double>();
+  t.mass_kg = need("mass").as<double>();
+  t.visual = Mesh::load((fs::path(dir) / need("visual").as<std::string>()).string(), "visual");
+  t.collision = Mesh::load((fs::path(dir) / need("collision").as<std::string>()).string(), "collision");
+  return t;
+}
+
+ToolGeometry ToolDescription::geometry() const {
+  ToolGeometry g;
+  g.name = name;
+  g.mesh = collision;
+  return g;
+}
+
+std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& flange, const ToolDescription& t,
+                                 const std::string& visual_uri, const std::string& collision_uri) {
+  if (!robot.has_link(flange)) throw InputError(robot.source(), 0, "--flange-link", "no such link in the URDF", flange);
+  std::string xml = robot.urdf_text();
+  const auto end = xml.rfind("</robot>");
+  MB_DEMAND(end != std::string::npos, "URDF without </robot> parsed earlier");
+  const Vec3 p = t.T_flange_tcp.translation(), rpy = matrix_to_rpy(t.T_flange_tcp.linear());
+  const Vec3 c = 0.5 * (t.visual.min() + t.visual.max()), ext = t.visual.max() - t.visual.min();
+  const double m = std::max(t.mass_kg, 1e-3);
+  const std::string add = fmt::format(
+      "  <!-- tool '{0}' attached by metrobot tool create (safety distance {1} m) -->\n"
+      "  <link name=\"{0}\">\n"
+      "    <visual><geometry><mesh filename=\"{2}\"/></geometry></visual>\n"
+      "    <collision><geometry><mesh filename=\"{3}\"/></geometry></collision>\n"
+      "    <inertial><origin xyz=\"{4:.9g} {5:.9g} {6:.9g}\"/><mass value=\"{7:.9g}\"/>"
+      "<inertia ixx=\"{8:.9g}\" ixy=\"0\" ixz=\"0\" iyy=\"{9:.9g}\" iyz=\"0\" izz=\"{10:.9g}\"/></inertial>\n"
+      "  </link>\n"
+      "  <joint name=\"{0}_mount\" type=\"fixed\"><parent link=\"{11}\"/><child link=\"{0}\"/>"
+      "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/></joint>\n"
+      "  <link name=\"{0}_tcp\"/>\n"
+      "  <joint name=\"{0}_tcp_joint\" type=\"fixed\"><parent link=\"{0}\"/><child link=\"{0}_tcp\"/>"
+      "<origin xyz=\"{12:.17g} {13:.17g} {14:.17g}\" rpy=\"{15:.17g} {16:.17g} {17:.17g}\"/></joint>\n",
+      t.name, t.safety_distance_m, visual_uri, collision_uri, c.x(), c.y(), c.z(), m,
+      m * (ext.y() * ext.y() + ext.z() * ext.z()) / 12, m * (ext.x() * ext.x() + ext.z() * ext.z()) / 12,
+      m * (ext.x() * ext.x() + ext.y() * ext.y()) / 12, flange, p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z());
+  return xml.substr(0, end) + add + xml.substr(end);
+}
+
+}  // namespace metrobot::plan
