@@ -1,6 +1,6 @@
 // Baseline timings of the planning pipeline on the seed's spherical campaign:
 // Panda, 0.5 m sphere at 5 cm resolution around the studied object of
-// examples/cell-table-wall.yaml (table + wall). Prints the median IK time per
+// data/cells/table-wall.yaml (table + wall). Prints the median IK time per
 // pose (reachability check: IK with free rotation, collisions, singularity)
 // and the median planning time per reachable waypoint.
 //   build/bench/bench_planning [repeats]
@@ -27,8 +27,8 @@ int main(int argc, char** argv) {
   const std::string src = METROBOT_SOURCE_DIR;
   auto robot = RobotModel::from_urdf_file(src + "/data/robots/panda.urdf");
   auto chain = robot.chain("panda_link8");
-  auto env = Environment::from_yaml_file(src + "/examples/cell-table-wall.yaml");
-  auto poses = generate_trajectory(TrajectorySpec::from_yaml_file(src + "/examples/trajectory-sphere.yaml"), env);
+  auto env = Environment::from_yaml_file(src + "/data/cells/table-wall.yaml");
+  auto poses = generate_trajectory(TrajectorySpec::from_yaml_file(src + "/data/trajectories/sphere.yaml"), env);
   CollisionWorld world(robot, chain, env);
   Eigen::VectorXd home(7);
   home << 0, -0.785, 0, -2.356, 0, 1.571, 0.785;

@@ -164,6 +164,11 @@ int main(int argc, char** argv) {
         std::printf("  %3d configurations: selected %.4f mm, random %.4f ± %.4f mm (validation RMS vs truth)\n",
                     c["configurations"].get<int>(), c["selected_rms_mm"].get<double>(), c["random_rms_mm"].get<double>(),
                     c["random_std_mm"].get<double>());
+      if (!s["cell"].is_null())
+        std::printf("  cell: %d of %d waypoints of the spherical campaign reachable with the calibrated robot "
+                    "(median IK %.1f ms per pose, planning %.1f ms per waypoint)\n",
+                    s["cell"]["reachable"].get<int>(), s["cell"]["total"].get<int>(),
+                    1e3 * s["cell"]["median_ik_time_s"].get<double>(), 1e3 * s["cell"]["median_planning_time_s"].get<double>());
       std::printf("  scan: not yet available; acoustics: not yet available\n");
       std::printf("report: %s\n", s["report"].get<std::string>().c_str());
     } else if (sel->parsed()) {

@@ -16,6 +16,7 @@
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/calibration_report.hpp"
 #include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/report/html.hpp"
 #include "metrobot/report/svg.hpp"
 
@@ -72,6 +73,7 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
   std::set<std::string> top;
   get(root, "seed", c.seed, path, "", top);
   top.insert("calibration");
+  top.insert("cell");
   top.insert("scan");
   top.insert("acoustics");
   check_unknown(root, top, path, "");
@@ -97,6 +99,14 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
     get(cal, "robust_loss", c.identify.robust_loss, path, sec, s);
     get(cal, "robust_scale_m", c.identify.robust_scale_m, path, sec, s);
     check_unknown(cal, s, path, sec);
+  }
+  if (YAML::Node cell = root["cell"]) {
+    if (!cell.IsMap()) throw InputError(path, cell.Mark().line + 1, "cell", "expected a mapping");
+    std::set<std::string> s;
+    get(cell, "enabled", c.cell_enabled, path, "cell", s);
+    get(cell, "cell", c.cell, path, "cell", s);
+    get(cell, "trajectory", c.trajectory, path, "cell", s);
+    check_unknown(cell, s, path, "cell");
   }
   try {
     c.validate();
@@ -124,6 +134,10 @@ std::string RunConfig::to_yaml() const {
   e << YAML::Key << "joint_offset_sigma_rad" << YAML::Value << simulation.joint_offset_sigma_rad;
   e << YAML::Key << "robust_loss" << YAML::Value << identify.robust_loss;
   e << YAML::Key << "robust_scale_m" << YAML::Value << identify.robust_scale_m;
+  e << YAML::EndMap;
+  e << YAML::Key << "cell" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << cell_enabled << YAML::Key << "cell" << YAML::Value << cell;
+  e << YAML::Key << "trajectory" << YAML::Value << trajectory;
   e << YAML::EndMap << YAML::EndMap;
   return std::string("# metrobot run: effective configuration (defaults live in the C++ RunConfig)\n") + e.c_str() +
          "\n";
@@ -231,7 +245,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   const auto& va = ident["validation"]["truth_after"];
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report::HtmlReport html("metrobot run report");
-  html.paragraph(fmt::format("{} — simulated hardware (embedded default), seed {}, {:.1f} s in total.",
+  html.paragraph(fmt::format("{} — simulated hardware (embedded default), seed {}; calibration took {:.1f} s in total.",
                              version_string(), cfg.seed, elapsed));
   html.heading("1. Kinematic calibration");
   html.raw(fmt::format("<p><b>Accuracy on {} fresh configurations: mean marker error {:.3f} mm before, {:.4f} mm "
@@ -257,10 +271,36 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                fmt::format("{:.3g}", rnd_index.O2), fmt::format("{:.3g}", rnd_index.O3),
                fmt::format("{:.3g}", rnd_index.O4), fmt::format("{:.3g}", rnd_index.O5),
                fmt::format("{:.3g}", rnd_index.condition)}});
-  html.heading("2. Geometric characterisation (3D scan)");
+  // 6. Robot cell: a spherical measurement campaign planned with the calibrated robot.
+  json cell_summary;
+  if (cfg.cell_enabled) {
+    PlanJob pj;
+    pj.robot = (caldir / "calibrated.urdf").string();
+    pj.tool_link = in.tool_link;
+    pj.cell = cfg.cell.empty() ? find_data_file("cells/table-wall.yaml") : cfg.cell;
+    pj.trajectory = cfg.trajectory.empty() ? find_data_file("trajectories/sphere.yaml") : cfg.trajectory;
+    pj.output = (out / "cell").string();
+    pj.seed = cfg.seed;
+    spdlog::info("cell: planning the measurement campaign with the calibrated robot");
+    json pr = run_plan(pj);
+    cell_summary = {{"total", pr["total"]}, {"reachable", pr["reachable"]}, {"counts", pr["counts"]},
+                    {"median_ik_time_s", pr["median_ik_time_s"]}, {"median_planning_time_s", pr["median_planning_time_s"]}};
+    html.heading("2. Robot cell: reachability of a measurement campaign");
+    std::string counts;
+    for (auto& [k, v] : pr["counts"].items()) counts += fmt::format("{} {}, ", k, v.get<int>());
+    html.paragraph(fmt::format("{} trajectory ({} poses) around the studied object of {}, planned with the calibrated "
+                               "URDF: {}median IK {:.1f} ms per pose, median planning {:.1f} ms per waypoint.",
+                               pr["trajectory"].get<std::string>(), pr["total"].get<int>(), pj.cell, counts,
+                               1e3 * pr["median_ik_time_s"].get<double>(),
+                               1e3 * pr["median_planning_time_s"].get<double>()));
+    html.figure(read_text_file((out / "cell" / "reachability.svg").string()),
+                "Waypoints reachable (green) and not (by reason) in the cell, top and side views (base frame). "
+                "Details per waypoint: cell/plan.json.");
+  }
+  html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
   html.note("Not part of this version yet: hand-eye calibration, depth-camera scan and reconstruction are tracked "
             "as a separate issue.");
-  html.heading("3. Acoustic characterisation");
+  html.heading(cfg.cell_enabled ? "4. Acoustic characterisation" : "3. Acoustic characterisation");
   html.note("Not part of this version yet: microphone campaigns and field reconstruction are tracked as a separate "
             "issue.");
   OutputSet rep(output);
@@ -277,7 +317,8 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                   {"after_rms_mm", va["rms_mm"]},
                   {"identification_time_s", ident["identification"]["time_s"]},
                   {"curve", curve_json},
-                  {"elapsed_s", elapsed},
+                  {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
+                  {"cell", cell_summary},
                   {"report", (out / "report.html").string()}};
   rep.add("summary.json", summary.dump(2) + "\n");
   rep.commit();

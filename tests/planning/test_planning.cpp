@@ -64,7 +64,7 @@ void expect_input_error(const std::string& yaml, int line, const std::string& fi
 }  // namespace
 
 TEST(Environment, ParsesTheExampleCell) {
-  auto env = Environment::from_yaml_file(kSrc + "/examples/cell-table-wall.yaml");
+  auto env = Environment::from_yaml_file(kSrc + "/data/cells/table-wall.yaml");
   ASSERT_EQ(env.objects.size(), 3u);
   EXPECT_EQ(env.objects[0].name, "table");
   EXPECT_TRUE(env.objects[0].allowed_base_contact);
@@ -277,8 +277,8 @@ TEST(MotionPlanner, TrapezoidTimingMatchesTheAnalyticProfile) {
 
 TEST(TrajectoryPlan, SphereCampaignInTableAndWallCellHasPathOrReasonForEveryWaypoint) {
   Panda p;
-  auto env = Environment::from_yaml_file(kSrc + "/examples/cell-table-wall.yaml");
-  auto spec = TrajectorySpec::from_yaml_file(kSrc + "/examples/trajectory-sphere.yaml");
+  auto env = Environment::from_yaml_file(kSrc + "/data/cells/table-wall.yaml");
+  auto spec = TrajectorySpec::from_yaml_file(kSrc + "/data/trajectories/sphere.yaml");
   auto poses = generate_trajectory(spec, env);
   ASSERT_GT(poses.size(), 340u);
   CollisionWorld world(p.robot, p.chain, env);

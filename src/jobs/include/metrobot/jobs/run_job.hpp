@@ -28,6 +28,10 @@ struct RunConfig {
   calib::SimulationOptions simulation;
   calib::SamplingOptions sampling;
   calib::IdentifyOptions identify;
+  // cell: reachability of a measurement campaign with the calibrated robot
+  bool cell_enabled = true;
+  std::string cell;        ///< default: shipped cells/table-wall.yaml
+  std::string trajectory;  ///< default: shipped trajectories/sphere.yaml
 
   /// Reads a YAML config (keys as in to_yaml()); unknown keys and bad values
   /// are InputErrors naming file, line and key.

@@ -1,7 +1,7 @@
 #pragma once
 // Robot cell description (YAML): obstacles as primitives or meshes, and the
 // studied object. All poses are in the robot base frame: [x, y, z, roll,
-// pitch, yaw] in m and rad (URDF RPY convention). Example: examples/cell-table-wall.yaml
+// pitch, yaw] in m and rad (URDF RPY convention). Example: data/cells/table-wall.yaml
 //
 //   objects:
 //     - name: table
