@@ -163,7 +163,8 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
     Eigen::MatrixXd G = cn.cwiseInverse().asDiagonal() * (A.transpose() * A) * cn.cwiseInverse().asDiagonal();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(G, Eigen::EigenvaluesOnly);
     const Eigen::VectorXd& ev = es.eigenvalues();
-    const bool clearly_full = ev.size() > 0 && ev[0] > 1e-10 * ev[ev.size() - 1] &&
+    const double floor = std::max(1e-10, o.rank_tolerance * o.rank_tolerance);
+    const bool clearly_full = ev.size() > 0 && ev[0] > floor * ev[ev.size() - 1] &&
                               A.colwise().norm().minCoeff() > 0;
     kept_cols = clearly_full ? order_cols : greedy_independent(A, order_cols, o.rank_tolerance);
   }
@@ -230,8 +231,19 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   res.converged = summary.termination_type == ceres::CONVERGENCE;
   res.termination = summary.message;
   res.n_residuals = summary.num_residuals;
-  res.initial_rms_mm = 1e3 * std::sqrt(2 * summary.initial_cost / std::max(1, res.n_residuals));
-  res.final_rms_mm = 1e3 * std::sqrt(2 * summary.final_cost / std::max(1, res.n_residuals));
+  // RMS from the raw residuals (Ceres' costs include the robust loss).
+  auto raw_rms_mm = [&](const Eigen::VectorXd& values) {
+    double ss = 0;
+    std::vector<Vec3> pts;
+    for (const auto& ob : data) {
+      model.predict(res.T_tracker_base_fit, values, ob.q, pts);
+      for (int m = 0; m < model.n_markers(); ++m)
+        if (ob.markers[m].allFinite()) ss += (pts[m] - ob.markers[m]).squaredNorm();
+    }
+    return 1e3 * std::sqrt(ss / std::max(1, res.n_residuals));
+  };
+  res.initial_rms_mm = raw_rms_mm(base_values);
+  res.final_rms_mm = raw_rms_mm(res.values);
 
   // Covariance: sigma^2 (J^T J)^-1 at the solution, on the column-scaled J.
   const int p = static_cast<int>(res.estimated.size());

@@ -116,11 +116,18 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
       const Vec3 b = T.linear().transpose() * prev_axis_w;
       const Vec3 c = T.inverse() * prev_origin_w;
       const Vec3 b_perp = b - b.dot(a) * a;
-      if (b_perp.norm() > options.parallel_tolerance) {
+      const Vec3 c_perp = c - c.dot(a) * a;
+      // Both drops are exact when their coefficient is non-zero: the rotation
+      // about the previous axis direction has weight |b_perp|, the translation
+      // orthogonal to the common normal |c_perp| (per metre of reach). Pick
+      // the better conditioned one, so that nearly parallel axes (a UR's
+      // calibrated joints 2-4) do not leave a near-null direction.
+      const bool nearly_parallel = b_perp.norm() <= options.parallel_tolerance ||
+                                   (b_perp.norm() < 1e-2 && c_perp.norm() > b_perp.norm());
+      if (!nearly_parallel) {
         rel = Oblique;
         u = b_perp.normalized();
       } else {
-        const Vec3 c_perp = c - c.dot(a) * a;
         if (c_perp.norm() > 1e-9) {
           rel = Parallel;
           u = c_perp.normalized();

@@ -28,9 +28,10 @@ std::string SamplingResult::summary() const {
 }
 
 SamplingResult sample_configurations(const RobotModel& robot, const KinematicChain& chain,
-                                     const std::vector<Vec3>& markers, int n, const SamplingOptions& o, Rng& rng) {
+                                     const std::vector<Vec3>& markers, int n, const SamplingOptions& o, Rng& rng,
+                                     const std::string& field) {
   o.validate();
-  if (n < 1) throw InputError("", 0, "--candidates", "must be at least 1", std::to_string(n));
+  if (n < 1) throw InputError("", 0, field, "must be at least 1", std::to_string(n));
   SamplingResult res;
   std::optional<SelfCollisionChecker> checker;
   if (o.check_self_collision) checker.emplace(robot, chain);
@@ -92,7 +93,7 @@ SamplingResult sample_configurations(const RobotModel& robot, const KinematicCha
   }
   progress.finish();
   if (static_cast<int>(res.configurations.size()) < n)
-    throw InputError("", 0, "--candidates",
+    throw InputError("", 0, field,
                      fmt::format("only {} of {} valid configurations found: {}", res.configurations.size(), n,
                                  res.summary()));
   return res;

@@ -100,10 +100,12 @@ json run_simulate(const SimulateJob& job) {
   if (!job.configs_file.empty())
     qcal = calib::read_configurations(job.configs_file, in.chain);
   else
-    qcal = calib::sample_configurations(in.robot, in.chain, in.markers, job.configs, job.sampling, rng).configurations;
+    qcal = calib::sample_configurations(in.robot, in.chain, in.markers, job.configs, job.sampling, rng, "--configs")
+               .configurations;
   std::vector<Eigen::VectorXd> qval;
   if (job.validation_configs > 0)
-    qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng)
+    qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng,
+                                        "--validation-configs")
                .configurations;
   calib::TrueRobot truth = calib::make_true_robot(in.chain, in.markers, job.simulation, rng);
   std::vector<calib::Observation> cal_truth, val_truth;

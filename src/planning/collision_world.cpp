@@ -31,6 +31,7 @@ std::shared_ptr<fcl::CollisionGeometryd> mesh_geometry(const Mesh& m) {
   bvh->beginModel();
   bvh->addSubModel(v, t);
   bvh->endModel();
+  bvh->computeLocalAABB();
   return bvh;
 }
 
@@ -42,16 +43,7 @@ struct Obj {
   bool halfspace;
 };
 
-bool collide(const fcl::CollisionGeometryd* a, const Iso3& Ta, const std::shared_ptr<fcl::CollisionGeometryd>& ga,
-             const std::shared_ptr<fcl::CollisionGeometryd>& gb, const Iso3& Tb) {
-  (void)a;
-  fcl::CollisionObjectd oa(ga, Ta.linear(), Ta.translation());
-  fcl::CollisionObjectd ob(gb, Tb.linear(), Tb.translation());
-  fcl::CollisionRequestd req;
-  fcl::CollisionResultd res;
-  fcl::collide(&oa, &ob, req, res);
-  return res.isCollision();
-}
+
 }  // namespace
 
 struct CollisionWorld::Impl {
@@ -100,6 +92,7 @@ CollisionWorld::CollisionWorld(const RobotModel& robot, const KinematicChain& ch
         ob.halfspace = true;
         break;
     }
+    ob.geom->computeLocalAABB();
     impl_->objects.push_back(std::move(ob));
   }
   if (o.check_self) impl_->self = std::make_unique<SelfCollisionChecker>(robot, chain);
@@ -118,7 +111,11 @@ bool CollisionWorld::in_collision(const Eigen::VectorXd& q, Contact* first) cons
       const Iso3 Ts = shape_pose(frames, s);
       for (const auto& ob : impl_->objects) {
         if (!is_tool && ob.base_ok && s.rigid_group < 0) continue;  // base resting on its table
-        if (collide(nullptr, Ts, s.geometry, ob.geom, ob.pose)) {
+        // Mesh shapes cannot be grown like primitives: the margin becomes a distance test.
+        const bool hit = s.geometry->getNodeType() == fcl::BV_OBBRSS && impl_->options.environment_margin_m > 0
+                             ? fcl_distance(*s.geometry, Ts, *ob.geom, ob.pose) < impl_->options.environment_margin_m
+                             : fcl_collide(*s.geometry, Ts, *ob.geom, ob.pose);
+        if (hit) {
           if (first) *first = {is_tool ? "tool " + s.link : "link " + s.link, "object " + ob.name};
           return true;
         }
@@ -145,13 +142,9 @@ double CollisionWorld::environment_distance(const Eigen::VectorXd& q, Contact* p
       const Iso3 Ts = shape_pose(frames, s);
       for (const auto& ob : impl_->objects) {
         if (!is_tool && ob.base_ok && s.rigid_group < 0) continue;
-        fcl::CollisionObjectd oa(s.geometry, Ts.linear(), Ts.translation());
-        fcl::CollisionObjectd obj(ob.geom, ob.pose.linear(), ob.pose.translation());
-        fcl::DistanceRequestd req;
-        fcl::DistanceResultd res;
-        fcl::distance(&oa, &obj, req, res);
-        if (res.min_distance < best) {
-          best = res.min_distance;
+        const double d = fcl_distance(*s.geometry, Ts, *ob.geom, ob.pose);
+        if (d < best) {
+          best = d;
           if (pair) *pair = {is_tool ? "tool " + s.link : "link " + s.link, "object " + ob.name};
         }
       }

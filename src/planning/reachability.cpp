@@ -95,7 +95,8 @@ WaypointResult ReachabilityChecker::check(const MeasurementPose& pose, const Eig
     bool beyond = false;
     for (int s = 0; s < samples && !beyond; s += std::max(1, samples / 4)) {
       const Iso3 target = pose.T_base_sensor * Iso3(Eigen::AngleAxisd(2 * M_PI * s / samples, Vec3::UnitZ())) * T_sensor_tip;
-      beyond = solve_ik(wide_, target, q_prev, rng, wide).status == IkStatus::Converged;
+      IkResult wr = solve_ik(wide_, target, q_prev, rng, wide);
+      beyond = wr.status == IkStatus::Converged && !chain_.within_limits(wr.q);
     }
     r.verdict = beyond ? Verdict::JointLimits : Verdict::OutOfReach;
     r.reason = beyond ? "limits: the pose needs joint values outside the limits"

@@ -105,9 +105,21 @@ ToolDescription ToolDescription::load(const std::string& dir) {
   }
   ToolDescription t;
   t.dir = dir;
+  if (!y.IsMap()) throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");
   auto need = [&](const char* k) {
     if (!y[k]) throw InputError(path, 1, k, "missing");
     return y[k];
+  };
+  auto number = [&](const char* k, double lo, double hi) {
+    const YAML::Node n = need(k);
+    double v = 0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path, n.Mark().line + 1, k, "not a number", n.Scalar());
+    }
+    if (!(v >= lo && v < hi)) throw InputError(path, n.Mark().line + 1, k, fmt::format("must be in [{}, {})", lo, hi), n.Scalar());
+    return v;
   };
   t.name = need("name").as<std::string>();
   YAML::Node tcp = need("tcp");
@@ -121,8 +133,8 @@ ToolDescription ToolDescription::load(const std::string& dir) {
     }
   }
   t.T_flange_tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
-  t.safety_distance_m = need("safety_distance").as<double>();
-  t.mass_kg = need("mass").as<double>();
+  t.safety_distance_m = number("safety_distance", 0.0, 0.5);
+  t.mass_kg = number("mass", 0.0, 100.0);
   t.visual = Mesh::load((fs::path(dir) / need("visual").as<std::string>()).string(), "visual");
   t.collision = Mesh::load((fs::path(dir) / need("collision").as<std::string>()).string(), "collision");
   return t;

@@ -160,14 +160,15 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
         throw InputError(source, j.source_line, fmt::format("joint '{}'.axis", name), "zero axis");
       j.axis.normalize();
     }
-    if (j.type == JointType::Continuous) {
-      j.lower = -M_PI;
-      j.upper = M_PI;
-    } else if (uj->limits) {
+    if (uj->limits) {
       j.lower = uj->limits->lower;
       j.upper = uj->limits->upper;
       j.velocity = uj->limits->velocity;
       j.effort = uj->limits->effort;
+    }
+    if (j.type == JointType::Continuous) {
+      j.lower = -M_PI;
+      j.upper = M_PI;
     }
     if (j.movable() && !(j.lower < j.upper))
       throw InputError(source, j.source_line, fmt::format("joint '{}'.limit", name),

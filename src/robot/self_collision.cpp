@@ -16,15 +16,20 @@
 namespace metrobot {
 
 std::shared_ptr<fcl::CollisionGeometryd> make_fcl_geometry(const CollisionShape& cs, double pad) {
+  std::shared_ptr<fcl::CollisionGeometryd> g;
   switch (cs.kind) {
     case CollisionShape::Kind::Box:
-      return std::make_shared<fcl::Boxd>(cs.size.x() + 2 * pad, cs.size.y() + 2 * pad, cs.size.z() + 2 * pad);
+      g = std::make_shared<fcl::Boxd>(cs.size.x() + 2 * pad, cs.size.y() + 2 * pad, cs.size.z() + 2 * pad);
+      break;
     case CollisionShape::Kind::Cylinder:
-      return std::make_shared<fcl::Cylinderd>(cs.size.x() + pad, cs.size.y() + 2 * pad);
+      g = std::make_shared<fcl::Cylinderd>(cs.size.x() + pad, cs.size.y() + 2 * pad);
+      break;
     case CollisionShape::Kind::Sphere:
-      return std::make_shared<fcl::Sphered>(cs.size.x() + pad);
+      g = std::make_shared<fcl::Sphered>(cs.size.x() + pad);
+      break;
   }
-  return nullptr;
+  g->computeLocalAABB();
+  return g;
 }
 
 std::vector<LinkShape> chain_link_shapes(const RobotModel& model, const KinematicChain& chain, double pad) {
@@ -53,22 +58,29 @@ std::vector<LinkShape> chain_link_shapes(const RobotModel& model, const Kinemati
   return out;
 }
 
-namespace {
-bool collide(const LinkShape& a, const Iso3& Ta, const LinkShape& b, const Iso3& Tb) {
-  fcl::CollisionObjectd oa(a.geometry, Ta.linear(), Ta.translation());
-  fcl::CollisionObjectd ob(b.geometry, Tb.linear(), Tb.translation());
+bool fcl_collide(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b, const Iso3& Tb) {
+  // Geometry-level query: no CollisionObject, so nothing is written into the
+  // shared geometries (CollisionObject's constructor recomputes their AABB),
+  // which keeps concurrent const queries race-free.
   fcl::CollisionRequestd req;
   fcl::CollisionResultd res;
-  fcl::collide(&oa, &ob, req, res);
+  fcl::collide(&a, fcl::Transform3d(Ta.matrix()), &b, fcl::Transform3d(Tb.matrix()), req, res);
   return res.isCollision();
 }
-double distance(const LinkShape& a, const Iso3& Ta, const LinkShape& b, const Iso3& Tb) {
-  fcl::CollisionObjectd oa(a.geometry, Ta.linear(), Ta.translation());
-  fcl::CollisionObjectd ob(b.geometry, Tb.linear(), Tb.translation());
+
+double fcl_distance(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b, const Iso3& Tb) {
   fcl::DistanceRequestd req;
   fcl::DistanceResultd res;
-  fcl::distance(&oa, &ob, req, res);
+  fcl::distance(&a, fcl::Transform3d(Ta.matrix()), &b, fcl::Transform3d(Tb.matrix()), req, res);
   return res.min_distance;
+}
+
+namespace {
+bool collide(const LinkShape& a, const Iso3& Ta, const LinkShape& b, const Iso3& Tb) {
+  return fcl_collide(*a.geometry, Ta, *b.geometry, Tb);
+}
+double distance(const LinkShape& a, const Iso3& Ta, const LinkShape& b, const Iso3& Tb) {
+  return fcl_distance(*a.geometry, Ta, *b.geometry, Tb);
 }
 }  // namespace
 

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
 
 #include "metrobot/calibration/measurements.hpp"
@@ -41,7 +43,8 @@ CliResult run(const std::string& args) {
 }
 
 fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("metrobot_cli_" + name);
+  // Per process: ctest runs the cases of this file in parallel processes.
+  fs::path d = fs::temp_directory_path() / ("metrobot_cli_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

@@ -31,9 +31,10 @@ struct SamplingResult {
 
 /// Draws `n` valid configurations. Throws InputError when fewer than n are
 /// found within the attempt budget (the workspace cannot host them).
+/// `field` names the option that asked for n (for the message).
 SamplingResult sample_configurations(const RobotModel& robot, const KinematicChain& chain,
                                      const std::vector<Vec3>& markers, int n, const SamplingOptions& options,
-                                     Rng& rng);
+                                     Rng& rng, const std::string& field = "--candidates");
 
 
 }  // namespace metrobot::calib

@@ -27,6 +27,12 @@ std::shared_ptr<fcl::CollisionGeometryd> make_fcl_geometry(const CollisionShape&
 /// Shapes of the links on the chain, with their body indices.
 std::vector<LinkShape> chain_link_shapes(const RobotModel& model, const KinematicChain& chain, double padding_m = 0.0);
 
+/// Collision / distance of two geometries at poses, without CollisionObject
+/// (safe for concurrent queries on shared geometries). Geometries must have
+/// their local AABB computed once (make_fcl_geometry does).
+bool fcl_collide(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b, const Iso3& Tb);
+double fcl_distance(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b, const Iso3& Tb);
+
 /// World pose of a shape given link_frames(chain, q).
 inline Iso3 shape_pose(const std::vector<Iso3>& frames, const LinkShape& s) {
   return (s.body < 0 ? Iso3::Identity() : frames[s.body]) * s.origin;
