@@ -1,7 +1,70 @@
-// `metrobot campaign run|resume|status` (robot cell campaigns).
+// `metrobot campaign run|resume|status` (durable measurement campaigns).
+// Exit status: 0 finished, 3 paused (SIGINT/SIGTERM or stop_on_failure: run
+// `campaign resume`), 4 finished with failed waypoints, 2 bad input (including
+// a journal directory that already holds a campaign, or a changed definition).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
 #include "commands.hpp"
+#include "metrobot/jobs/campaign_jobs.hpp"
+
+using namespace metrobot;
+
+namespace {
+struct CampaignArgs {
+  std::string config, journal;
+  bool json = false;
+};
+
+int report(const jobs::CampaignRunResult& r, const std::string& journal) {
+  const auto& s = r.status;
+  std::printf("campaign: %zu measured, %zu skipped, %zu failed, %zu pending of %d waypoints (this run: %d measured, "
+              "%d skipped, %d failed in %.1f s)\n",
+              s["measured"].size(), s["skipped"].size(), s["failed"].size(), s["pending"].size(),
+              s["total"].get<int>(), r.summary.measured, r.summary.skipped, r.summary.failed, r.summary.elapsed_s);
+  if (r.exit_status == jobs::kCampaignPaused)
+    std::printf("paused: continue with `metrobot campaign resume --journal %s`\n", journal.c_str());
+  else if (r.exit_status == jobs::kCampaignFinishedFailed)
+    std::printf("finished with failed waypoints (see `metrobot campaign status --journal %s`; resume retries them)\n",
+                journal.c_str());
+  else
+    std::printf("finished: journal and data in %s\n", journal.c_str());
+  return r.exit_status;
+}
+}  // namespace
 
 std::vector<CommandHook> add_campaign_commands(CLI::App& app) {
-  (void)app;
-  return {};
+  auto args = std::make_shared<CampaignArgs>();
+  auto* camp = app.add_subcommand("campaign", "durable measurement campaigns (journal, resume after crash or stop)");
+  camp->require_subcommand(1);
+
+  auto* run = camp->add_subcommand("run", "plan and execute a campaign, journaling every event durably");
+  run->add_option("config", args->config, "campaign YAML")->required()->check(CLI::ExistingFile);
+  run->add_option("--journal", args->journal, "journal directory (must not hold a campaign yet)")->required();
+
+  auto* resume = camp->add_subcommand("resume", "continue a campaign after a crash, kill or pause");
+  resume->add_option("--journal", args->journal, "journal directory")->required();
+
+  auto* status = camp->add_subcommand("status", "progress of a campaign");
+  status->add_option("--journal", args->journal, "journal directory")->required();
+  status->add_flag("--json", args->json, "machine-readable JSON on stdout");
+
+  std::vector<CommandHook> hooks;
+  hooks.push_back({run, [args] {
+                     const auto* stop = exec::install_stop_signal_handlers();
+                     return report(jobs::campaign_run(args->config, args->journal, stop), args->journal);
+                   }});
+  hooks.push_back({resume, [args] {
+                     const auto* stop = exec::install_stop_signal_handlers();
+                     return report(jobs::campaign_resume(args->journal, stop), args->journal);
+                   }});
+  hooks.push_back({status, [args] {
+                     if (args->json) std::printf("%s\n", jobs::campaign_status(args->journal).dump(1).c_str());
+                     else std::fputs(jobs::format_campaign_status(args->journal).c_str(), stdout);
+                     return 0;
+                   }});
+  return hooks;
 }

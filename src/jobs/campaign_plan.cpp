@@ -9,6 +9,7 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
+#include "metrobot/planning/motion_planner.hpp"
 #include "metrobot/planning/trajectory_plan.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
@@ -51,25 +52,31 @@ CampaignPlan plan_campaign(const std::string& path) {
   YAML::Node traj = root["trajectory"];
   if (!traj || !traj["type"]) throw InputError(path, 1, "trajectory.type", "missing");
   const std::string type = traj["type"].as<std::string>();
-  if (type != "joints") {
-    // Measurement trajectory in a cell: reachability and paths by the planning module.
-    plan::Environment env;
-    if (YAML::Node c = root["cell"]) {
-      fs::path cp = c.as<std::string>();
-      if (cp.is_relative()) cp = fs::path(path).parent_path() / cp;
-      env = plan::Environment::from_yaml_file(cp.string());
-    }
-    const std::string text = read_text_file(path);
-    auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
-    auto poses = plan::generate_trajectory(spec, env);
-    plan::CollisionWorld world(model, chain, env);
+  // The cell (optional) and the collision world serve both kinds of trajectory.
+  plan::Environment env;
+  if (YAML::Node c = root["cell"]) {
+    fs::path cp = c.as<std::string>();
+    if (cp.is_relative()) cp = fs::path(path).parent_path() / cp;
+    env = plan::Environment::from_yaml_file(cp.string());
+  }
+  plan::CollisionWorld world(model, chain, env);
+  {
     plan::Contact contact;
     if (world.in_collision(plan.home, &contact))
       throw InputError(path, robot.Mark().line + 1, "robot.home", "the start configuration collides: " + contact.describe());
+  }
+  unsigned long seed = 1;
+  if (root["campaign"] && root["campaign"]["seed"]) seed = root["campaign"]["seed"].as<unsigned long>();
+  plan::PlannerOptions planner_options;
+  planner_options.seed = seed;
+  if (type != "joints") {
+    // Measurement trajectory in a cell: reachability and paths by the planning module.
+    const std::string text = read_text_file(path);
+    auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
+    auto poses = plan::generate_trajectory(spec, env);
     plan::TrajectoryPlanOptions po;
-    unsigned long seed = 1;
-    if (root["campaign"] && root["campaign"]["seed"]) seed = root["campaign"]["seed"].as<unsigned long>();
     po.seed = seed;
+    po.planner = planner_options;
     auto tp = plan::plan_trajectory(chain, world, poses, plan.home, po);
     for (size_t i = 0; i < poses.size(); ++i) {
       PlannedWaypoint w;
@@ -91,6 +98,8 @@ CampaignPlan plan_campaign(const std::string& path) {
   if (!wps || !wps.IsSequence() || wps.size() == 0)
     throw InputError(path, traj.Mark().line + 1, "trajectory.waypoints", "expected a list of joint vectors");
   Eigen::VectorXd prev = plan.home;
+  plan::MotionPlanner planner(chain, world, planner_options);
+  int reachable = 0;
   for (size_t i = 0; i < wps.size(); ++i) {
     const std::string field = fmt::format("trajectory.waypoints[{}]", i);
     if (!wps[i].IsSequence() || int(wps[i].size()) != plan.dof)
@@ -106,16 +115,23 @@ CampaignPlan plan_campaign(const std::string& path) {
       }
     }
     w.T_base_tool = forward_kinematics(chain, w.q);
-    w.reachable = chain.within_limits(w.q);
-    if (!w.reachable) {
+    if (!chain.within_limits(w.q)) {
       w.reason = "limits: joint target outside the joint limits";
     } else {
-      w.path = {prev, w.q};
-      prev = w.q;
+      // Collision-checked path (straight when valid, else OMPL) from the previous target.
+      plan::PlannedPath p = planner.plan(prev, w.q);
+      w.reachable = p.ok;
+      if (p.ok) {
+        w.path = p.points;
+        prev = w.q;
+        ++reachable;
+      } else {
+        w.reason = p.reason;
+      }
     }
     plan.waypoints.push_back(std::move(w));
   }
-  plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}};
+  plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", reachable}, {"seed", seed}};
   return plan;
 }
 

@@ -1,0 +1,310 @@
+#include "metrobot/execution/simulated.hpp"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/execution/hash.hpp"
+
+namespace fs = std::filesystem;
+
+namespace metrobot::exec {
+
+double trapezoid_duration(double d, double v, double a) {
+  d = std::abs(d);
+  if (d == 0) return 0;
+  if (d >= v * v / a) return d / v + v / a;
+  return 2.0 * std::sqrt(d / a);
+}
+
+namespace {
+void check_probability(double p, const char* field) {
+  if (!(p >= 0 && p < 1)) throw InputError("", 0, field, "must be in [0, 1)", fmt::format("{}", p));
+}
+void check_positive(double x, const char* field) {
+  if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
+}
+void check_nonnegative(double x, const char* field) {
+  if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
+}
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+}  // namespace
+
+void SimulatedDriverOptions::validate() const {
+  check_positive(time_scale, "driver.time_scale");
+  check_positive(acceleration_limit_rad_s2, "driver.acceleration_limit_rad_s2");
+  check_positive(default_velocity_limit_rad_s, "driver.default_velocity_limit_rad_s");
+  check_probability(protective_stop_probability, "driver.protective_stop_probability");
+  check_probability(timeout_probability, "driver.timeout_probability");
+}
+
+void SimulatedDeviceOptions::validate() const {
+  check_nonnegative(settle_time_s, "device.settle_time_s");
+  check_nonnegative(measure_time_s, "device.measure_time_s");
+  check_probability(failure_probability, "device.failure_probability");
+  check_positive(time_scale, "device.time_scale");
+}
+
+SimulatedDriver::SimulatedDriver(const KinematicChain& chain, const Eigen::VectorXd& q_start,
+                                 SimulatedDriverOptions options)
+    : opt_(options), q_(q_start), rng_(options.seed) {
+  opt_.validate();
+  MB_DEMAND(q_start.size() == chain.dof(), "start state size must match the chain");
+  vmax_.resize(chain.dof());
+  for (int i = 0; i < chain.dof(); ++i) {
+    const double v = chain.joints[chain.active[i]].velocity;
+    vmax_[i] = v > 0 ? v : opt_.default_velocity_limit_rad_s;
+  }
+}
+
+double SimulatedDriver::segment_duration(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                         const MotionLimits& limits) const {
+  double T = 0;
+  const double acc = opt_.acceleration_limit_rad_s2 * limits.acceleration_scaling;
+  for (int i = 0; i < a.size(); ++i)
+    T = std::max(T, trapezoid_duration(b[i] - a[i], vmax_[i] * limits.velocity_scaling, acc));
+  return T;
+}
+
+double SimulatedDriver::path_duration(const std::vector<Eigen::VectorXd>& path, const MotionLimits& limits) const {
+  double T = 0;
+  for (size_t k = 1; k < path.size(); ++k) T += segment_duration(path[k - 1], path[k], limits);
+  return T;
+}
+
+Eigen::VectorXd SimulatedDriver::joint_state() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return q_;
+}
+
+void SimulatedDriver::stop() { stop_ = true; }
+
+bool SimulatedDriver::recover(std::string* message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (message) *message = faulted_ ? "cleared: " + fault_ : "no fault";
+  faulted_ = false;
+  fault_.clear();
+  return true;
+}
+
+MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const MotionLimits& limits) {
+  MoveResult r;
+  stop_ = false;
+  const auto t0 = Clock::now();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    r.q_final = q_;
+    if (faulted_) {
+      r.status = MoveStatus::Error;
+      r.message = "move refused: " + fault_ + " active, recover first";
+      return r;
+    }
+  }
+  if (path.empty()) {
+    r.status = MoveStatus::Error;
+    r.message = "empty path";
+    return r;
+  }
+  for (const auto& p : path)
+    if (p.size() != dof() || !p.allFinite()) {
+      r.status = MoveStatus::Error;
+      r.message = "path point has wrong size or is not finite";
+      return r;
+    }
+  if (!(limits.velocity_scaling > 0 && limits.velocity_scaling <= 1 && limits.acceleration_scaling > 0 &&
+        limits.acceleration_scaling <= 1)) {
+    r.status = MoveStatus::Error;
+    r.message = "velocity/acceleration scaling must be in (0, 1]";
+    return r;
+  }
+  // The path starts from the current state: a first point farther than
+  // 1e-3 rad is reached by an extra straight segment.
+  std::vector<Eigen::VectorXd> pts;
+  pts.push_back(r.q_final);
+  for (size_t k = 0; k < path.size(); ++k)
+    if (k > 0 || (path[0] - r.q_final).cwiseAbs().maxCoeff() > 1e-3) pts.push_back(path[k]);
+  if (pts.size() == 1) pts.push_back(path[0]);
+
+  // Fault draw for this move: at which fraction of the total time it happens.
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double u_stop = U(rng_), u_timeout = U(rng_), frac = U(rng_);
+  MoveStatus fault = MoveStatus::Reached;
+  if (u_stop < opt_.protective_stop_probability) fault = MoveStatus::ProtectiveStop;
+  else if (u_timeout < opt_.timeout_probability) fault = MoveStatus::Timeout;
+
+  std::vector<double> seg(pts.size() - 1);
+  double total = 0;
+  for (size_t k = 1; k < pts.size(); ++k) total += seg[k - 1] = segment_duration(pts[k - 1], pts[k], limits);
+  const double t_fault = fault == MoveStatus::Reached ? 1e300 : frac * total;
+  const double acc = opt_.acceleration_limit_rad_s2 * limits.acceleration_scaling;
+
+  // Position along segment k at simulated time t in it: the limiting joint's
+  // trapezoid, normalised to [0, 1], applied to every joint (synchronised move).
+  auto progress = [&](size_t k, double t) {
+    const double T = seg[k];
+    if (T <= 0 || t >= T) return 1.0;
+    // normalised trapezoid with duration T and the profile's blend time
+    const Eigen::VectorXd d = (pts[k + 1] - pts[k]).cwiseAbs();
+    int lim = 0;
+    double best = -1;
+    for (int i = 0; i < d.size(); ++i) {
+      double Ti = trapezoid_duration(d[i], vmax_[i] * limits.velocity_scaling, acc);
+      if (Ti > best) best = Ti, lim = i;
+    }
+    const double D = d[lim], v = vmax_[lim] * limits.velocity_scaling;
+    double s;
+    if (D >= v * v / acc) {
+      const double tb = v / acc;
+      if (t < tb) s = 0.5 * acc * t * t;
+      else if (t < T - tb) s = 0.5 * acc * tb * tb + v * (t - tb);
+      else s = D - 0.5 * acc * (T - t) * (T - t);
+    } else {
+      const double th = T / 2;
+      s = t < th ? 0.5 * acc * t * t : D - 0.5 * acc * (T - t) * (T - t);
+    }
+    return D > 0 ? std::clamp(s / D, 0.0, 1.0) : 1.0;
+  };
+  auto state_at = [&](double t) {
+    for (size_t k = 0; k < seg.size(); ++k) {
+      if (t < seg[k]) return Eigen::VectorXd(pts[k] + progress(k, t) * (pts[k + 1] - pts[k]));
+      t -= seg[k];
+    }
+    return Eigen::VectorXd(pts.back());
+  };
+
+  const double slice_s = 0.005;
+  while (true) {
+    const double t_sim = seconds_since(t0) / opt_.time_scale;
+    const bool at_fault = t_sim >= t_fault;
+    const bool at_end = t_sim >= total;
+    Eigen::VectorXd q = state_at(std::min({t_sim, total, t_fault}));
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      q_ = q;
+    }
+    if (at_fault) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      faulted_ = true;
+      fault_ = fault == MoveStatus::ProtectiveStop ? "protective stop" : "motion timeout";
+      r.status = fault;
+      r.message = fmt::format("simulated {} at {:.0f}% of the move", fault_, 100 * frac);
+      break;
+    }
+    if (at_end) {
+      r.status = MoveStatus::Reached;
+      break;
+    }
+    if (stop_.exchange(false)) {
+      r.status = MoveStatus::Stopped;
+      r.message = "stopped on request";
+      break;
+    }
+    const double left_wall = (std::min(total, t_fault) - t_sim) * opt_.time_scale;
+    std::this_thread::sleep_for(std::chrono::duration<double>(std::clamp(left_wall, 1e-4, slice_s)));
+  }
+  r.q_final = joint_state();
+  r.duration_s = seconds_since(t0);
+  return r;
+}
+
+// ---------------------------------------------------------------- file device
+
+bool is_temp_file_name(const std::string& n) { return !n.empty() && n[0] == '.' && n.find(".tmp.") != std::string::npos; }
+
+void write_file_durable(const std::string& dir, const std::string& name, const std::string& content) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const std::string tmp = (fs::path(dir) / fmt::format(".{}.tmp.{}", name, ::getpid())).string();
+  const std::string dst = (fs::path(dir) / name).string();
+  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(fmt::format("cannot create {}: {}", tmp, std::strerror(errno)));
+  const char* p = content.data();
+  size_t left = content.size();
+  while (left > 0) {
+    ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error(fmt::format("cannot write {}: {}", tmp, std::strerror(e)));
+    }
+    p += n;
+    left -= size_t(n);
+  }
+  if (::fsync(fd) != 0) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("fsync failed: " + tmp);
+  }
+  ::close(fd);
+  if (::rename(tmp.c_str(), dst.c_str()) != 0) {
+    const int e = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(fmt::format("cannot rename {}: {}", tmp, std::strerror(e)));
+  }
+  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {
+  opt_.validate();
+}
+
+std::string SimulatedFileDevice::file_name(int waypoint_id) { return fmt::format("wp_{:05d}.json", waypoint_id); }
+
+MeasurementReply SimulatedFileDevice::measure(const MeasurementRequest& req) {
+  MeasurementReply r;
+  std::this_thread::sleep_for(std::chrono::duration<double>(opt_.measure_time_s * opt_.time_scale));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::normal_distribution<double> N(0.0, 1e-4);
+  if (U(rng_) < opt_.failure_probability) {
+    r.status = MeasureStatus::Failed;
+    r.message = fmt::format("simulated device failure (attempt {})", req.attempt);
+    return r;
+  }
+  const Eigen::Vector3d p = req.T_base_tool.translation();
+  nlohmann::json pose = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < 4; ++j) row.push_back(req.T_base_tool.matrix()(i, j));
+    pose.push_back(row);
+  }
+  nlohmann::json j = {{"campaign_id", req.campaign_id},
+                      {"waypoint", req.waypoint_id},
+                      {"attempt", req.attempt},
+                      {"device", name()},
+                      {"T_base_tool", pose},
+                      {"q_rad", std::vector<double>(req.q.data(), req.q.data() + req.q.size())},
+                      {"reading", {{"range_m", p.norm() + N(rng_)}, {"unit", "m"}}}};
+  const std::string name = file_name(req.waypoint_id);
+  const std::string content = j.dump(1) + "\n";
+  try {
+    write_file_durable(req.data_dir, name, content);
+  } catch (const std::exception& e) {
+    r.status = MeasureStatus::Failed;
+    r.message = e.what();
+    return r;
+  }
+  r.status = MeasureStatus::Ok;
+  r.files.push_back({name, sha256_hex(content)});
+  r.metadata = {{"range_m", j["reading"]["range_m"]}};
+  return r;
+}
+
+}  // namespace metrobot::exec

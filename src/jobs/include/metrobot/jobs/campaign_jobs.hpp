@@ -1,0 +1,55 @@
+#pragma once
+// `metrobot campaign run | resume | status`: durable measurement campaigns.
+// The journal directory DIR holds campaign.json (the definition, written once
+// at run), journal.jsonl (append-only events, see execution/journal.hpp) and
+// data/ (the device's files).
+#include <atomic>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/execution/runner.hpp"
+#include "metrobot/execution/simulated.hpp"
+
+namespace metrobot::jobs {
+
+/// Exit statuses of run/resume (besides 2 = bad input, 1 = internal error).
+inline constexpr int kCampaignFinished = 0;        ///< every waypoint measured or skipped
+inline constexpr int kCampaignPaused = 3;          ///< SIGINT/SIGTERM (or stop_on_failure): run `campaign resume`
+inline constexpr int kCampaignFinishedFailed = 4;  ///< finished, some waypoints failed (resume retries them)
+
+/// The execution sections of a campaign YAML (campaign, execution, driver,
+/// device); robot, cell and trajectory are read by plan_campaign().
+struct CampaignConfig {
+  std::string id;                              ///< campaign.id (default: the file's stem)
+  unsigned long seed = 1;                      ///< campaign.seed: planning (IK restarts, OMPL); in the definition hash
+  exec::ExecutionOptions execution;
+  std::string driver_type = "simulated";
+  exec::SimulatedDriverOptions driver;
+  std::string device_type = "simulated";
+  exec::SimulatedDeviceOptions device;         ///< device.time_scale = driver.time_scale
+  nlohmann::json device_section = nlohmann::json::object();  ///< raw device section (service devices)
+  /// InputError with file, line and key: unknown keys, wrong types, negative
+  /// times, probabilities outside [0, 1).
+  static CampaignConfig from_yaml(const std::string& path);
+  nlohmann::json to_json() const;
+};
+
+struct CampaignRunResult {
+  int exit_status = 0;
+  exec::RunSummary summary;
+  nlohmann::ordered_json status;  ///< campaign_status() at the end
+};
+
+/// `campaign run CONFIG --journal DIR`. InputError if DIR already holds a campaign.
+CampaignRunResult campaign_run(const std::string& config_path, const std::string& journal_dir,
+                               const std::atomic<bool>* stop_flag = nullptr);
+/// `campaign resume --journal DIR`: re-reads and re-plans the recorded config;
+/// InputError if it is missing or its definition hash differs.
+CampaignRunResult campaign_resume(const std::string& journal_dir, const std::atomic<bool>* stop_flag = nullptr);
+/// `campaign status --journal DIR --json`: {"total", "measured", "skipped", "failed", "pending"}.
+nlohmann::ordered_json campaign_status(const std::string& journal_dir);
+/// Human-readable status with progress.
+std::string format_campaign_status(const std::string& journal_dir);
+
+}  // namespace metrobot::jobs

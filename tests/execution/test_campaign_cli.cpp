@@ -1,0 +1,275 @@
+// `metrobot campaign run|resume|status` through the real binary: the SIGKILL
+// crash test, SIGINT pause + resume, refusal to resume a changed campaign,
+// bad configuration input (exit 2 with file:line and key).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <set>
+#include <thread>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_util.hpp"
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+using testutil::run_cli;
+
+namespace {
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// Independent reading of journal.jsonl: every line a JSON object with
+/// consecutive seq numbers.
+std::vector<json> journal_events(const std::string& dir) {
+  std::vector<json> ev;
+  const std::string text = testutil::slurp(dir + "/journal.jsonl");
+  EXPECT_TRUE(text.empty() || text.back() == '\n');
+  for (const auto& l : testutil::lines_of(text)) {
+    ev.push_back(json::parse(l));
+    EXPECT_EQ(ev.back()["seq"].get<long>(), long(ev.size()));
+  }
+  return ev;
+}
+
+/// The end-state checks of a finished campaign with `n` measurable waypoints
+/// and the ids in `unreachable` skipped.
+void check_finished_campaign(const std::string& dir, int total, const std::set<int>& unreachable) {
+  const auto ev = journal_events(dir);
+  std::map<int, int> measured, skipped;
+  std::map<std::string, std::string> journal_files;  // path -> sha256
+  for (const auto& e : ev) {
+    const int w = e["waypoint"].get<int>();
+    if (e["type"] == "measured") {
+      ++measured[w];
+      for (const auto& f : e["payload"]["files"]) journal_files[f["path"]] = f["sha256"];
+    }
+    if (e["type"] == "skipped") ++skipped[w];
+  }
+  for (int w = 0; w < total; ++w) {
+    if (unreachable.count(w)) {
+      EXPECT_EQ(skipped[w], 1) << "waypoint " << w;
+      EXPECT_EQ(measured[w], 0) << "waypoint " << w;
+    } else {
+      EXPECT_EQ(measured[w], 1) << "waypoint " << w << " must be measured exactly once";
+    }
+  }
+  // every data file matches the journal, nothing partial or unaccounted for
+  int n_files = 0;
+  for (const auto& f : fs::directory_iterator(dir + "/data")) {
+    ++n_files;
+    const std::string name = f.path().filename().string();
+    EXPECT_EQ(name.rfind("wp_", 0), 0u) << "unexpected file in data/: " << name;
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << "temp file left: " << name;
+    const std::string rel = "data/" + name;
+    ASSERT_TRUE(journal_files.count(rel)) << rel << " is not in the journal";
+    EXPECT_EQ(testutil::sha256sum(f.path().string()), journal_files[rel]) << rel;
+    const json content = json::parse(testutil::slurp(f.path().string()));  // complete JSON
+    EXPECT_EQ(rel, "data/wp_" + fmt::format("{:05d}", content["waypoint"].get<int>()) + ".json");
+  }
+  EXPECT_EQ(n_files, total - int(unreachable.size()));
+  // status --json agrees with the journal
+  const auto st = run_cli({"campaign", "status", "--journal", dir, "--json"});
+  ASSERT_EQ(st.status, 0) << st.err;
+  const json s = json::parse(st.out);
+  EXPECT_EQ(s["total"], total);
+  EXPECT_EQ(s["measured"].size(), size_t(total) - unreachable.size());
+  EXPECT_EQ(s["skipped"].size(), unreachable.size());
+  EXPECT_TRUE(s["failed"].empty());
+  EXPECT_TRUE(s["pending"].empty());
+  for (const auto& m : s["measured"])
+    for (const auto& f : m["files"]) EXPECT_EQ(journal_files[f["path"]], f["sha256"]);
+  std::vector<std::string> keys;
+  for (auto it = s.begin(); it != s.end(); ++it) keys.push_back(it.key());
+  EXPECT_EQ(keys.size(), 5u);
+}
+
+}  // namespace
+
+TEST(CampaignCrash, SigkillAtRandomMomentsLosesAndDuplicatesNothing) {
+  const double t_start = now_s();
+  std::mt19937 rng(20261214);
+  std::uniform_real_distribution<double> delay_s(0.0, 0.25);
+  int kills = 0, campaigns = 0, processes = 0, torn = 0, temp_removed = 0, remeasured = 0;
+  const int n = 14;  // + 1 unreachable inserted after waypoint n/2
+  while (kills < 60) {
+    ++campaigns;
+    const auto base = testutil::temp_dir("crash");
+    const std::string cfg = base + "/campaign.yaml", dir = base + "/journal";
+    testutil::spit(cfg, testutil::campaign_yaml(n, 0.02, ", protective_stop_probability: 0.15",
+                                                ", failure_probability: 0.15", 1));
+    int kills_here = 0;
+    while (true) {
+      const bool started = fs::exists(dir + "/campaign.json");
+      std::vector<std::string> args = started ? std::vector<std::string>{"-q", "campaign", "resume", "--journal", dir}
+                                              : std::vector<std::string>{"-q", "campaign", "run", cfg, "--journal", dir};
+      const pid_t pid = testutil::spawn_cli(args, base + "/out", base + "/err");
+      ++processes;
+      int status = -1;
+      if (kills_here < 25) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(delay_s(rng)));
+        int st = 0;
+        if (::waitpid(pid, &st, WNOHANG) == pid) {
+          status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        } else {
+          ::kill(pid, SIGKILL);
+          status = testutil::wait_status(pid);
+          if (status == 128 + SIGKILL) ++kills, ++kills_here;
+          // SIGKILL cannot tear a write() on Linux (the page cache keeps it
+          // whole), but a power cut can: every 4th kill, also leave what one
+          // would, a torn journal tail and a partial temp data file.
+          if (status == 128 + SIGKILL && kills % 4 == 0 && fs::exists(dir)) {
+            std::ofstream(dir + "/journal.jsonl", std::ios::app)
+                << R"({"payload":{"files":[{"path":"data/wp_00003.json","sha256":"12)";
+            fs::create_directories(dir + "/data");
+            testutil::spit(dir + "/data/.wp_00003.json.tmp.99999", "{\"campaign_id\":");
+          }
+        }
+      } else {
+        status = testutil::wait_status(pid);
+      }
+      if (status == 128 + SIGKILL) continue;
+      ASSERT_TRUE(status == 0 || status == 4) << "status " << status << ": " << testutil::slurp(base + "/err");
+      if (status == 0) break;  // 4: a waypoint failed all its retries; resume retries it
+    }
+    for (const auto& e : journal_events(dir)) {
+      if (e["type"] == "started" || e["type"] == "resumed") {
+        torn += e["payload"]["recovered_bytes"].get<long>() > 0;
+        temp_removed += e["payload"]["removed_temp_files"].get<int>();
+      }
+    }
+    std::map<int, int> reached;
+    for (const auto& e : journal_events(dir))
+      if (e["type"] == "reached") ++reached[e["waypoint"].get<int>()];
+    for (const auto& [w, c] : reached) remeasured += c > 1;
+    check_finished_campaign(dir, n + 1, {n / 2 + 1});
+    if (HasFatalFailure()) return;
+    fs::remove_all(base);
+  }
+  const double elapsed = now_s() - t_start;
+  std::printf("crash test: %d SIGKILLs over %d campaigns of %d waypoints, %d processes, %d torn journal tails "
+              "truncated, %d partial data files removed, %d waypoints re-measured after a kill, %.1f s\n",
+              kills, campaigns, n + 1, processes, torn, temp_removed, remeasured, elapsed);
+  EXPECT_GE(kills, 50);
+  EXPECT_GT(torn, 0);          // the recovery paths ran in the real binary
+  EXPECT_GT(temp_removed, 0);
+  EXPECT_LT(elapsed, 60.0);
+}
+
+TEST(CampaignCli, SigintPausesCleanlyAndResumeCompletes) {
+  const auto base = testutil::temp_dir("sigint");
+  const std::string cfg = base + "/c.yaml", dir = base + "/j";
+  testutil::spit(cfg, testutil::campaign_yaml(8, 0.15));
+  const pid_t pid = testutil::spawn_cli({"campaign", "run", cfg, "--journal", dir}, base + "/out", base + "/err");
+  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  const double t0 = now_s();
+  ::kill(pid, SIGINT);
+  const int status = testutil::wait_status(pid);
+  EXPECT_LT(now_s() - t0, 1.0);  // finishes the current step, does not run on
+  EXPECT_EQ(status, 3) << testutil::slurp(base + "/err");
+  EXPECT_NE(testutil::slurp(base + "/out").find("campaign resume --journal"), std::string::npos);
+  auto ev = journal_events(dir);
+  ASSERT_FALSE(ev.empty());
+  EXPECT_EQ(ev.back()["type"], "paused");
+  // no move or measurement was cut: every `reached` before the pause has its `measured`
+  int reached = 0, measured = 0;
+  for (const auto& e : ev) reached += e["type"] == "reached", measured += e["type"] == "measured";
+  EXPECT_EQ(reached, measured);
+  EXPECT_GT(measured, 0);
+  EXPECT_LT(measured, 8);
+  const auto st = json::parse(run_cli({"campaign", "status", "--journal", dir, "--json"}).out);
+  EXPECT_EQ(st["pending"].size(), size_t(8 - measured));
+  const auto human = run_cli({"campaign", "status", "--journal", dir});
+  EXPECT_NE(human.out.find("paused"), std::string::npos) << human.out;
+  const auto r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 0) << r.err;
+  check_finished_campaign(dir, 8, {});
+  fs::remove_all(base);
+}
+
+TEST(CampaignCli, ResumeRefusesAChangedOrMissingDefinition) {
+  const auto base = testutil::temp_dir("hash");
+  const std::string cfg = base + "/c.yaml", dir = base + "/j";
+  const std::string yaml = testutil::campaign_yaml(3, 0.01);
+  testutil::spit(cfg, yaml);
+  auto r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  ASSERT_EQ(r.status, 0) << r.err;
+  // a second run into the same journal is refused
+  r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("campaign resume"), std::string::npos) << r.err;
+  // comments and formatting do not change the definition
+  testutil::spit(cfg, "# a comment\n" + yaml);
+  r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 0) << r.err;
+  // a changed waypoint does
+  std::string changed = yaml;
+  changed.replace(changed.find("0.785"), 5, "0.786");
+  testutil::spit(cfg, changed);
+  r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("definition changed"), std::string::npos) << r.err;
+  // so does an execution option
+  std::string opt = yaml;
+  opt.replace(opt.find("measure_retries: 3"), 18, "measure_retries: 1");
+  testutil::spit(cfg, opt);
+  EXPECT_EQ(run_cli({"campaign", "resume", "--journal", dir}).status, 2);
+  // a missing configuration file
+  fs::remove(cfg);
+  r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("missing"), std::string::npos) << r.err;
+  // the journal is untouched by the refusals
+  check_finished_campaign(dir, 3, {});
+  // no campaign at all
+  r = run_cli({"campaign", "status", "--journal", base + "/nothing"});
+  EXPECT_EQ(r.status, 2);
+  fs::remove_all(base);
+}
+
+TEST(CampaignCli, BadConfigurationIsExit2WithFileLineAndKey) {
+  const auto base = testutil::temp_dir("badcfg");
+  const std::string good = testutil::campaign_yaml(3, 0.01);
+  struct Case {
+    std::string from, to, key;
+  };
+  const std::vector<Case> cases = {
+      {"move_retries: 3", "move_retrys: 3", "execution.move_retrys"},                        // unknown key
+      {"move_retries: 3", "move_retries: three", "execution.move_retries"},                  // wrong type
+      {"settle_time_s: 0.2", "settle_time_s: -0.2", "device.settle_time_s"},                 // negative time
+      {"seed: 4", "seed: 4, failure_probability: 1.0", "device.failure_probability"},       // probability
+      {"time_scale: 0.01", "time_scale: 0", "driver.time_scale"},                            // not positive
+      {"seed: 3", "seed: 3, protective_stop_probability: -0.1", "driver.protective_stop_probability"},
+      {"type: simulated, time", "type: robotiq, time", "driver.type"},
+      {"campaign: {id: test-campaign}", "campaign: {id: test-campaign}\nexecutoin: {}", "executoin"},
+      {"velocity_scaling: 0.5", "velocity_scaling: 1.5", "execution.velocity_scaling"},
+      {"type: simulated, settle", "type: service, colour: red, settle", "device.colour"},  // service device keys
+      {"type: simulated, settle", "type: sonar, settle", "device.type"},
+  };
+  for (const auto& c : cases) {
+    std::string y = good;
+    const size_t pos = y.find(c.from);
+    ASSERT_NE(pos, std::string::npos) << c.from;
+    y.replace(pos, c.from.size(), c.to);
+    // the line of the offending key
+    const size_t key_pos = y.find(c.key.substr(c.key.rfind('.') + 1), pos > 0 ? y.rfind('\n', pos) : 0);
+    const int line = int(std::count(y.begin(), y.begin() + key_pos, '\n')) + 1;
+    const std::string cfg = base + "/cfg.yaml", dir = base + "/j";
+    testutil::spit(cfg, y);
+    const auto r = run_cli({"campaign", "run", cfg, "--journal", dir});
+    EXPECT_EQ(r.status, 2) << c.key << ": " << r.err;
+    EXPECT_NE(r.err.find(cfg + ":" + std::to_string(line) + ":"), std::string::npos) << c.key << ": " << r.err;
+    EXPECT_NE(r.err.find("'" + c.key + "'"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir + "/campaign.json")) << "nothing is written on bad input";
+  }
+  fs::remove_all(base);
+}
