@@ -19,7 +19,7 @@ struct PlannerOptions {
   bool simplify = true;
   /// Along the path: smallest singular value of the translation rows of the
   /// Jacobian below which a state counts as singular (0 disables).
-  double min_sigma_translation = 0.0;
+  double min_sigma_translation = 0.005;
   double velocity_scaling = 0.3;        ///< fraction of the URDF joint velocity limits
   double acceleration_scaling = 0.3;    ///< fraction of `max_acceleration_rad_s2`
   double max_acceleration_rad_s2 = 5.0; ///< nominal joint acceleration limit
