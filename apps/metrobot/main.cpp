@@ -169,6 +169,11 @@ int main(int argc, char** argv) {
                     "(median IK %.1f ms per pose, planning %.1f ms per waypoint)\n",
                     s["cell"]["reachable"].get<int>(), s["cell"]["total"].get<int>(),
                     1e3 * s["cell"]["median_ik_time_s"].get<double>(), 1e3 * s["cell"]["median_planning_time_s"].get<double>());
+      if (!s["campaign"].is_null())
+        std::printf("  campaign: %d of %d waypoints measured, %d skipped, %d failed (journal %s)\n",
+                    s["campaign"]["measured"].get<int>(), s["campaign"]["total"].get<int>(),
+                    s["campaign"]["skipped"].get<int>(), s["campaign"]["failed"].get<int>(),
+                    s["campaign"]["journal"].get<std::string>().c_str());
       std::printf("  scan: not yet available; acoustics: not yet available\n");
       std::printf("report: %s\n", s["report"].get<std::string>().c_str());
     } else if (sel->parsed()) {

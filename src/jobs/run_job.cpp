@@ -16,6 +16,7 @@
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/calibration_report.hpp"
 #include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/report/html.hpp"
 #include "metrobot/report/svg.hpp"
@@ -272,7 +273,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                fmt::format("{:.3g}", rnd_index.O4), fmt::format("{:.3g}", rnd_index.O5),
                fmt::format("{:.3g}", rnd_index.condition)}});
   // 6. Robot cell: a spherical measurement campaign planned with the calibrated robot.
-  json cell_summary;
+  json cell_summary, campaign_summary;
   if (cfg.cell_enabled) {
     PlanJob pj;
     pj.robot = (caldir / "calibrated.urdf").string();
@@ -296,6 +297,39 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     html.figure(read_text_file((out / "cell" / "reachability.svg").string()),
                 "Waypoints reachable (green) and not (by reason) in the cell, top and side views (base frame). "
                 "Details per waypoint: cell/plan.json.");
+
+    // A short durable campaign (half-sphere rings, as a 3D scan would) on the
+    // simulated robot and device, with seeded protective stops to recover from.
+    const fs::path cdir = out / "campaign";
+    fs::remove_all(cdir / "journal");  // our own previous output: a fresh campaign each run
+    const std::string yaml = fmt::format(
+        "# metrobot run: short simulated campaign with the calibrated robot\n"
+        "campaign: {{id: run-rings, seed: {0}}}\n"
+        "robot: {{urdf: \"{1}\", tool_link: {2}}}\n"
+        "cell: \"{3}\"\n"
+        "trajectory: {{type: rings, radius: 0.2, count: 8, latitudes: [1.0471975511965976, 0.7853981633974483, "
+        "0.5235987755982988]}}\n"
+        "execution: {{velocity_scaling: 0.3, acceleration_scaling: 0.3, move_retries: 2, measure_retries: 2}}\n"
+        "driver: {{type: simulated, time_scale: 0.02, protective_stop_probability: 0.1, seed: {0}}}\n"
+        "device: {{type: simulated, settle_time_s: 0.5, measure_time_s: 1.0, failure_probability: 0.1, seed: {0}}}\n",
+        cfg.seed, fs::absolute(pj.robot).string(), in.tool_link, fs::absolute(pj.cell).string());
+    write_file_atomic((cdir / "campaign.yaml").string(), yaml);
+    spdlog::info("campaign: running a short simulated campaign (rings) with the durable journal");
+    CampaignRunResult cr = campaign_run((cdir / "campaign.yaml").string(), (cdir / "journal").string());
+    const auto& st = cr.status;
+    campaign_summary = {{"total", st["total"]},
+                        {"measured", st["measured"].size()},
+                        {"skipped", st["skipped"].size()},
+                        {"failed", st["failed"].size()},
+                        {"exit_status", cr.exit_status},
+                        {"journal", (cdir / "journal").string()}};
+    html.heading("Durable measurement campaign (simulated)", 3);
+    html.paragraph(fmt::format(
+        "24 poses on half-sphere rings (latitudes π/3, π/4, π/6, radius 0.2 m) around the studied object, "
+        "simulated robot with 10% protective stops and a simulated device with 10% failures, both retried: "
+        "{} measured, {} skipped (unreachable), {} failed. Journal (one fsynced, checksummed event per line; "
+        "`metrobot campaign status --journal {}`) and data files in campaign/journal/.",
+        st["measured"].size(), st["skipped"].size(), st["failed"].size(), (cdir / "journal").string()));
   }
   html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
   html.note("Not part of this version yet: hand-eye calibration, depth-camera scan and reconstruction are tracked "
@@ -319,6 +353,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                   {"curve", curve_json},
                   {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
                   {"cell", cell_summary},
+                  {"campaign", campaign_summary},
                   {"report", (out / "report.html").string()}};
   rep.add("summary.json", summary.dump(2) + "\n");
   rep.commit();

@@ -244,3 +244,34 @@ TEST(CalibrateCli, BadRobotInputsAreReported) {
   EXPECT_NE(r.out.find("--sampler"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "s.csv"));
 }
+
+TEST(RunCli, MainJobRunsTheWholeChainOnASmallConfigurationAndIsRepeatable) {
+  const fs::path dir = scratch("run");
+  write(dir / "small.yaml",
+        "seed: 5\ncalibration:\n  candidates: 80\n  select: 30\n  validation: 20\n  budgets: [15, 30]\n"
+        "  random_draws: 2\ncell:\n  trajectory: " + kData + "/trajectories/rings.yaml\n");
+  for (int pass = 0; pass < 2; ++pass) {  // the second run reuses the output folder
+    CliResult r = run("run " + (dir / "small.yaml").string() + " --output " + (dir / "out").string());
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("calibration accuracy"), std::string::npos);
+    auto s = nlohmann::json::parse(read_lines(dir / "out" / "summary.json"));
+    EXPECT_EQ(s["seed"], 5);
+    EXPECT_EQ(s["n_parameters"], 49);
+    EXPECT_GT(s["before_mean_mm"].get<double>(), 1.0);
+    EXPECT_LT(s["after_mean_mm"].get<double>(), 0.2);
+    EXPECT_EQ(s["cell"]["total"], 24);
+    EXPECT_EQ(s["campaign"]["total"], 24);
+    EXPECT_EQ(s["campaign"]["exit_status"], 0);
+    EXPECT_EQ(s["campaign"]["measured"].get<int>() + s["campaign"]["skipped"].get<int>(), 24);
+    const std::string html = read_lines(dir / "out" / "report.html");
+    EXPECT_NE(html.find("<svg"), std::string::npos);
+    EXPECT_NE(html.find("Accuracy versus number of measured configurations"), std::string::npos);
+  }
+  // A bad configuration is exit 2 with file, line and key.
+  write(dir / "bad.yaml", "calibration:\n  candidates: 80\n  selekt: 30\n");
+  CliResult r = run("run " + (dir / "bad.yaml").string() + " --output " + (dir / "out2").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("bad.yaml:3"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("selekt"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "out2"));
+}
