@@ -7,17 +7,22 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_node.hpp"
 
 namespace metrobot {
 
-std::vector<Vec3> read_point_list_yaml(const std::string& path, const std::string& key) {
-  const std::string text = read_text_file(path);
-  YAML::Node root;
+YAML::Node parse_yaml(const std::string& text, const std::string& source) {
   try {
-    root = YAML::Load(text);
+    return YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
+    throw InputError(source, e.mark.line + 1, "", "malformed YAML: " + e.msg);
   }
+}
+
+YAML::Node load_yaml_file(const std::string& path) { return parse_yaml(read_text_file(path), path); }
+
+std::vector<Vec3> read_point_list_yaml(const std::string& path, const std::string& key) {
+  YAML::Node root = load_yaml_file(path);
   if (!root.IsMap() || !root[key])
     throw InputError(path, 1, key, "missing key (expected '" + key + ":' with a list of [x, y, z])");
   YAML::Node list = root[key];

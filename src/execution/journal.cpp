@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
 #include "metrobot/execution/hash.hpp"
 
 namespace fs = std::filesystem;
@@ -168,17 +169,7 @@ const JournalEvent& Journal::append(const std::string& type, int waypoint, json 
   e.waypoint = waypoint;
   e.payload = std::move(payload);
   const std::string line = encode(e);
-  const char* p = line.data();
-  size_t left = line.size();
-  while (left > 0) {
-    ssize_t n = ::write(fd_, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw std::runtime_error(fmt::format("cannot append to {}: {}", path_, std::strerror(errno)));
-    }
-    p += n;
-    left -= size_t(n);
-  }
+  write_all(fd_, line, path_);  // one write() of the whole line on an O_APPEND file
   if (::fsync(fd_) != 0) throw std::runtime_error(fmt::format("fsync {} failed: {}", path_, std::strerror(errno)));
   events_.push_back(std::move(e));
   return events_.back();

@@ -1,5 +1,7 @@
 #include "metrobot/execution/simulated.hpp"
 
+#include "metrobot/core/files.hpp"
+
 #include <dirent.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -224,42 +226,8 @@ MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const
 bool is_temp_file_name(const std::string& n) { return !n.empty() && n[0] == '.' && n.find(".tmp.") != std::string::npos; }
 
 void write_file_durable(const std::string& dir, const std::string& name, const std::string& content) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  const std::string tmp = (fs::path(dir) / fmt::format(".{}.tmp.{}", name, ::getpid())).string();
-  const std::string dst = (fs::path(dir) / name).string();
-  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(fmt::format("cannot create {}: {}", tmp, std::strerror(errno)));
-  const char* p = content.data();
-  size_t left = content.size();
-  while (left > 0) {
-    ssize_t n = ::write(fd, p, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int e = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(fmt::format("cannot write {}: {}", tmp, std::strerror(e)));
-    }
-    p += n;
-    left -= size_t(n);
-  }
-  if (::fsync(fd) != 0) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error("fsync failed: " + tmp);
-  }
-  ::close(fd);
-  if (::rename(tmp.c_str(), dst.c_str()) != 0) {
-    const int e = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(fmt::format("cannot rename {}: {}", tmp, std::strerror(e)));
-  }
-  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  // Temp name ".NAME.tmp.PID.*" in the same folder, fsync, rename, folder fsync.
+  write_file_atomic((fs::path(dir) / name).string(), content);
 }
 
 SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {

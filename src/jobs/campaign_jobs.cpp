@@ -13,6 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/devices/service_device.hpp"
@@ -225,12 +226,7 @@ CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, H
 }  // namespace
 
 CampaignConfig CampaignConfig::from_yaml(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_text_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = load_yaml_file(path);
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   CampaignConfig c;
   c.id = fs::path(path).stem().string();

@@ -6,6 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
@@ -18,12 +19,7 @@ namespace fs = std::filesystem;
 namespace metrobot::jobs {
 
 CampaignPlan plan_campaign(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_text_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = load_yaml_file(path);
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   YAML::Node robot = root["robot"];
   if (!robot || !robot["urdf"]) throw InputError(path, 1, "robot.urdf", "missing");

@@ -27,7 +27,8 @@ Eigen::VectorXd default_home(const KinematicChain& chain) {
 
 namespace {
 
-Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
+// "a,b,c" -> numbers; InputError naming `flag` on anything else.
+std::vector<double> parse_numbers(const std::string& s, const std::string& flag, const std::string& expected) {
   std::vector<double> v;
   std::stringstream ss(s);
   std::string tok;
@@ -37,9 +38,14 @@ Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
       v.push_back(std::stod(tok, &used));
       if (used != tok.size()) throw std::invalid_argument(tok);
     } catch (const std::exception&) {
-      throw InputError("", 0, "--home", "expected comma-separated joint values (rad)", s);
+      throw InputError("", 0, flag, "expected " + expected, s);
     }
   }
+  return v;
+}
+
+Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
+  std::vector<double> v = parse_numbers(s, "--home", "comma-separated joint values (rad)");
   if (int(v.size()) != chain.dof())
     throw InputError("", 0, "--home", fmt::format("expected {} joint values", chain.dof()), s);
   Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(v.data(), v.size());
@@ -128,20 +134,7 @@ std::string reachability_svg(const plan::Environment& env, const plan::Trajector
 json run_tool_create(const ToolCreateJob& job) {
   if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
   OutputSet out(job.output);
-  std::vector<double> v;
-  {
-    std::stringstream ss(job.tcp);
-    std::string tok;
-    while (std::getline(ss, tok, ',')) {
-      try {
-        size_t used = 0;
-        v.push_back(std::stod(tok, &used));
-        if (used != tok.size()) throw std::invalid_argument(tok);
-      } catch (const std::exception&) {
-        throw InputError("", 0, "--tcp", "expected x,y,z,roll,pitch,yaw (m, rad)", job.tcp);
-      }
-    }
-  }
+  std::vector<double> v = parse_numbers(job.tcp, "--tcp", "x,y,z,roll,pitch,yaw (m, rad)");
   if (v.size() != 6) throw InputError("", 0, "--tcp", "expected 6 values x,y,z,roll,pitch,yaw (m, rad)", job.tcp);
   const Iso3 tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
   auto tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);

@@ -12,6 +12,7 @@
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/calibration/selection.hpp"
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/calibration_report.hpp"
@@ -63,12 +64,7 @@ void check_unknown(const YAML::Node& n, const std::set<std::string>& seen, const
 
 RunConfig RunConfig::from_yaml(const std::string& path) {
   RunConfig c;
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_text_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = load_yaml_file(path);
   if (root.IsNull()) return c;
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   std::set<std::string> top;

@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 
 namespace fs = std::filesystem;
@@ -134,12 +135,7 @@ Environment Environment::from_yaml_file(const std::string& path) {
 }
 
 Environment Environment::from_yaml_string(const std::string& text, const std::string& src, const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(src, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = parse_yaml(text, src);
   Environment env;
   env.source = src;
   if (root.IsNull()) return env;

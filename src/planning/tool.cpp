@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 
 namespace fs = std::filesystem;
@@ -97,12 +98,7 @@ std::string ToolDescription::yaml() const {
 
 ToolDescription ToolDescription::load(const std::string& dir) {
   const std::string path = (fs::path(dir) / "tool.yaml").string();
-  YAML::Node y;
-  try {
-    y = YAML::Load(read_text_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node y = load_yaml_file(path);
   ToolDescription t;
   t.dir = dir;
   if (!y.IsMap()) throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");

@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 
 namespace fs = std::filesystem;
@@ -50,12 +51,7 @@ TrajectorySpec TrajectorySpec::from_yaml_file(const std::string& path) {
 
 TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const std::string& src,
                                                 const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(src, e.mark.line + 1, "", "malformed YAML: " + e.msg);
-  }
+  YAML::Node root = parse_yaml(text, src);
   YAML::Node t = root.IsMap() && root["trajectory"] ? root["trajectory"] : root;
   const std::string pre = root.IsMap() && root["trajectory"] ? "trajectory." : "";
   if (!t.IsMap()) throw InputError(src, line_of(t), pre.empty() ? "trajectory" : "trajectory", "expected a mapping");

@@ -13,6 +13,10 @@ std::string read_text_file(const std::string& path);
 /// parent directories. Throws std::runtime_error on I/O failure.
 void write_file_atomic(const std::string& path, const std::string& content);
 
+/// Writes all of `data` to the file descriptor (retrying short writes and
+/// EINTR); std::runtime_error naming `what` on failure.
+void write_all(int fd, const std::string& data, const std::string& what);
+
 /// Creates a directory (and parents); InputError naming `flag` if the path
 /// exists and is not a directory.
 void ensure_directory(const std::string& path, const std::string& flag = "--output");
