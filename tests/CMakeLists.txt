@@ -15,6 +15,7 @@ add_subdirectory(cli)
 add_subdirectory(planning)
 add_subdirectory(execution)
 add_subdirectory(devices)
+add_subdirectory(acoustics)
 
 # The exported CMake package works from an install tree.
 add_test(NAME Package.ConsumerBuildsAgainstInstalledTree

@@ -8,6 +8,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "cmd_acoustic.hpp"
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
@@ -134,7 +135,7 @@ int main(int argc, char** argv) {
   cmp->add_option("--output", cj.output, "output CSV")->required();
 
   std::vector<CommandHook> hooks;
-  for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands})
+  for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands, &add_acoustic_commands})
     for (auto& h : (*add)(app)) hooks.push_back(h);
 
   try {

@@ -1,0 +1,76 @@
+// `metrobot acoustic`: measurement meshes and simulated microphone campaigns.
+#include "cmd_acoustic.hpp"
+
+#include <cstdio>
+#include <memory>
+
+#include "metrobot/jobs/acoustic_jobs.hpp"
+
+using namespace metrobot;
+
+std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
+  auto* ac = app.add_subcommand("acoustic", "acoustic measurement meshes and simulated measurements");
+  ac->require_subcommand(1);
+  std::vector<CommandHook> hooks;
+
+  auto* mesh = ac->add_subcommand("mesh", "measurement meshes");
+  mesh->require_subcommand(1);
+  {
+    auto job = std::make_shared<jobs::AcousticMeshSphereJob>();
+    auto* sph = mesh->add_subcommand("sphere", "geodesic sphere (subdivided icosahedron) and its measurement points");
+    sph->add_option("--diameter", job->diameter_m, "sphere diameter, m")->required();
+    sph->add_option("--resolution", job->resolution_m, "target mean edge length, m")->required();
+    sph->add_option("--elements", job->elements, "P0 (measure at triangle centroids on the sphere) or P1 (vertices)")
+        ->capture_default_str();
+    sph->add_option("--center", job->center, "sphere centre x,y,z in the robot base frame, m")->capture_default_str();
+    sph->add_option("--output", job->output, "mesh file: .msh (Gmsh 2.2), .ply or .mesh (Medit)")->required();
+    CommandHook h;
+    h.command = sph;
+    h.run = [job]() {
+      auto j = jobs::run_acoustic_mesh_sphere(*job);
+      std::printf("geodesic sphere D = %g m, frequency %d: %zu vertices, %zu triangles, edge mean %.4f m (min %.4f, "
+                  "max %.4f); %zu %s measurement points\n",
+                  j["diameter_m"].get<double>(), j["frequency"].get<int>(), j["vertices"].get<size_t>(),
+                  j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(), j["edge_min_m"].get<double>(),
+                  j["edge_max_m"].get<double>(), j["points"].get<size_t>(), j["elements"].get<std::string>().c_str());
+      std::printf("wrote %s, %s\n", j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  {
+    auto job = std::make_shared<jobs::AcousticSimulateJob>();
+    auto* sim = ac->add_subcommand("simulate", "simulated microphone measurements of analytic sources on a mesh");
+    sim->add_option("--mesh", job->mesh, "measurement mesh (.msh or .ply, m, robot base frame)")->required();
+    sim->add_option("--elements", job->elements, "P0 or P1")->capture_default_str();
+    sim->add_option("--source", job->source,
+                    "monopole:x,y,z[,amp] | dipole:x,y,z,nx,ny,nz,d[,amp] | pointdipole:x,y,z,nx,ny,nz[,amp] | "
+                    "sphere:x,y,z,a,u, joined with +")
+        ->required();
+    sim->add_option("--frequencies", job->frequencies, "Hz: 500,1000 or 100:100:1000")->required();
+    sim->add_option("--sigma-position", job->sigma_position_m, "microphone position noise per axis, m")
+        ->capture_default_str();
+    sim->add_option("--sigma-measure", job->sigma_measure, "relative pressure noise (0.05 = 5 %)")->capture_default_str();
+    sim->add_flag("--biased-noise", job->biased_noise, "the seed's biased model P(1+e_a)exp(i e_phi) instead of circular noise");
+    sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
+                    "phase sigma of the biased model, rad (default: --sigma-measure)");
+    sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
+    sim->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
+    sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
+    sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in the .json beside it)")->required();
+    CommandHook h;
+    h.command = sim;
+    h.run = [job]() {
+      auto j = jobs::run_acoustic_simulate(*job);
+      std::printf("simulated %zu points x %zu frequencies = %zu rows (%s, seed %lu, %s noise, mean factor %.6f); wrote "
+                  "%s and its .json\n",
+                  j["points"].get<size_t>(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
+                  j["elements"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
+                  job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
+                  job->output.c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  return hooks;
+}

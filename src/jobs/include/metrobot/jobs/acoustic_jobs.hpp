@@ -1,0 +1,42 @@
+#pragma once
+// `metrobot acoustic mesh sphere` and `metrobot acoustic simulate`.
+// Units m, Hz, Pa; coordinates in the robot base frame; convention
+// p(t) = Re{P e^{+i w t}} (see metrobot/acoustics/sources.hpp).
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace metrobot::jobs {
+
+struct AcousticMeshSphereJob {
+  double diameter_m = 0.5;
+  double resolution_m = 0.05;   ///< target mean edge length
+  std::string elements = "P0";  ///< P0 | P1
+  std::string center = "0,0,0"; ///< x,y,z (m)
+  std::string output;           ///< MESH (.msh, .ply or .mesh); MESH.points.csv is written beside it
+};
+/// Writes MESH and MESH.points.csv (x,y,z of the measurement points in
+/// visiting order); returns counts, frequency and edge statistics.
+nlohmann::json run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
+
+struct AcousticSimulateJob {
+  std::string mesh;             ///< .msh or .ply (checked: watertight, no duplicate nodes)
+  std::string elements = "P0";
+  std::string source;           ///< spec, see acoustics::parse_source_spec
+  std::string frequencies;      ///< "500,1000" or "100:100:1000" (Hz)
+  double sigma_position_m = 0.0;
+  double sigma_measure = 0.0;   ///< relative
+  bool biased_noise = false;
+  double biased_phase_sigma_rad = -1.0;  ///< < 0: sigma_measure
+  double sound_speed_m_s = 343.0, density_kg_m3 = 1.2;
+  unsigned long seed = 1;
+  std::string output;           ///< CSV x,y,z,frequency,re,im; provenance in the JSON sidecar
+};
+/// Simulates the microphone at every measurement point (visiting order) and
+/// frequency: rows point-major (all frequencies of a point, then the next
+/// point), positions as commanded (noise-free), pressure at the perturbed
+/// position with measurement noise. Writes CSV and sidecar JSON; returns the
+/// sidecar content.
+nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job);
+
+}  // namespace metrobot::jobs

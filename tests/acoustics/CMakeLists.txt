@@ -1,0 +1,8 @@
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(TEST_SOURCES)
+  metrobot_test(test_acoustics ${TEST_SOURCES})
+endif()
+if(TARGET test_acoustics)
+  target_link_libraries(test_acoustics PRIVATE nlohmann_json::nlohmann_json)
+  add_dependencies(test_acoustics metrobot)
+endif()
