@@ -311,7 +311,9 @@ TEST(ServiceDevice, RoundTripWritesAVerifiedFileAndPassesMetadataThrough) {
   EXPECT_EQ(read_log(log, "bye").size(), 1u);
 }
 
-TEST(ServiceDevice, RoundTripLatencyOnLoopback) {
+// Many measurements over one connection; the latency is printed as information
+// (speed targets live in bench/, not in unit tests).
+TEST(ServiceDevice, HundredRoundTripsOnOneConnection) {
   TempDir tmp;
   auto dev = make_service_device(launched({}));
   const int n = 100;
@@ -327,7 +329,6 @@ TEST(ServiceDevice, RoundTripLatencyOnLoopback) {
   std::printf("[ measure ] %d round trips (file write + fsync + sha256 both sides): median %.2f ms, mean %.2f ms, "
               "max %.2f ms\n",
               n, ms[n / 2], mean, ms.back());
-  EXPECT_LT(ms[n / 2], 100.0);
   EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path), fs::directory_iterator{}), n);
 }
 

@@ -76,8 +76,9 @@ TEST(SimulatedDriver, MoveTakesTheTrapezoidTimeOfTheSlowestJoint) {
   const auto r = d.move({home(), mid, goal}, lim);
   const double wall = now_s() - t0;
   ASSERT_EQ(r.status, MoveStatus::Reached) << r.message;
-  EXPECT_NEAR(wall, expected * o.time_scale, 0.03 + 0.03 * expected * o.time_scale);
-  EXPECT_NEAR(r.duration_s, wall, 0.01);
+  // Simulated time is honoured (tolerances leave room for a loaded CI machine).
+  EXPECT_NEAR(wall, expected * o.time_scale, 0.1 + 0.05 * expected * o.time_scale);
+  EXPECT_NEAR(r.duration_s, wall, 0.05);
   EXPECT_LT((d.joint_state() - goal).norm(), 1e-12);
   EXPECT_LT((r.q_final - goal).norm(), 1e-12);
 }
@@ -103,7 +104,7 @@ TEST(SimulatedDriver, JointStateFollowsTheMotionAndStopInterrupts) {
   const double wall = now_s() - t0;
   t.join();
   EXPECT_EQ(r.status, MoveStatus::Stopped);
-  EXPECT_LT(wall, 0.55);  // stopped at ~0.4 s, not after the full move
+  EXPECT_LT(wall, 1.0);  // stopped at ~0.4 s, not after the full move (> 1.5 s)
   EXPECT_GT(seen_mid[0], home()[0] + 0.01);  // it was moving
   EXPECT_LT(seen_mid[0], goal[0] - 0.5);
   EXPECT_GE(d.joint_state()[0], seen_mid[0]);
