@@ -9,7 +9,7 @@
 using namespace metrobot;
 
 std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
-  auto* ac = app.add_subcommand("acoustic", "acoustic measurement meshes and simulated measurements");
+  auto* ac = app.add_subcommand("acoustic", "acoustic measurement meshes, simulated measurements, field reconstruction");
   ac->require_subcommand(1);
   std::vector<CommandHook> hooks;
 
@@ -68,6 +68,60 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
                   j["elements"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
                   job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
                   job->output.c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  {
+    auto job = std::make_shared<jobs::AcousticPredictJob>();
+    auto* pr = ac->add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
+    pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
+        ->required();
+    pr->add_option("--targets", job->targets, "CSV x,y,z (m)")->required();
+    pr->add_option("--method", job->method, "expansion | equivalent-sources (bem-cl, bem-sl: not available yet)")
+        ->capture_default_str();
+    pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m (default: fitted sphere centre)");
+    pr->add_option("--order", job->order, "spherical-wave expansion order N (default ceil(k r_src) + 3)");
+    pr->add_option("--source-radius", job->source_radius_m,
+                   "r_src for the default order, m (default: smallest measurement radius)");
+    pr->add_option("--retraction", job->retraction, "equivalent sources at c + retraction (x - c)")->capture_default_str();
+    pr->add_option("--regularisation", job->regularisation, "gcv | lcurve | none | fixed:LAMBDA (relative to s_1)")
+        ->capture_default_str();
+    pr->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
+    pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
+    pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (+ .json sidecar)")->required();
+    CommandHook h;
+    h.command = pr;
+    h.run = [job]() {
+      auto j = jobs::run_acoustic_predict(*job);
+      for (const auto& e : j["frequencies"])
+        std::printf("%10.2f Hz: %zu unknowns, lambda %.3e, dof %.1f, residual %.3e, cond %.3e\n",
+                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["lambda"].get<double>(),
+                    e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
+                    e["condition_number"].get<double>());
+      std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
+                  j["rows"].get<size_t>(), job->output.c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  {
+    auto job = std::make_shared<jobs::AcousticEvaluateJob>();
+    auto* ev = ac->add_subcommand("evaluate", "error of predicted pressures against reference pressures");
+    ev->add_option("--predicted", job->predicted, "CSV x,y,z,frequency,re,im")->required();
+    ev->add_option("--reference", job->reference, "CSV x,y,z,frequency,re,im")->required();
+    ev->add_option("--tolerance", job->tolerance_m, "position match tolerance, m")->capture_default_str();
+    ev->add_option("--output", job->output, "optional JSON report");
+    CommandHook h;
+    h.command = ev;
+    h.run = [job]() {
+      auto j = jobs::run_acoustic_evaluate(*job);
+      std::printf("%12s %8s %14s %14s %14s\n", "frequency_hz", "points", "rel_l2_error", "max_error_pa", "max_err_rel");
+      for (const auto& e : j["frequencies"])
+        std::printf("%12.3f %8zu %14.6e %14.6e %14.6e\n", e["frequency_hz"].get<double>(), e["points"].get<size_t>(),
+                    e["relative_l2_error"].get<double>(), e["max_error_pa"].get<double>(),
+                    e["max_error_relative"].get<double>());
+      std::printf("all frequencies: relative L2 error %.6e\n", j["relative_l2_error"].get<double>());
       return 0;
     };
     hooks.push_back(h);

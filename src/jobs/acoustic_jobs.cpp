@@ -1,11 +1,17 @@
 #include "metrobot/jobs/acoustic_jobs.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+
 #include <fmt/format.h>
 
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
+#include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
+#include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
@@ -113,6 +119,178 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
   j["version"] = version_string();
   write_file_atomic(job.output, format_measurements_csv(samples));
   write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
+  return j;
+}
+
+nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
+  ReconstructionOptions opt;
+  opt.method = parse_method(job.method);
+  opt.order = job.order;
+  opt.source_radius_m = job.source_radius_m;
+  opt.retraction = job.retraction;
+  opt.regularisation = parse_regularisation(job.regularisation);
+  opt.medium = Medium{job.sound_speed_m_s, job.density_kg_m3};
+  if (!job.center.empty()) opt.center_m = parse_point(job.center, "--center");
+  opt.validate();  // bem-*: "method not available yet", before any file is read
+  if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
+  if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
+  if (job.targets.empty()) throw InputError("", 0, "--targets", "a target CSV is required");
+  const auto rows = read_measurements_csv(job.measurements);
+  const auto targets = read_targets_csv(job.targets);
+  if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");
+  if (targets.empty()) throw InputError(job.targets, 0, "", "no target rows");
+
+  std::map<double, std::vector<size_t>> by_freq;
+  for (size_t i = 0; i < rows.size(); ++i) by_freq[rows[i].frequency_hz].push_back(i);
+
+  std::string center_rule = "given";
+  if (job.center.empty()) {
+    std::vector<Vec3> pts;
+    for (const auto& r : rows) pts.push_back(r.x_m);
+    Vec3 c;
+    double rad = 0;
+    if (pts.size() >= 4 && fit_sphere(pts, c, rad, 1e-3)) {
+      opt.center_m = c;
+      center_rule = "centre of the sphere through the measurement points";
+    } else {
+      c = Vec3::Zero();
+      for (const auto& p : pts) c += p;
+      opt.center_m = c / static_cast<double>(pts.size());
+      center_rule = "mean of the measurement points";
+    }
+  }
+  for (const auto& t : targets)
+    if (opt.method == ReconstructionMethod::Expansion && (t - opt.center_m).norm() < 1e-9)
+      throw InputError(job.targets, 0, "x,y,z", "a target lies at the expansion centre (the outgoing expansion is singular there)");
+
+  std::vector<std::vector<cd>> predicted(targets.size());
+  nlohmann::json per = nlohmann::json::array();
+  for (const auto& [f, idx] : by_freq) {
+    std::vector<Vec3> x;
+    std::vector<cd> p;
+    for (size_t i : idx) {
+      x.push_back(rows[i].x_m);
+      p.push_back(rows[i].pressure_pa);
+    }
+    const FieldModel model = reconstruct(x, p, f, opt);
+    const auto q = predict(model, targets);
+    for (size_t t = 0; t < targets.size(); ++t) predicted[t].push_back(q[t]);
+    nlohmann::json e;
+    e["frequency_hz"] = f;
+    e["measurements"] = idx.size();
+    e["unknowns"] = model.coefficients.size();
+    if (opt.method == ReconstructionMethod::Expansion) e["order"] = model.order;
+    e["lambda"] = model.solve.lambda;
+    e["gcv"] = std::isfinite(model.solve.gcv) ? nlohmann::json(model.solve.gcv) : nlohmann::json(nullptr);
+    e["effective_dof"] = model.solve.dof;
+    e["residual_relative"] = model.solve.residual_rel;
+    e["condition_number"] = model.solve.condition;
+    double rmax = 0;
+    for (const auto& xi : x) rmax = std::max(rmax, (xi - opt.center_m).norm());
+    e["ka_max"] = model.wavenumber * rmax;
+    per.push_back(e);
+  }
+  std::vector<PressureSample> out;
+  out.reserve(targets.size() * by_freq.size());
+  for (size_t t = 0; t < targets.size(); ++t) {
+    size_t k = 0;
+    for (const auto& fi : by_freq) out.push_back({targets[t], fi.first, predicted[t][k++]});
+  }
+  nlohmann::json j;
+  j["convention"] = kConvention;
+  j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
+  j["frame"] = "robot base frame";
+  j["csv"] = job.output;
+  j["measurements"] = job.measurements;
+  j["targets"] = job.targets;
+  j["method"] = to_string(opt.method);
+  j["regularisation"] = to_string(opt.regularisation);
+  j["lambda_definition"] = "Tikhonov on unit-norm columns, lambda relative to the largest singular value";
+  j["center_m"] = {opt.center_m.x(), opt.center_m.y(), opt.center_m.z()};
+  j["center_rule"] = center_rule;
+  if (opt.method == ReconstructionMethod::EquivalentSources) j["retraction"] = opt.retraction;
+  j["order_option"] = opt.order;
+  j["sound_speed_m_s"] = opt.medium.sound_speed_m_s;
+  j["density_kg_m3"] = opt.medium.density_kg_m3;
+  j["frequencies"] = per;
+  j["rows"] = out.size();
+  j["row_order"] = "target-major: every frequency of a target, then the next target";
+  j["version"] = version_string();
+  write_file_atomic(job.output, format_measurements_csv(out));
+  write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
+  return j;
+}
+
+nlohmann::json run_acoustic_evaluate(const AcousticEvaluateJob& job) {
+  if (job.predicted.empty()) throw InputError("", 0, "--predicted", "a predicted CSV is required");
+  if (job.reference.empty()) throw InputError("", 0, "--reference", "a reference CSV is required");
+  if (!(job.tolerance_m > 0 && std::isfinite(job.tolerance_m)))
+    throw InputError("", 0, "--tolerance", "must be positive", fmt::format("{}", job.tolerance_m));
+  const std::string ref_text = read_text_file(job.reference);
+  const auto pred = read_measurements_csv(job.predicted);
+  const auto ref = parse_measurements_csv(ref_text, job.reference);
+  const CsvTable ref_table = parse_csv(ref_text, job.reference);  // line numbers of the rows
+  // Predicted rows sorted by (frequency, x) for range look-ups.
+  std::vector<size_t> order(pred.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return pred[a].frequency_hz != pred[b].frequency_hz ? pred[a].frequency_hz < pred[b].frequency_hz
+                                                        : pred[a].x_m.x() < pred[b].x_m.x();
+  });
+  struct Acc {
+    double num = 0, den = 0, max_err = 0, max_ref = 0;
+    size_t n = 0;
+  };
+  std::map<double, Acc> acc;
+  for (size_t r = 0; r < ref.size(); ++r) {
+    const auto& q = ref[r];
+    const double ftol = 1e-9 * q.frequency_hz;
+    auto lo = std::lower_bound(order.begin(), order.end(), 0, [&](size_t a, int) {
+      return pred[a].frequency_hz < q.frequency_hz - ftol ||
+             (std::abs(pred[a].frequency_hz - q.frequency_hz) <= ftol && pred[a].x_m.x() < q.x_m.x() - job.tolerance_m);
+    });
+    const PressureSample* hit = nullptr;
+    for (auto it = lo; it != order.end(); ++it) {
+      const auto& p = pred[*it];
+      if (p.frequency_hz > q.frequency_hz + ftol) break;
+      if (std::abs(p.frequency_hz - q.frequency_hz) <= ftol && p.x_m.x() > q.x_m.x() + job.tolerance_m) break;
+      if (std::abs(p.frequency_hz - q.frequency_hz) <= ftol && (p.x_m - q.x_m).norm() <= job.tolerance_m) {
+        hit = &p;
+        break;
+      }
+    }
+    if (!hit)
+      throw InputError(job.reference, ref_table.line_of_row[r], "x,y,z,frequency",
+                       fmt::format("no row of {} at ({}, {}, {}) m, {} Hz within {} m", job.predicted, q.x_m.x(),
+                                   q.x_m.y(), q.x_m.z(), q.frequency_hz, job.tolerance_m));
+    Acc& a = acc[q.frequency_hz];
+    const double e = std::abs(hit->pressure_pa - q.pressure_pa);
+    a.num += e * e;
+    a.den += std::norm(q.pressure_pa);
+    a.max_err = std::max(a.max_err, e);
+    a.max_ref = std::max(a.max_ref, std::abs(q.pressure_pa));
+    ++a.n;
+  }
+  if (acc.empty()) throw InputError(job.reference, 0, "", "no reference rows");
+  nlohmann::json per = nlohmann::json::array();
+  double num = 0, den = 0;
+  for (const auto& [f, a] : acc) {
+    num += a.num;
+    den += a.den;
+    per.push_back({{"frequency_hz", f},
+                   {"points", a.n},
+                   {"relative_l2_error", a.den > 0 ? std::sqrt(a.num / a.den) : std::sqrt(a.num)},
+                   {"max_error_pa", a.max_err},
+                   {"max_error_relative", a.max_ref > 0 ? a.max_err / a.max_ref : a.max_err}});
+  }
+  nlohmann::json j;
+  j["predicted"] = job.predicted;
+  j["reference"] = job.reference;
+  j["tolerance_m"] = job.tolerance_m;
+  j["frequencies"] = per;
+  j["relative_l2_error"] = den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+  j["definition"] = "relative L2 = sqrt(sum |p - q|^2 / sum |q|^2); max_error_relative = max |p - q| / max |q|";
+  if (!job.output.empty()) write_file_atomic(job.output, j.dump(2) + "\n");
   return j;
 }
 

@@ -39,4 +39,35 @@ struct AcousticSimulateJob {
 /// sidecar content.
 nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job);
 
+struct AcousticPredictJob {
+  std::string measurements;     ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)
+  std::string targets;          ///< CSV x,y,z (m)
+  std::string method = "expansion";  ///< expansion | equivalent-sources (bem-cl, bem-sl: not available yet)
+  std::string center;           ///< x,y,z (m); empty: centre of the sphere through the points, else their mean
+  int order = -1;               ///< expansion order; < 0: ceil(k r_src) + 3
+  double source_radius_m = -1;  ///< r_src for the default order; < 0: smallest measurement radius
+  double retraction = 0.6;      ///< equivalent sources on c + retraction (x - c)
+  std::string regularisation = "gcv";  ///< gcv | lcurve | none | fixed:LAMBDA (relative to s_1)
+  double sound_speed_m_s = 343.0, density_kg_m3 = 1.2;
+  std::string output;           ///< CSV x,y,z,frequency,re,im at the targets (target-major); JSON sidecar beside it
+};
+/// Groups measurement rows by frequency, fits the chosen model at each
+/// frequency (acoustics::reconstruct), predicts at the targets and writes the
+/// CSV and its sidecar (method, centre, per-frequency order, lambda, GCV,
+/// dof, residual, condition number). Returns the sidecar content.
+nlohmann::json run_acoustic_predict(const AcousticPredictJob& job);
+
+struct AcousticEvaluateJob {
+  std::string predicted;        ///< CSV x,y,z,frequency,re,im
+  std::string reference;        ///< CSV x,y,z,frequency,re,im
+  double tolerance_m = 1e-6;    ///< position match tolerance
+  std::string output;           ///< optional JSON report
+};
+/// Matches every reference row to a predicted row at the same frequency
+/// (relative 1e-9) and position (within tolerance_m); a reference row without
+/// a match is an InputError naming the reference file and line. Per
+/// frequency: relative L2 error sqrt(sum |p - q|^2 / sum |q|^2), max |p - q|
+/// (Pa) and max |p - q| / max |q|.
+nlohmann::json run_acoustic_evaluate(const AcousticEvaluateJob& job);
+
 }  // namespace metrobot::jobs

@@ -1,0 +1,305 @@
+#include "metrobot/acoustics/reconstruction.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "metrobot/core/error.hpp"
+
+namespace metrobot::acoustics {
+
+namespace {
+std::string lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+}  // namespace
+
+Regularisation parse_regularisation(const std::string& text, const std::string& field) {
+  const std::string t = lower(text);
+  Regularisation r;
+  if (t == "gcv") return r;
+  if (t == "lcurve" || t == "l-curve") {
+    r.kind = RegularisationKind::LCurve;
+    return r;
+  }
+  if (t == "none") {
+    r.kind = RegularisationKind::None;
+    return r;
+  }
+  if (t.rfind("fixed:", 0) == 0) {
+    const std::string v = t.substr(6);
+    size_t used = 0;
+    double x = -1;
+    try {
+      x = std::stod(v, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (v.empty() || used != v.size() || !std::isfinite(x) || x < 0)
+      throw InputError("", 0, field, "fixed:LAMBDA needs a finite LAMBDA >= 0", text);
+    r.kind = RegularisationKind::Fixed;
+    r.lambda = x;
+    return r;
+  }
+  throw InputError("", 0, field, "expected gcv, lcurve, none or fixed:LAMBDA", text);
+}
+
+std::string to_string(const Regularisation& r) {
+  switch (r.kind) {
+    case RegularisationKind::Gcv: return "gcv";
+    case RegularisationKind::LCurve: return "lcurve";
+    case RegularisationKind::None: return "none";
+    case RegularisationKind::Fixed: return fmt::format("fixed:{}", r.lambda);
+  }
+  return "?";
+}
+
+TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b, const Regularisation& reg) {
+  TikhonovResult out;
+  const Eigen::Index M = A.rows(), n = A.cols();
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double s = A.col(j).norm();
+    scale(j) = s > 0 && std::isfinite(s) ? s : 1.0;
+  }
+  const Eigen::MatrixXcd As = A * scale.cwiseInverse().asDiagonal();
+  Eigen::BDCSVD<Eigen::MatrixXcd> svd(As, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd s = svd.singularValues();
+  const Eigen::Index r = s.size();
+  const double s1 = r > 0 ? s(0) : 0.0;
+  if (!(s1 > 0)) {
+    out.x = Eigen::VectorXcd::Zero(n);
+    out.residual_rel = 1;
+    return out;
+  }
+  const Eigen::VectorXcd beta = svd.matrixU().adjoint() * b;
+  const double perp2 = (b - svd.matrixU() * beta).squaredNorm();
+  const double smin_keep = 1e-14 * s1;
+  double smin = s1;
+  for (Eigen::Index i = 0; i < r; ++i)
+    if (s(i) > 0) smin = std::min(smin, s(i));
+  out.condition = s1 / smin;
+
+  auto filters = [&](double lam, Eigen::VectorXd& f) {
+    f.resize(r);
+    const double l2 = (lam * s1) * (lam * s1);
+    for (Eigen::Index i = 0; i < r; ++i) {
+      if (lam > 0)
+        f(i) = s(i) * s(i) / (s(i) * s(i) + l2);
+      else
+        f(i) = s(i) > smin_keep ? 1.0 : 0.0;
+    }
+  };
+  auto stats = [&](double lam, double& res2, double& xn2, double& dof) {
+    Eigen::VectorXd f;
+    filters(lam, f);
+    res2 = perp2;
+    xn2 = 0;
+    dof = 0;
+    for (Eigen::Index i = 0; i < r; ++i) {
+      res2 += (1 - f(i)) * (1 - f(i)) * std::norm(beta(i));
+      if (s(i) > 0) xn2 += f(i) * f(i) * std::norm(beta(i)) / (s(i) * s(i));
+      dof += f(i);
+    }
+  };
+  auto gcv_of = [&](double res2, double dof) {
+    const double den = static_cast<double>(M) - dof;
+    if (den < 1e-9) return std::numeric_limits<double>::infinity();
+    return static_cast<double>(M) * res2 / (den * den);
+  };
+
+  double lambda = 0;
+  if (reg.kind == RegularisationKind::Fixed) {
+    lambda = reg.lambda;
+  } else if (reg.kind == RegularisationKind::Gcv || reg.kind == RegularisationKind::LCurve) {
+    const int per_decade = 20;
+    const double lo = -14, hi = 1;
+    const int count = static_cast<int>((hi - lo) * per_decade) + 1;
+    std::vector<double> rho(count), eta(count);
+    double best = std::numeric_limits<double>::infinity();
+    int best_i = 0;
+    for (int i = 0; i < count; ++i) {
+      const double lam = std::pow(10.0, lo + i / static_cast<double>(per_decade));
+      double res2, xn2, dof;
+      stats(lam, res2, xn2, dof);
+      const double g = gcv_of(res2, dof);
+      out.curve_lambda.push_back(lam);
+      out.curve_gcv.push_back(g);
+      rho[i] = 0.5 * std::log(std::max(res2, 1e-300));
+      eta[i] = 0.5 * std::log(std::max(xn2, 1e-300));
+      if (g < best) {
+        best = g;
+        best_i = i;
+      }
+    }
+    if (reg.kind == RegularisationKind::Gcv) {
+      lambda = out.curve_lambda[best_i];
+    } else {
+      // Maximum curvature of the L-curve (Hansen): kappa = (rho' eta'' - rho'' eta') / (rho'^2 + eta'^2)^{3/2}.
+      double kbest = -std::numeric_limits<double>::infinity();
+      int ki = count / 2;
+      for (int i = 1; i + 1 < count; ++i) {
+        const double r1 = 0.5 * (rho[i + 1] - rho[i - 1]), e1 = 0.5 * (eta[i + 1] - eta[i - 1]);
+        const double r2 = rho[i + 1] - 2 * rho[i] + rho[i - 1], e2 = eta[i + 1] - 2 * eta[i] + eta[i - 1];
+        const double den = std::pow(r1 * r1 + e1 * e1, 1.5);
+        if (!(den > 1e-30)) continue;
+        const double kap = (r1 * e2 - r2 * e1) / den;
+        if (kap > kbest) {
+          kbest = kap;
+          ki = i;
+        }
+      }
+      lambda = out.curve_lambda[ki];
+    }
+  }
+
+  Eigen::VectorXd f;
+  filters(lambda, f);
+  Eigen::VectorXcd w(r);
+  for (Eigen::Index i = 0; i < r; ++i) w(i) = s(i) > 0 ? beta(i) * (f(i) / s(i)) : cd(0);
+  const Eigen::VectorXcd y = svd.matrixV() * w;
+  out.x = y.cwiseQuotient(scale.cast<cd>());
+  double res2, xn2, dof;
+  stats(lambda, res2, xn2, dof);
+  out.lambda = lambda;
+  out.dof = dof;
+  out.gcv = gcv_of(res2, dof);
+  out.solution_norm = y.norm();
+  const double bn = b.norm();
+  out.residual_rel = bn > 0 ? (A * out.x - b).norm() / bn : 0.0;
+  return out;
+}
+
+cd sph_hankel2(int n, double x) {
+  return {std::sph_bessel(static_cast<unsigned>(n), x), -std::sph_neumann(static_cast<unsigned>(n), x)};
+}
+
+cd spherical_harmonic(int n, int m, double theta, double phi) {
+  const int am = std::abs(m);
+  const cd y = std::sph_legendre(static_cast<unsigned>(n), static_cast<unsigned>(am), theta) *
+               std::exp(cd(0, am * phi));
+  if (m >= 0) return y;
+  return (am % 2 ? -1.0 : 1.0) * std::conj(y);
+}
+
+ReconstructionMethod parse_method(const std::string& text, const std::string& field) {
+  const std::string t = lower(text);
+  if (t == "expansion") return ReconstructionMethod::Expansion;
+  if (t == "equivalent-sources") return ReconstructionMethod::EquivalentSources;
+  if (t == "bem-cl") return ReconstructionMethod::BemCombined;
+  if (t == "bem-sl") return ReconstructionMethod::BemSingle;
+  throw InputError("", 0, field, "unknown method (expected expansion, equivalent-sources, bem-cl or bem-sl)", text);
+}
+
+const char* to_string(ReconstructionMethod m) {
+  switch (m) {
+    case ReconstructionMethod::Expansion: return "expansion";
+    case ReconstructionMethod::EquivalentSources: return "equivalent-sources";
+    case ReconstructionMethod::BemCombined: return "bem-cl";
+    case ReconstructionMethod::BemSingle: return "bem-sl";
+  }
+  return "?";
+}
+
+void ReconstructionOptions::validate() const {
+  if (method == ReconstructionMethod::BemCombined || method == ReconstructionMethod::BemSingle)
+    throw InputError("", 0, "--method", "method not available yet (BEM comes in a later increment)", to_string(method));
+  if (order > 60) throw InputError("", 0, "--order", "order above 60 is not supported", std::to_string(order));
+  if (!(retraction > 0 && retraction < 1))
+    throw InputError("", 0, "--retraction", "must lie strictly between 0 and 1", fmt::format("{}", retraction));
+  if (!center_m.allFinite()) throw InputError("", 0, "--center", "must be finite");
+  medium.validate();
+}
+
+int default_expansion_order(double k, double source_radius_m) {
+  return std::min(60, static_cast<int>(std::ceil(k * source_radius_m)) + 3);
+}
+
+namespace {
+void spherical(const Vec3& d, double& r, double& theta, double& phi) {
+  r = d.norm();
+  theta = r > 0 ? std::acos(std::clamp(d.z() / r, -1.0, 1.0)) : 0.0;
+  phi = std::atan2(d.y(), d.x());
+}
+}  // namespace
+
+Eigen::MatrixXcd transfer_matrix(const FieldModel& model, const std::vector<Vec3>& points_m) {
+  const double k = model.wavenumber;
+  if (model.method == ReconstructionMethod::Expansion) {
+    const int N = model.order;
+    Eigen::MatrixXcd A((Eigen::Index)points_m.size(), (N + 1) * (N + 1));
+    for (size_t i = 0; i < points_m.size(); ++i) {
+      double r, th, ph;
+      spherical(points_m[i] - model.center_m, r, th, ph);
+      for (int n = 0; n <= N; ++n) {
+        const cd h = sph_hankel2(n, k * r);
+        for (int m = -n; m <= n; ++m) A((Eigen::Index)i, n * n + n + m) = h * spherical_harmonic(n, m, th, ph);
+      }
+    }
+    return A;
+  }
+  Eigen::MatrixXcd A((Eigen::Index)points_m.size(), (Eigen::Index)model.sources_m.size());
+  for (size_t i = 0; i < points_m.size(); ++i)
+    for (size_t j = 0; j < model.sources_m.size(); ++j)
+      A((Eigen::Index)i, (Eigen::Index)j) = green(k, (points_m[i] - model.sources_m[j]).norm());
+  return A;
+}
+
+FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double frequency_hz,
+                       const ReconstructionOptions& options) {
+  FieldModel model;
+  model.method = options.method;
+  model.wavenumber = options.medium.wavenumber(frequency_hz);
+  model.center_m = options.center_m;
+  if (options.method == ReconstructionMethod::Expansion) {
+    if (options.order >= 0) {
+      model.order = options.order;
+    } else {
+      double rs = options.source_radius_m;
+      if (rs < 0) {
+        rs = std::numeric_limits<double>::infinity();
+        for (const auto& p : points_m) rs = std::min(rs, (p - options.center_m).norm());
+        if (!std::isfinite(rs)) rs = 0;
+      }
+      model.order = default_expansion_order(model.wavenumber, rs);
+    }
+  } else {
+    // One source per distinct measurement point (repeated positions would give equal columns).
+    for (const auto& p : points_m) {
+      const Vec3 y = options.center_m + options.retraction * (p - options.center_m);
+      bool dup = false;
+      for (const auto& q : model.sources_m)
+        if ((q - y).norm() < 1e-12) {
+          dup = true;
+          break;
+        }
+      if (!dup) model.sources_m.push_back(y);
+    }
+  }
+  const Eigen::MatrixXcd A = transfer_matrix(model, points_m);
+  Eigen::VectorXcd b((Eigen::Index)pressures_pa.size());
+  for (size_t i = 0; i < pressures_pa.size(); ++i) b((Eigen::Index)i) = pressures_pa[i];
+  model.solve = solve_tikhonov(A, b, options.regularisation);
+  model.coefficients = model.solve.x;
+  return model;
+}
+
+std::vector<cd> predict(const FieldModel& model, const std::vector<Vec3>& targets_m) {
+  const Eigen::VectorXcd p = transfer_matrix(model, targets_m) * model.coefficients;
+  return std::vector<cd>(p.data(), p.data() + p.size());
+}
+
+double relative_l2_error(const std::vector<cd>& predicted, const std::vector<cd>& reference) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < predicted.size() && i < reference.size(); ++i) {
+    num += std::norm(predicted[i] - reference[i]);
+    den += std::norm(reference[i]);
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+}  // namespace metrobot::acoustics
