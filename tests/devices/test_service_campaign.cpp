@@ -13,6 +13,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "../execution/test_util.hpp"
 #include <nlohmann/json.hpp>
 
 #include "metrobot/devices/service_device.hpp"
@@ -51,16 +53,8 @@ std::string sha256sum(const fs::path& file) {
   return out.substr(0, out.find(' '));
 }
 
-KinematicChain panda() {
-  static RobotModel m = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
-  return m.chain("panda_link8");
-}
-
-Eigen::VectorXd home() {
-  Eigen::VectorXd q(7);
-  q << 0, 0, 0, -1.5, 0, 1.5, 0.785;
-  return q;
-}
+using testutil::home;
+using testutil::panda;
 
 std::vector<CampaignWaypoint> waypoints(int n) {
   std::vector<CampaignWaypoint> w;

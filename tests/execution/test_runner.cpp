@@ -23,15 +23,8 @@ using namespace metrobot::exec;
 namespace fs = std::filesystem;
 
 namespace {
-KinematicChain panda() {
-  static RobotModel m = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
-  return m.chain("panda_link8");
-}
-Eigen::VectorXd home() {
-  Eigen::VectorXd q(7);
-  q << 0, 0, 0, -1.5, 0, 1.5, 0.785;
-  return q;
-}
+using testutil::home;
+using testutil::panda;
 std::vector<CampaignWaypoint> waypoints(int n, std::vector<int> unreachable = {}) {
   std::vector<CampaignWaypoint> w;
   Eigen::VectorXd prev = home();

@@ -12,8 +12,22 @@
 #include <string>
 #include <vector>
 
+#include "metrobot/robot/robot_model.hpp"
+
 namespace testutil {
 namespace fs = std::filesystem;
+
+/// The shipped Panda's chain to its flange, and a start configuration.
+inline metrobot::KinematicChain panda() {
+  static metrobot::RobotModel m =
+      metrobot::RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
+  return m.chain("panda_link8");
+}
+inline Eigen::VectorXd home() {
+  Eigen::VectorXd q(7);
+  q << 0, 0, 0, -1.5, 0, 1.5, 0.785;
+  return q;
+}
 
 inline std::string temp_dir(const std::string& tag) {
   std::string tmpl = (fs::temp_directory_path() / ("metrobot-" + tag + "-XXXXXX")).string();
