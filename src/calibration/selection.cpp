@@ -120,7 +120,6 @@ SelectionResult select_configurations(const CalibrationModel& model, const std::
     for (int s = 0; s < K; ++s) {
       const int i = res.selected[s];
       Eigen::MatrixXd Ai = A - JnT[i] * JnT[i].transpose();
-      Ai.diagonal().array() += 0.0;
       Eigen::LLT<Eigen::MatrixXd> llt(Ai);
       if (llt.info() != Eigen::Success) continue;
       const double gi = gain(llt, JnT[i]);

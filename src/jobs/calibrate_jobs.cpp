@@ -180,7 +180,7 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
   j["tool_link"] = in.tool_link;
   j["joints"] = in.chain.active_joint_names();
   j["seed"] = job.seed;
-  j["base_in_tracker"] = rows_json(res.T_tracker_base(model));
+  j["base_in_tracker"] = to_rows(res.T_tracker_base(model));
   j["base_in_tracker_note"] = "maps calibrated-base-frame coordinates to tracker coordinates";
   j["markers"] = json::array();
   for (const auto& mk : model.markers(res.values)) j["markers"].push_back({mk.x(), mk.y(), mk.z()});

@@ -83,6 +83,5 @@ void OutputSet::commit() const {
 
 std::string version_string() { return "metrobot 0.1.0"; }
 
-nlohmann::json rows_json(const Iso3& T) { return to_rows(T); }
 
 }  // namespace metrobot::jobs

@@ -40,7 +40,6 @@ struct Obj {
   Iso3 pose;
   std::shared_ptr<fcl::CollisionGeometryd> geom;
   bool base_ok;
-  bool halfspace;
 };
 
 
@@ -80,7 +79,7 @@ CollisionWorld::CollisionWorld(const RobotModel& robot, const KinematicChain& ch
   }
   for (const auto& c : env.objects) {
     if (!c.collision) continue;
-    Obj ob{c.name, c.pose, nullptr, c.allowed_base_contact, false};
+    Obj ob{c.name, c.pose, nullptr, c.allowed_base_contact};
     switch (c.type) {
       case CellObject::Type::Box: ob.geom = std::make_shared<fcl::Boxd>(c.size.x(), c.size.y(), c.size.z()); break;
       case CellObject::Type::Sphere: ob.geom = std::make_shared<fcl::Sphered>(c.size.x()); break;
@@ -89,7 +88,6 @@ CollisionWorld::CollisionWorld(const RobotModel& robot, const KinematicChain& ch
       case CellObject::Type::Border:
         // Forbidden side: z < 0 in the border frame. FCL's halfspace n.x <= d is solid.
         ob.geom = std::make_shared<fcl::Halfspaced>(fcl::Vector3d(0, 0, 1), 0.0);
-        ob.halfspace = true;
         break;
     }
     ob.geom->computeLocalAABB();

@@ -44,6 +44,5 @@ class OutputSet {
 };
 
 std::string version_string();
-nlohmann::json rows_json(const Iso3& T);
 
 }  // namespace metrobot::jobs
