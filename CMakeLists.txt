@@ -13,6 +13,12 @@ endif()
 option(METROBOT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(METROBOT_BUILD_BENCH "Build the benchmarks" ON)
 
+# ccache (when installed) lets several build trees share compiled objects.
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
 # The CLI lands at build/metrobot (documented path).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
@@ -32,6 +38,7 @@ find_package(Threads REQUIRED)
 find_package(ompl REQUIRED)
 find_package(assimp REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(Open3D REQUIRED)
 find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
 find_library(TINYXML_LIBRARY tinyxml REQUIRED)
 
@@ -64,6 +71,9 @@ add_subdirectory(src/planning)
 add_subdirectory(src/execution)
 add_subdirectory(src/devices)
 add_subdirectory(src/acoustics)
+add_subdirectory(src/signal)
+add_subdirectory(src/handeye)
+add_subdirectory(src/scan)
 add_subdirectory(src/report)
 add_subdirectory(src/jobs)
 
@@ -71,7 +81,7 @@ add_subdirectory(src/jobs)
 add_library(metrobot_all INTERFACE)
 add_library(metrobot::metrobot ALIAS metrobot_all)
 set_target_properties(metrobot_all PROPERTIES EXPORT_NAME metrobot)
-target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_report metrobot_jobs)
+target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_signal metrobot_handeye metrobot_scan metrobot_report metrobot_jobs)
 install(TARGETS metrobot_all EXPORT metrobotTargets)
 
 add_subdirectory(apps/metrobot)

@@ -16,6 +16,10 @@ add_subdirectory(planning)
 add_subdirectory(execution)
 add_subdirectory(devices)
 add_subdirectory(acoustics)
+add_subdirectory(signal)
+add_subdirectory(handeye)
+add_subdirectory(scan)
+add_subdirectory(jobs)
 
 # The exported CMake package works from an install tree.
 add_test(NAME Package.ConsumerBuildsAgainstInstalledTree

@@ -135,7 +135,8 @@ int main(int argc, char** argv) {
   cmp->add_option("--output", cj.output, "output CSV")->required();
 
   std::vector<CommandHook> hooks;
-  for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands, &add_acoustic_commands})
+  for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands, &add_acoustic_commands,
+                    &add_acoustic_campaign_commands, &add_transfer_commands, &add_handeye_commands, &add_scan_commands})
     for (auto& h : (*add)(app)) hooks.push_back(h);
 
   try {
@@ -175,7 +176,24 @@ int main(int argc, char** argv) {
                     s["campaign"]["measured"].get<int>(), s["campaign"]["total"].get<int>(),
                     s["campaign"]["skipped"].get<int>(), s["campaign"]["failed"].get<int>(),
                     s["campaign"]["journal"].get<std::string>().c_str());
-      std::printf("  scan: not yet available; acoustics: not yet available\n");
+      std::printf("  scan: not yet available\n");
+      if (!s["acoustics"].is_null()) {
+        const auto& a = s["acoustics"];
+        std::printf("  acoustics: %d of %zu microphone points measured with the calibrated robot; %s prediction on the "
+                    "circle:",
+                    a["measured"].get<int>(), a["points"].get<size_t>(), a["method"].get<std::string>().c_str());
+        for (const auto& f : a["frequencies"])
+          std::printf(" %g Hz %.2e;", f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>());
+        std::printf("\n");
+        if (a.contains("noise_study"))
+          std::printf("  acoustics noise study (5 %%): error %.3g -> %.3g from %d to %d points; seed's biased model "
+                      "amplitude gain %.4f (expected %.4f)\n",
+                      a["noise_study"]["error_unbiased"].front().get<double>(),
+                      a["noise_study"]["error_unbiased"].back().get<double>(),
+                      a["noise_study"]["points"].front().get<int>(), a["noise_study"]["points"].back().get<int>(),
+                      a["noise_study"]["gain_biased"].back().get<double>(),
+                      a["noise_study"]["expected_biased_gain"].get<double>());
+      }
       std::printf("report: %s\n", s["report"].get<std::string>().c_str());
     } else if (sel->parsed()) {
       print_selection(run_select(sj));

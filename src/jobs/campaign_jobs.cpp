@@ -1,4 +1,5 @@
 #include "metrobot/jobs/campaign_jobs.hpp"
+#include "metrobot/jobs/acoustic_campaign.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -140,6 +141,11 @@ std::vector<exec::CampaignWaypoint> to_waypoints(const CampaignPlan& plan) {
 
 std::unique_ptr<exec::MeasurementDevice> make_device(const CampaignConfig& cfg, const std::string& config_path) {
   if (cfg.device_type == "simulated") return std::make_unique<exec::SimulatedFileDevice>(cfg.device);
+  if (cfg.device_type == "microphone") {
+    MicrophoneDeviceOptions o = MicrophoneDeviceOptions::from_json(cfg.device_section, config_path);
+    o.time_scale = cfg.driver.time_scale;
+    return make_microphone_device(o);
+  }
   // device: {type: service, ...}: the loopback measurement-service client
   return dev::make_service_device(dev::ServiceDeviceOptions::from_json(cfg.device_section, config_path));
 }
@@ -278,6 +284,17 @@ CampaignConfig CampaignConfig::from_yaml(const std::string& path) {
       s.get("failure_probability", c.device.failure_probability);
       s.get("seed", c.device.seed);
       s.check_unknown();
+    } else if (c.device_type == "microphone") {
+      c.device_section = yaml_to_json(dev);
+      c.device_section.erase("type");
+      for (auto it = dev.begin(); it != dev.end(); ++it)
+        lines["device." + it->first.as<std::string>()] = it->first.Mark().line + 1;
+      try {
+        (void)MicrophoneDeviceOptions::from_json(c.device_section, path);
+      } catch (const InputError& e) {
+        auto l = lines.find(e.field());
+        throw InputError(path, l != lines.end() ? l->second : dev.Mark().line + 1, e.field(), e.message(), e.value());
+      }
     } else if (c.device_type == "service") {
       c.device_section = yaml_to_json(dev);
       c.device_section.erase("type");
@@ -291,7 +308,7 @@ CampaignConfig CampaignConfig::from_yaml(const std::string& path) {
       }
     } else {
       throw InputError(path, lines.count("device.type") ? lines["device.type"] : 0, "device.type",
-                       "unknown device type (supported: simulated, service)", c.device_type);
+                       "unknown device type (supported: simulated, microphone, service)", c.device_type);
     }
     c.device.time_scale = c.driver.time_scale;
   }

@@ -1,4 +1,5 @@
 #include "metrobot/jobs/campaign_plan.hpp"
+#include "metrobot/jobs/acoustic_campaign.hpp"
 
 #include <filesystem>
 
@@ -67,9 +68,18 @@ CampaignPlan plan_campaign(const std::string& path) {
   planner_options.seed = seed;
   if (type != "joints") {
     // Measurement trajectory in a cell: reachability and paths by the planning module.
-    const std::string text = read_text_file(path);
-    auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
-    auto poses = plan::generate_trajectory(spec, env);
+    std::vector<plan::MeasurementPose> poses;
+    nlohmann::json extra = nlohmann::json::object();
+    if (type == "acoustic_mesh") {
+      // Acoustic measurement mesh (P0/P1 points, probe along the inward normal).
+      AcousticTrajectory a = acoustic_trajectory(traj, path, env);
+      poses = std::move(a.poses);
+      extra = a.summary;
+    } else {
+      const std::string text = read_text_file(path);
+      auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
+      poses = plan::generate_trajectory(spec, env);
+    }
     plan::TrajectoryPlanOptions po;
     po.seed = seed;
     po.planner = planner_options;
@@ -88,6 +98,7 @@ CampaignPlan plan_campaign(const std::string& path) {
     }
     plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", tp.reachable},
                     {"seed", seed}};
+    if (!extra.empty()) plan.summary["acoustic_mesh"] = extra;
     return plan;
   }
   YAML::Node wps = traj["waypoints"];

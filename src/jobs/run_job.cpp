@@ -20,6 +20,7 @@
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/report/html.hpp"
+#include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/report/svg.hpp"
 
 namespace fs = std::filesystem;
@@ -105,6 +106,14 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
     get(cell, "trajectory", c.trajectory, path, "cell", s);
     check_unknown(cell, s, path, "cell");
   }
+  if (YAML::Node a = root["acoustics"]) {
+    if (!a.IsMap()) throw InputError(path, a.Mark().line + 1, "acoustics", "expected a mapping");
+    std::set<std::string> s;
+    get(a, "enabled", c.acoustics_enabled, path, "acoustics", s);
+    get(a, "campaign", c.acoustics_campaign, path, "acoustics", s);
+    get(a, "noise_study", c.noise_study, path, "acoustics", s);
+    check_unknown(a, s, path, "acoustics");
+  }
   try {
     c.validate();
   } catch (const InputError& e) {
@@ -135,6 +144,10 @@ std::string RunConfig::to_yaml() const {
   e << YAML::Key << "cell" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << cell_enabled << YAML::Key << "cell" << YAML::Value << cell;
   e << YAML::Key << "trajectory" << YAML::Value << trajectory;
+  e << YAML::EndMap;
+  e << YAML::Key << "acoustics" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << acoustics_enabled << YAML::Key << "campaign" << YAML::Value
+    << acoustics_campaign << YAML::Key << "noise_study" << YAML::Value << noise_study;
   e << YAML::EndMap << YAML::EndMap;
   return std::string("# metrobot run: effective configuration (defaults live in the C++ RunConfig)\n") + e.c_str() +
          "\n";
@@ -331,8 +344,53 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   html.note("Not part of this version yet: hand-eye calibration, depth-camera scan and reconstruction are tracked "
             "as a separate issue.");
   html.heading(cfg.cell_enabled ? "4. Acoustic characterisation" : "3. Acoustic characterisation");
-  html.note("Not part of this version yet: microphone campaigns and field reconstruction are tracked as a separate "
-            "issue.");
+  json acoustic_summary = nullptr;
+  if (cfg.acoustics_enabled) {
+    const fs::path adir = out / "acoustics";
+    std::string acfg = cfg.acoustics_campaign;
+    if (acfg.empty()) {
+      // Embedded default: the calibrated robot measures a 362-point sphere
+      // around a source on a stand (monopole + tilted point dipole, off centre).
+      acfg = (adir / "campaign.yaml").string();
+      write_file_atomic(acfg,
+                        fmt::format("# metrobot run: simulated acoustic campaign with the calibrated robot\n"
+                                    "campaign: {{id: run-acoustic, seed: {0}}}\n"
+                                    "robot: {{urdf: \"{1}\", tool_link: {2}, home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}}\n"
+                                    "cell: \"{3}\"\n"
+                                    "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.05, elements: P1}}\n"
+                                    "execution: {{velocity_scaling: 0.5, acceleration_scaling: 0.5, move_retries: 2, measure_retries: 2}}\n"
+                                    "driver: {{type: simulated, time_scale: 0.005, seed: {0}}}\n"
+                                    "device: {{type: microphone, source: \"monopole:0.53,0.02,0.47+pointdipole:0.48,-0.01,0.45,1,0.5,0.2,0.05\", "
+                                    "frequencies: \"250,500,1000,1500\", sigma_position: 0.0002, sigma_measure: 0.01, "
+                                    "settle_time_s: 0.3, measure_time_s: 1.0, seed: {0}}}\n",
+                                    cfg.seed, fs::absolute(caldir / "calibrated.urdf").string(), in.tool_link,
+                                    fs::absolute(find_data_file("cells/acoustic-stand.yaml")).string()));
+    }
+    fs::remove_all(adir / "journal");  // our own previous output: a fresh campaign each run
+    AcousticCampaignJob aj;
+    aj.config = acfg;
+    aj.output = adir.string();
+    spdlog::info("acoustics: microphone campaign on the runner, then reconstruction");
+    AcousticCampaignResult ar = run_acoustic_campaign(aj);
+    acoustic_summary = ar.summary;
+    html.heading("Spherical microphone campaign and field reconstruction", 3);
+    html.raw(ar.html);
+    html.raw("<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "
+             "acoustics/measurements.csv, predictions in acoustics/prediction.csv.</p>\n");
+    if (cfg.noise_study) {
+      spdlog::info("acoustics: noise study (unbiased vs the seed's biased model)");
+      NoiseStudyOptions no;
+      no.seed = cfg.seed;
+      NoiseStudyResult nr = run_noise_study(no);
+      html.heading("Measurement noise: unbiased model vs the seed's", 3);
+      html.raw(nr.html);
+      acoustic_summary["noise_study"] = {{"points", nr.points}, {"error_unbiased", nr.error_unbiased},
+                                         {"error_biased", nr.error_biased}, {"gain_unbiased", nr.gain_unbiased},
+                                         {"gain_biased", nr.gain_biased}, {"expected_biased_gain", nr.expected_biased_gain}};
+    }
+  } else {
+    html.note("Acoustics disabled in the configuration (acoustics.enabled: false).");
+  }
   OutputSet rep(output);
   rep.add("report.html", html.str());
   rep.add("effective_config.yaml", cfg.to_yaml());
@@ -350,6 +408,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                   {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
                   {"cell", cell_summary},
                   {"campaign", campaign_summary},
+                  {"acoustics", acoustic_summary},
                   {"report", (out / "report.html").string()}};
   rep.add("summary.json", summary.dump(2) + "\n");
   rep.commit();

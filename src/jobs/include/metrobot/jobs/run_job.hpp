@@ -32,6 +32,10 @@ struct RunConfig {
   bool cell_enabled = true;
   std::string cell;        ///< default: shipped cells/table-wall.yaml
   std::string trajectory;  ///< default: shipped trajectories/sphere.yaml
+  // acoustics: microphone campaign with the calibrated robot, reconstruction, noise study
+  bool acoustics_enabled = true;
+  std::string acoustics_campaign;  ///< campaign YAML; default: embedded (source on a stand, 362-point P1 sphere)
+  bool noise_study = true;
 
   /// Reads a YAML config (keys as in to_yaml()); unknown keys and bad values
   /// are InputErrors naming file, line and key.

@@ -15,6 +15,8 @@ class HtmlReport {
   void figure(const std::string& svg, const std::string& caption);
   void note(const std::string& text);            ///< highlighted box
   std::string str() const;
+  /// The content added so far, without page head and title (for embedding in another report).
+  const std::string& body() const { return body_; }
 
  private:
   std::string title_, body_;

@@ -1,0 +1,91 @@
+// `metrobot handeye ...` commands (see commands.hpp).
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/jobs/handeye_jobs.hpp"
+
+using namespace metrobot;
+
+namespace {
+
+void add_noise_flags(CLI::App* c, handeye::NoiseModel& n) {
+  c->add_option("--sigma-camera-rotation", n.camera_rotation_rad, "camera pose rotation noise per axis, rad")
+      ->capture_default_str();
+  c->add_option("--sigma-camera-translation", n.camera_translation_m, "camera pose translation noise per axis, m")
+      ->capture_default_str();
+  c->add_option("--sigma-robot-rotation", n.robot_rotation_rad, "robot pose rotation noise per axis, rad")
+      ->capture_default_str();
+  c->add_option("--sigma-robot-translation", n.robot_translation_m, "robot pose translation noise per axis, m")
+      ->capture_default_str();
+}
+
+}  // namespace
+
+std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
+  auto* he = app.add_subcommand("handeye", "hand-eye calibration (AX = XB / AX = ZB, eye-in-hand or eye-to-hand)");
+  he->require_subcommand(1);
+  std::vector<CommandHook> hooks;
+  {
+    auto job = std::make_shared<jobs::HandeyeSolveJob>();
+    auto eye_to_hand = std::make_shared<bool>(false);
+    auto* s = he->add_subcommand("solve", "solve the hand-eye transform from robot and camera poses");
+    s->add_option("--robot-poses", job->robot_poses, "CSV x,y,z,qx,qy,qz,qw of T_base_flange (m, quaternion scalar last)")
+        ->required();
+    s->add_option("--camera-poses", job->camera_poses, "CSV x,y,z,qx,qy,qz,qw of T_camera_target, one per robot pose")
+        ->required();
+    s->add_option("--method", job->solve.method,
+                  "park | daniilidis | shah (closed forms) | refined (best closed form, then ML refinement)")
+        ->capture_default_str();
+    s->add_flag("--eye-to-hand", *eye_to_hand, "camera fixed in the base frame, target on the flange");
+    add_noise_flags(s, job->solve.noise);
+    s->add_option("--loss", job->solve.loss, "robust loss of the refinement: none | huber | cauchy")->capture_default_str();
+    s->add_option("--loss-scale", job->solve.loss_scale, "robust loss scale, in sigmas")->capture_default_str();
+    s->add_option("--min-axis-spread", job->solve.min_axis_spread_rad,
+                  "degeneracy threshold on the spread of the rotation axes, rad")
+        ->capture_default_str();
+    s->add_option("--output", job->output, "output JSON")->required();
+    CommandHook h;
+    h.command = s;
+    h.run = [job, eye_to_hand]() {
+      job->solve.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
+      auto j = jobs::run_handeye_solve(*job);
+      std::printf("%s", j["brief_report"].get<std::string>().c_str());
+      std::printf("wrote %s\n", job->output.c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  {
+    auto job = std::make_shared<jobs::HandeyeSimulateJob>();
+    auto eye_to_hand = std::make_shared<bool>(false);
+    auto* s = he->add_subcommand("simulate", "simulated poses on a half-sphere around the target (with the truth)");
+    s->add_option("--latitudes", job->simulation.latitudes_rad, "latitudes of the stations, rad")
+        ->delimiter(',')
+        ->capture_default_str();
+    s->add_option("--azimuths", job->simulation.azimuths, "stations per latitude over the full circle")
+        ->capture_default_str();
+    s->add_option("--azimuth-offset", job->simulation.azimuth_offset_rad, "first azimuth, rad")->capture_default_str();
+    s->add_option("--radius", job->simulation.radius_m, "camera to target-centre distance, m")->capture_default_str();
+    s->add_flag("--eye-to-hand", *eye_to_hand, "camera fixed in the base frame, target on the flange");
+    add_noise_flags(s, job->simulation.noise);
+    s->add_option("--trials", job->trials, "independent trials (trial k uses seed + k, in trial_kkk/)")
+        ->capture_default_str();
+    s->add_flag("--evaluate", job->evaluate, "solve every trial with every method and write evaluation.json");
+    s->add_option("--seed", job->seed, "random seed")->capture_default_str();
+    s->add_option("--output", job->output, "output directory")->required();
+    CommandHook h;
+    h.command = s;
+    h.run = [job, eye_to_hand]() {
+      job->simulation.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
+      auto j = jobs::run_handeye_simulate(*job);
+      std::printf("simulated %d trial(s) of %zu poses (%s, seed %lu); wrote %s\n", job->trials,
+                  job->simulation.latitudes_rad.size() * static_cast<size_t>(job->simulation.azimuths),
+                  j["mode"].get<std::string>().c_str(), job->seed, job->output.c_str());
+      return 0;
+    };
+    hooks.push_back(h);
+  }
+  return hooks;
+}

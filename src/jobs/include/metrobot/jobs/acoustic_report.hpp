@@ -1,0 +1,65 @@
+#pragma once
+// `metrobot acoustic campaign CONFIG --output DIR`: a spherical microphone
+// campaign on the campaign runner (trajectory acoustic_mesh, device
+// microphone; see acoustic_campaign.hpp), then reconstruction of the radiated
+// field from what was measured, prediction on a circle and the far-field
+// directivity, error against the analytic source, and an HTML report with
+// the pictures acousticians look at: amplitude and phase on the measurement
+// mesh, predicted vs reference over the circle, error over frequency, a
+// directivity balloon.
+//
+// Also the noise study of the main job: with unbiased noise the error
+// falls as the number of points grows; the seed's biased model shrinks
+// amplitudes by exp(-sigma_phi^2/2) whatever the number of points.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace metrobot::jobs {
+
+struct AcousticCampaignJob {
+  std::string config;                 ///< campaign YAML
+  std::string output;                 ///< DIR: journal/, measurements.csv, prediction.csv, report.html, summary.json
+  std::string method = "expansion";   ///< acoustics::parse_method (expansion | equivalent-sources)
+  std::string regularisation = "gcv";
+  /// Radius (m) about the mesh centre that holds the source, for the
+  /// expansion order ceil(k r) + 3; < 0: the half-diagonal of the cell's
+  /// studied object, else 0.4 x the mesh radius. A partial sphere (points
+  /// the robot cannot reach) needs this physical bound: an order chosen from
+  /// the measurement radius leaves the gaps unconstrained.
+  double source_radius_m = -1;
+  double circle_radius_m = 0.5;       ///< prediction circle about the mesh centre (horizontal plane)
+  int circle_points = 100;
+};
+
+struct AcousticCampaignResult {
+  nlohmann::json summary;
+  std::string html;  ///< report body (headings level 3 and below) for embedding in the main report
+};
+
+/// Runs (or resumes, when DIR/journal holds an unfinished campaign) the
+/// campaign, collects, reconstructs at every frequency and writes the report.
+AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job);
+
+struct NoiseStudyOptions {
+  double diameter_m = 0.5;
+  std::vector<double> edges_m = {0.1, 0.07, 0.05, 0.035};  ///< mesh resolutions (number of points grows)
+  double sigma = 0.05;                ///< relative noise
+  int trials = 10;                    ///< noise draws per mesh
+  double frequency_hz = 1000;
+  unsigned long seed = 7;
+};
+struct NoiseStudyResult {
+  std::vector<int> points;
+  std::vector<double> error_unbiased, error_biased;  ///< mean relative L2 error on the circle
+  std::vector<double> gain_unbiased, gain_biased;    ///< mean (sum p.conj(q)) / |q|^2 : amplitude scale of the prediction
+  double expected_biased_gain = 1;    ///< exp(-sigma_phi^2 / 2)
+  std::string html;
+};
+/// Reconstruction (spherical-wave expansion, least squares) from P1 spheres with 5 %
+/// noise, unbiased and the seed's biased model (phase sigma 2 pi sigma, as its
+/// script draws it), for growing point counts.
+NoiseStudyResult run_noise_study(const NoiseStudyOptions& options);
+
+}  // namespace metrobot::jobs

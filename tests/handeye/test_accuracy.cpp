@@ -1,0 +1,206 @@
+// Accuracy over 100 seeded trials of the set (24 half-sphere poses,
+// camera noise 2 mrad / 1 mm, robot noise 0.5 mrad / 0.1 mm per axis) against
+// the Cramer-Rao bound computed here, independently of the library, from the
+// same measurement model; and the reported standard deviations against the
+// observed errors.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include "metrobot/handeye/handeye.hpp"
+#include "metrobot/handeye/simulation.hpp"
+
+using namespace metrobot;
+using namespace metrobot::handeye;
+
+namespace {
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+Iso3 apply(const Iso3& T, const Vec6& d) {  // the noise model's perturbation (Exp(w) R, t + v)
+  Iso3 o = T;
+  o.linear() = rotation_exp(d.head<3>()) * T.linear();
+  o.translation() += d.tail<3>();
+  return o;
+}
+
+Vec6 camera_residual(const Iso3& meas, const Iso3& pred) {
+  Vec6 r;
+  r << rotation_log(meas.linear() * pred.linear().transpose()), meas.translation() - pred.translation();
+  return r;
+}
+
+struct Crb {
+  Mat12 cov;
+  double median_translation_m = 0, median_rotation_rad = 0;
+  double rms_translation_m = 0, rms_rotation_rad = 0;
+  double q9999_translation_m = 0;  ///< 99.99th percentile of the error norm
+};
+
+// Fisher information of the camera measurements C_i = X^-1 T_base_flange_i^-1 Z
+// at the truth; robot-pose noise enters through the effective covariance of
+// each camera residual (first order). Parameters [dw_X, dt_X, dw_Z, dt_Z].
+Crb cramer_rao(const SimulatedData& s, const NoiseModel& n) {
+  Eigen::Matrix<double, 12, 12> F = Eigen::Matrix<double, 12, 12>::Zero();
+  const double h = 1e-7;
+  for (size_t i = 0; i < s.truth.T_base_flange.size(); ++i) {
+    const Iso3& Tbf = s.truth.T_base_flange[i];
+    const Iso3& C = s.truth.T_camera_target[i];
+    auto pred = [&](const Eigen::Matrix<double, 18, 1>& d) {
+      const Iso3 X = apply(s.X, d.segment<6>(0)), Z = apply(s.Z, d.segment<6>(6));
+      const Iso3 B = apply(Tbf, d.segment<6>(12));
+      return Iso3(X.inverse() * B.inverse() * Z);
+    };
+    Eigen::Matrix<double, 6, 18> J;
+    for (int k = 0; k < 18; ++k) {
+      Eigen::Matrix<double, 18, 1> d = Eigen::Matrix<double, 18, 1>::Zero();
+      d[k] = h;
+      J.col(k) = (camera_residual(C, pred(-d)) - camera_residual(C, pred(d))) / (2 * h);
+    }
+    Vec6 cam, rob;
+    cam << Vec3::Constant(n.camera_rotation_rad * n.camera_rotation_rad),
+        Vec3::Constant(n.camera_translation_m * n.camera_translation_m);
+    rob << Vec3::Constant(n.robot_rotation_rad * n.robot_rotation_rad),
+        Vec3::Constant(n.robot_translation_m * n.robot_translation_m);
+    const Eigen::Matrix<double, 6, 12> Jt = J.leftCols<12>();
+    const Mat6 Jr = J.rightCols<6>();
+    const Mat6 S = Mat6(cam.asDiagonal()) + Jr * rob.asDiagonal() * Jr.transpose();
+    F += Jt.transpose() * S.inverse() * Jt;
+  }
+  Crb c;
+  c.cov = F.inverse();
+  // Distribution of the error norms of an efficient estimator: sample N(0, CRB).
+  const Eigen::Matrix3d Lt = c.cov.block<3, 3>(3, 3).llt().matrixL();
+  const Eigen::Matrix3d Lr = c.cov.block<3, 3>(0, 0).llt().matrixL();
+  Rng rng(12345);
+  std::vector<double> et, er;
+  for (int k = 0; k < 200000; ++k) {
+    et.push_back((Lt * random_normal3(rng, 1.0)).norm());
+    er.push_back((Lr * random_normal3(rng, 1.0)).norm());
+  }
+  c.median_translation_m = median(et);
+  c.median_rotation_rad = median(er);
+  std::sort(et.begin(), et.end());
+  c.q9999_translation_m = et[static_cast<size_t>(0.9999 * et.size())];
+  c.rms_translation_m = std::sqrt(c.cov.block<3, 3>(3, 3).trace());
+  c.rms_rotation_rad = std::sqrt(c.cov.block<3, 3>(0, 0).trace());
+  return c;
+}
+
+}  // namespace
+
+TEST(HandEyeAccuracy, HalfSphere100TrialsAtTheCramerRaoBound) {
+  SimulationOptions so;  // the set and noise are the defaults
+  ASSERT_EQ(so.latitudes_rad.size() * so.azimuths, 24u);
+  SolveOptions o;
+  o.noise = so.noise;
+  const int trials = 100;
+  std::vector<double> et, er, park_t, park_r;
+  double se_t = 0, se_r = 0, sp_t = 0, sp_r = 0;
+  Crb crb;
+  for (int k = 0; k < trials; ++k) {
+    Rng rng(1 + k);
+    const SimulatedData s = simulate_half_sphere(so, rng);
+    if (k == 0) crb = cramer_rao(s, so.noise);  // the stations (hence the bound) are the same every trial
+    const HandEyeResult r = solve_hand_eye(s.measured, o);
+    ASSERT_TRUE(r.has_covariance);
+    const PoseError e = pose_error(r.X, s.X);
+    et.push_back(e.translation_m);
+    er.push_back(e.rotation_rad);
+    se_t += e.translation_m * e.translation_m;
+    se_r += e.rotation_rad * e.rotation_rad;
+    sp_t += r.std_X.tail<3>().squaredNorm();
+    sp_r += r.std_X.head<3>().squaredNorm();
+    SolveOptions po = o;
+    po.method = "park";
+    const PoseError pe = pose_error(solve_hand_eye(s.measured, po).X, s.X);
+    park_t.push_back(pe.translation_m);
+    park_r.push_back(pe.rotation_rad);
+  }
+  const double med_t = median(et), med_r = median(er);
+  const double max_t = *std::max_element(et.begin(), et.end());
+  const double ratio_t = std::sqrt(se_t / sp_t), ratio_r = std::sqrt(se_r / sp_r);
+  std::printf("refined: median %.4f mm / %.4f mrad, max %.4f mm; CRB median %.4f mm / %.4f mrad (RMS %.4f mm / "
+              "%.4f mrad, 99.99%% %.4f mm)\n",
+              1e3 * med_t, 1e3 * med_r, 1e3 * max_t, 1e3 * crb.median_translation_m, 1e3 * crb.median_rotation_rad,
+              1e3 * crb.rms_translation_m, 1e3 * crb.rms_rotation_rad, 1e3 * crb.q9999_translation_m);
+  std::printf("park (ours): median %.4f mm / %.4f mrad; observed RMS / predicted std: translation %.3f, rotation %.3f\n",
+              1e3 * median(park_t), 1e3 * median(park_r), ratio_t, ratio_r);
+  // Efficiency: within 1.2x of the bound (or the absolute 0.5 mm / 1 mrad).
+  EXPECT_LE(med_t, std::max(0.5e-3, 1.2 * crb.median_translation_m));
+  EXPECT_LE(med_r, std::max(1e-3, 1.2 * crb.median_rotation_rad));
+  // No failure: no trial beyond what an efficient estimator produces with
+  // probability 1e-4 (the 2 mm is below that for this noise model).
+  EXPECT_LE(max_t, std::max(2e-3, crb.q9999_translation_m));
+  // The covariance predicts the observed scatter.
+  EXPECT_GT(ratio_t, 0.7);
+  EXPECT_LT(ratio_t, 1.5);
+  EXPECT_GT(ratio_r, 0.7);
+  EXPECT_LT(ratio_r, 1.5);
+  // The CRB itself agrees with the library's covariance at the truth (two
+  // independent implementations of the same Fisher information).
+  Rng rng(1);
+  const SimulatedData s0 = simulate_half_sphere(so, rng);
+  const HandEyeResult r0 = solve_hand_eye(s0.measured, o);
+  for (int k = 0; k < 12; ++k) EXPECT_NEAR(std::sqrt(r0.covariance(k, k)) / std::sqrt(crb.cov(k, k)), 1.0, 0.1) << k;
+}
+
+// Eye-to-hand (camera fixed, target on the flange): same accuracy and the
+// stds of both X = T_base_camera and Z = T_flange_target match the scatter.
+TEST(HandEyeAccuracy, EyeToHandStdsMatchObservedErrors) {
+  SimulationOptions so;
+  so.mode = Mode::EyeToHand;
+  SolveOptions o;
+  o.mode = Mode::EyeToHand;
+  o.noise = so.noise;
+  double se[4] = {0, 0, 0, 0}, sp[4] = {0, 0, 0, 0};
+  std::vector<double> et;
+  for (int k = 0; k < 100; ++k) {
+    Rng rng(1 + k);
+    const SimulatedData s = simulate_half_sphere(so, rng);
+    const HandEyeResult r = solve_hand_eye(s.measured, o);
+    const PoseError ex = pose_error(r.X, s.X), ez = pose_error(r.Z, s.Z);
+    et.push_back(ex.translation_m);
+    const double e[4] = {ex.translation_m, ex.rotation_rad, ez.translation_m, ez.rotation_rad};
+    const double p[4] = {r.std_X.tail<3>().squaredNorm(), r.std_X.head<3>().squaredNorm(),
+                         r.std_Z.tail<3>().squaredNorm(), r.std_Z.head<3>().squaredNorm()};
+    for (int i = 0; i < 4; ++i) {
+      se[i] += e[i] * e[i];
+      sp[i] += p[i];
+    }
+  }
+  std::printf("eye-to-hand: median X translation error %.4f mm; observed RMS / predicted std: X t %.3f, X R %.3f, "
+              "Z t %.3f, Z R %.3f\n",
+              1e3 * median(et), std::sqrt(se[0] / sp[0]), std::sqrt(se[1] / sp[1]), std::sqrt(se[2] / sp[2]),
+              std::sqrt(se[3] / sp[3]));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GT(std::sqrt(se[i] / sp[i]), 0.7) << i;
+    EXPECT_LT(std::sqrt(se[i] / sp[i]), 1.5) << i;
+  }
+}
+
+// A robust loss does not hurt clean data and rejects a gross outlier pose.
+TEST(HandEyeAccuracy, RobustLossRejectsAnOutlierPose) {
+  SimulationOptions so;
+  Rng rng(5);
+  SimulatedData s = simulate_half_sphere(so, rng);
+  s.measured.T_camera_target[7].translation() += Vec3(0.02, -0.01, 0.015);  // 2.7 cm blunder
+  SolveOptions o;
+  o.noise = so.noise;
+  const PoseError plain = pose_error(solve_hand_eye(s.measured, o).X, s.X);
+  o.loss = "cauchy";
+  const PoseError robust = pose_error(solve_hand_eye(s.measured, o).X, s.X);
+  std::printf("outlier pose: plain %.3f mm, cauchy %.3f mm\n", 1e3 * plain.translation_m, 1e3 * robust.translation_m);
+  EXPECT_LT(robust.translation_m, 2e-3);
+  EXPECT_LT(robust.translation_m, 0.5 * plain.translation_m);
+}

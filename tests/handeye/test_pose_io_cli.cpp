@@ -1,0 +1,181 @@
+// Pose CSV round trips and errors, and `metrobot handeye` through the CLI
+// (exit status 2 with file, line and field for bad input).
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/handeye/pose_io.hpp"
+#include "metrobot/handeye/simulation.hpp"
+#include "metrobot/jobs/handeye_jobs.hpp"
+
+using namespace metrobot;
+using namespace metrobot::handeye;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("metrobot_handeye_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+int run(const std::string& args, std::string* err = nullptr) {
+  const std::string errfile = (fs::temp_directory_path() / ("mb_he_err_" + std::to_string(::getpid()))).string();
+  const int rc = std::system((std::string(METROBOT_BINARY) + " --quiet " + args + " >/dev/null 2>" + errfile).c_str());
+  if (err) *err = read_text_file(errfile);
+  std::remove(errfile.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+void write(const fs::path& p, const std::string& s) { std::ofstream(p) << s; }
+
+InputError parse_error(const std::string& text) {
+  try {
+    parse_pose_csv(text, "poses.csv");
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted:\n" << text;
+  return InputError("", 0, "", "");
+}
+
+}  // namespace
+
+TEST(HandEyePoseCsv, RoundTripAndNormalisation) {
+  SimulationOptions so;
+  Rng rng(2);
+  const SimulatedData s = simulate_half_sphere(so, rng);
+  const PoseFile f = parse_pose_csv(format_pose_csv(s.measured.T_base_flange), "robot.csv");
+  ASSERT_EQ(f.poses.size(), 24u);
+  EXPECT_EQ(f.lines.front(), 2);
+  for (size_t i = 0; i < f.poses.size(); ++i)
+    EXPECT_LT((f.poses[i].matrix() - s.measured.T_base_flange[i].matrix()).norm(), 1e-14);
+  // |q| = 1.0005 is normalised (within the 1e-3 tolerance).
+  const PoseFile g = parse_pose_csv("x,y,z,qx,qy,qz,qw\n0.1,0.2,0.3,0,0,0.70746,0.70746\n", "p.csv");
+  EXPECT_NEAR(Eigen::AngleAxisd(g.poses[0].linear()).angle(), M_PI / 2, 1e-12);
+  EXPECT_NEAR(g.poses[0].linear().determinant(), 1.0, 1e-14);
+}
+
+TEST(HandEyePoseCsv, ErrorsNameFileLineAndField) {
+  InputError e = parse_error("x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0,0,0,0,0,0.5,0.5\n");
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(e.field(), "qx,qy,qz,qw");
+  EXPECT_NE(std::string(e.what()).find("poses.csv:3"), std::string::npos) << e.what();
+  e = parse_error("x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n");
+  EXPECT_EQ(e.line(), 1);
+  EXPECT_EQ(e.field(), "qw");
+  e = parse_error("x,y,z,qx,qy,qz\n0,0,0,0,0,0\n");
+  EXPECT_EQ(e.field(), "qw");
+  e = parse_error("x,y,z,qx,qy,qz,qw\n0,nan,0,0,0,0,1\n");
+  EXPECT_EQ(e.line(), 2);
+  EXPECT_EQ(e.field(), "y");
+  e = parse_error("x,y,z,qx,qy,qz,qw\n0,0,0,0,0,zero,1\n");
+  EXPECT_EQ(e.field(), "qz");
+  const fs::path d = scratch("io");
+  write(d / "r.csv", "x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0,0,0,0,0,0,1\n0,0,0,0,0,0,1\n");
+  write(d / "c.csv", "x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0,0,0,0,0,0,1\n");
+  try {
+    read_pose_data((d / "r.csv").string(), (d / "c.csv").string());
+    ADD_FAILURE();
+  } catch (const InputError& ex) {
+    EXPECT_EQ(ex.field(), "rows");
+    EXPECT_EQ(ex.line(), 4);
+    EXPECT_EQ(ex.file(), (d / "r.csv").string());
+  }
+  fs::remove_all(d);
+}
+
+TEST(HandEyeCli, SimulateThenSolveWritesTheTransformAndItsStd) {
+  const fs::path d = scratch("cli");
+  ASSERT_EQ(run("handeye simulate --seed 4 --output " + (d / "sim").string()), 0);
+  const std::string rp = (d / "sim" / "robot_poses.csv").string(), cp = (d / "sim" / "camera_poses.csv").string();
+  ASSERT_EQ(run("handeye solve --robot-poses " + rp + " --camera-poses " + cp + " --output " + (d / "he.json").string()),
+            0);
+  const auto j = nlohmann::json::parse(read_text_file((d / "he.json").string()));
+  const auto t = nlohmann::json::parse(read_text_file((d / "sim" / "truth.json").string()));
+  const Iso3 X = from_rows(j["T_flange_camera"].get<std::vector<std::vector<double>>>());
+  const Iso3 Xt = from_rows(t["T_flange_camera"].get<std::vector<std::vector<double>>>());
+  EXPECT_LT(pose_error(X, Xt).translation_m, 3e-3);
+  EXPECT_EQ(j["method"], "refined");
+  EXPECT_EQ(j["T_flange_camera_std"]["translation_m"].size(), 3u);
+  EXPECT_GT(j["T_flange_camera_std"]["translation_m"][0].get<double>(), 1e-5);
+  EXPECT_TRUE(j.contains("T_base_target"));
+  EXPECT_TRUE(j["motion_consistency"].contains("note"));
+  EXPECT_EQ(t["seed"].get<unsigned long>(), 4u);
+  // Eye-to-hand round trip through the CLI.
+  ASSERT_EQ(run("handeye simulate --eye-to-hand --seed 4 --output " + (d / "e2h").string()), 0);
+  ASSERT_EQ(run("handeye solve --eye-to-hand --method shah --robot-poses " + (d / "e2h" / "robot_poses.csv").string() +
+                " --camera-poses " + (d / "e2h" / "camera_poses.csv").string() + " --output " +
+                (d / "e2h.json").string()),
+            0);
+  const auto k = nlohmann::json::parse(read_text_file((d / "e2h.json").string()));
+  EXPECT_TRUE(k.contains("T_base_camera"));
+  EXPECT_TRUE(k.contains("T_flange_target"));
+  fs::remove_all(d);
+}
+
+TEST(HandEyeCli, BadInputExitsTwoNamingFileLineField) {
+  const fs::path d = scratch("bad");
+  ASSERT_EQ(run("handeye simulate --seed 4 --output " + (d / "sim").string()), 0);
+  const std::string rp = (d / "sim" / "robot_poses.csv").string(), cp = (d / "sim" / "camera_poses.csv").string();
+  const std::string out = " --output " + (d / "out.json").string();
+  std::string text = read_text_file(rp), err;
+  // Non-unit quaternion on line 5.
+  {
+    std::vector<std::string> lines;
+    std::string l;
+    std::istringstream in(text);
+    while (std::getline(in, l)) lines.push_back(l);
+    lines[4] = "0.5,0.1,0.3,0.5,0.5,0.5,0.6";
+    std::string s;
+    for (auto& x : lines) s += x + "\n";
+    write(d / "nonunit.csv", s);
+  }
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "nonunit.csv").string() + " --camera-poses " + cp + out, &err), 2);
+  EXPECT_NE(err.find("nonunit.csv:5"), std::string::npos) << err;
+  EXPECT_NE(err.find("qx,qy,qz,qw"), std::string::npos) << err;
+  // Wrong columns.
+  write(d / "cols.csv", "x,y,z,qw,qx,qy,qz\n" + text.substr(text.find('\n') + 1));
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "cols.csv").string() + " --camera-poses " + cp + out, &err), 2);
+  EXPECT_NE(err.find("cols.csv:1"), std::string::npos) << err;
+  EXPECT_NE(err.find("'qw'"), std::string::npos) << err;
+  // Fewer than 3 poses.
+  write(d / "r2.csv", "x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0.1,0,0,0,0,0.2,0.9797958971\n");
+  write(d / "c2.csv", "x,y,z,qx,qy,qz,qw\n0,0,0.2,0,0,0,1\n0,0,0.2,0,0,0.2,0.9797958971\n");
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "r2.csv").string() + " --camera-poses " +
+                    (d / "c2.csv").string() + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("r2.csv:3"), std::string::npos) << err;
+  EXPECT_NE(err.find("'rows'"), std::string::npos) << err;
+  EXPECT_NE(err.find("at least 3"), std::string::npos) << err;
+  // Row count mismatch.
+  EXPECT_EQ(run("handeye solve --robot-poses " + rp + " --camera-poses " + (d / "c2.csv").string() + out, &err), 2);
+  EXPECT_NE(err.find("row count mismatch"), std::string::npos) << err;
+  // Parallel rotation axes: a single latitude ring (rotation about one vertical axis).
+  ASSERT_EQ(run("handeye simulate --latitudes 0.785398 --seed 4 --output " + (d / "ring").string()), 0);
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "ring" / "robot_poses.csv").string() + " --camera-poses " +
+                    (d / "ring" / "camera_poses.csv").string() + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("robot_poses.csv"), std::string::npos) << err;
+  EXPECT_NE(err.find("parallel axes"), std::string::npos) << err;
+  EXPECT_NE(err.find("qx,qy,qz,qw"), std::string::npos) << err;
+  // Bad flag value.
+  EXPECT_EQ(run("handeye solve --method tsai --robot-poses " + rp + " --camera-poses " + cp + out, &err), 2);
+  EXPECT_NE(err.find("method"), std::string::npos) << err;
+  // Nothing was written by any failing run.
+  EXPECT_FALSE(fs::exists(d / "out.json"));
+  fs::remove_all(d);
+}

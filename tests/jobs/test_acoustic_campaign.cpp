@@ -1,0 +1,195 @@
+// Acoustic campaigns on the runner: trajectory, simulated microphone,
+// collection, reconstruction and the noise study, against analytic fields.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "metrobot/acoustics/measurement_io.hpp"
+#include "metrobot/acoustics/sources.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/jobs/acoustic_campaign.hpp"
+#include "metrobot/jobs/acoustic_report.hpp"
+#include "metrobot/report/surface.hpp"
+
+using namespace metrobot;
+using namespace metrobot::acoustics;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("metrobot_jobs_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+int run(const std::string& args, std::string* err = nullptr) {
+  const std::string errfile = (fs::temp_directory_path() / ("mb_jobs_err_" + std::to_string(::getpid()))).string();
+  const int rc = std::system((std::string(METROBOT_BINARY) + " --quiet " + args + " >/dev/null 2>" + errfile).c_str());
+  if (err) *err = read_text_file(errfile);
+  std::remove(errfile.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+const char* kSource = "monopole:0.52,0.01,0.46+pointdipole:0.49,-0.01,0.45,1,0.5,0.2,0.05";
+
+std::string config(const fs::path& dir, const std::string& device_extra = "", const std::string& elements = "P1") {
+  const std::string text = fmt::format(
+      "campaign: {{id: ac-test, seed: 1}}\n"
+      "robot: {{urdf: panda, tool_link: panda_link8, home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}}\n"
+      "cell: \"{0}/cells/acoustic-stand.yaml\"\n"
+      "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.1, elements: {2}}}\n"
+      "driver: {{type: simulated, time_scale: 0.001, seed: 3}}\n"
+      "device: {{type: microphone, source: \"{1}\", frequencies: \"500,1000\", measure_time_s: 0.1, "
+      "settle_time_s: 0.1, seed: 4{3}}}\n",
+      METROBOT_DATA_DIR, kSource, elements, device_extra);
+  const fs::path p = dir / "campaign.yaml";
+  write_file_atomic(p.string(), text);
+  return p.string();
+}
+
+}  // namespace
+
+TEST(AcousticCampaign, MeasuresReachablePointsAndReconstructsTheField) {
+  const fs::path d = scratch("campaign");
+  jobs::AcousticCampaignJob job;
+  job.config = config(d);
+  job.output = (d / "out").string();
+  const auto r = jobs::run_acoustic_campaign(job);
+  const auto& s = r.summary;
+  ASSERT_TRUE(s.contains("frequencies"));
+  const int points = s["points"].get<int>();
+  EXPECT_EQ(points, 92);  // P1 geodesic sphere, frequency 3
+  EXPECT_EQ(s["measured"].get<int>() + s["skipped"].get<int>() + s["failed"].get<int>(), points);
+  EXPECT_GT(s["measured"].get<int>(), points / 3);  // the Panda reaches a good part of the sphere
+  EXPECT_GT(s["skipped"].get<int>(), 0);            // ... but not the far side and the stand's foot
+  // Every measured row is the analytic field at its point (noise-free device).
+  const auto rows = read_measurements_csv((d / "out" / "measurements.csv").string());
+  ASSERT_EQ(rows.size(), 2u * s["measured"].get<size_t>());
+  const auto src = parse_source_spec(kSource);
+  for (const auto& row : rows)
+    EXPECT_LT(std::abs(row.pressure_pa - pressure(src, row.x_m, row.frequency_hz, Medium{})), 1e-9);
+  // Reconstruction from the partial sphere predicts the circle within a few per cent.
+  for (const auto& f : s["frequencies"]) EXPECT_LT(f["relative_l2_error"].get<double>(), 0.05) << f.dump();
+  const std::string html = read_text_file((d / "out" / "report.html").string());
+  EXPECT_NE(html.find("Directivity balloon"), std::string::npos);
+  EXPECT_NE(html.find("Measured phase"), std::string::npos);
+  // Running the same command again resumes the finished campaign: nothing re-measured.
+  const auto again = jobs::run_acoustic_campaign(job);
+  EXPECT_EQ(again.summary["measured"], s["measured"]);
+  fs::remove_all(d);
+}
+
+TEST(AcousticCampaign, DeviceDrawsDependOnlyOnTheWaypoint) {
+  const fs::path d = scratch("device");
+  nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000"}, {"sigma_measure", 0.05},
+                        {"sigma_position", 0.001}, {"measure_time_s", 0.0}, {"settle_time_s", 0.0}, {"seed", 9}};
+  auto dev = jobs::make_microphone_device(jobs::MicrophoneDeviceOptions::from_json(sec, "test"));
+  exec::MeasurementRequest q;
+  q.waypoint_id = 3;
+  q.T_base_tool.translation() = Vec3(0.5, 0.25, 0.45);
+  q.data_dir = d.string();
+  auto a = dev->measure(q);
+  ASSERT_EQ(a.status, exec::MeasureStatus::Ok);
+  const std::string first = read_text_file((d / a.files[0].path).string());
+  q.attempt = 2;
+  auto b = dev->measure(q);
+  EXPECT_EQ(read_text_file((d / b.files[0].path).string()), first);
+  EXPECT_EQ(a.files[0].sha256, b.files[0].sha256);
+  q.waypoint_id = 4;
+  auto c = dev->measure(q);
+  EXPECT_NE(c.files[0].sha256, a.files[0].sha256);
+  fs::remove_all(d);
+}
+
+TEST(AcousticCampaign, CollectRefusesAlteredDataAndBadConfigsNameTheKey) {
+  const fs::path d = scratch("collect");
+  const std::string cfg = config(d);
+  ASSERT_EQ(run("campaign run " + cfg + " --journal " + (d / "j").string()), 0);
+  ASSERT_EQ(run("acoustic collect --journal " + (d / "j").string() + " --output " + (d / "m.csv").string()), 0);
+  EXPECT_GT(read_measurements_csv((d / "m.csv").string()).size(), 20u);
+  // Alter one data file: its checksum no longer matches the journal.
+  fs::path victim;
+  for (const auto& e : fs::directory_iterator(d / "j" / "data")) victim = e.path();
+  {
+    std::ofstream f(victim, std::ios::app);
+    f << "0.1,0.2,0.3,1000,1,1\n";
+  }
+  std::string err;
+  EXPECT_EQ(run("acoustic collect --journal " + (d / "j").string() + " --output " + (d / "m2.csv").string(), &err), 2);
+  EXPECT_NE(err.find("checksum"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d / "m2.csv"));
+  // Bad device sections: exit 2, file:line and the key.
+  const std::string bad1 = config(d, ", sigma_measure: -0.1");
+  EXPECT_EQ(run("campaign run " + bad1 + " --journal " + (d / "b1").string(), &err), 2);
+  EXPECT_NE(err.find("device.sigma_measure"), std::string::npos) << err;
+  EXPECT_NE(err.find("campaign.yaml:6"), std::string::npos) << err;
+  const std::string bad2 = config(d, ", frequencies: \"0,1000\"");
+  EXPECT_EQ(run("campaign run " + bad2 + " --journal " + (d / "b2").string(), &err), 2);
+  EXPECT_NE(err.find("device.frequencies"), std::string::npos) << err;
+  const std::string bad3 = config(d, "", "P2");
+  EXPECT_EQ(run("campaign run " + bad3 + " --journal " + (d / "b3").string(), &err), 2);
+  EXPECT_NE(err.find("trajectory.elements"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d / "b1" / "campaign.json"));
+  fs::remove_all(d);
+}
+
+TEST(AcousticNoiseStudy, UnbiasedErrorFallsWithPointsAndTheSeedModelShrinksAmplitudes) {
+  jobs::NoiseStudyOptions o;
+  o.edges_m = {0.12, 0.07, 0.045};
+  o.trials = 6;
+  const auto r = jobs::run_noise_study(o);
+  ASSERT_EQ(r.points.size(), 3u);
+  EXPECT_LT(r.points[0], r.points[2]);
+  EXPECT_GT(r.error_unbiased[0], r.error_unbiased[1]);
+  EXPECT_GT(r.error_unbiased[1], r.error_unbiased[2]);
+  // Unbiased: the mean predicted amplitude is the true one (least squares is
+  // linear and unbiased); the seed's model (phase sigma 2 pi 0.05) shrinks it
+  // by exp(-sigma_phi^2 / 2) = 0.952 (the 4.8 %) at every count.
+  const double sphi = 2 * M_PI * 0.05;
+  EXPECT_NEAR(r.expected_biased_gain, std::exp(-0.5 * sphi * sphi), 1e-12);
+  EXPECT_NEAR(r.expected_biased_gain, 0.952, 1e-3);
+  for (size_t i = 0; i < r.points.size(); ++i) {
+    EXPECT_NEAR(r.gain_unbiased[i], 1.0, 5e-3);
+    EXPECT_NEAR(r.gain_biased[i], r.expected_biased_gain, 1e-2);
+  }
+  // ... so its error stays above the bias floor while the unbiased one falls below it.
+  EXPECT_GT(r.error_biased.back(), 1 - r.expected_biased_gain);
+  EXPECT_LT(r.error_unbiased.back(), 0.5 * r.error_biased.back());
+  EXPECT_NE(r.html.find("<svg"), std::string::npos);
+}
+
+TEST(SurfacePictures, MapAndBalloonDrawEveryFacetWithItsColour) {
+  using namespace metrobot::report;
+  EXPECT_EQ(color_of(0.0, ColorMap::Viridis), "#440154");
+  EXPECT_EQ(color_of(1.0, ColorMap::Viridis), "#fde725");
+  EXPECT_EQ(color_of(0.25, ColorMap::Cyclic), color_of(1.25, ColorMap::Cyclic));
+  std::vector<Facet> f(2);
+  f[0].corners = {P3{1, 0, 0}, P3{0, 1, 0}, P3{0, 0, 1}};
+  f[0].value = 0;
+  f[1].corners = {P3{-1, 0, 0}, P3{0, 0, -1}, P3{0, -1, 0}};  // outward (counter-clockwise seen from outside)
+  f[1].value = 1;
+  SurfaceMapOptions so;
+  const std::string m = surface_map(f, so);
+  EXPECT_NE(m.find("#440154"), std::string::npos);
+  EXPECT_NE(m.find("#fde725"), std::string::npos);
+  BalloonOptions bo;
+  const std::string b = balloon(f, bo);
+  size_t polys = 0;
+  for (size_t p = b.find("<polygon"); p != std::string::npos; p = b.find("<polygon", p + 1)) ++polys;
+  EXPECT_EQ(polys, 1u);  // the octant facing away from the default view is hidden
+  bo.view_azimuth_rad += M_PI;
+  bo.view_elevation_rad = -bo.view_elevation_rad;
+  const std::string b2 = balloon(f, bo);
+  EXPECT_NE(b2.find("#fde725"), std::string::npos);  // now the other one shows, with the max colour
+}

@@ -1,0 +1,6 @@
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(TEST_SOURCES)
+  metrobot_test(test_scan ${TEST_SOURCES})
+  target_link_libraries(test_scan PRIVATE nlohmann_json::nlohmann_json)
+  add_dependencies(test_scan metrobot)
+endif()
