@@ -8,3 +8,7 @@ add_executable(bench_planning bench_planning.cpp)
 target_link_libraries(bench_planning PRIVATE metrobot::metrobot)
 target_compile_definitions(bench_planning PRIVATE METROBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(bench_planning PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+add_executable(bench_bem bench_bem.cpp)
+target_link_libraries(bench_bem PRIVATE metrobot::acoustics nlohmann_json::nlohmann_json Threads::Threads)
+set_target_properties(bench_bem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

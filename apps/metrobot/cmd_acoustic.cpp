@@ -1,6 +1,7 @@
 // `metrobot acoustic`: measurement meshes and simulated microphone campaigns.
 #include "cmd_acoustic.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -78,8 +79,29 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
     pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
         ->required();
     pr->add_option("--targets", job->targets, "CSV x,y,z (m)")->required();
-    pr->add_option("--method", job->method, "expansion | equivalent-sources (bem-cl, bem-sl: not available yet)")
+    pr->add_option("--method", job->method,
+                   "expansion | equivalent-sources | bem-cl (combined layer) | bem-sl (single layer; fails at interior "
+                   "eigenfrequencies)")
         ->capture_default_str();
+    pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh or .ply); required for bem-*");
+    pr->add_option("--elements", job->elements, "bem-*: P0 (collocation at element centroids) or P1 (vertices)")
+        ->capture_default_str();
+    pr->add_option("--geometry", job->geometry, "bem-*: auto | sphere (exact) | curved (PN triangles) | flat")
+        ->capture_default_str();
+    pr->add_option("--match-tolerance", job->match_tolerance_m,
+                   "bem-*: measurement position to collocation point tolerance, m")
+        ->capture_default_str();
+    pr->add_option("--eta", job->eta, "bem-cl: coupling eta, 1/m (default: k)");
+    pr->add_option("--tikhonov", job->tikhonov,
+                   "bem-*: Tikhonov lambda relative to s_1 instead of a plain solve (0: plain; small problems)")
+        ->capture_default_str();
+    pr->add_option("--quadrature-tolerance", job->quadrature_tolerance,
+                   "bem-*: relative error target of each element integral")
+        ->capture_default_str();
+    pr->add_option("--gmres-tolerance", job->gmres_tolerance, "bem-*: GMRES relative residual")->capture_default_str();
+    pr->add_option("--lu-max-unknowns", job->lu_max_unknowns, "bem-*: dense LU up to this size, GMRES above (< 0: 300 for bem-cl, 1500 for bem-sl)")
+        ->capture_default_str();
+    pr->add_option("--threads", job->threads, "bem-*: assembly / matvec threads")->capture_default_str();
     pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m (default: fitted sphere centre)");
     pr->add_option("--order", job->order, "spherical-wave expansion order N (default ceil(k r_src) + 3)");
     pr->add_option("--source-radius", job->source_radius_m,
@@ -94,11 +116,20 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
     h.command = pr;
     h.run = [job]() {
       auto j = jobs::run_acoustic_predict(*job);
-      for (const auto& e : j["frequencies"])
-        std::printf("%10.2f Hz: %zu unknowns, lambda %.3e, dof %.1f, residual %.3e, cond %.3e\n",
-                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["lambda"].get<double>(),
-                    e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
-                    e["condition_number"].get<double>());
+      for (const auto& e : j["frequencies"]) {
+        const double cond = e["condition_number"].is_number() ? e["condition_number"].get<double>() : INFINITY;
+        if (e.contains("solver"))
+          std::printf("%10.2f Hz: %zu unknowns, %s, %d iterations, residual %.3e, cond ~%.3e, assembly %.2f s, "
+                      "solve %.2f s\n",
+                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(),
+                      e["solver"].get<std::string>().c_str(), e["iterations"].get<int>(),
+                      e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
+                      e["solve_s"].get<double>());
+        else
+          std::printf("%10.2f Hz: %zu unknowns, lambda %.3e, dof %.1f, residual %.3e, cond %.3e\n",
+                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["lambda"].get<double>(),
+                      e["effective_dof"].get<double>(), e["residual_relative"].get<double>(), cond);
+      }
       std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
                   j["rows"].get<size_t>(), job->output.c_str());
       return 0;

@@ -5,11 +5,13 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <tuple>
 
 #include <fmt/format.h>
 
+#include "metrobot/acoustics/bem.hpp"
 #include "metrobot/core/error.hpp"
 
 namespace metrobot::acoustics {
@@ -283,6 +285,20 @@ std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKin
     return Vec3((b - a).cross(d - a));
   };
   if (kind == ElementKind::P0) {
+    // Any other closed mesh: the BEM's curved (PN) elements define the
+    // surface between the vertices, so measure at their centroids, where the
+    // BEM collocates (a flat centroid lies off that surface by O(h^2)).
+    std::unique_ptr<BemProblem> curved;
+    if (!sphere) {
+      try {
+        BemProblemOptions bo;
+        bo.elements = ElementKind::P0;
+        bo.geometry = BemGeometry::Curved;
+        curved = std::make_unique<BemProblem>(bem_problem(mesh, bo, "measurement mesh"));
+      } catch (const InputError&) {
+        curved.reset();  // not a closed, valid mesh: flat centroids
+      }
+    }
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
       const auto& T = mesh.triangles[t];
       Vec3 p = (mesh.vertices_m[T[0]] + mesh.vertices_m[T[1]] + mesh.vertices_m[T[2]]) / 3.0;
@@ -290,6 +306,9 @@ std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKin
       if (sphere) {
         n = (p - c).normalized();
         p = c + r * n;
+      } else if (curved) {
+        p = curved->collocation_m[t];
+        n = curved->collocation_normal[t];
       }
       pts.push_back({p, -n, Iso3::Identity(), static_cast<int>(t)});
     }

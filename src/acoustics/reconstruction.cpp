@@ -206,8 +206,6 @@ const char* to_string(ReconstructionMethod m) {
 }
 
 void ReconstructionOptions::validate() const {
-  if (method == ReconstructionMethod::BemCombined || method == ReconstructionMethod::BemSingle)
-    throw InputError("", 0, "--method", "method not available yet (BEM comes in a later increment)", to_string(method));
   if (order > 60) throw InputError("", 0, "--order", "order above 60 is not supported", std::to_string(order));
   if (!(retraction > 0 && retraction < 1))
     throw InputError("", 0, "--retraction", "must lie strictly between 0 and 1", fmt::format("{}", retraction));
@@ -251,6 +249,8 @@ Eigen::MatrixXcd transfer_matrix(const FieldModel& model, const std::vector<Vec3
 
 FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double frequency_hz,
                        const ReconstructionOptions& options) {
+  MB_DEMAND(options.method == ReconstructionMethod::Expansion || options.method == ReconstructionMethod::EquivalentSources,
+            "reconstruct(): BEM methods need a mesh, use bem_solve() (metrobot/acoustics/bem.hpp)");
   FieldModel model;
   model.method = options.method;
   model.wavenumber = options.medium.wavenumber(frequency_hz);

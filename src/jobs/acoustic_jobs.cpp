@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <chrono>
 #include <map>
 
 #include <fmt/format.h>
 
+#include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
@@ -122,6 +124,164 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
   return j;
 }
 
+namespace {
+
+/// `acoustic predict --method bem-cl|bem-sl`.
+nlohmann::json run_bem_predict(const AcousticPredictJob& job, const ReconstructionOptions& opt) {
+  if (job.mesh.empty())
+    throw InputError("", 0, "--mesh", std::string("method ") + to_string(opt.method) +
+                                          " needs the measurement mesh (the BEM surface)");
+  if (!(std::isfinite(job.match_tolerance_m) && job.match_tolerance_m > 0))
+    throw InputError("", 0, "--match-tolerance", "must be positive (m)", fmt::format("{}", job.match_tolerance_m));
+  BemProblemOptions po;
+  po.elements = parse_element_kind(job.elements);
+  po.geometry = parse_bem_geometry(job.geometry);
+  BemSolveOptions so;
+  so.formulation = opt.method == ReconstructionMethod::BemSingle ? BemFormulation::Single : BemFormulation::Combined;
+  so.eta = job.eta;
+  so.tikhonov_lambda = job.tikhonov;
+  so.quadrature_tolerance = job.quadrature_tolerance;
+  so.gmres_tolerance = job.gmres_tolerance;
+  so.lu_max_unknowns = job.lu_max_unknowns;
+  so.threads = job.threads;
+  so.medium = opt.medium;
+  if (job.eta == 0) throw InputError("", 0, "--eta", "must not be 0 (the combined layer needs eta != 0)", "0");
+  if (!(job.eta < 0 || job.eta > 0)) throw InputError("", 0, "--eta", "must be finite", fmt::format("{}", job.eta));
+  if (so.eta < 0) so.eta = -1;
+  so.validate();
+
+  const TriMesh mesh = read_mesh(job.mesh);
+  const BemProblem problem = bem_problem(mesh, po, job.mesh);
+  const int n = problem.unknowns();
+  const std::string meas_text = read_text_file(job.measurements);
+  const auto rows = parse_measurements_csv(meas_text, job.measurements);
+  const CsvTable meas_table = parse_csv(meas_text, job.measurements);
+  const std::string target_text = read_text_file(job.targets);
+  const auto targets = parse_targets_csv(target_text, job.targets);
+  const CsvTable target_table = parse_csv(target_text, job.targets);
+  if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");
+  if (targets.empty()) throw InputError(job.targets, 0, "", "no target rows");
+
+  // Measurement rows -> collocation points.
+  std::vector<Vec3> pos;
+  for (const auto& r : rows) pos.push_back(r.x_m);
+  const auto match = match_collocation_points(problem, pos, job.match_tolerance_m);
+  const char* where = problem.elements == ElementKind::P0 ? "element centroids on the curved surface" : "mesh vertices";
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (match[i] < 0)
+      throw InputError(job.measurements, meas_table.line_of_row[i], "x,y,z",
+                       fmt::format("measurement point ({}, {}, {}) m is off the mesh {}: no {} collocation point ({}) "
+                                   "within --match-tolerance {} m",
+                                   rows[i].x_m.x(), rows[i].x_m.y(), rows[i].x_m.z(), job.mesh,
+                                   to_string(problem.elements), where, job.match_tolerance_m));
+  std::map<double, std::vector<size_t>> by_freq;
+  for (size_t i = 0; i < rows.size(); ++i) by_freq[rows[i].frequency_hz].push_back(i);
+  std::vector<std::vector<cd>> data;
+  for (const auto& [f, idx] : by_freq) {
+    std::vector<cd> p(n, cd(0));
+    std::vector<int> line(n, 0);
+    for (size_t i : idx) {
+      const int c = match[i];
+      if (line[c] != 0)
+        throw InputError(job.measurements, meas_table.line_of_row[i], "x,y,z",
+                         fmt::format("second measurement of collocation point {} at {} Hz (the first is on line {})",
+                                     c + 1, f, line[c]));
+      line[c] = meas_table.line_of_row[i];
+      p[c] = rows[i].pressure_pa;
+    }
+    for (int c = 0; c < n; ++c)
+      if (line[c] == 0) {
+        const Vec3& x = problem.collocation_m[c];
+        throw InputError(job.measurements, meas_table.line_of_row[idx.front()], "x,y,z",
+                         fmt::format("no measurement at {} Hz (rows from this line on) for collocation point {} at "
+                                     "({:.6f}, {:.6f}, {:.6f}) m of {} ({} {}): every point needs one row per "
+                                     "frequency",
+                                     f, c + 1, x.x(), x.y(), x.z(), job.mesh, to_string(problem.elements), where));
+      }
+    data.push_back(std::move(p));
+  }
+  if (problem.geometry == BemGeometry::Sphere)
+    for (size_t t = 0; t < targets.size(); ++t)
+      if ((targets[t] - problem.sphere_center_m).norm() <= problem.sphere_radius_m * (1 + 1e-9))
+        throw InputError(job.targets, target_table.line_of_row[t], "x,y,z",
+                         fmt::format("target ({}, {}, {}) m lies inside or on the measurement sphere (radius {} m): the "
+                                     "exterior field is predicted outside only",
+                                     targets[t].x(), targets[t].y(), targets[t].z(), problem.sphere_radius_m));
+
+  std::vector<std::vector<cd>> predicted(targets.size());
+  nlohmann::json per = nlohmann::json::array();
+  size_t fi = 0;
+  for (const auto& [f, idx] : by_freq) {
+    const BemSolution sol = bem_solve(problem, data[fi++], f, so);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto q = bem_predict(problem, sol, targets, so);
+    const double predict_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (size_t t = 0; t < targets.size(); ++t) predicted[t].push_back(q[t]);
+    nlohmann::json e;
+    e["frequency_hz"] = f;
+    e["method"] = to_string(opt.method);
+    e["measurements"] = idx.size();
+    e["unknowns"] = n;
+    e["wavenumber_rad_m"] = sol.wavenumber;
+    if (so.formulation == BemFormulation::Combined) e["eta_1_m"] = sol.eta;
+    e["solver"] = sol.solver;
+    e["iterations"] = sol.iterations;
+    e["converged"] = sol.converged;
+    e["residual_relative"] = sol.residual_rel;
+    e["condition_number"] = std::isfinite(sol.condition_estimate) ? nlohmann::json(sol.condition_estimate)
+                                                                   : nlohmann::json(nullptr);
+    e["assembly_s"] = sol.assembly_s;
+    e["solve_s"] = sol.solve_s;
+    e["predict_s"] = predict_s;
+    e["kernel_evaluations"] = sol.kernel_evaluations;
+    e["matrix_bytes"] = sol.matrix_bytes;
+    if (problem.geometry == BemGeometry::Sphere) e["ka"] = sol.wavenumber * problem.sphere_radius_m;
+    per.push_back(e);
+  }
+  std::vector<PressureSample> out;
+  out.reserve(targets.size() * by_freq.size());
+  for (size_t t = 0; t < targets.size(); ++t) {
+    size_t k = 0;
+    for (const auto& fq : by_freq) out.push_back({targets[t], fq.first, predicted[t][k++]});
+  }
+  nlohmann::json j;
+  j["convention"] = kConvention;
+  j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
+  j["frame"] = "robot base frame";
+  j["csv"] = job.output;
+  j["measurements"] = job.measurements;
+  j["targets"] = job.targets;
+  j["method"] = to_string(opt.method);
+  j["representation"] = so.formulation == BemFormulation::Single
+                            ? "u = S sigma, collocation S sigma = p (first kind)"
+                            : "u = D sigma + i eta S sigma, collocation (1/2 I + K + i eta S) sigma = p (Brakhage-Werner)";
+  j["mesh"] = job.mesh;
+  j["elements"] = to_string(problem.elements);
+  j["geometry"] = to_string(problem.geometry);
+  if (problem.geometry == BemGeometry::Sphere) {
+    j["sphere_center_m"] = {problem.sphere_center_m.x(), problem.sphere_center_m.y(), problem.sphere_center_m.z()};
+    j["sphere_radius_m"] = problem.sphere_radius_m;
+  }
+  j["unknowns"] = n;
+  j["match_tolerance_m"] = job.match_tolerance_m;
+  j["quadrature_tolerance"] = so.quadrature_tolerance;
+  j["gmres_tolerance"] = so.gmres_tolerance;
+  j["lu_max_unknowns"] = so.lu_max_unknowns;
+  j["tikhonov_lambda"] = so.tikhonov_lambda;
+  j["threads"] = so.threads;
+  j["sound_speed_m_s"] = opt.medium.sound_speed_m_s;
+  j["density_kg_m3"] = opt.medium.density_kg_m3;
+  j["frequencies"] = per;
+  j["rows"] = out.size();
+  j["row_order"] = "target-major: every frequency of a target, then the next target";
+  j["version"] = version_string();
+  write_file_atomic(job.output, format_measurements_csv(out));
+  write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
+  return j;
+}
+
+}  // namespace
+
 nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   ReconstructionOptions opt;
   opt.method = parse_method(job.method);
@@ -131,10 +291,12 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   opt.regularisation = parse_regularisation(job.regularisation);
   opt.medium = Medium{job.sound_speed_m_s, job.density_kg_m3};
   if (!job.center.empty()) opt.center_m = parse_point(job.center, "--center");
-  opt.validate();  // bem-*: "method not available yet", before any file is read
+  opt.validate();
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
   if (job.targets.empty()) throw InputError("", 0, "--targets", "a target CSV is required");
+  if (opt.method == ReconstructionMethod::BemCombined || opt.method == ReconstructionMethod::BemSingle)
+    return run_bem_predict(job, opt);
   const auto rows = read_measurements_csv(job.measurements);
   const auto targets = read_targets_csv(job.targets);
   if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");

@@ -4,11 +4,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <filesystem>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
+#include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
@@ -154,12 +157,125 @@ TEST(AcousticCli, SimulatePredictEvaluateRoundTrip) {
                         pred,
                     nullptr, &err),
             2);
-  EXPECT_NE(err.find("not available yet"), std::string::npos) << err;
+  EXPECT_NE(err.find("--mesh"), std::string::npos) << err;  // bem-* need the mesh
   EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets +
                         " --regularisation fixed:abc --output " + pred,
                     nullptr, &err),
             2);
   EXPECT_EQ(run_cli("acoustic evaluate --predicted " + pred + " --reference " + meas, nullptr, &err), 2);
   EXPECT_NE(err.find("m.csv"), std::string::npos) << err;
+  fs::remove_all(d);
+}
+
+TEST(AcousticCli, BemMeshSimulatePredictEvaluate) {
+  // mesh sphere -> simulate -> predict --method bem-cl / bem-sl -> evaluate, through the binary.
+  const fs::path d = scratch_dir("bem");
+  const std::string mesh = (d / "s.msh").string(), meas = (d / "m.csv").string(), targets = (d / "t.csv").string(),
+                    refcsv = (d / "ref.csv").string(), pred = (d / "p.csv").string();
+  const std::string spec = "monopole:0.03,-0.02,0.05+pointdipole:-0.04,0.02,0.01,0,0.6,0.8,0.02";
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 0.5 --resolution 0.05 --elements P0 --output " + mesh), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --elements P0 --source " + spec +
+                    " --frequencies 800,1000 --output " + meas),
+            0);
+  // Targets on a circle of radius 0.5 m, analytic reference there.
+  std::vector<Vec3> circle;
+  std::vector<PressureSample> ref;
+  const auto src = parse_source_spec(spec);
+  for (int i = 0; i < 100; ++i) {
+    const double t = 2 * M_PI * i / 100;
+    circle.emplace_back(0.5 * std::cos(t), 0.5 * std::sin(t), 0.0);
+    for (double f : {800.0, 1000.0}) ref.push_back({circle.back(), f, pressure(src, circle.back(), f, Medium{})});
+  }
+  write_file_atomic(targets, format_targets_csv(circle));
+  write_file_atomic(refcsv, format_measurements_csv(ref));
+  std::string out, err;
+  for (const std::string method : {"bem-cl", "bem-sl"}) {
+    ASSERT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --elements P0 --targets " +
+                          targets + " --method " + method + " --output " + pred,
+                      &out, &err),
+              0)
+        << err;
+    const auto side = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+    EXPECT_EQ(side["method"], method);
+    EXPECT_EQ(side["geometry"], "sphere");
+    EXPECT_EQ(side["unknowns"].get<int>(), 720);
+    ASSERT_EQ(side["frequencies"].size(), 2u);
+    for (const auto& e : side["frequencies"]) {
+      EXPECT_EQ(e["method"], method);
+      EXPECT_EQ(e["unknowns"].get<int>(), 720);
+      EXPECT_LT(e["residual_relative"].get<double>(), 1e-7);
+      EXPECT_GT(e["assembly_s"].get<double>(), 0.0);
+      EXPECT_TRUE(e.contains("iterations"));
+      EXPECT_TRUE(e.contains("solve_s"));
+    }
+    ASSERT_EQ(run_cli("acoustic evaluate --predicted " + pred + " --reference " + refcsv + " --output " +
+                          (d / "e.json").string(),
+                      &out, &err),
+              0)
+        << err;
+    const auto ev = nlohmann::json::parse(read_text_file((d / "e.json").string()));
+    std::printf("CLI %s: relative L2 error %.3e\n", method.c_str(), ev["relative_l2_error"].get<double>());
+    EXPECT_LT(ev["relative_l2_error"].get<double>(), 2e-3);
+  }
+  // Bad input, exit 2 with file:line:field.
+  const std::string text = read_text_file(meas);
+  std::vector<std::string> lines;
+  {
+    std::stringstream in(text);
+    std::string l;
+    while (std::getline(in, l)) lines.push_back(l);
+  }
+  const std::string bad = (d / "bad.csv").string();
+  // (1) a measurement point off the mesh: move the point of data line 5 (file line 6) by 1 cm.
+  {
+    auto rows = read_measurements_csv(meas);
+    rows[4].x_m += Vec3(0.01, 0, 0);
+    write_file_atomic(bad, format_measurements_csv(rows));
+    EXPECT_EQ(run_cli("acoustic predict --measurements " + bad + " --mesh " + mesh + " --targets " + targets +
+                          " --method bem-cl --output " + pred,
+                      nullptr, &err),
+              2);
+    EXPECT_NE(err.find("bad.csv:6:"), std::string::npos) << err;
+    EXPECT_NE(err.find("field 'x,y,z'"), std::string::npos) << err;
+    EXPECT_NE(err.find("off the mesh"), std::string::npos) << err;
+    // A looser tolerance accepts it.
+    EXPECT_EQ(run_cli("acoustic predict --measurements " + bad + " --mesh " + mesh + " --targets " + targets +
+                          " --method bem-cl --match-tolerance 0.012 --output " + pred,
+                      nullptr, &err),
+              0)
+        << err;  // 1 cm from its own point, the neighbours are more than 2 cm away
+  }
+  // (2) a collocation point without a measurement at 1000 Hz: drop file line 3 (point 1, 1000 Hz).
+  {
+    std::string t;
+    for (size_t i = 0; i < lines.size(); ++i)
+      if (i != 2) t += lines[i] + "\n";
+    write_file_atomic(bad, t);
+    EXPECT_EQ(run_cli("acoustic predict --measurements " + bad + " --mesh " + mesh + " --targets " + targets +
+                          " --method bem-cl --output " + pred,
+                      nullptr, &err),
+              2);
+    EXPECT_NE(err.find("bad.csv:"), std::string::npos) << err;
+    EXPECT_NE(err.find("field 'x,y,z'"), std::string::npos) << err;
+    EXPECT_NE(err.find("no measurement at 1000 Hz"), std::string::npos) << err;
+  }
+  // (3) the P1 collocation points (vertices) are not the P0 measurements.
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --elements P1 --targets " +
+                        targets + " --method bem-cl --output " + pred,
+                    nullptr, &err),
+            2);
+  EXPECT_NE(err.find("m.csv:2:"), std::string::npos) << err;
+  // (4) a target inside the sphere; (5) unknown geometry.
+  write_file_atomic((d / "in.csv").string(), "x,y,z\n0.5,0,0\n0.1,0,0\n");
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --targets " +
+                        (d / "in.csv").string() + " --method bem-cl --output " + pred,
+                    nullptr, &err),
+            2);
+  EXPECT_NE(err.find("in.csv:3:"), std::string::npos) << err;
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --targets " + targets +
+                        " --method bem-cl --geometry round --output " + pred,
+                    nullptr, &err),
+            2);
+  EXPECT_NE(err.find("--geometry"), std::string::npos) << err;
   fs::remove_all(d);
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/core/error.hpp"
 
@@ -173,7 +174,7 @@ TEST(MeshIo, ReaderErrorsNameFileAndLine) {
   EXPECT_THROW(parse_ply(format_ply(m), "hole.ply"), InputError);
 }
 
-TEST(MeshIo, NonSphereMeshUsesFlatCentroidsAndFaceNormals) {
+TEST(MeshIo, NonSphereMeshUsesCurvedCentroidsWhenClosedAndFlatOnesWhenOpen) {
   // Stretched octahedron (vertices not on one sphere).
   TriMesh oct;
   oct.vertices_m = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 2}, {0, 0, -2}};
@@ -191,12 +192,27 @@ TEST(MeshIo, NonSphereMeshUsesFlatCentroidsAndFaceNormals) {
   EXPECT_FALSE(fit_sphere(m.vertices_m, c, r));
   const auto pts = measurement_points(m, ElementKind::P0);
   ASSERT_EQ(pts.size(), 8u);
+  // Closed: the centroids of the BEM's curved (PN) elements, bulging out of
+  // the flat faces of this convex body, normals outward.
+  BemProblemOptions bo;
+  bo.geometry = BemGeometry::Curved;
+  const BemProblem prob = bem_problem(m, bo, "oct");
   for (const auto& p : pts) {
     const auto& t = m.triangles[p.element];
     const Vec3 g = (m.vertices_m[t[0]] + m.vertices_m[t[1]] + m.vertices_m[t[2]]) / 3;
+    EXPECT_NEAR((p.position_m - prob.collocation_m[p.element]).norm(), 0, 1e-15);
+    const Vec3 face_n = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]).normalized();
+    EXPECT_GT((p.position_m - g).dot(face_n), 1e-3);  // off the flat face, outwards
+    EXPECT_LT(p.inward_normal.dot(g), 0);            // points inside
+  }
+  // Open (one face removed): flat centroids and face normals.
+  TriMesh open = m;
+  open.triangles.pop_back();
+  for (const auto& p : measurement_points(open, ElementKind::P0)) {
+    const auto& t = open.triangles[p.element];
+    const Vec3 g = (open.vertices_m[t[0]] + open.vertices_m[t[1]] + open.vertices_m[t[2]]) / 3;
     EXPECT_NEAR((p.position_m - g).norm(), 0, 1e-15);
-    EXPECT_LT(p.inward_normal.dot(g), 0);  // points inside
-    EXPECT_NEAR(p.inward_normal.dot(m.vertices_m[t[1]] - m.vertices_m[t[0]]), 0, 1e-12);
+    EXPECT_NEAR(p.inward_normal.dot(open.vertices_m[t[1]] - open.vertices_m[t[0]]), 0, 1e-12);
   }
   const auto p1 = measurement_points(m, ElementKind::P1);
   ASSERT_EQ(p1.size(), 6u);

@@ -3,7 +3,10 @@
 
 #include <cmath>
 
+#include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/acoustics/reconstruction.hpp"
+#include "metrobot/acoustics/sources.hpp"
 #include "metrobot/acoustics/offset_mesh.hpp"
 #include "metrobot/core/error.hpp"
 
@@ -101,4 +104,46 @@ TEST(OffsetMesh, BadInputIsReported) {
   ok.distance_m = 0.01;
   ok.target_edge_m = 0.03;
   EXPECT_THROW(offset_mesh(c, ok), InputError);
+}
+
+// Close-range measurement on a conformal (non-spherical) mesh: the P0 points
+// that measurement_points() gives are the BEM's curved-element collocation
+// points, and the combined-layer BEM predicts the field outside from them.
+TEST(OffsetMesh, P0PointsOfAConformalMeshFeedTheBemDirectly) {
+  const Vec3 h(0.12, 0.06, 0.05);
+  OffsetMeshOptions o;
+  o.distance_m = 0.04;
+  o.target_edge_m = 0.03;
+  const auto off = offset_mesh(box_mesh(h), o);
+  const auto pts = measurement_points(off.mesh, ElementKind::P0);
+  BemProblemOptions bo;
+  const BemProblem prob = bem_problem(off.mesh, bo, "offset");
+  ASSERT_EQ(prob.geometry, BemGeometry::Curved);
+  std::vector<Vec3> x;
+  for (const auto& p : pts) x.push_back(p.position_m);
+  const auto idx = match_collocation_points(prob, x, 1e-9);
+  for (size_t i = 0; i < idx.size(); ++i) ASSERT_EQ(idx[i], pts[i].element);
+  // A monopole inside the box region and a point dipole: analytic field.
+  std::vector<Source> src(2);
+  src[0].position_m = Vec3(0.05, 0.01, -0.01);
+  src[1].kind = SourceKind::PointDipole;
+  src[1].position_m = Vec3(-0.04, 0.0, 0.01);
+  src[1].axis = Vec3(0.3, 1, 0.2).normalized();
+  src[1].amplitude = 0.02;
+  const double f = 800;
+  std::vector<cd> p(prob.collocation_m.size());
+  for (size_t i = 0; i < pts.size(); ++i) p[pts[i].element] = pressure(src, x[i], f, Medium{});
+  BemSolveOptions so;
+  so.progress = false;
+  const BemSolution sol = bem_solve(prob, p, f, so);
+  std::vector<Vec3> circle;
+  std::vector<cd> ref;
+  for (int i = 0; i < 60; ++i) {
+    const double a = 2 * M_PI * i / 60;
+    circle.emplace_back(0.4 * std::cos(a), 0.4 * std::sin(a), 0.05);
+    ref.push_back(pressure(src, circle.back(), f, Medium{}));
+  }
+  const double err = relative_l2_error(bem_predict(prob, sol, circle, so), ref);
+  EXPECT_LT(err, 1e-2) << "relative L2 error " << err;
+  std::printf("conformal box offset, %zu P0 points, 800 Hz: BEM-CL relative error %.3e\n", pts.size(), err);
 }

@@ -192,13 +192,9 @@ TEST(Reconstruction, OptionsAndParsing) {
   EXPECT_EQ(parse_method("equivalent-sources"), ReconstructionMethod::EquivalentSources);
   EXPECT_THROW(parse_method("bem"), InputError);
   ReconstructionOptions o;
-  o.method = parse_method("bem-cl");
-  try {
-    o.validate();
-    FAIL() << "bem-cl accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("not available yet"), std::string::npos) << e.what();
-  }
+  o.method = parse_method("bem-cl");  // valid options; the BEM itself is bem_solve() (test_bem.cpp)
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_EQ(parse_method("bem-sl"), ReconstructionMethod::BemSingle);
   o.method = ReconstructionMethod::EquivalentSources;
   o.retraction = 1.2;
   EXPECT_THROW(o.validate(), InputError);

@@ -68,8 +68,11 @@ bool fit_sphere(const std::vector<Vec3>& points, Vec3& center_m, double& radius_
 
 /// Measurement points of a mesh, in visiting order. P1: the vertices, normal =
 /// area-weighted mean of the adjacent triangle normals. P0: the triangle
-/// centroids with the triangle normal; when the mesh is a sphere (fit_sphere)
-/// the centroids are pushed radially onto it and the normals are radial.
+/// centroids; when the mesh is a sphere (fit_sphere) the centroids are pushed
+/// radially onto it and the normals are radial; any other closed mesh gets
+/// the centroids and normals of the BEM's curved PN elements (bem.hpp), so
+/// measurements match the BEM's collocation points; an open mesh, the flat
+/// centroids and triangle normals.
 /// Visiting order: bands of polar angle about the sphere centre (or the mean
 /// vertex), band height about the mean point spacing, serpentine in azimuth
 /// (even bands increasing, odd bands decreasing), so the robot sweeps

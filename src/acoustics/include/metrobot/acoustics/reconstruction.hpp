@@ -81,7 +81,9 @@ struct ReconstructionOptions {
   double retraction = 0.6;        ///< equivalent sources: y = c + retraction (x - c), in (0, 1)
   Regularisation regularisation;
   Medium medium;
-  /// InputError naming the field (--order, --retraction, --method: bem-* are not available yet).
+  /// InputError naming the field (--order, --retraction, --center, medium). bem-* are
+  /// valid here but reconstruct() handles only expansion / equivalent sources; the
+  /// BEM lives in bem.hpp (it needs the mesh).
   void validate() const;
 };
 
@@ -100,7 +102,8 @@ struct FieldModel {
 int default_expansion_order(double k, double source_radius_m);
 /// Columns of the transfer matrix at `points_m` (rows) for a model's unknowns.
 Eigen::MatrixXcd transfer_matrix(const FieldModel& model, const std::vector<Vec3>& points_m);
-/// Fits the model to measured pressures at one frequency. Options must be valid.
+/// Fits the model to measured pressures at one frequency. Options must be valid
+/// and the method expansion or equivalent-sources (BEM: bem_solve()).
 FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double frequency_hz,
                        const ReconstructionOptions& options);
 /// Predicted pressure (Pa) at targets.

@@ -42,19 +42,37 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job);
 struct AcousticPredictJob {
   std::string measurements;     ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)
   std::string targets;          ///< CSV x,y,z (m)
-  std::string method = "expansion";  ///< expansion | equivalent-sources (bem-cl, bem-sl: not available yet)
+  std::string method = "expansion";  ///< expansion | equivalent-sources | bem-cl | bem-sl
   std::string center;           ///< x,y,z (m); empty: centre of the sphere through the points, else their mean
   int order = -1;               ///< expansion order; < 0: ceil(k r_src) + 3
   double source_radius_m = -1;  ///< r_src for the default order; < 0: smallest measurement radius
   double retraction = 0.6;      ///< equivalent sources on c + retraction (x - c)
   std::string regularisation = "gcv";  ///< gcv | lcurve | none | fixed:LAMBDA (relative to s_1)
   double sound_speed_m_s = 343.0, density_kg_m3 = 1.2;
+  // ---- BEM (bem-cl, bem-sl); see metrobot/acoustics/bem.hpp ----
+  std::string mesh;             ///< measurement mesh = BEM surface (.msh or .ply); required for bem-*
+  std::string elements = "P0";  ///< P0 (collocation at curved centroids) | P1 (at vertices)
+  std::string geometry = "auto";  ///< auto | sphere | curved | flat
+  double match_tolerance_m = 1e-4;  ///< measurement position to collocation point
+  double eta = -1;              ///< combined-layer coupling (1/m); < 0: eta = k
+  double tikhonov = 0;          ///< > 0: Tikhonov lambda (relative to s_1) instead of a plain solve (small n)
+  double quadrature_tolerance = 1e-3;
+  double gmres_tolerance = 1e-8;
+  int lu_max_unknowns = -1;     ///< dense LU up to here, GMRES above; < 0: 300 (bem-cl), 1500 (bem-sl)
+  int threads = 2;
   std::string output;           ///< CSV x,y,z,frequency,re,im at the targets (target-major); JSON sidecar beside it
 };
 /// Groups measurement rows by frequency, fits the chosen model at each
-/// frequency (acoustics::reconstruct), predicts at the targets and writes the
-/// CSV and its sidecar (method, centre, per-frequency order, lambda, GCV,
-/// dof, residual, condition number). Returns the sidecar content.
+/// frequency, predicts at the targets and writes the CSV and its sidecar.
+/// expansion / equivalent-sources (acoustics::reconstruct): per-frequency
+/// order, lambda, GCV, dof, residual, condition number. bem-cl / bem-sl
+/// (acoustics::bem_solve): the mesh is read once; every measurement row must
+/// lie within match_tolerance_m of a collocation point (P0: curved element
+/// centroids, P1: vertices) and every collocation point needs exactly one row
+/// per frequency, else InputError naming the measurements file, line and
+/// field; targets must lie outside a spherical surface. Per frequency:
+/// unknowns, solver, iterations, residual, condition estimate, timings.
+/// Returns the sidecar content.
 nlohmann::json run_acoustic_predict(const AcousticPredictJob& job);
 
 struct AcousticEvaluateJob {
