@@ -12,3 +12,7 @@ set_target_properties(bench_planning PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 add_executable(bench_bem bench_bem.cpp)
 target_link_libraries(bench_bem PRIVATE metrobot::acoustics nlohmann_json::nlohmann_json Threads::Threads)
 set_target_properties(bench_bem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+add_executable(bench_scan_icp bench_scan_icp.cpp)
+target_link_libraries(bench_scan_icp PRIVATE metrobot::metrobot)
+set_target_properties(bench_scan_icp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -22,3 +22,5 @@ std::vector<CommandHook> add_scan_commands(CLI::App& app);
 std::vector<CommandHook> add_transfer_commands(CLI::App& app);
 /// Adds `collect` and `mesh offset` under the existing `acoustic` subcommand.
 std::vector<CommandHook> add_acoustic_campaign_commands(CLI::App& app);
+/// Adds `reconstruct` and `run` under the `scan` subcommand.
+std::vector<CommandHook> add_scan_run_commands(CLI::App& app);

@@ -136,7 +136,8 @@ int main(int argc, char** argv) {
 
   std::vector<CommandHook> hooks;
   for (auto* add : {&add_plan_commands, &add_tool_commands, &add_campaign_commands, &add_acoustic_commands,
-                    &add_acoustic_campaign_commands, &add_transfer_commands, &add_handeye_commands, &add_scan_commands})
+                    &add_acoustic_campaign_commands, &add_transfer_commands, &add_handeye_commands, &add_scan_commands,
+                    &add_scan_run_commands})
     for (auto& h : (*add)(app)) hooks.push_back(h);
 
   try {
@@ -176,7 +177,15 @@ int main(int argc, char** argv) {
                     s["campaign"]["measured"].get<int>(), s["campaign"]["total"].get<int>(),
                     s["campaign"]["skipped"].get<int>(), s["campaign"]["failed"].get<int>(),
                     s["campaign"]["journal"].get<std::string>().c_str());
-      std::printf("  scan: not yet available\n");
+      if (!s["scan"].is_null()) {
+        const auto& sc = s["scan"];
+        std::printf("  scan: %s, hand-eye error %.2f mm / %.2f mrad after calibration (%.1f mm / %.1f mrad before); "
+                    "mesh in the robot frame: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f\n",
+                    sc["what"].get<std::string>().c_str(), 1e3 * sc["handeye_after_m"].get<double>(),
+                    1e3 * sc["handeye_after_rad"].get<double>(), 1e3 * sc["handeye_before_m"].get<double>(),
+                    1e3 * sc["handeye_before_rad"].get<double>(), 1e3 * sc["chamfer_m"].get<double>(),
+                    sc["fscore_0_5mm"].get<double>(), sc["fscore_1mm"].get<double>());
+      }
       if (!s["acoustics"].is_null()) {
         const auto& a = s["acoustics"];
         std::printf("  acoustics: %d of %zu microphone points measured with the calibrated robot; %s prediction on the "

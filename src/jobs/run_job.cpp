@@ -21,6 +21,7 @@
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/report/html.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
+#include "metrobot/jobs/scan_jobs.hpp"
 #include "metrobot/report/svg.hpp"
 
 namespace fs = std::filesystem;
@@ -106,6 +107,13 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
     get(cell, "trajectory", c.trajectory, path, "cell", s);
     check_unknown(cell, s, path, "cell");
   }
+  if (YAML::Node sc = root["scan"]) {
+    if (!sc.IsMap()) throw InputError(path, sc.Mark().line + 1, "scan", "expected a mapping");
+    std::set<std::string> s;
+    get(sc, "enabled", c.scan_enabled, path, "scan", s);
+    get(sc, "config", c.scan_config, path, "scan", s);
+    check_unknown(sc, s, path, "scan");
+  }
   if (YAML::Node a = root["acoustics"]) {
     if (!a.IsMap()) throw InputError(path, a.Mark().line + 1, "acoustics", "expected a mapping");
     std::set<std::string> s;
@@ -144,6 +152,9 @@ std::string RunConfig::to_yaml() const {
   e << YAML::Key << "cell" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << cell_enabled << YAML::Key << "cell" << YAML::Value << cell;
   e << YAML::Key << "trajectory" << YAML::Value << trajectory;
+  e << YAML::EndMap;
+  e << YAML::Key << "scan" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << scan_enabled << YAML::Key << "config" << YAML::Value << scan_config;
   e << YAML::EndMap;
   e << YAML::Key << "acoustics" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << acoustics_enabled << YAML::Key << "campaign" << YAML::Value
@@ -341,8 +352,61 @@ json run_main(const RunConfig& cfg, const std::string& output) {
         st["measured"].size(), st["skipped"].size(), st["failed"].size(), (cdir / "journal").string()));
   }
   html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
-  html.note("Not part of this version yet: hand-eye calibration, depth-camera scan and reconstruction are tracked "
-            "as a separate issue.");
+  json scan_summary = nullptr;
+  if (cfg.scan_enabled) {
+    ScanRunConfig sc = cfg.scan_config.empty() ? ScanRunConfig{} : ScanRunConfig::from_yaml(cfg.scan_config);
+    if (cfg.scan_config.empty()) {
+      sc.id = "run-scan";
+      sc.seed = cfg.seed;
+      sc.robot = (caldir / "calibrated.urdf").string();  // the calibrated arm carries the camera
+    }
+    spdlog::info("scan: hand-eye calibration, then a {}-view {} scan of the {} on the campaign runner", sc.count,
+                 sc.trajectory, sc.object);
+    const json sr = run_scan_campaign(sc, (out / "scan").string());
+    const auto& he = sr["handeye"];
+    const auto& ev = sr["evaluation"]["mesh"];
+    auto num = [](const json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN; };
+    scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, sc.trajectory,
+                                         1e3 * sc.object_size_m, sc.object)},
+                    {"handeye_before_m", num(he["initial_error"], "translation_m")},
+                    {"handeye_before_rad", num(he["initial_error"], "rotation_rad")},
+                    {"handeye_after_m", num(he["used_error"], "translation_m")},
+                    {"handeye_after_rad", num(he["used_error"], "rotation_rad")},
+                    {"chamfer_m", sr["summary"]["chamfer_m"]},
+                    {"fscore_0_5mm", sr["summary"]["fscore_0_5mm"]},
+                    {"fscore_1mm", sr["summary"]["fscore_1mm"]},
+                    {"hausdorff95_m", sr["summary"]["hausdorff95_m"]},
+                    {"time_s", sr["time_s"]}};
+    html.paragraph(fmt::format(
+        "A simulated RealSense D435 on the flange scans the {} (a {}-view {} at radius {:.2f} m). The hand-eye "
+        "transform is first calibrated from 24 simulated half-sphere poses (Park-Martin, then Ceres refinement): its "
+        "error drops from {:.2f} mm / {:.2f} mrad to {:.3f} mm / {:.3f} mrad. One depth frame per waypoint goes "
+        "through the durable campaign runner with its joint state; clouds are placed by kinematics + hand-eye, "
+        "registered (point-to-plane ICP in a pose graph that keeps the kinematic priors) and fused (TSDF) into a mesh "
+        "in the robot frame, {:.1f} s in all.",
+        scan_summary["what"].get<std::string>(), sc.count, sc.trajectory, sc.radius_m,
+        1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
+        1e3 * scan_summary["handeye_after_m"].get<double>(), 1e3 * scan_summary["handeye_after_rad"].get<double>(),
+        sr["time_s"].get<double>()));
+    std::vector<std::vector<std::string>> rows;
+    for (const char* frame : {"absolute", "aligned"}) {
+      if (!ev.contains(frame)) continue;
+      const auto& q = ev[frame];
+      rows.push_back({std::string(frame) == "absolute" ? "robot frame (absolute)" : "after best alignment (shape)",
+                      fmt::format("{:.3f}", 1e3 * num(q, "chamfer_m")), fmt::format("{:.3f}", 1e3 * num(q, "accuracy_mean_m")),
+                      fmt::format("{:.3f}", 1e3 * num(q, "completeness_mean_m")),
+                      fmt::format("{:.3f}", 1e3 * num(q, "hausdorff95_m"))});
+    }
+    html.table({"mesh vs reference, observed part", "Chamfer (mm)", "accuracy (mm)", "completeness (mm)",
+                "Hausdorff 95 % (mm)"},
+               rows);
+    html.paragraph(fmt::format("F-score in the robot frame: {:.3f} at 0.5 mm, {:.3f} at 1 mm.",
+                               scan_summary["fscore_0_5mm"].get<double>(), scan_summary["fscore_1mm"].get<double>()));
+    html.raw("<p>Details: <a href=\"scan/report.html\">scan report</a>, mesh scan/mesh.ply, poses, hand-eye and "
+             "frames in scan/.</p>\n");
+  } else {
+    html.note("Scan disabled in the configuration (scan.enabled: false).");
+  }
   html.heading(cfg.cell_enabled ? "4. Acoustic characterisation" : "3. Acoustic characterisation");
   json acoustic_summary = nullptr;
   if (cfg.acoustics_enabled) {
@@ -408,6 +472,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                   {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()},
                   {"cell", cell_summary},
                   {"campaign", campaign_summary},
+                  {"scan", scan_summary},
                   {"acoustics", acoustic_summary},
                   {"report", (out / "report.html").string()}};
   rep.add("summary.json", summary.dump(2) + "\n");

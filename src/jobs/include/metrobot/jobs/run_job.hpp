@@ -32,6 +32,9 @@ struct RunConfig {
   bool cell_enabled = true;
   std::string cell;        ///< default: shipped cells/table-wall.yaml
   std::string trajectory;  ///< default: shipped trajectories/sphere.yaml
+  // scan: 10-view ring scan of the 10 cm bunny, hand-eye calibration first
+  bool scan_enabled = true;
+  std::string scan_config;  ///< scan run YAML; default: embedded (examples/scan-bunny.yaml's settings)
   // acoustics: microphone campaign with the calibrated robot, reconstruction, noise study
   bool acoustics_enabled = true;
   std::string acoustics_campaign;  ///< campaign YAML; default: embedded (source on a stand, 362-point P1 sphere)

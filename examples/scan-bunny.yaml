@@ -1,0 +1,34 @@
+# metrobot scan run examples/scan-bunny.yaml --output out/scan-bunny
+# A simulated 10-view ring scan of the 10 cm Stanford bunny with a RealSense
+# D435 on a Panda (issue 5). Units: m, rad. Frames: robot base.
+scan:
+  id: scan-bunny
+  seed: 7                 # camera noise, hand-eye error direction, calibration noise (echoed in report.json)
+object:
+  mesh: bunny             # bunny | sphere:R | box:SX,SY,SZ | cylinder:R,H | composite[:L] | a mesh file
+  size_m: 0.1             # largest extent
+  pose: [0.45, 0.0, 0.1, 0.0, 0.0, 0.0]   # T_base_object: x, y, z, roll, pitch, yaw
+camera:
+  model: d435
+  min_range_m: 0.11       # the bunny is 0.15-0.25 m from the camera: needs the close-range disparity shift
+  noise: true
+trajectory:
+  type: ring              # ring | half-sphere (uses latitudes)
+  latitude: 0.7853981634  # pi/4
+  radius: 0.2
+  count: 10
+handeye:
+  truth: [0.035, -0.02, 0.06, 0.05, -0.08, 1.6]   # T_flange_camera: x, y, z, roll, pitch, yaw
+  error_translation_m: 0.002   # what the robot believes before calibration
+  error_rotation_rad: 0.0045
+  calibrate: true              # 24 simulated half-sphere poses, solved by the handeye module
+  method: refined
+robot:
+  urdf: panda
+  placement: runner       # runner: IK + paths + simulated driver + journal; direct: flange poses set directly
+  time_scale: 0.001
+reconstruction:
+  method: pose-graph      # none | sequential | pose-graph
+  noise_floor: false      # true: also reconstruct with the true camera poses
+evaluation:
+  samples: 100000

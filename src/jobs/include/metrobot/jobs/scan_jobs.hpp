@@ -1,0 +1,96 @@
+#pragma once
+// `metrobot scan reconstruct` and `metrobot scan run`.
+//
+// scan reconstruct --frames DIR --output DIR [--handeye JSON]
+//   reads the frame directory (scan/frame_io.hpp), places every frame by
+//   T_base_flange * T_flange_camera, registers, fuses and writes (atomically,
+//   only once everything is computed) mesh.ply, cloud.ply, poses.csv
+//   (corrected T_base_camera per frame, x,y,z,qx,qy,qz,qw) and
+//   reconstruction.json (options, per-edge fitness/RMSE, object pose).
+//   The hand-eye JSON holds "T_flange_camera" (4x4 row-major) and optionally
+//   "std_T_flange_camera" (or "std_X") [wx, wy, wz (rad), tx, ty, tz (m)],
+//   which set the pose-graph priors. Without --handeye, DIR/handeye.json is
+//   used if present, else the identity (camera at the flange) with a warning.
+//
+// scan run CONFIG --output DIR (simulated; see examples/scan-bunny.yaml)
+//   object + camera + trajectory + hand-eye truth and initial error ->
+//   optional hand-eye calibration (simulated half-sphere poses, solved by the
+//   handeye module) -> a durable campaign on the campaign runner (Panda,
+//   simulated driver, depth-camera device: one frame per waypoint with the
+//   joint state, in DIR/campaign/data) -> reconstruct with the estimated
+//   hand-eye -> evaluate against the reference in the robot frame (absolute
+//   and aligned, observability mask) -> DIR/{mesh.ply, cloud.ply, poses.csv,
+//   report.json, report.html, config.json}.
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/core/geometry.hpp"
+#include "metrobot/scan/reconstruct.hpp"
+
+namespace metrobot::jobs {
+
+struct ScanReconstructJob {
+  std::string frames;   ///< directory of frames
+  std::string output;   ///< directory (created)
+  std::string handeye;  ///< optional hand-eye JSON
+  std::string method = "pose-graph";  ///< none | sequential | pose-graph
+  std::string reference;              ///< optional reference object for the object pose (spec or mesh file)
+  std::string reference_pose;         ///< "x,y,z,roll,pitch,yaw" initial object pose for the reference ICP
+};
+
+/// Returns the summary (also written as reconstruction.json).
+nlohmann::json run_scan_reconstruct(const ScanReconstructJob& job);
+
+/// Reads T_flange_camera (and its stds, if any) from a hand-eye JSON.
+struct HandEyeInput {
+  Iso3 T_flange_camera = Iso3::Identity();
+  bool has_std = false;
+  double std_rotation_rad = 0, std_translation_m = 0;  ///< RMS over the three axes
+};
+HandEyeInput read_hand_eye_json(const std::string& path);
+
+struct ScanRunConfig {
+  std::string id = "scan";
+  unsigned long seed = 1;  ///< master seed: camera noise, hand-eye error direction, calibration noise
+  // object
+  std::string object = "bunny";  ///< reference_object spec ("bunny", "sphere:R", a mesh path, ...)
+  double object_size_m = 0.1;    ///< largest extent after scaling (0: keep)
+  Vec3 object_xyz = Vec3(0.45, 0.0, 0.1), object_rpy = Vec3::Zero();  ///< T_base_object
+  // camera
+  std::string camera = "d435";
+  double min_range_m = 0.11, max_range_m = -1;  ///< -1: the preset's
+  bool camera_noise = true;
+  // trajectory
+  std::string trajectory = "ring";  ///< ring | half-sphere
+  double latitude_rad = M_PI / 4;
+  std::vector<double> latitudes_rad = {M_PI / 3, M_PI / 4, M_PI / 6};
+  double radius_m = 0.2;
+  int count = 10;
+  // hand-eye
+  Vec3 handeye_xyz = Vec3(0.035, -0.02, 0.06), handeye_rpy = Vec3(0.05, -0.08, 1.6);  ///< truth
+  double handeye_error_translation_m = 0.002, handeye_error_rotation_rad = 0.0045;
+  bool calibrate = true;
+  std::string handeye_method = "refined";
+  int calibration_azimuths = 8;  ///< x 3 latitudes (pi/3, pi/4, pi/6) = 24 poses
+  double calibration_radius_m = 0.2;
+  // robot
+  std::string robot = "panda";
+  std::string placement = "runner";  ///< runner (IK, paths, simulated driver, journal) | direct (flange poses set)
+  double robot_sigma_translation_m = 0, robot_sigma_rotation_rad = 0;  ///< noise of the reported flange pose
+  double time_scale = 1e-3;
+  // processing
+  scan::ReconstructOptions reconstruction;
+  int evaluation_samples = 100000;
+  bool noise_floor = false;  ///< also reconstruct with the true camera poses (the noise floor)
+  std::string source;        ///< config file
+
+  static ScanRunConfig from_yaml(const std::string& path);
+  nlohmann::json to_json() const;
+  void validate() const;
+};
+
+/// Returns the report (also written as report.json).
+nlohmann::json run_scan_campaign(const ScanRunConfig& config, const std::string& output);
+
+}  // namespace metrobot::jobs

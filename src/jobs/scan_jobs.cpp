@@ -1,0 +1,712 @@
+#include "metrobot/jobs/scan_jobs.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_node.hpp"
+#include "metrobot/execution/hash.hpp"
+#include "metrobot/execution/journal.hpp"
+#include "metrobot/execution/runner.hpp"
+#include "metrobot/execution/simulated.hpp"
+#include "metrobot/handeye/handeye.hpp"
+#include "metrobot/handeye/simulation.hpp"
+#include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/plan_jobs.hpp"
+#include "metrobot/planning/collision_world.hpp"
+#include "metrobot/planning/trajectory_plan.hpp"
+#include "metrobot/report/html.hpp"
+#include "metrobot/robot/kinematics.hpp"
+#include "metrobot/scan/camera.hpp"
+#include "metrobot/scan/frame_io.hpp"
+#include "metrobot/scan/metrics.hpp"
+#include "metrobot/scan/objects.hpp"
+#include "metrobot/scan/scan_campaign.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace metrobot::jobs {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+json pose_json(const Iso3& T) { return to_rows(T); }
+
+Vec3 parse_vec3(const std::string& s, const std::string& field, int n_expected, Vec3* second = nullptr) {
+  std::vector<double> v;
+  size_t pos = 0;
+  while (pos <= s.size()) {
+    const size_t e = s.find(',', pos);
+    const std::string tok = s.substr(pos, e == std::string::npos ? std::string::npos : e - pos);
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      throw InputError("", 0, field, "not a number", tok);
+    }
+    if (e == std::string::npos) break;
+    pos = e + 1;
+  }
+  if (int(v.size()) != n_expected) throw InputError("", 0, field, fmt::format("expected {} numbers", n_expected), s);
+  if (second) *second = Vec3(v[3], v[4], v[5]);
+  return Vec3(v[0], v[1], v[2]);
+}
+
+json edges_json(const scan::RegistrationResult& r) {
+  json a = json::array();
+  for (const auto& e : r.edges)
+    a.push_back({{"source", e.source}, {"target", e.target}, {"loop_closure", e.loop_closure}, {"used", e.used},
+                 {"fitness", e.fitness}, {"inlier_rmse_m", e.inlier_rmse_m},
+                 {"correction_translation_m", e.correction_translation_m},
+                 {"correction_rotation_rad", e.correction_rotation_rad}, {"note", e.note}});
+  return a;
+}
+
+json reconstruction_json(const scan::Reconstruction& rec) {
+  json j;
+  j["registration"] = {{"method", to_string(rec.registration.method)},
+                       {"frames", rec.registration.T_base_camera.size()},
+                       {"edges", edges_json(rec.registration)},
+                       {"correction_translation_m", rec.registration.correction_translation_m},
+                       {"correction_rotation_rad", rec.registration.correction_rotation_rad},
+                       {"time_s", rec.registration.time_s},
+                       {"brief_report", rec.registration.brief_report()}};
+  j["fusion"] = {{"frames_integrated", rec.fusion.frames_integrated},
+                 {"mesh_vertices", rec.fusion.mesh.vertices_m.size()},
+                 {"mesh_triangles", rec.fusion.mesh.triangles.size()},
+                 {"cloud_points", rec.fusion.cloud.points_m.size()},
+                 {"pixels_integrated", rec.fusion.pixels_integrated},
+                 {"pixels_dropped_at_edges", rec.fusion.pixels_dropped_at_edges},
+                 {"time_s", rec.fusion.time_s}};
+  j["object_pose"] = {{"method", rec.object.method},
+                      {"T_base_object", pose_json(rec.object.T_base_object)},
+                      {"centroid_m", {rec.object.centroid_m.x(), rec.object.centroid_m.y(), rec.object.centroid_m.z()}},
+                      {"fitness", rec.object.fitness},
+                      {"inlier_rmse_m", rec.object.inlier_rmse_m}};
+  j["time_s"] = rec.time_s;
+  return j;
+}
+
+void add_outputs(OutputSet& out, const scan::Reconstruction& rec) {
+  out.add("mesh.ply", scan::mesh_to_ply(rec.fusion.mesh, rec.fusion.mesh_normals));
+  out.add("cloud.ply", scan::cloud_to_ply(rec.fusion.cloud));
+  out.add("poses.csv", scan::poses_to_csv(rec.registration.T_base_camera));
+}
+
+}  // namespace
+
+HandEyeInput read_hand_eye_json(const std::string& path) {
+  json j;
+  try {
+    j = json::parse(read_text_file(path));
+  } catch (const json::exception& e) {
+    throw InputError(path, 0, "", std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || !j.contains("T_flange_camera"))
+    throw InputError(path, 0, "T_flange_camera", "missing (expected a 4x4 row-major matrix)");
+  HandEyeInput h;
+  try {
+    const auto rows = j["T_flange_camera"].get<std::vector<std::vector<double>>>();
+    if (rows.size() != 4 || rows[0].size() != 4 || rows[1].size() != 4 || rows[2].size() != 4 || rows[3].size() != 4)
+      throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix");
+    h.T_flange_camera = from_rows(rows);
+  } catch (const json::exception&) {
+    throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix of numbers");
+  }
+  const Mat3 R = h.T_flange_camera.linear();
+  if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    throw InputError(path, 0, "T_flange_camera", "the rotation block is not a rotation");
+  for (const char* key : {"T_flange_camera_std", "std_T_flange_camera", "std_X"}) {
+    if (!j.contains(key) || !j[key].is_object()) continue;
+    try {
+      const auto r = j[key].at("rotation_rad").get<std::vector<double>>();
+      const auto t = j[key].at("translation_m").get<std::vector<double>>();
+      if (r.size() == 3 && t.size() == 3) {
+        h.has_std = true;
+        h.std_rotation_rad = std::sqrt((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) / 3);
+        h.std_translation_m = std::sqrt((t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) / 3);
+      }
+    } catch (const json::exception&) {
+      throw InputError(path, 0, key, "expected {rotation_rad: [3], translation_m: [3]}");
+    }
+    break;
+  }
+  return h;
+}
+
+json run_scan_reconstruct(const ScanReconstructJob& job) {
+  if (job.frames.empty()) throw InputError("", 0, "--frames", "missing");
+  if (job.output.empty()) throw InputError("", 0, "--output", "missing");
+  const auto frames = scan::read_frames(job.frames);
+  HandEyeInput he;
+  std::string he_source = "identity (no hand-eye file)";
+  std::string he_path = job.handeye;
+  if (he_path.empty() && fs::exists(fs::path(job.frames) / "handeye.json"))
+    he_path = (fs::path(job.frames) / "handeye.json").string();
+  if (!he_path.empty()) {
+    he = read_hand_eye_json(he_path);
+    he_source = he_path;
+  } else {
+    spdlog::warn("no --handeye: frames are placed with T_flange_camera = identity");
+  }
+  scan::ReconstructOptions o;
+  o.registration.method = scan::registration_method_from_string(job.method, "--method");
+  if (he.has_std) {
+    // Priors: hand-eye std combined with a kinematic floor (0.1 mm / 0.5 mrad).
+    o.registration.prior_sigma_translation_m = std::hypot(he.std_translation_m, 1e-4);
+    o.registration.prior_sigma_rotation_rad = std::hypot(he.std_rotation_rad, 5e-4);
+  }
+  std::unique_ptr<scan::TriMesh> ref;
+  Iso3 T_init = Iso3::Identity();
+  if (!job.reference.empty()) {
+    ref = std::make_unique<scan::TriMesh>(
+        scan::reference_object(job.reference, "--reference", find_data_file("objects/bunny.ply")));
+    if (job.reference_pose.empty())
+      throw InputError("", 0, "--reference-pose", "needed with --reference (initial object pose x,y,z,r,p,y)");
+    Vec3 rpy;
+    const Vec3 xyz = parse_vec3(job.reference_pose, "--reference-pose", 6, &rpy);
+    T_init = make_transform(xyz, rpy);
+  }
+  const scan::Reconstruction rec = scan::reconstruct(frames, he.T_flange_camera, o, ref.get(), ref ? &T_init : nullptr);
+  json j = {{"metrobot", version_string()},
+            {"frames_dir", job.frames},
+            {"frames", frames.size()},
+            {"handeye", he_source},
+            {"T_flange_camera", pose_json(he.T_flange_camera)},
+            {"options", o.to_json()},
+            {"seed", o.seed},
+            {"frames_note", "robot base frame; T_a_b maps b to a; metres; poses.csv rows are T_base_camera per frame"}};
+  j["reconstruction"] = reconstruction_json(rec);
+  j["brief_report"] = rec.brief_report();
+  OutputSet out(job.output);
+  add_outputs(out, rec);
+  out.add("reconstruction.json", j.dump(1) + "\n");
+  out.commit();
+  return j;
+}
+
+// ------------------------------------------------------------------ scan run
+
+namespace {
+
+class Reader {
+ public:
+  Reader(const YAML::Node& root, std::string path) : root_(root), path_(std::move(path)) {}
+  YAML::Node section(const std::string& name, const std::set<std::string>& keys) {
+    YAML::Node n = root_[name];
+    if (!n) return n;
+    if (!n.IsMap()) throw InputError(path_, n.Mark().line + 1, name, "expected a mapping");
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      if (!keys.count(k)) throw InputError(path_, it->first.Mark().line + 1, name + "." + k, "unknown key");
+    }
+    return n;
+  }
+  template <class T>
+  void get(const YAML::Node& n, const std::string& sec, const std::string& key, T& out) {
+    if (!n || !n[key]) return;
+    const YAML::Node v = n[key];
+    lines_[sec + "." + key] = v.Mark().line + 1;
+    try {
+      out = v.as<T>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path_, v.Mark().line + 1, sec + "." + key, "wrong type", YAML::Dump(v));
+    }
+  }
+  void get_vec(const YAML::Node& n, const std::string& sec, const std::string& key, Vec3& a, Vec3* b) {
+    if (!n || !n[key]) return;
+    std::vector<double> v;
+    get(n, sec, key, v);
+    const size_t want = b ? 6 : 3;
+    if (v.size() != want)
+      throw InputError(path_, n[key].Mark().line + 1, sec + "." + key, fmt::format("expected {} numbers", want));
+    a = Vec3(v[0], v[1], v[2]);
+    if (b) *b = Vec3(v[3], v[4], v[5]);
+  }
+  int line(const std::string& field) const {
+    auto it = lines_.find(field);
+    return it == lines_.end() ? 0 : it->second;
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  YAML::Node root_;
+  std::string path_;
+  std::map<std::string, int> lines_;
+};
+
+}  // namespace
+
+ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
+  YAML::Node root = load_yaml_file(path);
+  if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
+  static const std::set<std::string> top = {"scan", "object", "camera", "trajectory", "handeye",
+                                            "robot", "reconstruction", "evaluation"};
+  for (auto it = root.begin(); it != root.end(); ++it)
+    if (!top.count(it->first.as<std::string>()))
+      throw InputError(path, it->first.Mark().line + 1, it->first.as<std::string>(), "unknown key");
+  ScanRunConfig c;
+  c.source = path;
+  c.id = fs::path(path).stem().string();
+  Reader r(root, path);
+  auto s = r.section("scan", {"id", "seed"});
+  r.get(s, "scan", "id", c.id);
+  r.get(s, "scan", "seed", c.seed);
+  s = r.section("object", {"mesh", "size_m", "pose"});
+  r.get(s, "object", "mesh", c.object);
+  r.get(s, "object", "size_m", c.object_size_m);
+  r.get_vec(s, "object", "pose", c.object_xyz, &c.object_rpy);
+  s = r.section("camera", {"model", "min_range_m", "max_range_m", "noise"});
+  r.get(s, "camera", "model", c.camera);
+  r.get(s, "camera", "min_range_m", c.min_range_m);
+  r.get(s, "camera", "max_range_m", c.max_range_m);
+  r.get(s, "camera", "noise", c.camera_noise);
+  s = r.section("trajectory", {"type", "latitude", "latitudes", "radius", "count"});
+  r.get(s, "trajectory", "type", c.trajectory);
+  r.get(s, "trajectory", "latitude", c.latitude_rad);
+  r.get(s, "trajectory", "latitudes", c.latitudes_rad);
+  r.get(s, "trajectory", "radius", c.radius_m);
+  r.get(s, "trajectory", "count", c.count);
+  s = r.section("handeye", {"truth", "error_translation_m", "error_rotation_rad", "calibrate", "method",
+                            "calibration_azimuths", "calibration_radius_m"});
+  r.get_vec(s, "handeye", "truth", c.handeye_xyz, &c.handeye_rpy);
+  r.get(s, "handeye", "error_translation_m", c.handeye_error_translation_m);
+  r.get(s, "handeye", "error_rotation_rad", c.handeye_error_rotation_rad);
+  r.get(s, "handeye", "calibrate", c.calibrate);
+  r.get(s, "handeye", "method", c.handeye_method);
+  r.get(s, "handeye", "calibration_azimuths", c.calibration_azimuths);
+  r.get(s, "handeye", "calibration_radius_m", c.calibration_radius_m);
+  s = r.section("robot", {"urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "time_scale"});
+  r.get(s, "robot", "urdf", c.robot);
+  r.get(s, "robot", "placement", c.placement);
+  r.get(s, "robot", "sigma_translation_m", c.robot_sigma_translation_m);
+  r.get(s, "robot", "sigma_rotation_rad", c.robot_sigma_rotation_rad);
+  r.get(s, "robot", "time_scale", c.time_scale);
+  s = r.section("reconstruction", {"method", "voxel_m", "icp_max_correspondence_m", "tukey_k_m", "tsdf_voxel_m",
+                                   "tsdf_truncation_m", "prior_sigma_translation_m", "prior_sigma_rotation_rad",
+                                   "noise_floor"});
+  {
+    std::string method = to_string(c.reconstruction.registration.method);
+    r.get(s, "reconstruction", "method", method);
+    c.reconstruction.registration.method =
+        scan::registration_method_from_string(method, "reconstruction.method");
+    r.get(s, "reconstruction", "voxel_m", c.reconstruction.registration.preprocess.voxel_m);
+    r.get(s, "reconstruction", "icp_max_correspondence_m", c.reconstruction.registration.icp.max_correspondence_m);
+    r.get(s, "reconstruction", "tukey_k_m", c.reconstruction.registration.icp.tukey_k_m);
+    r.get(s, "reconstruction", "tsdf_voxel_m", c.reconstruction.fusion.voxel_m);
+    r.get(s, "reconstruction", "tsdf_truncation_m", c.reconstruction.fusion.truncation_m);
+    r.get(s, "reconstruction", "prior_sigma_translation_m", c.reconstruction.registration.prior_sigma_translation_m);
+    r.get(s, "reconstruction", "prior_sigma_rotation_rad", c.reconstruction.registration.prior_sigma_rotation_rad);
+    r.get(s, "reconstruction", "noise_floor", c.noise_floor);
+  }
+  s = r.section("evaluation", {"samples"});
+  r.get(s, "evaluation", "samples", c.evaluation_samples);
+  try {
+    c.validate();
+  } catch (const InputError& e) {
+    throw InputError(path, r.line(e.field()), e.field(), e.message(), e.value());
+  }
+  c.reconstruction.seed = c.seed;
+  return c;
+}
+
+void ScanRunConfig::validate() const {
+  auto bad = [](const std::string& f, const std::string& m, double v) {
+    throw InputError("", 0, f, m, fmt::format("{}", v));
+  };
+  if (object_size_m < 0) bad("object.size_m", "must be >= 0", object_size_m);
+  if (min_range_m <= 0) bad("camera.min_range_m", "must be > 0", min_range_m);
+  if (trajectory != "ring" && trajectory != "half-sphere")
+    throw InputError("", 0, "trajectory.type", "expected ring or half-sphere", trajectory);
+  if (radius_m <= 0) bad("trajectory.radius", "must be > 0", radius_m);
+  if (count < 2) bad("trajectory.count", "must be >= 2", count);
+  if (handeye_error_translation_m < 0) bad("handeye.error_translation_m", "must be >= 0", handeye_error_translation_m);
+  if (handeye_error_rotation_rad < 0) bad("handeye.error_rotation_rad", "must be >= 0", handeye_error_rotation_rad);
+  if (calibration_azimuths < 3) bad("handeye.calibration_azimuths", "must be >= 3", calibration_azimuths);
+  if (placement != "runner" && placement != "direct")
+    throw InputError("", 0, "robot.placement", "expected runner or direct", placement);
+  if (time_scale <= 0) bad("robot.time_scale", "must be > 0", time_scale);
+  if (evaluation_samples < 1000) bad("evaluation.samples", "must be >= 1000", evaluation_samples);
+  reconstruction.validate();
+}
+
+json ScanRunConfig::to_json() const {
+  return {{"id", id},
+          {"seed", seed},
+          {"object", {{"mesh", object}, {"size_m", object_size_m},
+                      {"pose", {object_xyz.x(), object_xyz.y(), object_xyz.z(), object_rpy.x(), object_rpy.y(),
+                                object_rpy.z()}}}},
+          {"camera", {{"model", camera}, {"min_range_m", min_range_m}, {"max_range_m", max_range_m},
+                      {"noise", camera_noise}}},
+          {"trajectory", {{"type", trajectory}, {"latitude", latitude_rad}, {"latitudes", latitudes_rad},
+                          {"radius", radius_m}, {"count", count}}},
+          {"handeye", {{"truth", {handeye_xyz.x(), handeye_xyz.y(), handeye_xyz.z(), handeye_rpy.x(),
+                                  handeye_rpy.y(), handeye_rpy.z()}},
+                       {"error_translation_m", handeye_error_translation_m},
+                       {"error_rotation_rad", handeye_error_rotation_rad},
+                       {"calibrate", calibrate},
+                       {"method", handeye_method},
+                       {"calibration_azimuths", calibration_azimuths},
+                       {"calibration_radius_m", calibration_radius_m}}},
+          {"robot", {{"urdf", robot}, {"placement", placement}, {"sigma_translation_m", robot_sigma_translation_m},
+                     {"sigma_rotation_rad", robot_sigma_rotation_rad}, {"time_scale", time_scale}}},
+          {"reconstruction", reconstruction.to_json()},
+          {"noise_floor", noise_floor},
+          {"evaluation", {{"samples", evaluation_samples}}}};
+}
+
+namespace {
+
+/// The depth camera on the flange of the simulated robot: renders the scene
+/// from FK(q) * T_flange_camera(truth), records the joint state and the
+/// flange pose the robot reports, writes the frame atomically.
+class DepthCameraDevice final : public exec::MeasurementDevice {
+ public:
+  DepthCameraDevice(const KinematicChain* chain, scan::DepthCameraModel model, const scan::MeshBvh& scene,
+                    Iso3 X_true, unsigned long seed, double sigma_t, double sigma_r)
+      : chain_(chain), model_(std::move(model)), scene_(scene), X_(X_true), seed_(seed), st_(sigma_t), sr_(sigma_r) {}
+  std::string name() const override { return "simulated-depth-camera:" + model_.name; }
+  exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
+    exec::MeasurementReply rep;
+    try {
+      const Iso3 T_base_flange = chain_ ? forward_kinematics(*chain_, req.q) : req.T_base_tool;
+      // One stream per waypoint: a retry or a resumed campaign reproduces the frame.
+      Rng rng(seed_ * 1000003ul + static_cast<unsigned long>(req.waypoint_id));
+      scan::DepthFrame f = scan::render(model_, scene_, T_base_flange * X_, rng, 2);
+      Iso3 reported = T_base_flange;
+      if (st_ > 0 || sr_ > 0) {
+        reported.linear() = random_small_rotation(rng, sr_) * reported.linear();
+        reported.translation() += random_normal3(rng, st_);
+      }
+      f.T_base_flange = reported;
+      f.q_rad.assign(req.q.data(), req.q.data() + req.q.size());
+      f.index = req.waypoint_id;
+      scan::write_frame(req.data_dir, f);
+      for (const std::string& n : {scan::frame_depth_name(f.index), scan::frame_json_name(f.index)})
+        rep.files.push_back({n, exec::sha256_file((fs::path(req.data_dir) / n).string())});
+      rep.status = exec::MeasureStatus::Ok;
+      long valid = 0;
+      for (float z : f.depth_m) valid += z > 0;
+      rep.metadata = {{"valid_pixels", valid}};
+    } catch (const std::exception& e) {
+      rep.status = exec::MeasureStatus::Failed;
+      rep.message = e.what();
+    }
+    return rep;
+  }
+
+ private:
+  const KinematicChain* chain_;
+  scan::DepthCameraModel model_;
+  const scan::MeshBvh& scene_;
+  Iso3 X_;
+  unsigned long seed_;
+  double st_, sr_;
+};
+
+json metrics_json(const scan::QualityMetrics& q) {
+  json f = json::array();
+  for (const auto& s : q.fscores)
+    f.push_back({{"threshold_m", s.threshold_m}, {"precision", s.precision}, {"recall", s.recall},
+                 {"fscore", s.fscore}});
+  return {{"accuracy_mean_m", q.accuracy.mean_m},   {"accuracy_p95_m", q.accuracy.p95_m},
+          {"completeness_mean_m", q.completeness.mean_m}, {"completeness_p95_m", q.completeness.p95_m},
+          {"chamfer_m", q.chamfer_m},               {"hausdorff95_m", q.hausdorff95_m},
+          {"fscores", f}};
+}
+
+json evaluation_json(const scan::EvaluationResult& e) {
+  json j = {{"absolute", metrics_json(e.absolute)},
+            {"reconstruction_points", e.reconstruction_points},
+            {"reference_samples", e.reference_samples},
+            {"observed_samples", e.observed_samples},
+            {"masked", e.masked},
+            {"brief_report", e.brief_report()}};
+  if (e.has_aligned) {
+    j["aligned"] = metrics_json(e.aligned);
+    j["T_reference_reconstruction"] = pose_json(e.T_reference_reconstruction);
+  }
+  return j;
+}
+
+double fscore_at(const scan::QualityMetrics& q, double tau) {
+  for (const auto& s : q.fscores)
+    if (std::abs(s.threshold_m - tau) < 1e-9) return s.fscore;
+  return NAN;
+}
+
+}  // namespace
+
+json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
+  cfg.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  json timing = json::object();
+  // --- world: object, camera, hand-eye truth and initial error
+  scan::TriMesh object = scan::reference_object(cfg.object, "object.mesh", find_data_file("objects/bunny.ply"));
+  if (cfg.object_size_m > 0) object = scan::scaled_to_size(object, cfg.object_size_m);
+  const Iso3 T_base_object = make_transform(cfg.object_xyz, cfg.object_rpy);
+  const scan::TriMesh object_base = scan::transformed(object, T_base_object);
+  const scan::MeshBvh scene(object_base);
+  scan::DepthCameraModel cam = scan::DepthCameraModel::preset(cfg.camera, "camera.model");
+  cam.intrinsics.min_range_m = cfg.min_range_m;
+  if (cfg.max_range_m > 0) cam.intrinsics.max_range_m = cfg.max_range_m;
+  cam.noise = cfg.camera_noise;
+  cam.validate();
+  const Iso3 X_true = make_transform(cfg.handeye_xyz, cfg.handeye_rpy);
+  Rng rng_error(cfg.seed * 7 + 1);
+  const Iso3 X_initial =
+      scan::hand_eye_with_error(X_true, cfg.handeye_error_translation_m, cfg.handeye_error_rotation_rad, rng_error);
+  json report = {{"metrobot", version_string()}, {"config", cfg.to_json()}, {"seed", cfg.seed}};
+  const auto he_err = [&](const Iso3& X) {
+    const auto e = handeye::pose_error(X, X_true);
+    return json{{"translation_m", e.translation_m}, {"rotation_rad", e.rotation_rad}};
+  };
+  report["handeye"] = {{"T_flange_camera_truth", pose_json(X_true)},
+                       {"T_flange_camera_initial", pose_json(X_initial)},
+                       {"initial_error", he_err(X_initial)}};
+
+  // --- hand-eye calibration (simulated half-sphere poses, the handeye module's solver)
+  Iso3 X_used = X_initial;
+  double prior_t = cfg.reconstruction.registration.prior_sigma_translation_m;
+  double prior_r = cfg.reconstruction.registration.prior_sigma_rotation_rad;
+  if (cfg.calibrate) {
+    auto tc = std::chrono::steady_clock::now();
+    handeye::SimulationOptions so;
+    so.X = X_true;
+    so.azimuths = cfg.calibration_azimuths;
+    so.radius_m = cfg.calibration_radius_m;
+    Rng rng_cal(cfg.seed * 7 + 2);
+    const handeye::SimulatedData data = handeye::simulate_half_sphere(so, rng_cal);
+    handeye::SolveOptions sol;
+    sol.method = cfg.handeye_method;
+    sol.noise = so.noise;
+    const handeye::HandEyeResult he = handeye::solve_hand_eye(data.measured, sol);
+    X_used = he.X;
+    if (he.has_covariance) {
+      const auto& s = he.std_X;
+      const double sr = std::sqrt((s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) / 3);
+      const double st = std::sqrt((s[3] * s[3] + s[4] * s[4] + s[5] * s[5]) / 3);
+      // Kinematic floor (0.1 mm / 0.5 mrad) so that the priors never claim more than the robot gives.
+      prior_t = std::hypot(st, std::max(1e-4, cfg.robot_sigma_translation_m));
+      prior_r = std::hypot(sr, std::max(5e-4, cfg.robot_sigma_rotation_rad));
+    }
+    report["handeye"]["calibration"] = {{"poses", data.measured.T_base_flange.size()},
+                                        {"method", he.method},
+                                        {"T_flange_camera", pose_json(he.X)},
+                                        {"error", he_err(he.X)},
+                                        {"brief_report", he.brief_report()}};
+    timing["handeye_s"] = seconds_since(tc);
+  }
+  report["handeye"]["used_error"] = he_err(X_used);
+  scan::ReconstructOptions ropt = cfg.reconstruction;
+  ropt.registration.prior_sigma_translation_m = prior_t;
+  ropt.registration.prior_sigma_rotation_rad = prior_r;
+
+  // --- trajectory: camera stations around the object centre
+  const Vec3 centre = T_base_object * (0.5 * (scan::mesh_stats(object).lo + scan::mesh_stats(object).hi));
+  const std::vector<Iso3> stations =
+      cfg.trajectory == "ring" ? scan::ring_camera_poses(centre, cfg.latitude_rad, cfg.radius_m, cfg.count)
+                               : scan::half_sphere_camera_poses(centre, cfg.latitudes_rad, cfg.radius_m, cfg.count);
+
+  // --- campaign on the runner
+  auto tr = std::chrono::steady_clock::now();
+  const std::string campaign_dir = (fs::path(output) / "campaign").string();
+  if (fs::exists(fs::path(campaign_dir) / "journal.jsonl"))
+    throw InputError(output, 0, "--output", "already holds a scan campaign (campaign/journal.jsonl); use a new directory");
+  ensure_directory(output);
+  std::unique_ptr<RobotModel> model;
+  std::unique_ptr<KinematicChain> chain;
+  std::vector<exec::CampaignWaypoint> waypoints;
+  json campaign = {{"placement", cfg.placement}, {"dir", campaign_dir}};
+  if (cfg.placement == "runner") {
+    model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(resolve_robot(cfg.robot)));
+    chain = std::make_unique<KinematicChain>(model->chain(default_tool_link(*model), "", "robot.urdf"));
+    const plan::Environment env;  // free space around the object (no cell)
+    plan::CollisionWorld world(*model, *chain, env);
+    std::vector<plan::MeasurementPose> poses;
+    for (size_t k = 0; k < stations.size(); ++k) poses.push_back({int(k), stations[k]});
+    plan::TrajectoryPlanOptions po;
+    po.seed = cfg.seed;
+    po.planner.seed = cfg.seed;
+    po.reachability.T_tip_sensor = X_used;  // the robot aims the camera it believes it carries
+    po.reachability.free_rotation = true;   // roll about the optical axis is free
+    const Eigen::VectorXd home = default_home(*chain);
+    const plan::TrajectoryPlan tp = plan::plan_trajectory(*chain, world, poses, home, po);
+    for (size_t k = 0; k < poses.size(); ++k) {
+      exec::CampaignWaypoint w;
+      w.id = int(k);
+      w.reachable = tp.waypoints[k].verdict == plan::Verdict::Reachable;
+      w.reason = tp.waypoints[k].reason;
+      w.T_base_tool = stations[k];
+      if (w.reachable) {
+        w.q = tp.waypoints[k].q;
+        w.path = tp.paths[k].points;
+      }
+      waypoints.push_back(std::move(w));
+    }
+    exec::SimulatedDriverOptions dopt;
+    dopt.time_scale = cfg.time_scale;
+    dopt.seed = cfg.seed;
+    exec::SimulatedDriver driver(*chain, home, dopt);
+    DepthCameraDevice device(chain.get(), cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
+                             cfg.robot_sigma_rotation_rad);
+    exec::Journal journal(campaign_dir);
+    journal.append("started", -1, {{"kind", "scan"}, {"driver", driver.name()}, {"device", device.name()},
+                                   {"seed", cfg.seed}});
+    exec::RunnerContext ctx;
+    ctx.campaign_id = cfg.id;
+    ctx.journal_dir = campaign_dir;
+    const exec::RunSummary sum = exec::run_waypoints(waypoints, driver, device, journal, exec::ExecutionOptions{}, ctx);
+    campaign["reachable"] = tp.reachable;
+    campaign["measured"] = sum.measured;
+    campaign["skipped"] = sum.skipped;
+    campaign["failed"] = sum.failed;
+    json reasons = json::array();
+    for (const auto& w : waypoints)
+      if (!w.reachable) reasons.push_back({{"waypoint", w.id}, {"reason", w.reason}});
+    campaign["unreachable"] = reasons;
+  } else {
+    // Direct placement: the flange is put where the camera station needs it
+    // (T_base_flange = T_base_camera * X_used^-1), no robot, no planning.
+    DepthCameraDevice device(nullptr, cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
+                             cfg.robot_sigma_rotation_rad);
+    const std::string data = (fs::path(campaign_dir) / "data").string();
+    fs::create_directories(data);
+    int measured = 0;
+    for (size_t k = 0; k < stations.size(); ++k) {
+      exec::MeasurementRequest req;
+      req.waypoint_id = int(k);
+      req.T_base_tool = stations[k] * X_used.inverse();
+      req.q = Eigen::VectorXd::Zero(0);
+      req.data_dir = data;
+      measured += device.measure(req).status == exec::MeasureStatus::Ok;
+    }
+    campaign["measured"] = measured;
+    campaign["note"] = "direct placement: flange poses set from the stations, no robot kinematics or planning";
+  }
+  timing["campaign_s"] = seconds_since(tr);
+  report["campaign"] = campaign;
+
+  // --- reconstruction with the hand-eye the robot believes in
+  auto tp0 = std::chrono::steady_clock::now();
+  const auto frames = scan::read_frames((fs::path(campaign_dir) / "data").string());
+  const scan::Reconstruction rec = scan::reconstruct(frames, X_used, ropt, &object, &T_base_object);
+  timing["reconstruction_s"] = seconds_since(tp0);
+  report["reconstruction"] = reconstruction_json(rec);
+  {
+    const auto e = handeye::pose_error(rec.object.T_base_object, T_base_object);
+    report["object_pose"] = {{"T_base_object", pose_json(rec.object.T_base_object)},
+                             {"T_base_object_truth", pose_json(T_base_object)},
+                             {"error_translation_m", e.translation_m},
+                             {"error_rotation_rad", e.rotation_rad}};
+  }
+  // Camera pose errors against the truth (FK(q) * X_true at each frame).
+  {
+    json errs = json::array();
+    double s_prior = 0, s_reg = 0;
+    for (size_t k = 0; k < frames.size(); ++k) {
+      const Iso3 T_true = (chain ? forward_kinematics(*chain, Eigen::Map<const Eigen::VectorXd>(
+                                                                  frames[k].q_rad.data(), Eigen::Index(frames[k].q_rad.size())))
+                                 : Iso3(stations[size_t(frames[k].index)] * X_used.inverse())) *
+                          X_true;
+      const double ep = (rec.registration.T_base_camera_prior[k].translation() - T_true.translation()).norm();
+      const double er = (rec.registration.T_base_camera[k].translation() - T_true.translation()).norm();
+      s_prior += ep * ep;
+      s_reg += er * er;
+    }
+    const double n = double(std::max<size_t>(1, frames.size()));
+    report["camera_position_rms_error_m"] = {{"kinematic", std::sqrt(s_prior / n)}, {"registered", std::sqrt(s_reg / n)}};
+  }
+
+  // --- evaluation against the reference, in the robot frame (observability from the true views)
+  auto te = std::chrono::steady_clock::now();
+  scan::MetricsOptions mo;
+  mo.reference_samples = cfg.evaluation_samples;
+  mo.seed = cfg.seed;
+  scan::ViewSet views;
+  views.intrinsics = cam.intrinsics;
+  for (const auto& f : frames) {
+    const Iso3 T_flange =
+        chain ? forward_kinematics(*chain, Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())))
+              : Iso3(stations[size_t(f.index)] * X_used.inverse());
+    views.T_base_camera.push_back(T_flange * X_true);
+  }
+  const scan::EvaluationResult ev_mesh =
+      scan::evaluate_reconstruction(rec.fusion.mesh.vertices_m, object_base, mo, &views);
+  report["evaluation"] = {{"mesh", evaluation_json(ev_mesh)}};
+  timing["evaluation_s"] = seconds_since(te);
+  if (cfg.noise_floor) {
+    // The same frames with perfect camera poses, no registration: the noise floor.
+    std::vector<scan::DepthFrame> perfect = frames;
+    for (size_t k = 0; k < perfect.size(); ++k) perfect[k].T_base_flange = views.T_base_camera[k] * X_true.inverse();
+    scan::ReconstructOptions po = ropt;
+    po.registration.method = scan::RegistrationMethod::None;
+    const scan::Reconstruction rp = scan::reconstruct(perfect, X_true, po);
+    const scan::EvaluationResult ep = scan::evaluate_reconstruction(rp.fusion.mesh.vertices_m, object_base, mo, &views);
+    report["evaluation"]["noise_floor_mesh"] = evaluation_json(ep);
+  }
+  report["timing"] = timing;
+  report["time_s"] = seconds_since(t0);
+  const auto& abs = ev_mesh.absolute;
+  report["summary"] = {{"chamfer_m", abs.chamfer_m},
+                       {"fscore_0_5mm", fscore_at(abs, 0.5e-3)},
+                       {"fscore_1mm", fscore_at(abs, 1e-3)},
+                       {"hausdorff95_m", abs.hausdorff95_m},
+                       {"handeye_error_used_translation_m", report["handeye"]["used_error"]["translation_m"]},
+                       {"handeye_error_used_rotation_rad", report["handeye"]["used_error"]["rotation_rad"]}};
+
+  // --- report
+  report::HtmlReport html("metrobot scan: " + cfg.id);
+  html.paragraph(fmt::format("Simulated {} scan of {} ({:.0f} mm) with a {} camera, {} views ({}), seed {}.",
+                             cfg.trajectory, cfg.object, cfg.object_size_m * 1e3, cam.name, frames.size(),
+                             cfg.placement == "runner" ? "Panda on the campaign runner" : "direct flange placement",
+                             cfg.seed));
+  html.heading("Hand-eye");
+  html.table({"", "translation error (mm)", "rotation error (mrad)"},
+             {{"initial", fmt::format("{:.3f}", report["handeye"]["initial_error"]["translation_m"].get<double>() * 1e3),
+               fmt::format("{:.3f}", report["handeye"]["initial_error"]["rotation_rad"].get<double>() * 1e3)},
+              {"used", fmt::format("{:.3f}", report["handeye"]["used_error"]["translation_m"].get<double>() * 1e3),
+               fmt::format("{:.3f}", report["handeye"]["used_error"]["rotation_rad"].get<double>() * 1e3)}});
+  html.heading("Reconstruction");
+  html.paragraph(rec.brief_report());
+  html.heading("Quality in the robot frame (observed part)");
+  std::vector<std::vector<std::string>> rows;
+  auto row = [&](const std::string& name, const scan::QualityMetrics& q) {
+    rows.push_back({name, fmt::format("{:.3f}", q.accuracy.mean_m * 1e3), fmt::format("{:.3f}", q.completeness.mean_m * 1e3),
+                    fmt::format("{:.3f}", q.chamfer_m * 1e3), fmt::format("{:.3f}", fscore_at(q, 0.5e-3)),
+                    fmt::format("{:.3f}", fscore_at(q, 1e-3)), fmt::format("{:.3f}", q.hausdorff95_m * 1e3)});
+  };
+  row("absolute", ev_mesh.absolute);
+  if (ev_mesh.has_aligned) row("aligned (shape only)", ev_mesh.aligned);
+  html.table({"", "accuracy (mm)", "completeness (mm)", "Chamfer (mm)", "F@0.5mm", "F@1mm", "Hausdorff95 (mm)"}, rows);
+  html.note(ev_mesh.brief_report());
+
+  OutputSet out(output);
+  add_outputs(out, rec);
+  out.add("report.json", report.dump(1) + "\n");
+  out.add("report.html", html.str());
+  out.add("config.json", cfg.to_json().dump(1) + "\n");
+  // The hand-eye the reconstruction used, for `scan reconstruct --frames DIR/campaign/data --handeye DIR/handeye.json`.
+  out.add("handeye.json", json{{"T_flange_camera", pose_json(X_used)},
+                               {"T_flange_camera_std", {{"rotation_rad", {prior_r, prior_r, prior_r}},
+                                                        {"translation_m", {prior_t, prior_t, prior_t}}}},
+                               {"note", "estimate used by scan run (std: the pose-graph prior sigmas)"}}
+                              .dump(1) + "\n");
+  out.commit();
+  return report;
+}
+
+}  // namespace metrobot::jobs
