@@ -126,6 +126,33 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
 
 namespace {
 
+/// Prediction rows target-major (all frequencies of a target, then the next).
+std::vector<PressureSample> prediction_rows(const std::vector<Vec3>& targets,
+                                            const std::map<double, std::vector<size_t>>& by_freq,
+                                            const std::vector<std::vector<cd>>& predicted) {
+  std::vector<PressureSample> out;
+  out.reserve(targets.size() * by_freq.size());
+  for (size_t t = 0; t < targets.size(); ++t) {
+    size_t k = 0;
+    for (const auto& fq : by_freq) out.push_back({targets[t], fq.first, predicted[t][k++]});
+  }
+  return out;
+}
+
+/// Sidecar fields every prediction carries.
+nlohmann::json prediction_sidecar(const AcousticPredictJob& job, ReconstructionMethod method) {
+  nlohmann::json j;
+  j["convention"] = kConvention;
+  j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
+  j["frame"] = "robot base frame";
+  j["csv"] = job.output;
+  j["measurements"] = job.measurements;
+  j["targets"] = job.targets;
+  j["method"] = to_string(method);
+  return j;
+}
+
+
 /// `acoustic predict --method bem-cl|bem-sl`.
 nlohmann::json run_bem_predict(const AcousticPredictJob& job, const ReconstructionOptions& opt) {
   if (job.mesh.empty())
@@ -238,20 +265,8 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
     if (problem.geometry == BemGeometry::Sphere) e["ka"] = sol.wavenumber * problem.sphere_radius_m;
     per.push_back(e);
   }
-  std::vector<PressureSample> out;
-  out.reserve(targets.size() * by_freq.size());
-  for (size_t t = 0; t < targets.size(); ++t) {
-    size_t k = 0;
-    for (const auto& fq : by_freq) out.push_back({targets[t], fq.first, predicted[t][k++]});
-  }
-  nlohmann::json j;
-  j["convention"] = kConvention;
-  j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
-  j["frame"] = "robot base frame";
-  j["csv"] = job.output;
-  j["measurements"] = job.measurements;
-  j["targets"] = job.targets;
-  j["method"] = to_string(opt.method);
+  const std::vector<PressureSample> out = prediction_rows(targets, by_freq, predicted);
+  nlohmann::json j = prediction_sidecar(job, opt.method);
   j["representation"] = so.formulation == BemFormulation::Single
                             ? "u = S sigma, collocation S sigma = p (first kind)"
                             : "u = D sigma + i eta S sigma, collocation (1/2 I + K + i eta S) sigma = p (Brakhage-Werner)";
@@ -352,20 +367,8 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
     e["ka_max"] = model.wavenumber * rmax;
     per.push_back(e);
   }
-  std::vector<PressureSample> out;
-  out.reserve(targets.size() * by_freq.size());
-  for (size_t t = 0; t < targets.size(); ++t) {
-    size_t k = 0;
-    for (const auto& fi : by_freq) out.push_back({targets[t], fi.first, predicted[t][k++]});
-  }
-  nlohmann::json j;
-  j["convention"] = kConvention;
-  j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
-  j["frame"] = "robot base frame";
-  j["csv"] = job.output;
-  j["measurements"] = job.measurements;
-  j["targets"] = job.targets;
-  j["method"] = to_string(opt.method);
+  const std::vector<PressureSample> out = prediction_rows(targets, by_freq, predicted);
+  nlohmann::json j = prediction_sidecar(job, opt.method);
   j["regularisation"] = to_string(opt.regularisation);
   j["lambda_definition"] = "Tikhonov on unit-norm columns, lambda relative to the largest singular value";
   j["center_m"] = {opt.center_m.x(), opt.center_m.y(), opt.center_m.z()};
