@@ -362,6 +362,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     }
     spdlog::info("scan: hand-eye calibration, then a {}-view {} scan of the {} on the campaign runner", sc.count,
                  sc.trajectory, sc.object);
+    fs::remove_all(out / "scan");  // our own previous output: a fresh scan campaign each run
     const json sr = run_scan_campaign(sc, (out / "scan").string());
     const auto& he = sr["handeye"];
     const auto& ev = sr["evaluation"]["mesh"];

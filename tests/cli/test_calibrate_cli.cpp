@@ -266,6 +266,15 @@ TEST(RunCli, MainJobRunsTheWholeChainOnASmallConfigurationAndIsRepeatable) {
     const std::string html = read_lines(dir / "out" / "report.html");
     EXPECT_NE(html.find("<svg"), std::string::npos);
     EXPECT_NE(html.find("Accuracy versus number of measured configurations"), std::string::npos);
+    // The rest of the chain: scan (hand-eye calibrated first), then acoustics.
+    ASSERT_FALSE(s["scan"].is_null());
+    EXPECT_LT(s["scan"]["handeye_after_m"].get<double>(), s["scan"]["handeye_before_m"].get<double>());
+    EXPECT_LT(s["scan"]["chamfer_m"].get<double>(), 1e-3);
+    ASSERT_FALSE(s["acoustics"].is_null());
+    EXPECT_GT(s["acoustics"]["measured"].get<int>(), 100);
+    EXPECT_LT(s["acoustics"]["frequencies"][0]["relative_l2_error"].get<double>(), 0.05);
+    EXPECT_NE(html.find("Directivity balloon"), std::string::npos);
+    EXPECT_NE(html.find("scan/report.html"), std::string::npos);
   }
   // A bad configuration is exit 2 with file, line and key.
   write(dir / "bad.yaml", "calibration:\n  candidates: 80\n  selekt: 30\n");
