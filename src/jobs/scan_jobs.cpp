@@ -25,6 +25,7 @@
 #include "metrobot/planning/collision_world.hpp"
 #include "metrobot/planning/trajectory_plan.hpp"
 #include "metrobot/report/html.hpp"
+#include "metrobot/report/surface.hpp"
 #include "metrobot/robot/kinematics.hpp"
 #include "metrobot/scan/camera.hpp"
 #include "metrobot/scan/frame_io.hpp"
@@ -670,6 +671,65 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
 
   // --- report
   report::HtmlReport html("metrobot scan: " + cfg.id);
+  // Picture: the reconstructed mesh coloured by its distance to the reference (robot frame).
+  std::string error_svg;
+  if (!rec.fusion.mesh.triangles.empty()) {
+    // Vertex clustering on a 2.5 mm grid keeps the picture light (~10k
+    // facets for the bunny) without holes; the error is the mean over the
+    // cluster's vertices of the exact distance to the reference.
+    const auto& M = rec.fusion.mesh;
+    const double cell = 2.5e-3;
+    std::map<std::array<long, 3>, int> cluster_of;
+    std::vector<Vec3> csum;
+    std::vector<double> cerr;
+    std::vector<int> ccount, vcluster(M.vertices_m.size());
+    for (size_t i = 0; i < M.vertices_m.size(); ++i) {
+      const Vec3& p = M.vertices_m[i];
+      const std::array<long, 3> key{std::lround(p.x() / cell), std::lround(p.y() / cell), std::lround(p.z() / cell)};
+      auto [it, fresh] = cluster_of.try_emplace(key, static_cast<int>(csum.size()));
+      if (fresh) {
+        csum.push_back(Vec3::Zero());
+        cerr.push_back(0);
+        ccount.push_back(0);
+      }
+      const int c = it->second;
+      vcluster[i] = c;
+      csum[c] += p;
+      cerr[c] += scene.closest_point(p).distance_m * 1e3;
+      ++ccount[c];
+    }
+    Vec3 mesh_center = Vec3::Zero();
+    for (size_t c = 0; c < csum.size(); ++c) {
+      csum[c] /= ccount[c];
+      cerr[c] /= ccount[c];
+      mesh_center += csum[c];
+    }
+    mesh_center /= std::max<size_t>(1, csum.size());
+    std::vector<report::Facet> facets;
+    double outward = 0;
+    for (const auto& t : M.triangles) {
+      const int a = vcluster[t[0]], b = vcluster[t[1]], c = vcluster[t[2]];
+      if (a == b || b == c || a == c) continue;
+      report::Facet f;
+      f.corners = {report::P3{csum[a].x(), csum[a].y(), csum[a].z()}, report::P3{csum[b].x(), csum[b].y(), csum[b].z()},
+                   report::P3{csum[c].x(), csum[c].y(), csum[c].z()}};
+      f.value = (cerr[a] + cerr[b] + cerr[c]) / 3;
+      outward += (csum[b] - csum[a]).cross(csum[c] - csum[a]).dot((csum[a] + csum[b] + csum[c]) / 3 - mesh_center);
+      facets.push_back(f);
+    }
+    if (outward < 0)  // the mesh is wound inwards: flip so that back faces are culled
+      for (auto& f : facets) std::swap(f.corners[1], f.corners[2]);
+    report::MeshViewOptions mv;
+    mv.title = "Distance to the reference (robot frame)";
+    mv.value_label = "distance (mm)";
+    mv.vmin = 0;
+    mv.vmax = 1.0;
+    const Vec3 c = T_base_object.translation();
+    const Vec3 robot_dir = (Vec3::Zero() - c).normalized();  // seen from the robot's side
+    mv.view_azimuth_rad = std::atan2(robot_dir.y(), robot_dir.x()) + 0.5;
+    mv.view_elevation_rad = 0.5;
+    error_svg = report::mesh_view(facets, mv);
+  }
   html.paragraph(fmt::format("Simulated {} scan of {} ({:.0f} mm) with a {} camera, {} views ({}), seed {}.",
                              cfg.trajectory, cfg.object, cfg.object_size_m * 1e3, cam.name, frames.size(),
                              cfg.placement == "runner" ? "Panda on the campaign runner" : "direct flange placement",
@@ -680,6 +740,10 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
                fmt::format("{:.3f}", report["handeye"]["initial_error"]["rotation_rad"].get<double>() * 1e3)},
               {"used", fmt::format("{:.3f}", report["handeye"]["used_error"]["translation_m"].get<double>() * 1e3),
                fmt::format("{:.3f}", report["handeye"]["used_error"]["rotation_rad"].get<double>() * 1e3)}});
+  if (!error_svg.empty())
+    html.figure(error_svg, "Each facet of the fused mesh coloured by its distance to the reference surface in the "
+                           "robot base frame (absolute accuracy: hand-eye and kinematic errors show as a colour "
+                           "shift, noise as speckle); scale 0-1 mm.");
   html.heading("Reconstruction");
   html.paragraph(rec.brief_report());
   html.heading("Quality in the robot frame (observed part)");

@@ -223,4 +223,67 @@ std::string balloon(const std::vector<Facet>& facets, const BalloonOptions& o) {
   return s;
 }
 
+std::string mesh_view(const std::vector<Facet>& facets, const MeshViewOptions& o) {
+  double vmin, vmax;
+  value_range(facets, false, o.vmin, o.vmax, vmin, vmax);
+  const double ca = std::cos(o.view_azimuth_rad), sa = std::sin(o.view_azimuth_rad);
+  const double ce = std::cos(o.view_elevation_rad), se = std::sin(o.view_elevation_rad);
+  const P3 d{ce * ca, ce * sa, se}, u{-sa, ca, 0}, v{-se * ca, -se * sa, ce};
+  auto dot = [](const P3& a, const P3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  // Fit the projection of every corner into the drawing area.
+  double umin = 1e300, umax = -1e300, wmin = 1e300, wmax = -1e300;
+  for (const auto& f : facets)
+    for (const auto& c : f.corners) {
+      umin = std::min(umin, dot(c, u));
+      umax = std::max(umax, dot(c, u));
+      wmin = std::min(wmin, dot(c, v));
+      wmax = std::max(wmax, dot(c, v));
+    }
+  if (!(umax > umin)) umax = umin + 1;
+  if (!(wmax > wmin)) wmax = wmin + 1;
+  const double W = o.width - 120, H = o.height - 60;
+  const double scale = std::min(W / (umax - umin), H / (wmax - wmin));
+  const double cx = 10 + W / 2, cy = 35 + H / 2, um = (umin + umax) / 2, wm = (wmin + wmax) / 2;
+  struct Drawn {
+    double depth, shade, value;
+    double x[3], y[3];
+  };
+  std::vector<Drawn> drawn;
+  drawn.reserve(facets.size());
+  for (const auto& f : facets) {
+    const auto& q = f.corners;
+    const P3 e1{q[1][0] - q[0][0], q[1][1] - q[0][1], q[1][2] - q[0][2]};
+    const P3 e2{q[2][0] - q[0][0], q[2][1] - q[0][1], q[2][2] - q[0][2]};
+    const P3 n{e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    const double nn = std::sqrt(dot(n, n)), facing = dot(n, d);
+    if (!(nn > 0) || facing < 0) continue;
+    Drawn dr;
+    for (int k = 0; k < 3; ++k) {
+      dr.x[k] = cx + scale * (dot(q[k], u) - um);
+      dr.y[k] = cy - scale * (dot(q[k], v) - wm);
+    }
+    dr.depth = (dot(q[0], d) + dot(q[1], d) + dot(q[2], d)) / 3;
+    dr.shade = facing / nn;
+    dr.value = f.value;
+    drawn.push_back(dr);
+  }
+  std::sort(drawn.begin(), drawn.end(), [](const Drawn& a, const Drawn& b) { return a.depth < b.depth; });
+  std::string s = svg_open(o.width, o.height, o.title);
+  for (const auto& dr : drawn) {
+    // Opaque (nearer facets hide farther ones), darkened by the facing so the shape reads.
+    const std::string base = color_of((dr.value - vmin) / (vmax - vmin), o.map);
+    const double light = 0.55 + 0.45 * dr.shade;
+    int rgb[3];
+    for (int k = 0; k < 3; ++k)
+      rgb[k] = static_cast<int>(std::lround(std::stoi(base.substr(1 + 2 * k, 2), nullptr, 16) * light));
+    const std::string c = fmt::format("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2]);
+    s += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"{}\" "
+                     "stroke-width=\"0.3\"/>\n",
+                     dr.x[0], dr.y[0], dr.x[1], dr.y[1], dr.x[2], dr.y[2], c, c);
+  }
+  s += color_bar(o.width - 95, 50, o.height - 40, vmin, vmax, o.map, o.value_label);
+  s += "</svg>\n";
+  return s;
+}
+
 }  // namespace metrobot::report

@@ -193,3 +193,34 @@ TEST(SurfacePictures, MapAndBalloonDrawEveryFacetWithItsColour) {
   const std::string b2 = balloon(f, bo);
   EXPECT_NE(b2.find("#fde725"), std::string::npos);  // now the other one shows, with the max colour
 }
+
+TEST(SurfacePictures, MeshViewCullsBackFacesAndColoursByValue) {
+  using namespace metrobot::report;
+  // A closed tetrahedron, outward winding: from any direction 1-3 faces show.
+  const P3 a{1, 1, 1}, b{1, -1, -1}, c{-1, 1, -1}, d{-1, -1, 1};
+  std::vector<Facet> f(4);
+  f[0].corners = {a, b, c};
+  f[1].corners = {a, d, b};
+  f[2].corners = {a, c, d};
+  f[3].corners = {b, d, c};
+  for (int i = 0; i < 4; ++i) f[i].value = i;
+  MeshViewOptions o;
+  o.vmin = 0;
+  o.vmax = 3;
+  o.view_azimuth_rad = M_PI / 4;
+  o.view_elevation_rad = std::atan(1 / std::sqrt(2.0));  // looking from (1, 1, 1): faces 0, 1, 2 face the viewer
+  const std::string s = mesh_view(f, o);
+  size_t polys = 0;
+  for (size_t p = s.find("<polygon"); p != std::string::npos; p = s.find("<polygon", p + 1)) ++polys;
+  EXPECT_EQ(polys, 3u);
+  // Each face is its value's colour darkened by its facing: all three make cos = 1/3 with the view.
+  const double light = 0.55 + 0.45 / 3.0;
+  auto shaded = [&](double t) {
+    const std::string c = color_of(t, ColorMap::Viridis);
+    int v[3];
+    for (int k = 0; k < 3; ++k) v[k] = static_cast<int>(std::lround(std::stoi(c.substr(1 + 2 * k, 2), nullptr, 16) * light));
+    return fmt::format("#{:02x}{:02x}{:02x}", v[0], v[1], v[2]);
+  };
+  for (int i = 0; i < 3; ++i) EXPECT_NE(s.find("fill=\"" + shaded(i / 3.0) + "\""), std::string::npos) << i;
+  EXPECT_EQ(s.find("fill=\"" + shaded(1.0) + "\""), std::string::npos);  // face 3 (value 3) is hidden
+}

@@ -48,4 +48,17 @@ struct BalloonOptions {
 /// counter-clockwise seen from outside), shaded by the value.
 std::string balloon(const std::vector<Facet>& facets, const BalloonOptions& options);
 
+struct MeshViewOptions {
+  std::string title, value_label;
+  int width = 460, height = 420;
+  double view_azimuth_rad = 0.6, view_elevation_rad = 0.45;  ///< viewing direction (towards the viewer)
+  ColorMap map = ColorMap::Viridis;
+  double vmin = 0, vmax = 0;  ///< colour range; vmin >= vmax: from the data
+};
+/// A triangle mesh seen from a direction (orthographic, fitted to the
+/// picture, back-facing facets culled, back-to-front), each facet filled
+/// with its value's colour and lit by its facing, with a colour bar. Corners
+/// must be wound counter-clockwise seen from outside.
+std::string mesh_view(const std::vector<Facet>& facets, const MeshViewOptions& options);
+
 }  // namespace metrobot::report
