@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the embedded simulated default: installs what is missing,
 # builds, then runs the whole chain that exists so far (calibrate the arm;
-# scan and acoustics when available) and writes out/run/report.html.
+# the scan and acoustics) and writes out/run/report.html.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
