@@ -347,46 +347,48 @@ Conditioning check_conditioning(const std::vector<Iso3>& P, const std::vector<Is
   return c;
 }
 
+
+namespace {
+/// RMS and max of rotation (rad) and translation (m) residuals, reported in mrad / mm.
+struct ResidualAccumulator {
+  double r2 = 0, t2 = 0;
+  ResidualStats s;
+  void add(double r_rad, double t_m) {
+    r2 += r_rad * r_rad;
+    t2 += t_m * t_m;
+    s.rotation_max_mrad = std::max(s.rotation_max_mrad, 1e3 * r_rad);
+    s.translation_max_mm = std::max(s.translation_max_mm, 1e3 * t_m);
+    ++s.count;
+  }
+  ResidualStats stats() const {
+    ResidualStats out = s;
+    if (out.count) {
+      out.rotation_rms_mrad = 1e3 * std::sqrt(r2 / out.count);
+      out.translation_rms_mm = 1e3 * std::sqrt(t2 / out.count);
+    }
+    return out;
+  }
+};
+}  // namespace
+
 ResidualStats pose_residual_stats(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X,
                                   const Iso3& Z) {
-  ResidualStats s;
-  double r2 = 0, t2 = 0;
+  ResidualAccumulator acc;
   const Iso3 Xi = X.inverse();
   for (size_t i = 0; i < P.size(); ++i) {
     const Iso3 pred = Xi * P[i].inverse() * Z;
-    const double r = rotation_angle(C[i].linear(), pred.linear());
-    const double t = (C[i].translation() - pred.translation()).norm();
-    r2 += r * r;
-    t2 += t * t;
-    s.rotation_max_mrad = std::max(s.rotation_max_mrad, 1e3 * r);
-    s.translation_max_mm = std::max(s.translation_max_mm, 1e3 * t);
-    ++s.count;
+    acc.add(rotation_angle(C[i].linear(), pred.linear()), (C[i].translation() - pred.translation()).norm());
   }
-  if (s.count) {
-    s.rotation_rms_mrad = 1e3 * std::sqrt(r2 / s.count);
-    s.translation_rms_mm = 1e3 * std::sqrt(t2 / s.count);
-  }
-  return s;
+  return acc.stats();
 }
 
 ResidualStats motion_consistency_stats(const MotionPairs& mp, const Iso3& X) {
-  ResidualStats s;
-  double r2 = 0, t2 = 0;
+  ResidualAccumulator acc;
   for (size_t k = 0; k < mp.A.size(); ++k) {
     const Iso3 E = (mp.A[k] * X).inverse() * (X * mp.B[k]);
-    const double r = Eigen::AngleAxisd(E.linear()).angle();
-    const double t = E.translation().norm();
-    r2 += r * r;
-    t2 += t * t;
-    s.rotation_max_mrad = std::max(s.rotation_max_mrad, 1e3 * r);
-    s.translation_max_mm = std::max(s.translation_max_mm, 1e3 * t);
-    ++s.count;
+    acc.add(Eigen::AngleAxisd(E.linear()).angle(), E.translation().norm());
   }
-  if (s.count) {
-    s.rotation_rms_mrad = 1e3 * std::sqrt(r2 / s.count);
-    s.translation_rms_mm = 1e3 * std::sqrt(t2 / s.count);
-  }
-  return s;
+  return acc.stats();
 }
 
 PoseError pose_error(const Iso3& estimate, const Iso3& truth) {

@@ -139,6 +139,20 @@ std::vector<PressureSample> prediction_rows(const std::vector<Vec3>& targets,
   return out;
 }
 
+/// Writes the prediction CSV and its sidecar (common fields added) atomically.
+nlohmann::json finish_prediction(const AcousticPredictJob& job, const Medium& medium, const nlohmann::json& per,
+                                 const std::vector<PressureSample>& out, nlohmann::json j) {
+  j["sound_speed_m_s"] = medium.sound_speed_m_s;
+  j["density_kg_m3"] = medium.density_kg_m3;
+  j["frequencies"] = per;
+  j["rows"] = out.size();
+  j["row_order"] = "target-major: every frequency of a target, then the next target";
+  j["version"] = version_string();
+  write_file_atomic(job.output, format_measurements_csv(out));
+  write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
+  return j;
+}
+
 /// Sidecar fields every prediction carries.
 nlohmann::json prediction_sidecar(const AcousticPredictJob& job, ReconstructionMethod method) {
   nlohmann::json j;
@@ -284,15 +298,7 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   j["lu_max_unknowns"] = so.lu_max_unknowns;
   j["tikhonov_lambda"] = so.tikhonov_lambda;
   j["threads"] = so.threads;
-  j["sound_speed_m_s"] = opt.medium.sound_speed_m_s;
-  j["density_kg_m3"] = opt.medium.density_kg_m3;
-  j["frequencies"] = per;
-  j["rows"] = out.size();
-  j["row_order"] = "target-major: every frequency of a target, then the next target";
-  j["version"] = version_string();
-  write_file_atomic(job.output, format_measurements_csv(out));
-  write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
-  return j;
+  return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 
 }  // namespace
@@ -375,15 +381,7 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   j["center_rule"] = center_rule;
   if (opt.method == ReconstructionMethod::EquivalentSources) j["retraction"] = opt.retraction;
   j["order_option"] = opt.order;
-  j["sound_speed_m_s"] = opt.medium.sound_speed_m_s;
-  j["density_kg_m3"] = opt.medium.density_kg_m3;
-  j["frequencies"] = per;
-  j["rows"] = out.size();
-  j["row_order"] = "target-major: every frequency of a target, then the next target";
-  j["version"] = version_string();
-  write_file_atomic(job.output, format_measurements_csv(out));
-  write_file_atomic(sidecar_path(job.output), j.dump(2) + "\n");
-  return j;
+  return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 
 nlohmann::json run_acoustic_evaluate(const AcousticEvaluateJob& job) {
