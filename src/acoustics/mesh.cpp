@@ -260,14 +260,7 @@ Iso3 probe_pose(const Vec3& p, const Vec3& inward) {
   // x along the azimuthal direction about the base z axis when defined.
   Vec3 x = Vec3::UnitZ().cross(z);
   if (x.norm() < 1e-9) x = any_orthogonal(z);
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Iso3 T = Iso3::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = p;
-  return T;
+  return look_frame(p, z, x.normalized());
 }
 
 std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKind kind) {

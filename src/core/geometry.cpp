@@ -116,4 +116,17 @@ Iso3 from_rows(const std::vector<std::vector<double>>& r) {
   return T;
 }
 
+Iso3 look_frame(const Vec3& p, const Vec3& z_dir, const Vec3& x_hint) {
+  Vec3 z = z_dir.normalized();
+  Vec3 x = x_hint - x_hint.dot(z) * z;
+  if (x.norm() < 1e-6) x = any_orthogonal(z);
+  x.normalize();
+  Iso3 T = Iso3::Identity();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = p;
+  return T;
+}
+
 }  // namespace metrobot

@@ -15,19 +15,6 @@ namespace fs = std::filesystem;
 
 namespace metrobot::plan {
 
-Iso3 look_frame(const Vec3& p, const Vec3& dir, const Vec3& x_hint) {
-  Vec3 z = dir.normalized();
-  Vec3 x = x_hint - x_hint.dot(z) * z;
-  if (x.norm() < 1e-6) x = any_orthogonal(z);
-  x.normalize();
-  Iso3 T = Iso3::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = z.cross(x);
-  T.linear().col(2) = z;
-  T.translation() = p;
-  return T;
-}
-
 namespace {
 int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
 double num(const YAML::Node& n, const std::string& src, const std::string& f) {

@@ -10,14 +10,7 @@ Iso3 station(const Vec3& c, double lat, double az, double r) {
   const Vec3 z = (c - p).normalized();
   Vec3 x = z.cross(Vec3::UnitZ());
   if (x.norm() < 1e-9) x = Vec3::UnitX();  // straight above: any horizontal x
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Iso3 T = Iso3::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = p;
-  return T;
+  return look_frame(p, z, x.normalized());
 }
 
 Vec3 random_unit(Rng& rng) {

@@ -18,14 +18,7 @@ Iso3 look_at(const Vec3& p, const Vec3& target) {
   const Vec3 z = (target - p).normalized();
   Vec3 x = z.cross(Vec3::UnitZ());
   if (x.norm() < 1e-9) x = Vec3::UnitX();
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Iso3 T = Iso3::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = p;
-  return T;
+  return look_frame(p, z, x.normalized());
 }
 
 /// Analytic depth frame of a sphere (centre c, radius r, base frame) with

@@ -23,15 +23,7 @@ TriMesh test_object() { return make_composite(0.1); }
 Iso3 ring_pose(double lat, double az, double radius) {
   const Vec3 p(radius * std::cos(lat) * std::cos(az), radius * std::cos(lat) * std::sin(az), radius * std::sin(lat));
   const Vec3 z = (-p).normalized();
-  Vec3 x = z.cross(Vec3::UnitZ());
-  x.normalize();
-  const Vec3 y = z.cross(x);
-  Iso3 T = Iso3::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = z;
-  T.translation() = p;
-  return T;
+  return look_frame(p, z, z.cross(Vec3::UnitZ()).normalized());
 }
 
 /// What a camera at T_base_camera sees of the (base-frame) samples: the

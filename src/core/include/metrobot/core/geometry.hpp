@@ -28,6 +28,9 @@ Mat3 rotation_exp(const Vec3& w);
 double rotation_angle(const Mat3& A, const Mat3& B);
 /// Unit vector orthogonal to `a` (deterministic choice).
 Vec3 any_orthogonal(const Vec3& a);
+/// Frame at `p` whose z axis points along `z_dir`, x axis as close as possible
+/// to `x_hint` (any_orthogonal(z) if parallel), y = z x x.
+Iso3 look_frame(const Vec3& p, const Vec3& z_dir, const Vec3& x_hint);
 /// Uniformly distributed random rotation.
 Mat3 random_rotation(Rng& rng);
 /// Small random rotation: rotation vector with N(0, sigma^2) per axis.

@@ -55,8 +55,7 @@ struct MeasurementPose {
 /// studied object), or for a degenerate spec.
 std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& spec, const Environment& env);
 
-/// Frame at `p` whose z axis points along `dir`, x axis as close as possible
-/// to `x_hint` (any orthogonal vector if parallel).
-Iso3 look_frame(const Vec3& p, const Vec3& dir, const Vec3& x_hint);
+/// look_frame(p, dir, x_hint) lives in core/geometry.hpp (shared with acoustics and scan).
+using metrobot::look_frame;
 
 }  // namespace metrobot::plan
