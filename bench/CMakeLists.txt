@@ -16,3 +16,7 @@ set_target_properties(bench_bem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINA
 add_executable(bench_scan_icp bench_scan_icp.cpp)
 target_link_libraries(bench_scan_icp PRIVATE metrobot::metrobot)
 set_target_properties(bench_scan_icp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+add_executable(handeye_design handeye_design.cpp)
+target_link_libraries(handeye_design PRIVATE metrobot::handeye)
+set_target_properties(handeye_design PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -7,7 +7,12 @@
 //   r (cos phi cos a, cos phi sin a, sin phi)  in the target frame,
 // its optical (z) axis through the target origin and its x axis horizontal
 // (perpendicular to the target's z axis). Azimuths are a0 + 2 pi k / n_az,
-// k = 0..n_az-1 (the full circle), for every latitude.
+// k = 0..n_az-1 (the full circle), for every latitude. Each station can be
+// repeated with other rolls about the optical axis (rolls_rad) and with the
+// optical axis tilted off the target by +-tilt_rad (alternating sign about
+// the camera x axis, the target then off-centre in the image): wider pose
+// spreads that separate the camera's depth offset from the target's height,
+// which one look-at set cannot (see docs/ARCHITECTURE.md, hand-eye).
 // The robot poses follow from the truth: eye-in-hand
 //   T_base_flange = Z T_camera_target^-1 X^-1  (X = T_flange_camera, Z = T_base_target),
 // eye-to-hand
@@ -25,6 +30,8 @@ struct SimulationOptions {
   int azimuths = 8;                  ///< stations per latitude over the full circle
   double azimuth_offset_rad = 0.0;   ///< a0
   double radius_m = 0.2;             ///< camera to target-centre distance
+  std::vector<double> rolls_rad = {0.0};  ///< every station once per roll about the optical axis
+  double tilt_rad = 0.0;             ///< optical axis off the target by +-tilt (0: looks at the centre)
   /// Ground truth X and Z (see the file comment for their frames).
   Iso3 X = make_transform(Vec3(0.035, -0.02, 0.06), Vec3(0.05, -0.08, 1.6));
   Iso3 Z = make_transform(Vec3(0.5, 0.1, 0.02), Vec3(0.0, 0.0, 0.3));
@@ -38,7 +45,10 @@ struct SimulatedData {
   Iso3 X, Z;           ///< ground truth
 };
 
-/// Half-sphere stations (latitudes x azimuths) with noise drawn from `rng`.
+/// T_target_camera of every station, in the order latitudes x azimuths x rolls.
+std::vector<Iso3> half_sphere_stations(const SimulationOptions& o);
+
+/// Half-sphere stations (latitudes x azimuths x rolls) with noise drawn from `rng`.
 SimulatedData simulate_half_sphere(const SimulationOptions& o, Rng& rng);
 
 /// Applies the noise model to one pose: (Exp(w) R, t + v).
