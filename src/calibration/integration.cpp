@@ -16,13 +16,17 @@ KinematicChain calibrated_chain(const CalibrationModel& model, const Eigen::Vect
 
 std::string calibrated_urdf(const RobotModel& nominal, const CalibrationModel& model, const Eigen::VectorXd& values,
                             const std::string& note) {
+  return urdf_with_chain_origins(nominal, calibrated_chain(model, values), note, false);
+}
+
+std::string urdf_with_chain_origins(const RobotModel& nominal, const KinematicChain& chain, const std::string& note,
+                                    bool fixed_joints) {
   TiXmlDocument doc;
   doc.Parse(nominal.urdf_text().c_str());
   MB_DEMAND(!doc.Error(), "nominal URDF parsed before but not now");
   TiXmlElement* robot = doc.RootElement();
-  const KinematicChain cal = calibrated_chain(model, values);
-  for (const Joint& j : cal.joints) {
-    if (!j.movable()) continue;
+  for (const Joint& j : chain.joints) {
+    if (!j.movable() && !fixed_joints) continue;
     for (TiXmlElement* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
       if (j.name != e->Attribute("name")) continue;
       TiXmlElement* o = e->FirstChildElement("origin");

@@ -17,6 +17,13 @@ namespace metrobot::calib {
 std::string calibrated_urdf(const RobotModel& nominal, const CalibrationModel& model, const Eigen::VectorXd& values,
                             const std::string& note);
 
+/// The input URDF with the origins of `chain`'s joints (movable ones, and the
+/// fixed ones too when `fixed_joints`) replaced by the chain's; everything
+/// else unchanged. calibrated_urdf() is this with the calibrated chain; the
+/// simulation's true robot is written with it as well (simulation/true.urdf).
+std::string urdf_with_chain_origins(const RobotModel& nominal, const KinematicChain& chain, const std::string& note,
+                                    bool fixed_joints);
+
 /// The calibrated chain (same as parsing calibrated_urdf()).
 KinematicChain calibrated_chain(const CalibrationModel& model, const Eigen::VectorXd& values);
 
