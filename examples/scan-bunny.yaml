@@ -21,10 +21,19 @@ handeye:
   truth: [0.035, -0.02, 0.06, 0.05, -0.08, 1.6]   # T_flange_camera: x, y, z, roll, pitch, yaw
   error_translation_m: 0.002   # what the robot believes before calibration
   error_rotation_rad: 0.0045
-  calibrate: true              # 24 simulated half-sphere poses, solved by the handeye module
+  calibrate: true              # the robot moves the camera around a target where the object will be
   method: refined
+  # 8 azimuths x 5 latitudes x 2 rolls = 80 stations (build/bench/handeye_design
+  # compares designs; the issue's 24-pose look-at set is latitudes [pi/3, pi/4,
+  # pi/6], rolls [0], tilt 0 and has a long error tail)
+  calibration_azimuths: 8
+  calibration_latitudes: [0.2617993878, 0.5235987756, 0.7853981634, 1.0471975512, 1.3089969390]
+  calibration_rolls: [-0.5, 0.5]   # rad about the optical axis (the nearest reachable roll if not)
+  calibration_tilt: 0.25           # rad, optical axis off the target, alternating sign
+  calibration_radius_m: 0.2
 robot:
-  urdf: panda
+  urdf: panda             # the model the software believes (nominal or calibrated URDF)
+  # true_urdf: out/run/calibration/true.urdf   # the simulated arm that really moves (default: urdf)
   placement: runner       # runner: IK + paths + simulated driver + journal; direct: flange poses set directly
   time_scale: 0.001
 reconstruction:

@@ -185,6 +185,12 @@ int main(int argc, char** argv) {
                     1e3 * sc["handeye_after_rad"].get<double>(), 1e3 * sc["handeye_before_m"].get<double>(),
                     1e3 * sc["handeye_before_rad"].get<double>(), 1e3 * sc["chamfer_m"].get<double>(),
                     sc["fscore_0_5mm"].get<double>(), sc["fscore_1mm"].get<double>());
+        if (sc.contains("nominal"))
+          std::printf("  scan believing the nominal URDF instead (same true robot, same seed): Chamfer %.3f mm, "
+                      "F@0.5mm %.3f (camera placed %.3f mm RMS off by the kinematics vs %.3f mm calibrated)\n",
+                      1e3 * sc["nominal"]["chamfer_m"].get<double>(), sc["nominal"]["fscore_0_5mm"].get<double>(),
+                      1e3 * sc["nominal"]["camera_position_rms_error_kinematic_m"].get<double>(),
+                      1e3 * sc["calibrated"]["camera_position_rms_error_kinematic_m"].get<double>());
       }
       if (!s["acoustics"].is_null()) {
         const auto& a = s["acoustics"];

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
+#include "metrobot/calibration/integration.hpp"
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/calibration/selection.hpp"
 #include "metrobot/core/error.hpp"
@@ -198,6 +199,11 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   sim.add("validation.csv", calib::format_measurements(val, n, M));
   sim.add("validation_truth.csv", calib::format_measurements(val_truth, n, M));
   sim.add("truth.json", calib::true_robot_json(truth, in.chain, cfg.seed, cfg.simulation));
+  sim.add("true.urdf", calib::urdf_with_chain_origins(
+                           in.robot, truth.chain,
+                           fmt::format("metrobot run, seed {}: the simulated TRUE robot (the scan and acoustic steps move it)",
+                                       cfg.seed),
+                           true));
   sim.commit();
 
   // 3. Identification through the same path as `metrobot calibrate identify`.
@@ -359,6 +365,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
       sc.id = "run-scan";
       sc.seed = cfg.seed;
       sc.robot = (caldir / "calibrated.urdf").string();  // the calibrated arm carries the camera
+      sc.true_robot = (caldir / "true.urdf").string();    // ... and the simulated true robot really moves
     }
     spdlog::info("scan: hand-eye calibration, then a {}-view {} scan of the {} on the campaign runner", sc.count,
                  sc.trajectory, sc.object);
@@ -371,8 +378,13 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                                          1e3 * sc.object_size_m, sc.object)},
                     {"handeye_before_m", num(he["initial_error"], "translation_m")},
                     {"handeye_before_rad", num(he["initial_error"], "rotation_rad")},
-                    {"handeye_after_m", num(he["used_error"], "translation_m")},
-                    {"handeye_after_rad", num(he["used_error"], "rotation_rad")},
+                    // With a true robot under the model the estimate also absorbs the constant tool error:
+                    // compare it with the model-equivalent truth.
+                    {"handeye_after_m", num(he.contains("used_error_vs_model_equivalent")
+                                                ? he["used_error_vs_model_equivalent"] : he["used_error"], "translation_m")},
+                    {"handeye_after_rad", num(he.contains("used_error_vs_model_equivalent")
+                                                  ? he["used_error_vs_model_equivalent"] : he["used_error"], "rotation_rad")},
+                    {"calibration_poses", he.contains("calibration") ? he["calibration"]["poses"] : json(0)},
                     {"chamfer_m", sr["summary"]["chamfer_m"]},
                     {"fscore_0_5mm", sr["summary"]["fscore_0_5mm"]},
                     {"fscore_1mm", sr["summary"]["fscore_1mm"]},
@@ -380,13 +392,14 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                     {"time_s", sr["time_s"]}};
     html.paragraph(fmt::format(
         "A simulated RealSense D435 on the flange scans the {} (a {}-view {} at radius {:.2f} m). The hand-eye "
-        "transform is first calibrated from 24 simulated half-sphere poses (Park-Martin, then Ceres refinement): its "
-        "error drops from {:.2f} mm / {:.2f} mrad to {:.3f} mm / {:.3f} mrad. One depth frame per waypoint goes "
+        "transform is first calibrated on the robot from {} poses around a target where the object will be "
+        "(Park-Martin, then Ceres refinement): its error drops from {:.2f} mm / {:.2f} mrad to {:.3f} mm / {:.3f} mrad "
+        "(against the truth the believed model can represent). One depth frame per waypoint goes "
         "through the durable campaign runner with its joint state; clouds are placed by kinematics + hand-eye, "
         "registered (point-to-plane ICP in a pose graph that keeps the kinematic priors) and fused (TSDF) into a mesh "
         "in the robot frame, {:.1f} s in all.",
         scan_summary["what"].get<std::string>(), sc.count, sc.trajectory, sc.radius_m,
-        1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
+        scan_summary["calibration_poses"].get<int>(), 1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
         1e3 * scan_summary["handeye_after_m"].get<double>(), 1e3 * scan_summary["handeye_after_rad"].get<double>(),
         sr["time_s"].get<double>()));
     std::vector<std::vector<std::string>> rows;
@@ -405,6 +418,42 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                                scan_summary["fscore_0_5mm"].get<double>(), scan_summary["fscore_1mm"].get<double>()));
     html.raw("<p>Details: <a href=\"scan/report.html\">scan report</a>, mesh scan/mesh.ply, poses, hand-eye and "
              "frames in scan/.</p>\n");
+    if (!sc.true_robot.empty()) {
+      // The seed's open question: what does the kinematic calibration change
+      // downstream? The same scan (same seed, same true robot) with the
+      // nominal URDF believed instead of the calibrated one.
+      ScanRunConfig sn = sc;
+      sn.id = sc.id + "-nominal";
+      sn.robot = in.robot_path;
+      spdlog::info("scan: the same scan believing the nominal URDF (what calibration changes)");
+      fs::remove_all(out / "scan-nominal");
+      const json rn = run_scan_campaign(sn, (out / "scan-nominal").string());
+      auto row = [&](const std::string& name, const json& r) {
+        const auto& su = r["summary"];
+        return std::vector<std::string>{
+            name,
+            fmt::format("{:.3f}", 1e3 * num(su, "kinematic_model_error_rms_m")),
+            fmt::format("{:.3f} / {:.3f}", 1e3 * num(su, "handeye_error_model_equivalent_translation_m"),
+                        1e3 * num(su, "handeye_error_model_equivalent_rotation_rad")),
+            fmt::format("{:.3f}", 1e3 * num(su, "camera_position_rms_error_kinematic_m")),
+            fmt::format("{:.3f}", 1e3 * num(su, "object_pose_error_m")),
+            fmt::format("{:.3f}", 1e3 * num(su, "chamfer_m")), fmt::format("{:.3f}", num(su, "fscore_0_5mm")),
+            fmt::format("{:.3f}", num(su, "fscore_1mm"))};
+      };
+      html.heading("What the kinematic calibration changes", 3);
+      html.paragraph(
+          "The simulated arm that moves is the calibration's true robot (calibration/true.urdf). The same scan, "
+          "same seed, run twice: believing the calibrated URDF (above) and believing the nominal one. The hand-eye "
+          "calibration runs with the believed model, so it absorbs part of the kinematic error near the object; "
+          "what remains shows in the robot frame. Model error: camera position from the believed FK vs the true one "
+          "after the constant base and tool frames (B, E) that no calibration sees are registered out.");
+      html.table({"believed model", "model error at the views, RMS (mm)", "hand-eye error (mm / mrad) vs E X, the truth the model can hold",
+                  "camera position error, kinematic (mm RMS)", "object position error (mm)", "Chamfer (mm)",
+                  "F@0.5mm", "F@1mm"},
+                 {row("calibrated URDF", sr), row("nominal URDF", rn)});
+      scan_summary["nominal"] = rn["summary"];
+      scan_summary["calibrated"] = sr["summary"];
+    }
   } else {
     html.note("Scan disabled in the configuration (scan.enabled: false).");
   }

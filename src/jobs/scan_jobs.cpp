@@ -23,6 +23,7 @@
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/planning/collision_world.hpp"
+#include "metrobot/planning/reachability.hpp"
 #include "metrobot/planning/trajectory_plan.hpp"
 #include "metrobot/report/html.hpp"
 #include "metrobot/report/surface.hpp"
@@ -282,16 +283,26 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   r.get(s, "trajectory", "radius", c.radius_m);
   r.get(s, "trajectory", "count", c.count);
   s = r.section("handeye", {"truth", "error_translation_m", "error_rotation_rad", "calibrate", "method",
-                            "calibration_azimuths", "calibration_radius_m"});
+                            "calibration_azimuths", "calibration_latitudes", "calibration_rolls", "calibration_tilt",
+                            "calibration_radius_m"});
   r.get_vec(s, "handeye", "truth", c.handeye_xyz, &c.handeye_rpy);
   r.get(s, "handeye", "error_translation_m", c.handeye_error_translation_m);
   r.get(s, "handeye", "error_rotation_rad", c.handeye_error_rotation_rad);
   r.get(s, "handeye", "calibrate", c.calibrate);
   r.get(s, "handeye", "method", c.handeye_method);
   r.get(s, "handeye", "calibration_azimuths", c.calibration_azimuths);
+  r.get(s, "handeye", "calibration_latitudes", c.calibration_latitudes_rad);
+  r.get(s, "handeye", "calibration_rolls", c.calibration_rolls_rad);
+  r.get(s, "handeye", "calibration_tilt", c.calibration_tilt_rad);
   r.get(s, "handeye", "calibration_radius_m", c.calibration_radius_m);
-  s = r.section("robot", {"urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "time_scale"});
+  s = r.section("robot", {"urdf", "true_urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "time_scale"});
   r.get(s, "robot", "urdf", c.robot);
+  r.get(s, "robot", "true_urdf", c.true_robot);
+  // Relative robot paths are relative to the configuration file.
+  for (std::string* p : {&c.robot, &c.true_robot})
+    if (!p->empty() && (p->find('/') != std::string::npos || p->find('.') != std::string::npos) &&
+        fs::path(*p).is_relative() && !fs::exists(*p))
+      *p = (fs::path(path).parent_path() / *p).string();
   r.get(s, "robot", "placement", c.placement);
   r.get(s, "robot", "sigma_translation_m", c.robot_sigma_translation_m);
   r.get(s, "robot", "sigma_rotation_rad", c.robot_sigma_rotation_rad);
@@ -337,6 +348,18 @@ void ScanRunConfig::validate() const {
   if (handeye_error_translation_m < 0) bad("handeye.error_translation_m", "must be >= 0", handeye_error_translation_m);
   if (handeye_error_rotation_rad < 0) bad("handeye.error_rotation_rad", "must be >= 0", handeye_error_rotation_rad);
   if (calibration_azimuths < 3) bad("handeye.calibration_azimuths", "must be >= 3", calibration_azimuths);
+  if (calibration_latitudes_rad.empty())
+    throw InputError("", 0, "handeye.calibration_latitudes", "needs at least one latitude (rad)");
+  for (double l : calibration_latitudes_rad)
+    if (!(l > 0 && l <= M_PI / 2)) bad("handeye.calibration_latitudes", "latitudes must be in (0, pi/2] rad", l);
+  if (calibration_rolls_rad.empty()) throw InputError("", 0, "handeye.calibration_rolls", "needs at least one roll (0: none)");
+  for (double v : calibration_rolls_rad)
+    if (!(std::abs(v) <= M_PI)) bad("handeye.calibration_rolls", "rolls must be in [-pi, pi] rad", v);
+  if (!(calibration_tilt_rad >= 0 && calibration_tilt_rad < 0.7))
+    bad("handeye.calibration_tilt", "must be in [0, 0.7) rad (the target must stay in view)", calibration_tilt_rad);
+  if (!(calibration_radius_m > 0)) bad("handeye.calibration_radius_m", "must be > 0", calibration_radius_m);
+  if (!true_robot.empty() && placement != "runner")
+    throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)", true_robot);
   if (placement != "runner" && placement != "direct")
     throw InputError("", 0, "robot.placement", "expected runner or direct", placement);
   if (time_scale <= 0) bad("robot.time_scale", "must be > 0", time_scale);
@@ -361,8 +384,11 @@ json ScanRunConfig::to_json() const {
                        {"calibrate", calibrate},
                        {"method", handeye_method},
                        {"calibration_azimuths", calibration_azimuths},
+                       {"calibration_latitudes", calibration_latitudes_rad},
+                       {"calibration_rolls", calibration_rolls_rad},
+                       {"calibration_tilt", calibration_tilt_rad},
                        {"calibration_radius_m", calibration_radius_m}}},
-          {"robot", {{"urdf", robot}, {"placement", placement}, {"sigma_translation_m", robot_sigma_translation_m},
+          {"robot", {{"urdf", robot}, {"true_urdf", true_robot}, {"placement", placement}, {"sigma_translation_m", robot_sigma_translation_m},
                      {"sigma_rotation_rad", robot_sigma_rotation_rad}, {"time_scale", time_scale}}},
           {"reconstruction", reconstruction.to_json()},
           {"noise_floor", noise_floor},
@@ -371,23 +397,89 @@ json ScanRunConfig::to_json() const {
 
 namespace {
 
+/// The simulated arm: the model the software believes (it plans with it and
+/// reports FK(believed, q)) and the robot that really moves (FK of the true
+/// chain, expressed in the believed base frame through the base registration
+/// a cell survey would give; see register_arm()). Without a true robot both are
+/// the believed model.
+struct SimArm {
+  const KinematicChain* believed = nullptr;
+  const KinematicChain* truth = nullptr;  ///< nullptr: the believed model is exact
+  Iso3 T_world_truebase = Iso3::Identity();
+  Iso3 T_tool = Iso3::Identity();  ///< believed flange -> true flange (constant part of the tool error)
+  Iso3 true_flange(const Eigen::VectorXd& q) const {
+    return truth ? Iso3(T_world_truebase * forward_kinematics(*truth, q)) : forward_kinematics(*believed, q);
+  }
+  Iso3 believed_flange(const Eigen::VectorXd& q) const { return forward_kinematics(*believed, q); }
+};
+
+/// Registration of the true robot to the believed model: the base frame B
+/// and tool frame E with B FK_true(q) = FK_believed(q) E best over the
+/// workspace. Neither is the arm's kinematics: no calibration against an
+/// unknown tracker pose sees the base, and marker positions (or the hand-eye
+/// transform) absorb the tool; a cell registration with the robot gives B.
+/// Alternating rigid fits on flange points and points 0.1 m along its axes at
+/// `n` random configurations within the limits.
+struct ArmRegistration {
+  Iso3 T_believed_truebase = Iso3::Identity();     ///< B
+  Iso3 T_believedflange_trueflange = Iso3::Identity();  ///< E
+  double rms_m = 0;  ///< residual over the fitted points
+};
+ArmRegistration register_arm(const KinematicChain& believed, const KinematicChain& truth, int n, Rng& rng) {
+  std::vector<Iso3> Tt, Tb;
+  const Eigen::VectorXd lo = believed.lower(), hi = believed.upper();
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int k = 0; k < n; ++k) {
+    Eigen::VectorXd q(believed.dof());
+    for (int i = 0; i < q.size(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * U(rng);
+    Tt.push_back(forward_kinematics(truth, q));
+    Tb.push_back(forward_kinematics(believed, q));
+  }
+  const std::vector<Vec3> pts = {Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), Vec3(0, 0, 0.1)};
+  ArmRegistration r;
+  for (int it = 0; it < 30; ++it) {
+    std::vector<Vec3> src, dst;
+    for (size_t k = 0; k < Tt.size(); ++k)
+      for (const Vec3& p : pts) {
+        src.push_back(Tt[k] * p);
+        dst.push_back(Tb[k] * (r.T_believedflange_trueflange * p));
+      }
+    MB_DEMAND(fit_rigid(src, dst, r.T_believed_truebase), "arm registration: degenerate point set");
+    src.clear();
+    dst.clear();
+    for (size_t k = 0; k < Tt.size(); ++k)
+      for (const Vec3& p : pts) {
+        src.push_back(p);
+        dst.push_back(Tb[k].inverse() * (r.T_believed_truebase * (Tt[k] * p)));
+      }
+    MB_DEMAND(fit_rigid(src, dst, r.T_believedflange_trueflange), "arm registration: degenerate point set");
+  }
+  double s2 = 0;
+  for (size_t k = 0; k < Tt.size(); ++k)
+    for (const Vec3& p : pts)
+      s2 += (r.T_believed_truebase * (Tt[k] * p) - Tb[k] * (r.T_believedflange_trueflange * p)).squaredNorm();
+  r.rms_m = std::sqrt(s2 / double(Tt.size() * pts.size()));
+  return r;
+}
+
 /// The depth camera on the flange of the simulated robot: renders the scene
-/// from FK(q) * T_flange_camera(truth), records the joint state and the
-/// flange pose the robot reports, writes the frame atomically.
+/// from the true flange pose times T_flange_camera(truth), records the joint
+/// state and the flange pose the robot reports (believed FK, plus noise),
+/// writes the frame atomically.
 class DepthCameraDevice final : public exec::MeasurementDevice {
  public:
-  DepthCameraDevice(const KinematicChain* chain, scan::DepthCameraModel model, const scan::MeshBvh& scene,
-                    Iso3 X_true, unsigned long seed, double sigma_t, double sigma_r)
-      : chain_(chain), model_(std::move(model)), scene_(scene), X_(X_true), seed_(seed), st_(sigma_t), sr_(sigma_r) {}
+  DepthCameraDevice(const SimArm* arm, scan::DepthCameraModel model, const scan::MeshBvh& scene, Iso3 X_true,
+                    unsigned long seed, double sigma_t, double sigma_r)
+      : arm_(arm), model_(std::move(model)), scene_(scene), X_(X_true), seed_(seed), st_(sigma_t), sr_(sigma_r) {}
   std::string name() const override { return "simulated-depth-camera:" + model_.name; }
   exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
     exec::MeasurementReply rep;
     try {
-      const Iso3 T_base_flange = chain_ ? forward_kinematics(*chain_, req.q) : req.T_base_tool;
+      const Iso3 T_true = arm_ ? arm_->true_flange(req.q) : req.T_base_tool;
       // One stream per waypoint: a retry or a resumed campaign reproduces the frame.
       Rng rng(seed_ * 1000003ul + static_cast<unsigned long>(req.waypoint_id));
-      scan::DepthFrame f = scan::render(model_, scene_, T_base_flange * X_, rng, 2);
-      Iso3 reported = T_base_flange;
+      scan::DepthFrame f = scan::render(model_, scene_, T_true * X_, rng, 2);
+      Iso3 reported = arm_ ? arm_->believed_flange(req.q) : req.T_base_tool;
       if (st_ > 0 || sr_ > 0) {
         reported.linear() = random_small_rotation(rng, sr_) * reported.linear();
         reported.translation() += random_normal3(rng, st_);
@@ -410,7 +502,7 @@ class DepthCameraDevice final : public exec::MeasurementDevice {
   }
 
  private:
-  const KinematicChain* chain_;
+  const SimArm* arm_;
   scan::DepthCameraModel model_;
   const scan::MeshBvh& scene_;
   Iso3 X_;
@@ -479,45 +571,143 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
                        {"T_flange_camera_initial", pose_json(X_initial)},
                        {"initial_error", he_err(X_initial)}};
 
-  // --- hand-eye calibration (simulated half-sphere poses, the handeye module's solver)
+  // --- the arm: the believed model and, if given, the true robot under it
+  std::unique_ptr<RobotModel> model, true_model;
+  std::unique_ptr<KinematicChain> chain, true_chain;
+  SimArm arm;
+  const bool runner = cfg.placement == "runner";
+  if (runner) {
+    model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(resolve_robot(cfg.robot)));
+    const std::string tip = default_tool_link(*model);
+    chain = std::make_unique<KinematicChain>(model->chain(tip, "", "robot.urdf"));
+    arm.believed = chain.get();
+    json kin = {{"believed_urdf", resolve_robot(cfg.robot)}, {"tool_link", tip}};
+    if (!cfg.true_robot.empty()) {
+      const std::string tp = resolve_robot(cfg.true_robot);
+      true_model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(tp));
+      true_chain = std::make_unique<KinematicChain>(true_model->chain(tip, "", "robot.true_urdf"));
+      if (true_chain->active_joint_names() != chain->active_joint_names())
+        throw InputError(tp, 0, "robot.true_urdf", "its joints differ from robot.urdf's (not the same arm)");
+      Rng rng_base(cfg.seed * 7 + 3);
+      arm.truth = true_chain.get();
+      const ArmRegistration reg = register_arm(*chain, *true_chain, 300, rng_base);
+      arm.T_world_truebase = reg.T_believed_truebase;
+      arm.T_tool = reg.T_believedflange_trueflange;
+      kin["true_urdf"] = tp;
+      kin["base_registration"] = {{"T_believed_truebase", pose_json(reg.T_believed_truebase)},
+                                  {"T_believedflange_trueflange", pose_json(reg.T_believedflange_trueflange)},
+                                  {"rms_residual_m", reg.rms_m},
+                                  {"note", "base B and tool E with B FK_true = FK_believed E, best over 300 random "
+                                           "configurations (constants no calibration sees: the base is a cell "
+                                           "registration, the tool is absorbed by the hand-eye transform)"}};
+    }
+    report["kinematics"] = kin;
+  }
+
+  // --- hand-eye calibration (the handeye module's solver)
   Iso3 X_used = X_initial;
   double prior_t = cfg.reconstruction.registration.prior_sigma_translation_m;
   double prior_r = cfg.reconstruction.registration.prior_sigma_rotation_rad;
+  const Vec3 centre = T_base_object * (0.5 * (scan::mesh_stats(object).lo + scan::mesh_stats(object).hi));
   if (cfg.calibrate) {
     auto tc = std::chrono::steady_clock::now();
     handeye::SimulationOptions so;
     so.X = X_true;
     so.azimuths = cfg.calibration_azimuths;
+    so.latitudes_rad = cfg.calibration_latitudes_rad;
+    so.rolls_rad = cfg.calibration_rolls_rad;
+    so.tilt_rad = cfg.calibration_tilt_rad;
     so.radius_m = cfg.calibration_radius_m;
     Rng rng_cal(cfg.seed * 7 + 2);
-    const handeye::SimulatedData data = handeye::simulate_half_sphere(so, rng_cal);
+    handeye::PoseData measured;
+    json cal_info = json::object();
+    if (runner) {
+      // The robot carries the camera to the stations around a target placed
+      // where the object will be (before the object is): IK on the believed
+      // model aiming the camera it believes it has; the camera sees the
+      // target from where the true robot really is; the robot reports its
+      // believed FK. Both with the noise model's noise.
+      const Iso3 Z = make_transform(centre, Vec3(0, 0, 0.3));  // T_base_target
+      const plan::Environment env;
+      plan::CollisionWorld world(*model, *chain, env);
+      plan::ReachabilityOptions ro;
+      ro.T_tip_sensor = X_initial;
+      ro.free_rotation = false;  // the station's roll is part of the design
+      plan::ReachabilityChecker checker(*chain, world, ro);
+      Eigen::VectorXd q_prev = default_home(*chain);
+      Rng rng_ik(cfg.seed * 7 + 4);
+      json unreachable = json::array();
+      const std::vector<Iso3> st = handeye::half_sphere_stations(so);
+      int rerolled = 0;
+      for (size_t k = 0; k < st.size(); ++k) {
+        // The design's roll first; if the arm cannot take it, the nearest roll
+        // about the optical axis it can (the station's view is unchanged).
+        plan::WaypointResult w;
+        for (double d : {0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5, -2.5, M_PI}) {
+          const Iso3 T = Z * st[k] * Iso3(Eigen::AngleAxisd(d, Vec3::UnitZ()));
+          w = checker.check({int(k), T}, q_prev, rng_ik);
+          if (w.verdict == plan::Verdict::Reachable) {
+            rerolled += d != 0.0;
+            break;
+          }
+        }
+        if (w.verdict != plan::Verdict::Reachable) {
+          unreachable.push_back({{"station", k}, {"reason", w.reason}});
+          continue;
+        }
+        q_prev = w.q;
+        const Iso3 C_true = (arm.true_flange(w.q) * X_true).inverse() * Z;
+        measured.T_camera_target.push_back(
+            handeye::perturb_pose(C_true, so.noise.camera_rotation_rad, so.noise.camera_translation_m, rng_cal));
+        measured.T_base_flange.push_back(handeye::perturb_pose(arm.believed_flange(w.q), so.noise.robot_rotation_rad,
+                                                               so.noise.robot_translation_m, rng_cal));
+      }
+      measured.robot_source = "simulated robot (believed FK at the reached joints)";
+      measured.camera_source = "simulated camera (true robot pose, target at the object's place)";
+      cal_info = {{"stations", st.size()}, {"reached", measured.T_base_flange.size()}, {"rerolled", rerolled},
+                  {"unreachable", unreachable},
+                  {"T_base_target", pose_json(Z)}};
+      if (measured.T_base_flange.size() < 6)
+        throw InputError(cfg.source, 0, "handeye.calibration_radius_m",
+                         fmt::format("only {} of {} calibration stations are reachable (need >= 6)",
+                                     measured.T_base_flange.size(), st.size()));
+    } else {
+      measured = handeye::simulate_half_sphere(so, rng_cal).measured;
+    }
     handeye::SolveOptions sol;
     sol.method = cfg.handeye_method;
     sol.noise = so.noise;
-    const handeye::HandEyeResult he = handeye::solve_hand_eye(data.measured, sol);
+    const handeye::HandEyeResult he = handeye::solve_hand_eye(measured, sol);
     X_used = he.X;
     if (he.has_covariance) {
-      const auto& s = he.std_X;
-      const double sr = std::sqrt((s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) / 3);
-      const double st = std::sqrt((s[3] * s[3] + s[4] * s[4] + s[5] * s[5]) / 3);
+      const auto& sd = he.std_X;
+      const double sr = std::sqrt((sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2]) / 3);
+      const double stt = std::sqrt((sd[3] * sd[3] + sd[4] * sd[4] + sd[5] * sd[5]) / 3);
       // Kinematic floor (0.1 mm / 0.5 mrad) so that the priors never claim more than the robot gives.
-      prior_t = std::hypot(st, std::max(1e-4, cfg.robot_sigma_translation_m));
+      prior_t = std::hypot(stt, std::max(1e-4, cfg.robot_sigma_translation_m));
       prior_r = std::hypot(sr, std::max(5e-4, cfg.robot_sigma_rotation_rad));
     }
-    report["handeye"]["calibration"] = {{"poses", data.measured.T_base_flange.size()},
-                                        {"method", he.method},
-                                        {"T_flange_camera", pose_json(he.X)},
-                                        {"error", he_err(he.X)},
-                                        {"brief_report", he.brief_report()}};
+    cal_info["poses"] = measured.T_base_flange.size();
+    cal_info["method"] = he.method;
+    cal_info["T_flange_camera"] = pose_json(he.X);
+    cal_info["error"] = he_err(he.X);
+    cal_info["brief_report"] = he.brief_report();
+    report["handeye"]["calibration"] = cal_info;
     timing["handeye_s"] = seconds_since(tc);
   }
   report["handeye"]["used_error"] = he_err(X_used);
+  if (arm.truth) {
+    // With a kinematic error the hand-eye estimate also absorbs the constant
+    // tool error E: its error against E X_true is the hand-eye's own.
+    const auto e = handeye::pose_error(X_used, arm.T_tool * X_true);
+    report["handeye"]["used_error_vs_model_equivalent"] = {{"translation_m", e.translation_m},
+                                                           {"rotation_rad", e.rotation_rad}};
+  }
   scan::ReconstructOptions ropt = cfg.reconstruction;
   ropt.registration.prior_sigma_translation_m = prior_t;
   ropt.registration.prior_sigma_rotation_rad = prior_r;
 
   // --- trajectory: camera stations around the object centre
-  const Vec3 centre = T_base_object * (0.5 * (scan::mesh_stats(object).lo + scan::mesh_stats(object).hi));
   const std::vector<Iso3> stations =
       cfg.trajectory == "ring" ? scan::ring_camera_poses(centre, cfg.latitude_rad, cfg.radius_m, cfg.count)
                                : scan::half_sphere_camera_poses(centre, cfg.latitudes_rad, cfg.radius_m, cfg.count);
@@ -528,13 +718,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
   if (fs::exists(fs::path(campaign_dir) / "journal.jsonl"))
     throw InputError(output, 0, "--output", "already holds a scan campaign (campaign/journal.jsonl); use a new directory");
   ensure_directory(output);
-  std::unique_ptr<RobotModel> model;
-  std::unique_ptr<KinematicChain> chain;
   std::vector<exec::CampaignWaypoint> waypoints;
   json campaign = {{"placement", cfg.placement}, {"dir", campaign_dir}};
-  if (cfg.placement == "runner") {
-    model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(resolve_robot(cfg.robot)));
-    chain = std::make_unique<KinematicChain>(model->chain(default_tool_link(*model), "", "robot.urdf"));
+  if (runner) {
     const plan::Environment env;  // free space around the object (no cell)
     plan::CollisionWorld world(*model, *chain, env);
     std::vector<plan::MeasurementPose> poses;
@@ -562,7 +748,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     dopt.time_scale = cfg.time_scale;
     dopt.seed = cfg.seed;
     exec::SimulatedDriver driver(*chain, home, dopt);
-    DepthCameraDevice device(chain.get(), cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
+    DepthCameraDevice device(&arm, cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
                              cfg.robot_sigma_rotation_rad);
     exec::Journal journal(campaign_dir);
     journal.append("started", -1, {{"kind", "scan"}, {"driver", driver.name()}, {"device", device.name()},
@@ -619,9 +805,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     json errs = json::array();
     double s_prior = 0, s_reg = 0;
     for (size_t k = 0; k < frames.size(); ++k) {
-      const Iso3 T_true = (chain ? forward_kinematics(*chain, Eigen::Map<const Eigen::VectorXd>(
-                                                                  frames[k].q_rad.data(), Eigen::Index(frames[k].q_rad.size())))
-                                 : Iso3(stations[size_t(frames[k].index)] * X_used.inverse())) *
+      const Iso3 T_true = (runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(
+                                        frames[k].q_rad.data(), Eigen::Index(frames[k].q_rad.size())))
+                                  : Iso3(stations[size_t(frames[k].index)] * X_used.inverse())) *
                           X_true;
       const double ep = (rec.registration.T_base_camera_prior[k].translation() - T_true.translation()).norm();
       const double er = (rec.registration.T_base_camera[k].translation() - T_true.translation()).norm();
@@ -630,6 +816,20 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     }
     const double n = double(std::max<size_t>(1, frames.size()));
     report["camera_position_rms_error_m"] = {{"kinematic", std::sqrt(s_prior / n)}, {"registered", std::sqrt(s_reg / n)}};
+    if (runner) {
+      // The believed model's own error at the scan's joint states (camera
+      // origin, true hand-eye): what the kinematics alone get wrong.
+      double s_kin = 0, m_kin = 0;
+      for (const auto& f : frames) {
+        const Eigen::Map<const Eigen::VectorXd> q(f.q_rad.data(), Eigen::Index(f.q_rad.size()));
+        const double e =
+            ((arm.believed_flange(q) * arm.T_tool * X_true).translation() - (arm.true_flange(q) * X_true).translation())
+                .norm();
+        s_kin += e * e;
+        m_kin = std::max(m_kin, e);
+      }
+      report["kinematics"]["model_error_at_views_m"] = {{"rms", std::sqrt(s_kin / n)}, {"max", m_kin}};
+    }
   }
 
   // --- evaluation against the reference, in the robot frame (observability from the true views)
@@ -641,8 +841,8 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
   views.intrinsics = cam.intrinsics;
   for (const auto& f : frames) {
     const Iso3 T_flange =
-        chain ? forward_kinematics(*chain, Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())))
-              : Iso3(stations[size_t(f.index)] * X_used.inverse());
+        runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())))
+               : Iso3(stations[size_t(f.index)] * X_used.inverse());
     views.T_base_camera.push_back(T_flange * X_true);
   }
   const scan::EvaluationResult ev_mesh =
@@ -667,7 +867,17 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
                        {"fscore_1mm", fscore_at(abs, 1e-3)},
                        {"hausdorff95_m", abs.hausdorff95_m},
                        {"handeye_error_used_translation_m", report["handeye"]["used_error"]["translation_m"]},
-                       {"handeye_error_used_rotation_rad", report["handeye"]["used_error"]["rotation_rad"]}};
+                       {"handeye_error_used_rotation_rad", report["handeye"]["used_error"]["rotation_rad"]},
+                       {"camera_position_rms_error_kinematic_m", report["camera_position_rms_error_m"]["kinematic"]},
+                       {"object_pose_error_m", report["object_pose"]["error_translation_m"]}};
+  if (report.contains("kinematics") && report["kinematics"].contains("model_error_at_views_m"))
+    report["summary"]["kinematic_model_error_rms_m"] = report["kinematics"]["model_error_at_views_m"]["rms"];
+  if (report["handeye"].contains("used_error_vs_model_equivalent")) {
+    report["summary"]["handeye_error_model_equivalent_translation_m"] =
+        report["handeye"]["used_error_vs_model_equivalent"]["translation_m"];
+    report["summary"]["handeye_error_model_equivalent_rotation_rad"] =
+        report["handeye"]["used_error_vs_model_equivalent"]["rotation_rad"];
+  }
 
   // --- report
   report::HtmlReport html("metrobot scan: " + cfg.id);
@@ -744,6 +954,18 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     html.figure(error_svg, "Each facet of the fused mesh coloured by its distance to the reference surface in the "
                            "robot base frame (absolute accuracy: hand-eye and kinematic errors show as a colour "
                            "shift, noise as speckle); scale 0-1 mm.");
+  if (report.contains("kinematics") && report["kinematics"].contains("true_urdf")) {
+    const auto& k = report["kinematics"];
+    html.paragraph(fmt::format(
+        "Kinematics: the software believes {}; the simulated arm that moves is {} (constant base and tool frames "
+        "registered by a best fit over the workspace, residual {:.3f} mm RMS: no calibration sees those). The "
+        "believed model puts the camera {:.3f} mm RMS (max {:.3f} mm) away from where it really is at the {} views; "
+        "the hand-eye calibration absorbs part of that locally.",
+        k["believed_urdf"].get<std::string>(), k["true_urdf"].get<std::string>(),
+        1e3 * k["base_registration"]["rms_residual_m"].get<double>(),
+        1e3 * k["model_error_at_views_m"]["rms"].get<double>(), 1e3 * k["model_error_at_views_m"]["max"].get<double>(),
+        frames.size()));
+  }
   html.heading("Reconstruction");
   html.paragraph(rec.brief_report());
   html.heading("Quality in the robot frame (observed part)");

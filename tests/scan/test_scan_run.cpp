@@ -51,6 +51,39 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   else fs::remove_all(dir);
 }
 
+// The same done-when across seeds: the seed draws the camera noise, the
+// direction of the initial hand-eye error and the calibration noise, so the
+// target must hold for every one of them, not for the example's seed only.
+// Seeds 1-6, 8, 9 here (21 of 21 seeds checked by hand pass, worst Chamfer 0.284 mm:
+// examples/scan-bunny.yaml with the seed edited; see issue 5's note).
+class ScanRunSeeds : public ::testing::TestWithParam<unsigned long> {};
+
+TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
+  const std::string dir = temp_dir(fmt::format("seed{}", GetParam()));
+  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  cfg.seed = GetParam();
+  cfg.reconstruction.seed = cfg.seed;
+  cfg.evaluation_samples = 50000;
+  const auto j = jobs::run_scan_campaign(cfg, dir);
+  const auto& s = j["summary"];
+  const double chamfer = s["chamfer_m"].get<double>(), f05 = s["fscore_0_5mm"].get<double>();
+  std::printf("seed %lu: %d calibration poses, hand-eye %.3f mm / %.3f mrad, Chamfer %.4f mm, F@0.5mm %.3f\n",
+              GetParam(), j["handeye"]["calibration"]["poses"].get<int>(),
+              1e3 * s["handeye_error_used_translation_m"].get<double>(),
+              1e3 * s["handeye_error_used_rotation_rad"].get<double>(), 1e3 * chamfer, f05);
+  EXPECT_EQ(j["seed"].get<unsigned long>(), GetParam());
+  EXPECT_EQ(j["campaign"]["measured"].get<int>(), 10);
+  EXPECT_GE(j["handeye"]["calibration"]["poses"].get<int>(), 70);
+  EXPECT_LE(chamfer, 0.3e-3);
+  EXPECT_GE(f05, 0.85);
+  // Before calibration (2 mm / 4.5 mrad) the same scan is far off the target.
+  EXPECT_GT(j["handeye"]["initial_error"]["translation_m"].get<double>(), 1.99e-3);
+  fs::remove_all(dir);
+}
+
+// Seed 7 is the example's, run by BunnyRingAfterHandEyeCalibration.
+INSTANTIATE_TEST_SUITE_P(Seeds, ScanRunSeeds, ::testing::Values(1ul, 2ul, 3ul, 4ul, 5ul, 6ul, 8ul, 9ul));
+
 TEST(ScanRun, BadConfigNamesTheField) {
   const std::string dir = temp_dir("cfg");
   fs::create_directories(dir);

@@ -72,10 +72,23 @@ struct ScanRunConfig {
   double handeye_error_translation_m = 0.002, handeye_error_rotation_rad = 0.0045;
   bool calibrate = true;
   std::string handeye_method = "refined";
-  int calibration_azimuths = 8;  ///< x 3 latitudes (pi/3, pi/4, pi/6) = 24 poses
+  // Calibration poses: azimuths x latitudes x rolls stations on a half-sphere
+  // around a target. Default: 80 stations, 5 latitudes 15-75 deg, rolls +-0.5
+  // rad, axis tilted +-0.25 rad off the target (build/bench/handeye_design:
+  // 99th percentile 0.55 mm / 1.1 mrad vs 2.8 mm / 5.0 mrad for the 24-pose
+  // look-at set, which is latitudes {pi/3, pi/4, pi/6}, rolls {0}, tilt 0).
+  // With placement runner the robot moves to them (IK on the believed model,
+  // the true robot's pose seen by the camera); with direct the poses are exact.
+  int calibration_azimuths = 8;
+  std::vector<double> calibration_latitudes_rad = {M_PI / 12, M_PI / 6, M_PI / 4, M_PI / 3, 5 * M_PI / 12};
+  std::vector<double> calibration_rolls_rad = {-0.5, 0.5};  ///< repeats of every station, rolled about the optical axis
+  double calibration_tilt_rad = 0.25;                       ///< optical axis +-tilt off the target
   double calibration_radius_m = 0.2;
   // robot
-  std::string robot = "panda";
+  std::string robot = "panda";       ///< the model the software believes (nominal or calibrated URDF)
+  /// The robot that really moves (simulation truth, e.g. calibration's
+  /// simulation/true.urdf); "" = the believed model (no kinematic error).
+  std::string true_robot;
   std::string placement = "runner";  ///< runner (IK, paths, simulated driver, journal) | direct (flange poses set)
   double robot_sigma_translation_m = 0, robot_sigma_rotation_rad = 0;  ///< noise of the reported flange pose
   double time_scale = 1e-3;
