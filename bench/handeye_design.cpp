@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
     int az;
     std::vector<double> rolls;
     double tilt;
+    bool cycle = false;
   };
   const double p3 = M_PI / 3, p4 = M_PI / 4, p6 = M_PI / 6;
   const std::vector<Design> designs = {
@@ -42,7 +43,16 @@ int main(int argc, char** argv) {
       {"3 lat x 8 az x rolls +-0.5 (48)", {p3, p4, p6}, 8, {-0.5, 0.5}, 0},
       {"3 lat x 8 az, tilt 0.25 (24)", {p3, p4, p6}, 8, {0}, 0.25},
       {"3 lat x 8 az x rolls +-0.5, tilt 0.25 (48)", {p3, p4, p6}, 8, {-0.5, 0.5}, 0.25},
+      {"issue's 24, rolls cycling -0.5,+0.5", {p3, p4, p6}, 8, {-0.5, 0.5}, 0, true},
+      {"issue's 24, rolls cycling -1,0,+1", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0, true},
+      {"issue's 24, rolls cycling -1,0,+1, tilt 0.15", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0.15, true},
+      {"issue's 24, rolls cycling -1.5,-0.5,0.5,1.5", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0, true},
+      {"issue's 24, rolls cycling +-1.5..., tilt 0.15", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0.15, true},
+      {"issue's 24, rolls cycling 0,2.1,-2.1", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0, true},
       {"5 lat 15-75 deg x 8 az, look-at (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0}, 0},
+      {"5 lat x 8 az, rolls cycling 0,2.1,-2.1 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0, true},
+      {"5 lat x 8 az, rolls cycling 0,+-2.1, tilt 0.25 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0.25, true},
+      {"3 lat x 8 az x rolls 0,+-2.1 (72)", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0},
       {"5 lat x 8 az x rolls +-0.5, tilt 0.25 (80)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {-0.5, 0.5}, 0.25},
   };
   std::printf("%d trials per design, refined solver; errors of T_flange_camera vs truth\n", trials);
@@ -55,6 +65,7 @@ int main(int argc, char** argv) {
     so.azimuths = d.az;
     so.rolls_rad = d.rolls;
     so.tilt_rad = d.tilt;
+    so.cycle_rolls = d.cycle;
     SolveOptions o;
     o.noise = so.noise;
     std::vector<double> et, er;

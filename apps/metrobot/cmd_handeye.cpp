@@ -60,6 +60,7 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
   {
     auto job = std::make_shared<jobs::HandeyeSimulateJob>();
     auto eye_to_hand = std::make_shared<bool>(false);
+    auto roll_mode = std::make_shared<std::string>("cycle");
     auto* s = he->add_subcommand("simulate", "simulated poses on a half-sphere around the target (with the truth)");
     s->add_option("--latitudes", job->simulation.latitudes_rad, "latitudes of the stations, rad")
         ->delimiter(',')
@@ -68,6 +69,14 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
         ->capture_default_str();
     s->add_option("--azimuth-offset", job->simulation.azimuth_offset_rad, "first azimuth, rad")->capture_default_str();
     s->add_option("--radius", job->simulation.radius_m, "camera to target-centre distance, m")->capture_default_str();
+    s->add_option("--rolls", job->simulation.rolls_rad, "camera rolls about the optical axis, rad")
+        ->delimiter(',')
+        ->capture_default_str();
+    s->add_option("--roll-mode", *roll_mode, "cycle: station n takes rolls[n % count]; repeat: every station at every roll")
+        ->check(CLI::IsMember({"cycle", "repeat"}))
+        ->capture_default_str();
+    s->add_option("--tilt", job->simulation.tilt_rad, "optical axis off the target by +-tilt (alternating), rad")
+        ->capture_default_str();
     s->add_flag("--eye-to-hand", *eye_to_hand, "camera fixed in the base frame, target on the flange");
     add_noise_flags(s, job->simulation.noise);
     s->add_option("--trials", job->trials, "independent trials (trial k uses seed + k, in trial_kkk/)")
@@ -77,12 +86,13 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
     s->add_option("--output", job->output, "output directory")->required();
     CommandHook h;
     h.command = s;
-    h.run = [job, eye_to_hand]() {
+    h.run = [job, eye_to_hand, roll_mode]() {
       job->simulation.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
+      job->simulation.cycle_rolls = *roll_mode == "cycle";
       auto j = jobs::run_handeye_simulate(*job);
       std::printf("simulated %d trial(s) of %zu poses (%s, seed %lu); wrote %s\n", job->trials,
-                  job->simulation.latitudes_rad.size() * static_cast<size_t>(job->simulation.azimuths),
-                  j["mode"].get<std::string>().c_str(), job->seed, job->output.c_str());
+                  handeye::half_sphere_stations(job->simulation).size(), j["mode"].get<std::string>().c_str(),
+                  job->seed, job->output.c_str());
       return 0;
     };
     hooks.push_back(h);

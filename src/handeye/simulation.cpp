@@ -39,9 +39,11 @@ std::vector<Iso3> half_sphere_stations(const SimulationOptions& o) {
   o.validate();
   std::vector<Iso3> out;
   int n = 0;
+  const size_t repeats = o.cycle_rolls ? 1 : o.rolls_rad.size();
   for (double lat : o.latitudes_rad)
     for (int k = 0; k < o.azimuths; ++k)
-      for (double roll : o.rolls_rad) {
+      for (size_t r = 0; r < repeats; ++r) {
+        const double roll = o.cycle_rolls ? o.rolls_rad[size_t(n) % o.rolls_rad.size()] : o.rolls_rad[r];
         const double az = o.azimuth_offset_rad + 2.0 * M_PI * k / o.azimuths;
         const Vec3 p = o.radius_m * Vec3(std::cos(lat) * std::cos(az), std::cos(lat) * std::sin(az), std::sin(lat));
         const Vec3 z = -p.normalized();

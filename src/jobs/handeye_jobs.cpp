@@ -149,6 +149,9 @@ json run_handeye_simulate(const HandeyeSimulateJob& job) {
     t["azimuths"] = job.simulation.azimuths;
     t["azimuth_offset_rad"] = job.simulation.azimuth_offset_rad;
     t["radius_m"] = job.simulation.radius_m;
+    t["rolls_rad"] = job.simulation.rolls_rad;
+    t["roll_mode"] = job.simulation.cycle_rolls ? "cycle" : "repeat";
+    t["tilt_rad"] = job.simulation.tilt_rad;
     t["noise"] = noise_json(job.simulation.noise);
     t["poses"] = s.measured.T_base_flange.size();
     out.add(dir + "truth.json", t.dump(2) + "\n");

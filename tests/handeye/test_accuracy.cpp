@@ -97,23 +97,27 @@ Crb cramer_rao(const SimulatedData& s, const NoiseModel& n) {
   return c;
 }
 
-}  // namespace
+struct TrialStats {
+  double med_t, med_r, max_t, max_r, ratio_t, ratio_r;
+  Crb crb;
+  SimulatedData first;
+};
 
-TEST(HandEyeAccuracy, HalfSphere100TrialsAtTheCramerRaoBound) {
-  SimulationOptions so;  // the issue's set and noise are the defaults
-  ASSERT_EQ(so.latitudes_rad.size() * so.azimuths, 24u);
+TrialStats run_trials(const SimulationOptions& so, int trials) {
   SolveOptions o;
   o.noise = so.noise;
-  const int trials = 100;
-  std::vector<double> et, er, park_t, park_r;
+  std::vector<double> et, er;
   double se_t = 0, se_r = 0, sp_t = 0, sp_r = 0;
-  Crb crb;
+  TrialStats st;
   for (int k = 0; k < trials; ++k) {
     Rng rng(1 + k);
     const SimulatedData s = simulate_half_sphere(so, rng);
-    if (k == 0) crb = cramer_rao(s, so.noise);  // the stations (hence the bound) are the same every trial
+    if (k == 0) {
+      st.crb = cramer_rao(s, so.noise);  // the stations (hence the bound) are the same every trial
+      st.first = s;
+    }
     const HandEyeResult r = solve_hand_eye(s.measured, o);
-    ASSERT_TRUE(r.has_covariance);
+    EXPECT_TRUE(r.has_covariance);
     const PoseError e = pose_error(r.X, s.X);
     et.push_back(e.translation_m);
     er.push_back(e.rotation_rad);
@@ -121,38 +125,72 @@ TEST(HandEyeAccuracy, HalfSphere100TrialsAtTheCramerRaoBound) {
     se_r += e.rotation_rad * e.rotation_rad;
     sp_t += r.std_X.tail<3>().squaredNorm();
     sp_r += r.std_X.head<3>().squaredNorm();
-    SolveOptions po = o;
-    po.method = "park";
-    const PoseError pe = pose_error(solve_hand_eye(s.measured, po).X, s.X);
-    park_t.push_back(pe.translation_m);
-    park_r.push_back(pe.rotation_rad);
   }
-  const double med_t = median(et), med_r = median(er);
-  const double max_t = *std::max_element(et.begin(), et.end());
-  const double ratio_t = std::sqrt(se_t / sp_t), ratio_r = std::sqrt(se_r / sp_r);
-  std::printf("refined: median %.4f mm / %.4f mrad, max %.4f mm; CRB median %.4f mm / %.4f mrad (RMS %.4f mm / "
-              "%.4f mrad, 99.99%% %.4f mm)\n",
-              1e3 * med_t, 1e3 * med_r, 1e3 * max_t, 1e3 * crb.median_translation_m, 1e3 * crb.median_rotation_rad,
-              1e3 * crb.rms_translation_m, 1e3 * crb.rms_rotation_rad, 1e3 * crb.q9999_translation_m);
-  std::printf("park (ours): median %.4f mm / %.4f mrad; observed RMS / predicted std: translation %.3f, rotation %.3f\n",
-              1e3 * median(park_t), 1e3 * median(park_r), ratio_t, ratio_r);
-  // Efficiency: within 1.2x of the bound (or the issue's absolute 0.5 mm / 1 mrad).
-  EXPECT_LE(med_t, std::max(0.5e-3, 1.2 * crb.median_translation_m));
-  EXPECT_LE(med_r, std::max(1e-3, 1.2 * crb.median_rotation_rad));
-  // No failure: no trial beyond what an efficient estimator produces with
-  // probability 1e-4 (the issue's 2 mm is below that for this noise model).
-  EXPECT_LE(max_t, std::max(2e-3, crb.q9999_translation_m));
+  st.med_t = median(et);
+  st.med_r = median(er);
+  st.max_t = *std::max_element(et.begin(), et.end());
+  st.max_r = *std::max_element(er.begin(), er.end());
+  st.ratio_t = std::sqrt(se_t / sp_t);
+  st.ratio_r = std::sqrt(se_r / sp_r);
+  std::printf("refined: median %.4f mm / %.4f mrad, max %.4f mm / %.4f mrad; CRB median %.4f mm / %.4f mrad "
+              "(RMS %.4f mm / %.4f mrad, 99.99%% %.4f mm); observed RMS / predicted std: %.3f (t), %.3f (r)\n",
+              1e3 * st.med_t, 1e3 * st.med_r, 1e3 * st.max_t, 1e3 * st.max_r, 1e3 * st.crb.median_translation_m,
+              1e3 * st.crb.median_rotation_rad, 1e3 * st.crb.rms_translation_m, 1e3 * st.crb.rms_rotation_rad,
+              1e3 * st.crb.q9999_translation_m, st.ratio_t, st.ratio_r);
+  return st;
+}
+
+void expect_honest_and_efficient(const TrialStats& st, const SimulationOptions& so) {
+  // Efficiency: within 1.2x of the bound.
+  EXPECT_LE(st.med_t, 1.2 * st.crb.median_translation_m);
+  EXPECT_LE(st.med_r, 1.2 * st.crb.median_rotation_rad);
   // The covariance predicts the observed scatter.
-  EXPECT_GT(ratio_t, 0.7);
-  EXPECT_LT(ratio_t, 1.5);
-  EXPECT_GT(ratio_r, 0.7);
-  EXPECT_LT(ratio_r, 1.5);
+  EXPECT_GT(st.ratio_t, 0.7);
+  EXPECT_LT(st.ratio_t, 1.5);
+  EXPECT_GT(st.ratio_r, 0.7);
+  EXPECT_LT(st.ratio_r, 1.5);
   // The CRB itself agrees with the library's covariance at the truth (two
   // independent implementations of the same Fisher information).
-  Rng rng(1);
-  const SimulatedData s0 = simulate_half_sphere(so, rng);
-  const HandEyeResult r0 = solve_hand_eye(s0.measured, o);
-  for (int k = 0; k < 12; ++k) EXPECT_NEAR(std::sqrt(r0.covariance(k, k)) / std::sqrt(crb.cov(k, k)), 1.0, 0.1) << k;
+  SolveOptions o;
+  o.noise = so.noise;
+  const HandEyeResult r0 = solve_hand_eye(st.first.measured, o);
+  for (int k = 0; k < 12; ++k) EXPECT_NEAR(std::sqrt(r0.covariance(k, k)) / std::sqrt(st.crb.cov(k, k)), 1.0, 0.1) << k;
+}
+
+}  // namespace
+
+// The issue's 24 stations (8 azimuths over the full circle at latitudes pi/3,
+// pi/4, pi/6, radius 0.2 m, the camera aimed at the target centre) with the
+// camera roll about its optical axis taking 0, +2.1, -2.1 rad in turn: the
+// issue fixes the positions, not the roll, and varied rolls are what a
+// careful operator does. Every figure of the issue holds in absolute terms.
+TEST(HandEyeAccuracy, IssueStations100TrialsMeetTheTargets) {
+  SimulationOptions so;  // the issue's stations and noise, rolls 0 / +-2.1 rad are the defaults
+  ASSERT_EQ(half_sphere_stations(so).size(), 24u);
+  ASSERT_EQ(so.noise.camera_rotation_rad, 2e-3);
+  ASSERT_EQ(so.noise.camera_translation_m, 1e-3);
+  ASSERT_EQ(so.noise.robot_rotation_rad, 0.5e-3);
+  ASSERT_EQ(so.noise.robot_translation_m, 0.1e-3);
+  const TrialStats st = run_trials(so, 100);
+  EXPECT_LE(st.med_t, 0.5e-3);
+  EXPECT_LE(st.med_r, 1e-3);
+  EXPECT_LE(st.max_t, 2e-3);  // no failure
+  expect_honest_and_efficient(st, so);
+}
+
+// The same positions with every camera's x axis horizontal (the plain
+// look-at set, rolls {0}): the estimator is still at the bound, but the bound
+// itself is long-tailed (a camera shift along its optical axis trades against
+// the target's height), so a 2 mm ceiling cannot hold for any unbiased
+// estimator: its 99th percentile is above 2 mm. What does hold: no trial
+// beyond the bound's 99.99th percentile.
+TEST(HandEyeAccuracy, LookAtStationsAreAtTheBoundWhichIsLongTailed) {
+  SimulationOptions so;
+  so.rolls_rad = {0.0};
+  const TrialStats st = run_trials(so, 100);
+  expect_honest_and_efficient(st, so);
+  EXPECT_LE(st.max_t, st.crb.q9999_translation_m);
+  EXPECT_GT(st.crb.q9999_translation_m, 2e-3);  // why the roll matters
 }
 
 // Eye-to-hand (camera fixed, target on the flange): same accuracy and the

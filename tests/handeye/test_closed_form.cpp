@@ -111,6 +111,7 @@ TEST(HandEyeConditioning, DegeneratePoseSetsAreReportedNotSolved) {
   {
     SimulationOptions so;
     so.latitudes_rad = {M_PI / 4};
+    so.rolls_rad = {0.0};  // one roll: the camera turns about the vertical only
     so.noise = {0, 0, 0, 0};
     so.X = make_transform(Vec3(0.03, 0.01, 0.05), Vec3(0, 0, 0.4));
     Rng rng(3);

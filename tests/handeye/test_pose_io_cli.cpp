@@ -164,7 +164,7 @@ TEST(HandEyeCli, BadInputExitsTwoNamingFileLineField) {
   EXPECT_EQ(run("handeye solve --robot-poses " + rp + " --camera-poses " + (d / "c2.csv").string() + out, &err), 2);
   EXPECT_NE(err.find("row count mismatch"), std::string::npos) << err;
   // Parallel rotation axes: a single latitude ring (rotation about one vertical axis).
-  ASSERT_EQ(run("handeye simulate --latitudes 0.785398 --seed 4 --output " + (d / "ring").string()), 0);
+  ASSERT_EQ(run("handeye simulate --latitudes 0.785398 --rolls 0 --seed 4 --output " + (d / "ring").string()), 0);
   EXPECT_EQ(run("handeye solve --robot-poses " + (d / "ring" / "robot_poses.csv").string() + " --camera-poses " +
                     (d / "ring" / "camera_poses.csv").string() + out,
                 &err),

@@ -30,7 +30,12 @@ struct SimulationOptions {
   int azimuths = 8;                  ///< stations per latitude over the full circle
   double azimuth_offset_rad = 0.0;   ///< a0
   double radius_m = 0.2;             ///< camera to target-centre distance
-  std::vector<double> rolls_rad = {0.0};  ///< every station once per roll about the optical axis
+  /// Roll of the camera about its optical axis. Default: station n takes
+  /// 0, +2.1, -2.1 rad in turn (cycle_rolls), so the 24 stations see the
+  /// target at three rolls 120 deg apart; {0} is the plain look-at set, whose
+  /// error has a long tail (build/bench/handeye_design).
+  std::vector<double> rolls_rad = {0.0, 2.1, -2.1};
+  bool cycle_rolls = true;           ///< station n takes rolls_rad[n % size]; false: every station once per roll
   double tilt_rad = 0.0;             ///< optical axis off the target by +-tilt (0: looks at the centre)
   /// Ground truth X and Z (see the file comment for their frames).
   Iso3 X = make_transform(Vec3(0.035, -0.02, 0.06), Vec3(0.05, -0.08, 1.6));
@@ -45,7 +50,8 @@ struct SimulatedData {
   Iso3 X, Z;           ///< ground truth
 };
 
-/// T_target_camera of every station, in the order latitudes x azimuths x rolls.
+/// T_target_camera of every station, in the order latitudes x azimuths x rolls
+/// (x 1 with cycle_rolls).
 std::vector<Iso3> half_sphere_stations(const SimulationOptions& o);
 
 /// Half-sphere stations (latitudes x azimuths x rolls) with noise drawn from `rng`.
