@@ -107,8 +107,10 @@ def main():
     subprocess.run([metrobot, "-q", "scan", "reconstruct", "--frames", frames, "--handeye", handeye,
                     "--output", os.path.join(work, "rec")], check=True, stdout=subprocess.DEVNULL)
     t_cpp = time.perf_counter() - t0
-    rep = json.load(open(os.path.join(work, "rec", "reconstruction.json")))["reconstruction"]
-    t_py, _ = open3d_pipeline.pipeline(frames, handeye)
+    rec_json = json.load(open(os.path.join(work, "rec", "reconstruction.json")))
+    rep = rec_json["reconstruction"]
+    # The peer runs with the very options metrobot used (no drift between the two).
+    t_py, _ = open3d_pipeline.pipeline(frames, handeye, options=rec_json["options"])
     print("\nwhole pipeline, %d views (frames -> registration -> pose graph -> TSDF mesh)" % t_py["frames"])
     print("  %-44s %10.2f s (registration %.2f s, fusion %.2f s; %d mesh vertices)" % (
         "metrobot scan reconstruct (CLI, wall)", t_cpp, rep["registration"]["time_s"], rep["fusion"]["time_s"],
