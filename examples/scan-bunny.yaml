@@ -23,13 +23,13 @@ handeye:
   error_rotation_rad: 0.0045
   calibrate: true              # the robot moves the camera around a target where the object will be
   method: refined
-  # 8 azimuths x 5 latitudes x 2 rolls = 80 stations (build/bench/handeye_design
-  # compares designs; the issue's 24-pose look-at set is latitudes [pi/3, pi/4,
-  # pi/6], rolls [0], tilt 0 and has a long error tail)
+  # 8 azimuths x 3 latitudes x 3 rolls = 72 poses: the issue's 24 stations, each
+  # at three rolls 120 deg apart (build/bench/handeye_design compares designs;
+  # rolls [0] is the plain look-at set, whose error has a long tail)
   calibration_azimuths: 8
-  calibration_latitudes: [0.2617993878, 0.5235987756, 0.7853981634, 1.0471975512, 1.3089969390]
-  calibration_rolls: [-0.5, 0.5]   # rad about the optical axis (the nearest reachable roll if not)
-  calibration_tilt: 0.25           # rad, optical axis off the target, alternating sign
+  calibration_latitudes: [1.0471975512, 0.7853981634, 0.5235987756]
+  calibration_rolls: [0.0, 2.1, -2.1]   # rad about the optical axis (the nearest reachable roll if not)
+  calibration_tilt: 0.0                 # rad, optical axis off the target, alternating sign
   calibration_radius_m: 0.2
 robot:
   urdf: panda             # the model the software believes (nominal or calibrated URDF)

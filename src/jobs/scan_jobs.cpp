@@ -616,6 +616,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     so.azimuths = cfg.calibration_azimuths;
     so.latitudes_rad = cfg.calibration_latitudes_rad;
     so.rolls_rad = cfg.calibration_rolls_rad;
+    so.cycle_rolls = false;  // every station at every roll
     so.tilt_rad = cfg.calibration_tilt_rad;
     so.radius_m = cfg.calibration_radius_m;
     Rng rng_cal(cfg.seed * 7 + 2);
@@ -715,8 +716,25 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
   // --- campaign on the runner
   auto tr = std::chrono::steady_clock::now();
   const std::string campaign_dir = (fs::path(output) / "campaign").string();
-  if (fs::exists(fs::path(campaign_dir) / "journal.jsonl"))
-    throw InputError(output, 0, "--output", "already holds a scan campaign (campaign/journal.jsonl); use a new directory");
+  // A journal already there: the same configuration resumes (measured frames
+  // are kept, the rest is measured; every draw depends on the seed and the
+  // waypoint only, so the result is the one an uninterrupted run gives);
+  // another configuration is refused.
+  const std::string config_hash = exec::sha256_hex(cfg.to_json().dump());
+  bool resuming = false;
+  if (fs::exists(fs::path(campaign_dir) / "journal.jsonl")) {
+    std::string previous;
+    for (const auto& e : exec::Journal::read(campaign_dir))
+      if (e.type == "started") previous = e.payload.value("config_hash", "");
+    if (previous != config_hash)
+      throw InputError((fs::path(campaign_dir) / "journal.jsonl").string(), 0, "config_hash",
+                       fmt::format("holds a scan campaign of another configuration ({} vs {}); use a new directory",
+                                   previous.empty() ? std::string("none") : previous.substr(0, 12),
+                                   config_hash.substr(0, 12)));
+    if (!runner)
+      throw InputError(output, 0, "--output", "already holds a scan (direct placement has no journal to resume)");
+    resuming = true;
+  }
   ensure_directory(output);
   std::vector<exec::CampaignWaypoint> waypoints;
   json campaign = {{"placement", cfg.placement}, {"dir", campaign_dir}};
@@ -751,16 +769,29 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     DepthCameraDevice device(&arm, cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
                              cfg.robot_sigma_rotation_rad);
     exec::Journal journal(campaign_dir);
-    journal.append("started", -1, {{"kind", "scan"}, {"driver", driver.name()}, {"device", device.name()},
-                                   {"seed", cfg.seed}});
+    int stale = 0;
+    if (resuming) {
+      stale = exec::remove_stale_temp_files((fs::path(campaign_dir) / "data").string());
+      spdlog::info("scan {}: resuming the campaign in {} ({} partial file(s) removed)", cfg.id, campaign_dir, stale);
+    }
+    journal.append(resuming ? "resumed" : "started", -1,
+                   {{"kind", "scan"}, {"driver", driver.name()}, {"device", device.name()}, {"seed", cfg.seed},
+                    {"config_hash", config_hash}, {"recovered_bytes", journal.recovered_bytes()},
+                    {"removed_temp_files", stale}});
+    std::vector<int> ids;
+    for (const auto& w : waypoints) ids.push_back(w.id);
+    const auto before = exec::replay(journal.events(), ids);
     exec::RunnerContext ctx;
     ctx.campaign_id = cfg.id;
     ctx.journal_dir = campaign_dir;
     const exec::RunSummary sum = exec::run_waypoints(waypoints, driver, device, journal, exec::ExecutionOptions{}, ctx);
+    const auto after = exec::replay(journal.events(), ids);
     campaign["reachable"] = tp.reachable;
-    campaign["measured"] = sum.measured;
-    campaign["skipped"] = sum.skipped;
-    campaign["failed"] = sum.failed;
+    campaign["measured"] = after.measured.size();
+    campaign["skipped"] = after.skipped.size();
+    campaign["failed"] = after.failed.size();
+    campaign["measured_this_run"] = sum.measured;
+    if (resuming) campaign["resumed_with_measured"] = before.measured.size();
     json reasons = json::array();
     for (const auto& w : waypoints)
       if (!w.reachable) reasons.push_back({{"waypoint", w.id}, {"reason", w.reason}});

@@ -159,6 +159,40 @@ TEST(DepthCamera, PlaneAtKnownDistanceHasExactMeanAndStereoNoiseStd) {
   EXPECT_NEAR(sd / sigma, 1.0, 0.02);
 }
 
+// The close-range D405 (1280 x 720, baseline 18 mm, 7-50 cm): the same
+// stereo law at 0.12 m, and nothing inside its minimum range.
+TEST(DepthCamera, D405PlaneFollowsItsStereoNoiseAndMinimumRange) {
+  DepthCameraModel cam = DepthCameraModel::d405();
+  EXPECT_EQ(cam.intrinsics.width, 1280);
+  EXPECT_EQ(cam.intrinsics.height, 720);
+  const double d = 0.12;
+  MeshBvh bvh(plane_at(d));
+  Rng rng(5);
+  const DepthFrame f = render(cam, bvh, Iso3::Identity(), rng);
+  double s = 0, s2 = 0;
+  size_t n = 0;
+  for (float z : f.depth_m)
+    if (z > 0) {
+      s += z;
+      s2 += double(z) * z;
+      ++n;
+    }
+  const double mean = s / n, sd = std::sqrt(s2 / n - mean * mean);
+  const double sigma = d * d * cam.subpixel_px / (cam.intrinsics.fx * cam.baseline_m);  // the formula, not the method
+  std::printf("D405 plane at %.3f m: %zu returns, mean %.7f m, std %.4f mm, sigma_Z %.4f mm\n", d, n, mean, 1e3 * sd,
+              1e3 * sigma);
+  EXPECT_EQ(n, f.depth_m.size());
+  EXPECT_NEAR(mean, d, 4 * sigma / std::sqrt(double(n)));
+  EXPECT_NEAR(sd / sigma, 1.0, 0.02);
+  // Inside the minimum range (0.05 m < 0.07 m): no returns at all.
+  MeshBvh near(plane_at(0.05));
+  Rng rng2(6);
+  const DepthFrame fn = render(cam, near, Iso3::Identity(), rng2);
+  size_t valid = 0;
+  for (float z : fn.depth_m) valid += z > 0;
+  EXPECT_EQ(valid, 0u);
+}
+
 TEST(DepthCamera, SphereDepthMatchesAnalyticIntersectionAndSilhouette) {
   const double R = 0.04, D = 0.15;  // sphere centre on the optical axis at D
   MeshBvh bvh(transformed(make_sphere(R, 6), Iso3(Eigen::Translation3d(0, 0, D))));

@@ -4,6 +4,9 @@
 // campaign runner, then reconstruction and metrics in the robot frame.
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -12,6 +15,8 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/execution/hash.hpp"
+#include "metrobot/execution/journal.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
 
 namespace fs = std::filesystem;
@@ -29,9 +34,16 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   const std::string dir = temp_dir("bunny");
   jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
   cfg.evaluation_samples = 50000;
+  cfg.noise_floor = true;  // also the same frames with perfect camera poses
   const auto j = jobs::run_scan_campaign(cfg, dir);
   const auto& s = j["summary"];
   const double chamfer = s["chamfer_m"].get<double>(), f05 = s["fscore_0_5mm"].get<double>();
+  const double floor = j["evaluation"]["noise_floor_mesh"]["absolute"]["chamfer_m"].get<double>();
+  std::printf("noise floor (perfect poses): Chamfer %.4f mm; ours %.4f mm\n", 1e3 * floor, 1e3 * chamfer);
+  // The issue's "about 0.24 mm" floor, and ours close to it.
+  EXPECT_GT(floor, 0.15e-3);
+  EXPECT_LT(floor, 0.30e-3);
+  EXPECT_LT(chamfer - floor, 0.06e-3);
   std::printf("bunny ring: Chamfer %.4f mm, F@0.5mm %.3f, F@1mm %.3f, hand-eye used %.3f mm / %.3f mrad, "
               "camera RMS error kinematic %.3f mm -> registered %.3f mm, object pose error %.3f mm; %.1f s\n",
               chamfer * 1e3, f05, s["fscore_1mm"].get<double>(), s["handeye_error_used_translation_m"].get<double>() * 1e3,
@@ -83,6 +95,107 @@ TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
 
 // Seed 7 is the example's, run by BunnyRingAfterHandEyeCalibration.
 INSTANTIATE_TEST_SUITE_P(Seeds, ScanRunSeeds, ::testing::Values(1ul, 2ul, 3ul, 4ul, 5ul, 6ul, 8ul, 9ul));
+
+// A scan campaign killed half-way resumes: the same command on the same
+// folder keeps the frames already measured (byte for byte), measures the rest,
+// and ends with exactly the result of an uninterrupted run (every draw depends
+// on the seed and the waypoint only). A torn journal line and a partial frame
+// file, as a kill leaves them, are cleaned up; another configuration is refused.
+TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
+  const std::string dir = temp_dir("resume");
+  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  cfg.evaluation_samples = 20000;
+  const auto full = jobs::run_scan_campaign(cfg, dir);
+  const fs::path cdir = fs::path(dir) / "campaign";
+  std::map<std::string, std::string> hashes;
+  for (const auto& f : fs::directory_iterator(cdir / "data")) hashes[f.path().filename().string()] = exec::sha256_file(f.path().string());
+  ASSERT_EQ(hashes.size(), 20u);
+  // The kill: the journal up to the 4th "measured" event, then a torn line;
+  // the frames of later waypoints gone, one partial temp file left.
+  std::ifstream in(cdir / "journal.jsonl");
+  std::string line, kept;
+  int measured = 0;
+  std::set<int> done;
+  while (measured < 4 && std::getline(in, line)) {
+    kept += line + "\n";
+    const auto j = nlohmann::json::parse(line);
+    if (j["type"] == "measured") {
+      ++measured;
+      done.insert(j["waypoint"].get<int>());
+    }
+  }
+  in.close();
+  ASSERT_EQ(done.size(), 4u);
+  {
+    std::ofstream out(cdir / "journal.jsonl", std::ios::trunc);
+    out << kept << "{\"payload\":{\"attempts\":1},\"seq\":";  // torn
+  }
+  for (const auto& [name, h] : hashes) {
+    const int w = std::stoi(name.substr(6, 6));
+    if (!done.count(w)) fs::remove(cdir / "data" / name);
+  }
+  { std::ofstream(cdir / "data" / ".frame_000009.json.tmp.1234.abc") << "{\"half"; }
+
+  const auto resumed = jobs::run_scan_campaign(cfg, dir);
+  EXPECT_EQ(resumed["campaign"]["measured"].get<int>(), 10);
+  EXPECT_EQ(resumed["campaign"]["resumed_with_measured"].get<int>(), 4);
+  EXPECT_EQ(resumed["campaign"]["measured_this_run"].get<int>(), 6);
+  int files = 0;
+  for (const auto& f : fs::directory_iterator(cdir / "data")) {
+    ++files;
+    const std::string name = f.path().filename().string();
+    ASSERT_TRUE(hashes.count(name)) << name;  // no leftovers, nothing new
+    EXPECT_EQ(exec::sha256_file(f.path().string()), hashes[name]) << name;
+  }
+  EXPECT_EQ(files, 20);
+  EXPECT_DOUBLE_EQ(resumed["summary"]["chamfer_m"].get<double>(), full["summary"]["chamfer_m"].get<double>());
+  // One measured event per waypoint in the whole journal.
+  std::map<int, int> per_waypoint;
+  for (const auto& e : exec::Journal::read(cdir.string()))
+    if (e.type == "measured") ++per_waypoint[e.waypoint];
+  EXPECT_EQ(per_waypoint.size(), 10u);
+  for (const auto& [w, n] : per_waypoint) EXPECT_EQ(n, 1) << "waypoint " << w;
+
+  jobs::ScanRunConfig other = cfg;
+  other.seed = 8;
+  try {
+    (void)jobs::run_scan_campaign(other, dir);
+    FAIL() << "another configuration resumed";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "config_hash");
+  }
+  fs::remove_all(dir);
+}
+
+// The other trajectory and camera: a half-sphere (two latitudes) around the
+// non-symmetric composite object with the close-range D405, direct flange
+// placement; the extra latitude sees more of the object than the ring.
+TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
+  const std::string dir = temp_dir("d405");
+  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  cfg.object = "composite";
+  cfg.object_size_m = 0.08;
+  cfg.camera = "d405";
+  cfg.min_range_m = 0.07;
+  cfg.trajectory = "half-sphere";
+  cfg.latitudes_rad = {M_PI / 3, M_PI / 6};
+  cfg.radius_m = 0.15;
+  cfg.count = 6;  // per latitude
+  cfg.placement = "direct";
+  cfg.evaluation_samples = 20000;
+  const auto j = jobs::run_scan_campaign(cfg, dir);
+  const auto& s = j["summary"];
+  const auto& ev = j["evaluation"]["mesh"];
+  std::printf("half-sphere D405 composite: %d views, Chamfer %.4f mm, F@0.5mm %.3f, observed %ld of %ld samples\n",
+              j["campaign"]["measured"].get<int>(), 1e3 * s["chamfer_m"].get<double>(), s["fscore_0_5mm"].get<double>(),
+              ev["observed_samples"].get<long>(), ev["reference_samples"].get<long>());
+  EXPECT_EQ(j["campaign"]["measured"].get<int>(), 12);
+  EXPECT_LE(s["chamfer_m"].get<double>(), 0.3e-3);
+  EXPECT_GE(s["fscore_0_5mm"].get<double>(), 0.85);
+  // Most of the object is seen (not its underside, which sits on the table side).
+  EXPECT_GT(ev["observed_samples"].get<double>() / ev["reference_samples"].get<double>(), 0.6);
+  fs::remove_all(dir);
+}
 
 TEST(ScanRun, BadConfigNamesTheField) {
   const std::string dir = temp_dir("cfg");

@@ -73,16 +73,16 @@ struct ScanRunConfig {
   bool calibrate = true;
   std::string handeye_method = "refined";
   // Calibration poses: azimuths x latitudes x rolls stations on a half-sphere
-  // around a target. Default: 80 stations, 5 latitudes 15-75 deg, rolls +-0.5
-  // rad, axis tilted +-0.25 rad off the target (build/bench/handeye_design:
-  // 99th percentile 0.55 mm / 1.1 mrad vs 2.8 mm / 5.0 mrad for the 24-pose
-  // look-at set, which is latitudes {pi/3, pi/4, pi/6}, rolls {0}, tilt 0).
+  // around a target. Default: the 24 stations (latitudes pi/3, pi/4,
+  // pi/6, 8 azimuths), each at three rolls 120 deg apart = 72 poses
+  // (build/bench/handeye_design: 99th percentile 0.51 mm / 0.90 mrad, against
+  // 2.8 mm / 5.0 mrad for the 24 look-at poses, rolls {0}, tilt 0).
   // With placement runner the robot moves to them (IK on the believed model,
   // the true robot's pose seen by the camera); with direct the poses are exact.
   int calibration_azimuths = 8;
-  std::vector<double> calibration_latitudes_rad = {M_PI / 12, M_PI / 6, M_PI / 4, M_PI / 3, 5 * M_PI / 12};
-  std::vector<double> calibration_rolls_rad = {-0.5, 0.5};  ///< repeats of every station, rolled about the optical axis
-  double calibration_tilt_rad = 0.25;                       ///< optical axis +-tilt off the target
+  std::vector<double> calibration_latitudes_rad = {M_PI / 3, M_PI / 4, M_PI / 6};
+  std::vector<double> calibration_rolls_rad = {0.0, 2.1, -2.1};  ///< every station at every roll about the optical axis
+  double calibration_tilt_rad = 0.0;                             ///< optical axis +-tilt off the target
   double calibration_radius_m = 0.2;
   // robot
   std::string robot = "panda";       ///< the model the software believes (nominal or calibrated URDF)
