@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
 
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/triangle_bvh.hpp"
 
 namespace metrobot::acoustics {
 
@@ -27,108 +27,6 @@ void OffsetMeshOptions::validate() const {
 
 namespace {
 
-/// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-/// Bounding-volume hierarchy for closest-point queries (median split).
-class TriangleBvh {
- public:
-  explicit TriangleBvh(const TriMesh& m) : mesh_(m) {
-    order_.resize(m.triangles.size());
-    std::iota(order_.begin(), order_.end(), 0);
-    centroids_.reserve(m.triangles.size());
-    for (const auto& t : m.triangles)
-      centroids_.push_back((m.vertices_m[t[0]] + m.vertices_m[t[1]] + m.vertices_m[t[2]]) / 3.0);
-    if (!order_.empty()) build(0, static_cast<int>(order_.size()));
-  }
-
-  double closest(const Vec3& p, Vec3* q) const {
-    double best = std::numeric_limits<double>::infinity();
-    Vec3 best_q = Vec3::Zero();
-    if (!nodes_.empty()) visit(0, p, best, best_q);
-    if (q) *q = best_q;
-    return std::sqrt(best);
-  }
-
- private:
-  struct Node {
-    Eigen::AlignedBox3d box;
-    int begin = 0, end = 0;   // triangle range (leaves)
-    int left = -1, right = -1;
-  };
-
-  int build(int begin, int end) {
-    Node n;
-    for (int i = begin; i < end; ++i)
-      for (int k = 0; k < 3; ++k) n.box.extend(mesh_.vertices_m[mesh_.triangles[order_[i]][k]]);
-    n.begin = begin;
-    n.end = end;
-    const int id = static_cast<int>(nodes_.size());
-    nodes_.push_back(n);
-    if (end - begin > 8) {
-      Eigen::Index axis = 0;
-      (n.box.max() - n.box.min()).maxCoeff(&axis);
-      const int mid = (begin + end) / 2;
-      std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                       [&](int a, int b) { return centroids_[a][axis] < centroids_[b][axis]; });
-      const int l = build(begin, mid);
-      const int r = build(mid, end);
-      nodes_[id].left = l;
-      nodes_[id].right = r;
-    }
-    return id;
-  }
-
-  void visit(int id, const Vec3& p, double& best, Vec3& best_q) const {
-    const Node& n = nodes_[id];
-    if (n.box.squaredExteriorDistance(p) >= best) return;
-    if (n.left < 0) {
-      for (int i = n.begin; i < n.end; ++i) {
-        const auto& t = mesh_.triangles[order_[i]];
-        const Vec3 q = closest_on_triangle(p, mesh_.vertices_m[t[0]], mesh_.vertices_m[t[1]], mesh_.vertices_m[t[2]]);
-        const double d2 = (q - p).squaredNorm();
-        if (d2 < best) {
-          best = d2;
-          best_q = q;
-        }
-      }
-      return;
-    }
-    const double dl = nodes_[n.left].box.squaredExteriorDistance(p);
-    const double dr = nodes_[n.right].box.squaredExteriorDistance(p);
-    if (dl <= dr) {
-      visit(n.left, p, best, best_q);
-      visit(n.right, p, best, best_q);
-    } else {
-      visit(n.right, p, best, best_q);
-      visit(n.left, p, best, best_q);
-    }
-  }
-
-  const TriMesh& mesh_;
-  std::vector<int> order_;
-  std::vector<Vec3> centroids_;
-  std::vector<Node> nodes_;
-};
-
 double min_triangle_angle_deg(const TriMesh& m) {
   double amin = 180;
   for (const auto& t : m.triangles)
@@ -144,8 +42,19 @@ double min_triangle_angle_deg(const TriMesh& m) {
 }  // namespace
 
 double distance_to_mesh(const TriMesh& mesh, const Vec3& x, Vec3* closest) {
-  const TriangleBvh bvh(mesh);
-  return bvh.closest(x, closest);
+  // One query: a linear pass is cheaper than building a TriangleBvh for it.
+  double best2 = std::numeric_limits<double>::infinity();
+  Vec3 best_q = Vec3::Zero();
+  for (const auto& t : mesh.triangles) {
+    const Vec3 q = closest_point_on_triangle(x, mesh.vertices_m[t[0]], mesh.vertices_m[t[1]], mesh.vertices_m[t[2]]);
+    const double d2 = (q - x).squaredNorm();
+    if (d2 < best2) {
+      best2 = d2;
+      best_q = q;
+    }
+  }
+  if (closest) *closest = best_q;
+  return std::sqrt(best2);
 }
 
 OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, const std::string& source) {
@@ -164,7 +73,13 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
   const double extent = (box.max() - box.min()).norm();
   if (!(extent > 0)) throw InputError(source, 0, "vertices", "the object mesh is a single point");
 
-  const TriangleBvh bvh(object);
+  const TriangleBvh bvh(object.vertices_m, object.triangles);
+  // Distance from x to the object surface; its closest point in *q when q is given.
+  auto closest = [&bvh](const Vec3& x, Vec3* q) {
+    const TriangleBvh::ClosestPoint cp = bvh.closest_point(x);
+    if (q) *q = cp.point;
+    return cp.distance_m;
+  };
   const double d = o.distance_m;
   OffsetMeshResult r;
   r.center_m = box.center();
@@ -183,18 +98,18 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
   const double step = std::min(o.target_edge_m, d) / 4.0;
   auto project_radial = [&](const Vec3& u, Vec3& out) {
     double s = r_out;
-    double dist = bvh.closest(c + s * u, nullptr);
+    double dist = closest(c + s * u, nullptr);
     while (s > 0) {
       // Sphere tracing (dist is 1-Lipschitz, so a step of dist - d cannot
       // jump over the level set), at least `step` so grazing rays progress;
       // a crossing inside a minimum step is then found by bisection.
       const double s_next = s - std::max(dist - d, step);
-      dist = bvh.closest(c + s_next * u, nullptr);
+      dist = closest(c + s_next * u, nullptr);
       if (dist <= d) {
         double lo = s_next, hi = s;  // dist(lo) <= d < dist(hi)
         for (int it = 0; it < 60 && hi - lo > 1e-12; ++it) {
           const double mid = 0.5 * (lo + hi);
-          (bvh.closest(c + mid * u, nullptr) <= d ? lo : hi) = mid;
+          (closest(c + mid * u, nullptr) <= d ? lo : hi) = mid;
         }
         out = c + hi * u;
         return true;
@@ -244,7 +159,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
   auto project_level = [&](Vec3& v) {
     for (int it = 0; it < 30; ++it) {
       Vec3 q;
-      const double dist = bvh.closest(v, &q);
+      const double dist = closest(v, &q);
       const double e = dist - d;
       if (std::abs(e) < 0.1 * o.tolerance_m || dist < 1e-12) break;
       v -= e * (v - q) / dist;
@@ -257,7 +172,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
       for (int j : nb[i]) avg += m.vertices_m[j];
       avg /= static_cast<double>(nb[i].size());
       Vec3 q;
-      const double dist = bvh.closest(m.vertices_m[i], &q);
+      const double dist = closest(m.vertices_m[i], &q);
       const Vec3 n = dist > 1e-12 ? Vec3((m.vertices_m[i] - q) / dist) : Vec3((m.vertices_m[i] - c).normalized());
       Vec3 delta = avg - m.vertices_m[i];
       delta -= delta.dot(n) * n;  // tangential only
@@ -269,7 +184,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
 
   // Checks: on the level set, outward-facing triangles (star-shaped), valid mesh.
   for (const auto& v : m.vertices_m)
-    r.max_level_error_m = std::max(r.max_level_error_m, std::abs(bvh.closest(v, nullptr) - d));
+    r.max_level_error_m = std::max(r.max_level_error_m, std::abs(closest(v, nullptr) - d));
   if (r.max_level_error_m > o.tolerance_m)
     throw InputError(source, 0, "--distance",
                      fmt::format("the offset surface could not be meshed within {} m of the level set (worst {:.3g} m); "

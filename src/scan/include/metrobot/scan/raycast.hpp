@@ -1,31 +1,23 @@
 #pragma once
-// Bounding-volume hierarchy over a triangle mesh: closest ray hit
-// (Moller & Trumbore 1997, "Fast, minimum storage ray-triangle intersection")
-// and exact closest point on the surface (Ericson, "Real-Time Collision
-// Detection", 2005, section 5.1.5). Built once (binned surface-area heuristic,
-// Wald 2007), then queried read-only, so one MeshBvh can serve several threads.
-// Ours because Debian's Open3D 0.16 RaycastingScene returns no hits.
+// Ray casting and closest-point queries against a triangle mesh for the
+// simulated depth camera and for evaluation against a reference. A thin
+// wrapper over the core bounding-volume hierarchy (metrobot/core/triangle_bvh.hpp:
+// Moller-Trumbore rays, Ericson closest points, binned-SAH build) that also
+// keeps the mesh it was built from. Queried read-only, so one MeshBvh can serve
+// several threads. Ours because Debian's Open3D 0.16 RaycastingScene returns no hits.
 // Units: metres; all coordinates in the frame of the mesh given.
-#include <cstdint>
 #include <limits>
 #include <vector>
 
+#include "metrobot/core/triangle_bvh.hpp"
 #include "metrobot/scan/types.hpp"
 
 namespace metrobot::scan {
 
-struct RayHit {
-  bool hit = false;
-  double t = std::numeric_limits<double>::infinity();  ///< ray parameter: point = origin + t * direction
-  int triangle = -1;
-  double u = 0, v = 0;  ///< barycentric coordinates of the hit (weights of vertices 1 and 2)
-};
-
-struct ClosestPoint {
-  double distance_m = std::numeric_limits<double>::infinity();
-  Vec3 point = Vec3::Zero();
-  int triangle = -1;
-};
+/// Closest ray hit: hit, t (point = origin + t * direction), triangle, barycentrics u, v.
+using RayHit = TriangleBvh::RayHit;
+/// Closest surface point: distance_m, point, triangle (-1 if none within the radius).
+using ClosestPoint = TriangleBvh::ClosestPoint;
 
 class MeshBvh {
  public:
@@ -38,33 +30,32 @@ class MeshBvh {
 
   /// Closest hit with t in (t_min, t_max). `direction` need not be unit.
   RayHit intersect(const Vec3& origin, const Vec3& direction, double t_min = 0,
-                   double t_max = std::numeric_limits<double>::infinity()) const;
+                   double t_max = std::numeric_limits<double>::infinity()) const {
+    return bvh_.intersect(origin, direction, t_min, t_max);
+  }
   /// Any hit with t in (t_min, t_max) (early exit).
-  bool occluded(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const;
+  bool occluded(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const {
+    return bvh_.occluded(origin, direction, t_min, t_max);
+  }
   /// Exact closest point on the surface; only searches within `max_distance_m`.
-  ClosestPoint closest_point(const Vec3& p, double max_distance_m = std::numeric_limits<double>::infinity()) const;
+  ClosestPoint closest_point(const Vec3& p, double max_distance_m = std::numeric_limits<double>::infinity()) const {
+    return bvh_.closest_point(p, max_distance_m);
+  }
 
   /// Unit geometric normal of a triangle (right-hand rule on its vertex order; zero if degenerate).
-  Vec3 triangle_normal(int t) const;
-  double triangle_area(int t) const;
+  Vec3 triangle_normal(int t) const { return bvh_.triangle_normal(t); }
+  double triangle_area(int t) const { return bvh_.triangle_area(t); }
   const TriMesh& mesh() const { return mesh_; }
+  const TriangleBvh& bvh() const { return bvh_; }
   bool empty() const { return mesh_.triangles.empty(); }
-  int depth() const { return depth_; }
+  int depth() const { return bvh_.depth(); }
 
  private:
-  struct Node {
-    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
-    int left_or_first = 0;  ///< interior: index of the left child (right = left + 1); leaf: first primitive
-    int count = 0;          ///< leaf: number of primitives; 0 for an interior node
-  };
-  void build();
   TriMesh mesh_;
-  std::vector<Node> nodes_;
-  std::vector<int> prims_;  ///< triangle indices, leaves refer to ranges
-  int depth_ = 0;
+  TriangleBvh bvh_;
 };
 
-/// Exact closest point on triangle (a, b, c) to p.
-Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+/// Exact closest point on triangle (a, b, c) to p (the core routine).
+using metrobot::closest_point_on_triangle;
 
 }  // namespace metrobot::scan
