@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <tuple>
 #include <cstdio>
 #include <numeric>
 
@@ -129,6 +130,22 @@ TEST(DepthCamera, PresetsFollowTheDatasheet) {
   EXPECT_THROW(bad.validate(), InputError);
 }
 
+namespace {
+/// Valid returns of a frame, their mean and standard deviation.
+std::tuple<size_t, double, double> depth_stats(const DepthFrame& f) {
+  double s = 0, s2 = 0;
+  size_t n = 0;
+  for (float z : f.depth_m)
+    if (z > 0) {
+      s += z;
+      s2 += double(z) * z;
+      ++n;
+    }
+  const double mean = s / double(n);
+  return {n, mean, std::sqrt(s2 / double(n) - mean * mean)};
+}
+}  // namespace
+
 TEST(DepthCamera, PlaneAtKnownDistanceHasExactMeanAndStereoNoiseStd) {
   const double d = 0.30;
   MeshBvh bvh(plane_at(d));
@@ -141,15 +158,7 @@ TEST(DepthCamera, PlaneAtKnownDistanceHasExactMeanAndStereoNoiseStd) {
   Rng r0(1);
   const DepthFrame f0 = render(ideal, bvh, Iso3::Identity(), r0);
   for (float z : f0.depth_m) ASSERT_NEAR(z, d, 1e-7);
-  double s = 0, s2 = 0;
-  size_t n = 0;
-  for (float z : f.depth_m)
-    if (z > 0) {
-      s += z;
-      s2 += double(z) * z;
-      ++n;
-    }
-  const double mean = s / n, sd = std::sqrt(s2 / n - mean * mean);
+  const auto [n, mean, sd] = depth_stats(f);
   const double sigma = cam.sigma_z(d);  // 0.09 * 0.08 / (446.8 * 0.05) = 0.322 mm
   std::printf("plane at %.3f m: %zu returns, mean %.7f m, std %.4f mm, sigma_Z %.4f mm (ratio %.4f)\n", d, n, mean,
               1e3 * sd, 1e3 * sigma, sd / sigma);
@@ -169,15 +178,7 @@ TEST(DepthCamera, D405PlaneFollowsItsStereoNoiseAndMinimumRange) {
   MeshBvh bvh(plane_at(d));
   Rng rng(5);
   const DepthFrame f = render(cam, bvh, Iso3::Identity(), rng);
-  double s = 0, s2 = 0;
-  size_t n = 0;
-  for (float z : f.depth_m)
-    if (z > 0) {
-      s += z;
-      s2 += double(z) * z;
-      ++n;
-    }
-  const double mean = s / n, sd = std::sqrt(s2 / n - mean * mean);
+  const auto [n, mean, sd] = depth_stats(f);
   const double sigma = d * d * cam.subpixel_px / (cam.intrinsics.fx * cam.baseline_m);  // the formula, not the method
   std::printf("D405 plane at %.3f m: %zu returns, mean %.7f m, std %.4f mm, sigma_Z %.4f mm\n", d, n, mean, 1e3 * sd,
               1e3 * sigma);
