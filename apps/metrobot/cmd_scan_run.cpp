@@ -6,6 +6,8 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "metrobot/execution/runner.hpp"
+#include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
 
 using namespace metrobot;
@@ -52,7 +54,12 @@ std::vector<CommandHook> add_scan_run_commands(CLI::App& app) {
     h.command = run;
     h.run = [config, output]() {
       const auto cfg = jobs::ScanRunConfig::from_yaml(*config);
-      const auto j = jobs::run_scan_campaign(cfg, *output);
+      const auto j = jobs::run_scan_campaign(cfg, *output, exec::install_stop_signal_handlers());
+      if (j.value("paused", false)) {
+        std::printf("paused after %d of the frames (%d remaining); run the same command again to resume\n",
+                    j["campaign"]["measured"].get<int>(), j["campaign"]["remaining"].get<int>());
+        return jobs::kCampaignPaused;
+      }
       const auto& s = j["summary"];
       std::printf("%s\n", j["reconstruction"]["registration"]["brief_report"].get<std::string>().c_str());
       std::printf("hand-eye used: %.3f mm / %.3f mrad from the truth; seed %lu\n",

@@ -543,7 +543,7 @@ double fscore_at(const scan::QualityMetrics& q, double tau) {
 
 }  // namespace
 
-json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
+json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, const std::atomic<bool>* stop) {
   cfg.validate();
   const auto t0 = std::chrono::steady_clock::now();
   json timing = json::object();
@@ -784,8 +784,15 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output) {
     exec::RunnerContext ctx;
     ctx.campaign_id = cfg.id;
     ctx.journal_dir = campaign_dir;
+    ctx.stop_flag = stop;
     const exec::RunSummary sum = exec::run_waypoints(waypoints, driver, device, journal, exec::ExecutionOptions{}, ctx);
     const auto after = exec::replay(journal.events(), ids);
+    if (sum.paused) {
+      // Interrupted: the frames measured so far are in the journal; the same command resumes.
+      return {{"paused", true},
+              {"seed", cfg.seed},
+              {"campaign", {{"dir", campaign_dir}, {"measured", after.measured.size()}, {"remaining", sum.remaining}}}};
+    }
     campaign["reachable"] = tp.reachable;
     campaign["measured"] = after.measured.size();
     campaign["skipped"] = after.skipped.size();

@@ -2,6 +2,7 @@
 // done-when): D435, latitude pi/4, radius 0.2 m, hand-eye error before
 // calibration 2 mm / 4.5 mrad, our hand-eye calibration, the Panda on the
 // campaign runner, then reconstruction and metrics in the robot frame.
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -194,6 +195,27 @@ TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
   EXPECT_GE(s["fscore_0_5mm"].get<double>(), 0.85);
   // Most of the object is seen (not its underside, which sits on the table side).
   EXPECT_GT(ev["observed_samples"].get<double>() / ev["reference_samples"].get<double>(), 0.6);
+  fs::remove_all(dir);
+}
+
+// Ctrl-C (the stop flag the signal handlers set): the runner pauses with
+// nothing half-written and no reconstruction; the same call then resumes.
+TEST(ScanRun, StopFlagPausesAndTheSameCallResumes) {
+  const std::string dir = temp_dir("stop");
+  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  cfg.count = 4;
+  cfg.evaluation_samples = 5000;
+  std::atomic<bool> stop{true};
+  const auto paused = jobs::run_scan_campaign(cfg, dir, &stop);
+  EXPECT_TRUE(paused.value("paused", false));
+  EXPECT_LT(paused["campaign"]["measured"].get<int>(), 4);
+  EXPECT_GT(paused["campaign"]["remaining"].get<int>(), 0);
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "mesh.ply"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "report.json"));
+  const auto done = jobs::run_scan_campaign(cfg, dir);
+  EXPECT_FALSE(done.value("paused", false));
+  EXPECT_EQ(done["campaign"]["measured"].get<int>(), 4);
+  EXPECT_TRUE(fs::exists(fs::path(dir) / "mesh.ply"));
   fs::remove_all(dir);
 }
 

@@ -1,4 +1,5 @@
 #pragma once
+#include <atomic>
 // `metrobot scan reconstruct` and `metrobot scan run`.
 //
 // scan reconstruct --frames DIR --output DIR [--handeye JSON]
@@ -103,7 +104,11 @@ struct ScanRunConfig {
   void validate() const;
 };
 
-/// Returns the report (also written as report.json).
-nlohmann::json run_scan_campaign(const ScanRunConfig& config, const std::string& output);
+/// Returns the report (also written as report.json). With `stop` set during
+/// the campaign (SIGINT/SIGTERM through exec::install_stop_signal_handlers)
+/// the runner finishes the current frame and pauses: the report then has
+/// "paused": true and nothing else is written; the same call resumes.
+nlohmann::json run_scan_campaign(const ScanRunConfig& config, const std::string& output,
+                                 const std::atomic<bool>* stop = nullptr);
 
 }  // namespace metrobot::jobs
