@@ -65,6 +65,12 @@ std::vector<CommandHook> add_scan_run_commands(CLI::App& app) {
       std::printf("hand-eye used: %.3f mm / %.3f mrad from the truth; seed %lu\n",
                   s["handeye_error_used_translation_m"].get<double>() * 1e3,
                   s["handeye_error_used_rotation_rad"].get<double>() * 1e3, j["seed"].get<unsigned long>());
+      if (s.contains("handeye_error_model_equivalent_translation_m"))
+        std::printf("  (%.3f mm / %.3f mrad from the truth the believed model can hold; its own error at the views "
+                    "%.3f mm RMS)\n",
+                    s["handeye_error_model_equivalent_translation_m"].get<double>() * 1e3,
+                    s["handeye_error_model_equivalent_rotation_rad"].get<double>() * 1e3,
+                    s["kinematic_model_error_rms_m"].get<double>() * 1e3);
       std::printf("robot frame, observed part: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f, Hausdorff95 %.3f mm\n",
                   s["chamfer_m"].get<double>() * 1e3, s["fscore_0_5mm"].get<double>(), s["fscore_1mm"].get<double>(),
                   s["hausdorff95_m"].get<double>() * 1e3);

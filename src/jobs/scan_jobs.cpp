@@ -983,11 +983,18 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
                              cfg.placement == "runner" ? "Panda on the campaign runner" : "direct flange placement",
                              cfg.seed));
   html.heading("Hand-eye");
-  html.table({"", "translation error (mm)", "rotation error (mrad)"},
-             {{"initial", fmt::format("{:.3f}", report["handeye"]["initial_error"]["translation_m"].get<double>() * 1e3),
-               fmt::format("{:.3f}", report["handeye"]["initial_error"]["rotation_rad"].get<double>() * 1e3)},
-              {"used", fmt::format("{:.3f}", report["handeye"]["used_error"]["translation_m"].get<double>() * 1e3),
-               fmt::format("{:.3f}", report["handeye"]["used_error"]["rotation_rad"].get<double>() * 1e3)}});
+  {
+    const auto& he = report["handeye"];
+    auto he_row = [](const std::string& name, const json& e) {
+      return std::vector<std::string>{name, fmt::format("{:.3f}", e["translation_m"].get<double>() * 1e3),
+                                      fmt::format("{:.3f}", e["rotation_rad"].get<double>() * 1e3)};
+    };
+    std::vector<std::vector<std::string>> he_rows = {he_row("initial (vs truth)", he["initial_error"]),
+                                                     he_row("used (vs truth)", he["used_error"])};
+    if (he.contains("used_error_vs_model_equivalent"))
+      he_rows.push_back(he_row("used (vs E X, the truth the believed model can hold)", he["used_error_vs_model_equivalent"]));
+    html.table({"hand-eye transform", "translation error (mm)", "rotation error (mrad)"}, he_rows);
+  }
   if (!error_svg.empty())
     html.figure(error_svg, "Each facet of the fused mesh coloured by its distance to the reference surface in the "
                            "robot base frame (absolute accuracy: hand-eye and kinematic errors show as a colour "
