@@ -6,7 +6,10 @@ function(metrobot_test name)
   target_compile_definitions(${name} PRIVATE METROBOT_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
     METROBOT_BINARY="$<TARGET_FILE:metrobot>" METROBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # CTest runs two tests at once on two cores; OpenMP's default spin-wait
+  # (Open3D) then burns the other test's core: passive waiting halves the
+  # wall time of concurrent scan tests (15.2 s -> 7.1 s for two seeds).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endfunction()
 add_subdirectory(core)
 add_subdirectory(robot)

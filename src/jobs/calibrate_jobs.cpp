@@ -125,7 +125,7 @@ json run_simulate(const SimulateJob& job) {
   out.add("truth.json", t.dump(2) + "\n");
   // The true robot as a URDF (every joint origin, offsets folded in): what a
   // simulated scan or acoustic campaign moves while the software believes another model.
-  out.add("true.urdf", calib::urdf_with_chain_origins(in.robot, truth.chain, c + " -- the simulated TRUE robot", true));
+  out.add("true.urdf", calib::urdf_with_chain_origins(in.robot, truth.chain, c + ": the simulated TRUE robot", true));
   out.commit();
   return {{"seed", job.seed}, {"calibration_configs", qcal.size()}, {"validation_configs", qval.size()},
           {"output", job.output}};

@@ -376,8 +376,12 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     auto num = [](const json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN; };
     scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, sc.trajectory,
                                          1e3 * sc.object_size_m, sc.object)},
-                    {"handeye_before_m", num(he["initial_error"], "translation_m")},
-                    {"handeye_before_rad", num(he["initial_error"], "rotation_rad")},
+                    {"handeye_before_m", num(he.contains("initial_error_vs_model_equivalent")
+                                                 ? he["initial_error_vs_model_equivalent"] : he["initial_error"],
+                                             "translation_m")},
+                    {"handeye_before_rad", num(he.contains("initial_error_vs_model_equivalent")
+                                                   ? he["initial_error_vs_model_equivalent"] : he["initial_error"],
+                                               "rotation_rad")},
                     // With a true robot under the model the estimate also absorbs the constant tool error:
                     // compare it with the model-equivalent truth.
                     {"handeye_after_m", num(he.contains("used_error_vs_model_equivalent")

@@ -298,11 +298,14 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   s = r.section("robot", {"urdf", "true_urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "time_scale"});
   r.get(s, "robot", "urdf", c.robot);
   r.get(s, "robot", "true_urdf", c.true_robot);
-  // Relative robot paths are relative to the configuration file.
+  // Relative robot paths: relative to the configuration file first, then to
+  // the working directory; kept absolute (the resume check compares them).
   for (std::string* p : {&c.robot, &c.true_robot})
-    if (!p->empty() && (p->find('/') != std::string::npos || p->find('.') != std::string::npos) &&
-        fs::path(*p).is_relative() && !fs::exists(*p))
-      *p = (fs::path(path).parent_path() / *p).string();
+    if (!p->empty() && (p->find('/') != std::string::npos || p->find('.') != std::string::npos)) {
+      const fs::path by_config = fs::path(path).parent_path() / *p;
+      if (fs::path(*p).is_relative() && fs::exists(by_config)) *p = fs::weakly_canonical(by_config).string();
+      else if (fs::exists(*p)) *p = fs::weakly_canonical(*p).string();
+    }
   r.get(s, "robot", "placement", c.placement);
   r.get(s, "robot", "sigma_translation_m", c.robot_sigma_translation_m);
   r.get(s, "robot", "sigma_rotation_rad", c.robot_sigma_rotation_rad);
@@ -358,10 +361,11 @@ void ScanRunConfig::validate() const {
   if (!(calibration_tilt_rad >= 0 && calibration_tilt_rad < 0.7))
     bad("handeye.calibration_tilt", "must be in [0, 0.7) rad (the target must stay in view)", calibration_tilt_rad);
   if (!(calibration_radius_m > 0)) bad("handeye.calibration_radius_m", "must be > 0", calibration_radius_m);
-  if (!true_robot.empty() && placement != "runner")
-    throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)", true_robot);
+
   if (placement != "runner" && placement != "direct")
     throw InputError("", 0, "robot.placement", "expected runner or direct", placement);
+  if (!true_robot.empty() && placement != "runner")
+    throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)", true_robot);
   if (time_scale <= 0) bad("robot.time_scale", "must be > 0", time_scale);
   if (evaluation_samples < 1000) bad("evaluation.samples", "must be >= 1000", evaluation_samples);
   reconstruction.validate();
@@ -636,13 +640,17 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       ro.free_rotation = false;  // the station's roll is part of the design
       plan::ReachabilityChecker checker(*chain, world, ro);
       Eigen::VectorXd q_prev = default_home(*chain);
-      Rng rng_ik(cfg.seed * 7 + 4);
       json unreachable = json::array();
       const std::vector<Iso3> st = handeye::half_sphere_stations(so);
       int rerolled = 0;
       for (size_t k = 0; k < st.size(); ++k) {
         // The design's roll first; if the arm cannot take it, the nearest roll
         // about the optical axis it can (the station's view is unchanged).
+        // One stream per station for IK and for noise: station k's draws do
+        // not depend on which earlier stations were reachable (so runs
+        // believing different models see the same noise where they can).
+        Rng rng_ik(cfg.seed * 7 + 4 + 1000003ul * (k + 1));
+        Rng rng_noise(cfg.seed * 7 + 2 + 1000003ul * (k + 1));
         plan::WaypointResult w;
         for (double d : {0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.5, -2.5, M_PI}) {
           const Iso3 T = Z * st[k] * Iso3(Eigen::AngleAxisd(d, Vec3::UnitZ()));
@@ -659,9 +667,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
         q_prev = w.q;
         const Iso3 C_true = (arm.true_flange(w.q) * X_true).inverse() * Z;
         measured.T_camera_target.push_back(
-            handeye::perturb_pose(C_true, so.noise.camera_rotation_rad, so.noise.camera_translation_m, rng_cal));
+            handeye::perturb_pose(C_true, so.noise.camera_rotation_rad, so.noise.camera_translation_m, rng_noise));
         measured.T_base_flange.push_back(handeye::perturb_pose(arm.believed_flange(w.q), so.noise.robot_rotation_rad,
-                                                               so.noise.robot_translation_m, rng_cal));
+                                                               so.noise.robot_translation_m, rng_noise));
       }
       measured.robot_source = "simulated robot (believed FK at the reached joints)";
       measured.camera_source = "simulated camera (true robot pose, target at the object's place)";
@@ -703,6 +711,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     const auto e = handeye::pose_error(X_used, arm.T_tool * X_true);
     report["handeye"]["used_error_vs_model_equivalent"] = {{"translation_m", e.translation_m},
                                                            {"rotation_rad", e.rotation_rad}};
+    const auto e0 = handeye::pose_error(X_initial, arm.T_tool * X_true);
+    report["handeye"]["initial_error_vs_model_equivalent"] = {{"translation_m", e0.translation_m},
+                                                              {"rotation_rad", e0.rotation_rad}};
   }
   scan::ReconstructOptions ropt = cfg.reconstruction;
   ropt.registration.prior_sigma_translation_m = prior_t;
@@ -720,21 +731,41 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   // are kept, the rest is measured; every draw depends on the seed and the
   // waypoint only, so the result is the one an uninterrupted run gives);
   // another configuration is refused.
-  const std::string config_hash = exec::sha256_hex(cfg.to_json().dump());
-  bool resuming = false;
-  if (fs::exists(fs::path(campaign_dir) / "journal.jsonl")) {
-    std::string previous;
-    for (const auto& e : exec::Journal::read(campaign_dir))
-      if (e.type == "started") previous = e.payload.value("config_hash", "");
-    if (previous != config_hash)
-      throw InputError((fs::path(campaign_dir) / "journal.jsonl").string(), 0, "config_hash",
-                       fmt::format("holds a scan campaign of another configuration ({} vs {}); use a new directory",
-                                   previous.empty() ? std::string("none") : previous.substr(0, 12),
-                                   config_hash.substr(0, 12)));
-    if (!runner)
-      throw InputError(output, 0, "--output", "already holds a scan (direct placement has no journal to resume)");
-    resuming = true;
+  // The hash covers what the frames depend on: the configuration without the
+  // processing sections (a resume may reconstruct differently) and the
+  // contents of the robot files (a regenerated URDF at the same path is another robot).
+  json frames_definition = cfg.to_json();
+  for (const char* k : {"reconstruction", "evaluation", "noise_floor"}) frames_definition.erase(k);
+  if (runner) {
+    frames_definition["believed_urdf_sha256"] = exec::sha256_file(resolve_robot(cfg.robot));
+    if (!cfg.true_robot.empty()) frames_definition["true_urdf_sha256"] = exec::sha256_file(resolve_robot(cfg.true_robot));
   }
+  if (fs::exists(cfg.object)) frames_definition["object_sha256"] = exec::sha256_file(cfg.object);
+  const std::string config_hash = exec::sha256_hex(frames_definition.dump());
+  bool resuming = false;
+  const fs::path journal_file = fs::path(campaign_dir) / "journal.jsonl";
+  if (fs::exists(journal_file)) {
+    const auto events = exec::Journal::read(campaign_dir);
+    std::string previous;
+    bool any_measured = false;
+    for (const auto& e : events) {
+      if (e.type == "started") previous = e.payload.value("config_hash", "");
+      any_measured = any_measured || e.type == "measured";
+    }
+    if (previous.empty() && any_measured)
+      throw InputError(journal_file.string(), 0, "started",
+                       "the journal has measurements but no 'started' event (not a scan journal, or damaged); "
+                       "use a new directory");
+    if (!previous.empty() && previous != config_hash)
+      throw InputError(journal_file.string(), 0, "config_hash",
+                       fmt::format("holds a scan campaign of another configuration or robot files ({} vs {}); use a "
+                                   "new directory",
+                                   previous.substr(0, 12), config_hash.substr(0, 12)));
+    // No event at all (a kill during the very first append): a fresh start.
+    resuming = !previous.empty();
+  }
+  if (!runner && fs::exists(fs::path(campaign_dir) / "data") && !fs::is_empty(fs::path(campaign_dir) / "data"))
+    throw InputError(output, 0, "--output", "already holds scan frames (direct placement cannot resume); use a new directory");
   ensure_directory(output);
   std::vector<exec::CampaignWaypoint> waypoints;
   json campaign = {{"placement", cfg.placement}, {"dir", campaign_dir}};
@@ -827,7 +858,15 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
 
   // --- reconstruction with the hand-eye the robot believes in
   auto tp0 = std::chrono::steady_clock::now();
+  if (stop && stop->load())  // Ctrl-C after the last frame: the campaign is complete, a rerun reconstructs
+    return {{"paused", true}, {"seed", cfg.seed}, {"campaign", {{"dir", campaign_dir}, {"measured", campaign["measured"]},
+                                                                {"remaining", 0}}}};
   const auto frames = scan::read_frames((fs::path(campaign_dir) / "data").string());
+  for (const auto& f : frames)
+    if (f.index < 0 || size_t(f.index) >= stations.size())
+      throw InputError((fs::path(campaign_dir) / "data").string(), 0, "index",
+                       fmt::format("frame {} is not a station of this configuration ({} stations)", f.index,
+                                   stations.size()));
   const scan::Reconstruction rec = scan::reconstruct(frames, X_used, ropt, &object, &T_base_object);
   timing["reconstruction_s"] = seconds_since(tp0);
   report["reconstruction"] = reconstruction_json(rec);
@@ -870,6 +909,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     }
   }
 
+  if (stop && stop->load())  // Ctrl-C during the reconstruction: nothing written, a rerun redoes it
+    return {{"paused", true}, {"seed", cfg.seed}, {"campaign", {{"dir", campaign_dir}, {"measured", campaign["measured"]},
+                                                                {"remaining", 0}}}};
   // --- evaluation against the reference, in the robot frame (observability from the true views)
   auto te = std::chrono::steady_clock::now();
   scan::MetricsOptions mo;

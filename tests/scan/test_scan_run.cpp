@@ -2,12 +2,16 @@
 // done-when): D435, latitude pi/4, radius 0.2 m, hand-eye error before
 // calibration 2 mm / 4.5 mrad, our hand-eye calibration, the Panda on the
 // campaign runner, then reconstruction and metrics in the robot frame.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
+#include <thread>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -24,6 +28,17 @@ namespace fs = std::filesystem;
 using namespace metrobot;
 
 namespace {
+/// Every number of two summaries equal to 1e-9 relative (the object-pose
+/// ICP sums in threads, so its last digits may differ between runs).
+void expect_same_summary(const nlohmann::json& a, const nlohmann::json& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (auto it = a.begin(); it != a.end(); ++it) {
+    ASSERT_TRUE(b.contains(it.key())) << it.key();
+    const double x = it.value().get<double>(), y = b[it.key()].get<double>();
+    EXPECT_NEAR(x, y, 1e-9 * std::max(std::abs(x), std::abs(y)) + 1e-15) << it.key();
+  }
+}
+
 std::string temp_dir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / fmt::format("metrobot_scanrun_{}_{}", name, ::getpid());
   fs::remove_all(p);
@@ -62,6 +77,18 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   EXPECT_TRUE(fs::exists(fs::path(dir) / "campaign" / "journal.jsonl"));
   if (std::getenv("METROBOT_KEEP_SCAN_RUN")) std::printf("kept %s\n", dir.c_str());
   else fs::remove_all(dir);
+  // The same scan without the hand-eye calibration (2 mm / 4.5 mrad off):
+  // registration keeps the shape but not the position, so the target is missed.
+  const std::string dir2 = temp_dir("bunny_uncal");
+  cfg.calibrate = false;
+  cfg.noise_floor = false;
+  const auto u = jobs::run_scan_campaign(cfg, dir2);
+  const double chamfer_u = u["summary"]["chamfer_m"].get<double>(), f05_u = u["summary"]["fscore_0_5mm"].get<double>();
+  std::printf("without hand-eye calibration: Chamfer %.4f mm, F@0.5mm %.3f\n", 1e3 * chamfer_u, f05_u);
+  EXPECT_GT(chamfer_u, 0.3e-3);
+  EXPECT_GT(chamfer_u, 2 * chamfer);
+  EXPECT_LT(f05_u, 0.85);
+  fs::remove_all(dir2);
 }
 
 // The same done-when across seeds: the seed draws the camera noise, the
@@ -89,8 +116,6 @@ TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
   EXPECT_GE(j["handeye"]["calibration"]["poses"].get<int>(), 70);
   EXPECT_LE(chamfer, 0.3e-3);
   EXPECT_GE(f05, 0.85);
-  // Before calibration (2 mm / 4.5 mrad) the same scan is far off the target.
-  EXPECT_GT(j["handeye"]["initial_error"]["translation_m"].get<double>(), 1.99e-3);
   fs::remove_all(dir);
 }
 
@@ -136,6 +161,10 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
     if (!done.count(w)) fs::remove(cdir / "data" / name);
   }
   { std::ofstream(cdir / "data" / ".frame_000009.json.tmp.1234.abc") << "{\"half"; }
+  std::map<std::string, fs::file_time_type> kept_mtime;  // frames that must not be rendered again
+  for (const auto& f : fs::directory_iterator(cdir / "data"))
+    if (f.path().filename().string()[0] != '.') kept_mtime[f.path().filename().string()] = fs::last_write_time(f.path());
+  ASSERT_EQ(kept_mtime.size(), 8u);
 
   const auto resumed = jobs::run_scan_campaign(cfg, dir);
   EXPECT_EQ(resumed["campaign"]["measured"].get<int>(), 10);
@@ -149,7 +178,8 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
     EXPECT_EQ(exec::sha256_file(f.path().string()), hashes[name]) << name;
   }
   EXPECT_EQ(files, 20);
-  EXPECT_DOUBLE_EQ(resumed["summary"]["chamfer_m"].get<double>(), full["summary"]["chamfer_m"].get<double>());
+  for (const auto& [name, t] : kept_mtime) EXPECT_EQ(fs::last_write_time(cdir / "data" / name), t) << name << " re-rendered";
+  expect_same_summary(resumed["summary"], full["summary"]);
   // One measured event per waypoint in the whole journal.
   std::map<int, int> per_waypoint;
   for (const auto& e : exec::Journal::read(cdir.string()))
@@ -198,25 +228,39 @@ TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
   fs::remove_all(dir);
 }
 
-// Ctrl-C (the stop flag the signal handlers set): the runner pauses with
-// nothing half-written and no reconstruction; the same call then resumes.
-TEST(ScanRun, StopFlagPausesAndTheSameCallResumes) {
-  const std::string dir = temp_dir("stop");
+// Ctrl-C (the stop flag the signal handlers set), pressed while the first
+// frame is being measured: the runner finishes that frame and pauses, with no
+// reconstruction written; the same call then resumes and ends with the result
+// of an uninterrupted run.
+TEST(ScanRun, StopFlagPausesAfterTheCurrentFrameAndTheSameCallResumes) {
   jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
   cfg.count = 4;
   cfg.evaluation_samples = 5000;
-  std::atomic<bool> stop{true};
+  const std::string ref_dir = temp_dir("stop_ref"), dir = temp_dir("stop");
+  const auto reference = jobs::run_scan_campaign(cfg, ref_dir);
+  std::atomic<bool> stop{false};
+  std::thread presser([&] {  // presses as soon as the first frame file appears
+    const fs::path first = fs::path(dir) / "campaign" / "data" / "frame_000000.json";
+    for (int i = 0; i < 60000 && !fs::exists(first); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    stop = true;
+  });
   const auto paused = jobs::run_scan_campaign(cfg, dir, &stop);
-  EXPECT_TRUE(paused.value("paused", false));
-  EXPECT_LT(paused["campaign"]["measured"].get<int>(), 4);
-  EXPECT_GT(paused["campaign"]["remaining"].get<int>(), 0);
+  presser.join();
+  ASSERT_TRUE(paused.value("paused", false));
+  const int measured = paused["campaign"]["measured"].get<int>();
+  EXPECT_GE(measured, 1);
+  EXPECT_LT(measured, 4);
+  EXPECT_EQ(paused["campaign"]["remaining"].get<int>(), 4 - measured);
   EXPECT_FALSE(fs::exists(fs::path(dir) / "mesh.ply"));
   EXPECT_FALSE(fs::exists(fs::path(dir) / "report.json"));
   const auto done = jobs::run_scan_campaign(cfg, dir);
   EXPECT_FALSE(done.value("paused", false));
   EXPECT_EQ(done["campaign"]["measured"].get<int>(), 4);
+  EXPECT_EQ(done["campaign"]["resumed_with_measured"].get<int>(), measured);
+  expect_same_summary(done["summary"], reference["summary"]);
   EXPECT_TRUE(fs::exists(fs::path(dir) / "mesh.ply"));
   fs::remove_all(dir);
+  fs::remove_all(ref_dir);
 }
 
 TEST(ScanRun, BadConfigNamesTheField) {
