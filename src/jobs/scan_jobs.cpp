@@ -578,12 +578,15 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   // --- the arm: the believed model and, if given, the true robot under it
   std::unique_ptr<RobotModel> model, true_model;
   std::unique_ptr<KinematicChain> chain, true_chain;
+  const plan::Environment free_space;  // the scan has no cell: free space around the object
+  std::unique_ptr<plan::CollisionWorld> world;
   SimArm arm;
   const bool runner = cfg.placement == "runner";
   if (runner) {
     model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(resolve_robot(cfg.robot)));
     const std::string tip = default_tool_link(*model);
     chain = std::make_unique<KinematicChain>(model->chain(tip, "", "robot.urdf"));
+    world = std::make_unique<plan::CollisionWorld>(*model, *chain, free_space);
     arm.believed = chain.get();
     json kin = {{"believed_urdf", resolve_robot(cfg.robot)}, {"tool_link", tip}};
     if (!cfg.true_robot.empty()) {
@@ -633,12 +636,10 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       // target from where the true robot really is; the robot reports its
       // believed FK. Both with the noise model's noise.
       const Iso3 Z = make_transform(centre, Vec3(0, 0, 0.3));  // T_base_target
-      const plan::Environment env;
-      plan::CollisionWorld world(*model, *chain, env);
       plan::ReachabilityOptions ro;
       ro.T_tip_sensor = X_initial;
       ro.free_rotation = false;  // the station's roll is part of the design
-      plan::ReachabilityChecker checker(*chain, world, ro);
+      plan::ReachabilityChecker checker(*chain, *world, ro);
       Eigen::VectorXd q_prev = default_home(*chain);
       json unreachable = json::array();
       const std::vector<Iso3> st = handeye::half_sphere_stations(so);
@@ -767,11 +768,15 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   if (!runner && fs::exists(fs::path(campaign_dir) / "data") && !fs::is_empty(fs::path(campaign_dir) / "data"))
     throw InputError(output, 0, "--output", "already holds scan frames (direct placement cannot resume); use a new directory");
   ensure_directory(output);
+  // What an interrupted run returns (nothing else is written; the same call resumes).
+  const auto paused_report = [&](int measured, int remaining) {
+    return json{{"paused", true},
+                {"seed", cfg.seed},
+                {"campaign", {{"dir", campaign_dir}, {"measured", measured}, {"remaining", remaining}}}};
+  };
   std::vector<exec::CampaignWaypoint> waypoints;
   json campaign = {{"placement", cfg.placement}, {"dir", campaign_dir}};
   if (runner) {
-    const plan::Environment env;  // free space around the object (no cell)
-    plan::CollisionWorld world(*model, *chain, env);
     std::vector<plan::MeasurementPose> poses;
     for (size_t k = 0; k < stations.size(); ++k) poses.push_back({int(k), stations[k]});
     plan::TrajectoryPlanOptions po;
@@ -780,7 +785,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     po.reachability.T_tip_sensor = X_used;  // the robot aims the camera it believes it carries
     po.reachability.free_rotation = true;   // roll about the optical axis is free
     const Eigen::VectorXd home = default_home(*chain);
-    const plan::TrajectoryPlan tp = plan::plan_trajectory(*chain, world, poses, home, po);
+    const plan::TrajectoryPlan tp = plan::plan_trajectory(*chain, *world, poses, home, po);
     for (size_t k = 0; k < poses.size(); ++k) {
       exec::CampaignWaypoint w;
       w.id = int(k);
@@ -820,9 +825,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     const auto after = exec::replay(journal.events(), ids);
     if (sum.paused) {
       // Interrupted: the frames measured so far are in the journal; the same command resumes.
-      return {{"paused", true},
-              {"seed", cfg.seed},
-              {"campaign", {{"dir", campaign_dir}, {"measured", after.measured.size()}, {"remaining", sum.remaining}}}};
+      return paused_report(int(after.measured.size()), sum.remaining);
     }
     campaign["reachable"] = tp.reachable;
     campaign["measured"] = after.measured.size();
@@ -859,8 +862,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   // --- reconstruction with the hand-eye the robot believes in
   auto tp0 = std::chrono::steady_clock::now();
   if (stop && stop->load())  // Ctrl-C after the last frame: the campaign is complete, a rerun reconstructs
-    return {{"paused", true}, {"seed", cfg.seed}, {"campaign", {{"dir", campaign_dir}, {"measured", campaign["measured"]},
-                                                                {"remaining", 0}}}};
+    return paused_report(campaign["measured"].get<int>(), 0);
   const auto frames = scan::read_frames((fs::path(campaign_dir) / "data").string());
   for (const auto& f : frames)
     if (f.index < 0 || size_t(f.index) >= stations.size())
@@ -910,8 +912,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   }
 
   if (stop && stop->load())  // Ctrl-C during the reconstruction: nothing written, a rerun redoes it
-    return {{"paused", true}, {"seed", cfg.seed}, {"campaign", {{"dir", campaign_dir}, {"measured", campaign["measured"]},
-                                                                {"remaining", 0}}}};
+    return paused_report(campaign["measured"].get<int>(), 0);
   // --- evaluation against the reference, in the robot frame (observability from the true views)
   auto te = std::chrono::steady_clock::now();
   scan::MetricsOptions mo;
