@@ -374,20 +374,17 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     const auto& he = sr["handeye"];
     const auto& ev = sr["evaluation"]["mesh"];
     auto num = [](const json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN; };
+    // With a true robot under the model the estimate also absorbs the constant
+    // tool error: compare with the model-equivalent truth when there is one.
+    const auto he_error = [&](const std::string& which) -> const json& {
+      return he.contains(which + "_vs_model_equivalent") ? he[which + "_vs_model_equivalent"] : he[which];
+    };
     scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, sc.trajectory,
                                          1e3 * sc.object_size_m, sc.object)},
-                    {"handeye_before_m", num(he.contains("initial_error_vs_model_equivalent")
-                                                 ? he["initial_error_vs_model_equivalent"] : he["initial_error"],
-                                             "translation_m")},
-                    {"handeye_before_rad", num(he.contains("initial_error_vs_model_equivalent")
-                                                   ? he["initial_error_vs_model_equivalent"] : he["initial_error"],
-                                               "rotation_rad")},
-                    // With a true robot under the model the estimate also absorbs the constant tool error:
-                    // compare it with the model-equivalent truth.
-                    {"handeye_after_m", num(he.contains("used_error_vs_model_equivalent")
-                                                ? he["used_error_vs_model_equivalent"] : he["used_error"], "translation_m")},
-                    {"handeye_after_rad", num(he.contains("used_error_vs_model_equivalent")
-                                                  ? he["used_error_vs_model_equivalent"] : he["used_error"], "rotation_rad")},
+                    {"handeye_before_m", num(he_error("initial_error"), "translation_m")},
+                    {"handeye_before_rad", num(he_error("initial_error"), "rotation_rad")},
+                    {"handeye_after_m", num(he_error("used_error"), "translation_m")},
+                    {"handeye_after_rad", num(he_error("used_error"), "rotation_rad")},
                     {"calibration_poses", he.contains("calibration") ? he["calibration"]["poses"] : json(0)},
                     {"chamfer_m", sr["summary"]["chamfer_m"]},
                     {"fscore_0_5mm", sr["summary"]["fscore_0_5mm"]},

@@ -567,13 +567,13 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   const Iso3 X_initial =
       scan::hand_eye_with_error(X_true, cfg.handeye_error_translation_m, cfg.handeye_error_rotation_rad, rng_error);
   json report = {{"metrobot", version_string()}, {"config", cfg.to_json()}, {"seed", cfg.seed}};
-  const auto he_err = [&](const Iso3& X) {
-    const auto e = handeye::pose_error(X, X_true);
+  const auto he_err = [&](const Iso3& X, const Iso3& reference) {
+    const auto e = handeye::pose_error(X, reference);
     return json{{"translation_m", e.translation_m}, {"rotation_rad", e.rotation_rad}};
   };
   report["handeye"] = {{"T_flange_camera_truth", pose_json(X_true)},
                        {"T_flange_camera_initial", pose_json(X_initial)},
-                       {"initial_error", he_err(X_initial)}};
+                       {"initial_error", he_err(X_initial, X_true)}};
 
   // --- the arm: the believed model and, if given, the true robot under it
   std::unique_ptr<RobotModel> model, true_model;
@@ -582,15 +582,17 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   std::unique_ptr<plan::CollisionWorld> world;
   SimArm arm;
   const bool runner = cfg.placement == "runner";
+  const std::string believed_path = runner ? resolve_robot(cfg.robot) : "";
+  const std::string true_path = cfg.true_robot.empty() ? "" : resolve_robot(cfg.true_robot);
   if (runner) {
-    model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(resolve_robot(cfg.robot)));
+    model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(believed_path));
     const std::string tip = default_tool_link(*model);
     chain = std::make_unique<KinematicChain>(model->chain(tip, "", "robot.urdf"));
     world = std::make_unique<plan::CollisionWorld>(*model, *chain, free_space);
     arm.believed = chain.get();
-    json kin = {{"believed_urdf", resolve_robot(cfg.robot)}, {"tool_link", tip}};
+    json kin = {{"believed_urdf", believed_path}, {"tool_link", tip}};
     if (!cfg.true_robot.empty()) {
-      const std::string tp = resolve_robot(cfg.true_robot);
+      const std::string& tp = true_path;
       true_model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(tp));
       true_chain = std::make_unique<KinematicChain>(true_model->chain(tip, "", "robot.true_urdf"));
       if (true_chain->active_joint_names() != chain->active_joint_names())
@@ -700,21 +702,17 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     cal_info["poses"] = measured.T_base_flange.size();
     cal_info["method"] = he.method;
     cal_info["T_flange_camera"] = pose_json(he.X);
-    cal_info["error"] = he_err(he.X);
+    cal_info["error"] = he_err(he.X, X_true);
     cal_info["brief_report"] = he.brief_report();
     report["handeye"]["calibration"] = cal_info;
     timing["handeye_s"] = seconds_since(tc);
   }
-  report["handeye"]["used_error"] = he_err(X_used);
+  report["handeye"]["used_error"] = he_err(X_used, X_true);
   if (arm.truth) {
     // With a kinematic error the hand-eye estimate also absorbs the constant
     // tool error E: its error against E X_true is the hand-eye's own.
-    const auto e = handeye::pose_error(X_used, arm.T_tool * X_true);
-    report["handeye"]["used_error_vs_model_equivalent"] = {{"translation_m", e.translation_m},
-                                                           {"rotation_rad", e.rotation_rad}};
-    const auto e0 = handeye::pose_error(X_initial, arm.T_tool * X_true);
-    report["handeye"]["initial_error_vs_model_equivalent"] = {{"translation_m", e0.translation_m},
-                                                              {"rotation_rad", e0.rotation_rad}};
+    report["handeye"]["used_error_vs_model_equivalent"] = he_err(X_used, arm.T_tool * X_true);
+    report["handeye"]["initial_error_vs_model_equivalent"] = he_err(X_initial, arm.T_tool * X_true);
   }
   scan::ReconstructOptions ropt = cfg.reconstruction;
   ropt.registration.prior_sigma_translation_m = prior_t;
@@ -738,8 +736,8 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   json frames_definition = cfg.to_json();
   for (const char* k : {"reconstruction", "evaluation", "noise_floor"}) frames_definition.erase(k);
   if (runner) {
-    frames_definition["believed_urdf_sha256"] = exec::sha256_file(resolve_robot(cfg.robot));
-    if (!cfg.true_robot.empty()) frames_definition["true_urdf_sha256"] = exec::sha256_file(resolve_robot(cfg.true_robot));
+    frames_definition["believed_urdf_sha256"] = exec::sha256_file(believed_path);
+    if (!true_path.empty()) frames_definition["true_urdf_sha256"] = exec::sha256_file(true_path);
   }
   if (fs::exists(cfg.object)) frames_definition["object_sha256"] = exec::sha256_file(cfg.object);
   const std::string config_hash = exec::sha256_hex(frames_definition.dump());
@@ -869,6 +867,12 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       throw InputError((fs::path(campaign_dir) / "data").string(), 0, "index",
                        fmt::format("frame {} is not a station of this configuration ({} stations)", f.index,
                                    stations.size()));
+  // Where each frame's flange really was (the truth every check below compares with).
+  std::vector<Iso3> true_flange;
+  for (const auto& f : frames)
+    true_flange.push_back(runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(),
+                                                                                      Eigen::Index(f.q_rad.size())))
+                                 : Iso3(stations[size_t(f.index)] * X_used.inverse()));
   const scan::Reconstruction rec = scan::reconstruct(frames, X_used, ropt, &object, &T_base_object);
   timing["reconstruction_s"] = seconds_since(tp0);
   report["reconstruction"] = reconstruction_json(rec);
@@ -884,10 +888,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     json errs = json::array();
     double s_prior = 0, s_reg = 0;
     for (size_t k = 0; k < frames.size(); ++k) {
-      const Iso3 T_true = (runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(
-                                        frames[k].q_rad.data(), Eigen::Index(frames[k].q_rad.size())))
-                                  : Iso3(stations[size_t(frames[k].index)] * X_used.inverse())) *
-                          X_true;
+      const Iso3 T_true = true_flange[k] * X_true;
       const double ep = (rec.registration.T_base_camera_prior[k].translation() - T_true.translation()).norm();
       const double er = (rec.registration.T_base_camera[k].translation() - T_true.translation()).norm();
       s_prior += ep * ep;
@@ -899,10 +900,10 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       // The believed model's own error at the scan's joint states (camera
       // origin, true hand-eye): what the kinematics alone get wrong.
       double s_kin = 0, m_kin = 0;
-      for (const auto& f : frames) {
-        const Eigen::Map<const Eigen::VectorXd> q(f.q_rad.data(), Eigen::Index(f.q_rad.size()));
+      for (size_t k = 0; k < frames.size(); ++k) {
+        const Eigen::Map<const Eigen::VectorXd> q(frames[k].q_rad.data(), Eigen::Index(frames[k].q_rad.size()));
         const double e =
-            ((arm.believed_flange(q) * arm.T_tool * X_true).translation() - (arm.true_flange(q) * X_true).translation())
+            ((arm.believed_flange(q) * arm.T_tool * X_true).translation() - (true_flange[k] * X_true).translation())
                 .norm();
         s_kin += e * e;
         m_kin = std::max(m_kin, e);
@@ -920,12 +921,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   mo.seed = cfg.seed;
   scan::ViewSet views;
   views.intrinsics = cam.intrinsics;
-  for (const auto& f : frames) {
-    const Iso3 T_flange =
-        runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())))
-               : Iso3(stations[size_t(f.index)] * X_used.inverse());
-    views.T_base_camera.push_back(T_flange * X_true);
-  }
+  for (const Iso3& T_flange : true_flange) views.T_base_camera.push_back(T_flange * X_true);
   const scan::EvaluationResult ev_mesh =
       scan::evaluate_reconstruction(rec.fusion.mesh.vertices_m, object_base, mo, &views);
   report["evaluation"] = {{"mesh", evaluation_json(ev_mesh)}};

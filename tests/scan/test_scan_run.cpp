@@ -39,6 +39,11 @@ void expect_same_summary(const nlohmann::json& a, const nlohmann::json& b) {
   }
 }
 
+/// examples/scan-bunny.yaml, the bunny ring.
+jobs::ScanRunConfig example_config() {
+  return jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+}
+
 std::string temp_dir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / fmt::format("metrobot_scanrun_{}_{}", name, ::getpid());
   fs::remove_all(p);
@@ -48,7 +53,7 @@ std::string temp_dir(const std::string& name) {
 
 TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   const std::string dir = temp_dir("bunny");
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg = example_config();
   cfg.evaluation_samples = 50000;
   cfg.noise_floor = true;  // also the same frames with perfect camera poses
   const auto j = jobs::run_scan_campaign(cfg, dir);
@@ -100,7 +105,7 @@ class ScanRunSeeds : public ::testing::TestWithParam<unsigned long> {};
 
 TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
   const std::string dir = temp_dir(fmt::format("seed{}", GetParam()));
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg = example_config();
   cfg.seed = GetParam();
   cfg.reconstruction.seed = cfg.seed;
   cfg.evaluation_samples = 50000;
@@ -129,7 +134,7 @@ INSTANTIATE_TEST_SUITE_P(Seeds, ScanRunSeeds, ::testing::Values(1ul, 2ul, 3ul, 4
 // file, as a kill leaves them, are cleaned up; another configuration is refused.
 TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
   const std::string dir = temp_dir("resume");
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg = example_config();
   cfg.evaluation_samples = 20000;
   const auto full = jobs::run_scan_campaign(cfg, dir);
   const fs::path cdir = fs::path(dir) / "campaign";
@@ -203,7 +208,7 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
 // placement; the extra latitude sees more of the object than the ring.
 TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
   const std::string dir = temp_dir("d405");
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg = example_config();
   cfg.object = "composite";
   cfg.object_size_m = 0.08;
   cfg.camera = "d405";
@@ -233,7 +238,7 @@ TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
 // reconstruction written; the same call then resumes and ends with the result
 // of an uninterrupted run.
 TEST(ScanRun, StopFlagPausesAfterTheCurrentFrameAndTheSameCallResumes) {
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg = example_config();
   cfg.count = 4;
   cfg.evaluation_samples = 5000;
   const std::string ref_dir = temp_dir("stop_ref"), dir = temp_dir("stop");
