@@ -11,6 +11,7 @@
 #include "cmd_acoustic.hpp"
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/exit_codes.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/common.hpp"
@@ -228,7 +229,7 @@ int main(int argc, char** argv) {
       std::printf("compensated %d targets: %d reached (worst position error %.2e mm); wrote %s\n",
                   j["targets"].get<int>(), j["reached"].get<int>(), j["worst_position_error_mm"].get<double>(),
                   cj.output.c_str());
-      if (j["reached"].get<int>() != j["targets"].get<int>()) return 3;
+      if (j["reached"].get<int>() != j["targets"].get<int>()) return exit_code::kPartial;
     }
   } catch (const InputError& e) {
     std::fprintf(stderr, "metrobot: error: %s\n", e.what());

@@ -8,15 +8,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "metrobot/core/exit_codes.hpp"
 #include "metrobot/execution/runner.hpp"
 #include "metrobot/execution/simulated.hpp"
 
 namespace metrobot::jobs {
 
 /// Exit statuses of run/resume (besides 2 = bad input, 1 = internal error).
-inline constexpr int kCampaignFinished = 0;        ///< every waypoint measured or skipped
-inline constexpr int kCampaignPaused = 3;          ///< SIGINT/SIGTERM (or stop_on_failure): run `campaign resume`
-inline constexpr int kCampaignFinishedFailed = 4;  ///< finished, some waypoints failed (resume retries them)
+inline constexpr int kCampaignFinished = exit_code::kOk;            ///< every waypoint measured or skipped
+inline constexpr int kCampaignPaused = exit_code::kPaused;          ///< SIGINT/SIGTERM (or stop_on_failure): resume
+inline constexpr int kCampaignFinishedFailed = exit_code::kPartial; ///< finished, some waypoints failed (resume retries them)
 
 /// The execution sections of a campaign YAML (campaign, execution, driver,
 /// device); robot, cell and trajectory are read by plan_campaign().
