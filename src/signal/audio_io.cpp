@@ -99,10 +99,31 @@ AudioData read_audio(const std::string& path) {
     sf_close(f);
     throw InputError(path, 0, "frames", "the audio file has no samples");
   }
-  std::vector<double> inter(static_cast<size_t>(info.frames) * static_cast<size_t>(info.channels));
-  const sf_count_t got = sf_readf_double(f, inter.data(), info.frames);
+  // Read in blocks: the header's frame count is a claim, not a size to
+  // allocate (a corrupt or hostile header announces billions of frames), so
+  // memory follows the samples actually present, up to a hard cap.
+  constexpr sf_count_t kBlock = 1 << 16;
+  constexpr size_t kMaxSamples = size_t(1) << 31;  // 16 GiB of doubles: no recording of a campaign is that long
+  const size_t nch = static_cast<size_t>(info.channels);
+  std::vector<double> inter;
+  std::vector<double> block(static_cast<size_t>(kBlock) * nch);
+  sf_count_t got = 0;
+  for (;;) {
+    const sf_count_t n = sf_readf_double(f, block.data(), kBlock);
+    if (n <= 0) break;
+    if (inter.size() + static_cast<size_t>(n) * nch > kMaxSamples) {
+      sf_close(f);
+      throw InputError(path, 0, "frames", "recording too long (more than 2^31 samples)");
+    }
+    inter.insert(inter.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(n) * nch));
+    got += n;
+    if (got >= info.frames) break;
+  }
   sf_close(f);
   if (got <= 0) throw InputError(path, 0, "frames", "could not read any samples");
+  if (got < info.frames)
+    throw InputError(path, 0, "frames",
+                     fmt::format("truncated: the header announces {} frames, the file holds {}", info.frames, got));
   a.channels.assign(static_cast<size_t>(info.channels), std::vector<double>(static_cast<size_t>(got)));
   for (sf_count_t i = 0; i < got; ++i)
     for (int c = 0; c < info.channels; ++c)

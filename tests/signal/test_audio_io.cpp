@@ -1,5 +1,7 @@
 // WAV input through libsndfile: round trips and input errors.
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <type_traits>
 #include <filesystem>
 #include <unistd.h>
@@ -139,4 +141,49 @@ TEST(AudioIo, InputErrorsNameFileAndField) {
   x[700] = x[701] = x[702] = 0.1;
   EXPECT_NO_THROW(check_recording(x, "a.wav", 1));
   fs::remove_all(d);
+}
+
+// Issue 10.9: a header announcing a huge frame count must not be allocated
+// before reading. libsndfile clamps a WAV data chunk to the file, but takes a
+// FLAC STREAMINFO sample count as it is: patched to 2^36 - 1 frames (1 TB of
+// doubles), the old reader died of bad_alloc (exit 1). Now memory follows the
+// samples present and the lie is an InputError naming the file and field.
+TEST(AudioIo, HeaderAnnouncingHugeFrameCountIsAnInputErrorNotAnAllocation) {
+  const fs::path d = scratch("wav_huge");
+  const std::string p = (d / "huge.flac").string();
+  {
+    SF_INFO info{};
+    info.samplerate = 48000;
+    info.channels = 2;
+    info.format = SF_FORMAT_FLAC | SF_FORMAT_PCM_16;
+    SNDFILE* f = sf_open(p.c_str(), SFM_WRITE, &info);
+    ASSERT_NE(f, nullptr);
+    std::vector<double> x(2000);
+    for (size_t i = 0; i < x.size(); ++i) x[i] = 0.5 * std::sin(0.01 * double(i));
+    ASSERT_EQ(sf_writef_double(f, x.data(), 1000), 1000);
+    sf_close(f);
+  }
+  const AudioData good = read_audio(p);
+  ASSERT_EQ(good.frames(), 1000u);
+  {  // STREAMINFO's 36-bit total sample count: low nibble of byte 21, bytes 22-25
+    std::FILE* f = std::fopen(p.c_str(), "r+b");
+    ASSERT_NE(f, nullptr);
+    unsigned char b[26];
+    ASSERT_EQ(std::fread(b, 1, 26, f), 26u);
+    ASSERT_EQ(std::string(reinterpret_cast<char*>(b), 4), "fLaC");
+    b[21] |= 0x0F;
+    b[22] = b[23] = b[24] = b[25] = 0xFF;
+    std::fseek(f, 0, SEEK_SET);
+    std::fwrite(b, 1, 26, f);
+    std::fclose(f);
+  }
+  ASSERT_EQ(probe_audio(p).frames, 68719476735L);  // the header's claim
+  try {
+    (void)read_audio(p);
+    ADD_FAILURE() << "a file holding 1000 of 68719476735 announced frames was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), p);
+    EXPECT_EQ(e.field(), "frames");
+    EXPECT_NE(e.message().find("1000"), std::string::npos) << e.what();
+  }
 }
