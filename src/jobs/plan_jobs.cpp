@@ -1,6 +1,7 @@
 #include "metrobot/jobs/plan_jobs.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <sstream>
 
@@ -40,6 +41,7 @@ std::vector<double> parse_numbers(const std::string& s, const std::string& flag,
     } catch (const std::exception&) {
       throw InputError("", 0, flag, "expected " + expected, s);
     }
+    if (!std::isfinite(v.back())) throw InputError("", 0, flag, "values must be finite (no nan/inf): expected " + expected, s);
   }
   return v;
 }

@@ -127,6 +127,7 @@ ToolDescription ToolDescription::load(const std::string& dir) {
     } catch (const YAML::Exception&) {
       throw InputError(path, tcp[i].Mark().line + 1, "tcp", "not a number", tcp[i].Scalar());
     }
+    if (!std::isfinite(v[i])) throw InputError(path, tcp[i].Mark().line + 1, "tcp", "must be finite", tcp[i].Scalar());
   }
   t.T_flange_tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
   t.safety_distance_m = number("safety_distance", 0.0, 0.5);

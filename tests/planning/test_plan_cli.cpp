@@ -111,4 +111,32 @@ TEST(ToolCli, CreateWritesToolAndRobotUrdfAndRejectsBadTcp) {
   EXPECT_EQ(st2, 2);
   EXPECT_NE(text2.find("--tcp"), std::string::npos) << text2;
   EXPECT_FALSE(fs::exists(d / "tool2"));
+  // Issue 10.9: NaN / inf in the TCP were accepted and written into tool.yaml.
+  for (const char* tcp : {"0,0,nan,0,0,0", "0,0,0.08,inf,0,0", "0,0,0.08,0,0,-inf"}) {
+    auto [st3, text3] = run("tool create --mesh " + (d / "probe.stl").string() + " --tcp " + tcp + " --output " +
+                            (d / "tool3").string());
+    EXPECT_EQ(st3, 2) << tcp << ": " << text3;
+    EXPECT_NE(text3.find("--tcp"), std::string::npos) << text3;
+    EXPECT_NE(text3.find("finite"), std::string::npos) << text3;
+    EXPECT_FALSE(fs::exists(d / "tool3"));
+  }
+  // ... and a tool.yaml edited by hand to hold .nan is refused when loaded.
+  const fs::path yaml = d / "tool" / "tool.yaml";
+  std::string text4;
+  {
+    std::ifstream in(yaml);
+    text4.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const size_t at = text4.find("tcp: [");
+  ASSERT_NE(at, std::string::npos);
+  const size_t first = at + 6, comma = text4.find(',', first);
+  text4.replace(first, comma - first, ".nan");  // the TCP's x
+  {
+    std::ofstream out(yaml);
+    out << text4;
+  }
+  auto [st5, text5] = run("plan --robot panda --cell " + kSrc + "/data/cells/table-wall.yaml --trajectory " + kSrc +
+                          "/data/trajectories/rings.yaml --tool " + (d / "tool").string());
+  EXPECT_EQ(st5, 2) << text4 << text5;
+  EXPECT_NE(text5.find("tool.yaml"), std::string::npos) << text5;
 }
