@@ -45,12 +45,18 @@ std::vector<CommandHook> add_acoustic_campaign_commands(CLI::App& app) {
     c->add_option("--source-radius", job->source_radius_m,
                   "radius holding the source, m (expansion order); default: from the cell's studied object");
     hooks.push_back({c, [job]() {
+                       job->stop_flag = exec::install_stop_signal_handlers();
                        auto r = jobs::run_acoustic_campaign(*job);
                        const auto& s = r.summary;
                        if (!s.contains("frequencies")) {
-                         std::printf("campaign paused or stopped (exit %d); resume with the same command\n",
-                                     s["exit_status"].get<int>());
-                         return s["exit_status"].get<int>();
+                         const int code = s["exit_status"].get<int>();
+                         if (code == jobs::kCampaignPaused)
+                           std::printf("paused: resume with `metrobot acoustic campaign %s --output %s`\n",
+                                       job->config.c_str(), job->output.c_str());
+                         else
+                           std::printf("campaign stopped (exit %d); resume with `metrobot acoustic campaign %s --output %s`\n",
+                                       code, job->config.c_str(), job->output.c_str());
+                         return code;
                        }
                        std::printf("acoustic campaign: %zu of %zu points measured (%zu unreachable, %zu failed) in %.1f s\n",
                                    s["measured"].get<size_t>(), s["points"].get<size_t>(), s["skipped"].get<size_t>(),

@@ -129,10 +129,10 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   CampaignRunResult cr;
   if (fs::exists(jdir / "campaign.json")) {
     spdlog::info("acoustic campaign: resuming {}", jdir.string());
-    cr = campaign_resume(jdir.string());
+    cr = campaign_resume(jdir.string(), job.stop_flag);
   } else {
     spdlog::info("acoustic campaign: {} points on the measurement mesh", mpts.size());
-    cr = campaign_run(job.config, jdir.string());
+    cr = campaign_run(job.config, jdir.string(), job.stop_flag);
   }
   const double campaign_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (cr.exit_status != kCampaignFinished && cr.exit_status != kCampaignFinishedFailed) {

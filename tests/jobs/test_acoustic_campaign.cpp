@@ -7,6 +7,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
+
+#include <signal.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -223,4 +226,51 @@ TEST(SurfacePictures, MeshViewCullsBackFacesAndColoursByValue) {
   };
   for (int i = 0; i < 3; ++i) EXPECT_NE(s.find("fill=\"" + shaded(i / 3.0) + "\""), std::string::npos) << i;
   EXPECT_EQ(s.find("fill=\"" + shaded(1.0) + "\""), std::string::npos);  // face 3 (value 3) is hidden
+}
+
+// Issue 17.8: Ctrl-C on `acoustic campaign` pauses after the current
+// measurement (exit 3, a `paused` event, the resume command printed) instead
+// of killing it; the same command then finishes the campaign.
+TEST(AcousticCampaign, SigintPausesAndTheSameCommandResumes) {
+  const fs::path d = scratch("sigint");
+  std::string cfg = config(d);
+  {  // slow the simulated hardware down so that the signal lands mid-campaign
+    std::string text = read_text_file(cfg);
+    text.replace(text.find("time_scale: 0.001"), 17, "time_scale: 0.02");
+    write_file_atomic(cfg, text);
+  }
+  const fs::path out = d / "out", log = d / "log.txt";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string cmd = std::string(METROBOT_BINARY) + " acoustic campaign " + cfg + " --output " + out.string() +
+                            " >" + log.string() + " 2>&1";
+    ::execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait for the first measured waypoint, then press Ctrl-C.
+  const fs::path journal = out / "journal" / "journal.jsonl";
+  bool measuring = false;
+  for (int i = 0; i < 600 && !measuring; ++i) {
+    ::usleep(50000);
+    measuring = fs::exists(journal) && read_text_file(journal.string()).find("\"measured\"") != std::string::npos;
+  }
+  ASSERT_TRUE(measuring) << "no measurement within 30 s";
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by a signal instead of pausing";
+  EXPECT_EQ(WEXITSTATUS(status), 3);
+  const std::string printed = read_text_file(log.string());
+  EXPECT_NE(printed.find("resume with `metrobot acoustic campaign"), std::string::npos) << printed;
+  const std::string events = read_text_file(journal.string());
+  EXPECT_NE(events.find("\"paused\""), std::string::npos);
+  EXPECT_FALSE(fs::exists(out / "report.html"));  // paused: nothing but the journal
+  // The same command resumes and finishes; every point is measured once.
+  ASSERT_EQ(run("acoustic campaign " + cfg + " --output " + out.string()), 0);
+  EXPECT_TRUE(fs::exists(out / "report.html"));
+  const auto collected = jobs::collect_acoustic_campaign((out / "journal").string());
+  std::set<int> unique(collected.measured_waypoints.begin(), collected.measured_waypoints.end());
+  EXPECT_EQ(unique.size(), collected.measured_waypoints.size());
+  EXPECT_TRUE(collected.pending.empty());
 }

@@ -11,6 +11,7 @@
 // Also the noise study of the main job: with unbiased noise the error
 // falls as the number of points grows; the seed's biased model shrinks
 // amplitudes by exp(-sigma_phi^2/2) whatever the number of points.
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ struct AcousticCampaignJob {
   double source_radius_m = -1;
   double circle_radius_m = 0.5;       ///< prediction circle about the mesh centre (horizontal plane)
   int circle_points = 100;
+  /// SIGINT/SIGTERM flag (exec::install_stop_signal_handlers): the campaign
+  /// pauses after the current measurement (summary exit_status 3, nothing but
+  /// the journal written); the same call resumes.
+  const std::atomic<bool>* stop_flag = nullptr;
 };
 
 struct AcousticCampaignResult {
