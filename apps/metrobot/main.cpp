@@ -1,6 +1,7 @@
 // metrobot command-line interface: parses flags into job structs and calls
 // one library function per command. Exit status: 0 success, 2 bad input
 // (message names file, line and field), 1 internal failure.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -13,6 +14,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/exit_codes.hpp"
 #include "metrobot/core/progress.hpp"
+#include "metrobot/core/suggest.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/run_job.hpp"
@@ -62,6 +64,51 @@ void print_identify(const nlohmann::json& j, const std::string& out) {
   std::printf("wrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", out.c_str());
 }
 
+// After a parse error: "did you mean ...?" for the first word that is not a
+// subcommand or flag of the command it follows.
+void print_suggestion(CLI::App& app, int argc, char** argv) {
+  CLI::App* cur = &app;
+  for (int i = 1; i < argc; ++i) {
+    std::string word = argv[i];
+    if (word == "--") return;
+    if (word.rfind("--", 0) == 0) {
+      word = word.substr(0, word.find('='));
+      std::vector<std::string> flags;
+      for (CLI::App* a = cur; a != nullptr; a = a->get_parent())
+        for (const CLI::Option* o : a->get_options())
+          for (const auto& n : o->get_lnames()) flags.push_back("--" + n);
+      if (std::find(flags.begin(), flags.end(), word) != flags.end()) continue;
+      const std::string hint = did_you_mean(word, flags);
+      if (!hint.empty()) std::fprintf(stderr, "metrobot: unknown flag '%s'%s\n", word.c_str(), hint.c_str());
+      return;
+    }
+    if (word[0] == '-') continue;
+    std::vector<std::string> names;
+    CLI::App* next = nullptr;
+    for (CLI::App* sub : cur->get_subcommands({})) {
+      names.push_back(sub->get_name());
+      if (sub->get_name() == word) next = sub;
+    }
+    if (next) {
+      cur = next;
+      continue;
+    }
+    if (names.empty()) continue;  // a positional argument or a flag's value
+    // The value of the flag before it (not of a switch such as -q)?
+    bool is_value = false;
+    if (i > 1 && argv[i - 1][0] == '-') {
+      const std::string prev = argv[i - 1];
+      for (CLI::App* a = cur; a != nullptr && !is_value; a = a->get_parent())
+        for (const CLI::Option* o : a->get_options())
+          if (o->check_name(prev.substr(0, prev.find('=')))) is_value = o->get_expected_min() > 0 && prev.find('=') == std::string::npos;
+    }
+    if (is_value) continue;
+    const std::string hint = did_you_mean(word, names);
+    if (!hint.empty()) std::fprintf(stderr, "metrobot: unknown command '%s'%s\n", word.c_str(), hint.c_str());
+    return;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -69,8 +116,13 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("[%H:%M:%S] %v");
 
-  CLI::App app{"metrobot: robotized metrology — kinematic calibration (more capabilities to come)"};
+  CLI::App app{"metrobot: robotized metrology: kinematic calibration, robot cells and durable campaigns, hand-eye "
+               "calibration and 3D scans, acoustic field reconstruction.\n"
+               "Units: m, rad, s, Hz, Pa unless a flag says otherwise; poses x,y,z,qx,qy,qz,qw (scalar last).\n"
+               "Exit status: 0 ok, 1 internal error, 2 bad input (nothing written), 3 paused (resume), 4 partial "
+               "(some waypoints/targets failed), 5 written but unreliable (see the JSON's reliability_issues)."};
   app.require_subcommand(1);
+  app.fallthrough();  // -q/--quiet also after the subcommand (inherited by every subcommand added below)
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress messages");
   app.set_version_flag("--version", version_string());
@@ -145,7 +197,8 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (code != 0) print_suggestion(app, argc, argv);
+    return code == 0 ? 0 : exit_code::kBadInput;
   }
   set_progress_enabled(!quiet);
   if (quiet) spdlog::set_level(spdlog::level::warn);

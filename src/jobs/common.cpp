@@ -1,5 +1,6 @@
 #include "metrobot/jobs/common.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
@@ -8,6 +9,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/suggest.hpp"
 #include "metrobot/core/yaml_util.hpp"
 
 namespace fs = std::filesystem;
@@ -26,9 +28,38 @@ std::string find_data_file(const std::string& rel) {
   throw InputError("", 0, "data", "shipped data file not found (set METROBOT_DATA_DIR)", rel);
 }
 
+std::vector<std::string> shipped_robots() {
+  std::vector<std::string> names;
+  std::vector<std::string> roots;
+  if (const char* env = std::getenv("METROBOT_DATA_DIR")) roots.push_back(env);
+  roots.push_back(METROBOT_SOURCE_DATA_DIR);
+  roots.push_back(METROBOT_INSTALL_DATA_DIR);
+  for (const auto& r : roots) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(fs::path(r) / "robots", ec))
+      if (e.path().extension() == ".urdf") names.push_back(e.path().stem().string());
+    if (!names.empty()) break;  // the first data root that has robots, as find_data_file
+  }
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  return names;
+}
+
 std::string resolve_robot(const std::string& arg) {
-  if (arg.find('/') == std::string::npos && arg.find('.') == std::string::npos)
+  if (arg.find('/') == std::string::npos && arg.find('.') == std::string::npos) {
+    std::error_code ec;
+    if (fs::is_regular_file(arg, ec)) return arg;  // a local URDF file without an extension
+    const auto names = shipped_robots();
+    if (std::find(names.begin(), names.end(), arg) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw InputError("", 0, "robot",
+                       fmt::format("unknown robot '{}'{} (shipped: {}) and no such file", arg,
+                                   did_you_mean(arg, names), list.empty() ? "none found" : list),
+                       arg);
+    }
     return find_data_file("robots/" + arg + ".urdf");
+  }
   return arg;
 }
 
