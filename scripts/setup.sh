@@ -13,6 +13,7 @@ PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libassimp-dev libssl-dev
   libopen3d-dev libfftw3-dev libsndfile1-dev
   python3 python3-numpy python3-scipy python3-yaml python3-open3d python3-opencv
+  chromium fonts-dejavu-core
 )
 
 missing=()

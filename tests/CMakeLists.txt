@@ -39,3 +39,8 @@ add_test(NAME Data.UrdfMatchesDhAndMarkerBodyIsSound
 add_test(NAME Calibration.IndependentGeneratorRoundTrip
          COMMAND bash ${CMAKE_SOURCE_DIR}/tests/calibration/independent_generator.sh ${CMAKE_SOURCE_DIR}
                  $<TARGET_FILE:metrobot>)
+
+# The report checker (headless Chromium) fails on what it claims to catch.
+add_test(NAME Report.CheckerCatchesBrokenPages
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/report/test_check_report.py)
+set_tests_properties(Report.CheckerCatchesBrokenPages PROPERTIES TIMEOUT 300)

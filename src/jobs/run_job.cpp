@@ -44,6 +44,21 @@ void RunConfig::validate() const {
 }
 
 namespace {
+
+/// A path as the report shows it: relative to the report's folder when
+/// inside it, `data/...` for a shipped file, else its file name (a report is
+/// read on other machines: no absolute paths of this one).
+std::string shown_path(const fs::path& p, const fs::path& report_dir) {
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(p, ec), r = fs::weakly_canonical(report_dir, ec);
+  const fs::path rel = a.lexically_relative(r);
+  if (!rel.empty() && *rel.begin() != "..") return rel.string();
+  const fs::path data = fs::weakly_canonical(fs::path(find_data_file("robots/panda.urdf")).parent_path().parent_path(), ec);
+  const fs::path drel = a.lexically_relative(data);
+  if (!drel.empty() && *drel.begin() != "..") return (fs::path("data") / drel).string();
+  return p.filename().string();
+}
+
 template <class T>
 void get(const YAML::Node& n, const std::string& key, T& out, const std::string& path, const std::string& section,
          std::set<std::string>& seen) {
@@ -317,7 +332,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     for (auto& [k, v] : pr["counts"].items()) counts += fmt::format("{} {}, ", k, v.get<int>());
     html.paragraph(fmt::format("{} trajectory ({} poses) around the studied object of {}, planned with the calibrated "
                                "URDF: {}median IK {:.1f} ms per pose, median planning {:.1f} ms per waypoint.",
-                               pr["trajectory"].get<std::string>(), pr["total"].get<int>(), pj.cell, counts,
+                               pr["trajectory"].get<std::string>(), pr["total"].get<int>(), shown_path(pj.cell, out), counts,
                                1e3 * pr["median_ik_time_s"].get<double>(),
                                1e3 * pr["median_planning_time_s"].get<double>()));
     html.figure(read_text_file((out / "cell" / "reachability.svg").string()),
@@ -355,7 +370,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
         "simulated robot with 10% protective stops and a simulated device with 10% failures, both retried: "
         "{} measured, {} skipped (unreachable), {} failed. Journal (one fsynced, checksummed event per line; "
         "`metrobot campaign status --journal {}`) and data files in campaign/journal/.",
-        st["measured"].size(), st["skipped"].size(), st["failed"].size(), (cdir / "journal").string()));
+        st["measured"].size(), st["skipped"].size(), st["failed"].size(), shown_path(cdir / "journal", out)));
   }
   html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
   json scan_summary = nullptr;
@@ -470,7 +485,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
       write_file_atomic(acfg,
                         fmt::format("# metrobot run: simulated acoustic campaign with the calibrated robot\n"
                                     "campaign: {{id: run-acoustic, seed: {0}}}\n"
-                                    "robot: {{urdf: \"{1}\", tool_link: {2}, home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}}\n"
+                                    "robot: {{urdf: \"{1}\", tool_link: {2}}}\n"
                                     "cell: \"{3}\"\n"
                                     "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.05, elements: P1}}\n"
                                     "execution: {{velocity_scaling: 0.5, acceleration_scaling: 0.5, move_retries: 2, measure_retries: 2}}\n"

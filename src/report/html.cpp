@@ -1,5 +1,7 @@
 #include "metrobot/report/html.hpp"
 
+#include <cctype>
+
 #include "metrobot/report/svg.hpp"
 
 namespace metrobot::report {
@@ -7,7 +9,19 @@ namespace metrobot::report {
 HtmlReport::HtmlReport(std::string title) : title_(std::move(title)) {}
 
 void HtmlReport::heading(const std::string& t, int level) {
-  body_ += "<h" + std::to_string(level) + ">" + escape(t) + "</h" + std::to_string(level) + ">\n";
+  // An anchor per heading (report.html#calibration-accuracy) so that a section
+  // can be linked to, and screenshotted by the render test.
+  std::string slug;
+  for (char c : t) {
+    if (std::isalnum(static_cast<unsigned char>(c))) slug += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!slug.empty() && slug.back() != '-') slug += '-';
+  }
+  while (!slug.empty() && slug.back() == '-') slug.pop_back();
+  if (slug.empty() || std::isdigit(static_cast<unsigned char>(slug[0]))) slug = "s-" + slug;
+  const std::string base = slug;
+  for (int k = 2; ids_.count(slug); ++k) slug = base + "-" + std::to_string(k);
+  ids_.insert(slug);
+  body_ += "<h" + std::to_string(level) + " id=\"" + slug + "\">" + escape(t) + "</h" + std::to_string(level) + ">\n";
 }
 void HtmlReport::paragraph(const std::string& t) { body_ += "<p>" + escape(t) + "</p>\n"; }
 void HtmlReport::raw(const std::string& h) { body_ += h; }

@@ -1,5 +1,6 @@
 #pragma once
 // A self-contained HTML report (inline CSS and SVG, no external assets).
+#include <set>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@ class HtmlReport {
 
  private:
   std::string title_, body_;
+  std::set<std::string> ids_;  ///< heading anchors already used
 };
 
 }  // namespace metrobot::report
