@@ -121,7 +121,7 @@ std::string format_csv(const std::vector<std::string>& header,
       if (std::isnan(r[i]))
         out += "nan";
       else
-        out += fmt::format("{:.17g}", r[i]);
+        out += fmt::format("{}", r[i]);  // shortest form that reads back to the same double
     }
     out += "\n";
   }

@@ -148,6 +148,9 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
 
 std::string RunConfig::to_yaml() const {
   YAML::Emitter e;
+  // Doubles in their shortest round-tripping form (0.15, not the emitter's
+  // 0.14999999999999999).
+  auto num = [](double x) { return fmt::format("{}", x); };
   e << YAML::BeginMap << YAML::Key << "seed" << YAML::Value << seed;
   e << YAML::Key << "calibration" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "robot" << YAML::Value << robot << YAML::Key << "tool_link" << YAML::Value << tool_link;
@@ -156,14 +159,14 @@ std::string RunConfig::to_yaml() const {
   e << YAML::Key << "budgets" << YAML::Value << YAML::Flow << budgets;
   e << YAML::Key << "random_draws" << YAML::Value << random_draws;
   e << YAML::Key << "sampler" << YAML::Value << sampling.sampler;
-  e << YAML::Key << "tracker_noise_m" << YAML::Value << simulation.tracker_noise_m;
-  e << YAML::Key << "occlusion_probability" << YAML::Value << simulation.occlusion_probability;
-  e << YAML::Key << "outlier_probability" << YAML::Value << simulation.outlier_probability;
-  e << YAML::Key << "origin_translation_sigma_m" << YAML::Value << simulation.origin_translation_sigma_m;
-  e << YAML::Key << "origin_rotation_sigma_rad" << YAML::Value << simulation.origin_rotation_sigma_rad;
-  e << YAML::Key << "joint_offset_sigma_rad" << YAML::Value << simulation.joint_offset_sigma_rad;
+  e << YAML::Key << "tracker_noise_m" << YAML::Value << num(simulation.tracker_noise_m);
+  e << YAML::Key << "occlusion_probability" << YAML::Value << num(simulation.occlusion_probability);
+  e << YAML::Key << "outlier_probability" << YAML::Value << num(simulation.outlier_probability);
+  e << YAML::Key << "origin_translation_sigma_m" << YAML::Value << num(simulation.origin_translation_sigma_m);
+  e << YAML::Key << "origin_rotation_sigma_rad" << YAML::Value << num(simulation.origin_rotation_sigma_rad);
+  e << YAML::Key << "joint_offset_sigma_rad" << YAML::Value << num(simulation.joint_offset_sigma_rad);
   e << YAML::Key << "robust_loss" << YAML::Value << identify.robust_loss;
-  e << YAML::Key << "robust_scale_m" << YAML::Value << identify.robust_scale_m;
+  e << YAML::Key << "robust_scale_m" << YAML::Value << num(identify.robust_scale_m);
   e << YAML::EndMap;
   e << YAML::Key << "cell" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << cell_enabled << YAML::Key << "cell" << YAML::Value << cell;
@@ -523,7 +526,15 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   }
   OutputSet rep(output);
   rep.add("report.html", html.str());
-  rep.add("effective_config.yaml", cfg.to_yaml());
+  // The values used, not the empty defaults: a second run from this file is the same run.
+  RunConfig effective = cfg;
+  effective.tool_link = in.tool_link;
+  effective.markers = markers;
+  if (cfg.cell_enabled) {
+    effective.cell = cfg.cell.empty() ? find_data_file("cells/table-wall.yaml") : cfg.cell;
+    effective.trajectory = cfg.trajectory.empty() ? find_data_file("trajectories/sphere.yaml") : cfg.trajectory;
+  }
+  rep.add("effective_config.yaml", effective.to_yaml());
   json summary = {{"seed", cfg.seed},
                   {"robot", in.robot.name()},
                   {"n_parameters", model.n_free()},

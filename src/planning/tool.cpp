@@ -91,8 +91,8 @@ std::string ToolDescription::yaml() const {
   const Vec3 rpy = matrix_to_rpy(T_flange_tcp.linear());
   return fmt::format(
       "# metrobot tool: meshes in the flange frame (m); TCP pose in the flange frame [x, y, z, roll, pitch, yaw]\n"
-      "name: {}\nvisual: visual.stl\ncollision: collision.stl\ntcp: [{:.17g}, {:.17g}, {:.17g}, {:.17g}, {:.17g}, {:.17g}]\n"
-      "safety_distance: {:.17g}\nmass: {:.17g}\n",
+      "name: {}\nvisual: visual.stl\ncollision: collision.stl\ntcp: [{}, {}, {}, {}, {}, {}]\n"
+      "safety_distance: {}\nmass: {}\n",
       name, p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z(), safety_distance_m, mass_kg);
 }
 

@@ -45,3 +45,17 @@ TEST(Csv, FormatRoundTripsExactly) {
   EXPECT_EQ(t.rows[1][1], 12345.678901234567);
   EXPECT_TRUE(std::isnan(t.rows[0][2]));
 }
+
+// Issue 17.18: written numbers carried float noise (0.14999999999999999,
+// 0.00020000000000000001); now the shortest form that reads back exactly.
+TEST(Csv, NumbersAreWrittenShortestAndReadBackExactly) {
+  const std::string text = format_csv({"a", "b", "c"}, {{0.15, 0.0002, 1.0}, {-2.5e-7, 1.0 / 3.0, NAN}});
+  EXPECT_NE(text.find("0.15,0.0002,1\n"), std::string::npos) << text;
+  const CsvTable t = parse_csv(text, "mem");
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0][0], 0.15);
+  EXPECT_EQ(t.rows[0][1], 0.0002);
+  EXPECT_EQ(t.rows[1][0], -2.5e-7);
+  EXPECT_EQ(t.rows[1][1], 1.0 / 3.0);  // bit-exact round trip
+  EXPECT_TRUE(std::isnan(t.rows[1][2]));
+}

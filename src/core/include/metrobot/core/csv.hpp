@@ -24,7 +24,8 @@ CsvTable read_csv(const std::string& path);
 /// Parses CSV text (`source` only names it in messages).
 CsvTable parse_csv(const std::string& text, const std::string& source);
 
-/// Formats a table as CSV text (17 significant digits, NaN written as "nan").
+/// Formats a table as CSV text (each number in the shortest form that reads
+/// back to the same double: 0.15, not 0.14999999999999999; NaN as "nan").
 /// The reader accepts '#' comment lines, but result files carry none:
 /// provenance goes into a JSON file beside them.
 std::string format_csv(const std::vector<std::string>& header,
