@@ -134,7 +134,8 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice {
     // measures the same (the journal then holds exactly one reading).
     Rng rng(o_.seed * 1000003ULL + static_cast<unsigned long>(req.waypoint_id) * 7919ULL + 17ULL);
     const Vec3 commanded = req.T_base_tool.translation();
-    const Vec3 actual = perturb_positions({commanded}, o_.microphone.sigma_position_m, rng)[0];
+    const Vec3 placed = o_.true_arm && req.q.size() > 0 ? Vec3(o_.true_arm->tool_pose(req.q).translation()) : commanded;
+    const Vec3 actual = perturb_positions({placed}, o_.microphone.sigma_position_m, rng)[0];
     std::vector<PressureSample> rows;
     for (double f : o_.frequencies_hz) {
       const cd p = pressure(sources_, actual, f, o_.medium);

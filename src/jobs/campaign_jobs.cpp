@@ -114,10 +114,13 @@ json make_definition(const CampaignConfig& cfg, const CampaignPlan& plan) {
     urdf_hash = exec::sha256_file(plan.robot_urdf);
   } catch (const std::exception&) {
   }
+  json robot = {{"urdf", fs::path(plan.robot_urdf).filename().string()}, {"urdf_sha256", urdf_hash},
+                {"tool_link", plan.tool_link}, {"dof", plan.dof}};
+  if (!plan.true_robot_urdf.empty())  // simulation truth: a changed true robot is another campaign
+    robot["true_urdf_sha256"] = exec::sha256_file(plan.true_robot_urdf);
   return {{"format", kFormat},
           {"campaign_id", cfg.id},
-          {"robot", {{"urdf", fs::path(plan.robot_urdf).filename().string()}, {"urdf_sha256", urdf_hash},
-                     {"tool_link", plan.tool_link}, {"dof", plan.dof}}},
+          {"robot", robot},
           {"waypoints", wps},
           {"options", cfg.to_json()}};
 }
@@ -139,11 +142,17 @@ std::vector<exec::CampaignWaypoint> to_waypoints(const CampaignPlan& plan) {
   return out;
 }
 
-std::unique_ptr<exec::MeasurementDevice> make_device(const CampaignConfig& cfg, const std::string& config_path) {
+std::unique_ptr<exec::MeasurementDevice> make_device(const CampaignConfig& cfg, const CampaignPlan& plan,
+                                                     const KinematicChain& chain, const std::string& config_path) {
+  if (!plan.true_robot_urdf.empty() && cfg.device_type != "microphone")
+    throw InputError(config_path, 0, "robot.true_urdf",
+                     "a simulation setting for the simulated microphone (device type microphone); this device is " +
+                         cfg.device_type);
   if (cfg.device_type == "simulated") return std::make_unique<exec::SimulatedFileDevice>(cfg.device);
   if (cfg.device_type == "microphone") {
     MicrophoneDeviceOptions o = MicrophoneDeviceOptions::from_json(cfg.device_section, config_path);
     o.time_scale = cfg.driver.time_scale;
+    if (!plan.true_robot_urdf.empty()) o.true_arm = load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, cfg.seed);
     return make_microphone_device(o);
   }
   // device: {type: service, ...}: the loopback measurement-service client
@@ -186,7 +195,7 @@ Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, cons
     throw InputError(config_path, 0, "driver.type", "unknown driver type (supported: simulated)", cfg.driver_type);
   Hardware h;
   h.driver = std::make_unique<exec::SimulatedDriver>(chain, plan.home, cfg.driver);
-  h.device = make_device(cfg, config_path);
+  h.device = make_device(cfg, plan, chain, config_path);
   return h;
 }
 

@@ -29,6 +29,14 @@ CampaignPlan plan_campaign(const std::string& path) {
     urdf = (fs::path(path).parent_path() / urdf).string();
   CampaignPlan plan;
   plan.robot_urdf = resolve_robot(urdf);
+  if (YAML::Node t = robot["true_urdf"]) {
+    if (!t.IsScalar()) throw InputError(path, t.Mark().line + 1, "robot.true_urdf", "expected a file name or shipped robot");
+    std::string tu = t.as<std::string>();
+    if (tu.find('/') != std::string::npos && fs::path(tu).is_relative()) tu = (fs::path(path).parent_path() / tu).string();
+    plan.true_robot_urdf = resolve_robot(tu);
+    if (!fs::exists(plan.true_robot_urdf))
+      throw InputError(path, t.Mark().line + 1, "robot.true_urdf", "no such file", tu);
+  }
   RobotModel model = RobotModel::from_urdf_file(plan.robot_urdf);
   plan.tool_link = robot["tool_link"] ? robot["tool_link"].as<std::string>() : default_tool_link(model);
   KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");

@@ -22,6 +22,7 @@
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/report/surface.hpp"
+#include "metrobot/robot/kinematics.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -273,4 +274,48 @@ TEST(AcousticCampaign, SigintPausesAndTheSameCommandResumes) {
   std::set<int> unique(collected.measured_waypoints.begin(), collected.measured_waypoints.end());
   EXPECT_EQ(unique.size(), collected.measured_waypoints.size());
   EXPECT_TRUE(collected.pending.empty());
+}
+
+// Issue 10.4: the acoustic campaign never moved the true robot: the
+// microphone sampled the field at the commanded pose. With robot.true_urdf
+// the microphone stands where the true arm puts the tool link (base and
+// flange constants registered out), while the rows keep the believed point.
+TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
+  const fs::path d = scratch("truearm");
+  ASSERT_EQ(run(std::string("calibrate simulate --robot panda --markers ") + METROBOT_DATA_DIR +
+                "/tools/markers7.yaml --configs 3 --validation-configs 1 --seed 2 --output " + (d / "sim").string()),
+            0);
+  const RobotModel model = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
+  const KinematicChain chain = model.chain("panda_link8");
+  auto arm = jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", 5);
+  EXPECT_LT(arm->fit_rms_m, 0.01);
+  nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0},
+                        {"settle_time_s", 0.0}, {"seed", 9}};
+  auto opt = jobs::MicrophoneDeviceOptions::from_json(sec, "test");
+  opt.true_arm = arm;
+  auto dev = jobs::make_microphone_device(opt);
+  const auto src = parse_source_spec(kSource);
+  Eigen::VectorXd q(7);
+  q << 0.1, -0.3, 0.05, -2.2, 0.1, 1.9, 0.6;
+  exec::MeasurementRequest req;
+  req.waypoint_id = 1;
+  req.q = q;
+  req.T_base_tool = forward_kinematics(chain, q);
+  req.data_dir = d.string();
+  const auto reply = dev->measure(req);
+  ASSERT_EQ(reply.status, exec::MeasureStatus::Ok) << reply.message;
+  const auto rows = parse_measurements_csv(read_text_file((d / reply.files[0].path).string()), "wp");
+  ASSERT_EQ(rows.size(), 2u);
+  const Vec3 believed = req.T_base_tool.translation(), truth = arm->tool_pose(q).translation();
+  const double offset = (truth - believed).norm();
+  EXPECT_GT(offset, 2e-4);  // the simulated kinematic error: a few mm, not zero...
+  EXPECT_LT(offset, 0.02);  // ... and not a misplaced robot
+  for (const auto& r : rows) {
+    EXPECT_LT((r.x_m - believed).norm(), 1e-12);  // recorded where the software believes it is
+    const cd at_truth = pressure(src, truth, r.frequency_hz, Medium{});
+    const cd at_belief = pressure(src, believed, r.frequency_hz, Medium{});
+    EXPECT_LT(std::abs(r.pressure_pa - at_truth), 1e-12 * std::abs(at_truth));
+    EXPECT_GT(std::abs(r.pressure_pa - at_belief), 1e-3 * std::abs(at_truth));
+  }
+  fs::remove_all(d);
 }

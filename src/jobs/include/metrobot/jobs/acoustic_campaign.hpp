@@ -25,7 +25,10 @@
 //     seed: 4
 // The device writes data/wp_NNNNN.csv per waypoint: rows x,y,z,frequency,re,im
 // at the commanded point (the pose the robot reached), pressure at the
-// actual (perturbed) microphone position. Its random draws depend only on
+// actual (perturbed) microphone position. With `robot: {true_urdf: FILE}`
+// the arm that moves is that robot: the microphone stands where it puts the
+// tool link (see sim_arm.hpp), the rows still say where the software
+// believes it is. Its random draws depend only on
 // (seed, waypoint), so a resumed or retried waypoint reads the same.
 #include <memory>
 #include <string>
@@ -37,6 +40,7 @@
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
 #include "metrobot/execution/device.hpp"
+#include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectories.hpp"
 
@@ -64,6 +68,12 @@ struct MicrophoneDeviceOptions {
   acoustics::Medium medium;
   double settle_time_s = 0.2, measure_time_s = 0.5, time_scale = 1.0;
   unsigned long seed = 4;
+  /// Simulation truth: the robot that really moves (robot.true_urdf of the
+  /// campaign). The microphone then samples the field where the true arm puts
+  /// it, while the software records the commanded (believed) point; nullptr:
+  /// the believed model is exact. Not part of to_json(): the campaign's
+  /// robot section records it.
+  std::shared_ptr<const TrueArm> true_arm;
   /// From the raw `device:` section; InputError naming device.<key>.
   static MicrophoneDeviceOptions from_json(const nlohmann::json& section, const std::string& config_path);
   nlohmann::json to_json() const;

@@ -21,6 +21,7 @@ struct PlannedWaypoint {
 
 struct CampaignPlan {
   std::string robot_urdf, tool_link;
+  std::string true_robot_urdf;              ///< robot.true_urdf: the simulated robot that really moves ("" = the model)
   int dof = 0;
   Eigen::VectorXd home;                     ///< start configuration
   std::vector<PlannedWaypoint> waypoints;
