@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "metrobot/core/exit_codes.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
 
 using namespace metrobot;
@@ -42,23 +43,32 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
   {
     auto job = std::make_shared<jobs::AcousticSimulateJob>();
     auto* sim = ac->add_subcommand("simulate", "simulated microphone measurements of analytic sources on a mesh");
-    sim->add_option("--mesh", job->mesh, "measurement mesh (.msh or .ply, m, robot base frame)")->required();
-    sim->add_option("--elements", job->elements, "P0 or P1")->capture_default_str();
+    sim->add_option("--mesh", job->mesh, "measurement mesh (.msh, .ply or .mesh, m, robot base frame); or --points");
+    sim->add_option("--points", job->points,
+                    "instead of a mesh: CSV x,y,z (m, robot base frame), e.g. the targets of a prediction (the "
+                    "analytic reference there)");
+    sim->add_option("--elements", job->elements,
+                    "P0 (triangle centroids) or P1 (vertices) (default: what the mesh file records, written by "
+                    "`acoustic mesh`; else P0)");
     sim->add_option("--source", job->source,
                     "monopole:x,y,z[,amp] | dipole:x,y,z,nx,ny,nz,d[,amp] | pointdipole:x,y,z,nx,ny,nz[,amp] | "
                     "sphere:x,y,z,a,u, joined with +")
         ->required();
     sim->add_option("--frequencies", job->frequencies, "Hz: 500,1000 or 100:100:1000")->required();
-    sim->add_option("--sigma-position", job->sigma_position_m, "microphone position noise per axis, m")
+    sim->add_option("--sigma-position", job->sigma_position_m,
+                    "microphone position noise, standard deviation per axis, m (optional; default 0: exact positions)")
         ->capture_default_str();
-    sim->add_option("--sigma-measure", job->sigma_measure, "relative pressure noise (0.05 = 5 %)")->capture_default_str();
+    sim->add_option("--sigma-measure", job->sigma_measure,
+                    "relative pressure noise, standard deviation as a fraction of |P| (0.05 = 5 %; optional; default "
+                    "0: noise-free)")
+        ->capture_default_str();
     sim->add_flag("--biased-noise", job->biased_noise, "the seed's biased model P(1+e_a)exp(i e_phi) instead of circular noise");
     sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
                     "phase sigma of the biased model, rad (default: --sigma-measure)");
     sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
     sim->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
     sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
-    sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in the .json beside it)")->required();
+    sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")->required();
     CommandHook h;
     h.command = sim;
     h.run = [job]() {
@@ -66,7 +76,7 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
       std::printf("simulated %zu points x %zu frequencies = %zu rows (%s, seed %lu, %s noise, mean factor %.6f); wrote "
                   "%s and its .json\n",
                   j["points"].get<size_t>(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
-                  j["elements"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
+                  j.value("elements", std::string("points file")).c_str(), j["seed"].get<unsigned long>(),
                   job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
                   job->output.c_str());
       return 0;
@@ -84,9 +94,12 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
                    "eigenfrequencies)")
         ->capture_default_str();
     pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh or .ply); required for bem-*");
-    pr->add_option("--elements", job->elements, "bem-*: P0 (collocation at element centroids) or P1 (vertices)")
-        ->capture_default_str();
-    pr->add_option("--geometry", job->geometry, "bem-*: auto | sphere (exact) | curved (PN triangles) | flat")
+    pr->add_option("--elements", job->elements,
+                   "bem-*: P0 (collocation at element centroids) or P1 (vertices) (default: what the mesh file "
+                   "records; else P0)");
+    pr->add_option("--geometry", job->geometry,
+                   "bem-*: auto | sphere (exact) | curved (PN triangles) | flat; auto: sphere when the vertices lie "
+                   "on one, else curved, and flat when the P0 measurements lie at the flat triangles' centroids")
         ->capture_default_str();
     pr->add_option("--match-tolerance", job->match_tolerance_m,
                    "bem-*: measurement position to collocation point tolerance, m")
@@ -103,15 +116,20 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
         ->capture_default_str();
     pr->add_option("--threads", job->threads, "bem-*: assembly / matvec threads")->capture_default_str();
     pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m (default: fitted sphere centre)");
-    pr->add_option("--order", job->order, "spherical-wave expansion order N (default ceil(k r_src) + 3)");
+    pr->add_option("--order", job->order,
+                   "spherical-wave expansion order N (default ceil(k r_src) + 3 from the source region)");
     pr->add_option("--source-radius", job->source_radius_m,
-                   "r_src for the default order, m (default: smallest measurement radius)");
-    pr->add_option("--retraction", job->retraction, "equivalent sources at c + retraction (x - c)")->capture_default_str();
+                   "radius of the source region about the centre, m (default: estimated per frequency from the data, "
+                   "the smallest order ceil(k r) + 3 within 5 % of the least-squares GCV minimum); predictions "
+                   "inside it are marked invalid");
+    pr->add_option("--retraction", job->retraction,
+                   "equivalent sources at c + retraction (x - c), 0 < retraction < 1 (default: automatic, two shells "
+                   "of radius N/k and 0.8 N/k about the source region)");
     pr->add_option("--regularisation", job->regularisation, "gcv | lcurve | none | fixed:LAMBDA (relative to s_1)")
         ->capture_default_str();
     pr->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
     pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
-    pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (+ .json sidecar)")->required();
+    pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension replaced; per-target validity, reliability)")->required();
     CommandHook h;
     h.command = pr;
     h.run = [job]() {
@@ -126,12 +144,19 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
                       e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
                       e["solve_s"].get<double>());
         else
-          std::printf("%10.2f Hz: %zu unknowns, lambda %.3e, dof %.1f, residual %.3e, cond %.3e\n",
-                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["lambda"].get<double>(),
-                      e["effective_dof"].get<double>(), e["residual_relative"].get<double>(), cond);
+          std::printf("%10.2f Hz: %zu unknowns, source radius %.3f m (%s), lambda %.3e, dof %.1f, residual %.3e, "
+                      "cond %.3e\n",
+                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
+                      e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
+                      e["lambda"].get<double>(), e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
+                      cond);
       }
       std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
                   j["rows"].get<size_t>(), job->output.c_str());
+      if (!j.value("reliable", true)) {
+        std::printf("NOT RELIABLE (exit %d): see reliability_issues in the .json\n", exit_code::kUnreliable);
+        return exit_code::kUnreliable;
+      }
       return 0;
     };
     hooks.push_back(h);

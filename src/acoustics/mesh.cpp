@@ -352,4 +352,16 @@ std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKin
   return ordered;
 }
 
+bool inside_closed_mesh(const TriMesh& mesh, const Vec3& x) {
+  double omega = 0;
+  for (const auto& t : mesh.triangles) {
+    const Vec3 a = mesh.vertices_m[t[0]] - x, b = mesh.vertices_m[t[1]] - x, c = mesh.vertices_m[t[2]] - x;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    omega += 2 * std::atan2(num, den);
+  }
+  return omega > 2 * M_PI;
+}
+
 }  // namespace metrobot::acoustics

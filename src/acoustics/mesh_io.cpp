@@ -1,7 +1,9 @@
-// Gmsh MSH 2.2 / ASCII PLY readers and writers, Medit writer.
+// Gmsh MSH 2.2, ASCII PLY and Medit .mesh readers and writers.
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -59,8 +61,26 @@ std::vector<T> numbers(const std::string& l, Lines& L, const std::string& field,
 
 }  // namespace
 
-std::string format_gmsh(const TriMesh& m) {
-  std::string s = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n";
+namespace {
+std::string element_marker(ElementKind kind) { return std::string("metrobot elements ") + to_string(kind); }
+}  // namespace
+
+std::optional<ElementKind> declared_element_kind(const std::string& text) {
+  // Written by the writers below: a PLY / Medit comment, a Gmsh physical name.
+  const std::string key = "metrobot elements P";
+  const auto at = text.find(key);
+  if (at == std::string::npos || at + key.size() >= text.size()) return std::nullopt;
+  const char c = text[at + key.size()];
+  if (c == '0') return ElementKind::P0;
+  if (c == '1') return ElementKind::P1;
+  return std::nullopt;
+}
+
+std::string format_gmsh(const TriMesh& m, std::optional<ElementKind> kind) {
+  std::string s = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n";
+  // The triangles' physical group 1 carries the element kind the points were made for.
+  if (kind) s += "$PhysicalNames\n1\n2 1 \"" + element_marker(*kind) + "\"\n$EndPhysicalNames\n";
+  s += "$Nodes\n";
   s += fmt::format("{}\n", m.vertices_m.size());
   for (size_t i = 0; i < m.vertices_m.size(); ++i)
     s += fmt::format("{} {:.17g} {:.17g} {:.17g}\n", i + 1, m.vertices_m[i].x(), m.vertices_m[i].y(), m.vertices_m[i].z());
@@ -133,12 +153,12 @@ TriMesh parse_gmsh(const std::string& text, const std::string& source) {
   return m;
 }
 
-std::string format_ply(const TriMesh& m) {
+std::string format_ply(const TriMesh& m, std::optional<ElementKind> kind) {
   std::string s = fmt::format(
-      "ply\nformat ascii 1.0\ncomment metrobot measurement mesh, metres, robot base frame\n"
+      "ply\nformat ascii 1.0\ncomment metrobot measurement mesh, metres, robot base frame\n{}"
       "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n"
       "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      m.vertices_m.size(), m.triangles.size());
+      kind ? "comment " + element_marker(*kind) + "\n" : std::string(), m.vertices_m.size(), m.triangles.size());
   for (const auto& v : m.vertices_m) s += fmt::format("{:.17g} {:.17g} {:.17g}\n", v.x(), v.y(), v.z());
   for (const auto& t : m.triangles) s += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
   return s;
@@ -206,13 +226,130 @@ TriMesh parse_ply(const std::string& text, const std::string& source) {
   return m;
 }
 
-std::string format_medit(const TriMesh& m) {
-  std::string s = fmt::format("MeshVersionFormatted 2\nDimension 3\nVertices\n{}\n", m.vertices_m.size());
+std::string format_medit(const TriMesh& m, std::optional<ElementKind> kind) {
+  std::string s = fmt::format("MeshVersionFormatted 2\n{}Dimension 3\nVertices\n{}\n",
+                              kind ? "# " + element_marker(*kind) + "\n" : std::string(), m.vertices_m.size());
   for (const auto& v : m.vertices_m) s += fmt::format("{:.17g} {:.17g} {:.17g} 0\n", v.x(), v.y(), v.z());
   s += fmt::format("Triangles\n{}\n", m.triangles.size());
   for (const auto& t : m.triangles) s += fmt::format("{} {} {} 0\n", t[0] + 1, t[1] + 1, t[2] + 1);
   s += "End\n";
   return s;
+}
+
+
+TriMesh parse_medit(const std::string& text, const std::string& source) {
+  // Token stream with line numbers; '#' starts a comment to the end of the line.
+  struct Tok {
+    std::string s;
+    int line;
+  };
+  std::vector<Tok> toks;
+  {
+    std::istringstream in(text);
+    std::string l;
+    int ln = 0;
+    while (std::getline(in, l)) {
+      ++ln;
+      const auto hash = l.find('#');
+      if (hash != std::string::npos) l.erase(hash);
+      std::istringstream ls(l);
+      std::string t;
+      while (ls >> t) toks.push_back({t, ln});
+    }
+  }
+  size_t pos = 0;
+  const int last_line = toks.empty() ? 0 : toks.back().line;
+  auto next = [&](const std::string& what) -> const Tok& {
+    if (pos >= toks.size()) throw InputError(source, last_line, what, "unexpected end of file, expected " + what);
+    return toks[pos++];
+  };
+  auto integer = [&](const std::string& what) {
+    const Tok& t = next(what);
+    size_t used = 0;
+    long v = 0;
+    try {
+      v = std::stol(t.s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != t.s.size()) throw InputError(source, t.line, what, "not an integer", t.s);
+    return v;
+  };
+  auto real = [&](const std::string& what) {
+    const Tok& t = next(what);
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(t.s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != t.s.size() || !std::isfinite(v)) throw InputError(source, t.line, what, "not a finite number", t.s);
+    return v;
+  };
+  auto count_of = [&](const std::string& what) {
+    const int line = pos < toks.size() ? toks[pos].line : last_line;
+    const long n = integer(what + " count");
+    if (n < 0 || n > 100000000) throw InputError(source, line, what, "bad count", std::to_string(n));
+    return n;
+  };
+  // Sections skipped with their number of integers / reals per entry.
+  const std::map<std::string, int> skip = {{"Edges", 3},           {"Corners", 1},        {"Ridges", 1},
+                                           {"RequiredVertices", 1}, {"RequiredEdges", 1},  {"Tetrahedra", 5},
+                                           {"Normals", 3},         {"NormalAtVertices", 2}, {"Tangents", 3},
+                                           {"TangentAtVertices", 2}, {"Prisms", 7},         {"Hexahedra", 9}};
+  TriMesh m;
+  bool have_version = false, have_vertices = false, have_triangles = false;
+  while (pos < toks.size()) {
+    const Tok kw = next("keyword");
+    if (kw.s == "MeshVersionFormatted") {
+      (void)integer("MeshVersionFormatted");
+      have_version = true;
+    } else if (kw.s == "Dimension") {
+      const long d = integer("Dimension");
+      if (d != 3) throw InputError(source, kw.line, "Dimension", "only 3-D surface meshes are read", std::to_string(d));
+    } else if (kw.s == "Vertices") {
+      const long n = count_of("Vertices");
+      for (long i = 0; i < n; ++i) {
+        const double x = real("Vertices"), y = real("Vertices"), z = real("Vertices");
+        (void)integer("Vertices reference");
+        m.vertices_m.emplace_back(x, y, z);
+      }
+      have_vertices = true;
+    } else if (kw.s == "Triangles" || kw.s == "Quadrilaterals") {
+      const int nv = kw.s == "Triangles" ? 3 : 4;
+      const long n = count_of(kw.s);
+      for (long i = 0; i < n; ++i) {
+        std::array<int, 4> v{};
+        int line = 0;
+        for (int q = 0; q < nv; ++q) {
+          line = pos < toks.size() ? toks[pos].line : last_line;
+          const long id = integer(kw.s);
+          if (id < 1 || id > static_cast<long>(m.vertices_m.size()))
+            throw InputError(source, line, kw.s,
+                             fmt::format("vertex {} out of range 1..{} (Vertices must come first)", id,
+                                         m.vertices_m.size()));
+          v[q] = static_cast<int>(id - 1);
+        }
+        (void)integer(kw.s + " reference");
+        m.triangles.push_back({v[0], v[1], v[2]});
+        if (nv == 4) m.triangles.push_back({v[0], v[2], v[3]});
+      }
+      have_triangles = true;
+    } else if (kw.s == "End") {
+      break;
+    } else if (auto it = skip.find(kw.s); it != skip.end()) {
+      const long n = count_of(kw.s);
+      for (long i = 0; i < n * it->second; ++i) (void)next(kw.s);
+    } else {
+      throw InputError(source, kw.line, "keyword", "unknown Medit keyword", kw.s);
+    }
+  }
+  if (!have_version) throw InputError(source, 1, "MeshVersionFormatted", "not a Medit mesh (no MeshVersionFormatted)");
+  if (!have_vertices) throw InputError(source, 0, "Vertices", "no Vertices section");
+  if (!have_triangles) throw InputError(source, 0, "Triangles", "no Triangles section");
+  check_mesh(m, source);
+  return m;
 }
 
 namespace {
@@ -226,19 +363,22 @@ std::string extension(const std::string& path) {
 }
 }  // namespace
 
-TriMesh read_mesh(const std::string& path) {
+TriMesh read_mesh(const std::string& path, std::optional<ElementKind>* declared) {
   const std::string e = extension(path);
-  if (e == ".msh") return parse_gmsh(read_text_file(path), path);
-  if (e == ".ply") return parse_ply(read_text_file(path), path);
-  if (e == ".mesh") throw InputError(path, 0, "--mesh", "Medit .mesh is written but not read yet; use .msh or .ply");
-  throw InputError(path, 0, "--mesh", "unknown mesh format (extension .msh or .ply)", e);
+  if (e != ".msh" && e != ".ply" && e != ".mesh")
+    throw InputError(path, 0, "--mesh", "unknown mesh format (extension .msh, .ply or .mesh)", e);
+  const std::string text = read_text_file(path);
+  if (declared) *declared = declared_element_kind(text);
+  if (e == ".msh") return parse_gmsh(text, path);
+  if (e == ".ply") return parse_ply(text, path);
+  return parse_medit(text, path);
 }
 
-std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path) {
+std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path, std::optional<ElementKind> kind) {
   const std::string e = extension(path);
-  if (e == ".msh") return format_gmsh(mesh);
-  if (e == ".ply") return format_ply(mesh);
-  if (e == ".mesh") return format_medit(mesh);
+  if (e == ".msh") return format_gmsh(mesh, kind);
+  if (e == ".ply") return format_ply(mesh, kind);
+  if (e == ".mesh") return format_medit(mesh, kind);
   throw InputError("", 0, "--output", "unknown mesh format (extension .msh, .ply or .mesh)", path);
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -61,6 +62,7 @@ std::string to_string(const Regularisation& r) {
 TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b, const Regularisation& reg) {
   TikhonovResult out;
   const Eigen::Index M = A.rows(), n = A.cols();
+  out.underdetermined = n > M;
   Eigen::VectorXd scale(n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const double s = A.col(j).norm();
@@ -138,6 +140,10 @@ TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd&
     }
     if (reg.kind == RegularisationKind::Gcv) {
       lambda = out.curve_lambda[best_i];
+      // A minimum in the last two grid points: every component is filtered out
+      // (lambda >= ~s_1), the "fit" is the zero field. That is a failure of the
+      // model (e.g. more unknowns than the data resolve), never a choice.
+      out.at_upper_border = best_i >= count - 2;
     } else {
       // Maximum curvature of the L-curve (Hansen): kappa = (rho' eta'' - rho'' eta') / (rho'^2 + eta'^2)^{3/2}.
       double kbest = -std::numeric_limits<double>::infinity();
@@ -154,6 +160,7 @@ TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd&
         }
       }
       lambda = out.curve_lambda[ki];
+      out.at_upper_border = ki >= count - 3;
     }
   }
 
@@ -207,8 +214,12 @@ const char* to_string(ReconstructionMethod m) {
 
 void ReconstructionOptions::validate() const {
   if (order > 60) throw InputError("", 0, "--order", "order above 60 is not supported", std::to_string(order));
-  if (!(retraction > 0 && retraction < 1))
-    throw InputError("", 0, "--retraction", "must lie strictly between 0 and 1", fmt::format("{}", retraction));
+  if (!(retraction < 0 || (retraction > 0 && retraction < 1)))
+    throw InputError("", 0, "--retraction", "must lie strictly between 0 and 1 (or be negative: automatic, from the source region)",
+                     fmt::format("{}", retraction));
+  if (!(source_radius_m < 0 || (std::isfinite(source_radius_m) && source_radius_m > 0)))
+    throw InputError("", 0, "--source-radius", "must be positive (m), or negative for the estimate from the data",
+                     fmt::format("{}", source_radius_m));
   if (!center_m.allFinite()) throw InputError("", 0, "--center", "must be finite");
   medium.validate();
 }
@@ -247,6 +258,57 @@ Eigen::MatrixXcd transfer_matrix(const FieldModel& model, const std::vector<Vec3
   return A;
 }
 
+OrderSelection select_expansion_order(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double k,
+                                      const Vec3& center_m) {
+  OrderSelection out;
+  const Eigen::Index M = static_cast<Eigen::Index>(points_m.size());
+  double rmin = std::numeric_limits<double>::infinity();
+  for (const auto& p : points_m) rmin = std::min(rmin, (p - center_m).norm());
+  if (!std::isfinite(rmin)) rmin = 0;
+  // Unknowns at most half the data: the fit stays well determined and GCV meaningful.
+  int cap = static_cast<int>(std::floor(std::sqrt(0.5 * static_cast<double>(M)))) - 1;
+  const int geometric = default_expansion_order(k, rmin);  // the old rule: nothing beyond the measurement radius
+  const int nmax = std::max(0, std::min({cap, geometric, 60}));
+  const int nmin = std::min(3, nmax);
+  FieldModel probe;
+  probe.method = ReconstructionMethod::Expansion;
+  probe.wavenumber = k;
+  probe.center_m = center_m;
+  probe.order = nmax;
+  Eigen::MatrixXcd A = transfer_matrix(probe, points_m);
+  for (Eigen::Index j = 0; j < A.cols(); ++j) {
+    const double s = A.col(j).norm();
+    if (s > 0 && std::isfinite(s)) A.col(j) /= s;
+  }
+  Eigen::VectorXcd b(M);
+  for (Eigen::Index i = 0; i < M; ++i) b(i) = pressures_pa[static_cast<size_t>(i)];
+  // Nested least-squares fits from one QR: the first p columns (degrees
+  // 0..N, p = (N + 1)^2) leave the residual |(Q^H b)_{p..M-1}|.
+  Eigen::HouseholderQR<Eigen::MatrixXcd> qr(A);
+  const Eigen::VectorXcd qb = qr.householderQ().adjoint() * b;
+  std::vector<double> tail(static_cast<size_t>(M) + 1, 0.0);
+  for (Eigen::Index i = M - 1; i >= 0; --i) tail[i] = tail[i + 1] + std::norm(qb(i));
+  double best = std::numeric_limits<double>::infinity();
+  for (int N = nmin; N <= nmax; ++N) {
+    const Eigen::Index p = static_cast<Eigen::Index>(N + 1) * (N + 1);
+    const double den = static_cast<double>(M - p);
+    const double g = den > 0 ? static_cast<double>(M) * tail[p] / (den * den) : std::numeric_limits<double>::infinity();
+    out.orders.push_back(N);
+    out.gcv.push_back(g);
+    best = std::min(best, g);
+  }
+  out.order = nmax;
+  // The smallest order within 5 % of the minimum: noise-level differences do not buy degrees.
+  for (size_t i = 0; i < out.orders.size(); ++i)
+    if (out.gcv[i] <= 1.05 * best) {
+      out.order = out.orders[i];
+      break;
+    }
+  out.at_data_cap = out.order == nmax && nmax == cap && cap < geometric;
+  out.source_radius_m = k > 0 ? std::max(0, out.order - 3) / k : 0.0;
+  return out;
+}
+
 FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double frequency_hz,
                        const ReconstructionOptions& options) {
   MB_DEMAND(options.method == ReconstructionMethod::Expansion || options.method == ReconstructionMethod::EquivalentSources,
@@ -255,29 +317,57 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
   model.method = options.method;
   model.wavenumber = options.medium.wavenumber(frequency_hz);
   model.center_m = options.center_m;
-  if (options.method == ReconstructionMethod::Expansion) {
-    if (options.order >= 0) {
-      model.order = options.order;
-    } else {
-      double rs = options.source_radius_m;
-      if (rs < 0) {
-        rs = std::numeric_limits<double>::infinity();
-        for (const auto& p : points_m) rs = std::min(rs, (p - options.center_m).norm());
-        if (!std::isfinite(rs)) rs = 0;
-      }
-      model.order = default_expansion_order(model.wavenumber, rs);
-    }
+  const double k = model.wavenumber;
+  // Order the source region calls for (expansion: the model's order;
+  // equivalent sources: the radius of their shells).
+  bool at_data_cap = false;
+  int region_order = 0;
+  if (options.order >= 0 && options.method == ReconstructionMethod::Expansion) {
+    region_order = options.order;
+    model.source_radius_m = options.source_radius_m > 0 ? options.source_radius_m : std::max(0, region_order - 3) / k;
+    model.source_radius_estimated = !(options.source_radius_m > 0);
+  } else if (options.source_radius_m > 0) {
+    model.source_radius_m = options.source_radius_m;
+    region_order = default_expansion_order(k, options.source_radius_m);
   } else {
+    const OrderSelection sel = select_expansion_order(points_m, pressures_pa, k, options.center_m);
+    region_order = sel.order;
+    model.source_radius_m = sel.source_radius_m;
+    model.source_radius_estimated = true;
+    model.order_candidates = sel.orders;
+    model.order_gcv = sel.gcv;
+    at_data_cap = sel.at_data_cap;
+  }
+  if (options.method == ReconstructionMethod::Expansion) {
+    model.order = region_order;
+  } else {
+    double rmin = std::numeric_limits<double>::infinity();
+    for (const auto& p : points_m) rmin = std::min(rmin, (p - options.center_m).norm());
+    // Shell radius: k r_e = N keeps j_n(k r_e) away from its tail for every degree n <= N,
+    // at least the source region, and no further out than the former fixed
+    // retraction 0.6 (sources close to the measurement points make peaked columns).
+    const double r_e = std::min(std::max(region_order / k, model.source_radius_m), 0.6 * rmin);
+    size_t idx = 0;
     // One source per distinct measurement point (repeated positions would give equal columns).
     for (const auto& p : points_m) {
-      const Vec3 y = options.center_m + options.retraction * (p - options.center_m);
+      Vec3 y;
+      const Vec3 d = p - options.center_m;
+      if (options.retraction > 0) {
+        y = options.center_m + options.retraction * d;
+      } else {
+        if (!(d.norm() > 0)) continue;
+        y = options.center_m + (idx % 2 ? 0.8 * r_e : r_e) * d.normalized();
+      }
       bool dup = false;
       for (const auto& q : model.sources_m)
         if ((q - y).norm() < 1e-12) {
           dup = true;
           break;
         }
-      if (!dup) model.sources_m.push_back(y);
+      if (!dup) {
+        model.sources_m.push_back(y);
+        ++idx;
+      }
     }
   }
   const Eigen::MatrixXcd A = transfer_matrix(model, points_m);
@@ -285,7 +375,52 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
   for (size_t i = 0; i < pressures_pa.size(); ++i) b((Eigen::Index)i) = pressures_pa[i];
   model.solve = solve_tikhonov(A, b, options.regularisation);
   model.coefficients = model.solve.x;
+
+  // What the tool can tell about its own result.
+  const auto issue = [&](std::string s) {
+    model.reliable = false;
+    model.reliability_issues.push_back(std::move(s));
+  };
+  const double f = frequency_hz;
+  if (model.solve.at_upper_border)
+    issue(fmt::format("{:g} Hz: {} chose lambda = {:.3g} at the top of its search range (residual {:.3f}): the model "
+                      "does not explain the data ({} unknowns for {} measurements{})",
+                      f, to_string(options.regularisation), model.solve.lambda, model.solve.residual_rel,
+                      A.cols(), A.rows(),
+                      options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+  else if (model.solve.residual_rel > 0.5)
+    issue(fmt::format("{:g} Hz: residual {:.3f} of the data: the model does not explain the measurements", f,
+                      model.solve.residual_rel));
+  if (model.solve.underdetermined && options.regularisation.kind == RegularisationKind::None)
+    issue(fmt::format("{:g} Hz: {} unknowns for {} measurements without regularisation (minimum-norm solution)", f,
+                      A.cols(), A.rows()));
+  else if (model.solve.underdetermined && model.solve.dof > 0.9 * static_cast<double>(A.rows()))
+    // More unknowns than data and (almost) every datum used up: the model
+    // interpolates the measurements, noise included, and says nothing in between.
+    issue(fmt::format("{:g} Hz: {} unknowns for {} measurements and {:.0f} effective degrees of freedom: the fit "
+                      "interpolates the data (residual {:.3g}) instead of modelling the field{}",
+                      f, A.cols(), A.rows(), model.solve.dof, model.solve.residual_rel,
+                      options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+  if (at_data_cap && model.solve.residual_rel > 0.1)
+    issue(fmt::format("{:g} Hz: the estimated order {} is the largest {} measurements resolve and the residual is "
+                      "{:.3f}: the field needs more measurement points",
+                      f, region_order, A.rows(), model.solve.residual_rel));
   return model;
+}
+
+double validity_radius(const FieldModel& model) {
+  if (model.method == ReconstructionMethod::Expansion) return model.source_radius_m;
+  double r = 0;
+  for (const auto& y : model.sources_m) r = std::max(r, (y - model.center_m).norm());
+  return r;
+}
+
+std::vector<size_t> invalid_targets(const FieldModel& model, const std::vector<Vec3>& targets_m) {
+  const double r = validity_radius(model);
+  std::vector<size_t> out;
+  for (size_t i = 0; i < targets_m.size(); ++i)
+    if ((targets_m[i] - model.center_m).norm() <= r) out.push_back(i);
+  return out;
 }
 
 std::vector<cd> predict(const FieldModel& model, const std::vector<Vec3>& targets_m) {

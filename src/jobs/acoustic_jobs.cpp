@@ -4,8 +4,10 @@
 #include <cmath>
 #include <chrono>
 #include <map>
+#include <optional>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
@@ -39,7 +41,7 @@ nlohmann::json run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job) {
   const EdgeStats e = edge_statistics(mesh);
   const std::string points_path = job.output + ".points.csv";
   // Everything computed: write.
-  write_file_atomic(job.output, format_mesh_for_path(mesh, job.output));
+  write_file_atomic(job.output, format_mesh_for_path(mesh, job.output, kind));
   write_file_atomic(points_path, format_targets_csv(xyz));
   nlohmann::json j;
   j["mesh"] = job.output;
@@ -60,7 +62,10 @@ nlohmann::json run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job) {
 
 nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
-  if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file is required");
+  if (job.mesh.empty() && job.points.empty())
+    throw InputError("", 0, "--mesh", "a mesh file (or --points CSV x,y,z) is required");
+  if (!job.mesh.empty() && !job.points.empty())
+    throw InputError("", 0, "--points", "give either --mesh or --points, not both", job.points);
   Medium medium{job.sound_speed_m_s, job.density_kg_m3};
   medium.validate();
   MicrophoneOptions mic;
@@ -69,16 +74,32 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
   mic.biased = job.biased_noise;
   mic.biased_phase_sigma_rad = job.biased_phase_sigma_rad;
   mic.validate();
-  const ElementKind kind = parse_element_kind(job.elements);
+  std::optional<ElementKind> given;
+  if (!job.elements.empty()) given = parse_element_kind(job.elements);
   if (job.source.empty()) throw InputError("", 0, "--source", "a source spec is required");
   const auto sources = parse_source_spec(job.source);
   const auto freqs = parse_frequency_list(job.frequencies);
-  const TriMesh mesh = read_mesh(job.mesh);
-  const auto pts = measurement_points(mesh, kind);
+  ElementKind kind = given.value_or(ElementKind::P0);
+  std::string elements_rule = given ? "given (--elements)" : "default (P0)";
+  std::vector<Vec3> commanded;
+  if (!job.points.empty()) {
+    commanded = read_targets_csv(job.points);
+    if (commanded.empty()) throw InputError(job.points, 0, "--points", "no points");
+    elements_rule = "points file (no mesh)";
+  } else {
+    std::optional<ElementKind> declared;
+    const TriMesh mesh = read_mesh(job.mesh, &declared);
+    if (!given && declared) {
+      kind = *declared;
+      elements_rule = "from the mesh file";
+    } else if (given && declared && *given != *declared) {
+      spdlog::warn("--elements {} overrides the {} the mesh file {} was made for", to_string(*given),
+                   to_string(*declared), job.mesh);
+    }
+    for (const auto& p : measurement_points(mesh, kind)) commanded.push_back(p.position_m);
+  }
 
   Rng rng(job.seed);
-  std::vector<Vec3> commanded;
-  for (const auto& p : pts) commanded.push_back(p.position_m);
   const auto actual = perturb_positions(commanded, mic.sigma_position_m, rng);
   for (size_t i = 0; i < actual.size(); ++i)
     for (size_t s = 0; s < sources.size(); ++s)
@@ -88,8 +109,8 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
                                      actual[i].x(), actual[i].y(), actual[i].z(), s + 1),
                          job.source);
   std::vector<PressureSample> samples;
-  samples.reserve(pts.size() * freqs.size());
-  for (size_t i = 0; i < pts.size(); ++i)
+  samples.reserve(commanded.size() * freqs.size());
+  for (size_t i = 0; i < commanded.size(); ++i)
     for (double f : freqs) {
       const cd p = pressure(sources, actual[i], f, medium);
       samples.push_back({commanded[i], f, add_measurement_noise(p, mic, rng)});
@@ -100,14 +121,21 @@ nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job) {
   j["units"] = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}};
   j["frame"] = "robot base frame";
   j["csv"] = job.output;
-  j["mesh"] = job.mesh;
-  j["elements"] = to_string(kind);
+  if (!job.mesh.empty()) {
+    j["mesh"] = job.mesh;
+    j["elements"] = to_string(kind);
+    j["elements_rule"] = elements_rule;
+  } else {
+    j["points_file"] = job.points;
+  }
   j["source"] = job.source;
   j["source_canonical"] = format_source_spec(sources);
   j["frequencies_hz"] = freqs;
-  j["points"] = pts.size();
+  j["points"] = commanded.size();
   j["rows"] = samples.size();
-  j["row_order"] = "point-major: every frequency of a point (visiting order), then the next point";
+  j["row_order"] = job.points.empty()
+                       ? "point-major: every frequency of a point (visiting order), then the next point"
+                       : "point-major: every frequency of a point (points file order), then the next point";
   j["seed"] = job.seed;
   j["sound_speed_m_s"] = medium.sound_speed_m_s;
   j["density_kg_m3"] = medium.density_kg_m3;
@@ -167,6 +195,39 @@ nlohmann::json prediction_sidecar(const AcousticPredictJob& job, ReconstructionM
 }
 
 
+/// Per-target validity and the reliability verdict of a prediction: the
+/// `targets_valid` list (one flag per target, in file order), the invalid
+/// targets with their file line, a warning naming them, and `reliable` /
+/// `reliability_issues`.
+void mark_validity(nlohmann::json& j, const std::vector<Vec3>& targets, const std::vector<int>& target_lines,
+                   const std::string& targets_file, const std::vector<char>& valid, const std::string& region,
+                   std::vector<std::string> issues) {
+  std::vector<bool> flags(valid.begin(), valid.end());
+  j["targets_valid"] = flags;
+  nlohmann::json bad = nlohmann::json::array();
+  std::string names;
+  size_t count = 0;
+  for (size_t t = 0; t < targets.size(); ++t) {
+    if (valid[t]) continue;
+    const int line = t < target_lines.size() ? target_lines[t] : 0;
+    bad.push_back({{"index", t}, {"line", line}, {"x_m", {targets[t].x(), targets[t].y(), targets[t].z()}}});
+    if (++count <= 5) names += fmt::format("{}{}:{} ({:.4f}, {:.4f}, {:.4f}) m", names.empty() ? "" : ", ", targets_file,
+                                           line, targets[t].x(), targets[t].y(), targets[t].z());
+  }
+  j["invalid_targets"] = bad;
+  if (count > 0) {
+    if (count > 5) names += fmt::format(" and {} more", count - 5);
+    const std::string msg =
+        fmt::format("{} of {} targets lie where the method is not valid ({}): {}; their predictions are not the field",
+                    count, targets.size(), region, names);
+    spdlog::warn("{}", msg);
+    issues.insert(issues.begin(), msg);
+  }
+  for (size_t i = count > 0 ? 1 : 0; i < issues.size(); ++i) spdlog::warn("{}", issues[i]);
+  j["reliable"] = issues.empty();
+  j["reliability_issues"] = issues;
+}
+
 /// `acoustic predict --method bem-cl|bem-sl`.
 nlohmann::json run_bem_predict(const AcousticPredictJob& job, const ReconstructionOptions& opt) {
   if (job.mesh.empty())
@@ -175,7 +236,7 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   if (!(std::isfinite(job.match_tolerance_m) && job.match_tolerance_m > 0))
     throw InputError("", 0, "--match-tolerance", "must be positive (m)", fmt::format("{}", job.match_tolerance_m));
   BemProblemOptions po;
-  po.elements = parse_element_kind(job.elements);
+  if (!job.elements.empty()) po.elements = parse_element_kind(job.elements);
   po.geometry = parse_bem_geometry(job.geometry);
   BemSolveOptions so;
   so.formulation = opt.method == ReconstructionMethod::BemSingle ? BemFormulation::Single : BemFormulation::Combined;
@@ -191,9 +252,10 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   if (so.eta < 0) so.eta = -1;
   so.validate();
 
-  const TriMesh mesh = read_mesh(job.mesh);
-  const BemProblem problem = bem_problem(mesh, po, job.mesh);
-  const int n = problem.unknowns();
+  std::optional<ElementKind> declared;
+  const TriMesh mesh = read_mesh(job.mesh, &declared);
+  if (job.elements.empty() && declared) po.elements = *declared;  // what the mesh was made for
+  BemProblem problem = bem_problem(mesh, po, job.mesh);
   const std::string meas_text = read_text_file(job.measurements);
   const auto rows = parse_measurements_csv(meas_text, job.measurements);
   const CsvTable meas_table = parse_csv(meas_text, job.measurements);
@@ -206,13 +268,39 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   // Measurement rows -> collocation points.
   std::vector<Vec3> pos;
   for (const auto& r : rows) pos.push_back(r.x_m);
-  const auto match = match_collocation_points(problem, pos, job.match_tolerance_m);
-  const char* where = problem.elements == ElementKind::P0 ? "element centroids on the curved surface" : "mesh vertices";
+  auto match = match_collocation_points(problem, pos, job.match_tolerance_m);
+  const auto all_matched = [](const std::vector<int>& m) {
+    return std::all_of(m.begin(), m.end(), [](int c) { return c >= 0; });
+  };
+  std::string geometry_rule = po.geometry == BemGeometry::Auto ? "auto" : "given (--geometry)";
+  if (po.geometry == BemGeometry::Auto && problem.elements == ElementKind::P0 && !all_matched(match)) {
+    // A mesh tool (or FreeFEM) puts P0 data at the centroids of the flat
+    // triangles, not on the exact / curved surface: collocate there.
+    BemProblemOptions flat = po;
+    flat.geometry = BemGeometry::Flat;
+    BemProblem pf = bem_problem(mesh, flat, job.mesh);
+    auto mf = match_collocation_points(pf, pos, job.match_tolerance_m);
+    if (all_matched(mf)) {
+      spdlog::warn("--geometry auto: the measurements lie at the centroids of the flat triangles of {}, not on the {} "
+                   "surface: using the flat geometry (--geometry flat says so explicitly)",
+                   job.mesh, to_string(problem.geometry));
+      geometry_rule = fmt::format("auto: measurements at flat centroids (the {} surface's do not match)",
+                                  to_string(problem.geometry));
+      problem = std::move(pf);
+      match = std::move(mf);
+    }
+  }
+  const int n = problem.unknowns();
+  const std::string where = problem.elements == ElementKind::P0
+                                ? fmt::format("element centroids on the {} surface", to_string(problem.geometry))
+                                : std::string("mesh vertices");
   for (size_t i = 0; i < rows.size(); ++i)
     if (match[i] < 0)
       throw InputError(job.measurements, meas_table.line_of_row[i], "x,y,z",
                        fmt::format("measurement point ({}, {}, {}) m is off the mesh {}: no {} collocation point ({}) "
-                                   "within --match-tolerance {} m",
+                                   "within --match-tolerance {} m (--geometry flat|sphere|curved chooses the surface "
+                                   "whose centroids are the collocation points, --elements P0|P1 centroids or "
+                                   "vertices)",
                                    rows[i].x_m.x(), rows[i].x_m.y(), rows[i].x_m.z(), job.mesh,
                                    to_string(problem.elements), where, job.match_tolerance_m));
   std::map<double, std::vector<size_t>> by_freq;
@@ -241,14 +329,13 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
       }
     data.push_back(std::move(p));
   }
-  if (problem.geometry == BemGeometry::Sphere)
-    for (size_t t = 0; t < targets.size(); ++t)
-      if ((targets[t] - problem.sphere_center_m).norm() <= problem.sphere_radius_m * (1 + 1e-9))
-        throw InputError(job.targets, target_table.line_of_row[t], "x,y,z",
-                         fmt::format("target ({}, {}, {}) m lies inside or on the measurement sphere (radius {} m): the "
-                                     "exterior field is predicted outside only",
-                                     targets[t].x(), targets[t].y(), targets[t].z(), problem.sphere_radius_m));
-
+  // The representation is the exterior field: targets inside (or on) the
+  // closed surface get the interior field of the layer potentials, not the field.
+  std::vector<char> valid(targets.size(), 1);
+  for (size_t t = 0; t < targets.size(); ++t)
+    valid[t] = problem.geometry == BemGeometry::Sphere
+                   ? (targets[t] - problem.sphere_center_m).norm() > problem.sphere_radius_m * (1 + 1e-9)
+                   : !inside_closed_mesh(mesh, targets[t]);
   std::vector<std::vector<cd>> predicted(targets.size());
   nlohmann::json per = nlohmann::json::array();
   size_t fi = 0;
@@ -287,6 +374,7 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   j["mesh"] = job.mesh;
   j["elements"] = to_string(problem.elements);
   j["geometry"] = to_string(problem.geometry);
+  j["geometry_rule"] = geometry_rule;
   if (problem.geometry == BemGeometry::Sphere) {
     j["sphere_center_m"] = {problem.sphere_center_m.x(), problem.sphere_center_m.y(), problem.sphere_center_m.z()};
     j["sphere_radius_m"] = problem.sphere_radius_m;
@@ -298,6 +386,18 @@ nlohmann::json run_bem_predict(const AcousticPredictJob& job, const Reconstructi
   j["lu_max_unknowns"] = so.lu_max_unknowns;
   j["tikhonov_lambda"] = so.tikhonov_lambda;
   j["threads"] = so.threads;
+  std::vector<std::string> issues;
+  for (const auto& e : per)
+    if (!e["converged"].get<bool>())
+      issues.push_back(fmt::format("{:g} Hz: the solver did not converge (residual {:.3e})",
+                                   e["frequency_hz"].get<double>(), e["residual_relative"].get<double>()));
+  mark_validity(j, targets, target_table.line_of_row, job.targets, valid,
+                problem.geometry == BemGeometry::Sphere
+                    ? fmt::format("the BEM predicts the exterior field only, outside the measurement sphere of radius "
+                                  "{:.4f} m",
+                                  problem.sphere_radius_m)
+                    : "the BEM predicts the exterior field only, outside the mesh " + job.mesh,
+                issues);
   return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 
@@ -319,7 +419,9 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   if (opt.method == ReconstructionMethod::BemCombined || opt.method == ReconstructionMethod::BemSingle)
     return run_bem_predict(job, opt);
   const auto rows = read_measurements_csv(job.measurements);
-  const auto targets = read_targets_csv(job.targets);
+  const std::string target_text = read_text_file(job.targets);
+  const auto targets = parse_targets_csv(target_text, job.targets);
+  const CsvTable target_table = parse_csv(target_text, job.targets);
   if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");
   if (targets.empty()) throw InputError(job.targets, 0, "", "no target rows");
 
@@ -348,6 +450,9 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
 
   std::vector<std::vector<cd>> predicted(targets.size());
   nlohmann::json per = nlohmann::json::array();
+  std::vector<char> valid(targets.size(), 1);
+  std::vector<std::string> issues;
+  double region_radius = 0;
   for (const auto& [f, idx] : by_freq) {
     std::vector<Vec3> x;
     std::vector<cd> p;
@@ -371,16 +476,56 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
     double rmax = 0;
     for (const auto& xi : x) rmax = std::max(rmax, (xi - opt.center_m).norm());
     e["ka_max"] = model.wavenumber * rmax;
+    e["source_radius_m"] = model.source_radius_m;
+    e["source_radius_rule"] = model.source_radius_estimated
+                                  ? (opt.method == ReconstructionMethod::Expansion && opt.order >= 0
+                                         ? "(order - 3) / k from the given --order"
+                                         : "estimated: smallest order ceil(k r) + 3 within 5 % of the least-squares "
+                                           "GCV minimum, r = (order - 3) / k")
+                                  : "given (--source-radius)";
+    if (!model.order_candidates.empty()) {
+      e["order_candidates"] = model.order_candidates;
+      e["order_gcv"] = model.order_gcv;
+    }
+    if (opt.method == ReconstructionMethod::EquivalentSources) {
+      double rs_min = std::numeric_limits<double>::infinity(), rs_max = 0;
+      for (const auto& y : model.sources_m) {
+        rs_min = std::min(rs_min, (y - opt.center_m).norm());
+        rs_max = std::max(rs_max, (y - opt.center_m).norm());
+      }
+      e["source_shell_radii_m"] = {rs_min, rs_max};
+    }
+    const double vr = validity_radius(model);
+    region_radius = std::max(region_radius, vr);
+    e["validity_radius_m"] = vr;
+    const auto inval = invalid_targets(model, targets);
+    for (size_t t : inval) valid[t] = 0;
+    e["invalid_targets"] = inval.size();
+    e["lambda_at_search_border"] = model.solve.at_upper_border;
+    e["reliable"] = model.reliable;
+    e["reliability_issues"] = model.reliability_issues;
+    for (const auto& s : model.reliability_issues) issues.push_back(s);
     per.push_back(e);
   }
   const std::vector<PressureSample> out = prediction_rows(targets, by_freq, predicted);
   nlohmann::json j = prediction_sidecar(job, opt.method);
+  mark_validity(j, targets, target_table.line_of_row, job.targets, valid,
+                fmt::format("{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give --source-radius "
+                            "if the region is known",
+                            opt.method == ReconstructionMethod::Expansion ? "the expansion is valid"
+                                                                          : "equivalent sources represent the field",
+                            opt.method == ReconstructionMethod::Expansion ? "the source sphere"
+                                                                          : "their surface",
+                            region_radius, opt.center_m.x(), opt.center_m.y(), opt.center_m.z()),
+                issues);
   j["regularisation"] = to_string(opt.regularisation);
   j["lambda_definition"] = "Tikhonov on unit-norm columns, lambda relative to the largest singular value";
   j["center_m"] = {opt.center_m.x(), opt.center_m.y(), opt.center_m.z()};
   j["center_rule"] = center_rule;
-  if (opt.method == ReconstructionMethod::EquivalentSources) j["retraction"] = opt.retraction;
+  if (opt.method == ReconstructionMethod::EquivalentSources)
+    j["retraction"] = opt.retraction > 0 ? nlohmann::json(opt.retraction) : nlohmann::json("auto: two shells at N/k and 0.8 N/k");
   j["order_option"] = opt.order;
+  j["source_radius_option_m"] = opt.source_radius_m;
   return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 

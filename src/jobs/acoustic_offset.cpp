@@ -33,7 +33,7 @@ nlohmann::json run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job) {
   std::vector<Vec3> xyz;
   for (const auto& p : pts) xyz.push_back(p.position_m);
   const std::string points_path = job.output + ".points.csv";
-  write_file_atomic(job.output, format_mesh_for_path(r.mesh, job.output));
+  write_file_atomic(job.output, format_mesh_for_path(r.mesh, job.output, kind));
   write_file_atomic(points_path, format_targets_csv(xyz));
   nlohmann::json j;
   j["mesh"] = job.output;

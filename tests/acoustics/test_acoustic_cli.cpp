@@ -135,3 +135,53 @@ TEST(AcousticCli, MeshSimulateCsvAndExitStatus) {
   EXPECT_EQ(run("acoustic mesh sphere --diameter 0.5 --resolution 0.1 --elements P2 --output " + mesh, &err), 2);
   fs::remove_all(d);
 }
+
+// Issue 17.13: `simulate --mesh` on a P1 mesh measured at P0 points unless
+// told; Medit meshes were not read; no analytic reference at arbitrary points.
+TEST(AcousticCli, SimulateTakesElementsFromTheMeshAndReadsPointsAndMedit) {
+  const fs::path d = scratch("elements");
+  const std::string csv = (d / "m.csv").string();
+  const std::string spec = "monopole:0.02,0,0.01+pointdipole:0,0.02,0,0,0,1,0.01";
+  for (const std::string ext : {".msh", ".ply", ".mesh"}) {
+    const std::string mesh = (d / ("s" + ext)).string();
+    ASSERT_EQ(run("acoustic mesh sphere --diameter 0.5 --resolution 0.1 --elements P1 --output " + mesh), 0) << ext;
+    const TriMesh m = read_mesh(mesh);  // Medit read back too
+    ASSERT_EQ(run("acoustic simulate --mesh " + mesh + " --source " + spec + " --frequencies 500 --output " + csv), 0)
+        << ext;
+    const auto side = nlohmann::json::parse(read_text_file((d / "m.json").string()));
+    EXPECT_EQ(side["elements"], "P1") << ext;
+    EXPECT_EQ(side["elements_rule"], "from the mesh file") << ext;
+    check_noise_free(csv, spec, m.vertices_m.size(), 1);  // one row per vertex, not per triangle
+    // An explicit --elements still wins.
+    ASSERT_EQ(run("acoustic simulate --mesh " + mesh + " --elements P0 --source " + spec + " --frequencies 500 --output " +
+                  csv),
+              0);
+    check_noise_free(csv, spec, m.triangles.size(), 1);
+  }
+  // A mesh that does not say (e.g. from another tool): P0 as before.
+  {
+    const std::string bare = (d / "bare.msh").string();
+    GeodesicSphereOptions o;
+    o.target_edge_m = 0.1;
+    write_file_atomic(bare, format_gmsh(geodesic_sphere(o)));
+    ASSERT_EQ(run("acoustic simulate --mesh " + bare + " --source " + spec + " --frequencies 500 --output " + csv), 0);
+    EXPECT_EQ(nlohmann::json::parse(read_text_file((d / "m.json").string()))["elements"], "P0");
+  }
+  // --points: the analytic field at arbitrary targets, in file order.
+  const std::string pts = (d / "t.csv").string();
+  const std::vector<Vec3> targets = {Vec3(0.5, 0, 0), Vec3(0, 0.3, 0.1), Vec3(-0.2, -0.2, 0.4)};
+  write_file_atomic(pts, format_targets_csv(targets));
+  ASSERT_EQ(run("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 500,700 --output " + csv), 0);
+  const auto rows = read_measurements_csv(csv);
+  ASSERT_EQ(rows.size(), 6u);
+  const auto src = parse_source_spec(spec);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].x_m, targets[i / 2]);
+    const cd ref = pressure(src, targets[i / 2], rows[i].frequency_hz, Medium{});
+    EXPECT_LT(std::abs(rows[i].pressure_pa - ref), 1e-12 * std::abs(ref));
+  }
+  std::string err;
+  EXPECT_EQ(run("acoustic simulate --source " + spec + " --frequencies 500 --output " + csv, &err), 2);
+  EXPECT_NE(err.find("--mesh"), std::string::npos) << err;
+  fs::remove_all(d);
+}

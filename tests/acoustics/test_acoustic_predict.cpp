@@ -265,17 +265,150 @@ TEST(AcousticCli, BemMeshSimulatePredictEvaluate) {
                     nullptr, &err),
             2);
   EXPECT_NE(err.find("m.csv:2:"), std::string::npos) << err;
-  // (4) a target inside the sphere; (5) unknown geometry.
+  // (4) a target inside the sphere: written, warned about by file:line, marked, exit 5 (unreliable);
+  // (5) unknown geometry.
   write_file_atomic((d / "in.csv").string(), "x,y,z\n0.5,0,0\n0.1,0,0\n");
   EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --targets " +
                         (d / "in.csv").string() + " --method bem-cl --output " + pred,
                     nullptr, &err),
-            2);
-  EXPECT_NE(err.find("in.csv:3:"), std::string::npos) << err;
+            5);
+  EXPECT_NE(err.find("in.csv:3"), std::string::npos) << err;
+  {
+    const auto side = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+    EXPECT_FALSE(side["reliable"].get<bool>());
+    EXPECT_EQ(side["targets_valid"], nlohmann::json({true, false}));
+    ASSERT_EQ(side["invalid_targets"].size(), 1u);
+    EXPECT_EQ(side["invalid_targets"][0]["line"].get<int>(), 3);
+  }
   EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --mesh " + mesh + " --targets " + targets +
                         " --method bem-cl --geometry round --output " + pred,
                     nullptr, &err),
             2);
   EXPECT_NE(err.find("--geometry"), std::string::npos) << err;
+  fs::remove_all(d);
+}
+
+// Issue 17.4: targets inside the source region (2.8 cm from the centre) got
+// 869 Pa and exit 0. Now they are named (file:line), flagged in the sidecar
+// and the command exits 5; targets outside keep exit 0.
+TEST(AcousticCli, TargetsInsideTheSourceRegionAreMarked) {
+  const fs::path d = scratch_dir("inside");
+  const std::string mesh = (d / "s.msh").string(), meas = (d / "m.csv").string(), pred = (d / "p.csv").string(),
+                    inside = (d / "in.csv").string(), outside = (d / "out.csv").string();
+  const std::string spec = "monopole:0.04,0.02,-0.03+pointdipole:-0.03,0.03,0.02,0,0,1,0.02";
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 0.5 --resolution 0.05 --elements P1 --output " + mesh), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --source " + spec + " --frequencies 1000 --output " + meas), 0);
+  write_file_atomic(inside, "x,y,z\n0.5,0,0\n0.028,0,0\n0,0.3,0\n0,0,-0.02\n");
+  write_file_atomic(outside, "x,y,z\n0.5,0,0\n0,0.3,0\n");
+  std::string out, err;
+  for (const std::string method : {"expansion", "equivalent-sources"}) {
+    for (const std::string radius : {"", " --source-radius 0.06"}) {
+      EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + inside + " --method " + method +
+                            radius + " --output " + pred,
+                        &out, &err),
+                5)
+          << method << radius << " " << err;
+      EXPECT_NE(err.find("in.csv:3"), std::string::npos) << err;
+      EXPECT_NE(err.find("in.csv:5"), std::string::npos) << err;
+      const auto side = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+      EXPECT_FALSE(side["reliable"].get<bool>());
+      EXPECT_EQ(side["targets_valid"], nlohmann::json({true, false, true, false})) << method << radius;
+      ASSERT_EQ(side["invalid_targets"].size(), 2u);
+      EXPECT_EQ(side["invalid_targets"][0]["line"].get<int>(), 3);
+      EXPECT_FALSE(side["reliability_issues"].empty());
+      EXPECT_GT(side["frequencies"][0]["validity_radius_m"].get<double>(), 0.028);
+      // Outside only: trusted.
+      EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + outside + " --method " + method +
+                            radius + " --output " + pred,
+                        &out, &err),
+                0)
+          << method << radius << " " << err;
+      const auto ok = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+      EXPECT_TRUE(ok["reliable"].get<bool>());
+      EXPECT_EQ(ok["targets_valid"], nlohmann::json({true, true}));
+    }
+  }
+  fs::remove_all(d);
+}
+
+// Issue 10.6 through the CLI: an explicit order the data cannot carry (the old
+// default from the measurement radius) makes GCV pick lambda at the top of its
+// range: written, but exit 5 with the reason.
+TEST(AcousticCli, LambdaAtTheSearchBorderIsUnreliable) {
+  const fs::path d = scratch_dir("border");
+  const std::string mesh = (d / "s.msh").string(), meas = (d / "m.csv").string(), pred = (d / "p.csv").string(),
+                    targets = (d / "t.csv").string();
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 2.8 --resolution 0.4 --elements P1 --output " + mesh), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --source monopole:0.05,0,0+monopole:-0.05,0.03,0 "
+                    "--sigma-measure 0.02 --frequencies 2000 --output " + meas),
+            0);
+  write_file_atomic(targets, "x,y,z\n0.5,0,0\n0,0.5,0\n");
+  std::string out, err;
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --source-radius 1.4 --output " +
+                        pred,
+                    &out, &err),
+            5)
+      << err;
+  const auto side = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+  EXPECT_FALSE(side["reliable"].get<bool>());
+  EXPECT_TRUE(side["frequencies"][0]["lambda_at_search_border"].get<bool>());
+  EXPECT_NE(err.find("top of its search range"), std::string::npos) << err;
+  // The default (source region estimated) is fine on the same data.
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --output " + pred, &out, &err),
+            0)
+      << err;
+  fs::remove_all(d);
+}
+
+// Issue 10.7: P0 data at the centroids of the flat triangles of a PLY sphere
+// (what a mesh tool or FreeFEM gives) were refused by --geometry auto, which
+// took the exact sphere and its curved centroids. Auto now collocates at the
+// flat centroids (and says so); a remaining refusal names --geometry.
+TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
+  const fs::path d = scratch_dir("flat");
+  const std::string mesh = (d / "s.ply").string(), pts = (d / "c.csv").string(), meas = (d / "m.csv").string(),
+                    targets = (d / "t.csv").string(), refcsv = (d / "ref.csv").string(), pred = (d / "p.csv").string();
+  const std::string spec = "monopole:0.03,-0.02,0.05+pointdipole:-0.04,0.02,0.01,0,0.6,0.8,0.02";
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 0.5 --resolution 0.05 --elements P0 --output " + mesh), 0);
+  const TriMesh m = read_mesh(mesh);
+  std::vector<Vec3> centroids;
+  for (const auto& t : m.triangles)
+    centroids.push_back((m.vertices_m[t[0]] + m.vertices_m[t[1]] + m.vertices_m[t[2]]) / 3.0);
+  write_file_atomic(pts, format_targets_csv(centroids));
+  ASSERT_EQ(run_cli("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 800 --output " + meas), 0);
+  std::vector<Vec3> circle;
+  std::vector<PressureSample> ref;
+  const auto src = parse_source_spec(spec);
+  for (int i = 0; i < 60; ++i) {
+    const double t = 2 * M_PI * i / 60;
+    circle.emplace_back(0.5 * std::cos(t), 0.5 * std::sin(t), 0.1);
+    ref.push_back({circle.back(), 800.0, pressure(src, circle.back(), 800.0, Medium{})});
+  }
+  write_file_atomic(targets, format_targets_csv(circle));
+  write_file_atomic(refcsv, format_measurements_csv(ref));
+  std::string out, err;
+  ASSERT_EQ(run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --elements P0 --measurements " + meas +
+                        " --targets " + targets + " --output " + pred,
+                    &out, &err),
+            0)
+      << err;
+  const auto side = nlohmann::json::parse(read_text_file((d / "p.json").string()));
+  EXPECT_EQ(side["geometry"], "flat");
+  EXPECT_NE(side["geometry_rule"].get<std::string>().find("flat centroids"), std::string::npos);
+  EXPECT_EQ(side["unknowns"].get<int>(), static_cast<int>(m.triangles.size()));
+  ASSERT_EQ(run_cli("acoustic evaluate --predicted " + pred + " --reference " + refcsv + " --output " +
+                        (d / "e.json").string(),
+                    &out, &err),
+            0)
+      << err;
+  const double e = nlohmann::json::parse(read_text_file((d / "e.json").string()))["relative_l2_error"].get<double>();
+  std::printf("bem-cl on flat centroids of a PLY sphere (%zu triangles): relative L2 error %.3e\n", m.triangles.size(), e);
+  EXPECT_LT(e, 0.03);
+  // Forcing the exact sphere: refused, and the message names the option that fixes it.
+  EXPECT_EQ(run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --elements P0 --geometry sphere --measurements " +
+                        meas + " --targets " + targets + " --output " + pred,
+                    &out, &err),
+            2);
+  EXPECT_NE(err.find("--geometry flat"), std::string::npos) << err;
   fs::remove_all(d);
 }

@@ -218,3 +218,52 @@ TEST(MeshIo, NonSphereMeshUsesCurvedCentroidsWhenClosedAndFlatOnesWhenOpen) {
   ASSERT_EQ(p1.size(), 6u);
   for (const auto& p : p1) EXPECT_NEAR(p.inward_normal.dot(-p.position_m.normalized()), 1.0, 1e-12);
 }
+
+// Issue 17.13: Medit .mesh was written but not read.
+TEST(MeshIo, MeditRoundTripAndFreeFemStyle) {
+  const TriMesh m = sphere(0.5, 0.08, Vec3(0.01, 0.02, -0.03));
+  const TriMesh r = parse_medit(format_medit(m), "a.mesh");
+  ASSERT_EQ(r.vertices_m.size(), m.vertices_m.size());
+  ASSERT_EQ(r.triangles.size(), m.triangles.size());
+  for (size_t i = 0; i < m.vertices_m.size(); ++i) EXPECT_EQ(r.vertices_m[i], m.vertices_m[i]);
+  for (size_t i = 0; i < m.triangles.size(); ++i) EXPECT_EQ(r.triangles[i], m.triangles[i]);
+  // FreeFEM style: counts on the keyword's line, comments, Edges and Corners, a quadrilateral.
+  // A unit cube: 8 vertices, 4 triangulated faces + 2 quadrilaterals -> 12 triangles.
+  const std::string cube =
+      "MeshVersionFormatted 1\n# written by hand\nDimension\n3\nVertices 8\n"
+      "0 0 0 1\n1 0 0 1\n1 1 0 1\n0 1 0 1\n0 0 1 1\n1 0 1 1\n1 1 1 1\n0 1 1 1\n"
+      "Edges 1\n1 2 3\nCorners 1\n1\n"
+      "Triangles 8\n1 3 2 0\n1 4 3 0\n5 6 7 0\n5 7 8 0\n1 2 6 0\n1 6 5 0\n4 8 7 0\n4 7 3 0\n"
+      "Quadrilaterals 2\n1 5 8 4 0\n2 3 7 6 0\nEnd\n";
+  const TriMesh c = parse_medit(cube, "cube.mesh");
+  EXPECT_EQ(c.vertices_m.size(), 8u);
+  EXPECT_EQ(c.triangles.size(), 12u);
+  EXPECT_TRUE(inside_closed_mesh(c, Vec3(0.5, 0.4, 0.6)));
+  EXPECT_FALSE(inside_closed_mesh(c, Vec3(1.5, 0.4, 0.6)));
+  // Bad input names file, line and section.
+  try {
+    parse_medit("MeshVersionFormatted 2\nDimension 3\nVertices 2\n0 0 0 1\n0 0 x 1\n", "bad.mesh");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.mesh:5"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_medit("MeshVersionFormatted 2\nDimension 3\nVertices 3\n0 0 0 1\n1 0 0 1\n0 1 0 1\nTriangles 1\n1 2 9 0\n",
+                           "bad.mesh"),
+               InputError);
+}
+
+// Issue 17.13: the element kind a mesh was made for travels with the file.
+TEST(MeshIo, ElementKindRecordedInEveryFormat) {
+  const TriMesh m = sphere(0.5, 0.15);
+  for (const std::string ext : {".msh", ".ply", ".mesh"}) {
+    for (ElementKind k : {ElementKind::P0, ElementKind::P1}) {
+      const std::string text = format_mesh_for_path(m, "a" + ext, k);
+      ASSERT_TRUE(declared_element_kind(text).has_value()) << ext;
+      EXPECT_EQ(*declared_element_kind(text), k) << ext;
+    }
+    EXPECT_FALSE(declared_element_kind(format_mesh_for_path(m, "a" + ext)).has_value()) << ext;
+  }
+  // The Gmsh physical name does not disturb the reader.
+  EXPECT_EQ(parse_gmsh(format_gmsh(m, ElementKind::P1), "a.msh").triangles.size(), m.triangles.size());
+  EXPECT_EQ(parse_ply(format_ply(m, ElementKind::P1), "a.ply").triangles.size(), m.triangles.size());
+}

@@ -199,3 +199,101 @@ TEST(Reconstruction, OptionsAndParsing) {
   o.retraction = 1.2;
   EXPECT_THROW(o.validate(), InputError);
 }
+
+namespace {
+// n nearly uniform directions (Fibonacci lattice) on a sphere of radius r.
+std::vector<Vec3> fibonacci_sphere(int n, double r) {
+  std::vector<Vec3> out;
+  const double golden = M_PI * (3 - std::sqrt(5.0));
+  for (int i = 0; i < n; ++i) {
+    const double z = 1 - (2 * i + 1) / static_cast<double>(n);
+    const double rho = std::sqrt(1 - z * z);
+    out.emplace_back(r * rho * std::cos(golden * i), r * rho * std::sin(golden * i), r * z);
+  }
+  return out;
+}
+
+// Several monopoles and point dipoles filling a region of 0.15 m (every source
+// within 0.075 m of the origin, the extremes near the boundary), like a
+// loudspeaker or a small machine measured in a directivity lab.
+std::vector<Source> region_sources() {
+  std::vector<Source> s;
+  auto mono = [&](Vec3 p, cd a) {
+    Source m;
+    m.position_m = p;
+    m.amplitude = a;
+    s.push_back(m);
+  };
+  auto dip = [&](Vec3 p, Vec3 n, cd a) {
+    Source d;
+    d.kind = SourceKind::PointDipole;
+    d.position_m = p;
+    d.axis = n.normalized();
+    d.amplitude = a;
+    s.push_back(d);
+  };
+  mono(Vec3(0.07, 0.0, 0.01), 1.0);
+  mono(Vec3(-0.05, 0.04, -0.03), cd(0.3, 0.8));
+  mono(Vec3(0.0, -0.06, 0.04), cd(-0.6, 0.2));
+  dip(Vec3(0.02, 0.03, -0.065), Vec3(1, 0.2, 0.4), cd(0.01, -0.004));
+  dip(Vec3(-0.06, -0.03, 0.02), Vec3(0, 1, -1), cd(0.008, 0.006));
+  return s;
+}
+}  // namespace
+
+// Issue 10.6: 639 directions on a 1.4 m sphere around a 0.15 m source region
+// (a public measured-directivity set) at 2 and 4 kHz. The old default order
+// came from the measurement radius (order 54 at 2 kHz: 3,136 unknowns for
+// 639 data, GCV at the top of its range, ~100 % error, reported as fine).
+TEST(Reconstruction, SourceRegionOrderOnALargeMeasurementSphere) {
+  const auto meas = fibonacci_sphere(639, 1.4);
+  const auto src = region_sources();
+  std::vector<Vec3> targets;  // outside the source region: 0.3 m and 0.8 m spheres
+  for (const auto& p : fibonacci_sphere(60, 0.3)) targets.push_back(p);
+  for (const auto& p : fibonacci_sphere(60, 0.8)) targets.push_back(p);
+  std::vector<Vec3> far;  // between the measurement directions, on a 1.6 m sphere
+  const Mat3 R = Eigen::AngleAxisd(0.37, Vec3(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  for (const auto& p : fibonacci_sphere(80, 1.6)) far.push_back(R * p);
+  for (double f : {2000.0, 4000.0}) {
+    const auto p = noisy(field(src, meas, f), 0.02, 11);
+    const auto ref = field(src, targets, f);
+    for (auto method : {ReconstructionMethod::Expansion, ReconstructionMethod::EquivalentSources}) {
+      ReconstructionOptions o;
+      o.method = method;
+      const FieldModel m = reconstruct(meas, p, f, o);
+      const double e = relative_l2_error(predict(m, targets), ref);
+      std::printf("%-18s %5.0f Hz default: order %2d, r_src %.3f m (estimated), unknowns %3ld, lambda %.1e, residual "
+                  "%.3f, reliable %d, error %.3e\n",
+                  to_string(method), f, m.order, m.source_radius_m, static_cast<long>(m.coefficients.size()),
+                  m.solve.lambda, m.solve.residual_rel, m.reliable, e);
+      EXPECT_LT(e, 0.05) << to_string(method) << " " << f;
+      EXPECT_LT(relative_l2_error(predict(m, far), field(src, far, f)), 0.05) << to_string(method) << " " << f;
+      EXPECT_TRUE(m.reliable) << (m.reliability_issues.empty() ? "" : m.reliability_issues[0]);
+      EXPECT_TRUE(m.source_radius_estimated);
+      // The estimate brackets the region (0.075 m) without running off to the measurement radius.
+      EXPECT_GT(m.source_radius_m, 0.03);
+      EXPECT_LT(m.source_radius_m, 0.3);
+      EXPECT_TRUE(invalid_targets(m, targets).empty());
+      // The old default: r_src = the measurement radius (once: 3,136 unknowns are slow to fit).
+      if (f != 2000.0) continue;
+      o.source_radius_m = 1.4;
+      if (method == ReconstructionMethod::EquivalentSources) o.retraction = 0.6;
+      const FieldModel old = reconstruct(meas, p, f, o);
+      const double e_old = relative_l2_error(predict(old, targets), ref);
+      const double e_far = relative_l2_error(predict(old, far), field(src, far, f));
+      std::printf("%-18s %5.0f Hz old default: unknowns %4ld, lambda %.1e, dof %.0f, residual %.3f, reliable %d, "
+                  "%zu of %zu targets flagged, error %.3e (beyond the measurement sphere %.3e)\n",
+                  to_string(method), f, static_cast<long>(old.coefficients.size()), old.solve.lambda, old.solve.dof,
+                  old.solve.residual_rel, old.reliable, invalid_targets(old, targets).size(), targets.size(), e_old,
+                  e_far);
+      EXPECT_GT(e_old, 0.5);
+      // And now the tool says so: the expansion fit itself, equivalent sources
+      // by the targets inside their 0.84 m surface.
+      if (method == ReconstructionMethod::Expansion) {
+        EXPECT_GT(e_far, 0.5);
+        EXPECT_FALSE(old.reliable);
+      }
+      EXPECT_EQ(invalid_targets(old, targets).size(), targets.size());
+    }
+  }
+}

@@ -8,6 +8,7 @@
 // Element kinds: P0 measures at one point per triangle (for a sphere, the
 // centroid pushed radially onto the sphere); P1 measures at the vertices.
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -79,22 +80,37 @@ bool fit_sphere(const std::vector<Vec3>& points, Vec3& center_m, double& radius_
 /// ring after ring without long jumps.
 std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKind kind);
 
+/// True when x lies inside the closed, outward-wound mesh (winding number from
+/// the solid angles of the triangles, Van Oosterom & Strackee 1983: 4 pi
+/// inside, 0 outside).
+bool inside_closed_mesh(const TriMesh& mesh, const Vec3& x);
+
 /// Probe pose with the z axis along `inward_normal` at `position_m`.
 Iso3 probe_pose(const Vec3& position_m, const Vec3& inward_normal);
 
 // ---- files (ASCII, metres). Readers run check_mesh(). ----
+// Writers given an element kind record it (PLY and Medit: a comment
+// "metrobot elements P1"; Gmsh: the triangles' physical name), so that a
+// command reading the mesh measures at the points it was made for.
 /// Gmsh MSH 2.2 ASCII, 3-node triangles (type 2). Points and lines are skipped
 /// when reading; other element types are InputErrors with the line.
-std::string format_gmsh(const TriMesh& mesh);
+std::string format_gmsh(const TriMesh& mesh, std::optional<ElementKind> kind = std::nullopt);
 TriMesh parse_gmsh(const std::string& text, const std::string& source);
 /// ASCII PLY: vertex x,y,z (other vertex properties ignored) and a face list.
-std::string format_ply(const TriMesh& mesh);
+std::string format_ply(const TriMesh& mesh, std::optional<ElementKind> kind = std::nullopt);
 TriMesh parse_ply(const std::string& text, const std::string& source);
-/// Medit .mesh (MeshVersionFormatted 2, Dimension 3, Vertices, Triangles), writer only.
-std::string format_medit(const TriMesh& mesh);
+/// Medit .mesh (MeshVersionFormatted, Dimension 3, Vertices, Triangles; also
+/// FreeFEM's output: Quadrilaterals are split, Edges / Corners / Ridges /
+/// Required* / Normals / Tangents / volume elements are skipped, '#' comments).
+std::string format_medit(const TriMesh& mesh, std::optional<ElementKind> kind = std::nullopt);
+TriMesh parse_medit(const std::string& text, const std::string& source);
+/// The element kind a file written above records, if any.
+std::optional<ElementKind> declared_element_kind(const std::string& text);
 
-/// By extension: .msh, .ply (read and write), .mesh (write only). InputError otherwise.
-TriMesh read_mesh(const std::string& path);
-std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path);
+/// By extension: .msh, .ply, .mesh. InputError otherwise. `declared`
+/// receives the element kind the file records (nullopt when it says nothing).
+TriMesh read_mesh(const std::string& path, std::optional<ElementKind>* declared = nullptr);
+std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path,
+                                 std::optional<ElementKind> kind = std::nullopt);
 
 }  // namespace metrobot::acoustics

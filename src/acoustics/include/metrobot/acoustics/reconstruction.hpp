@@ -17,9 +17,35 @@
 // A e^{-ikr}/(4 pi r) at the centre is exactly the n = 0 term with
 // c_00 = -i A k / sqrt(4 pi) (tested). Williams, Fourier Acoustics, ch. 6.
 //
-// Equivalent sources: monopoles g(|x - y_j|) = e^{-ik|x-y_j|}/(4 pi |x-y_j|)
-// at y_j = c + alpha (x_j - c), the measurement points retracted towards the
-// centre by alpha (default 0.6), one per distinct measurement point.
+// Equivalent sources: monopoles g(|x - y_j|) = e^{-ik|x-y_j|}/(4 pi |x-y_j|),
+// one per distinct measurement point x_j, at y_j = c + alpha (x_j - c) when a
+// retraction alpha is given, else (default) in the directions of the x_j on
+// two shells about the source region, radii r_e = max(N/k, a) (N the order the
+// source region of radius a calls for, see below; at most 0.6 times the
+// smallest measurement radius) and 0.8 r_e alternately (two radii, so that no
+// degree n is lost where j_n(k r_e) = 0).
+//
+// Order and source region. The number of unknowns must come from the source
+// region, never from the measurement radius: a field radiated from inside a
+// sphere of radius a has negligible degrees above about k a + 3, and a
+// measurement sphere of 1.4 m at 4 kHz (order k R + 3 = 105) would ask for
+// 11,000 unknowns. Order N = ceil(k a) + 3 when a (source_radius_m) is given;
+// otherwise select_expansion_order() picks, among N(r) = ceil(k r) + 3 for
+// r up to the smallest measurement radius and with (N + 1)^2 <= M / 2, the
+// smallest order within 5 % of the minimum of the least-squares GCV
+// G(N) = M |r_N|^2 / (M - (N + 1)^2)^2, and the source radius is estimated as
+// (N - 3) / k (the largest radius whose rule gives N).
+//
+// Validity: the expansion converges outside the source sphere (radius a),
+// equivalent sources represent the field outside their surface; targets
+// inside (validity_radius()) are reported by invalid_targets().
+//
+// Reliability: a lambda chosen at the top of its search range (GCV or
+// L-curve: the data are "explained" by filtering everything out), a
+// residual above half the data, or an underdetermined fit (more unknowns
+// than data) that is unregularised or interpolates the data (effective
+// degrees of freedom above 0.9 M) mark the model unreliable
+// (FieldModel::reliable, reliability_issues).
 //
 // Regularised solve: the columns of the transfer matrix A (M x n) are scaled
 // to unit Euclidean norm (A_s = A D^-1); with the SVD A_s = U S V^H and
@@ -60,6 +86,8 @@ struct TikhonovResult {
   double condition = 0;        ///< s_1 / s_min of the column-scaled matrix
   double solution_norm = 0;    ///< |y| of the scaled unknowns
   std::vector<double> curve_lambda, curve_gcv;  ///< GCV curve over the search grid (Gcv, LCurve)
+  bool at_upper_border = false;  ///< Gcv / LCurve: the choice is at the top of the search range (a failure)
+  bool underdetermined = false;  ///< more unknowns than data
 };
 TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b, const Regularisation& reg);
 
@@ -76,9 +104,9 @@ const char* to_string(ReconstructionMethod m);
 struct ReconstructionOptions {
   ReconstructionMethod method = ReconstructionMethod::Expansion;
   Vec3 center_m = Vec3::Zero();   ///< expansion centre / retraction centre
-  int order = -1;                 ///< expansion order N; < 0: ceil(k r_src) + 3
-  double source_radius_m = -1;    ///< r_src for the default order; < 0: the smallest measurement radius
-  double retraction = 0.6;        ///< equivalent sources: y = c + retraction (x - c), in (0, 1)
+  int order = -1;                 ///< expansion order N; < 0: ceil(k r_src) + 3, r_src given or estimated
+  double source_radius_m = -1;    ///< radius of the source region about the centre (m); < 0: estimated (select_expansion_order)
+  double retraction = -1;         ///< equivalent sources: y = c + retraction (x - c), in (0, 1); <= 0: two shells at N/k, 0.8 N/k
   Regularisation regularisation;
   Medium medium;
   /// InputError naming the field (--order, --retraction, --center, medium). bem-* are
@@ -96,7 +124,24 @@ struct FieldModel {
   std::vector<Vec3> sources_m;    ///< equivalent sources
   Eigen::VectorXcd coefficients;  ///< c_nm at index n^2 + n + m, or source strengths (Pa m)
   TikhonovResult solve;
+  double source_radius_m = 0;     ///< source region radius used (given or estimated)
+  bool source_radius_estimated = false;
+  std::vector<int> order_candidates;         ///< select_expansion_order(): orders tried
+  std::vector<double> order_gcv;             ///< and their least-squares GCV
+  bool reliable = true;
+  std::vector<std::string> reliability_issues;
 };
+
+/// Order selection from the data (see the header comment).
+struct OrderSelection {
+  int order = 0;
+  double source_radius_m = 0;  ///< (order - 3) / k, >= 0
+  bool at_data_cap = false;    ///< the order is the largest the data allow ((N + 1)^2 <= M / 2)
+  std::vector<int> orders;
+  std::vector<double> gcv;
+};
+OrderSelection select_expansion_order(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double k,
+                                      const Vec3& center_m);
 
 /// Default expansion order for wavenumber k and source radius r (m).
 int default_expansion_order(double k, double source_radius_m);
@@ -108,6 +153,14 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
                        const ReconstructionOptions& options);
 /// Predicted pressure (Pa) at targets.
 std::vector<cd> predict(const FieldModel& model, const std::vector<Vec3>& targets_m);
+
+/// Radius about model.center_m inside which the model is not a valid
+/// prediction: expansion, the source radius; equivalent sources, the
+/// outermost source.
+double validity_radius(const FieldModel& model);
+/// Indices of the targets at or inside validity_radius() (for warnings and
+/// the per-target `valid` flag of a prediction).
+std::vector<size_t> invalid_targets(const FieldModel& model, const std::vector<Vec3>& targets_m);
 
 /// sqrt(sum |p - q|^2 / sum |q|^2).
 double relative_l2_error(const std::vector<cd>& predicted, const std::vector<cd>& reference);

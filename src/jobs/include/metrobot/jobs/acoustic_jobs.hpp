@@ -20,8 +20,9 @@ struct AcousticMeshSphereJob {
 nlohmann::json run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
 
 struct AcousticSimulateJob {
-  std::string mesh;             ///< .msh or .ply (checked: watertight, no duplicate nodes)
-  std::string elements = "P0";
+  std::string mesh;             ///< .msh, .ply or .mesh (checked: watertight, no duplicate nodes)
+  std::string points;           ///< instead of a mesh: CSV x,y,z (m), e.g. the targets of a prediction
+  std::string elements;         ///< P0 | P1; empty: what the mesh file records, else P0
   std::string source;           ///< spec, see acoustics::parse_source_spec
   std::string frequencies;      ///< "500,1000" or "100:100:1000" (Hz)
   double sigma_position_m = 0.0;
@@ -45,13 +46,13 @@ struct AcousticPredictJob {
   std::string method = "expansion";  ///< expansion | equivalent-sources | bem-cl | bem-sl
   std::string center;           ///< x,y,z (m); empty: centre of the sphere through the points, else their mean
   int order = -1;               ///< expansion order; < 0: ceil(k r_src) + 3
-  double source_radius_m = -1;  ///< r_src for the default order; < 0: smallest measurement radius
-  double retraction = 0.6;      ///< equivalent sources on c + retraction (x - c)
+  double source_radius_m = -1;  ///< source region radius r_src (m); < 0: estimated per frequency (select_expansion_order)
+  double retraction = -1;       ///< equivalent sources on c + retraction (x - c); < 0: two shells at N/k, 0.8 N/k
   std::string regularisation = "gcv";  ///< gcv | lcurve | none | fixed:LAMBDA (relative to s_1)
   double sound_speed_m_s = 343.0, density_kg_m3 = 1.2;
   // ---- BEM (bem-cl, bem-sl); see metrobot/acoustics/bem.hpp ----
   std::string mesh;             ///< measurement mesh = BEM surface (.msh or .ply); required for bem-*
-  std::string elements = "P0";  ///< P0 (collocation at curved centroids) | P1 (at vertices)
+  std::string elements;         ///< P0 (collocation at centroids) | P1 (at vertices); empty: the mesh file's, else P0
   std::string geometry = "auto";  ///< auto | sphere | curved | flat
   double match_tolerance_m = 1e-4;  ///< measurement position to collocation point
   double eta = -1;              ///< combined-layer coupling (1/m); < 0: eta = k
@@ -72,6 +73,10 @@ struct AcousticPredictJob {
 /// per frequency, else InputError naming the measurements file, line and
 /// field; targets must lie outside a spherical surface. Per frequency:
 /// unknowns, solver, iterations, residual, condition estimate, timings.
+/// Targets where the method is not valid (inside the source sphere, the
+/// equivalent-source surface or the BEM surface) are warned about and listed
+/// (`targets_valid`, `invalid_targets`); they and any unreliable fit make
+/// `reliable` false with `reliability_issues` (the CLI exits 5).
 /// Returns the sidecar content.
 nlohmann::json run_acoustic_predict(const AcousticPredictJob& job);
 
