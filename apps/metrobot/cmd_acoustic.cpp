@@ -62,7 +62,7 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
                     "relative pressure noise, standard deviation as a fraction of |P| (0.05 = 5 %; optional; default "
                     "0: noise-free)")
         ->capture_default_str();
-    sim->add_flag("--biased-noise", job->biased_noise, "the seed's biased model P(1+e_a)exp(i e_phi) instead of circular noise");
+    sim->add_flag("--biased-noise", job->biased_noise, "biased model P (1 + e_a) exp(i e_phi) (amplitude and phase errors; the mean shrinks) instead of circular noise");
     sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
                     "phase sigma of the biased model, rad (default: --sigma-measure)");
     sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
@@ -93,7 +93,7 @@ std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
                    "expansion | equivalent-sources | bem-cl (combined layer) | bem-sl (single layer; fails at interior "
                    "eigenfrequencies)")
         ->capture_default_str();
-    pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh or .ply); required for bem-*");
+    pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh, .ply or .mesh); required for bem-*");
     pr->add_option("--elements", job->elements,
                    "bem-*: P0 (collocation at element centroids) or P1 (vertices) (default: what the mesh file "
                    "records; else P0)");

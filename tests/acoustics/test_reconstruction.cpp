@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <gtest/gtest.h>
 
 #include "metrobot/acoustics/mesh.hpp"
@@ -294,6 +296,38 @@ TEST(Reconstruction, SourceRegionOrderOnALargeMeasurementSphere) {
         EXPECT_FALSE(old.reliable);
       }
       EXPECT_EQ(invalid_targets(old, targets).size(), targets.size());
+    }
+  }
+}
+
+// The SVD form of GCV used by solve_tikhonov() is the definition
+// G = M |(I - H) b|^2 / tr(I - H)^2 with the influence matrix H, also when
+// there are more unknowns than data (m < n), and lambda = 10 (the top of the
+// range) filters everything out. Checked against H built explicitly.
+TEST(Reconstruction, GcvMatchesTheInfluenceMatrixForWideSystems) {
+  Rng rng(5);
+  std::normal_distribution<double> g;
+  for (const auto [M, n] : {std::pair{20, 50}, std::pair{40, 12}}) {
+    Eigen::MatrixXcd A(M, n);
+    Eigen::VectorXcd b(M);
+    for (int i = 0; i < M; ++i) {
+      for (int j = 0; j < n; ++j) A(i, j) = cd(g(rng), g(rng)) * (1.0 + j);
+      b(i) = cd(g(rng), g(rng));
+    }
+    Eigen::VectorXd scale(n);
+    for (int j = 0; j < n; ++j) scale(j) = A.col(j).norm();
+    const Eigen::MatrixXcd As = A * scale.cwiseInverse().asDiagonal();
+    const double s1 = Eigen::JacobiSVD<Eigen::MatrixXcd>(As).singularValues()(0);
+    for (double lam : {1e-3, 0.1, 1.0}) {
+      // H = As (As^H As + mu I)^-1 As^H = K (K + mu I)^-1 with K = As As^H (push-through; better conditioned).
+      const Eigen::MatrixXcd K = As * As.adjoint();
+      const Eigen::MatrixXcd H = K * (K + std::pow(lam * s1, 2) * Eigen::MatrixXcd::Identity(M, M)).inverse();
+      const Eigen::MatrixXcd I_H = Eigen::MatrixXcd::Identity(M, M) - H;
+      const double ref = M * (I_H * b).squaredNorm() / std::pow(I_H.trace().real(), 2);
+      const TikhonovResult r = solve_tikhonov(A, b, {RegularisationKind::Fixed, lam});
+      EXPECT_NEAR(r.gcv, ref, 1e-8 * ref) << M << "x" << n << " lambda " << lam;
+      EXPECT_NEAR(r.dof, H.trace().real(), 1e-8 * n);
+      EXPECT_EQ(r.underdetermined, n > M);
     }
   }
 }
