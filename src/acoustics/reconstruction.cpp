@@ -270,40 +270,47 @@ OrderSelection select_expansion_order(const std::vector<Vec3>& points_m, const s
   const int geometric = default_expansion_order(k, rmin);  // the old rule: nothing beyond the measurement radius
   const int nmax = std::max(0, std::min({cap, geometric, 60}));
   const int nmin = std::min(3, nmax);
-  FieldModel probe;
-  probe.method = ReconstructionMethod::Expansion;
-  probe.wavenumber = k;
-  probe.center_m = center_m;
-  probe.order = nmax;
-  Eigen::MatrixXcd A = transfer_matrix(probe, points_m);
-  for (Eigen::Index j = 0; j < A.cols(); ++j) {
-    const double s = A.col(j).norm();
-    if (s > 0 && std::isfinite(s)) A.col(j) /= s;
-  }
   Eigen::VectorXcd b(M);
   for (Eigen::Index i = 0; i < M; ++i) b(i) = pressures_pa[static_cast<size_t>(i)];
-  // Nested least-squares fits from one QR: the first p columns (degrees
-  // 0..N, p = (N + 1)^2) leave the residual |(Q^H b)_{p..M-1}|.
-  Eigen::HouseholderQR<Eigen::MatrixXcd> qr(A);
-  const Eigen::VectorXcd qb = qr.householderQ().adjoint() * b;
-  std::vector<double> tail(static_cast<size_t>(M) + 1, 0.0);
-  for (Eigen::Index i = M - 1; i >= 0; --i) tail[i] = tail[i + 1] + std::norm(qb(i));
-  double best = std::numeric_limits<double>::infinity();
-  for (int N = nmin; N <= nmax; ++N) {
-    const Eigen::Index p = static_cast<Eigen::Index>(N + 1) * (N + 1);
-    const double den = static_cast<double>(M - p);
-    const double g = den > 0 ? static_cast<double>(M) * tail[p] / (den * den) : std::numeric_limits<double>::infinity();
-    out.orders.push_back(N);
-    out.gcv.push_back(g);
-    best = std::min(best, g);
-  }
-  out.order = nmax;
-  // The smallest order within 5 % of the minimum: noise-level differences do not buy degrees.
-  for (size_t i = 0; i < out.orders.size(); ++i)
-    if (out.gcv[i] <= 1.05 * best) {
-      out.order = out.orders[i];
-      break;
+  // Orders up to `top` first (the QR costs M top^4): a larger range only when
+  // the choice comes within 3 orders of it (many points, a large region).
+  for (int top = std::min(nmax, 20);; top = std::min(nmax, 2 * top)) {
+    FieldModel probe;
+    probe.method = ReconstructionMethod::Expansion;
+    probe.wavenumber = k;
+    probe.center_m = center_m;
+    probe.order = top;
+    Eigen::MatrixXcd A = transfer_matrix(probe, points_m);
+    for (Eigen::Index j = 0; j < A.cols(); ++j) {
+      const double s = A.col(j).norm();
+      if (s > 0 && std::isfinite(s)) A.col(j) /= s;
     }
+    // Nested least-squares fits from one QR: the first p columns (degrees
+    // 0..N, p = (N + 1)^2) leave the residual |(Q^H b)_{p..M-1}|.
+    Eigen::HouseholderQR<Eigen::MatrixXcd> qr(A);
+    const Eigen::VectorXcd qb = qr.householderQ().adjoint() * b;
+    std::vector<double> tail(static_cast<size_t>(M) + 1, 0.0);
+    for (Eigen::Index i = M - 1; i >= 0; --i) tail[i] = tail[i + 1] + std::norm(qb(i));
+    double best = std::numeric_limits<double>::infinity();
+    out.orders.clear();
+    out.gcv.clear();
+    for (int N = nmin; N <= top; ++N) {
+      const Eigen::Index p = static_cast<Eigen::Index>(N + 1) * (N + 1);
+      const double den = static_cast<double>(M - p);
+      const double g = den > 0 ? static_cast<double>(M) * tail[p] / (den * den) : std::numeric_limits<double>::infinity();
+      out.orders.push_back(N);
+      out.gcv.push_back(g);
+      best = std::min(best, g);
+    }
+    out.order = top;
+    // The smallest order within 5 % of the minimum: noise-level differences do not buy degrees.
+    for (size_t i = 0; i < out.orders.size(); ++i)
+      if (out.gcv[i] <= 1.05 * best) {
+        out.order = out.orders[i];
+        break;
+      }
+    if (top == nmax || out.order < top - 3) break;
+  }
   out.at_data_cap = out.order == nmax && nmax == cap && cap < geometric;
   out.source_radius_m = k > 0 ? std::max(0, out.order - 3) / k : 0.0;
   return out;
