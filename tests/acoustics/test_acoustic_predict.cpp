@@ -404,6 +404,16 @@ TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
   const double e = nlohmann::json::parse(read_text_file((d / "e.json").string()))["relative_l2_error"].get<double>();
   std::printf("bem-cl on flat centroids of a PLY sphere (%zu triangles): relative L2 error %.3e\n", m.triangles.size(), e);
   EXPECT_LT(e, 0.03);
+  // A target inside the (flat) mesh: the winding-number test marks it, exit 5.
+  write_file_atomic((d / "in.csv").string(), "x,y,z\n0.5,0,0.1\n0.2,0.1,0\n");
+  EXPECT_EQ(run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --measurements " + meas + " --targets " +
+                        (d / "in.csv").string() + " --output " + pred,
+                    &out, &err),
+            5)
+      << err;
+  EXPECT_EQ(nlohmann::json::parse(read_text_file((d / "p.json").string()))["targets_valid"],
+            nlohmann::json({true, false}));
+  EXPECT_NE(err.find("in.csv:3"), std::string::npos) << err;
   // Forcing the exact sphere: refused, and the message names the option that fixes it.
   EXPECT_EQ(run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --elements P0 --geometry sphere --measurements " +
                         meas + " --targets " + targets + " --output " + pred,
