@@ -66,6 +66,11 @@ std::vector<CommandHook> add_acoustic_campaign_commands(CLI::App& app) {
                                      f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>(),
                                      f["lambda"].get<double>());
                        std::printf("report: %s/report.html\n", job->output.c_str());
+                       if (!s["reliable"].get<bool>()) {
+                         for (const auto& why : s["reliability_issues"])
+                           std::printf("NOT RELIABLE: %s\n", why.get<std::string>().c_str());
+                         return exit_code::kUnreliable;
+                       }
                        return s["failed"].get<size_t>() > 0 ? jobs::kCampaignFinishedFailed : 0;
                      }});
   }

@@ -8,6 +8,7 @@
 #include <map>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
@@ -153,6 +154,7 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   for (const auto& s : col.samples) by_f[s.frequency_hz].push_back(&s);
   const auto circle = circle_points(center, job.circle_radius_m, job.circle_points);
   std::vector<PressureSample> predicted_rows;
+  std::vector<std::string> reliability_issues;
   json per_f = json::array();
   std::vector<double> fs_hz, err, lambdas;
   std::vector<FieldModel> models;
@@ -165,6 +167,22 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
       p.push_back(r->pressure_pa);
     }
     FieldModel m = reconstruct(x, p, f, ropt);
+    // What the tool can tell is wrong is said, not hidden in a small figure:
+    // prediction points inside the region where the method is valid, and a
+    // fit the reconstruction itself marks unreliable (issue 17.4).
+    const auto inside = invalid_targets(m, circle);
+    if (!inside.empty()) {
+      const std::string why = fmt::format(
+          "{:g} Hz: {} of {} prediction points lie within {:.3f} m of the centre, inside the region where the {} is "
+          "not valid (the field there is not the radiated field); use a larger --circle-radius",
+          f, inside.size(), circle.size(), validity_radius(m), job.method);
+      spdlog::warn("acoustic campaign: {}", why);
+      reliability_issues.push_back(why);
+    }
+    for (const auto& why : m.reliability_issues) {
+      spdlog::warn("acoustic campaign: {:g} Hz: {}", f, why);
+      reliability_issues.push_back(fmt::format("{:g} Hz: {}", f, why));
+    }
     std::vector<cd> pc = predict(m, circle);
     std::vector<cd> rc;
     for (const auto& c : circle) rc.push_back(pressure(sources, c, f, dev.medium));
@@ -305,7 +323,6 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   const std::string inner = body;
 
   report::HtmlReport page("metrobot acoustic campaign");
-  page.raw(inner);
   json summary = {{"config", job.config},
                   {"journal", jdir.string()},
                   {"points", mpts.size()},
@@ -320,7 +337,12 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
                   {"circle_radius_m", job.circle_radius_m},
                   {"frequencies", per_f},
                   {"device", dev.to_json()},
+                  {"reliable", reliability_issues.empty()},
+                  {"reliability_issues", reliability_issues},
                   {"convention", kConvention}};
+  if (!reliability_issues.empty())
+    page.note("Not to be trusted as it stands: " + fmt::format("{}", fmt::join(reliability_issues, "; ")));
+  page.raw(inner);
   OutputSet os(out.string());
   os.add("measurements.csv", format_measurements_csv(col.samples));
   os.add("prediction.csv", format_measurements_csv(predicted_rows));

@@ -319,3 +319,22 @@ TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
   }
   fs::remove_all(d);
 }
+
+// Issue 17.4: `acoustic campaign --circle-radius 0.05` predicted inside the
+// source region (relative errors 1.1-6.4) and exited 0. Now it says so and
+// exits 5 with reliable: false; the default circle stays reliable.
+TEST(AcousticCampaign, PredictionCircleInsideTheSourceRegionIsUnreliable) {
+  const fs::path d = scratch("inside");
+  const std::string cfg = config(d);
+  std::string err;
+  const std::string out = (d / "out").string();
+  EXPECT_EQ(run("acoustic campaign " + cfg + " --output " + out + " --circle-radius 0.05", &err), 5) << err;
+  auto s = nlohmann::json::parse(read_text_file(out + "/summary.json"));
+  EXPECT_FALSE(s["reliable"].get<bool>());
+  ASSERT_FALSE(s["reliability_issues"].empty());
+  EXPECT_NE(s["reliability_issues"][0].get<std::string>().find("--circle-radius"), std::string::npos);
+  EXPECT_EQ(run("acoustic campaign " + cfg + " --output " + out, &err), 0) << err;  // resumes, 0.5 m circle
+  s = nlohmann::json::parse(read_text_file(out + "/summary.json"));
+  EXPECT_TRUE(s["reliable"].get<bool>());
+  fs::remove_all(d);
+}
