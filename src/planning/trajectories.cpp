@@ -39,64 +39,67 @@ TrajectorySpec TrajectorySpec::from_yaml_file(const std::string& path) {
 TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const std::string& src,
                                                 const std::string& base_dir) {
   YAML::Node root = parse_yaml(text, src);
-  YAML::Node t = root.IsMap() && root["trajectory"] ? root["trajectory"] : root;
-  const std::string pre = root.IsMap() && root["trajectory"] ? "trajectory." : "";
-  if (!t.IsMap()) throw InputError(src, line_of(t), pre.empty() ? "trajectory" : "trajectory", "expected a mapping");
-  TrajectorySpec s;
-  s.source = src;
-  s.source_line = line_of(t);
-  static const char* known[] = {"type", "center", "diameter", "resolution", "min_elevation", "latitude", "radius",
-                                "count", "latitudes", "start", "end", "file", "pose", "offset"};
-  for (auto it = t.begin(); it != t.end(); ++it) {
-    const std::string k = it->first.as<std::string>();
-    if (std::find(std::begin(known), std::end(known), k) == std::end(known))
-      throw InputError(src, line_of(it->first), pre + k, "unknown key");
-  }
-  if (!t["type"]) throw InputError(src, line_of(t), pre + "type", "missing (sphere, circle, line, rings, mesh)");
-  s.type = t["type"].as<std::string>();
-  if (t["center"]) {
-    s.center = vec3(t["center"], src, pre + "center");
-    s.center_given = true;
-  }
-  auto getd = [&](const char* k, double& out) {
-    if (t[k]) out = num(t[k], src, pre + k);
-  };
-  getd("diameter", s.diameter);
-  getd("resolution", s.resolution);
-  getd("min_elevation", s.min_elevation);
-  getd("latitude", s.latitude);
-  getd("radius", s.radius);
-  getd("offset", s.offset);
-  if (t["count"]) {
-    double c = num(t["count"], src, pre + "count");
-    if (c != std::floor(c) || c < 1) throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
-    s.count = static_cast<int>(c);
-  }
-  if (t["latitudes"]) {
-    if (!t["latitudes"].IsSequence()) throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
-    for (const auto& v : t["latitudes"]) s.latitudes.push_back(num(v, src, pre + "latitudes"));
-  }
-  if (t["start"]) s.start = vec3(t["start"], src, pre + "start");
-  if (t["end"]) s.end = vec3(t["end"], src, pre + "end");
-  if (t["file"]) {
-    fs::path p = t["file"].as<std::string>();
-    if (p.is_relative()) p = fs::path(base_dir) / p;
-    s.file = p.string();
-  }
-  if (t["pose"]) {
-    const YAML::Node p = t["pose"];
-    if (!p.IsSequence() || p.size() != 6) throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
-    double v[6];
-    for (int i = 0; i < 6; ++i) v[i] = num(p[i], src, pre + "pose");
-    s.mesh_pose = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
-  }
-  try {
-    s.validate();
-  } catch (const InputError& e) {
-    YAML::Node n = t[e.field()];
-    throw InputError(src, n ? line_of(n) : line_of(t), pre + e.field(), e.message(), e.value());
-  }
-  return s;
+  // yaml-cpp exceptions (a scalar where a mapping is expected...) -> InputError with file:line:key
+  return read_yaml_checked(root, src, [&]() -> TrajectorySpec {
+    YAML::Node t = root.IsMap() && root["trajectory"] ? root["trajectory"] : root;
+    const std::string pre = root.IsMap() && root["trajectory"] ? "trajectory." : "";
+    if (!t.IsMap()) throw InputError(src, line_of(t), pre.empty() ? "trajectory" : "trajectory", "expected a mapping");
+    TrajectorySpec s;
+    s.source = src;
+    s.source_line = line_of(t);
+    static const char* known[] = {"type", "center", "diameter", "resolution", "min_elevation", "latitude", "radius",
+                                  "count", "latitudes", "start", "end", "file", "pose", "offset"};
+    for (auto it = t.begin(); it != t.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      if (std::find(std::begin(known), std::end(known), k) == std::end(known))
+        throw InputError(src, line_of(it->first), pre + k, "unknown key");
+    }
+    if (!t["type"]) throw InputError(src, line_of(t), pre + "type", "missing (sphere, circle, line, rings, mesh)");
+    s.type = t["type"].as<std::string>();
+    if (t["center"]) {
+      s.center = vec3(t["center"], src, pre + "center");
+      s.center_given = true;
+    }
+    auto getd = [&](const char* k, double& out) {
+      if (t[k]) out = num(t[k], src, pre + k);
+    };
+    getd("diameter", s.diameter);
+    getd("resolution", s.resolution);
+    getd("min_elevation", s.min_elevation);
+    getd("latitude", s.latitude);
+    getd("radius", s.radius);
+    getd("offset", s.offset);
+    if (t["count"]) {
+      double c = num(t["count"], src, pre + "count");
+      if (c != std::floor(c) || c < 1) throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
+      s.count = static_cast<int>(c);
+    }
+    if (t["latitudes"]) {
+      if (!t["latitudes"].IsSequence()) throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
+      for (const auto& v : t["latitudes"]) s.latitudes.push_back(num(v, src, pre + "latitudes"));
+    }
+    if (t["start"]) s.start = vec3(t["start"], src, pre + "start");
+    if (t["end"]) s.end = vec3(t["end"], src, pre + "end");
+    if (t["file"]) {
+      fs::path p = t["file"].as<std::string>();
+      if (p.is_relative()) p = fs::path(base_dir) / p;
+      s.file = p.string();
+    }
+    if (t["pose"]) {
+      const YAML::Node p = t["pose"];
+      if (!p.IsSequence() || p.size() != 6) throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
+      double v[6];
+      for (int i = 0; i < 6; ++i) v[i] = num(p[i], src, pre + "pose");
+      s.mesh_pose = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+    }
+    try {
+      s.validate();
+    } catch (const InputError& e) {
+      YAML::Node n = t[e.field()];
+      throw InputError(src, n ? line_of(n) : line_of(t), pre + e.field(), e.message(), e.value());
+    }
+    return s;
+  });
 }
 
 void TrajectorySpec::validate() const {
