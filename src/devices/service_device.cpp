@@ -490,6 +490,18 @@ class ServiceDevice final : public exec::MeasurementDevice {
     return name_;
   }
 
+  bool check_ready(std::string* why) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (sock_) return true;  // the eager handshake (or the last measurement) left a live connection
+    std::string err;
+    bool permanent = false;
+    if (connect(err, permanent)) return true;
+    if (why)
+      *why = fmt::format("measurement device '{}' at {}:{} is not reachable: {}", name_,
+                         host_ == "::1" ? "[::1]" : host_, port_, err);
+    return false;
+  }
+
   double settle_time_s() const override {
     std::lock_guard<std::mutex> lock(mutex_);
     return std::max(opt_.settle_time_s, device_settle_s_);

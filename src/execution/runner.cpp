@@ -131,6 +131,7 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
   auto progress = [&] {
     if (ctx.on_progress) ctx.on_progress(done, total);
   };
+  bool device_checked = false;
   auto pause = [&](const std::string& why) {
     journal.append("paused", -1, {{"reason", why}});
     sum.paused = true;
@@ -147,6 +148,16 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
       ++sum.skipped, ++done;
       progress();
       continue;
+    }
+    if (!device_checked) {
+      // Before the first motion: a device that cannot measure at all would
+      // otherwise send the robot to every waypoint only to fail each one.
+      device_checked = true;
+      std::string why;
+      if (!device.check_ready(&why)) {
+        journal.append("paused", -1, {{"reason", "device not ready: " + why}});
+        throw InputError("", 0, "device", why + "; the robot was not moved");
+      }
     }
     journal.append("planned", w.id, {{"q_rad", vec_json(w.q)}, {"path_points", w.path.size()}});
 

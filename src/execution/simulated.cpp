@@ -138,6 +138,7 @@ MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const
   for (size_t k = 0; k < path.size(); ++k)
     if (k > 0 || (path[0] - r.q_final).cwiseAbs().maxCoeff() > 1e-3) pts.push_back(path[k]);
   if (pts.size() == 1) pts.push_back(path[0]);
+  ++moves_;
 
   // Fault draw for this move: at which fraction of the total time it happens.
   std::uniform_real_distribution<double> U(0.0, 1.0);

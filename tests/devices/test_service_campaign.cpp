@@ -4,6 +4,9 @@
 // garbage are reported in the journal, retried as configured, and nothing
 // already measured is lost (files and journal checksums re-checked with
 // coreutils' sha256sum).
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -17,6 +20,7 @@
 #include "../execution/test_util.hpp"
 #include <nlohmann/json.hpp>
 
+#include "metrobot/core/error.hpp"
 #include "metrobot/devices/service_device.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/execution/runner.hpp"
@@ -180,4 +184,73 @@ TEST(ServiceCampaign, GarbageIsReportedAsFailedAndEarlierWaypointsStayMeasured) 
   EXPECT_NE(out.state.failed[0].second.find("does not match request id"), std::string::npos);
   // Retries as configured: 2 good + 2 waypoints x (1 + measure_retries) attempts x (1 + device retries) tries.
   EXPECT_EQ(measure_log(log).size(), 2u + 2u * (1 + measure_retries) * 2u);
+}
+
+namespace {
+/// A loopback TCP port that nothing listens on: bound, read, closed.
+int closed_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
+  const int port = ntohs(a.sin_port);
+  ::close(s);
+  return port;
+}
+}  // namespace
+
+// Issue 17.5: a service device that is not listening used to send the robot to
+// every waypoint and fail each one (8 waypoints, 15 s, exit 4). The runner now
+// checks the device before the first motion: zero moves, an InputError naming
+// host:port, and a `paused` event so that status tells why.
+TEST(ServiceCampaign, UnreachableDeviceStopsTheRunBeforeTheRobotMoves) {
+  TempDir tmp;
+  dev::ServiceDeviceOptions o;
+  o.port = closed_port();
+  o.connect_timeout_s = 1.0;
+  o.retries = 0;
+  auto device = dev::make_service_device(o);
+  SimulatedDriverOptions d;
+  d.time_scale = 0.002;
+  SimulatedDriver driver(panda(), home(), d);
+  const std::string jdir = (tmp.path / "journal").string();
+  Journal journal(jdir);
+  RunnerContext ctx;
+  ctx.campaign_id = "svc";
+  ctx.journal_dir = jdir;
+  try {
+    run_waypoints(waypoints(4), driver, *device, journal, ExecutionOptions{}, ctx);
+    FAIL() << "an unreachable device must end the run";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "device");
+    EXPECT_NE(std::string(e.what()).find("127.0.0.1:" + std::to_string(o.port)), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(driver.move_count(), 0);
+  const auto events = Journal::read(jdir);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().type, "paused");
+  for (const auto& e : events) EXPECT_NE(e.type, "reached");
+}
+
+// The same through `metrobot campaign run`: exit 2 before planning, the
+// message names the address, and nothing is written (no journal, no campaign.json).
+TEST(ServiceCampaign, CliRefusesAnUnreachableDeviceWithExit2AndWritesNothing) {
+  TempDir tmp;
+  const int port = closed_port();
+  std::string y = testutil::campaign_yaml(8, 0.01);
+  const std::string from = y.substr(y.find("device:"));
+  y.replace(y.find("device:"), from.size(),
+            "device: {type: service, host: 127.0.0.1, port: " + std::to_string(port) +
+                ", connect_timeout_s: 1, retries: 0}\n");
+  const std::string cfg = (tmp.path / "c.yaml").string(), dir = (tmp.path / "j").string();
+  testutil::spit(cfg, y);
+  const auto r = testutil::run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("127.0.0.1:" + std::to_string(port)), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not reachable"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir)) << "a refused campaign writes nothing";
 }

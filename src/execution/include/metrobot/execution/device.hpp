@@ -45,6 +45,14 @@ class MeasurementDevice {
   /// Takes one measurement. Never throws for device-side problems: returns
   /// Failed or Timeout with a message.
   virtual MeasurementReply measure(const MeasurementRequest& request) = 0;
+  /// Checked before the robot's first motion: false, with `why` naming the
+  /// device and its address, when the device cannot measure at all (a service
+  /// that is not listening). A campaign that would fail every waypoint must
+  /// not move the robot to each of them first. Default: ready.
+  virtual bool check_ready(std::string* why) {
+    (void)why;
+    return true;
+  }
 };
 
 }  // namespace metrobot::exec

@@ -49,6 +49,8 @@ class SimulatedDriver final : public RobotDriver {
   double path_duration(const std::vector<Eigen::VectorXd>& path, const MotionLimits& limits) const;
   const Eigen::VectorXd& velocity_limits() const { return vmax_; }
   const SimulatedDriverOptions& options() const { return opt_; }
+  /// Moves accepted so far (tests: a refused campaign must not have moved).
+  int move_count() const { return moves_.load(); }
 
  private:
   double segment_duration(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const MotionLimits& limits) const;
@@ -57,6 +59,7 @@ class SimulatedDriver final : public RobotDriver {
   std::mutex mutex_;
   Eigen::VectorXd q_;
   std::atomic<bool> stop_{false};
+  std::atomic<int> moves_{0};
   bool faulted_ = false;
   std::string fault_;
   Rng rng_;
