@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <set>
+#include <unistd.h>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -29,7 +30,8 @@ using nlohmann::json;
 namespace metrobot::jobs {
 namespace {
 
-constexpr const char* kFormat = "metrobot-campaign/1";
+constexpr const char* kFormat = "metrobot-campaign/2";  ///< stores the plan and the inputs
+constexpr const char* kFormatV1 = "metrobot-campaign/1";  ///< status only
 
 /// Reads one YAML section into fields, remembering each key's line.
 class Section {
@@ -150,6 +152,9 @@ std::unique_ptr<exec::MeasurementDevice> make_device(const CampaignConfig& cfg, 
   return dev::make_service_device(dev::ServiceDeviceOptions::from_json(cfg.device_section, config_path));
 }
 
+/// Reads and checks DIR/campaign.json: format, the definition's and the
+/// plan's checksums. A missing key or a wrong type is an InputError naming
+/// the file and the key, never an internal error.
 json read_campaign(const std::string& dir) {
   const std::string path = campaign_file(dir);
   if (!fs::exists(path))
@@ -160,9 +165,32 @@ json read_campaign(const std::string& dir) {
   } catch (const json::exception& e) {
     throw InputError(path, 0, "", std::string("corrupt campaign file: ") + e.what());
   }
-  if (c.value("format", "") != kFormat) throw InputError(path, 0, "format", "unsupported campaign file format");
-  if (definition_hash(c.at("definition")) != c.value("definition_hash", ""))
-    throw InputError(path, 0, "definition_hash", "campaign.json does not match its own hash (corrupt)");
+  std::string key = "format";
+  try {
+    if (!c.is_object()) throw InputError(path, 0, "", "corrupt campaign file: not a JSON object");
+    const std::string format = c.at("format").get<std::string>();
+    if (format != kFormat && format != kFormatV1)
+      throw InputError(path, 0, "format", "unsupported campaign file format", format);
+    key = "definition";
+    if (definition_hash(c.at("definition")) != c.at("definition_hash").get<std::string>())
+      throw InputError(path, 0, "definition_hash", "campaign.json does not match its own hash (corrupt)");
+    key = "definition.waypoints";
+    for (const auto& w : c.at("definition").at("waypoints")) (void)w.at("id").get<int>();
+    if (format == kFormat) {
+      key = "plan";
+      if (exec::sha256_hex(c.at("plan").dump()) != c.at("plan_sha256").get<std::string>())
+        throw InputError(path, 0, "plan_sha256", "the stored plan does not match its checksum (corrupt)");
+      key = "inputs";
+      for (const auto& f : c.at("inputs"))
+        (void)f.at("role").get<std::string>(), (void)f.at("path").get<std::string>(),
+            (void)f.at("sha256").get<std::string>();
+      (void)c.at("inputs_hash").get<std::string>();
+      (void)c.at("config_path").get<std::string>();
+      (void)c.at("config_text").get<std::string>();
+    }
+  } catch (const json::exception& e) {
+    throw InputError(path, 0, key, std::string("corrupt campaign file: missing key or wrong type (") + e.what() + ")");
+  }
   return c;
 }
 
@@ -172,6 +200,189 @@ std::vector<int> waypoint_ids(const json& campaign) {
   return ids;
 }
 
+// ---- inputs: what the plan depends on, hashed by content ----
+
+/// Content hash of one input: a YAML by its data (canonical JSON, so that
+/// comments and formatting do not count), any other file by its bytes.
+std::string content_hash(const std::string& role, const std::string& text, const std::string& source) {
+  if (role == "campaign" || role == "cell") return exec::sha256_hex(yaml_to_json(parse_yaml(text, source)).dump());
+  return exec::sha256_hex(text);
+}
+
+bool valid_utf8(const std::string& s) {
+  try {
+    (void)json(s).dump();
+    return true;
+  } catch (const json::exception&) {
+    return false;
+  }
+}
+
+struct Inputs {
+  json files = json::array();  ///< [{role, path, sha256, text (YAML and URDF: the journal is self-contained)}]
+  std::string hash;            ///< of the roles and content hashes, not of paths or OMPL's outcomes
+};
+
+std::string inputs_hash(const json& files) {
+  std::string all;
+  for (const auto& f : files) all += f.at("role").get<std::string>() + " " + f.at("sha256").get<std::string>() + "\n";
+  return exec::sha256_hex(all);
+}
+
+Inputs read_inputs(const std::string& config_path) {
+  Inputs in;
+  for (const auto& f : campaign_input_files(config_path)) {
+    const std::string text = read_text_file(f.path);
+    json e = {{"role", f.role},
+              {"path", fs::absolute(f.path).lexically_normal().string()},
+              {"sha256", content_hash(f.role, text, f.path)}};
+    if (f.role != "mesh" && valid_utf8(text)) e["text"] = text;
+    in.files.push_back(std::move(e));
+  }
+  in.hash = inputs_hash(in.files);
+  return in;
+}
+
+/// Keys ("trajectory", "execution.measure_retries") whose values differ
+/// between two versions of a campaign YAML.
+std::vector<std::string> changed_keys(const std::string& old_text, const std::string& new_text, const std::string& src) {
+  const json a = yaml_to_json(parse_yaml(old_text, src)), b = yaml_to_json(parse_yaml(new_text, src));
+  if (!a.is_object() || !b.is_object()) return {"(the whole file)"};
+  std::set<std::string> keys;
+  for (auto it = a.begin(); it != a.end(); ++it) keys.insert(it.key());
+  for (auto it = b.begin(); it != b.end(); ++it) keys.insert(it.key());
+  std::vector<std::string> out;
+  for (const auto& k : keys) {
+    const json x = a.value(k, json()), y = b.value(k, json());
+    if (x == y) continue;
+    if (!x.is_object() || !y.is_object()) {
+      out.push_back(k);
+      continue;
+    }
+    std::set<std::string> sub;
+    for (auto it = x.begin(); it != x.end(); ++it) sub.insert(it.key());
+    for (auto it = y.begin(); it != y.end(); ++it) sub.insert(it.key());
+    for (const auto& s : sub)
+      if (x.value(s, json()) != y.value(s, json())) out.push_back(k + "." + s);
+  }
+  return out;
+}
+
+struct Change {
+  std::string file, field, what;
+};
+
+/// What differs between the recorded inputs and `now` (paired by role, in
+/// order): the campaign file's changed keys, or which cell/robot/mesh file.
+std::vector<Change> input_changes(const json& recorded, const json& now) {
+  std::vector<Change> out;
+  std::map<std::string, std::vector<json>> a, b;
+  for (const auto& f : recorded) a[f["role"].get<std::string>()].push_back(f);
+  for (const auto& f : now) b[f["role"].get<std::string>()].push_back(f);
+  std::set<std::string> roles;
+  for (const auto& [r, v] : a) roles.insert(r);
+  for (const auto& [r, v] : b) roles.insert(r);
+  for (const auto& role : roles) {
+    const auto& x = a[role];
+    const auto& y = b[role];
+    for (size_t i = 0; i < std::max(x.size(), y.size()); ++i) {
+      if (i < x.size() && i < y.size() && x[i]["sha256"] == y[i]["sha256"]) continue;
+      const std::string path = i < y.size() ? y[i]["path"].get<std::string>() : x[i]["path"].get<std::string>();
+      if (i >= x.size() || i >= y.size()) {
+        out.push_back({path, role, fmt::format("{} file {} {}", role, path, i >= x.size() ? "added" : "removed")});
+      } else if (role == "campaign" && x[i].contains("text") && y[i].contains("text")) {
+        const auto keys = changed_keys(x[i]["text"], y[i]["text"], path);
+        std::string list;
+        for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
+        out.push_back({path, keys.empty() ? "campaign" : keys.front(),
+                       fmt::format("campaign file {}: {} changed", path, list.empty() ? "content" : list)});
+      } else {
+        out.push_back({path, role,
+                       fmt::format("{} file {} changed (sha256 {} recorded, {} now)", role, path,
+                                   x[i]["sha256"].get<std::string>().substr(0, 12),
+                                   y[i]["sha256"].get<std::string>().substr(0, 12))});
+      }
+    }
+  }
+  return out;
+}
+
+[[noreturn]] void refuse_changed(const std::vector<Change>& changes) {
+  std::string what;
+  for (const auto& c : changes) what += (what.empty() ? "" : "; ") + c.what;
+  throw InputError(changes.front().file, 0, changes.front().field,
+                   "the campaign definition changed since `campaign run` (" + what +
+                       "): restore it, or start a new campaign in another --journal directory");
+}
+
+/// The recorded inputs as they are now at their recorded paths; a file that
+/// is gone keeps its recorded entry (the journal folder is self-contained).
+json inputs_now_at_recorded_paths(const json& recorded, std::vector<std::string>& gone) {
+  json now = json::array();
+  for (const auto& f : recorded) {
+    const std::string p = f["path"];
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec)) {
+      gone.push_back(fmt::format("{} file {}", f["role"].get<std::string>(), p));
+      now.push_back(f);
+      continue;
+    }
+    const std::string text = read_text_file(p);
+    json e = {{"role", f["role"]}, {"path", p}, {"sha256", content_hash(f["role"], text, p)}};
+    if (valid_utf8(text)) e["text"] = text;
+    now.push_back(std::move(e));
+  }
+  return now;
+}
+
+// ---- the plan, stored with the definition ----
+
+json plan_to_json(const CampaignPlan& p) {
+  json wps = json::array();
+  for (const auto& w : p.waypoints) {
+    json path = json::array();
+    for (const auto& q : w.path) path.push_back(vec_json(q));
+    const Eigen::Matrix4d T = w.T_base_tool.matrix();
+    std::vector<double> t(16);
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) t[4 * r + k] = T(r, k);
+    wps.push_back({{"id", w.id}, {"reachable", w.reachable}, {"reason", w.reason}, {"q", vec_json(w.q)},
+                   {"T_base_tool", t}, {"path", path}});
+  }
+  return {{"robot_urdf", p.robot_urdf}, {"tool_link", p.tool_link}, {"dof", p.dof},
+          {"home", vec_json(p.home)},   {"waypoints", wps},          {"summary", p.summary}};
+}
+
+Eigen::VectorXd vec_of(const json& j) {
+  const auto v = j.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), Eigen::Index(v.size()));
+}
+
+CampaignPlan plan_from_json(const json& j) {
+  CampaignPlan p;
+  p.robot_urdf = j.at("robot_urdf").get<std::string>();
+  p.tool_link = j.at("tool_link").get<std::string>();
+  p.dof = j.at("dof").get<int>();
+  p.home = vec_of(j.at("home"));
+  p.summary = j.at("summary");
+  for (const auto& w : j.at("waypoints")) {
+    PlannedWaypoint pw;
+    pw.id = w.at("id").get<int>();
+    pw.reachable = w.at("reachable").get<bool>();
+    pw.reason = w.at("reason").get<std::string>();
+    pw.q = vec_of(w.at("q"));
+    const auto t = w.at("T_base_tool").get<std::vector<double>>();
+    if (t.size() != 16) throw std::invalid_argument("T_base_tool must have 16 entries");
+    Eigen::Matrix4d T;
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) T(r, k) = t[4 * r + k];
+    pw.T_base_tool.matrix() = T;
+    for (const auto& q : w.at("path")) pw.path.push_back(vec_of(q));
+    p.waypoints.push_back(std::move(pw));
+  }
+  return p;
+}
+
 /// Driver and device, created before anything is written so that a device
 /// that cannot start leaves no campaign behind.
 struct Hardware {
@@ -179,20 +390,63 @@ struct Hardware {
   std::unique_ptr<exec::MeasurementDevice> device;
 };
 
-Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, const std::string& config_path) {
-  RobotModel model = RobotModel::from_urdf_file(plan.robot_urdf);
+/// The device, checked before anything else happens: an unreachable device
+/// (a service that is not listening) ends the command before planning,
+/// before anything is written and before the robot moves.
+std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfig& cfg, const std::string& config_path) {
+  auto device = make_device(cfg, config_path);
+  std::string why;
+  if (!device->check_ready(&why))
+    throw InputError(config_path, cfg.device_line, "device",
+                     why + "; start the device (or set device.launch_command): nothing was moved or written");
+  return device;
+}
+
+/// `urdf_text`: the robot's URDF (the copy kept in campaign.json on resume).
+Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, const std::string& urdf_text,
+                       const std::string& config_path, std::unique_ptr<exec::MeasurementDevice> device) {
+  RobotModel model = RobotModel::from_urdf_string(urdf_text, plan.robot_urdf);
   KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");
   if (cfg.driver_type != "simulated")
     throw InputError(config_path, 0, "driver.type", "unknown driver type (supported: simulated)", cfg.driver_type);
+  if (plan.home.size() != chain.dof())
+    throw InputError(config_path, 0, "robot.home", fmt::format("expected {} joint values (rad)", chain.dof()));
   Hardware h;
   h.driver = std::make_unique<exec::SimulatedDriver>(chain, plan.home, cfg.driver);
-  h.device = make_device(cfg, config_path);
+  h.device = std::move(device);
   return h;
 }
 
+/// Progress with an honest ETA: the waypoints still to do in this run times
+/// the time per waypoint measured in this run (not the share of the whole
+/// campaign done in this run, which on a resume counts the earlier runs' work).
+class CampaignProgress {
+ public:
+  CampaignProgress(std::string what, int total, int to_do)
+      : what_(std::move(what)), total_(total), to_do_(to_do), t0_(Clock::now()), last_(t0_) {}
+  void update(int done) {
+    ++processed_;
+    if (!progress_enabled()) return;
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < 1.0) return;
+    last_ = now;
+    const double el = elapsed_s();
+    const int left = std::max(0, to_do_ - processed_);
+    const double per = el / processed_;
+    spdlog::info("{}: {}/{} done ({:.0f}%), {:.1f} s elapsed in this run, ~{:.1f} s left ({} to do at {:.2f} s each)",
+                 what_, done, total_, total_ > 0 ? 100.0 * done / total_ : 100.0, el, left * per, left, per);
+  }
+  double elapsed_s() const { return std::chrono::duration<double>(Clock::now() - t0_).count(); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::string what_;
+  int total_, to_do_, processed_ = 0;
+  Clock::time_point t0_, last_;
+};
+
 CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, Hardware& hw, const std::string& dir,
-                          const std::string& first_event, const std::string& hash,
-                          const std::atomic<bool>* stop_flag) {
+                          const std::string& first_event, const json& run_info, const std::atomic<bool>* stop_flag) {
   exec::RobotDriver& driver = *hw.driver;
   exec::MeasurementDevice* device = hw.device.get();
 
@@ -203,17 +457,18 @@ CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, H
                     exec::remove_stale_temp_files(dir);  // e.g. a campaign.json temp from a kill during `run`
   if (stale > 0) spdlog::warn("removed {} partial data file(s) left by a crash", stale);
   const auto waypoints = to_waypoints(plan);
-  journal.append(first_event, -1,
-                 {{"definition_hash", hash}, {"pid", long(::getpid())}, {"driver", driver.name()},
-                  {"device", device->name()}, {"recovered_bytes", journal.recovered_bytes()},
-                  {"removed_temp_files", stale}});
+  json payload = run_info;
+  payload.update({{"pid", long(::getpid())}, {"driver", driver.name()}, {"device", device->name()},
+                  {"recovered_bytes", journal.recovered_bytes()}, {"removed_temp_files", stale}});
+  journal.append(first_event, -1, payload);
   std::vector<int> ids;
   for (const auto& w : waypoints) ids.push_back(w.id);
   const auto before = exec::replay(journal.events(), ids);
+  const int to_do = int(before.pending.size() + before.failed.size());
   spdlog::info("campaign {}: {} waypoints, {} measured, {} skipped, {} to do", cfg.id, before.total,
-               before.measured.size(), before.skipped.size(), before.pending.size() + before.failed.size());
+               before.measured.size(), before.skipped.size(), to_do);
 
-  Progress progress(fmt::format("campaign {}", cfg.id), long(waypoints.size()), true, 1.0);
+  CampaignProgress progress(fmt::format("campaign {}", cfg.id), int(waypoints.size()), to_do);
   exec::RunnerContext ctx;
   ctx.campaign_id = cfg.id;
   ctx.journal_dir = dir;
@@ -221,18 +476,59 @@ CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, H
   ctx.on_progress = [&](int done, int) { progress.update(done); };
   CampaignRunResult r;
   r.summary = exec::run_waypoints(waypoints, driver, *device, journal, cfg.execution, ctx);
-  progress.finish();
   r.status = exec::replay(journal.events(), ids).to_json();
   if (r.summary.paused) r.exit_status = kCampaignPaused;
   else if (!r.status["failed"].empty()) r.exit_status = kCampaignFinishedFailed;
   else r.exit_status = kCampaignFinished;
+  const size_t left = r.status["pending"].size() + r.status["failed"].size();
+  if (r.summary.paused)
+    spdlog::info("campaign {}: paused after {:.1f} s, {} pending; resume with: metrobot campaign resume --journal {}",
+                 cfg.id, progress.elapsed_s(), left, dir);
+  else
+    spdlog::info("campaign {}: run done in {:.1f} s ({} measured in this run, {} failed)", cfg.id,
+                 progress.elapsed_s(), r.summary.measured, r.summary.failed);
   return r;
+}
+
+const json* input_of(const json& inputs, const std::string& role) {
+  for (const auto& f : inputs)
+    if (f.value("role", std::string()) == role) return &f;
+  return nullptr;
+}
+
+/// Continues the campaign recorded in `c` from its stored configuration text,
+/// plan and URDF: nothing is planned again and no original file is needed.
+CampaignRunResult resume_recorded(const json& c, const std::string& dir, const std::atomic<bool>* stop) {
+  const std::string cpath = campaign_file(dir);
+  const std::string config_path = c.at("config_path").get<std::string>();
+  const CampaignConfig cfg = CampaignConfig::from_yaml_string(c.at("config_text").get<std::string>(), config_path);
+  CampaignPlan plan;
+  try {
+    plan = plan_from_json(c.at("plan"));
+  } catch (const std::exception& e) {
+    throw InputError(cpath, 0, "plan", std::string("corrupt stored plan: ") + e.what());
+  }
+  const json* robot = input_of(c.at("inputs"), "robot");
+  if (!robot || !robot->contains("text"))
+    throw InputError(cpath, 0, "inputs", "the robot's URDF is not stored in campaign.json (corrupt)");
+  auto device = make_checked_device(cfg, config_path);
+  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device));
+  return execute(cfg, plan, hw, dir, "resumed",
+                 {{"definition_hash", c.at("definition_hash")}, {"inputs_hash", c.at("inputs_hash")}}, stop);
 }
 
 }  // namespace
 
 CampaignConfig CampaignConfig::from_yaml(const std::string& path) {
-  YAML::Node root = load_yaml_file(path);
+  return from_yaml_string(read_text_file(path), path);
+}
+
+CampaignConfig CampaignConfig::from_yaml_string(const std::string& text, const std::string& path) {
+  const YAML::Node root = parse_yaml(text, path);
+  return read_yaml_checked(root, path, [&] { return from_yaml_node(root, path); });
+}
+
+CampaignConfig CampaignConfig::from_yaml_node(const YAML::Node& root, const std::string& path) {
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   CampaignConfig c;
   c.id = fs::path(path).stem().string();
@@ -277,6 +573,7 @@ CampaignConfig CampaignConfig::from_yaml(const std::string& path) {
   {
     YAML::Node dev = root["device"];
     Section s(dev, path, "device", lines);
+    if (dev) c.device_line = dev.Mark().line + 1;
     s.get("type", c.device_type);
     if (c.device_type == "simulated") {
       s.get("settle_time_s", c.device.settle_time_s);
@@ -347,48 +644,71 @@ json CampaignConfig::to_json() const {
 }
 
 CampaignRunResult campaign_run(const std::string& config_path, const std::string& dir, const std::atomic<bool>* stop) {
-  if (fs::exists(campaign_file(dir)))
-    throw InputError(dir, 0, "--journal",
-                     fmt::format("already holds a campaign; use `metrobot campaign resume --journal {}`", dir));
+  if (fs::exists(campaign_file(dir))) {
+    // Like `scan run`: the same campaign (same inputs by content) resumes;
+    // a different one is refused, naming what changed.
+    const json c = read_campaign(dir);
+    if (c.at("format") != kFormat)
+      throw InputError(dir, 0, "--journal",
+                       "holds a campaign written by an older metrobot (no stored plan); use another --journal");
+    const Inputs now = read_inputs(config_path);
+    if (now.hash != c.at("inputs_hash").get<std::string>()) {
+      auto changes = input_changes(c.at("inputs"), now.files);
+      if (changes.empty()) changes.push_back({config_path, "campaign", "inputs hash differs"});
+      refuse_changed(changes);
+    }
+    spdlog::info("--journal {} holds this campaign: resuming it", dir);
+    return resume_recorded(c, dir, stop);
+  }
   const CampaignConfig cfg = CampaignConfig::from_yaml(config_path);
+  auto device = make_checked_device(cfg, config_path);
+  const Inputs inputs = read_inputs(config_path);
   const CampaignPlan plan = plan_campaign(config_path);
   const json def = make_definition(cfg, plan);
   const std::string hash = definition_hash(def);
-  const std::string text = read_text_file(config_path);
-  Hardware hw = make_hardware(cfg, plan, config_path);
+  const json* config = input_of(inputs.files, "campaign");
+  const json* robot = input_of(inputs.files, "robot");
+  if (!config || !config->contains("text") || !robot || !robot->contains("text"))
+    throw InputError(config_path, 0, "", "the campaign file or the robot's URDF is not valid UTF-8 text");
+  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device));
   ensure_directory(dir, "--journal");
+  const json stored_plan = plan_to_json(plan);
   json c = {{"format", kFormat},
             {"config_path", fs::absolute(config_path).lexically_normal().string()},
-            {"config_text", text},
-            {"config_sha256", exec::sha256_hex(text)},
+            {"config_text", (*config)["text"]},
+            {"config_sha256", exec::sha256_hex((*config)["text"].get<std::string>())},
             {"created", std::time(nullptr)},
+            {"inputs", inputs.files},
+            {"inputs_hash", inputs.hash},
             {"definition", def},
             {"definition_hash", hash},
+            {"plan", stored_plan},
+            {"plan_sha256", exec::sha256_hex(stored_plan.dump())},
             {"plan_summary", plan.summary}};
-  json wps = json::array();  // full-precision targets, for the record
-  for (const auto& w : plan.waypoints)
-    wps.push_back({{"id", w.id}, {"q", vec_json(w.q)}, {"reachable", w.reachable}, {"reason", w.reason}});
-  c["waypoints"] = wps;
+  // One atomic write: the definition, the plan and the inputs are durable
+  // together before the first event; a resume never plans again.
   write_file_atomic(campaign_file(dir), c.dump(1) + "\n");
-  return execute(cfg, plan, hw, dir, "started", hash, stop);
+  return execute(cfg, plan, hw, dir, "started", {{"definition_hash", hash}, {"inputs_hash", inputs.hash}}, stop);
 }
 
 CampaignRunResult campaign_resume(const std::string& dir, const std::atomic<bool>* stop) {
   const json c = read_campaign(dir);
-  const std::string config_path = c.at("config_path").get<std::string>();
-  if (!fs::exists(config_path))
-    throw InputError(config_path, 0, "config_path",
-                     "the campaign's configuration file is missing; restore it to resume");
-  const CampaignConfig cfg = CampaignConfig::from_yaml(config_path);
-  const CampaignPlan plan = plan_campaign(config_path);
-  const std::string hash = definition_hash(make_definition(cfg, plan));
-  if (hash != c.at("definition_hash").get<std::string>())
-    throw InputError(config_path, 0, "definition_hash",
-                     fmt::format("the campaign definition changed since `campaign run` (hash {} recorded, {} now): "
-                                 "restore the configuration or start a new campaign in another --journal directory",
-                                 c["definition_hash"].get<std::string>().substr(0, 12), hash.substr(0, 12)));
-  Hardware hw = make_hardware(cfg, plan, config_path);
-  return execute(cfg, plan, hw, dir, "resumed", hash, stop);
+  if (c.at("format") != kFormat)
+    throw InputError(campaign_file(dir), 0, "format",
+                     "written by an older metrobot (no stored plan): finish it with that version or start a new "
+                     "campaign in another --journal directory");
+  // The journal folder is self-contained: a file that is gone is fine (its
+  // copy or hash is in campaign.json); a file that was edited is refused,
+  // naming it (and, for the campaign file, the keys that changed).
+  std::vector<std::string> gone;
+  const json now = inputs_now_at_recorded_paths(c.at("inputs"), gone);
+  if (inputs_hash(now) != c.at("inputs_hash").get<std::string>()) {
+    auto changes = input_changes(c.at("inputs"), now);
+    if (changes.empty()) changes.push_back({campaign_file(dir), "inputs_hash", "inputs hash differs"});
+    refuse_changed(changes);
+  }
+  for (const auto& g : gone) spdlog::info("{} is gone: resuming from the copy in campaign.json", g);
+  return resume_recorded(c, dir, stop);
 }
 
 nlohmann::ordered_json campaign_status(const std::string& dir) {

@@ -1,6 +1,7 @@
 #include "metrobot/jobs/campaign_plan.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -18,9 +19,91 @@
 namespace fs = std::filesystem;
 
 namespace metrobot::jobs {
+namespace {
+
+/// Joint values that are not radians: not finite, or outside the limits in a
+/// way that only degrees explain (beyond +-2 pi for a revolute joint, or
+/// within the limits once read as degrees). Refused with the message the CSV
+/// readers give (calibration/measurements.cpp), naming file, line and key.
+/// A target slightly outside the limits in rad stays a reachability verdict.
+void check_joint_units(const KinematicChain& chain, const Eigen::VectorXd& q, const std::string& path, int line,
+                       const std::string& field) {
+  const double tol = 0.01;
+  bool outside = false, fits_as_degrees = true, beyond_turn = false;
+  for (int i = 0; i < chain.dof(); ++i) {
+    const double v = q[i];
+    if (!std::isfinite(v))
+      throw InputError(path, line, field, fmt::format("joint {} is not a finite number (rad)", i + 1),
+                       fmt::format("{}", v));
+    const Joint& j = chain.joints[chain.active[i]];
+    const bool revolute = j.type == JointType::Revolute || j.type == JointType::Continuous;
+    outside |= v < j.lower - tol || v > j.upper + tol;
+    beyond_turn |= revolute && std::abs(v) > 2 * M_PI + tol;
+    const double as_rad = revolute ? v * M_PI / 180.0 : v;
+    fits_as_degrees &= as_rad >= j.lower - tol && as_rad <= j.upper + tol;
+  }
+  if (!outside || !(beyond_turn || fits_as_degrees)) return;
+  for (int i = 0; i < chain.dof(); ++i) {
+    const Joint& j = chain.joints[chain.active[i]];
+    if (q[i] < j.lower - tol || q[i] > j.upper + tol)
+      throw InputError(path, line, field,
+                       fmt::format("joint {} is outside the limits [{:.4f}, {:.4f}] of joint '{}' (joints are in "
+                                   "rad; degrees given?)",
+                                   i + 1, j.lower, j.upper, j.name),
+                       fmt::format("{}", q[i]));
+  }
+}
+
+}  // namespace
+
+namespace {
+CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths);
+
+/// A path given in the campaign YAML, relative to the YAML's directory.
+std::string relative_to(const std::string& yaml_path, const std::string& p) {
+  fs::path q = p;
+  if (q.is_relative()) q = fs::path(yaml_path).parent_path() / q;
+  return q.lexically_normal().string();
+}
+}  // namespace
+
+std::vector<CampaignInput> campaign_input_files(const std::string& path) {
+  const YAML::Node root = load_yaml_file(path);
+  return read_yaml_checked(root, path, [&] {
+    std::vector<CampaignInput> in = {{"campaign", path}};
+    if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
+    const YAML::Node robot = root["robot"];
+    if (!robot || !robot["urdf"]) throw InputError(path, 1, "robot.urdf", "missing");
+    std::string urdf = robot["urdf"].as<std::string>();
+    if (urdf.find('/') != std::string::npos && fs::path(urdf).is_relative())
+      urdf = (fs::path(path).parent_path() / urdf).string();
+    in.push_back({"robot", resolve_robot(urdf)});
+    if (const YAML::Node c = root["cell"]) {
+      const std::string cell = relative_to(path, c.as<std::string>());
+      in.push_back({"cell", cell});
+      for (const auto& o : plan::Environment::from_yaml_file(cell).objects)
+        if (!o.file.empty()) in.push_back({"mesh", o.file});
+    }
+    if (const YAML::Node t = root["trajectory"]) {
+      for (const char* key : {"file", "mesh"})
+        if (t.IsMap() && t[key]) in.push_back({"mesh", relative_to(path, t[key].as<std::string>())});
+    }
+    return in;
+  });
+}
 
 CampaignPlan plan_campaign(const std::string& path) {
-  YAML::Node root = load_yaml_file(path);
+  const YAML::Node root = load_yaml_file(path);
+  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, true); });
+}
+
+CampaignPlan read_campaign_plan_inputs(const std::string& path) {
+  const YAML::Node root = load_yaml_file(path);
+  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, false); });
+}
+
+namespace {
+CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths) {
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   YAML::Node robot = root["robot"];
   if (!robot || !robot["urdf"]) throw InputError(path, 1, "robot.urdf", "missing");
@@ -44,6 +127,7 @@ CampaignPlan plan_campaign(const std::string& path) {
         throw InputError(path, h[k].Mark().line + 1, "robot.home", "not a number", h[k].Scalar());
       }
     }
+    check_joint_units(chain, plan.home, path, h.Mark().line + 1, "robot.home");
     if (!chain.within_limits(plan.home)) throw InputError(path, h.Mark().line + 1, "robot.home", "outside the joint limits");
   }
   YAML::Node traj = root["trajectory"];
@@ -79,6 +163,15 @@ CampaignPlan plan_campaign(const std::string& path) {
       const std::string text = read_text_file(path);
       auto spec = plan::TrajectorySpec::from_yaml_string(text, path, fs::path(path).parent_path().string());
       poses = plan::generate_trajectory(spec, env);
+    }
+    if (!plan_paths) {
+      for (const auto& p : poses) {
+        PlannedWaypoint w;
+        w.id = p.id;
+        w.T_base_tool = p.T_base_sensor;
+        plan.waypoints.push_back(std::move(w));
+      }
+      return plan;
     }
     plan::TrajectoryPlanOptions po;
     po.seed = seed;
@@ -121,10 +214,11 @@ CampaignPlan plan_campaign(const std::string& path) {
         throw InputError(path, wps[i][k].Mark().line + 1, field, "not a number", wps[i][k].Scalar());
       }
     }
+    check_joint_units(chain, w.q, path, wps[i].Mark().line + 1, field);
     w.T_base_tool = forward_kinematics(chain, w.q);
     if (!chain.within_limits(w.q)) {
       w.reason = "limits: joint target outside the joint limits";
-    } else {
+    } else if (plan_paths) {
       // Collision-checked path (straight when valid, else OMPL) from the previous target.
       plan::PlannedPath p = planner.plan(prev, w.q);
       w.reachable = p.ok;
@@ -141,5 +235,7 @@ CampaignPlan plan_campaign(const std::string& path) {
   plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", reachable}, {"seed", seed}};
   return plan;
 }
+
+}  // namespace
 
 }  // namespace metrobot::jobs

@@ -195,43 +195,122 @@ TEST(CampaignCli, SigintPausesCleanlyAndResumeCompletes) {
   fs::remove_all(base);
 }
 
-TEST(CampaignCli, ResumeRefusesAChangedOrMissingDefinition) {
+TEST(CampaignCli, ResumeRefusesAChangedDefinitionNamingWhatChanged) {
   const auto base = testutil::temp_dir("hash");
   const std::string cfg = base + "/c.yaml", dir = base + "/j";
   const std::string yaml = testutil::campaign_yaml(3, 0.01);
   testutil::spit(cfg, yaml);
   auto r = run_cli({"campaign", "run", cfg, "--journal", dir});
   ASSERT_EQ(r.status, 0) << r.err;
-  // a second run into the same journal is refused
+  // a second run of the same campaign into the same journal resumes it (like
+  // `scan run`): nothing left to do, nothing measured twice
   r = run_cli({"campaign", "run", cfg, "--journal", dir});
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("campaign resume"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("holds this campaign"), std::string::npos) << r.err;
   // comments and formatting do not change the definition
   testutil::spit(cfg, "# a comment\n" + yaml);
   r = run_cli({"campaign", "resume", "--journal", dir});
   EXPECT_EQ(r.status, 0) << r.err;
-  // a changed waypoint does
+  // a changed waypoint does: refused, naming the file and the key
   std::string changed = yaml;
   changed.replace(changed.find("0.785"), 5, "0.786");
   testutil::spit(cfg, changed);
   r = run_cli({"campaign", "resume", "--journal", dir});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("definition changed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(cfg), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("trajectory.waypoints changed"), std::string::npos) << r.err;
+  // `campaign run` with the changed file is refused the same way
+  r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("trajectory.waypoints changed"), std::string::npos) << r.err;
   // so does an execution option
   std::string opt = yaml;
   opt.replace(opt.find("measure_retries: 3"), 18, "measure_retries: 1");
   testutil::spit(cfg, opt);
-  EXPECT_EQ(run_cli({"campaign", "resume", "--journal", dir}).status, 2);
-  // a missing configuration file
-  fs::remove(cfg);
   r = run_cli({"campaign", "resume", "--journal", dir});
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("missing"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("execution.measure_retries changed"), std::string::npos) << r.err;
   // the journal is untouched by the refusals
   check_finished_campaign(dir, 3, {});
   // no campaign at all
   r = run_cli({"campaign", "status", "--journal", base + "/nothing"});
   EXPECT_EQ(r.status, 2);
+  fs::remove_all(base);
+}
+
+// Issue 17.10: the journal folder is self-contained (the campaign, cell and
+// URDF texts are in campaign.json): resume works with the configuration and
+// the cell deleted, and an edit of the cell alone is refused naming the cell.
+// Issue 10.8: resume does not plan again: it follows the stored plan (the
+// paths journaled by the resumed run are the stored ones).
+TEST(CampaignCli, ResumeIsSelfContainedAndNamesAChangedCell) {
+  const auto base = testutil::temp_dir("selfcontained");
+  const std::string cfg = base + "/c.yaml", cell = base + "/cell.yaml", dir = base + "/j";
+  const std::string cell_yaml =
+      "objects:\n  - {name: post, type: box, pose: [-0.8, 0.8, 0.3, 0, 0, 0], size: [0.1, 0.1, 0.6]}\n";
+  testutil::spit(cell, cell_yaml);
+  std::string yaml = testutil::campaign_yaml(6, 0.15);
+  yaml.insert(yaml.find("trajectory:"), "cell: cell.yaml\n");
+  testutil::spit(cfg, yaml);
+  // start, pause with SIGINT after the first waypoints
+  const pid_t pid = testutil::spawn_cli({"campaign", "run", cfg, "--journal", dir}, base + "/out", base + "/err");
+  std::this_thread::sleep_for(std::chrono::milliseconds(900));
+  ::kill(pid, SIGINT);
+  ASSERT_EQ(testutil::wait_status(pid), 3) << testutil::slurp(base + "/err");
+  const std::string paused_out = testutil::slurp(base + "/err");
+  EXPECT_NE(paused_out.find("paused after"), std::string::npos) << paused_out;   // 17.11: not "done in"
+  EXPECT_EQ(paused_out.find("done in"), std::string::npos) << paused_out;
+  const json stored = json::parse(testutil::slurp(dir + "/campaign.json"));
+  ASSERT_EQ(stored["plan"]["waypoints"].size(), 6u);
+  // edit only the cell: refused, naming the cell file (not the campaign file)
+  testutil::spit(cell, "objects:\n  - {name: post, type: box, pose: [-0.8, 0.8, 0.3, 0, 0, 0], size: [0.1, 0.1, 0.7]}\n");
+  auto r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("cell file " + fs::absolute(cell).lexically_normal().string() + " changed"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("campaign file"), std::string::npos) << r.err;
+  // delete the configuration and the cell: resume still runs to the end, from campaign.json
+  fs::remove(cfg);
+  fs::remove(cell);
+  r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("copy in campaign.json"), std::string::npos) << r.err;
+  check_finished_campaign(dir, 6, {});
+  // every `planned` event's path has the stored plan's number of points
+  for (const auto& e : journal_events(dir)) {
+    if (e["type"] != "planned") continue;
+    const int w = e["waypoint"].get<int>();
+    EXPECT_EQ(e["payload"]["path_points"].get<size_t>(), stored["plan"]["waypoints"][w]["path"].size());
+  }
+  fs::remove_all(base);
+}
+
+// Issue 10.9: a campaign.json missing a key is bad input (exit 2 naming the
+// file and the key), not an internal error.
+TEST(CampaignCli, CampaignJsonMissingKeysIsExit2) {
+  const auto base = testutil::temp_dir("cjson");
+  const std::string cfg = base + "/c.yaml", dir = base + "/j";
+  testutil::spit(cfg, testutil::campaign_yaml(2, 0.01));
+  ASSERT_EQ(run_cli({"campaign", "run", cfg, "--journal", dir}).status, 0);
+  const json good = json::parse(testutil::slurp(dir + "/campaign.json"));
+  for (const std::string key : {"definition", "plan", "inputs", "format", "definition_hash", "config_text"}) {
+    json c = good;
+    c.erase(key);
+    testutil::spit(dir + "/campaign.json", c.dump());
+    for (const std::string cmd : {"resume", "status"}) {
+      const auto r = run_cli({"campaign", cmd, "--journal", dir});
+      EXPECT_EQ(r.status, 2) << key << " " << cmd << ": " << r.err;
+      EXPECT_NE(r.err.find("campaign.json"), std::string::npos) << r.err;
+    }
+  }
+  json c = good;
+  c["definition"]["waypoints"][0].erase("id");
+  c["definition_hash"] = "x";
+  testutil::spit(dir + "/campaign.json", c.dump());
+  EXPECT_EQ(run_cli({"campaign", "status", "--journal", dir}).status, 2);
+  testutil::spit(dir + "/campaign.json", "[1, 2]");
+  EXPECT_EQ(run_cli({"campaign", "status", "--journal", dir}).status, 2);
   fs::remove_all(base);
 }
 
@@ -270,5 +349,44 @@ TEST(CampaignCli, BadConfigurationIsExit2WithFileLineAndKey) {
     EXPECT_NE(r.err.find("'" + c.key + "'"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir + "/campaign.json")) << "nothing is written on bad input";
   }
+  fs::remove_all(base);
+}
+
+// Issue 17.6: joint targets in degrees used to be skipped one by one as
+// "outside the joint limits" (exit 0, nothing measured). They are refused like
+// the CSV readers refuse them (exit 2, file:line:key, "degrees given?"),
+// while a target slightly outside the limits in rad stays a skipped waypoint.
+TEST(CampaignCli, JointTargetsInDegreesAreRefusedWithTheDegreesHint) {
+  const auto base = testutil::temp_dir("degrees");
+  const std::string cfg = base + "/c.yaml", dir = base + "/j";
+  std::string y = testutil::campaign_yaml(3, 0.01);
+  // the second waypoint (line 7) in degrees: [-80, -17, 0, -131, 0, 100, 45]
+  auto lines = testutil::lines_of(y);
+  ASSERT_EQ(lines[6].rfind("    - [", 0), 0u) << lines[6];
+  lines[6] = "    - [-80, -17, 0, -131, 0, 100, 45]";
+  y.clear();
+  for (const auto& l : lines) y += l + "\n";
+  testutil::spit(cfg, y);
+  auto r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(cfg + ":7:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'trajectory.waypoints[1]'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("degrees given?"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/campaign.json"));
+  // robot.home in degrees too
+  std::string h = testutil::campaign_yaml(3, 0.01);
+  h.replace(h.find("tool_link: panda_link8}"), 23, "tool_link: panda_link8, home: [0, -45, 0, -135, 0, 90, 45]}");
+  testutil::spit(cfg, h);
+  r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("'robot.home'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("degrees given?"), std::string::npos) << r.err;
+  // a rad target just beyond a limit (q4 = 0.5 > -0.07) is still a skipped waypoint, exit 0
+  testutil::spit(cfg, testutil::campaign_yaml(3, 0.01, "", "", 1));
+  r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  EXPECT_EQ(r.status, 0) << r.err;
+  const auto st = json::parse(run_cli({"campaign", "status", "--journal", dir, "--json"}).out);
+  EXPECT_EQ(st["skipped"].size(), 1u);
+  EXPECT_EQ(st["measured"].size(), 3u);
   fs::remove_all(base);
 }

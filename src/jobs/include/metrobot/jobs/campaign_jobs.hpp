@@ -12,6 +12,10 @@
 #include "metrobot/execution/runner.hpp"
 #include "metrobot/execution/simulated.hpp"
 
+namespace YAML {
+class Node;
+}
+
 namespace metrobot::jobs {
 
 /// Exit statuses of run/resume (besides 2 = bad input, 1 = internal error).
@@ -30,10 +34,16 @@ struct CampaignConfig {
   std::string device_type = "simulated";
   exec::SimulatedDeviceOptions device;         ///< device.time_scale = driver.time_scale
   nlohmann::json device_section = nlohmann::json::object();  ///< raw device section (service devices)
+  int device_line = 0;                         ///< line of the `device:` section (messages)
   /// InputError with file, line and key: unknown keys, wrong types, negative
   /// times, probabilities outside [0, 1).
   static CampaignConfig from_yaml(const std::string& path);
+  /// The same from the file's text (resume reads the copy kept in campaign.json).
+  static CampaignConfig from_yaml_string(const std::string& text, const std::string& path);
   nlohmann::json to_json() const;
+
+ private:
+  static CampaignConfig from_yaml_node(const YAML::Node& root, const std::string& path);
 };
 
 struct CampaignRunResult {

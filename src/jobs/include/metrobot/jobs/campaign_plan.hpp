@@ -32,5 +32,20 @@ struct CampaignPlan {
 /// targets), and the measurement trajectories of the planning module.
 /// InputError with file, line and key on bad input.
 CampaignPlan plan_campaign(const std::string& config_path);
+/// The same reading and checks without IK or path planning: every waypoint
+/// unplanned (joints: the targets; trajectories: the poses). For checking a
+/// file quickly (tests, mutation runs).
+CampaignPlan read_campaign_plan_inputs(const std::string& config_path);
+
+/// A file the plan depends on: the campaign YAML ("campaign"), the cell YAML
+/// ("cell"), the robot URDF ("robot"), a mesh of the cell or of the
+/// trajectory ("mesh"). Paths as resolved by plan_campaign().
+struct CampaignInput {
+  std::string role, path;
+};
+/// The files plan_campaign(config_path) reads, found without planning (for
+/// the inputs hash that decides whether a journal holds this campaign).
+/// InputError with file, line and key on bad input.
+std::vector<CampaignInput> campaign_input_files(const std::string& config_path);
 
 }  // namespace metrobot::jobs
