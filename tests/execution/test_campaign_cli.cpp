@@ -164,6 +164,51 @@ TEST(CampaignCrash, SigkillAtRandomMomentsLosesAndDuplicatesNothing) {
   EXPECT_GT(temp_removed, 0);
 }
 
+// Issue 10.8's acceptance test: SIGKILL at seeded random moments 0.1-2 s
+// apart, at least 20 kills, and the same `campaign run CONFIG --journal DIR`
+// command every time (a journal holding the same campaign resumes it from the
+// stored plan): every waypoint measured exactly once, every file's checksum
+// equal to the journal's.
+TEST(CampaignCrash, CampaignRunKilledEvery0_1To2sCompletes) {
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> delay_s(0.1, 2.0);
+  int kills = 0, campaigns = 0, resumed_runs = 0;
+  const int n = 16;  // + 1 unreachable after waypoint n/2
+  while (kills < 20) {
+    ++campaigns;
+    const auto base = testutil::temp_dir("crash2");
+    const std::string cfg = base + "/campaign.yaml", dir = base + "/journal";
+    testutil::spit(cfg, testutil::campaign_yaml(n, 0.1, ", protective_stop_probability: 0.1",
+                                                ", failure_probability: 0.1", 1));
+    while (true) {
+      const pid_t pid = testutil::spawn_cli({"-q", "campaign", "run", cfg, "--journal", dir}, base + "/out",
+                                            base + "/err");
+      const double deadline = now_s() + delay_s(rng);
+      int status = -1, st = 0;
+      while (now_s() < deadline && status < 0) {
+        if (::waitpid(pid, &st, WNOHANG) == pid) status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        else std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      if (status < 0) {
+        ::kill(pid, SIGKILL);
+        status = testutil::wait_status(pid);
+        if (status == 128 + SIGKILL) ++kills;
+      }
+      if (status == 128 + SIGKILL) continue;
+      ASSERT_TRUE(status == 0 || status == 4) << "status " << status << ": " << testutil::slurp(base + "/err");
+      if (status == 0) break;
+    }
+    for (const auto& e : journal_events(dir)) resumed_runs += e["type"] == "resumed";
+    check_finished_campaign(dir, n + 1, {n / 2 + 1});
+    if (HasFatalFailure()) return;
+    fs::remove_all(base);
+  }
+  std::printf("crash test (campaign run every time, kills 0.1-2 s apart): %d SIGKILLs over %d campaigns, %d resumed "
+              "runs\n", kills, campaigns, resumed_runs);
+  EXPECT_GE(kills, 20);
+  EXPECT_GT(resumed_runs, 0);  // `campaign run` did resume
+}
+
 TEST(CampaignCli, SigintPausesCleanlyAndResumeCompletes) {
   const auto base = testutil::temp_dir("sigint");
   const std::string cfg = base + "/c.yaml", dir = base + "/j";
