@@ -5,6 +5,11 @@
 # every waypoint measured exactly once, every data file's SHA-256 equal to the
 # journal's, no temp/partial file in data/, `campaign status --json` consistent.
 #
+# Then, on the 361-pose example (examples/campaign-sphere.yaml), the time
+# from `campaign resume` to the robot's first motion (the first `planned`
+# event after `resumed`): the plan is stored, so resume does not plan again.
+# KILLS=0 runs only this part.
+#
 #   bash bench/campaign_crash.sh [BINARY=build/metrobot] [KILLS=300] [WAYPOINTS=60] [SEED=1]
 set -euo pipefail
 BIN=${1:-build/metrobot}
@@ -66,6 +71,7 @@ print(len(ids), len(reachable), len(events), len(runs), sum(1 for c in reached.v
       sum(1 for r in runs if r["payload"]["recovered_bytes"] > 0), sum(r["payload"]["removed_temp_files"] for r in runs))
 PY
 
+SRC=$(cd "$(dirname "$0")/.." && pwd)
 RANDOM=$SEED
 kills=0; procs=0; campaigns=0; start=$(date +%s.%N)
 tot_wp=0; tot_events=0; tot_runs=0; tot_rem=0; tot_torn=0; tot_tmp=0
@@ -111,4 +117,42 @@ print("  every waypoint measured exactly once, every data file's SHA-256 matches
 print(f"  re-measured (killed between 'reached' and a durable 'measured'): $tot_rem waypoints")
 print(f"  torn journal tails truncated: $tot_torn, partial data files removed: $tot_tmp")
 print(f"  wall time {$end - $start:.1f} s")
+PY
+
+# ---- resume to first motion on the 361-pose example ----
+/usr/bin/python3 - "$BIN" "$SRC/examples/campaign-sphere.yaml" "$WORK/sphere" <<'PY'
+import json, os, signal, statistics, subprocess, sys, time
+binary, cfg, d = sys.argv[1:4]
+journal = os.path.join(d, "journal.jsonl")
+
+def events():
+    try:
+        return [json.loads(l) for l in open(journal) if l.endswith("\n")]
+    except FileNotFoundError:
+        return []
+
+def wait_for(pred, timeout):
+    t = time.monotonic()
+    while time.monotonic() - t < timeout:
+        if pred(events()):
+            return True
+        time.sleep(0.005)
+    return False
+
+t0 = time.monotonic()
+p = subprocess.Popen([binary, "-q", "campaign", "run", cfg, "--journal", d], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+assert wait_for(lambda ev: any(e["type"] == "reached" for e in ev), 300), "the run never moved"
+plan_s = time.monotonic() - t0
+p.send_signal(signal.SIGKILL); p.wait()
+lat = []
+for _ in range(5):
+    n0 = len(events())
+    t = time.monotonic()
+    p = subprocess.Popen([binary, "-q", "campaign", "resume", "--journal", d], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ok = wait_for(lambda ev: any(e["type"] == "planned" for e in ev[n0:]), 120)
+    lat.append(time.monotonic() - t)
+    p.send_signal(signal.SIGKILL); p.wait()
+    assert ok, "resume never moved"
+print(f"361-pose example: run to first motion {plan_s:.1f} s (planning included); "
+      f"resume to first motion: median {statistics.median(lat):.2f} s, max {max(lat):.2f} s over {len(lat)} resumes")
 PY
