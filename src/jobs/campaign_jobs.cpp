@@ -337,25 +337,43 @@ json inputs_now_at_recorded_paths(const json& recorded, std::vector<std::string>
 
 // ---- the plan, stored with the definition ----
 
-json plan_to_json(const CampaignPlan& p) {
-  json wps = json::array();
-  for (const auto& w : p.waypoints) {
-    json path = json::array();
-    for (const auto& q : w.path) path.push_back(vec_json(q));
-    const Eigen::Matrix4d T = w.T_base_tool.matrix();
-    std::vector<double> t(16);
-    for (int r = 0; r < 4; ++r)
-      for (int k = 0; k < 4; ++k) t[4 * r + k] = T(r, k);
-    wps.push_back({{"id", w.id}, {"reachable", w.reachable}, {"reason", w.reason}, {"q", vec_json(w.q)},
-                   {"T_base_tool", t}, {"path", path}});
-  }
-  return {{"robot_urdf", p.robot_urdf}, {"tool_link", p.tool_link}, {"dof", p.dof},
-          {"home", vec_json(p.home)},   {"waypoints", wps},          {"summary", p.summary}};
+json waypoint_to_json(const PlannedWaypoint& w) {
+  json path = json::array();
+  for (const auto& q : w.path) path.push_back(vec_json(q));
+  const Eigen::Matrix4d T = w.T_base_tool.matrix();
+  std::vector<double> t(16);
+  for (int r = 0; r < 4; ++r)
+    for (int k = 0; k < 4; ++k) t[4 * r + k] = T(r, k);
+  return {{"id", w.id}, {"reachable", w.reachable}, {"reason", w.reason}, {"q", vec_json(w.q)},
+          {"T_base_tool", t}, {"path", path}};
 }
 
 Eigen::VectorXd vec_of(const json& j) {
   const auto v = j.get<std::vector<double>>();
   return Eigen::Map<const Eigen::VectorXd>(v.data(), Eigen::Index(v.size()));
+}
+
+PlannedWaypoint waypoint_from_json(const json& w) {
+  PlannedWaypoint pw;
+  pw.id = w.at("id").get<int>();
+  pw.reachable = w.at("reachable").get<bool>();
+  pw.reason = w.at("reason").get<std::string>();
+  pw.q = vec_of(w.at("q"));
+  const auto t = w.at("T_base_tool").get<std::vector<double>>();
+  if (t.size() != 16) throw std::invalid_argument("T_base_tool must have 16 entries");
+  Eigen::Matrix4d T;
+  for (int r = 0; r < 4; ++r)
+    for (int k = 0; k < 4; ++k) T(r, k) = t[4 * r + k];
+  pw.T_base_tool.matrix() = T;
+  for (const auto& q : w.at("path")) pw.path.push_back(vec_of(q));
+  return pw;
+}
+
+json plan_to_json(const CampaignPlan& p) {
+  json wps = json::array();
+  for (const auto& w : p.waypoints) wps.push_back(waypoint_to_json(w));
+  return {{"robot_urdf", p.robot_urdf}, {"tool_link", p.tool_link}, {"dof", p.dof},
+          {"home", vec_json(p.home)},   {"waypoints", wps},          {"summary", p.summary}};
 }
 
 CampaignPlan plan_from_json(const json& j) {
@@ -365,22 +383,40 @@ CampaignPlan plan_from_json(const json& j) {
   p.dof = j.at("dof").get<int>();
   p.home = vec_of(j.at("home"));
   p.summary = j.at("summary");
-  for (const auto& w : j.at("waypoints")) {
-    PlannedWaypoint pw;
-    pw.id = w.at("id").get<int>();
-    pw.reachable = w.at("reachable").get<bool>();
-    pw.reason = w.at("reason").get<std::string>();
-    pw.q = vec_of(w.at("q"));
-    const auto t = w.at("T_base_tool").get<std::vector<double>>();
-    if (t.size() != 16) throw std::invalid_argument("T_base_tool must have 16 entries");
-    Eigen::Matrix4d T;
-    for (int r = 0; r < 4; ++r)
-      for (int k = 0; k < 4; ++k) T(r, k) = t[4 * r + k];
-    pw.T_base_tool.matrix() = T;
-    for (const auto& q : w.at("path")) pw.path.push_back(vec_of(q));
-    p.waypoints.push_back(std::move(pw));
-  }
+  for (const auto& w : j.at("waypoints")) p.waypoints.push_back(waypoint_from_json(w));
   return p;
+}
+
+// ---- planning interrupted by a kill: DIR/plan.partial.json ----
+
+std::string partial_plan_file(const std::string& dir) { return (fs::path(dir) / "plan.partial.json").string(); }
+
+/// The waypoints an interrupted `campaign run` planned for these inputs;
+/// empty when there are none, they are for other inputs, or the file is torn.
+std::vector<PlannedWaypoint> read_partial_plan(const std::string& dir, const std::string& inputs_hash) {
+  const std::string p = partial_plan_file(dir);
+  if (!fs::exists(p)) return {};
+  try {
+    const json j = json::parse(read_text_file(p));
+    if (j.at("inputs_hash") != inputs_hash || exec::sha256_hex(j.at("waypoints").dump()) != j.at("sha256")) {
+      spdlog::warn("{} is for other inputs or corrupt: planning from the start", p);
+      return {};
+    }
+    std::vector<PlannedWaypoint> out;
+    for (const auto& w : j.at("waypoints")) out.push_back(waypoint_from_json(w));
+    return out;
+  } catch (const std::exception& e) {
+    spdlog::warn("{} is unreadable ({}): planning from the start", p, e.what());
+    return {};
+  }
+}
+
+void write_partial_plan(const std::string& dir, const std::string& inputs_hash,
+                        const std::vector<PlannedWaypoint>& done) {
+  json wps = json::array();
+  for (const auto& w : done) wps.push_back(waypoint_to_json(w));
+  const json j = {{"inputs_hash", inputs_hash}, {"waypoints", wps}, {"sha256", exec::sha256_hex(wps.dump())}};
+  write_file_atomic(partial_plan_file(dir), j.dump() + "\n");
 }
 
 /// Driver and device, created before anything is written so that a device
@@ -663,7 +699,21 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
   const CampaignConfig cfg = CampaignConfig::from_yaml(config_path);
   auto device = make_checked_device(cfg, config_path);
   const Inputs inputs = read_inputs(config_path);
-  const CampaignPlan plan = plan_campaign(config_path);
+  // Planning is durable too: every chunk of planned waypoints is saved, so a
+  // run killed while planning goes on from there instead of from nothing.
+  const bool created = !fs::exists(dir);
+  ensure_directory(dir, "--journal");
+  PlanCheckpoint checkpoint;
+  checkpoint.done = read_partial_plan(dir, inputs.hash);
+  checkpoint.save = [&](const std::vector<PlannedWaypoint>& done) { write_partial_plan(dir, inputs.hash, done); };
+  CampaignPlan plan;
+  try {
+    plan = plan_campaign(config_path, &checkpoint);
+  } catch (const InputError&) {
+    std::error_code ec;
+    if (created && fs::is_empty(dir, ec)) fs::remove(dir, ec);  // bad input leaves nothing behind
+    throw;
+  }
   const json def = make_definition(cfg, plan);
   const std::string hash = definition_hash(def);
   const json* config = input_of(inputs.files, "campaign");
@@ -671,7 +721,6 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
   if (!config || !config->contains("text") || !robot || !robot->contains("text"))
     throw InputError(config_path, 0, "", "the campaign file or the robot's URDF is not valid UTF-8 text");
   Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device));
-  ensure_directory(dir, "--journal");
   const json stored_plan = plan_to_json(plan);
   json c = {{"format", kFormat},
             {"config_path", fs::absolute(config_path).lexically_normal().string()},
@@ -688,6 +737,8 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
   // One atomic write: the definition, the plan and the inputs are durable
   // together before the first event; a resume never plans again.
   write_file_atomic(campaign_file(dir), c.dump(1) + "\n");
+  std::error_code ec;
+  fs::remove(partial_plan_file(dir), ec);  // campaign.json holds the whole plan now
   return execute(cfg, plan, hw, dir, "started", {{"definition_hash", hash}, {"inputs_hash", inputs.hash}}, stop);
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
@@ -57,7 +58,8 @@ void check_joint_units(const KinematicChain& chain, const Eigen::VectorXd& q, co
 }  // namespace
 
 namespace {
-CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths);
+CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths,
+                                PlanCheckpoint* checkpoint);
 
 /// A path given in the campaign YAML, relative to the YAML's directory.
 std::string relative_to(const std::string& yaml_path, const std::string& p) {
@@ -92,18 +94,19 @@ std::vector<CampaignInput> campaign_input_files(const std::string& path) {
   });
 }
 
-CampaignPlan plan_campaign(const std::string& path) {
+CampaignPlan plan_campaign(const std::string& path, PlanCheckpoint* checkpoint) {
   const YAML::Node root = load_yaml_file(path);
-  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, true); });
+  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, true, checkpoint); });
 }
 
 CampaignPlan read_campaign_plan_inputs(const std::string& path) {
   const YAML::Node root = load_yaml_file(path);
-  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, false); });
+  return read_yaml_checked(root, path, [&] { return plan_campaign_yaml(root, path, false, nullptr); });
 }
 
 namespace {
-CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths) {
+CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool plan_paths,
+                                PlanCheckpoint* checkpoint) {
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
   YAML::Node robot = root["robot"];
   if (!robot || !robot["urdf"]) throw InputError(path, 1, "robot.urdf", "missing");
@@ -176,20 +179,49 @@ CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool p
     plan::TrajectoryPlanOptions po;
     po.seed = seed;
     po.planner = planner_options;
-    auto tp = plan::plan_trajectory(chain, world, poses, plan.home, po);
-    for (size_t i = 0; i < poses.size(); ++i) {
-      PlannedWaypoint w;
-      w.id = poses[i].id;
-      w.T_base_tool = poses[i].T_base_sensor;
-      w.reachable = tp.waypoints[i].verdict == plan::Verdict::Reachable;
-      w.reason = tp.waypoints[i].reason;
-      if (w.reachable) {
-        w.q = tp.waypoints[i].q;
-        w.path = tp.paths[i].points;
+    // Waypoints planned by an earlier, interrupted run (a prefix with the same
+    // pose ids) are kept as they are; planning goes on from the last reachable one.
+    Eigen::VectorXd prev = plan.home;
+    int reachable = 0;
+    size_t start = 0;
+    if (checkpoint && checkpoint->done.size() <= poses.size()) {
+      bool same = true;
+      for (size_t i = 0; i < checkpoint->done.size(); ++i) same &= checkpoint->done[i].id == poses[i].id;
+      if (same) {
+        for (const auto& w : checkpoint->done) {
+          if (w.reachable) prev = w.q, ++reachable;
+          plan.waypoints.push_back(w);
+        }
+        start = checkpoint->done.size();
+        if (start > 0)
+          spdlog::info("planning: {} of {} waypoints planned by an earlier run kept, planning the rest", start,
+                       poses.size());
       }
-      plan.waypoints.push_back(std::move(w));
     }
-    plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", tp.reachable},
+    const size_t chunk = checkpoint ? size_t(std::max(1, checkpoint->chunk)) : poses.size();
+    for (size_t b = start; b < poses.size(); b += chunk) {
+      const size_t e = std::min(poses.size(), b + chunk);
+      const std::vector<plan::MeasurementPose> sub(poses.begin() + long(b), poses.begin() + long(e));
+      po.seed = seed + b;  // the whole plan in one chunk: the campaign seed itself
+      po.planner.seed = seed + b;
+      auto tp = plan::plan_trajectory(chain, world, sub, prev, po);
+      for (size_t i = 0; i < sub.size(); ++i) {
+        PlannedWaypoint w;
+        w.id = sub[i].id;
+        w.T_base_tool = sub[i].T_base_sensor;
+        w.reachable = tp.waypoints[i].verdict == plan::Verdict::Reachable;
+        w.reason = tp.waypoints[i].reason;
+        if (w.reachable) {
+          w.q = tp.waypoints[i].q;
+          w.path = tp.paths[i].points;
+          prev = w.q;
+          ++reachable;
+        }
+        plan.waypoints.push_back(std::move(w));
+      }
+      if (checkpoint && checkpoint->save && e < poses.size()) checkpoint->save(plan.waypoints);
+    }
+    plan.summary = {{"trajectory", type}, {"waypoints", plan.waypoints.size()}, {"reachable", reachable},
                     {"seed", seed}};
     if (!extra.empty()) plan.summary["acoustic_mesh"] = extra;
     return plan;

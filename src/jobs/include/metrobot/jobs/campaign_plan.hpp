@@ -1,6 +1,7 @@
 #pragma once
 // From a campaign YAML to planned waypoints: robot, cell and trajectory
 // sections (planning). The execution sections are read by campaign_jobs.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,17 @@ struct CampaignPlan {
 /// and plans every waypoint. Trajectory types: joints (explicit joint
 /// targets), and the measurement trajectories of the planning module.
 /// InputError with file, line and key on bad input.
-CampaignPlan plan_campaign(const std::string& config_path);
+/// Durable planning of measurement trajectories: `done` holds the waypoints
+/// an earlier, interrupted run planned (a prefix, kept as is: never planned
+/// again); `save` is called with every waypoint planned so far after each
+/// chunk of `chunk` poses (each chunk starts from the last reachable target,
+/// seeded with campaign.seed + its first index).
+struct PlanCheckpoint {
+  std::vector<PlannedWaypoint> done;
+  std::function<void(const std::vector<PlannedWaypoint>&)> save;
+  int chunk = 20;
+};
+CampaignPlan plan_campaign(const std::string& config_path, PlanCheckpoint* checkpoint = nullptr);
 /// The same reading and checks without IK or path planning: every waypoint
 /// unplanned (joints: the targets; trajectories: the poses). For checking a
 /// file quickly (tests, mutation runs).
