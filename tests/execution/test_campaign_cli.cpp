@@ -435,3 +435,48 @@ TEST(CampaignCli, JointTargetsInDegreesAreRefusedWithTheDegreesHint) {
   EXPECT_EQ(st["measured"].size(), 3u);
   fs::remove_all(base);
 }
+
+// Issue 17.11: a paused run said "done in 4.7 s", and a resumed run's ETA
+// counted only its own share (`~7.6 s left` with 277 waypoints pending). The
+// pause line now gives the pending count and the resume command; the ETA is
+// the waypoints left to do times this run's time per waypoint, so the count it
+// is built on is the campaign's (checked against the status, not a clock).
+TEST(CampaignCli, PausedRunSaysPausedAndResumeEtaCountsEveryPendingWaypoint) {
+  const auto base = testutil::temp_dir("eta");
+  const std::string cfg = base + "/c.yaml", dir = base + "/j";
+  const int n = 16;
+  testutil::spit(cfg, testutil::campaign_yaml(n, 0.15));
+  const pid_t pid = testutil::spawn_cli({"campaign", "run", cfg, "--journal", dir}, base + "/out", base + "/err");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  ::kill(pid, SIGINT);
+  ASSERT_EQ(testutil::wait_status(pid), 3);
+  const std::string err = testutil::slurp(base + "/err");
+  const auto st = json::parse(run_cli({"campaign", "status", "--journal", dir, "--json"}).out);
+  const size_t pending = st["pending"].size();
+  ASSERT_GT(pending, 4u);
+  EXPECT_EQ(err.find("done in"), std::string::npos) << err;
+  EXPECT_NE(err.find(fmt::format("{} pending; resume with: metrobot campaign resume --journal {}", pending, dir)),
+            std::string::npos)
+      << err;
+  const int measured_before = int(st["measured"].size());
+  // resume: every progress line's "K to do" is the campaign's pending count minus this run's progress
+  const pid_t p2 = testutil::spawn_cli({"campaign", "resume", "--journal", dir}, base + "/out2", base + "/err2");
+  ASSERT_EQ(testutil::wait_status(p2), 0) << testutil::slurp(base + "/err2");
+  int lines = 0;
+  for (const auto& l : testutil::lines_of(testutil::slurp(base + "/err2"))) {
+    int done = 0, total = 0, to_do = 0;
+    double left = 0, per = 0;
+    const size_t at = l.find(": ", l.find("campaign test-campaign"));
+    if (at == std::string::npos || l.find("to do at") == std::string::npos) continue;
+    ASSERT_EQ(std::sscanf(l.c_str() + at + 2, "%d/%d done", &done, &total), 2) << l;
+    ASSERT_EQ(std::sscanf(l.c_str() + l.find("~") + 1, "%lf s left (%d to do at %lf", &left, &to_do, &per), 3) << l;
+    ++lines;
+    EXPECT_EQ(total, n);
+    EXPECT_EQ(to_do, n - done) << l;  // no failures or skips in this campaign
+    EXPECT_GT(done, measured_before) << l;
+    EXPECT_NEAR(left, to_do * per, 0.06 + 0.01 * to_do) << l;  // the ETA is built on that count (print rounding)
+  }
+  EXPECT_GT(lines, 0) << testutil::slurp(base + "/err2");
+  check_finished_campaign(dir, n, {});
+  fs::remove_all(base);
+}
