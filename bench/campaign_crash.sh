@@ -121,7 +121,7 @@ PY
 
 # ---- resume to first motion on the 361-pose example ----
 /usr/bin/python3 - "$BIN" "$SRC/examples/campaign-sphere.yaml" "$WORK/sphere" <<'PY'
-import json, os, signal, statistics, subprocess, sys, time
+import json, os, random, signal, statistics, subprocess, sys, time
 binary, cfg, d = sys.argv[1:4]
 journal = os.path.join(d, "journal.jsonl")
 
@@ -139,10 +139,23 @@ def wait_for(pred, timeout):
         time.sleep(0.005)
     return False
 
+# `campaign run` killed at random moments 0.5-2 s apart while it plans: the
+# saved chunks (plan.partial.json) let it finish planning anyway.
+random.seed(1)
 t0 = time.monotonic()
-p = subprocess.Popen([binary, "-q", "campaign", "run", cfg, "--journal", d], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-assert wait_for(lambda ev: any(e["type"] == "reached" for e in ev), 300), "the run never moved"
+plan_kills = 0
+while not os.path.exists(os.path.join(d, "campaign.json")):
+    p = subprocess.Popen([binary, "-q", "campaign", "run", cfg, "--journal", d], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        p.wait(timeout=random.uniform(0.5, 2.0))
+    except subprocess.TimeoutExpired:
+        if not os.path.exists(os.path.join(d, "campaign.json")):
+            plan_kills += 1
+        p.send_signal(signal.SIGKILL); p.wait()
+    assert time.monotonic() - t0 < 900, "planning never finished under kills"
 plan_s = time.monotonic() - t0
+p = subprocess.Popen([binary, "-q", "campaign", "run", cfg, "--journal", d], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+assert wait_for(lambda ev: any(e["type"] == "reached" for e in ev), 60), "the run never moved"
 p.send_signal(signal.SIGKILL); p.wait()
 lat = []
 for _ in range(5):
@@ -153,6 +166,6 @@ for _ in range(5):
     lat.append(time.monotonic() - t)
     p.send_signal(signal.SIGKILL); p.wait()
     assert ok, "resume never moved"
-print(f"361-pose example: run to first motion {plan_s:.1f} s (planning included); "
+print(f"361-pose example: planning completed under {plan_kills} SIGKILLs (0.5-2 s apart) in {plan_s:.1f} s; "
       f"resume to first motion: median {statistics.median(lat):.2f} s, max {max(lat):.2f} s over {len(lat)} resumes")
 PY

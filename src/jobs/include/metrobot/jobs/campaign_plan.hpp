@@ -40,7 +40,7 @@ struct CampaignPlan {
 struct PlanCheckpoint {
   std::vector<PlannedWaypoint> done;
   std::function<void(const std::vector<PlannedWaypoint>&)> save;
-  int chunk = 20;
+  int chunk = 8;
 };
 CampaignPlan plan_campaign(const std::string& config_path, PlanCheckpoint* checkpoint = nullptr);
 /// The same reading and checks without IK or path planning: every waypoint
