@@ -1,7 +1,8 @@
 // `metrobot campaign run|resume|status` (durable measurement campaigns).
 // Exit status: 0 finished, 3 paused (SIGINT/SIGTERM or stop_on_failure: run
 // `campaign resume`), 4 finished with failed waypoints, 2 bad input (including
-// a journal directory that already holds a campaign, or a changed definition).
+// a journal directory that holds another campaign, a changed input file, or a
+// measurement device that is not reachable: then the robot has not moved).
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -43,9 +44,11 @@ std::vector<CommandHook> add_campaign_commands(CLI::App& app) {
 
   auto* run = camp->add_subcommand("run", "plan and execute a campaign, journaling every event durably");
   run->add_option("config", args->config, "campaign YAML")->required()->check(CLI::ExistingFile);
-  run->add_option("--journal", args->journal, "journal directory (must not hold a campaign yet)")->required();
+  run->add_option("--journal", args->journal,
+                  "journal directory (one that holds the same campaign is resumed; another campaign is refused)")
+      ->required();
 
-  auto* resume = camp->add_subcommand("resume", "continue a campaign after a crash, kill or pause");
+  auto* resume = camp->add_subcommand("resume", "continue a campaign after a crash, kill or pause, from the plan and the copies of the input files stored in the journal");
   resume->add_option("--journal", args->journal, "journal directory")->required();
 
   auto* status = camp->add_subcommand("status", "progress of a campaign");
