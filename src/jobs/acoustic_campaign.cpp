@@ -162,6 +162,8 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice {
     return r;
   }
 
+  void set_true_arm(std::shared_ptr<const TrueArm> arm) { o_.true_arm = std::move(arm); }
+
  private:
   MicrophoneDeviceOptions o_;
   std::vector<Source> sources_;
@@ -241,6 +243,12 @@ json MicrophoneDeviceOptions::to_json() const {
 
 std::unique_ptr<exec::MeasurementDevice> make_microphone_device(const MicrophoneDeviceOptions& o) {
   return std::make_unique<SimulatedMicrophoneDevice>(o);
+}
+
+bool attach_true_arm(exec::MeasurementDevice& device, std::shared_ptr<const TrueArm> arm) {
+  auto* mic = dynamic_cast<SimulatedMicrophoneDevice*>(&device);
+  if (mic) mic->set_true_arm(std::move(arm));
+  return mic != nullptr;
 }
 
 // ---- collection ----

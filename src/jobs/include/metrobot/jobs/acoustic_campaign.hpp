@@ -80,6 +80,9 @@ struct MicrophoneDeviceOptions {
 };
 
 std::unique_ptr<exec::MeasurementDevice> make_microphone_device(const MicrophoneDeviceOptions& options);
+/// Puts the simulated microphone made by make_microphone_device() on the
+/// true arm (MicrophoneDeviceOptions::true_arm); false for any other device.
+bool attach_true_arm(exec::MeasurementDevice& device, std::shared_ptr<const TrueArm> arm);
 
 /// Measurements of a finished (or partial) acoustic campaign.
 struct CollectedMeasurements {
