@@ -1,6 +1,7 @@
 #include "metrobot/calibration/identification.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include <ceres/ceres.h>
@@ -105,6 +106,28 @@ bool fit_base(const CalibrationModel& model, const Eigen::VectorXd& values, cons
   return fit_rigid(src, dst, T);
 }
 
+int max_independent_equations(const CalibrationModel& model, const std::vector<Observation>& data) {
+  int eq = 0;
+  std::vector<bool> seen(model.n_markers(), false);
+  for (const auto& ob : data) {
+    int k = 0;
+    for (int m = 0; m < model.n_markers() && m < static_cast<int>(ob.markers.size()); ++m)
+      if (ob.markers[m].allFinite()) {
+        ++k;
+        seen[m] = true;
+      }
+    eq += std::min(3 * k, 6);
+  }
+  const int M = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  return eq + std::max(0, 3 * M - 6);
+}
+
+int min_configurations(const CalibrationModel& model) {
+  const int M = model.n_markers();
+  const int shape = std::max(0, 3 * M - 6), per = std::min(3 * M, 6);
+  return std::max(1, (model.n_free() - shape + per - 1) / per);
+}
+
 Iso3 IdentificationResult::T_tracker_base(const CalibrationModel& model) const {
   return T_tracker_base_fit * model.base_correction(values);
 }
@@ -118,8 +141,18 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   res.values = model.nominal_values();
   for (const auto& ob : data) res.n_observations += ob.observed_count();
   if (res.n_observations < 3 || !fit_base(model, res.values, data, res.T_tracker_base_fit))
-    throw InputError("", 0, "measurements",
+    throw InputError("", 0, "--measurements",
                      "cannot fit the base: need at least 3 observed, non-colinear marker positions");
+  // Fewer equations than parameters: whatever LM returns is one of infinitely
+  // many exact fits, so refuse instead of writing a model that only looks fitted.
+  if (const int eq = max_independent_equations(model, data); eq < model.n_free())
+    throw InputError("", 0, "--measurements",
+                     fmt::format("{} configurations give at most {} independent equations (6 per configuration: the "
+                                 "pose of the marker body, plus {} for its shape) for {} parameters: at least {} "
+                                 "configurations with every marker seen are needed, several times more for a useful "
+                                 "calibration",
+                                 data.size(), eq, std::max(0, 3 * model.n_markers() - 6), model.n_free(),
+                                 min_configurations(model)));
 
   // Data-driven identifiability: which minimal-set members do these data fix?
   const std::vector<int> free = model.free_indices();
@@ -270,6 +303,9 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   Eigen::VectorXd ev = es.eigenvalues();
   Eigen::VectorXd inv(ev.size());
   for (int i = 0; i < ev.size(); ++i) inv[i] = ev[i] > 1e-24 * ev[ev.size() - 1] ? 1.0 / ev[i] : 0.0;
+  res.condition = ev.size() == 0 ? 0.0
+                  : ev[0] > 0          ? std::sqrt(ev[ev.size() - 1] / ev[0])
+                                       : INFINITY;
   Eigen::MatrixXd Cn = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
   res.covariance = res.sigma_m * res.sigma_m * scale.cwiseInverse().asDiagonal() * Cn * scale.cwiseInverse().asDiagonal();
   res.stddev = Eigen::VectorXd::Zero(model.n_candidates());
@@ -320,6 +356,64 @@ Verification verify(const CalibrationModel& model, const Iso3& T_tb, const Eigen
     v.overall.max_mm = MX;
   }
   return v;
+}
+
+ErrorStats noise_floor(double sigma_m) {
+  ErrorStats s;
+  s.mean_mm = 1e3 * sigma_m * 2.0 * std::sqrt(2.0 / M_PI);
+  s.rms_mm = 1e3 * sigma_m * std::sqrt(3.0);
+  s.max_mm = INFINITY;
+  return s;
+}
+
+Reliability assess_reliability(const CalibrationModel& model, const IdentificationResult& r,
+                               const Verification* before, const Verification* after, double predicted_rms_m,
+                               const ReliabilityOptions& o) {
+  Reliability out;
+  auto issue = [&](std::string s) {
+    out.reliable = false;
+    out.issues.push_back(std::move(s));
+  };
+  if (!r.unidentifiable.empty()) {
+    std::string names;
+    for (size_t i = 0; i < r.unidentifiable.size() && i < 4; ++i)
+      names += (i ? ", " : "") + model.parameters()[r.unidentifiable[i].index].name;
+    if (r.unidentifiable.size() > 4) names += ", ...";
+    issue(fmt::format("{} of {} parameters cannot be identified from these data and were held at nominal ({}): the "
+                      "model is only corrected where the data reach",
+                      r.unidentifiable.size(), model.n_free(), names));
+  }
+  if (!(r.condition <= o.max_condition))
+    issue(fmt::format("the identification is ill-conditioned (condition number {:.3g} of the column-scaled Jacobian, "
+                      "limit {:.0e}): the weakest parameter combination is {:.3g} times less determined than the "
+                      "best one, so tracker noise decides it and the predicted uncertainty means nothing; measure "
+                      "more varied configurations (calibrate select, --sampler random)",
+                      r.condition, o.max_condition, r.condition));
+  if (o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
+    issue(fmt::format("the residual (sigma {:.4f} mm per coordinate) is {:.1f} times the stated tracker noise "
+                      "({:.4f} mm): the model does not fit the data (wrong robot, tool link or markers, outliers, "
+                      "or errors the kinematic model does not describe)",
+                      1e3 * r.sigma_m, r.sigma_m / o.noise_m, 1e3 * o.noise_m));
+  if (before && after && before->overall.count > 0) {
+    if (!(after->overall.rms_mm < before->overall.rms_mm))
+      issue(fmt::format("on the validation data the calibrated model is worse than the nominal one (RMS {:.4f} mm "
+                        "vs {:.4f} mm)",
+                        after->overall.rms_mm, before->overall.rms_mm));
+    // Noise floor and parameter uncertainty are independent: together they
+    // predict the validation RMS. Far beyond it, the model misses something.
+    const double floor_mm = noise_floor(o.noise_m > 0 ? o.noise_m : r.sigma_m).rms_mm;
+    const double expected_mm = std::hypot(floor_mm, 1e3 * predicted_rms_m);
+    if (after->overall.rms_mm > o.max_validation_ratio * expected_mm)
+      issue(fmt::format("the validation error ({:.4f} mm RMS) is {:.1f} times what tracker noise and parameter "
+                        "uncertainty predict ({:.4f} mm): the model misses errors there (parameters held at nominal, "
+                        "configurations unlike the measured ones, outliers or unmodelled effects)",
+                        after->overall.rms_mm, after->overall.rms_mm / expected_mm, expected_mm));
+    if (!(1e3 * predicted_rms_m < before->overall.rms_mm))
+      issue(fmt::format("the error predicted from the parameter uncertainty alone ({:.4f} mm RMS) is as large as the "
+                        "nominal model's validation error ({:.4f} mm): the calibration cannot be told from none",
+                        1e3 * predicted_rms_m, before->overall.rms_mm));
+  }
+  return out;
 }
 
 double predicted_rms_error(const CalibrationModel& model, const IdentificationResult& res,

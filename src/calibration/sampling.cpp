@@ -14,10 +14,19 @@
 namespace metrobot::calib {
 
 void SamplingOptions::validate() const {
+  auto num = [](double v) { return fmt::format("{:g}", v); };
   if (sampler != "random" && sampler != "scan")
     throw InputError("", 0, "--sampler", "must be 'random' or 'scan'", sampler);
-  if (!(clearance_m >= 0 && clearance_m < 1)) throw InputError("", 0, "clearance_m", "must be in [0, 1) m");
-  if (!(scan_radius_m > 0.05 && scan_radius_m < 3)) throw InputError("", 0, "scan_radius_m", "must be in (0.05, 3) m");
+  if (!(std::abs(table_height_m) < 5)) throw InputError("", 0, "--table-height", "must be within 5 m of the base (metres)", num(table_height_m));
+  if (!(clearance_m >= 0 && clearance_m < 1))
+    throw InputError("", 0, "--clearance", "must be in [0, 1) m", num(clearance_m));
+  if (!scan_center_m.allFinite() || scan_center_m.norm() > 5)
+    throw InputError("", 0, "--scan-center", "must be finite and within 5 m of the base (metres)",
+                     fmt::format("{:g},{:g},{:g}", scan_center_m.x(), scan_center_m.y(), scan_center_m.z()));
+  if (!(scan_radius_m > 0.05 && scan_radius_m < 3))
+    throw InputError("", 0, "--scan-radius", "must be in (0.05, 3) m", num(scan_radius_m));
+  if (!(scan_min_elevation_rad >= 0 && scan_min_elevation_rad < M_PI / 2))
+    throw InputError("", 0, "scan_min_elevation_rad", "must be in [0, pi/2) rad", num(scan_min_elevation_rad));
   if (max_attempts_per_sample < 1) throw InputError("", 0, "max_attempts_per_sample", "must be >= 1");
 }
 

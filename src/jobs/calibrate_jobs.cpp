@@ -37,6 +37,19 @@ json stats_json(const calib::Verification& v) {
           {"count", v.overall.count},     {"per_marker", per}};
 }
 
+// The library validators name their option fields; a user of these commands
+// typed flags, so errors are re-issued under the flag's name.
+template <class F>
+void with_flag_names(F&& f, std::initializer_list<std::pair<const char*, const char*>> names) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    for (const auto& [field, flag] : names)
+      if (e.field() == field) throw InputError(e.file(), e.line(), flag, e.message(), e.value());
+    throw;
+  }
+}
+
 void require_markers(const RobotInputs& in) {
   if (in.markers.empty()) throw InputError("", 0, "--markers", "a markers YAML file is required");
 }
@@ -47,14 +60,35 @@ json run_select(const SelectJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   RobotInputs in = load_robot(job.robot, job.tool_link, job.markers);
   require_markers(in);
+  if (job.candidates < 1) throw InputError("", 0, "--candidates", "must be at least 1", std::to_string(job.candidates));
   if (job.select < 1 || job.select > job.candidates)
     throw InputError("", 0, "--select", fmt::format("must be between 1 and --candidates ({})", job.candidates),
                      std::to_string(job.select));
+  job.sampling.validate();
+  job.selection.validate();
   Rng rng(job.seed);
   auto model = calib::CalibrationModel::build(in.chain, in.markers, calib::MeasurementKind::Points);
+  // Refuse before sampling: fewer configurations than the parameters need
+  // cannot identify them, whichever are chosen.
+  const int kmin = calib::min_configurations(model);
+  if (job.select < kmin)
+    throw InputError("", 0, "--select",
+                     fmt::format("{} configurations cannot identify the {} parameters of {} with {} markers: each "
+                                 "configuration gives at most 6 independent equations (the pose of the marker body), "
+                                 "so at least {} are needed, several times more for a useful calibration (98 in the "
+                                 "main job)",
+                                 job.select, model.n_free(), in.robot.name(), in.markers.size(), kmin),
+                     std::to_string(job.select));
   auto pool = calib::sample_configurations(in.robot, in.chain, in.markers, job.candidates, job.sampling, rng);
   spdlog::info("{}", pool.summary());
   auto sel = calib::select_configurations(model, pool.configurations, job.select, job.selection);
+  if (!std::isfinite(sel.index.condition))
+    throw InputError("", 0, "--select",
+                     fmt::format("the best {} of the {} candidates leave some parameter unidentified (condition "
+                                 "inf): give more configurations (at least {}) or a more varied pool (--candidates, "
+                                 "--sampler random)",
+                                 job.select, job.candidates, kmin),
+                     std::to_string(job.select));
   // Reference: a random subset of the same size.
   std::vector<int> idx(pool.configurations.size());
   for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
@@ -63,6 +97,21 @@ json run_select(const SelectJob& job) {
   auto js = calib::candidate_jacobians(model, pool.configurations);
   auto scale = calib::column_scale(js);
   auto rnd = calib::identifiability(js, idx, scale);
+  // The same condition number that identify judges: columns scaled over the
+  // selected set itself (the indices above scale over the pool).
+  std::vector<Eigen::MatrixXd> js_sel;
+  for (int i : sel.selected) js_sel.push_back(js[i]);
+  std::vector<int> all_sel(js_sel.size());
+  for (size_t i = 0; i < all_sel.size(); ++i) all_sel[i] = static_cast<int>(i);
+  const double cond_own = calib::identifiability(js_sel, all_sel, calib::column_scale(js_sel)).condition;
+  const double max_cond = calib::ReliabilityOptions{}.max_condition;
+  json issues = json::array();
+  if (!(cond_own <= max_cond))
+    issues.push_back(fmt::format(
+        "the selected configurations are ill-conditioned (condition number {:.3g} of the column-scaled "
+        "identification Jacobian, limit {:.0e}): calibrate identify would mark the result unreliable; use more "
+        "configurations or a more varied pool (--sampler random)",
+        cond_own, max_cond));
   std::vector<Eigen::VectorXd> chosen;
   for (int i : sel.selected) chosen.push_back(pool.configurations[i]);
   const std::string comment = fmt::format(
@@ -81,7 +130,16 @@ json run_select(const SelectJob& job) {
           {"swaps", sel.swaps},
           {"selected_index", index_json(sel.index)},
           {"random_subset_index", index_json(rnd)},
-          {"pool_index", index_json(sel.pool_index)}};
+          {"pool_index", index_json(sel.pool_index)},
+          {"condition_own_scaling", cond_own},
+          {"min_configurations", kmin},
+          {"sampling_options",
+           {{"table_height_m", job.sampling.table_height_m},
+            {"clearance_m", job.sampling.clearance_m},
+            {"scan_center_m", {job.sampling.scan_center_m.x(), job.sampling.scan_center_m.y(), job.sampling.scan_center_m.z()}},
+            {"scan_radius_m", job.sampling.scan_radius_m}}},
+          {"reliable", issues.empty()},
+          {"reliability_issues", issues}};
   write_file_atomic(job.output, calib::format_configurations(chosen));
   write_file_atomic(job.output + ".json", summary.dump(2) + "\n");
   return summary;
@@ -94,7 +152,11 @@ json run_simulate(const SimulateJob& job) {
   if ((job.configs > 0) == !job.configs_file.empty())
     throw InputError("", 0, "--configs", "give exactly one of --configs N or --configs-file CSV");
   if (job.validation_configs < 0) throw InputError("", 0, "--validation-configs", "must be >= 0");
-  job.simulation.validate();
+  with_flag_names([&] { job.simulation.validate(); },
+                  {{"tracker_noise_m", "--noise-mm"},
+                   {"occlusion_probability", "--occlusion"},
+                   {"outlier_probability", "--outliers"}});
+  job.sampling.validate();
   Rng rng(job.seed);
   std::vector<Eigen::VectorXd> qcal;
   if (!job.configs_file.empty())
@@ -137,7 +199,10 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
   require_markers(in);
   OutputSet out(job.output);
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
-  job.identify.validate();
+  with_flag_names([&] { job.identify.validate(); },
+                  {{"robust_loss", "--robust-loss"}, {"robust_scale_m", "--robust-scale-mm"}});
+  if (!(job.noise_m >= 0 && job.noise_m <= 0.01))
+    throw InputError("", 0, "--noise-mm", "must be in [0, 10] mm per axis", fmt::format("{:g}", 1e3 * job.noise_m));
   const int M = static_cast<int>(in.markers.size());
   auto data = calib::read_measurements(job.measurements, in.chain, M);
   std::vector<calib::Observation> val, val_truth;
@@ -175,6 +240,18 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
       s.truth_after = calib::verify(model, T_fit, res.values, val_truth);
     }
   }
+  // Errors against tracker measurements cannot go below the tracker's own
+  // noise: state that floor (from the stated noise, else the fitted residual).
+  s.noise_sigma_mm = 1e3 * (job.noise_m > 0 ? job.noise_m : res.sigma_m);
+  s.noise_source = job.noise_m > 0 ? "--noise-mm" : "fitted residual sigma";
+  calib::ReliabilityOptions ro;
+  ro.noise_m = job.noise_m;
+  const calib::Reliability rel = calib::assess_reliability(model, res, s.has_validation ? &s.before : nullptr,
+                                                           s.has_validation ? &s.after : nullptr,
+                                                           1e-3 * s.predicted_rms_mm, ro);
+  s.reliable = rel.reliable;
+  s.reliability_issues = rel.issues;
+  for (const auto& i : rel.issues) spdlog::warn("calibration NOT reliable: {}", i);
 
   json j;
   j["metrobot"] = version_string();
@@ -183,6 +260,8 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
   j["tool_link"] = in.tool_link;
   j["joints"] = in.chain.active_joint_names();
   j["seed"] = job.seed;
+  j["reliable"] = rel.reliable;
+  j["reliability_issues"] = rel.issues;
   j["base_in_tracker"] = to_rows(res.T_tracker_base(model));
   j["base_in_tracker_note"] = "maps calibrated-base-frame coordinates to tracker coordinates";
   j["markers"] = json::array();
@@ -207,12 +286,27 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
                          {"termination", res.termination},     {"time_s", res.time_s},
                          {"sigma_mm", 1e3 * res.sigma_m},      {"n_observations", res.n_observations},
                          {"n_configurations", data.size()},    {"calibration_rms_before_mm", res.initial_rms_mm},
-                         {"calibration_rms_after_mm", res.final_rms_mm}};
+                         {"calibration_rms_after_mm", res.final_rms_mm},
+                         {"condition", std::isfinite(res.condition) ? json(res.condition) : json("inf")},
+                         {"max_condition", ro.max_condition},
+                         {"min_configurations", calib::min_configurations(model)},
+                         {"max_independent_equations", calib::max_independent_equations(model, data)}};
   if (s.has_validation) {
     j["validation"] = {{"before", stats_json(s.before)},
                        {"after", stats_json(s.after)},
                        {"predicted_rms_mm", s.predicted_rms_mm},
-                       {"n_configurations", val.size()}};
+                       {"n_configurations", val.size()},
+                       {"note", "before/after are against the validation measurements and include their tracker "
+                                "noise (noise_floor); truth_* (simulation only) do not"}};
+    const calib::ErrorStats nf = calib::noise_floor(1e-3 * s.noise_sigma_mm);
+    j["validation"]["noise_floor"] = {{"sigma_mm", s.noise_sigma_mm},
+                                      {"source", s.noise_source},
+                                      {"mean_mm", nf.mean_mm},
+                                      {"rms_mm", nf.rms_mm}};
+    // after^2 ~ model error^2 + noise^2 (independent): the calibrated model's
+    // own error, as far as tracker data can tell it.
+    j["validation"]["model_error_rms_mm"] =
+        std::sqrt(std::max(0.0, s.after.overall.rms_mm * s.after.overall.rms_mm - nf.rms_mm * nf.rms_mm));
     if (s.has_truth) {
       j["validation"]["truth_before"] = stats_json(s.truth_before);
       j["validation"]["truth_after"] = stats_json(s.truth_after);
@@ -226,6 +320,7 @@ json run_identify(const IdentifyJob& job, std::string* html_section) {
                   {"validation_truth", job.validation_truth},
                   {"robust_loss", job.identify.robust_loss},
                   {"robust_scale_m", job.identify.robust_scale_m},
+                  {"noise_m", job.noise_m},
                   {"max_iterations", job.identify.max_iterations},
                   {"rank_tolerance", job.identify.rank_tolerance},
                   {"parallel_tolerance", mo.parallel_tolerance},
@@ -279,14 +374,24 @@ json run_compensate(const CompensateJob& job) {
   std::vector<int> pc;
   if (pose_mode)
     for (const char* c : {"x", "y", "z", "qx", "qy", "qz", "qw"}) pc.push_back(t.require_column(c));
+  // Joint values are checked against the calibrated chain's limits (the same
+  // as the nominal's: calibration changes origins only).
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const auto& row = t.rows[r];
     Eigen::VectorXd q(n);
     if (have_q)
       for (int i = 0; i < n; ++i) {
         q[i] = row[qc[i]];
-        if (!std::isfinite(q[i]))
-          throw InputError(job.targets, t.line_of_row[r], fmt::format("q{}", i + 1), "missing or NaN");
+        const std::string field = fmt::format("q{}", i + 1);
+        if (!std::isfinite(q[i])) throw InputError(job.targets, t.line_of_row[r], field, "missing or NaN");
+        const Joint& jt = cal.joints[cal.active[i]];
+        if (q[i] < jt.lower - 0.01 || q[i] > jt.upper + 0.01)
+          throw InputError(job.targets, t.line_of_row[r], field,
+                           fmt::format("outside the limits [{:.4f}, {:.4f}] of joint '{}' ({}joints are in rad; "
+                                       "degrees given?)",
+                                       jt.lower, jt.upper, jt.name,
+                                       std::abs(q[i]) > 2 * M_PI ? "more than 2 pi: " : ""),
+                           fmt::format("{:g}", q[i]));
       }
     if (pose_mode) {
       for (int k = 0; k < 7; ++k)
@@ -305,30 +410,48 @@ json run_compensate(const CompensateJob& job) {
     }
     if (have_q) seeds.push_back(q);
   }
+  calib::CompensationOptions co;
+  co.max_joint_change_rad = job.max_joint_change_rad;
+  co.validate();
   Rng rng(job.seed);
-  auto res = calib::compensate(cal, targets, seeds, rng);
+  auto res = calib::compensate(cal, targets, seeds, rng, co);
   std::vector<std::vector<double>> rows;
+  json failed = json::array();
   int ok = 0;
-  double worst = 0;
-  for (const auto& c : res) {
-    std::vector<double> r(c.q.data(), c.q.data() + c.q.size());
+  double worst = 0, worst_dq = 0;
+  for (size_t i = 0; i < res.size(); ++i) {
+    const auto& c = res[i];
+    // A refused command is not written: NaN joints cannot be sent by mistake.
+    std::vector<double> r(n, NAN);
+    if (c.ok) r.assign(c.q.data(), c.q.data() + c.q.size());
     r.push_back(1e3 * c.position_error_m);
     r.push_back(1e3 * c.rotation_error_rad);
+    r.push_back(c.max_joint_change_rad);
     r.push_back(c.ok ? 1 : 0);
     rows.push_back(r);
-    ok += c.ok;
-    worst = std::max(worst, c.position_error_m);
+    if (c.ok) {
+      ++ok;
+      worst = std::max(worst, c.position_error_m);
+      if (std::isfinite(c.max_joint_change_rad)) worst_dq = std::max(worst_dq, c.max_joint_change_rad);
+    } else {
+      failed.push_back({{"row", i + 1}, {"line", t.line_of_row[i]}, {"reason", c.reason}});
+    }
   }
   auto header = calib::joint_header(n);
-  header.insert(header.end(), {"position_error_mm", "rotation_error_mrad", "ok"});
+  header.insert(header.end(), {"position_error_mm", "rotation_error_mrad", "max_joint_change_rad", "ok"});
   json summary = {{"metrobot", version_string()},
                   {"calibration", job.calibration_dir},
                   {"targets_file", job.targets},
                   {"mode", pose_mode ? "poses" : "nominal joint commands"},
-                  {"note", "ok = 1 when FK(calibrated, q) reaches the target within the joint limits"},
+                  {"note", "ok = 1 when FK(calibrated, q) reaches the target within the joint limits and, for "
+                           "seeded targets, on the seed's IK branch (max |q - seed| <= max_joint_change_rad); "
+                           "refused rows have NaN joints and their reason under 'failed'"},
                   {"targets", res.size()},
                   {"reached", ok},
                   {"worst_position_error_mm", 1e3 * worst},
+                  {"worst_joint_change_rad", worst_dq},
+                  {"max_joint_change_rad", job.max_joint_change_rad},
+                  {"failed", failed},
                   {"seed", job.seed}};
   write_file_atomic(job.output, format_csv(header, rows));
   write_file_atomic(job.output + ".json", summary.dump(2) + "\n");

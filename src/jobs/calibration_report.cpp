@@ -32,6 +32,11 @@ std::string calibration_markdown(const CalibrationSummary& s) {
   const auto& r = *s.result;
   std::string o = fmt::format("# Kinematic calibration report\n\nRobot `{}`, tool link `{}`, seed {}.\n\n", s.robot_name,
                               s.tool_link, s.seed);
+  if (!s.reliable) {
+    o += "## NOT RELIABLE: do not use this calibration\n\n";
+    for (const auto& i : s.reliability_issues) o += "- " + i + "\n";
+    o += "\n";
+  }
   o += fmt::format("- Model: {} parameters in the minimal set (expected 4R+2P+3M = {}), {}.\n", m.n_free(),
                    m.expected_minimal_count(), m.rules_verified() ? "redundancy rules verified numerically"
                                                                     : "chosen by greedy rank elimination");
@@ -47,12 +52,16 @@ std::string calibration_markdown(const CalibrationSummary& s) {
   }
   if (s.has_validation) {
     o += "## Validation (fresh configurations), marker position error in mm\n\n| | mean | RMS | max | n |\n|---|---|---|---|---|\n";
-    o += stats_row("before (nominal model)", s.before.overall);
-    o += stats_row("after (calibrated)", s.after.overall);
+    o += stats_row("before (nominal model), vs measurements", s.before.overall);
+    o += stats_row("after (calibrated), vs measurements", s.after.overall);
     if (s.has_truth) {
       o += stats_row("before, vs noise-free truth", s.truth_before.overall);
       o += stats_row("after, vs noise-free truth", s.truth_after.overall);
     }
+    const calib::ErrorStats nf = calib::noise_floor(1e-3 * s.noise_sigma_mm);
+    o += fmt::format("\nErrors vs measurements include the tracker noise: noise alone (sigma {:.4f} mm per axis, {}) "
+                     "gives mean {:.4f} / RMS {:.4f} mm.\n",
+                     s.noise_sigma_mm, s.noise_source, nf.mean_mm, nf.rms_mm);
     o += fmt::format("\nPredicted RMS error of the calibrated model (from the covariance, noise excluded): {:.4f} mm.\n\n",
                      s.predicted_rms_mm);
     o += "Per marker (after): \n\n| marker | mean | RMS | max | n |\n|---|---|---|---|---|\n";
@@ -82,6 +91,11 @@ std::string calibration_html_section(const CalibrationSummary& s) {
                      "residual σ = {:.4f} mm per coordinate.</p>\n",
                      report::escape(s.robot_name), report::escape(s.tool_link), m.n_free(), m.expected_minimal_count(),
                      s.n_configurations, r.n_observations, r.iterations, r.time_s, 1e3 * r.sigma_m);
+  if (!s.reliable) {
+    out += "<div class=\"note\"><b>NOT RELIABLE: do not use this calibration.</b><ul>";
+    for (const auto& i : s.reliability_issues) out += "<li>" + report::escape(i) + "</li>";
+    out += "</ul></div>\n";
+  }
   if (!r.unidentifiable.empty()) {
     out += "<div class=\"note\"><b>Held at nominal (not identifiable from these data):</b><ul>";
     for (const auto& hh : r.unidentifiable)
@@ -93,8 +107,11 @@ std::string calibration_html_section(const CalibrationSummary& s) {
       return std::vector<std::string>{n, fmt::format("{:.4f}", e.mean_mm), fmt::format("{:.4f}", e.rms_mm),
                                       fmt::format("{:.4f}", e.max_mm), std::to_string(e.count)};
     };
-    std::vector<std::vector<std::string>> rows = {row("before (nominal)", s.before.overall),
-                                                  row("after (calibrated)", s.after.overall)};
+    std::vector<std::vector<std::string>> rows = {row("before (nominal), vs measurements", s.before.overall),
+                                                  row("after (calibrated), vs measurements", s.after.overall)};
+    const calib::ErrorStats nf = calib::noise_floor(1e-3 * s.noise_sigma_mm);
+    rows.push_back({"tracker noise alone (floor of the two rows above)", fmt::format("{:.4f}", nf.mean_mm),
+                    fmt::format("{:.4f}", nf.rms_mm), "", ""});
     if (s.has_truth) {
       rows.push_back(row("before, vs truth", s.truth_before.overall));
       rows.push_back(row("after, vs truth", s.truth_after.overall));

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,11 +12,13 @@
 
 #include <unistd.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_util.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
 namespace fs = std::filesystem;
@@ -94,6 +97,8 @@ TEST(CalibrateCli, SimulateIdentifyCompensateRoundTrip) {
   EXPECT_EQ(j["base_in_tracker"].size(), 4u);
   EXPECT_EQ(j["seed"], 1);
   EXPECT_TRUE(j.contains("options"));
+  EXPECT_EQ(j["reliable"], true);
+  EXPECT_TRUE(j["reliability_issues"].empty());
   for (const auto& p : j["parameters"]) EXPECT_TRUE(p.contains("std"));
   EXPECT_LT(j["validation"]["truth_after"]["mean_mm"].get<double>(), 0.1);
   EXPECT_GT(j["validation"]["truth_before"]["mean_mm"].get<double>(), 1.0);
@@ -140,9 +145,17 @@ TEST(CalibrateCli, SimulateIdentifyCompensateRoundTrip) {
   ASSERT_EQ(r.status, 0) << r.out;
   auto ct = parse_csv(read_lines(comp), comp.string());
   ASSERT_EQ(ct.rows.size(), 2u);
-  for (const auto& row : ct.rows) {
+  const auto nominal_cmds = parse_csv(read_lines(targets), targets.string());
+  for (size_t i = 0; i < ct.rows.size(); ++i) {
+    const auto& row = ct.rows[i];
     EXPECT_EQ(row[ct.require_column("ok")], 1.0);
     EXPECT_LT(row[ct.require_column("position_error_mm")], 1e-3);
+    // Same branch, a small correction: no joint moves 0.05 rad from its
+    // nominal command (the old null-space pull moved them up to 2.17 rad).
+    double dq = 0;
+    for (int k = 0; k < 7; ++k) dq = std::max(dq, std::abs(row[k] - nominal_cmds.rows[i][k]));
+    EXPECT_LT(dq, 0.05) << "target " << i;
+    EXPECT_NEAR(row[ct.require_column("max_joint_change_rad")], dq, 1e-12);
   }
 }
 
@@ -161,10 +174,16 @@ TEST(CalibrateCli, SelectWritesTheRequestedConfigurations) {
   run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
       " --candidates 120 --select 30 --seed 5 --output " + out2.string());
   EXPECT_EQ(read_lines(out), read_lines(out2));
-  // Scan sampler.
+  // Scan sampler: written, but a half-sphere of views looking at one point
+  // cannot excite every parameter (condition ~1e7): exit 5, reliable false.
   r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
           " --candidates 60 --select 20 --sampler scan --seed 5 --output " + (out.parent_path() / "scan.csv").string());
-  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_TRUE(fs::exists(out.parent_path() / "scan.csv"));
+  auto js = nlohmann::json::parse(read_lines(out.parent_path() / "scan.csv.json"));
+  EXPECT_EQ(js["reliable"], false);
+  EXPECT_GT(js["condition_own_scaling"].get<double>(), 1e4);
+  EXPECT_EQ(nlohmann::json::parse(read_lines(out.string() + ".json"))["reliable"], true);
 }
 
 TEST(CalibrateCli, BadMeasurementFilesNameFileLineAndField) {
@@ -283,4 +302,189 @@ TEST(RunCli, MainJobRunsTheWholeChainOnASmallConfigurationAndIsRepeatable) {
   EXPECT_NE(r.out.find("bad.yaml:3"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("selekt"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "out2"));
+}
+
+// --- Trust: refusals (exit 2), unreliable results (exit 5), honest figures ---
+
+TEST(CalibrateCli, IdentifyRefusesFewerEquationsThanParameters) {
+  // The issue's case: 3 UR10e configurations "identified 33 of 45", exit 0.
+  const fs::path dir = scratch("three");
+  const std::string ur = kData + "/robots/ur10e.urdf";
+  CliResult r = run("calibrate simulate --robot " + ur + " --tool-link tool0 --markers " + kMarkers +
+                    " --configs 3 --validation-configs 10 --seed 4 --output " + (dir / "sim").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  expect_bad_input(run(identify_args((dir / "sim" / "calibration.csv").string(), (dir / "cal").string(), ur, "tool0") +
+                       " --validation " + (dir / "sim" / "validation.csv").string()),
+                   dir / "cal", {"--measurements", "33 independent equations", "45 parameters", "at least 5"});
+}
+
+TEST(CalibrateCli, SelectRefusesTooFewConfigurations) {
+  // `--select 2` printed "condition inf" and exited 0.
+  const fs::path out = scratch("select2") / "sel.csv";
+  expect_bad_input(run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+                       " --candidates 50 --select 2 --output " + out.string()),
+                   out, {"--select", "at least 6"});
+  EXPECT_FALSE(fs::exists(out.string() + ".json"));
+}
+
+TEST(CalibrateCli, ScanOnlyCalibrationIsWrittenButExits5) {
+  // UR10e configurations from the scan sampler only (tool looking at one
+  // point; the issue: condition 1.85e7, exit 0): the selection is written but
+  // marked ill-conditioned, the identification cannot fix a marker
+  // coordinate and holds it at nominal; both exit 5 with reliable false.
+  const fs::path dir = scratch("scan");
+  const std::string ur = kData + "/robots/ur10e.urdf";
+  CliResult r = run("calibrate select --robot " + ur + " --tool-link tool0 --markers " + kMarkers +
+                    " --candidates 100 --select 40 --sampler scan --seed 2 --output " + (dir / "scan.csv").string());
+  ASSERT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("ill-conditioned"), std::string::npos) << r.out;
+  r = run("calibrate simulate --robot " + ur + " --tool-link tool0 --markers " + kMarkers + " --configs-file " +
+          (dir / "scan.csv").string() + " --validation-configs 20 --sampler scan --seed 2 --output " +
+          (dir / "sim").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run(identify_args((dir / "sim" / "calibration.csv").string(), (dir / "cal").string(), ur, "tool0") +
+          " --validation " + (dir / "sim" / "validation.csv").string());
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("NOT reliable"), std::string::npos) << r.out;
+  ASSERT_TRUE(fs::exists(dir / "cal" / "calibration.json"));
+  auto j = nlohmann::json::parse(read_lines(dir / "cal" / "calibration.json"));
+  EXPECT_EQ(j["reliable"], false);
+  ASSERT_FALSE(j["reliability_issues"].empty());
+  EXPECT_NE(j["reliability_issues"][0].get<std::string>().find("held at nominal"), std::string::npos);
+  EXPECT_FALSE(j["unidentifiable"].empty());
+  EXPECT_NE(read_lines(dir / "cal" / "report.md").find("NOT RELIABLE"), std::string::npos);
+}
+
+TEST(CalibrateCli, ResidualBeyondTheStatedNoiseExits5AndTheNoiseFloorIsShown) {
+  const fs::path d = dataset();  // 0.2 mm per axis
+  const fs::path dir = scratch("noise");
+  const std::string val = " --validation " + (d / "validation.csv").string();
+  // Honest noise: reliable, and the validation lines state the noise floor.
+  CliResult r = run(identify_args((d / "calibration.csv").string(), (dir / "ok").string()) + val + " --noise-mm 0.2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("includes the tracker noise"), std::string::npos) << r.out;
+  auto j = nlohmann::json::parse(read_lines(dir / "ok" / "calibration.json"));
+  EXPECT_EQ(j["reliable"], true);
+  EXPECT_TRUE(j["reliability_issues"].empty());
+  EXPECT_NEAR(j["validation"]["noise_floor"]["rms_mm"].get<double>(), 0.2 * std::sqrt(3.0), 1e-9);
+  // The floor explains the validation error: after ~ floor, far above the model error.
+  const double after = j["validation"]["after"]["rms_mm"].get<double>();
+  EXPECT_NEAR(after, 0.2 * std::sqrt(3.0), 0.06);
+  EXPECT_LT(j["validation"]["model_error_rms_mm"].get<double>(), 0.5 * after);
+  // Without --noise-mm the floor comes from the fitted residual.
+  r = run(identify_args((d / "calibration.csv").string(), (dir / "fit").string()) + val);
+  ASSERT_EQ(r.status, 0) << r.out;
+  j = nlohmann::json::parse(read_lines(dir / "fit" / "calibration.json"));
+  EXPECT_EQ(j["validation"]["noise_floor"]["source"], "fitted residual sigma");
+  EXPECT_NEAR(j["validation"]["noise_floor"]["sigma_mm"].get<double>(), 0.2, 0.03);
+  // A tracker claimed 10x better than the data: unreliable, exit 5.
+  r = run(identify_args((d / "calibration.csv").string(), (dir / "bad").string()) + " --noise-mm 0.02");
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("times the stated tracker noise"), std::string::npos) << r.out;
+  j = nlohmann::json::parse(read_lines(dir / "bad" / "calibration.json"));
+  EXPECT_EQ(j["reliable"], false);
+}
+
+TEST(CalibrateCli, SamplingClearanceAndScanOptionsAreHonoured) {
+  const fs::path dir = scratch("clearance");
+  auto chain = RobotModel::from_urdf_file(kPanda).chain("panda_link8");
+  const auto markers = read_point_list_yaml(kMarkers, "markers");
+  auto lowest_marker = [&](const fs::path& csv) {
+    double zmin = INFINITY;
+    for (const auto& q : calib::read_configurations(csv.string(), chain)) {
+      const Iso3 T = forward_kinematics(chain, q);
+      for (const Vec3& m : markers) zmin = std::min(zmin, (T * m).z());
+    }
+    return zmin;
+  };
+  CliResult r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+                    " --candidates 60 --select 20 --clearance 0.35 --seed 5 --output " + (dir / "high.csv").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  // Every marker of every selected configuration is above the clearance
+  // (the table is at z = 0); the default (0.05 m) accepts lower ones.
+  EXPECT_GE(lowest_marker(dir / "high.csv"), 0.35);
+  r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+          " --candidates 60 --select 20 --seed 5 --output " + (dir / "default.csv").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_GE(lowest_marker(dir / "default.csv"), 0.05);
+  EXPECT_LT(lowest_marker(dir / "default.csv"), 0.35);
+  auto j = nlohmann::json::parse(read_lines(dir / "high.csv.json"));
+  EXPECT_EQ(j["sampling_options"]["clearance_m"], 0.35);
+  r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+          " --candidates 20 --select 10 --sampler scan --scan-center 0.4,0.1,0.3 --scan-radius 0.25 --seed 5 "
+          "--output " + (dir / "scan.csv").string());
+  ASSERT_TRUE(r.status == 0 || r.status == 5) << r.out;
+  for (const auto& q : calib::read_configurations((dir / "scan.csv").string(), chain))
+    EXPECT_NEAR((forward_kinematics(chain, q).translation() - Vec3(0.4, 0.1, 0.3)).norm(), 0.25, 1e-5);
+  // Bad values name the flag the user typed.
+  expect_bad_input(run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+                       " --scan-center 0.4,0.1 --output " + (dir / "bad.csv").string()),
+                   dir / "bad.csv", {"--scan-center"});
+  expect_bad_input(run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
+                       " --clearance 2 --output " + (dir / "bad.csv").string()),
+                   dir / "bad.csv", {"--clearance"});
+  // --help names units, frames and defaults.
+  r = run("calibrate select --help");
+  for (const char* s : {"--clearance", "m", "base frame", "0.05", "--scan-radius", "0.35", "0.5,0,0.15"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+}
+
+TEST(CalibrateCli, ErrorsNameTheFlagTheUserTyped) {
+  const fs::path dir = scratch("flags");
+  CliResult r = run("calibrate simulate --robot " + kPanda + " --markers " + kMarkers +
+                    " --configs 5 --outliers 1.5 --output " + (dir / "o").string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--outliers"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("outlier_probability"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "o"));
+  r = run("calibrate simulate --robot " + kPanda + " --markers " + kMarkers + " --configs 5 --occlusion 1 --output " +
+          (dir / "o").string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--occlusion"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("occlusion_probability"), std::string::npos) << r.out;
+  // Compensation targets in degrees get the hint.
+  const fs::path d = dataset();
+  const fs::path cal = dir / "cal";
+  ASSERT_EQ(run(identify_args((d / "calibration.csv").string(), cal.string())).status, 0);
+  write(dir / "deg.csv", "q1,q2,q3,q4,q5,q6,q7\n10,-30,20,-120,15,90,45\n");
+  expect_bad_input(run("calibrate compensate --calibration " + cal.string() + " --targets " + (dir / "deg.csv").string() +
+                       " --output " + (dir / "c.csv").string()),
+                   dir / "c.csv", {"deg.csv:2", "q1", "degrees given?"});
+}
+
+TEST(CalibrateCli, CompensationRefusesReconfigurationWithExit4) {
+  // A pose target whose seed sits on another branch: ok = 0, NaN joints, the
+  // reason in the JSON and on stderr, exit 4; the reachable row is written.
+  const fs::path d = dataset();
+  const fs::path dir = scratch("comp4");
+  ASSERT_EQ(run(identify_args((d / "calibration.csv").string(), (dir / "cal").string())).status, 0);
+  auto chain = RobotModel::from_urdf_file((dir / "cal" / "calibrated.urdf").string()).chain("panda_link8");
+  Eigen::VectorXd qa(7);
+  qa << 0.1, -0.5, 0.2, -2.0, 0.3, 1.6, 0.5;
+  const Iso3 T = forward_kinematics(chain, qa);
+  const Eigen::Quaterniond qt(T.linear());
+  auto row = [&](const Eigen::VectorXd& seed) {
+    std::string s = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", T.translation().x(),
+                                T.translation().y(), T.translation().z(), qt.x(), qt.y(), qt.z(), qt.w());
+    for (int i = 0; i < 7; ++i) s += fmt::format(",{:.17g}", seed[i]);
+    return s + "\n";
+  };
+  Eigen::VectorXd far = qa;
+  far[0] += 0.8;
+  far[3] += 0.6;
+  write(dir / "targets.csv", "x,y,z,qx,qy,qz,qw,q1,q2,q3,q4,q5,q6,q7\n" + row(qa) + row(far));
+  CliResult r = run("calibrate compensate --calibration " + (dir / "cal").string() + " --targets " +
+                    (dir / "targets.csv").string() + " --output " + (dir / "c.csv").string());
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("refused"), std::string::npos) << r.out;
+  auto ct = parse_csv(read_lines(dir / "c.csv"), "c.csv");
+  ASSERT_EQ(ct.rows.size(), 2u);
+  EXPECT_EQ(ct.rows[0][ct.require_column("ok")], 1.0);
+  EXPECT_LT(ct.rows[0][ct.require_column("max_joint_change_rad")], 1e-6);  // the seed itself reaches it
+  EXPECT_EQ(ct.rows[1][ct.require_column("ok")], 0.0);
+  EXPECT_TRUE(std::isnan(ct.rows[1][ct.require_column("q1")]));
+  auto j = nlohmann::json::parse(read_lines(dir / "c.csv.json"));
+  ASSERT_EQ(j["failed"].size(), 1u);
+  EXPECT_EQ(j["failed"][0]["row"], 2);
+  EXPECT_NE(j["failed"][0]["reason"].get<std::string>().find("joint change"), std::string::npos);
 }

@@ -45,14 +45,34 @@ struct IdentificationResult {
   std::string termination;
   double time_s = 0;
   double initial_rms_mm = 0, final_rms_mm = 0;  ///< calibration-set RMS marker residual
+  /// Condition number of the column-scaled identification Jacobian of the
+  /// estimated parameters at the solution (infinite when rank-deficient).
+  double condition = 0;
   /// Calibrated T_tracker_base (fit times the first-joint correction).
   Iso3 T_tracker_base(const CalibrationModel& model) const;
   std::string brief_report(const CalibrationModel& model) const;
 };
 
+/// Upper bound on the independent equations that marker measurements give
+/// about the model's parameters. The data depend on the parameters only
+/// through the pose of the rigid marker body in each configuration (6 dof)
+/// and its shape (3M - 6 dof, shared by all configurations), so a
+/// configuration with k seen markers adds at most min(3k, 6) equations and
+/// the shape adds max(0, 3M - 6) once.
+int max_independent_equations(const CalibrationModel& model, const std::vector<Observation>& data);
+
+/// Fewest configurations (every marker seen) whose equations can reach the
+/// model's minimal parameter count (the bound above): Panda + 7 markers 6,
+/// UR10e + 7 markers 5. Necessary, not sufficient: useful calibrations take
+/// several times more.
+int min_configurations(const CalibrationModel& model);
+
 /// Identifies the parameters. Unobserved markers (NaN) are skipped. Throws
 /// InputError when the data cannot define the base (fewer than 3 usable
-/// marker observations, all colinear) or options are invalid.
+/// marker observations, all colinear), when they hold fewer independent
+/// equations than the model has parameters (field "--measurements", the
+/// message says how many configurations are needed at least), or options
+/// are invalid.
 IdentificationResult identify(const CalibrationModel& model, const std::vector<Observation>& data,
                               const IdentifyOptions& options = {});
 
@@ -72,6 +92,47 @@ struct Verification {
 /// Distances between predicted and observed markers.
 Verification verify(const CalibrationModel& model, const Iso3& T_tracker_base, const Eigen::VectorXd& values,
                     const std::vector<Observation>& data);
+
+/// Marker-distance error that isotropic Gaussian tracker noise alone gives,
+/// sigma per axis (chi distribution with 3 degrees of freedom): mean
+/// 2 sqrt(2/pi) sigma, RMS sqrt(3) sigma. The floor below which a validation
+/// error measured against tracker data cannot go.
+ErrorStats noise_floor(double sigma_m);
+
+/// When a calibration must not be trusted (documented in README.md, "Exit
+/// statuses"; each issue becomes one plain sentence in calibration.json's
+/// `reliability_issues`):
+///  - the data cannot identify every parameter (some held at nominal);
+///  - the condition number of the column-scaled identification Jacobian
+///    exceeds `max_condition`: noise is then amplified so much along the
+///    weakest parameter combination that the first-order covariance (and
+///    the predicted error drawn from it) no longer describes the result;
+///  - with a stated tracker noise: the fitted residual sigma exceeds
+///    `max_sigma_ratio` times it (the model does not fit the data);
+///  - with validation data: the calibrated model is worse than the nominal
+///    one; its RMS error exceeds `max_validation_ratio` times what the noise
+///    floor and the covariance together predict (hypot of the two); or the
+///    error predicted from the covariance alone is at least the nominal
+///    model's error (the calibration cannot be told from no calibration).
+/// Well-spread configurations give conditions of 7-30 (Panda, UR10e, 10-100
+/// configurations); configurations that cannot see some parameter give 1e7
+/// and more (a scan sampler's half-sphere: 1.9e7). 1e4 sits between.
+struct ReliabilityOptions {
+  double max_condition = 1e4;
+  double max_sigma_ratio = 3.0;
+  double max_validation_ratio = 2.0;
+  double noise_m = 0;  ///< stated tracker noise per axis, m (0: unknown)
+};
+struct Reliability {
+  bool reliable = true;
+  std::vector<std::string> issues;
+};
+/// `before`/`after`: validation errors vs measurements of the nominal and the
+/// calibrated model (null without validation data); `predicted_rms_m`: from
+/// predicted_rms_error() at the validation configurations.
+Reliability assess_reliability(const CalibrationModel& model, const IdentificationResult& result,
+                               const Verification* before, const Verification* after, double predicted_rms_m,
+                               const ReliabilityOptions& options = {});
 
 /// RMS marker-position error (m) predicted from the parameter covariance at
 /// configurations `qs` (uncertainty of the calibrated model, noise excluded).

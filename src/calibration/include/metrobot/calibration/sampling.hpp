@@ -12,12 +12,15 @@ struct SamplingOptions {
   /// "random": uniform in the joint limits; "scan": tool pointing at
   /// `scan_center` from a half-sphere of radius `scan_radius_m`, as a 3D scan would.
   std::string sampler = "random";
-  double table_height_m = 0.0;   ///< z of the table plane in the base frame
-  double clearance_m = 0.05;     ///< markers, tool and distal links stay this far above it
+  /// z of the table plane in the base frame, m (--table-height).
+  double table_height_m = 0.0;
+  /// Markers and the origins of the links after the second movable joint
+  /// stay this far above the table plane, m (--clearance).
+  double clearance_m = 0.05;
   bool check_self_collision = true;
   int max_attempts_per_sample = 400;
-  Vec3 scan_center_m = Vec3(0.5, 0.0, 0.15);
-  double scan_radius_m = 0.35;
+  Vec3 scan_center_m = Vec3(0.5, 0.0, 0.15);  ///< base frame, m (--scan-center)
+  double scan_radius_m = 0.35;                ///< m (--scan-radius)
   double scan_min_elevation_rad = 0.25;  ///< lowest viewing direction above horizontal
   void validate() const;
 };

@@ -21,6 +21,11 @@ struct SelectJob {
 };
 /// Samples the pool, selects, writes the CSV; returns a summary (indices of
 /// the selected set, the pool and a random subset of the same size).
+/// Refuses (InputError "--select", nothing written) fewer configurations than
+/// the parameters need (calib::min_configurations) or a selection that leaves
+/// a parameter unidentified (infinite condition). A selection whose condition
+/// exceeds calib::ReliabilityOptions::max_condition is written with
+/// "reliable": false and its reasons in "reliability_issues".
 nlohmann::json run_select(const SelectJob& job);
 
 struct SimulateJob {
@@ -38,20 +43,31 @@ nlohmann::json run_simulate(const SimulateJob& job);
 struct IdentifyJob {
   std::string robot, tool_link, markers, measurements, validation, validation_truth, output;
   unsigned long seed = 1;
+  /// Stated tracker noise per axis, m (--noise-mm); 0 = unknown. Enables the
+  /// residual-vs-noise check and sets the validation noise floor (otherwise
+  /// taken from the fitted residual).
+  double noise_m = 0;
   calib::IdentifyOptions identify;
   calib::ModelOptions model;
 };
 /// Identifies and writes calibrated.urdf, calibration.json, report.md, report.html.
+/// Data with fewer independent equations than parameters are refused
+/// (InputError, nothing written). calibration.json carries "reliable" and
+/// "reliability_issues" (calib::assess_reliability); the caller decides the
+/// exit status (exit_code::kUnreliable when not reliable).
 /// `html_section`, if given, receives the report body (for larger reports).
 nlohmann::json run_identify(const IdentifyJob& job, std::string* html_section = nullptr);
 
 struct CompensateJob {
   std::string calibration_dir, targets, output;
   unsigned long seed = 1;
+  double max_joint_change_rad = 0.1;  ///< --max-joint-change (see calib::CompensationOptions)
 };
 /// Joint commands for target poses (x,y,z,qx,qy,qz,qw in the calibrated base
 /// frame, optionally with q1..qN seeds) or for nominal commands (q1..qN: the
-/// pose the nominal model gives them is the target).
+/// pose the nominal model gives them is the target). Commands stay on the
+/// seed's IK branch; refused targets get ok = 0, NaN joints and a reason in
+/// the JSON beside the output ("failed").
 nlohmann::json run_compensate(const CompensateJob& job);
 
 }  // namespace metrobot::jobs

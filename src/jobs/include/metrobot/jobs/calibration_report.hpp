@@ -18,6 +18,10 @@ struct CalibrationSummary {
   bool has_truth = false;
   calib::Verification truth_before, truth_after;  ///< validation vs noise-free truth (simulation)
   double predicted_rms_mm = 0;
+  double noise_sigma_mm = 0;     ///< tracker noise per axis behind the noise floor
+  std::string noise_source;      ///< "--noise-mm" or "fitted residual sigma"
+  bool reliable = true;
+  std::vector<std::string> reliability_issues;
   unsigned long seed = 0;
 };
 
