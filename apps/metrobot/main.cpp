@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     c->add_option("--scan-center", center, "scan sampler: point looked at, x,y,z in the robot base frame, m")
         ->default_str("0.5,0,0.15");
-    c->add_option("--scan-radius", so.scan_radius_m, "scan sampler: distance of the tool from --scan-center, m")
+    c->add_option("--scan-radius", so.scan_radius_m, "scan sampler: distance of the tool-link origin from --scan-center, m")
         ->capture_default_str();
   };
   auto parse_center = [](const std::string& s, calib::SamplingOptions& so) {
@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
       ->required();
   idf->add_option("--validation", ij.validation, "validation measurement CSV (fresh configurations, same format)");
   idf->add_option("--validation-truth", ij.validation_truth,
-                  "noise-free validation positions (simulation only; never used to estimate)");
+                  "noise-free validation positions, same format (simulation only; used to score, never to estimate)");
   idf->add_option("--noise-mm", id_noise_mm,
                   "stated tracker noise per axis, mm (optional; default: unknown, the noise floor then comes from the "
                   "fitted residual); a residual above 3x it marks the result unreliable")
@@ -200,7 +200,8 @@ int main(int argc, char** argv) {
       "parameters: 6 per configuration plus 3M-6 for the marker body); 5 written but NOT reliable "
       "(calibration.json: reliable false, reliability_issues): parameters held at nominal, condition number of the "
       "column-scaled identification Jacobian above 1e4, residual above 3x --noise-mm, or on --validation a "
-      "calibrated error not below the nominal one or a predicted error as large as the nominal one.");
+      "calibrated error not below the nominal one, above 2x what the noise floor and the covariance predict, or a "
+      "predicted error as large as the nominal one.");
 
   CompensateJob cj;
   auto* cmp = cal->add_subcommand("compensate", "joint commands that bring the calibrated robot to target poses");

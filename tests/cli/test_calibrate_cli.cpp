@@ -488,3 +488,16 @@ TEST(CalibrateCli, CompensationRefusesReconfigurationWithExit4) {
   EXPECT_EQ(j["failed"][0]["row"], 2);
   EXPECT_NE(j["failed"][0]["reason"].get<std::string>().find("joint change"), std::string::npos);
 }
+
+TEST(CalibrateCli, HelpNamesUnitsFramesAndDefaults) {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> want = {
+      {"select", {"rad", "base frame", ", m", "=500", "=98", "=random", "=0.05", "minimum"}},
+      {"simulate", {"mm", "tracker frame", "=0.2", "=50", "[0, 1)", "base frame"}},
+      {"identify", {"rad", "tracker frame", "tool-link frame", "mm", "=none", "Exit status", "unreliable"}},
+      {"compensate", {"calibrated base frame", "rad", "=0.1", "Exit status: 0", "4 some targets"}}};
+  for (const auto& [cmd, words] : want) {
+    CliResult r = run("calibrate " + cmd + " --help");
+    EXPECT_EQ(r.status, 0) << cmd;
+    for (const auto& w : words) EXPECT_NE(r.out.find(w), std::string::npos) << cmd << ": no '" << w << "'";
+  }
+}
