@@ -93,6 +93,22 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
       std::printf("simulated %d trial(s) of %zu poses (%s, seed %lu); wrote %s\n", job->trials,
                   handeye::half_sphere_stations(job->simulation).size(), j["mode"].get<std::string>().c_str(),
                   job->seed, job->output.c_str());
+      if (j.contains("error_summary")) {
+        // True errors of X over the trials, per method (the truth is known here).
+        std::printf("true error of %s over %d trial(s): median / 95th percentile / max\n",
+                    j["x_name"].get<std::string>().c_str(), job->trials);
+        std::printf("  %-11s %-26s %s\n", "method", "translation (mm)", "rotation (mrad)");
+        for (const char* m : {"park", "daniilidis", "shah", "refined"}) {
+          const auto& x = j["error_summary"][m]["X"];
+          auto three = [](const nlohmann::json& d) {
+            char b[96];
+            std::snprintf(b, sizeof b, "%.3f / %.3f / %.3f", 1e3 * d["median"].get<double>(),
+                          1e3 * d["p95"].get<double>(), 1e3 * d["max"].get<double>());
+            return std::string(b);
+          };
+          std::printf("  %-11s %-26s %s\n", m, three(x["translation_m"]).c_str(), three(x["rotation_rad"]).c_str());
+        }
+      }
       return 0;
     };
     hooks.push_back(h);

@@ -1,5 +1,6 @@
 // Maximum-likelihood refinement of X and Z on all absolute poses (Ceres). The
 // only translation unit of the module that includes Ceres.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -114,6 +115,20 @@ Mat6 effective_covariance(const Iso3& P, const Iso3& X, const Iso3& Z, Mode m, c
   return 0.5 * (cov + cov.transpose());
 }
 
+void noise_model_fit(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X, const Iso3& Z,
+                     const SolveOptions& o, HandEyeResult& out) {
+  // Raw (non-robust) whitened chi-square.
+  out.chi2 = 0;
+  const Iso3 Xi = X.inverse();
+  const int n = static_cast<int>(P.size());
+  for (int i = 0; i < n; ++i) {
+    const Mat6 Wi = whitening(effective_covariance(P[i], X, Z, o.mode, o.noise));
+    out.chi2 += (Wi * residual(C[i], Iso3(Xi * P[i].inverse() * Z))).squaredNorm();
+  }
+  out.dof = 6 * n - 12;
+  out.sigma0 = out.dof > 0 ? std::sqrt(out.chi2 / out.dof) : 0.0;
+}
+
 void refine(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X0, const Iso3& Z0,
             const SolveOptions& o, HandEyeResult& out) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -182,15 +197,14 @@ void refine(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& 
   }
   out.X = X;
   out.Z = Z;
-  // Raw (non-robust) whitened chi-square at the solution.
-  out.chi2 = 0;
-  const Iso3 Xi = X.inverse();
-  for (int i = 0; i < n; ++i) {
-    const Mat6 Wi = whitening(effective_covariance(P[i], X, Z, o.mode, o.noise));
-    out.chi2 += (Wi * residual(C[i], Iso3(Xi * P[i].inverse() * Z))).squaredNorm();
+  noise_model_fit(P, C, X, Z, o, out);
+  // A posteriori variance factor: the noise the residuals show, never below the model's.
+  out.variance_factor = std::max(1.0, out.sigma0 * out.sigma0);
+  if (out.has_covariance) {
+    out.covariance *= out.variance_factor;
+    out.std_X *= std::sqrt(out.variance_factor);
+    out.std_Z *= std::sqrt(out.variance_factor);
   }
-  out.dof = 6 * n - 12;
-  out.sigma0 = out.dof > 0 ? std::sqrt(out.chi2 / out.dof) : 0.0;
   out.pose_residuals = pose_residual_stats(P, C, X, Z);
   out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

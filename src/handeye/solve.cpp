@@ -43,10 +43,88 @@ void SolveOptions::validate() const {
                      fmt::format("{}", max_pair_angle_rad));
   if (!(max_rotation_mismatch_rad > 0))
     throw InputError("", 0, "max_rotation_mismatch_rad", "must be > 0 rad", fmt::format("{}", max_rotation_mismatch_rad));
+  if (!(max_sigma0 == 0 || (max_sigma0 >= 1 && std::isfinite(max_sigma0))))
+    throw InputError("", 0, "max_sigma0", "must be >= 1 (times the noise model) or 0 (no check)",
+                     fmt::format("{}", max_sigma0));
   noise.validate();
 }
 
 namespace {
+
+// The rotation of a pose whose quaternion was written w,x,y,z but read as
+// x,y,z,w (the file's qx..qw columns held w, x, y, z).
+Iso3 scalar_first_reread(const Iso3& T) {
+  const Eigen::Quaterniond q_read(T.linear());
+  Iso3 out = T;
+  out.linear() = Eigen::Quaterniond(q_read.x(), q_read.y(), q_read.z(), q_read.w()).normalized().toRotationMatrix();
+  return out;
+}
+
+// Residuals far beyond the noise model: try the mistakes a user makes most
+// (the other frame convention, quaternions scalar first in either file) and
+// name those that fit, then refuse.
+[[noreturn]] void refuse_misfit(const PoseData& data, const SolveOptions& o, const HandEyeResult& res) {
+  struct Variant {
+    const char* what;
+    bool flip_mode, robot_wxyz, camera_wxyz;
+  };
+  // In the order of how likely the mistake is (one export tool writes both
+  // files, so both quaternion orders are wrong together); a symmetric pose set
+  // can fit more than one variant: the first that fits is named as the cause.
+  const Variant variants[] = {
+      {"the other frame convention", true, false, false},
+      {"both files' quaternions read as w,x,y,z", false, true, true},
+      {"the robot file's quaternions read as w,x,y,z", false, true, false},
+      {"the camera file's quaternions read as w,x,y,z", false, false, true},
+      {"the other frame convention and both files' quaternions read as w,x,y,z", true, true, true},
+      {"the other frame convention and the robot file's quaternions read as w,x,y,z", true, true, false},
+      {"the other frame convention and the camera file's quaternions read as w,x,y,z", true, false, true}};
+  std::string fits, also;
+  for (const Variant& v : variants) {
+    PoseData d = data;
+    if (v.robot_wxyz)
+      for (Iso3& T : d.T_base_flange) T = scalar_first_reread(T);
+    if (v.camera_wxyz)
+      for (Iso3& T : d.T_camera_target) T = scalar_first_reread(T);
+    SolveOptions o2 = o;
+    o2.max_sigma0 = 0;
+    if (v.flip_mode) o2.mode = o.mode == Mode::EyeInHand ? Mode::EyeToHand : Mode::EyeInHand;
+    try {
+      const HandEyeResult r = solve_hand_eye(d, o2);
+      if (r.dof > 0 && r.sigma0 <= o.max_sigma0 / 2 && !fits.empty()) {
+        also += fmt::format("{}{} ({:.1f}x)", also.empty() ? "" : "; ", v.what, r.sigma0);
+      } else if (r.dof > 0 && r.sigma0 <= o.max_sigma0 / 2) {
+        std::string fix;
+        if (v.flip_mode)
+          fix = o.mode == Mode::EyeInHand ? "add --eye-to-hand (camera fixed in the cell, target on the flange)"
+                                          : "drop --eye-to-hand (camera on the flange, target fixed in the cell)";
+        if (v.robot_wxyz || v.camera_wxyz)
+          fix += std::string(fix.empty() ? "" : " and ") + "write the quaternions of " +
+                 (v.robot_wxyz && v.camera_wxyz ? "both files" : v.robot_wxyz ? data.robot_source : data.camera_source) +
+                 " scalar last (x,y,z,qx,qy,qz,qw)";
+        fits = fmt::format("with {} the residuals are {:.1f}x the noise model. Likely fix: {}", v.what, r.sigma0, fix);
+      }
+    } catch (const InputError&) {
+      // This variant is degenerate or inconsistent too: not the cause.
+    }
+  }
+  std::string msg = fmt::format(
+      "residuals are {:.1f}x the noise model (sigma0, refused above {:g}): these poses do not fit one rigid "
+      "hand-eye transform, so no result is written.",
+      res.sigma0, o.max_sigma0);
+  if (!fits.empty()) {
+    msg += " Tried on your data: " + fits + ".";
+    if (!also.empty()) msg += " (Equally consistent, less likely: " + also + ".)";
+  } else
+    msg += fmt::format(
+        " Likely causes: the frame convention ({}; --eye-to-hand for a camera fixed in the cell; robot rows must be "
+        "T_base_flange, camera rows T_camera_target, not their inverses), the quaternion order (both files need "
+        "x,y,z,qx,qy,qz,qw, scalar last), the pose pairing (row i of both files must be the same station), or "
+        "--sigma-* far smaller than the real noise.",
+        mode_name(o.mode));
+  throw InputError(data.robot_source, 0, "poses", msg);
+}
+
 
 // Whitened cost of a candidate on the absolute poses (to rank the closed forms).
 double candidate_cost(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const ClosedFormResult& c,
@@ -119,8 +197,10 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
     res.X = cf.X;
     res.Z = cf.Z;
     res.pose_residuals = pose_residual_stats(P, C, res.X, res.Z);
+    noise_model_fit(P, C, res.X, res.Z, o, res);
     res.termination = "closed form";
   }
+  if (o.max_sigma0 > 0 && res.dof > 0 && !(res.sigma0 <= o.max_sigma0)) refuse_misfit(data, o, res);
   res.motion_consistency = motion_consistency_stats(pairs, res.X);
   res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
@@ -135,7 +215,8 @@ std::string HandEyeResult::brief_report() const {
   s += fmt::format("  {} translation [{:.3f}, {:.3f}, {:.3f}] mm, rotation {:.4f} rad\n", x_name(mode), tX.x(), tX.y(),
                    tX.z(), Eigen::AngleAxisd(X.linear()).angle());
   if (has_covariance)
-    s += fmt::format("    std: rotation [{:.3f}, {:.3f}, {:.3f}] mrad, translation [{:.3f}, {:.3f}, {:.3f}] mm\n",
+    s += fmt::format("    std{}: rotation [{:.3f}, {:.3f}, {:.3f}] mrad, translation [{:.3f}, {:.3f}, {:.3f}] mm\n",
+                     variance_factor > 1 ? fmt::format(" (scaled by the fitted noise, x{:.2f})", std::sqrt(variance_factor)) : "",
                      1e3 * std_X[0], 1e3 * std_X[1], 1e3 * std_X[2], 1e3 * std_X[3], 1e3 * std_X[4], 1e3 * std_X[5]);
   s += fmt::format("  {} translation [{:.3f}, {:.3f}, {:.3f}] mm\n", z_name(mode), tZ.x(), tZ.y(), tZ.z());
   if (has_covariance)

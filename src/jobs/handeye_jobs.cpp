@@ -1,6 +1,10 @@
 #include "metrobot/jobs/handeye_jobs.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -57,8 +61,9 @@ json result_json(const handeye::HandEyeResult& r, const handeye::SolveOptions& o
     j["covariance"] = cov;
     j["covariance_note"] = fmt::format(
         "order [dw, dt] of {} then of {}; the truth is (Exp(dw) R, t + dt), rad and m, parent-frame axes; "
-        "from the noise model (not rescaled by sigma0)",
+        "from the noise model times variance_factor = max(1, sigma0^2) (the fitted noise)",
         xn, zn);
+    j["variance_factor"] = r.variance_factor;
   } else {
     j[xn + "_std"] = nullptr;
     j["std_note"] = "standard deviations come with the refined method only";
@@ -94,6 +99,50 @@ json result_json(const handeye::HandEyeResult& r, const handeye::SolveOptions& o
   return j;
 }
 
+// The CLI flag of an option field (errors name what the user typed, not our members).
+std::string flag_of(const std::string& field) {
+  static const std::map<std::string, std::string> flags = {
+      {"latitudes_rad", "--latitudes"},
+      {"azimuths", "--azimuths"},
+      {"azimuth_offset_rad", "--azimuth-offset"},
+      {"radius_m", "--radius"},
+      {"rolls_rad", "--rolls"},
+      {"tilt_rad", "--tilt"},
+      {"camera_rotation_rad", "--sigma-camera-rotation"},
+      {"camera_translation_m", "--sigma-camera-translation"},
+      {"robot_rotation_rad", "--sigma-robot-rotation"},
+      {"robot_translation_m", "--sigma-robot-translation"},
+      {"method", "--method"},
+      {"loss", "--loss"},
+      {"loss_scale", "--loss-scale"},
+      {"min_axis_spread_rad", "--min-axis-spread"}};
+  const auto it = flags.find(field);
+  return it == flags.end() ? field : it->second;
+}
+
+template <class F>
+void with_flag_names(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    if (!e.file().empty()) throw;
+    throw InputError("", 0, flag_of(e.field()), e.message(), e.value());
+  }
+}
+
+// Median, 95th percentile and maximum of a sample.
+json distribution_json(std::vector<double> v) {
+  if (v.empty()) return nullptr;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) {
+    const double x = p * double(v.size() - 1);
+    const size_t i = size_t(std::floor(x));
+    const double f = x - double(i);
+    return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v.back();
+  };
+  return {{"median", q(0.5)}, {"p95", q(0.95)}, {"max", v.back()}};
+}
+
 json error_json(const Iso3& est, const Iso3& truth) {
   const auto e = handeye::pose_error(est, truth);
   return {{"rotation_rad", e.rotation_rad}, {"translation_m", e.translation_m}};
@@ -105,7 +154,7 @@ json run_handeye_solve(const HandeyeSolveJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output JSON path is required");
   std::error_code ec;
   if (fs::is_directory(job.output, ec)) throw InputError("", 0, "--output", "is a directory; give a JSON file", job.output);
-  job.solve.validate();
+  with_flag_names([&] { job.solve.validate(); });
   handeye::PoseData data = handeye::read_pose_data(job.robot_poses, job.camera_poses);
   const handeye::HandEyeResult r = handeye::solve_hand_eye(data, job.solve);
   json j = result_json(r, job.solve);
@@ -118,7 +167,7 @@ json run_handeye_solve(const HandeyeSolveJob& job) {
 
 json run_handeye_simulate(const HandeyeSimulateJob& job) {
   OutputSet out(job.output);
-  job.simulation.validate();
+  with_flag_names([&] { job.simulation.validate(); });
   if (job.trials < 1 || job.trials > 100000)
     throw InputError("", 0, "--trials", "must be in [1, 100000]", std::to_string(job.trials));
   handeye::SolveOptions so = job.solve;
@@ -126,10 +175,12 @@ json run_handeye_simulate(const HandeyeSimulateJob& job) {
   if (job.evaluate) {
     // The evaluation weighs with the simulated noise (camera sigmas must be > 0).
     so.noise = job.simulation.noise;
-    so.validate();
+    with_flag_names([&] { so.validate(); });
   }
   const std::string xn = handeye::x_name(job.simulation.mode), zn = handeye::z_name(job.simulation.mode);
   json eval = json::array();
+  const char* methods[] = {"park", "daniilidis", "shah", "refined"};
+  std::map<std::string, std::array<std::vector<double>, 4>> errors;  // method -> X t, X r, Z t, Z r
   for (int k = 0; k < job.trials; ++k) {
     const unsigned long seed = job.seed + static_cast<unsigned long>(k);
     Rng rng(seed);
@@ -157,12 +208,17 @@ json run_handeye_simulate(const HandeyeSimulateJob& job) {
     out.add(dir + "truth.json", t.dump(2) + "\n");
     if (!job.evaluate) continue;
     json e = {{"trial", k}, {"seed", seed}};
-    for (const char* m : {"park", "daniilidis", "shah", "refined"}) {
+    for (const char* m : methods) {
       so.method = m;
       const auto t0 = std::chrono::steady_clock::now();
       const handeye::HandEyeResult r = handeye::solve_hand_eye(s.measured, so);
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       json mj = {{"X", error_json(r.X, s.X)}, {"Z", error_json(r.Z, s.Z)}, {"time_s", dt}};
+      auto& es = errors[m];
+      es[0].push_back(mj["X"]["translation_m"].get<double>());
+      es[1].push_back(mj["X"]["rotation_rad"].get<double>());
+      es[2].push_back(mj["Z"]["translation_m"].get<double>());
+      es[3].push_back(mj["Z"]["rotation_rad"].get<double>());
       if (r.has_covariance) {
         mj["std_X"] = std_json(r.std_X);
         mj["std_Z"] = std_json(r.std_Z);
@@ -179,7 +235,16 @@ json run_handeye_simulate(const HandeyeSimulateJob& job) {
   if (job.evaluate) {
     json ej = summary;
     ej["note"] = "true errors of X and Z per trial and method: rotation angle (rad), translation distance (m)";
+    json dist = json::object();
+    for (const char* m : methods) {
+      const auto& es = errors[m];
+      dist[m] = {{"X", {{"translation_m", distribution_json(es[0])}, {"rotation_rad", distribution_json(es[1])}}},
+                 {"Z", {{"translation_m", distribution_json(es[2])}, {"rotation_rad", distribution_json(es[3])}}}};
+    }
+    ej["summary"] = dist;
+    ej["summary_note"] = "median, 95th percentile (linear interpolation) and maximum over the trials of the true errors";
     ej["results"] = eval;
+    summary["error_summary"] = dist;
     out.add("evaluation.json", ej.dump(1) + "\n");
     summary["evaluation"] = out.path("evaluation.json");
   }

@@ -242,3 +242,40 @@ TEST(HandEyeAccuracy, RobustLossRejectsAnOutlierPose) {
   EXPECT_LT(robust.translation_m, 2e-3);
   EXPECT_LT(robust.translation_m, 0.5 * plain.translation_m);
 }
+
+// Issue 17.2: the real noise is 3x the model the user gave. The residuals show
+// it (sigma0 about 3) and the reported standard deviations are scaled by it,
+// so they still predict the observed errors (before: the model's stds, 3x too
+// small: observed RMS / predicted std about 3).
+TEST(HandEyeAccuracy, StdsScaleWithTheFittedNoise) {
+  SimulationOptions so;
+  so.noise.camera_rotation_rad *= 3;
+  so.noise.camera_translation_m *= 3;
+  so.noise.robot_rotation_rad *= 3;
+  so.noise.robot_translation_m *= 3;
+  SolveOptions o;  // the default model: a third of the real noise
+  double se_t = 0, se_r = 0, sp_t = 0, sp_r = 0;
+  std::vector<double> s0;
+  for (int k = 0; k < 60; ++k) {
+    Rng rng(100 + k);
+    const SimulatedData s = simulate_half_sphere(so, rng);
+    const HandEyeResult r = solve_hand_eye(s.measured, o);
+    ASSERT_TRUE(r.has_covariance);
+    EXPECT_NEAR(r.variance_factor, r.sigma0 * r.sigma0, 1e-12);
+    s0.push_back(r.sigma0);
+    const PoseError e = pose_error(r.X, s.X);
+    se_t += e.translation_m * e.translation_m;
+    se_r += e.rotation_rad * e.rotation_rad;
+    sp_t += r.std_X.tail<3>().squaredNorm();
+    sp_r += r.std_X.head<3>().squaredNorm();
+  }
+  const double ratio_t = std::sqrt(se_t / sp_t), ratio_r = std::sqrt(se_r / sp_r);
+  std::printf("noise 3x the model: median sigma0 %.3f; observed RMS / reported std %.3f (t), %.3f (r)\n", median(s0),
+              ratio_t, ratio_r);
+  EXPECT_GT(median(s0), 2.6);
+  EXPECT_LT(median(s0), 3.4);
+  EXPECT_GT(ratio_t, 0.75);
+  EXPECT_LT(ratio_t, 1.35);
+  EXPECT_GT(ratio_r, 0.75);
+  EXPECT_LT(ratio_r, 1.35);
+}

@@ -8,6 +8,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -177,5 +180,104 @@ TEST(HandEyeCli, BadInputExitsTwoNamingFileLineField) {
   EXPECT_NE(err.find("method"), std::string::npos) << err;
   // Nothing was written by any failing run.
   EXPECT_FALSE(fs::exists(d / "out.json"));
+  fs::remove_all(d);
+}
+
+namespace {
+// The pose file with its quaternions written scalar first (w,x,y,z) under
+// the x,y,z,qx,qy,qz,qw header: a common export mistake.
+std::string scalar_first(const std::vector<Iso3>& poses) {
+  std::string s = "x,y,z,qx,qy,qz,qw\n";
+  for (const Iso3& T : poses) {
+    Eigen::Quaterniond q(T.linear());
+    const Vec3 t = T.translation();
+    s += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", t.x(), t.y(), t.z(), q.w(), q.x(),
+                     q.y(), q.z());
+  }
+  return s;
+}
+}  // namespace
+
+// Issue 17.2: data in the other frame convention, or quaternions scalar first,
+// gave "residuals 230.8x the noise model" with exit 0 and a 0.225 mm std. Now:
+// exit 2, nothing written, and the message names the mistake it found.
+TEST(HandEyeCli, WrongConventionOrQuaternionOrderIsRefusedWithTheCause) {
+  const fs::path d = scratch("misfit");
+  const std::string out = (d / "out.json").string();
+  std::string err;
+  // Eye-to-hand data solved as eye-in-hand.
+  ASSERT_EQ(run("handeye simulate --eye-to-hand --seed 5 --output " + (d / "e2h").string()), 0);
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "e2h" / "robot_poses.csv").string() + " --camera-poses " +
+                    (d / "e2h" / "camera_poses.csv").string() + " --output " + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("x the noise model"), std::string::npos) << err;
+  EXPECT_NE(err.find("add --eye-to-hand"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(out));
+  // Quaternions w,x,y,z in both files (eye-in-hand, right mode).
+  SimulationOptions so;
+  Rng rng(5);
+  const SimulatedData s = simulate_half_sphere(so, rng);
+  write(d / "r.csv", scalar_first(s.measured.T_base_flange));
+  write(d / "c.csv", scalar_first(s.measured.T_camera_target));
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "r.csv").string() + " --camera-poses " + (d / "c.csv").string() +
+                    " --output " + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("x the noise model"), std::string::npos) << err;
+  EXPECT_NE(err.find("scalar last (x,y,z,qx,qy,qz,qw)"), std::string::npos) << err;
+  EXPECT_EQ(err.find("--eye-to-hand"), std::string::npos) << err;  // the convention was right
+  EXPECT_FALSE(fs::exists(out));
+  // Rows that do not belong together (the robot positions of other stations,
+  // rotations intact, so the rotation-angle check passes): no variant fits,
+  // every likely cause is listed.
+  std::vector<Iso3> mixed = s.measured.T_base_flange;
+  for (size_t i = 0; i < mixed.size(); ++i)
+    mixed[i].translation() = s.measured.T_base_flange[(i + 5) % mixed.size()].translation();
+  write(d / "r_mixed.csv", format_pose_csv(mixed));
+  write(d / "c_ok.csv", format_pose_csv(s.measured.T_camera_target));
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "r_mixed.csv").string() + " --camera-poses " +
+                    (d / "c_ok.csv").string() + " --output " + out,
+                &err),
+            2);
+  EXPECT_NE(err.find("x the noise model"), std::string::npos) << err;
+  for (const char* cause : {"frame convention", "--eye-to-hand", "scalar last", "pose pairing"})
+    EXPECT_NE(err.find(cause), std::string::npos) << cause << ": " << err;
+  EXPECT_FALSE(fs::exists(out));
+  // The right convention still solves (exit 0), with a variance factor near 1.
+  ASSERT_EQ(run("handeye solve --eye-to-hand --robot-poses " + (d / "e2h" / "robot_poses.csv").string() +
+                " --camera-poses " + (d / "e2h" / "camera_poses.csv").string() + " --output " + out),
+            0);
+  const auto j = nlohmann::json::parse(read_text_file(out));
+  EXPECT_LT(j["variance_factor"].get<double>(), 1.5);
+  fs::remove_all(d);
+}
+
+// Issue 17.19b / 17.16: `simulate --trials N --evaluate` summarises the true
+// errors (median, 95th percentile, max; checked against the per-trial
+// results), and option errors name the flag the user typed.
+TEST(HandEyeCli, SimulateEvaluateSummarisesAndErrorsNameFlags) {
+  const fs::path d = scratch("eval");
+  jobs::HandeyeSimulateJob job;
+  job.trials = 5;
+  job.evaluate = true;
+  job.seed = 3;
+  job.output = (d / "ev").string();
+  const auto j = jobs::run_handeye_simulate(job);
+  const auto e = nlohmann::json::parse(read_text_file((d / "ev" / "evaluation.json").string()));
+  std::vector<double> t;
+  for (const auto& r : e["results"]) t.push_back(r["refined"]["X"]["translation_m"].get<double>());
+  std::sort(t.begin(), t.end());
+  const auto& sx = j["error_summary"]["refined"]["X"]["translation_m"];
+  EXPECT_DOUBLE_EQ(sx["median"].get<double>(), t[2]);
+  EXPECT_DOUBLE_EQ(sx["max"].get<double>(), t[4]);
+  EXPECT_NEAR(sx["p95"].get<double>(), t[3] + 0.8 * (t[4] - t[3]), 1e-15);
+  EXPECT_EQ(e["summary"], j["error_summary"]);
+  std::string err;
+  EXPECT_EQ(run("handeye simulate --rolls 4 --output " + (d / "bad").string(), &err), 2);
+  EXPECT_NE(err.find("--rolls"), std::string::npos) << err;
+  EXPECT_EQ(err.find("rolls_rad"), std::string::npos) << err;
+  EXPECT_EQ(run("handeye simulate --sigma-camera-translation -1 --output " + (d / "bad").string(), &err), 2);
+  EXPECT_NE(err.find("--sigma-camera-translation"), std::string::npos) << err;
   fs::remove_all(d);
 }

@@ -26,7 +26,13 @@
 // X is (Exp(dw) R_X, t_X + dt) with [dw; dt] ~ N(0, covariance block); the
 // standard deviations are [rotation about x, y, z (rad); translation x, y, z (m)]
 // in the parent frame of the transform (flange for T_flange_camera, base for
-// T_base_target).
+// T_base_target). They are scaled by the fitted noise (the a posteriori
+// variance factor max(1, sigma0^2)): residuals 3x the noise model mean
+// standard deviations 3x the model's; they never claim less than the model.
+// Residuals an order of magnitude beyond the noise model (sigma0 >
+// SolveOptions::max_sigma0) are not noise: solve_hand_eye() refuses them
+// (InputError) naming the likely causes it can test (the other frame
+// convention, quaternions written scalar first) and those it cannot (pose pairing).
 //
 // Error tiers: solve_hand_eye() throws InputError for bad or degenerate user
 // data (fewer than 3 poses, near-zero relative rotations, all relative rotation
@@ -90,6 +96,9 @@ struct SolveOptions {
   /// A pair's robot and camera motions rotate by the same angle; a median
   /// disagreement above this means the rows do not correspond (InputError).
   double max_rotation_mismatch_rad = 0.1;
+  /// Residuals above this many times the noise model (sigma0) are refused
+  /// (InputError with the likely causes); 0 disables the check.
+  double max_sigma0 = 10.0;
   void validate() const;  ///< InputError naming the bad field
 };
 
@@ -150,8 +159,10 @@ struct HandEyeResult {
   std::string initial_method;  ///< closed form that started the refinement ("" for closed forms)
   Iso3 X = Iso3::Identity();   ///< T_flange_camera (eye-in-hand) or T_base_camera
   Iso3 Z = Iso3::Identity();   ///< T_base_target (eye-in-hand) or T_flange_target
-  /// Covariance of [dw_X, dt_X, dw_Z, dt_Z] (see the file comment); only for "refined".
+  /// Covariance of [dw_X, dt_X, dw_Z, dt_Z] (see the file comment); only for
+  /// "refined". Scaled by variance_factor, as are std_X and std_Z.
   bool has_covariance = false;
+  double variance_factor = 1;  ///< max(1, sigma0^2): the noise model's covariance times this
   Mat12 covariance = Mat12::Zero();
   Vec6 std_X = Vec6::Zero(), std_Z = Vec6::Zero();
   /// Camera-frame residuals of every absolute pose: measured T_camera_target_i
@@ -181,6 +192,11 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o);
 /// termination of `out`. Two passes: the second re-linearises the weights.
 void refine(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X0, const Iso3& Z0,
             const SolveOptions& o, HandEyeResult& out);
+
+/// Whitened chi-square of every absolute pose at (X, Z) under the noise model
+/// (fills chi2, dof = 6 N - 12 and sigma0 of `out`).
+void noise_model_fit(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X, const Iso3& Z,
+                     const SolveOptions& o, HandEyeResult& out);
 
 /// Effective 6x6 covariance of the camera-frame residual [log(R_meas R_pred^T);
 /// t_meas - t_pred] of pose i at (X, Z): camera noise plus the robot noise
