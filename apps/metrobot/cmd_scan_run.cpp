@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "metrobot/core/exit_codes.hpp"
 #include "metrobot/execution/runner.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
@@ -30,14 +31,22 @@ std::vector<CommandHook> add_scan_run_commands(CLI::App& app) {
     rc->add_option("--frames", job->frames, "directory of frame_NNNNNN.json + .depth.f32")->required();
     rc->add_option("--output", job->output, "output directory: mesh.ply, cloud.ply, poses.csv, reconstruction.json")
         ->required();
-    rc->add_option("--handeye", job->handeye, "hand-eye JSON with T_flange_camera (default: FRAMES/handeye.json)");
+    rc->add_option("--handeye", job->handeye, "hand-eye JSON with T_flange_camera, or 'identity' (default: the handeye.json `scan run` wrote for "
+                   "FRAMES = OUT/campaign/data, else FRAMES/handeye.json; none found: exit 2)");
     rc->add_option("--method", job->method, "none | sequential | pose-graph")->capture_default_str();
     rc->add_option("--reference", job->reference, "reference object (bunny, sphere:R, mesh file) for the object pose");
-    rc->add_option("--reference-pose", job->reference_pose, "initial object pose x,y,z,roll,pitch,yaw (m, rad)");
+    rc->add_option("--reference-pose", job->reference_pose, "start of the object-pose ICP x,y,z,roll,pitch,yaw (m, rad); without it the reference is found by "
+                   "global registration (FPFH + RANSAC), then ICP");
     CommandHook h;
     h.command = rc;
     h.run = [job]() {
-      const auto j = jobs::run_scan_reconstruct(*job);
+      nlohmann::json j;
+      try {
+        j = jobs::run_scan_reconstruct(*job, exec::install_stop_signal_handlers());
+      } catch (const scan::StopRequested&) {
+        std::printf("stopped before the end of the reconstruction: nothing written; run the same command again\n");
+        return exit_code::kPaused;
+      }
       std::printf("%s\nwrote %s/{mesh.ply, cloud.ply, poses.csv, reconstruction.json}\n",
                   j["brief_report"].get<std::string>().c_str(), job->output.c_str());
       return 0;
@@ -76,6 +85,11 @@ std::vector<CommandHook> add_scan_run_commands(CLI::App& app) {
                   s["hausdorff95_m"].get<double>() * 1e3);
       std::printf("wrote %s/{mesh.ply, cloud.ply, poses.csv, report.json, report.html, config.json, campaign/}\n",
                   output->c_str());
+      if (!j.value("reliable", true)) {
+        for (const auto& issue : j["reliability_issues"])
+          std::fprintf(stderr, "metrobot: warning: %s\n", issue.get<std::string>().c_str());
+        return exit_code::kUnreliable;
+      }
       return 0;
     };
     hooks.push_back(h);

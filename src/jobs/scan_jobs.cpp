@@ -55,7 +55,7 @@ Vec3 parse_vec3(const std::string& s, const std::string& field, int n_expected, 
     try {
       size_t used = 0;
       v.push_back(std::stod(tok, &used));
-      if (used != tok.size()) throw std::invalid_argument(tok);
+      if (used != tok.size() || !std::isfinite(v.back())) throw std::invalid_argument(tok);
     } catch (const std::exception&) {
       throw InputError("", 0, field, "not a number", tok);
     }
@@ -94,10 +94,12 @@ json reconstruction_json(const scan::Reconstruction& rec) {
                  {"pixels_dropped_at_edges", rec.fusion.pixels_dropped_at_edges},
                  {"time_s", rec.fusion.time_s}};
   j["object_pose"] = {{"method", rec.object.method},
-                      {"T_base_object", pose_json(rec.object.T_base_object)},
+                      {"ok", rec.object.ok},
+                      {"T_base_object", rec.object.ok ? pose_json(rec.object.T_base_object) : json(nullptr)},
                       {"centroid_m", {rec.object.centroid_m.x(), rec.object.centroid_m.y(), rec.object.centroid_m.z()}},
                       {"fitness", rec.object.fitness},
                       {"inlier_rmse_m", rec.object.inlier_rmse_m}};
+  if (!rec.object.ok) j["object_pose"]["failure"] = rec.object.failure;
   j["time_s"] = rec.time_s;
   return j;
 }
@@ -146,43 +148,86 @@ HandEyeInput read_hand_eye_json(const std::string& path) {
     }
     break;
   }
+  if (j.contains("prior_sigma_translation_m") || j.contains("prior_sigma_rotation_rad")) {
+    try {
+      h.prior_sigma_translation_m = j.at("prior_sigma_translation_m").get<double>();
+      h.prior_sigma_rotation_rad = j.at("prior_sigma_rotation_rad").get<double>();
+    } catch (const json::exception&) {
+      throw InputError(path, 0, "prior_sigma_translation_m", "expected both prior_sigma_translation_m and "
+                                                             "prior_sigma_rotation_rad as numbers (m, rad)");
+    }
+    if (!(h.prior_sigma_translation_m > 0 && h.prior_sigma_rotation_rad > 0 &&
+          std::isfinite(h.prior_sigma_translation_m) && std::isfinite(h.prior_sigma_rotation_rad)))
+      throw InputError(path, 0, "prior_sigma_translation_m", "prior sigmas must be finite and > 0");
+    h.has_priors = true;
+  }
   return h;
 }
 
-json run_scan_reconstruct(const ScanReconstructJob& job) {
+json run_scan_reconstruct(const ScanReconstructJob& job, const std::atomic<bool>* stop) {
   if (job.frames.empty()) throw InputError("", 0, "--frames", "missing");
   if (job.output.empty()) throw InputError("", 0, "--output", "missing");
   const auto frames = scan::read_frames(job.frames);
+  // The hand-eye transform: --handeye FILE, --handeye identity (the camera at
+  // the flange, on purpose), or the file `scan run` wrote next to these frames
+  // (FRAMES = OUT/campaign/data, the file OUT/handeye.json), or FRAMES/handeye.json.
+  // Never a silent identity: frames placed with the wrong transform still fuse
+  // into a plausible mesh, in the wrong place.
   HandEyeInput he;
-  std::string he_source = "identity (no hand-eye file)";
+  std::string he_source = "identity (--handeye identity)";
   std::string he_path = job.handeye;
-  if (he_path.empty() && fs::exists(fs::path(job.frames) / "handeye.json"))
-    he_path = (fs::path(job.frames) / "handeye.json").string();
-  if (!he_path.empty()) {
+  if (he_path.empty()) {
+    const fs::path frames_dir = fs::absolute(job.frames).lexically_normal();
+    std::vector<fs::path> candidates = {frames_dir / "handeye.json"};
+    if (frames_dir.filename() == "data" && frames_dir.parent_path().filename() == "campaign")
+      candidates.push_back(frames_dir.parent_path().parent_path() / "handeye.json");
+    for (const fs::path& c : candidates)
+      if (fs::is_regular_file(c)) {
+        he_path = c.string();
+        break;
+      }
+    if (he_path.empty()) {
+      std::string tried;
+      for (const fs::path& c : candidates) tried += (tried.empty() ? "" : ", ") + c.string();
+      throw InputError("", 0, "--handeye",
+                       fmt::format("no hand-eye transform: none of {} exists. Give the hand-eye JSON (T_flange_camera, "
+                                   "e.g. `handeye solve` output or OUT/handeye.json of `scan run`), or "
+                                   "--handeye identity if the frames' poses already are camera poses",
+                                   tried));
+    }
+  }
+  if (he_path != "identity") {
     he = read_hand_eye_json(he_path);
     he_source = he_path;
-  } else {
-    spdlog::warn("no --handeye: frames are placed with T_flange_camera = identity");
   }
   scan::ReconstructOptions o;
+  o.stop = stop;
   o.registration.method = scan::registration_method_from_string(job.method, "--method");
-  if (he.has_std) {
-    // Priors: hand-eye std combined with a kinematic floor (0.1 mm / 0.5 mrad).
-    o.registration.prior_sigma_translation_m = std::hypot(he.std_translation_m, 1e-4);
-    o.registration.prior_sigma_rotation_rad = std::hypot(he.std_rotation_rad, 5e-4);
+  if (he.has_priors) {
+    // The priors `scan run` used (hand-eye, robot noise and model error).
+    o.registration.prior_sigma_translation_m = he.prior_sigma_translation_m;
+    o.registration.prior_sigma_rotation_rad = he.prior_sigma_rotation_rad;
+  } else if (he.has_std) {
+    // Priors: hand-eye std combined with the arm's repeatability (the model's own error is not known here).
+    o.registration.prior_sigma_translation_m = std::hypot(he.std_translation_m, kRobotRepeatabilityTranslation_m);
+    o.registration.prior_sigma_rotation_rad = std::hypot(he.std_rotation_rad, kRobotRepeatabilityRotation_rad);
   }
   std::unique_ptr<scan::TriMesh> ref;
   Iso3 T_init = Iso3::Identity();
   if (!job.reference.empty()) {
     ref = std::make_unique<scan::TriMesh>(
         scan::reference_object(job.reference, "--reference", find_data_file("objects/bunny.ply")));
-    if (job.reference_pose.empty())
-      throw InputError("", 0, "--reference-pose", "needed with --reference (initial object pose x,y,z,r,p,y)");
-    Vec3 rpy;
-    const Vec3 xyz = parse_vec3(job.reference_pose, "--reference-pose", 6, &rpy);
-    T_init = make_transform(xyz, rpy);
+    if (!job.reference_pose.empty()) {
+      Vec3 rpy;
+      const Vec3 xyz = parse_vec3(job.reference_pose, "--reference-pose", 6, &rpy);
+      T_init = make_transform(xyz, rpy);
+    }
+  } else if (!job.reference_pose.empty()) {
+    throw InputError("", 0, "--reference-pose", "needs --reference (the object whose start pose it is)");
   }
-  const scan::Reconstruction rec = scan::reconstruct(frames, he.T_flange_camera, o, ref.get(), ref ? &T_init : nullptr);
+  // Without --reference-pose the object is found by global registration.
+  const scan::Reconstruction rec = scan::reconstruct(frames, he.T_flange_camera, o, ref.get(),
+                                                     ref && !job.reference_pose.empty() ? &T_init : nullptr);
   json j = {{"metrobot", version_string()},
             {"frames_dir", job.frames},
             {"frames", frames.size()},
@@ -295,7 +340,8 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   r.get(s, "handeye", "calibration_rolls", c.calibration_rolls_rad);
   r.get(s, "handeye", "calibration_tilt", c.calibration_tilt_rad);
   r.get(s, "handeye", "calibration_radius_m", c.calibration_radius_m);
-  s = r.section("robot", {"urdf", "true_urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "time_scale"});
+  s = r.section("robot", {"urdf", "true_urdf", "placement", "sigma_translation_m", "sigma_rotation_rad", "model_error_m",
+                          "time_scale"});
   r.get(s, "robot", "urdf", c.robot);
   r.get(s, "robot", "true_urdf", c.true_robot);
   // Relative robot paths: relative to the configuration file first, then to
@@ -309,6 +355,7 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   r.get(s, "robot", "placement", c.placement);
   r.get(s, "robot", "sigma_translation_m", c.robot_sigma_translation_m);
   r.get(s, "robot", "sigma_rotation_rad", c.robot_sigma_rotation_rad);
+  r.get(s, "robot", "model_error_m", c.model_error_m);
   r.get(s, "robot", "time_scale", c.time_scale);
   s = r.section("reconstruction", {"method", "voxel_m", "icp_max_correspondence_m", "tukey_k_m", "tsdf_voxel_m",
                                    "tsdf_truncation_m", "prior_sigma_translation_m", "prior_sigma_rotation_rad",
@@ -325,6 +372,7 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
     r.get(s, "reconstruction", "tsdf_truncation_m", c.reconstruction.fusion.truncation_m);
     r.get(s, "reconstruction", "prior_sigma_translation_m", c.reconstruction.registration.prior_sigma_translation_m);
     r.get(s, "reconstruction", "prior_sigma_rotation_rad", c.reconstruction.registration.prior_sigma_rotation_rad);
+    c.priors_given = s && (s["prior_sigma_translation_m"] || s["prior_sigma_rotation_rad"]);
     r.get(s, "reconstruction", "noise_floor", c.noise_floor);
   }
   s = r.section("evaluation", {"samples"});
@@ -332,7 +380,18 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   try {
     c.validate();
   } catch (const InputError& e) {
-    throw InputError(path, r.line(e.field()), e.field(), e.message(), e.value());
+    // The processing options name their own fields: give the YAML key the user typed.
+    static const std::map<std::string, std::string> yaml_key = {
+        {"registration.preprocess.voxel_m", "reconstruction.voxel_m"},
+        {"registration.icp.max_correspondence_m", "reconstruction.icp_max_correspondence_m"},
+        {"registration.icp.tukey_k_m", "reconstruction.tukey_k_m"},
+        {"fusion.voxel_m", "reconstruction.tsdf_voxel_m"},
+        {"fusion.truncation_m", "reconstruction.tsdf_truncation_m"},
+        {"registration.prior_sigma_translation_m", "reconstruction.prior_sigma_translation_m"},
+        {"registration.prior_sigma_rotation_rad", "reconstruction.prior_sigma_rotation_rad"}};
+    const auto k = yaml_key.find(e.field());
+    const std::string field = k == yaml_key.end() ? e.field() : k->second;
+    throw InputError(path, r.line(field), field, e.message(), e.value());
   }
   c.reconstruction.seed = c.seed;
   return c;
@@ -367,6 +426,15 @@ void ScanRunConfig::validate() const {
   if (!true_robot.empty() && placement != "runner")
     throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)", true_robot);
   if (time_scale <= 0) bad("robot.time_scale", "must be > 0", time_scale);
+  if (!(robot_sigma_translation_m >= 0 && std::isfinite(robot_sigma_translation_m)))
+    bad("robot.sigma_translation_m", "must be >= 0 m (per axis at the flange)", robot_sigma_translation_m);
+  if (!(robot_sigma_rotation_rad >= 0 && std::isfinite(robot_sigma_rotation_rad)))
+    bad("robot.sigma_rotation_rad", "must be >= 0 rad (per axis at the flange)", robot_sigma_rotation_rad);
+  if (!(model_error_m == -1 || (model_error_m >= 0 && std::isfinite(model_error_m))))
+    bad("robot.model_error_m", "must be >= 0 m (or -1: from calibration.json, else a nominal model's)", model_error_m);
+  if (handeye_method != "park" && handeye_method != "daniilidis" && handeye_method != "shah" &&
+      handeye_method != "refined")
+    throw InputError("", 0, "handeye.method", "must be park, daniilidis, shah or refined", handeye_method);
   if (evaluation_samples < 1000) bad("evaluation.samples", "must be >= 1000", evaluation_samples);
   reconstruction.validate();
 }
@@ -393,7 +461,7 @@ json ScanRunConfig::to_json() const {
                        {"calibration_tilt", calibration_tilt_rad},
                        {"calibration_radius_m", calibration_radius_m}}},
           {"robot", {{"urdf", robot}, {"true_urdf", true_robot}, {"placement", placement}, {"sigma_translation_m", robot_sigma_translation_m},
-                     {"sigma_rotation_rad", robot_sigma_rotation_rad}, {"time_scale", time_scale}}},
+                     {"sigma_rotation_rad", robot_sigma_rotation_rad}, {"model_error_m", model_error_m}, {"time_scale", time_scale}}},
           {"reconstruction", reconstruction.to_json()},
           {"noise_floor", noise_floor},
           {"evaluation", {{"samples", evaluation_samples}}}};
@@ -404,7 +472,7 @@ namespace {
 /// The simulated arm: the model the software believes (it plans with it and
 /// reports FK(believed, q)) and the robot that really moves (FK of the true
 /// chain, expressed in the believed base frame through the base registration
-/// a cell survey would give; see register_arm()). Without a true robot both are
+/// a cell survey gives; see survey_cell()). Without a true robot both are
 /// the believed model.
 struct SimArm {
   const KinematicChain* believed = nullptr;
@@ -417,53 +485,83 @@ struct SimArm {
   Iso3 believed_flange(const Eigen::VectorXd& q) const { return forward_kinematics(*believed, q); }
 };
 
-/// Registration of the true robot to the believed model: the base frame B
-/// and tool frame E with B FK_true(q) = FK_believed(q) E best over the
-/// workspace. Neither is the arm's kinematics: no calibration against an
-/// unknown tracker pose sees the base, and marker positions (or the hand-eye
-/// transform) absorb the tool; a cell registration with the robot gives B.
-/// Alternating rigid fits on flange points and points 0.1 m along its axes at
-/// `n` random configurations within the limits.
-struct ArmRegistration {
-  Iso3 T_believed_truebase = Iso3::Identity();     ///< B
+/// The cell survey a lab makes before scanning: a tracker (fixed in the cell)
+/// measures a marker body on the flange at a few configurations; the robot
+/// reports its believed FK at each. The robot-world hand-eye problem
+/// (eye-to-hand form: T_flange_base_i X C_i = Z with X = T_base_tracker,
+/// Z = T_flange_marker, C_i = T_tracker_marker_i; the handeye module's
+/// closed forms, then its ML refinement) gives where the believed base frame
+/// sits in the cell. The simulation's truths (where the tracker and the true
+/// base are, the marker on the true flange) only make the measurements.
+/// What follows for the simulated arm: B = T_believedbase_truebase =
+/// X T_tracker_truebase (how the true robot sits in the frame the user works
+/// in, survey noise and the believed model's fit error included) and E =
+/// T_believedflange_trueflange = Z T_trueflange_marker^-1 (the constant tool
+/// part, for scoring only). The fit is checked: residuals beyond the noise
+/// model (tracker noise, robot noise and the believed model's stated error)
+/// mean the believed model is worse than stated: InputError.
+struct CellSurvey {
+  Iso3 T_believed_truebase = Iso3::Identity();          ///< B
   Iso3 T_believedflange_trueflange = Iso3::Identity();  ///< E
-  double rms_m = 0;  ///< residual over the fitted points
+  int configurations = 0;
+  double sigma0 = 0;                   ///< residuals / noise model
+  double residual_translation_rms_m = 0, residual_rotation_rms_rad = 0;
+  std::string brief;
 };
-ArmRegistration register_arm(const KinematicChain& believed, const KinematicChain& truth, int n, Rng& rng) {
-  std::vector<Iso3> Tt, Tb;
+
+constexpr double kTrackerNoise_m = 0.2e-3;  // per axis and marker (the calibration module's tracker)
+constexpr int kSurveyConfigurations = 16;
+
+CellSurvey survey_cell(const KinematicChain& believed, const KinematicChain& truth, const ModelError& model,
+                       double robot_sigma_t, double robot_sigma_r, const std::string& source, Rng& rng) {
+  // Simulation truths: the tracker 2 m from the true base, a marker body on the flange.
+  const Iso3 T_tracker_truebase = make_transform(Vec3(1.6, -1.1, 0.4), Vec3(0.02, -0.03, 2.4));
+  const Iso3 T_trueflange_marker = make_transform(Vec3(0.01, 0.03, 0.07), Vec3(0.1, 0.2, 0.3));
+  // A regular tetrahedron of markers around the body's origin (rotation std sigma / sqrt(0.02 m^2) = 1.4 mrad).
+  const std::vector<Vec3> markers = {Vec3(0.05, 0.05, 0.05), Vec3(0.05, -0.05, -0.05), Vec3(-0.05, 0.05, -0.05),
+                                     Vec3(-0.05, -0.05, 0.05)};
   const Eigen::VectorXd lo = believed.lower(), hi = believed.upper();
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  for (int k = 0; k < n; ++k) {
+  std::uniform_real_distribution<double> U(0.1, 0.9);  // away from the limits, as a survey program would be
+  handeye::PoseData d;
+  d.robot_source = "cell survey: believed FK";
+  d.camera_source = "cell survey: tracker";
+  for (int k = 0; k < kSurveyConfigurations; ++k) {
     Eigen::VectorXd q(believed.dof());
     for (int i = 0; i < q.size(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * U(rng);
-    Tt.push_back(forward_kinematics(truth, q));
-    Tb.push_back(forward_kinematics(believed, q));
+    const Iso3 flange_true = handeye::perturb_pose(forward_kinematics(truth, q), robot_sigma_r, robot_sigma_t, rng);
+    const Iso3 M_true = T_tracker_truebase * flange_true * T_trueflange_marker;
+    std::vector<Vec3> measured;
+    for (const Vec3& p : markers) measured.push_back(M_true * p + random_normal3(rng, kTrackerNoise_m));
+    Iso3 M = Iso3::Identity();
+    MB_DEMAND(fit_rigid(markers, measured, M), "cell survey: degenerate marker body");
+    d.T_base_flange.push_back(forward_kinematics(believed, q));
+    d.T_camera_target.push_back(M);
   }
-  const std::vector<Vec3> pts = {Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), Vec3(0, 0, 0.1)};
-  ArmRegistration r;
-  for (int it = 0; it < 30; ++it) {
-    std::vector<Vec3> src, dst;
-    for (size_t k = 0; k < Tt.size(); ++k)
-      for (const Vec3& p : pts) {
-        src.push_back(Tt[k] * p);
-        dst.push_back(Tb[k] * (r.T_believedflange_trueflange * p));
-      }
-    MB_DEMAND(fit_rigid(src, dst, r.T_believed_truebase), "arm registration: degenerate point set");
-    src.clear();
-    dst.clear();
-    for (size_t k = 0; k < Tt.size(); ++k)
-      for (const Vec3& p : pts) {
-        src.push_back(p);
-        dst.push_back(Tb[k].inverse() * (r.T_believed_truebase * (Tt[k] * p)));
-      }
-    MB_DEMAND(fit_rigid(src, dst, r.T_believedflange_trueflange), "arm registration: degenerate point set");
-  }
-  double s2 = 0;
-  for (size_t k = 0; k < Tt.size(); ++k)
-    for (const Vec3& p : pts)
-      s2 += (r.T_believed_truebase * (Tt[k] * p) - Tb[k] * (r.T_believedflange_trueflange * p)).squaredNorm();
-  r.rms_m = std::sqrt(s2 / double(Tt.size() * pts.size()));
-  return r;
+  handeye::SolveOptions o;
+  o.mode = handeye::Mode::EyeToHand;
+  o.max_sigma0 = 0;  // checked below with the survey's own message
+  o.noise.camera_translation_m = kTrackerNoise_m / 2;        // 4 markers
+  o.noise.camera_rotation_rad = kTrackerNoise_m / std::sqrt(0.02);
+  o.noise.robot_translation_m = std::hypot(robot_sigma_t, model.translation_m);
+  o.noise.robot_rotation_rad = std::hypot(robot_sigma_r, model.rotation_rad);
+  const handeye::HandEyeResult r = handeye::solve_hand_eye(d, o);
+  CellSurvey s;
+  s.configurations = kSurveyConfigurations;
+  s.sigma0 = r.sigma0;
+  s.residual_translation_rms_m = 1e-3 * r.pose_residuals.translation_rms_mm;
+  s.residual_rotation_rms_rad = 1e-3 * r.pose_residuals.rotation_rms_mrad;
+  s.T_believed_truebase = r.X * T_tracker_truebase;
+  s.T_believedflange_trueflange = r.Z * T_trueflange_marker.inverse();
+  s.brief = r.brief_report();
+  if (r.sigma0 > 5)
+    throw InputError(source, 0, "robot.urdf",
+                     fmt::format("the cell survey does not fit the believed model: residuals {:.3f} mm / {:.3f} mrad "
+                                 "RMS are {:.1f}x what the tracker noise, the robot noise and the model's stated "
+                                 "error ({:.3f} mm, {}) allow. The believed URDF is worse than stated: calibrate it, "
+                                 "or set robot.model_error_m",
+                                 1e3 * s.residual_translation_rms_m, 1e3 * s.residual_rotation_rms_rad, r.sigma0,
+                                 1e3 * model.translation_m, model.source));
+  return s;
 }
 
 /// The depth camera on the flange of the simulated robot: renders the scene
@@ -547,6 +645,75 @@ double fscore_at(const scan::QualityMetrics& q, double tau) {
 
 }  // namespace
 
+ModelError believed_model_error(const ScanRunConfig& cfg, const std::string& believed_urdf, double lever_m) {
+  ModelError m;
+  const double lever = std::max(lever_m, 0.3);
+  if (cfg.model_error_m >= 0) {
+    m.translation_m = cfg.model_error_m;
+    m.source = "robot.model_error_m";
+  } else if (cfg.placement == "direct") {
+    m.source = "direct placement (no kinematic model)";
+  } else {
+    const fs::path cal = believed_urdf.empty() ? fs::path() : fs::path(believed_urdf).parent_path() / "calibration.json";
+    json j;
+    bool found = false;
+    if (!cal.empty() && fs::is_regular_file(cal)) {
+      try {
+        j = json::parse(read_text_file(cal.string()));
+        found = j.is_object();
+      } catch (const json::exception&) {
+        throw InputError(cal.string(), 0, "", "not valid JSON (read for the believed model's validation error)");
+      }
+    }
+    const auto number = [&](std::initializer_list<const char*> path) -> double {
+      const json* n = &j;
+      for (const char* k : path) {
+        if (!n->is_object() || !n->contains(k)) return NAN;
+        n = &(*n)[k];
+      }
+      return n->is_number() ? n->get<double>() : NAN;
+    };
+    double mm = found ? number({"validation", "after", "rms_mm"}) : NAN;
+    std::string what = "validation RMS";
+    if (found && !std::isfinite(mm)) {
+      mm = number({"identification", "calibration_rms_after_mm"});
+      what = "calibration RMS";
+    }
+    if (found && std::isfinite(mm) && mm >= 0) {
+      m.translation_m = 1e-3 * mm;
+      m.source = fmt::format("{} of {} (tracker noise included)", what, cal.string());
+    } else {
+      m.translation_m = kUncalibratedModelError_m;
+      m.source = fmt::format("no calibration.json next to {}: a nominal model, {:g} mm assumed (robot.model_error_m sets it)",
+                             believed_urdf, 1e3 * kUncalibratedModelError_m);
+    }
+  }
+  m.rotation_rad = m.translation_m / lever;
+  return m;
+}
+
+RegistrationPriors registration_priors(const ScanRunConfig& cfg, const ModelError& model, double he_t, double he_r) {
+  RegistrationPriors p;
+  if (cfg.priors_given) {
+    p.translation_m = cfg.reconstruction.registration.prior_sigma_translation_m;
+    p.rotation_rad = cfg.reconstruction.registration.prior_sigma_rotation_rad;
+    p.source = "reconstruction.prior_sigma_translation_m / prior_sigma_rotation_rad";
+    return p;
+  }
+  p.translation_m = std::sqrt(he_t * he_t + cfg.robot_sigma_translation_m * cfg.robot_sigma_translation_m +
+                              model.translation_m * model.translation_m);
+  p.rotation_rad = std::sqrt(he_r * he_r + cfg.robot_sigma_rotation_rad * cfg.robot_sigma_rotation_rad +
+                             model.rotation_rad * model.rotation_rad);
+  // Never exactly zero (the pose graph needs finite information).
+  p.translation_m = std::max(p.translation_m, 1e-6);
+  p.rotation_rad = std::max(p.rotation_rad, 1e-6);
+  p.source = fmt::format("hand-eye {:.3f} mm / {:.3f} mrad, robot noise {:.3f} mm / {:.3f} mrad, model error {:.3f} mm / "
+                         "{:.3f} mrad ({}), in quadrature",
+                         1e3 * he_t, 1e3 * he_r, 1e3 * cfg.robot_sigma_translation_m, 1e3 * cfg.robot_sigma_rotation_rad,
+                         1e3 * model.translation_m, 1e3 * model.rotation_rad, model.source);
+  return p;
+}
+
 json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, const std::atomic<bool>* stop) {
   cfg.validate();
   const auto t0 = std::chrono::steady_clock::now();
@@ -584,6 +751,9 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   const bool runner = cfg.placement == "runner";
   const std::string believed_path = runner ? resolve_robot(cfg.robot) : "";
   const std::string true_path = cfg.true_robot.empty() ? "" : resolve_robot(cfg.true_robot);
+  // The object's centre in the base frame (the trajectory and the calibration target aim at it).
+  const Vec3 centre = T_base_object * (0.5 * (scan::mesh_stats(object).lo + scan::mesh_stats(object).hi));
+  const ModelError model_error = believed_model_error(cfg, believed_path, centre.norm());
   if (runner) {
     model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(believed_path));
     const std::string tip = default_tool_link(*model);
@@ -599,29 +769,44 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
         throw InputError(tp, 0, "robot.true_urdf", "its joints differ from robot.urdf's (not the same arm)");
       Rng rng_base(cfg.seed * 7 + 3);
       arm.truth = true_chain.get();
-      const ArmRegistration reg = register_arm(*chain, *true_chain, 300, rng_base);
+      const CellSurvey reg = survey_cell(*chain, *true_chain, model_error, cfg.robot_sigma_translation_m,
+                                         cfg.robot_sigma_rotation_rad, cfg.source, rng_base);
       arm.T_world_truebase = reg.T_believed_truebase;
       arm.T_tool = reg.T_believedflange_trueflange;
       kin["true_urdf"] = tp;
-      kin["base_registration"] = {{"T_believed_truebase", pose_json(reg.T_believed_truebase)},
-                                  {"T_believedflange_trueflange", pose_json(reg.T_believedflange_trueflange)},
-                                  {"rms_residual_m", reg.rms_m},
-                                  {"note", "base B and tool E with B FK_true = FK_believed E, best over 300 random "
-                                           "configurations (constants no calibration sees: the base is a cell "
-                                           "registration, the tool is absorbed by the hand-eye transform)"}};
+      kin["base_registration"] = {
+          {"method", "cell survey: tracker poses of a flange marker body at random configurations, AX = ZB closed "
+                     "form then ML refinement (handeye module, eye-to-hand form)"},
+          {"configurations", reg.configurations},
+          {"tracker_noise_m", kTrackerNoise_m},
+          {"T_believed_truebase", pose_json(reg.T_believed_truebase)},
+          {"T_believedflange_trueflange", pose_json(reg.T_believedflange_trueflange)},
+          {"rms_residual_m", reg.residual_translation_rms_m},
+          {"rms_residual_rad", reg.residual_rotation_rms_rad},
+          {"sigma0", reg.sigma0},
+          {"brief_report", reg.brief},
+          {"note", "the believed base frame in the cell, from a simulated tracker survey with its noise (B: how the "
+                   "true robot sits in the frame the user works in; E: the constant tool part the hand-eye "
+                   "transform absorbs, used for scoring only)"}};
     }
+    kin["model_error"] = {{"translation_m", model_error.translation_m},
+                          {"rotation_rad", model_error.rotation_rad},
+                          {"source", model_error.source}};
     report["kinematics"] = kin;
   }
 
   // --- hand-eye calibration (the handeye module's solver)
   Iso3 X_used = X_initial;
-  double prior_t = cfg.reconstruction.registration.prior_sigma_translation_m;
-  double prior_r = cfg.reconstruction.registration.prior_sigma_rotation_rad;
-  const Vec3 centre = T_base_object * (0.5 * (scan::mesh_stats(object).lo + scan::mesh_stats(object).hi));
+  // Hand-eye uncertainty: the configured error until a calibration gives its std.
+  double he_std_t = cfg.handeye_error_translation_m, he_std_r = cfg.handeye_error_rotation_rad;
   if (cfg.calibrate) {
     auto tc = std::chrono::steady_clock::now();
     handeye::SimulationOptions so;
     so.X = X_true;
+    // One robot noise model for the whole scan: the calibration poses get the
+    // same repeatability as the scan frames (camera noise: the module's model).
+    so.noise.robot_translation_m = cfg.robot_sigma_translation_m;
+    so.noise.robot_rotation_rad = cfg.robot_sigma_rotation_rad;
     so.azimuths = cfg.calibration_azimuths;
     so.latitudes_rad = cfg.calibration_latitudes_rad;
     so.rolls_rad = cfg.calibration_rolls_rad;
@@ -637,7 +822,13 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       // model aiming the camera it believes it has; the camera sees the
       // target from where the true robot really is; the robot reports its
       // believed FK. Both with the noise model's noise.
-      const Iso3 Z = make_transform(centre, Vec3(0, 0, 0.3));  // T_base_target
+      // The target stands where the user believes it is (Z: at the object's
+      // place, the stations aim at it); where it really is differs by a
+      // placement error (3 mm / 10 mrad per axis, seeded) that only the
+      // camera sees. The solver estimates T_base_target with X.
+      const Iso3 Z = make_transform(centre, Vec3(0, 0, 0.3));  // T_base_target as placed (believed)
+      Rng rng_target(cfg.seed * 7 + 5);
+      const Iso3 Z_true = handeye::perturb_pose(Z, 0.01, 0.003, rng_target);
       plan::ReachabilityOptions ro;
       ro.T_tip_sensor = X_initial;
       ro.free_rotation = false;  // the station's roll is part of the design
@@ -668,7 +859,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
           continue;
         }
         q_prev = w.q;
-        const Iso3 C_true = (arm.true_flange(w.q) * X_true).inverse() * Z;
+        const Iso3 C_true = (arm.true_flange(w.q) * X_true).inverse() * Z_true;
         measured.T_camera_target.push_back(
             handeye::perturb_pose(C_true, so.noise.camera_rotation_rad, so.noise.camera_translation_m, rng_noise));
         measured.T_base_flange.push_back(handeye::perturb_pose(arm.believed_flange(w.q), so.noise.robot_rotation_rad,
@@ -678,7 +869,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       measured.camera_source = "simulated camera (true robot pose, target at the object's place)";
       cal_info = {{"stations", st.size()}, {"reached", measured.T_base_flange.size()}, {"rerolled", rerolled},
                   {"unreachable", unreachable},
-                  {"T_base_target", pose_json(Z)}};
+                  {"T_base_target_believed", pose_json(Z)}};
       if (measured.T_base_flange.size() < 6)
         throw InputError(cfg.source, 0, "handeye.calibration_radius_m",
                          fmt::format("only {} of {} calibration stations are reachable (need >= 6)",
@@ -688,16 +879,15 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     }
     handeye::SolveOptions sol;
     sol.method = cfg.handeye_method;
-    sol.noise = so.noise;
+    sol.noise = so.noise;  // the same model the poses were drawn with (robot noise: robot.sigma_*)
     const handeye::HandEyeResult he = handeye::solve_hand_eye(measured, sol);
     X_used = he.X;
     if (he.has_covariance) {
       const auto& sd = he.std_X;
       const double sr = std::sqrt((sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2]) / 3);
       const double stt = std::sqrt((sd[3] * sd[3] + sd[4] * sd[4] + sd[5] * sd[5]) / 3);
-      // Kinematic floor (0.1 mm / 0.5 mrad) so that the priors never claim more than the robot gives.
-      prior_t = std::hypot(stt, std::max(1e-4, cfg.robot_sigma_translation_m));
-      prior_r = std::hypot(sr, std::max(5e-4, cfg.robot_sigma_rotation_rad));
+      he_std_t = stt;
+      he_std_r = sr;
     }
     cal_info["poses"] = measured.T_base_flange.size();
     cal_info["method"] = he.method;
@@ -714,9 +904,13 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     report["handeye"]["used_error_vs_model_equivalent"] = he_err(X_used, arm.T_tool * X_true);
     report["handeye"]["initial_error_vs_model_equivalent"] = he_err(X_initial, arm.T_tool * X_true);
   }
+  // Camera-pose priors of the pose graph: hand-eye + robot noise + the believed model's own error.
+  const RegistrationPriors priors = registration_priors(cfg, model_error, he_std_t, he_std_r);
+  const double prior_t = priors.translation_m, prior_r = priors.rotation_rad;
   scan::ReconstructOptions ropt = cfg.reconstruction;
   ropt.registration.prior_sigma_translation_m = prior_t;
   ropt.registration.prior_sigma_rotation_rad = prior_r;
+  report["registration_priors"] = {{"translation_m", prior_t}, {"rotation_rad", prior_r}, {"source", priors.source}};
 
   // --- trajectory: camera stations around the object centre
   const std::vector<Iso3> stations =
@@ -765,6 +959,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   }
   if (!runner && fs::exists(fs::path(campaign_dir) / "data") && !fs::is_empty(fs::path(campaign_dir) / "data"))
     throw InputError(output, 0, "--output", "already holds scan frames (direct placement cannot resume); use a new directory");
+  const bool output_existed = fs::exists(output);
   ensure_directory(output);
   // What an interrupted run returns (nothing else is written; the same call resumes).
   const auto paused_report = [&](int measured, int remaining) {
@@ -795,6 +990,21 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
         w.path = tp.paths[k].points;
       }
       waypoints.push_back(std::move(w));
+    }
+    if (tp.reachable == 0) {
+      // Nothing to measure: say which views and why, before a journal or a frame exists.
+      std::error_code ec;
+      if (!output_existed && fs::is_empty(output, ec)) fs::remove(output, ec);  // nothing half-written
+      std::string why;
+      for (const auto& w : waypoints)
+        why += fmt::format("\n  view {} (camera at [{:.3f}, {:.3f}, {:.3f}] m): {}", w.id, w.T_base_tool.translation().x(),
+                           w.T_base_tool.translation().y(), w.T_base_tool.translation().z(), w.reason);
+      throw InputError(cfg.source, 0, "trajectory",
+                       fmt::format("none of the {} views of the {} trajectory is reachable by {} (radius {} m around "
+                                   "the object at [{:.3f}, {:.3f}, {:.3f}] m); move the object (object.pose) or change "
+                                   "trajectory.radius / latitude:{}",
+                                   waypoints.size(), cfg.trajectory, believed_path, cfg.radius_m, centre.x(), centre.y(),
+                                   centre.z(), why));
     }
     exec::SimulatedDriverOptions dopt;
     dopt.time_scale = cfg.time_scale;
@@ -873,15 +1083,30 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     true_flange.push_back(runner ? arm.true_flange(Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(),
                                                                                       Eigen::Index(f.q_rad.size())))
                                  : Iso3(stations[size_t(f.index)] * X_used.inverse()));
-  const scan::Reconstruction rec = scan::reconstruct(frames, X_used, ropt, &object, &T_base_object);
+  // The object's pose is estimated as a user would (global registration of
+  // the reference, then ICP, no start); the truth only scores it.
+  ropt.stop = stop;  // Ctrl-C during the reconstruction acts within a unit of work (a frame, an ICP edge)
+  scan::Reconstruction rec;
+  try {
+    rec = scan::reconstruct(frames, X_used, ropt, &object, nullptr);
+  } catch (const scan::StopRequested&) {
+    return paused_report(campaign["measured"].get<int>(), 0);  // nothing written; a rerun reconstructs
+  }
   timing["reconstruction_s"] = seconds_since(tp0);
   report["reconstruction"] = reconstruction_json(rec);
+  json reliability_issues = json::array();
   {
     const auto e = handeye::pose_error(rec.object.T_base_object, T_base_object);
-    report["object_pose"] = {{"T_base_object", pose_json(rec.object.T_base_object)},
+    report["object_pose"] = {{"method", rec.object.method},
+                             {"ok", rec.object.ok},
+                             {"T_base_object", rec.object.ok ? pose_json(rec.object.T_base_object) : json(nullptr)},
                              {"T_base_object_truth", pose_json(T_base_object)},
-                             {"error_translation_m", e.translation_m},
-                             {"error_rotation_rad", e.rotation_rad}};
+                             {"error_translation_m", rec.object.ok ? json(e.translation_m) : json(nullptr)},
+                             {"error_rotation_rad", rec.object.ok ? json(e.rotation_rad) : json(nullptr)}};
+    if (!rec.object.ok) {
+      report["object_pose"]["failure"] = rec.object.failure;
+      reliability_issues.push_back("object pose: " + rec.object.failure);
+    }
   }
   // Camera pose errors against the truth (FK(q) * X_true at each frame).
   {
@@ -932,12 +1157,19 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     for (size_t k = 0; k < perfect.size(); ++k) perfect[k].T_base_flange = views.T_base_camera[k] * X_true.inverse();
     scan::ReconstructOptions po = ropt;
     po.registration.method = scan::RegistrationMethod::None;
-    const scan::Reconstruction rp = scan::reconstruct(perfect, X_true, po);
+    scan::Reconstruction rp;
+    try {
+      rp = scan::reconstruct(perfect, X_true, po);
+    } catch (const scan::StopRequested&) {
+      return paused_report(campaign["measured"].get<int>(), 0);
+    }
     const scan::EvaluationResult ep = scan::evaluate_reconstruction(rp.fusion.mesh.vertices_m, object_base, mo, &views);
     report["evaluation"]["noise_floor_mesh"] = evaluation_json(ep);
   }
   report["timing"] = timing;
   report["time_s"] = seconds_since(t0);
+  report["reliable"] = reliability_issues.empty();
+  report["reliability_issues"] = reliability_issues;
   const auto& abs = ev_mesh.absolute;
   report["summary"] = {{"chamfer_m", abs.chamfer_m},
                        {"fscore_0_5mm", fscore_at(abs, 0.5e-3)},
@@ -1041,8 +1273,8 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   if (report.contains("kinematics") && report["kinematics"].contains("true_urdf")) {
     const auto& k = report["kinematics"];
     html.paragraph(fmt::format(
-        "Kinematics: the software believes {}; the simulated arm that moves is {} (constant base and tool frames "
-        "registered by a best fit over the workspace, residual {:.3f} mm RMS: no calibration sees those). The "
+        "Kinematics: the software believes {}; the simulated arm that moves is {} (its base located in the cell by a "
+        "simulated tracker survey of a flange marker body at 16 configurations, fit residual {:.3f} mm RMS). The "
         "believed model puts the camera {:.3f} mm RMS (max {:.3f} mm) away from where it really is at the {} views; "
         "the hand-eye calibration absorbs part of that locally.",
         k["believed_urdf"].get<std::string>(), k["true_urdf"].get<std::string>(),
@@ -1071,9 +1303,14 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   out.add("config.json", cfg.to_json().dump(1) + "\n");
   // The hand-eye the reconstruction used, for `scan reconstruct --frames DIR/campaign/data --handeye DIR/handeye.json`.
   out.add("handeye.json", json{{"T_flange_camera", pose_json(X_used)},
-                               {"T_flange_camera_std", {{"rotation_rad", {prior_r, prior_r, prior_r}},
-                                                        {"translation_m", {prior_t, prior_t, prior_t}}}},
-                               {"note", "estimate used by scan run (std: the pose-graph prior sigmas)"}}
+                               {"T_flange_camera_std", {{"rotation_rad", {he_std_r, he_std_r, he_std_r}},
+                                                        {"translation_m", {he_std_t, he_std_t, he_std_t}}}},
+                               {"prior_sigma_translation_m", prior_t},
+                               {"prior_sigma_rotation_rad", prior_r},
+                               {"prior_source", priors.source},
+                               {"note", "estimate used by scan run; std: its uncertainty (RMS per axis); "
+                                        "prior_sigma_*: the camera-pose priors of its pose graph (hand-eye, robot "
+                                        "noise and model error), used by `scan reconstruct`"}}
                               .dump(1) + "\n");
   out.commit();
   return report;

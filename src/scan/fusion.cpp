@@ -18,6 +18,7 @@
 #include <open3d/pipelines/integration/ScalableTSDFVolume.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/progress.hpp"
 #include "metrobot/scan/registration.hpp"
 #include "registration_open3d.hpp"
 
@@ -94,7 +95,10 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
       o.volume_unit_resolution, o.depth_sampling_stride);
   int integrated = 0;
   long pixels = 0, dropped_total = 0;
+  Progress progress("fusion: TSDF integration", long(frames.size()), true, 2.0);
   for (size_t k = 0; k < frames.size(); ++k) {
+    check_stop(o.stop);
+    progress.update(long(k));
     long dropped = 0;
     const DepthFrame f = drop_depth_edges(frames[k], o, &dropped);
     dropped_total += dropped;
@@ -120,7 +124,9 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
     ++integrated;
     pixels += valid;
   }
+  progress.finish();
   if (integrated == 0) throw InputError("", 0, "frames", "no frame has a valid depth pixel: nothing to fuse");
+  check_stop(o.stop);
   auto mesh = volume.ExtractTriangleMesh();
   if (o.min_component_fraction > 0 && !mesh->triangles_.empty()) {
     // Connected pieces by union-find over shared vertices (Open3D's
@@ -194,6 +200,7 @@ FusionResult fuse(const std::vector<DepthFrame>& frames, const std::vector<Cloud
   fuse_tsdf(frames, T_base_camera, options, &r);
   const double t_mesh = r.time_s;
   const auto t0 = std::chrono::steady_clock::now();
+  check_stop(options.stop);
   r.cloud = fuse_clouds(camera_clouds, T_base_camera, options);
   r.time_s = t_mesh + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

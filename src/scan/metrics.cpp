@@ -11,6 +11,7 @@
 #include <open3d/geometry/PointCloud.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/progress.hpp"
 #include "metrobot/scan/objects.hpp"
 
 namespace metrobot::scan {
@@ -239,6 +240,8 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
   check_mesh(ref, "reference", "reference");
   EvaluationResult res;
   res.reconstruction_points = pts.size();
+  // Steps: mask, absolute metrics, alignment, aligned metrics (a line every 2 s at most).
+  Progress progress("evaluation against the reference", opt.align ? 4 : 2, true, 2.0);
   const MeshBvh bvh(ref);
   Rng rng(opt.seed);
   SurfaceSamples samples = sample_surface(ref, opt.reference_samples, rng);
@@ -253,6 +256,7 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
   } else {
     used = samples.points_m;
   }
+  progress.update(1);
   res.observed_samples = used.size();
   res.observed_area_m2 = res.reference_area_m2 * double(used.size()) / std::max<size_t>(1, samples.points_m.size());
   if (used.empty())
@@ -267,15 +271,18 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
     return quality_from_distances(acc, comp, opt.thresholds_m);
   };
   res.absolute = metrics_for(Iso3::Identity());
+  progress.update(2);
   if (opt.align) {
     std::vector<Vec3> subset;
     const size_t stride = (pts.size() + opt.align_max_points - 1) / opt.align_max_points;
     for (size_t i = 0; i < pts.size(); i += std::max<size_t>(1, stride)) subset.push_back(pts[i]);
     res.T_reference_reconstruction =
         align_to_mesh(subset, bvh, opt.align_max_distance_m, opt.align_iterations, &res.alignment_rmse_m, &res.alignment_iterations);
+    progress.update(3);
     res.aligned = metrics_for(res.T_reference_reconstruction);
     res.has_aligned = true;
   }
+  progress.finish();
   return res;
 }
 

@@ -67,12 +67,34 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
   }
   if (points == 0) throw InputError("", 0, "--frames", "empty cloud: no frame has a valid depth pixel");
   Reconstruction r;
-  r.registration = register_frames(clouds, prior, o.registration);
-  r.fusion = fuse(frames, r.registration.clouds, r.registration.T_base_camera, o.fusion);
-  if (reference && T_base_object_init) {
+  RegistrationOptions ro = o.registration;
+  ro.stop = o.stop;
+  FusionOptions fo = o.fusion;
+  fo.stop = o.stop;
+  r.registration = register_frames(clouds, prior, ro);
+  check_stop(o.stop);
+  r.fusion = fuse(frames, r.registration.clouds, r.registration.T_base_camera, fo);
+  check_stop(o.stop);
+  if (reference) {
     Rng rng(o.seed);
     const Cloud ref = sample_surface_points(*reference, o.reference_samples, rng);
-    r.object = object_pose_from_reference(ref, r.fusion.cloud, *T_base_object_init, o.reference_icp_distance_m);
+    if (T_base_object_init) {
+      // ICP from the user's start; a fit that fails is reported as a failure, not as the start.
+      r.object = object_pose_from_reference(ref, r.fusion.cloud, *T_base_object_init, o.reference_icp_distance_m);
+      GlobalPoseOptions g;
+      r.object.ok = r.object.fitness >= g.min_fitness && r.object.inlier_rmse_m <= o.reference_icp_distance_m / 2;
+      if (!r.object.ok)
+        r.object.failure = fmt::format("reference ICP from the given start: fitness {:.3f} (need >= {:.2f}), inlier "
+                                       "RMSE {:.3f} mm (need <= {:.3f})",
+                                       r.object.fitness, g.min_fitness, 1e3 * r.object.inlier_rmse_m,
+                                       0.5e3 * o.reference_icp_distance_m);
+    } else {
+      GlobalPoseOptions g;
+      g.max_correspondence_m = o.reference_icp_distance_m;
+      g.seed = o.seed;
+      g.stop = o.stop;
+      r.object = object_pose_global(ref, r.fusion.cloud, g);
+    }
   } else {
     r.object = object_pose_principal_axes(r.fusion.cloud);
   }
@@ -88,8 +110,9 @@ std::string Reconstruction::brief_report() const {
                    fusion.cloud.points_m.size(), fusion.pixels_dropped_at_edges, fusion.time_s);
   const Vec3 t = object.T_base_object.translation();
   s += fmt::format("object pose ({}): t = [{:.5f}, {:.5f}, {:.5f}] m", object.method, t.x(), t.y(), t.z());
-  if (object.method == "reference-icp")
+  if (object.method != "principal-axes")
     s += fmt::format(", fitness {:.3f}, RMSE {:.3f} mm", object.fitness, object.inlier_rmse_m * 1e3);
+  if (!object.ok) s += " FAILED: " + object.failure;
   s += fmt::format("; total {:.2f} s", time_s);
   return s;
 }

@@ -18,6 +18,7 @@
 #include <open3d/utility/Logging.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/progress.hpp"
 #include "registration_open3d.hpp"
 
 namespace reg = open3d::pipelines::registration;
@@ -186,10 +187,21 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
   res.T_base_camera_prior = prior;
   res.T_base_camera = prior;
   res.clouds.reserve(n);
-  for (const Cloud& c : camera_clouds) res.clouds.push_back(preprocess_cloud(c, o.preprocess));
+  {
+    Progress progress("registration: preprocessing frames", n, true, 2.0);
+    for (const Cloud& c : camera_clouds) {
+      check_stop(o.stop);
+      res.clouds.push_back(preprocess_cloud(c, o.preprocess));
+      progress.update(long(res.clouds.size()));
+    }
+    progress.finish();
+  }
 
   if (o.method == RegistrationMethod::Sequential) {
+    Progress progress("registration: sequential ICP", n - 1, true, 2.0);
     for (int k = 1; k < n; ++k) {
+      check_stop(o.stop);
+      progress.update(k - 1);
       EdgeReport e;
       IcpResult r = pair_icp(res.clouds, prior, k, k - 1, o, e);
       // Without an edge the chain continues on the kinematic relative pose.
@@ -210,10 +222,17 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
     for (int k = 0; k < n; ++k)
       graph.edges_.emplace_back(k + 1, 0, prior[k].matrix(), prior_info, false, 1.0);
     const double cos_max = std::cos(o.max_view_angle_rad);
-    for (int i = 0; i < n; ++i) {
-      for (int j = i + 1; j < n; ++j) {
-        const Vec3 zi = prior[i].linear().col(2), zj = prior[j].linear().col(2);
-        if (zi.dot(zj) < cos_max) continue;
+    std::vector<std::pair<int, int>> pairs;
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        if (prior[i].linear().col(2).dot(prior[j].linear().col(2)) >= cos_max) pairs.emplace_back(i, j);
+    Progress progress(fmt::format("registration: ICP on {} overlapping pairs", pairs.size()), long(pairs.size()), true,
+                      2.0);
+    for (size_t pk = 0; pk < pairs.size(); ++pk) {
+      {
+        const int i = pairs[pk].first, j = pairs[pk].second;
+        check_stop(o.stop);
+        progress.update(long(pk));
         EdgeReport e;
         IcpResult r = pair_icp(res.clouds, prior, j, i, o, e);  // source j onto target i
         const bool ring_neighbour = (j - i == 1) || (i == 0 && j == n - 1 && n > 2);
@@ -226,6 +245,8 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
         res.edges.push_back(e);
       }
     }
+    progress.finish();
+    check_stop(o.stop);
     reg::GlobalOptimizationConvergenceCriteria crit;
     crit.max_iteration_ = o.max_iterations;
     // All edges are certain: false matches were rejected above against the priors,

@@ -1,4 +1,5 @@
 // `scan reconstruct` on a frame directory: outputs, poses, bad input.
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -121,4 +122,93 @@ TEST(ScanReconstruct, BadInputIsAnInputError) {
   job.handeye.clear();
   job.method = "magic";
   EXPECT_THROW(jobs::run_scan_reconstruct(job), InputError);
+}
+
+// Issue 17.3: without --handeye, frames were placed with an identity hand-eye
+// transform (exit 0, 0 of 20 ICP edges), and the documented default
+// FRAMES/handeye.json never matched where `scan run` writes it (OUT/handeye.json
+// for frames in OUT/campaign/data). Now that file is found, or InputError
+// naming --handeye; `--handeye identity` is the explicit choice.
+TEST(ScanReconstruct, FindsTheHandEyeFileScanRunWroteElseRefuses) {
+  const std::string run_out = temp_dir("runout");
+  const std::string frames = run_out + "/campaign/data";
+  fs::create_directories(frames);
+  Rng rng(4);
+  const Vec3 c(0.5, 0.0, 0.1);
+  const Iso3 X = make_transform(Vec3(0.03, 0.0, 0.05), Vec3(0, 0, M_PI / 2));
+  const auto stations = ring_camera_poses(c, M_PI / 4, 0.2, 4);
+  for (size_t k = 0; k < stations.size(); ++k) {
+    DepthFrame f = sphere_frame(c, 0.03, stations[k], rng);
+    f.T_base_flange = stations[k] * X.inverse();
+    f.index = int(k);
+    write_frame(frames, f);
+  }
+  nlohmann::json he = {{"T_flange_camera", to_rows(X)},
+                       {"prior_sigma_translation_m", 0.0007},
+                       {"prior_sigma_rotation_rad", 0.003}};
+  write_file_atomic(run_out + "/handeye.json", he.dump());
+  jobs::ScanReconstructJob job;
+  job.frames = frames;
+  job.output = temp_dir("found") + "/r";
+  job.method = "none";
+  const auto j = jobs::run_scan_reconstruct(job);
+  EXPECT_EQ(j["handeye"].get<std::string>(), (fs::path(run_out) / "handeye.json").string());
+  // Its priors are used as written.
+  EXPECT_DOUBLE_EQ(j["options"]["registration"]["prior_sigma_translation_m"].get<double>(), 0.0007);
+  const Iso3 used = from_rows(j["T_flange_camera"].get<std::vector<std::vector<double>>>());
+  EXPECT_LT((used.matrix() - X.matrix()).norm(), 1e-12);
+  // The same frames copied elsewhere, with no hand-eye file near them: refused, nothing written.
+  const std::string copy = temp_dir("copy");
+  for (const auto& e : fs::directory_iterator(frames)) fs::copy_file(e.path(), fs::path(copy) / e.path().filename());
+  job.frames = copy;
+  job.output = temp_dir("refused") + "/r";
+  try {
+    (void)jobs::run_scan_reconstruct(job);
+    FAIL() << "frames placed without a hand-eye transform";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "--handeye");
+    EXPECT_NE(std::string(e.what()).find("identity"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(job.output));
+  // On purpose: --handeye identity.
+  job.handeye = "identity";
+  const auto k = jobs::run_scan_reconstruct(job);
+  EXPECT_LT((from_rows(k["T_flange_camera"].get<std::vector<std::vector<double>>>()).matrix() -
+             Eigen::Matrix4d::Identity()).norm(), 1e-15);
+  fs::remove_all(run_out);
+  fs::remove_all(copy);
+}
+
+// Issue 17.9: the reconstruction ignored Ctrl-C (26 s to act). Its steps now
+// check the stop flag between units of work (frames, ICP edges, RANSAC
+// rounds): a set flag ends `scan reconstruct` with StopRequested and nothing
+// written.
+TEST(ScanReconstruct, StopFlagEndsTheReconstructionWithNothingWritten) {
+  const std::string frames = temp_dir("stopframes");
+  Rng rng(5);
+  const Vec3 c(0.5, 0.0, 0.1);
+  const auto stations = ring_camera_poses(c, M_PI / 4, 0.2, 3);
+  for (size_t k = 0; k < stations.size(); ++k) {
+    DepthFrame f = sphere_frame(c, 0.03, stations[k], rng);
+    f.T_base_flange = stations[k];
+    f.index = int(k);
+    write_frame(frames, f);
+  }
+  jobs::ScanReconstructJob job;
+  job.frames = frames;
+  job.handeye = "identity";
+  job.output = temp_dir("stopout") + "/r";
+  std::atomic<bool> stop{true};
+  EXPECT_THROW((void)jobs::run_scan_reconstruct(job, &stop), StopRequested);
+  EXPECT_FALSE(fs::exists(job.output));
+  // The library steps alike.
+  std::vector<Cloud> clouds = {Cloud{}};
+  RegistrationOptions ro;
+  ro.stop = &stop;
+  EXPECT_THROW((void)register_frames(clouds, {Iso3::Identity()}, ro), StopRequested);
+  // Not set: it runs.
+  stop = false;
+  EXPECT_NO_THROW((void)jobs::run_scan_reconstruct(job, &stop));
+  EXPECT_TRUE(fs::exists(fs::path(job.output) / "mesh.ply"));
+  fs::remove_all(frames);
 }

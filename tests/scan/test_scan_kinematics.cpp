@@ -25,6 +25,8 @@ const std::string kData = std::string(METROBOT_SOURCE_DIR) + "/data";
 
 struct Outcome {
   double model_error_m, handeye_m, camera_m, object_m, chamfer_m, f05;
+  int edges_used, edges;
+  double prior_m;
 };
 
 Outcome scan_with(const std::string& believed, const std::string& truth, const fs::path& dir) {
@@ -36,9 +38,16 @@ Outcome scan_with(const std::string& believed, const std::string& truth, const f
   const auto& s = j["summary"];
   EXPECT_EQ(j["campaign"]["measured"].get<int>(), 10) << believed;
   EXPECT_TRUE(j["kinematics"].contains("base_registration"));
+  int used = 0, edges = 0;
+  for (const auto& e : j["reconstruction"]["registration"]["edges"]) {
+    ++edges;
+    used += e["used"].get<bool>();
+  }
+  EXPECT_TRUE(j["object_pose"]["ok"].get<bool>()) << believed;
   return {s["kinematic_model_error_rms_m"].get<double>(), s["handeye_error_model_equivalent_translation_m"].get<double>(),
           s["camera_position_rms_error_kinematic_m"].get<double>(), s["object_pose_error_m"].get<double>(),
-          s["chamfer_m"].get<double>(), s["fscore_0_5mm"].get<double>()};
+          s["chamfer_m"].get<double>(), s["fscore_0_5mm"].get<double>(), used, edges,
+          j["registration_priors"]["translation_m"].get<double>()};
 }
 }  // namespace
 
@@ -71,17 +80,30 @@ TEST(ScanKinematics, CalibratedModelRemovesTheKinematicErrorFromTheScan) {
   const Outcome ideal = scan_with(truth, truth, dir / "ideal");
   for (auto [name, o] : {std::pair{"nominal", nom}, std::pair{"calibrated", cal}, std::pair{"truth", ideal}})
     std::printf("%-10s model error %.3f mm RMS, hand-eye %.3f mm, camera (kinematic) %.3f mm RMS, object %.3f mm, "
-                "Chamfer %.3f mm, F@0.5mm %.3f\n",
+                "Chamfer %.3f mm, F@0.5mm %.3f, prior %.3f mm, ICP edges %d of %d\n",
                 name, 1e3 * o.model_error_m, 1e3 * o.handeye_m, 1e3 * o.camera_m, 1e3 * o.object_m, 1e3 * o.chamfer_m,
-                o.f05);
-  // The nominal model is millimetres off at the views; the calibrated one is at tracker-noise level.
+                o.f05, 1e3 * o.prior_m, o.edges_used, o.edges);
+  // The nominal model is millimetres off at the views; the calibrated one is
+  // at the level of the cell survey that places the base (tracker noise
+  // 0.2 mm per marker, 16 configurations): believing the truth itself leaves
+  // that survey error (the base is measured, not fitted from exact FK).
   EXPECT_GT(nom.model_error_m, 1e-3);
-  EXPECT_LT(cal.model_error_m, 0.15e-3);
-  EXPECT_LT(ideal.model_error_m, 1e-9);
+  EXPECT_LT(cal.model_error_m, 0.3e-3);
+  EXPECT_GT(ideal.model_error_m, 1e-6);
+  EXPECT_LT(ideal.model_error_m, 0.3e-3);
+  // Issue 10.1: a nominal URDF gets wide priors (its millimetres of model
+  // error), so ICP keeps most edges (before: 2 of 20 used, the rest dropped as
+  // "beyond 6 prior sigmas" of a 0.15 mm prior).
+  EXPECT_GT(nom.prior_m, 3e-3);
+  EXPECT_GE(4 * nom.edges_used, 3 * nom.edges);
+  EXPECT_LT(cal.prior_m, 1e-3);
   // Downstream: the calibrated model scans as well as the truth would
   // (same seed, so the same camera noise), the nominal one does not.
-  // (Measured: nominal 2.9 mm model error, Chamfer 1.98 mm, F 0.15; calibrated
-  // 0.044 mm, Chamfer 0.212 mm, F 0.968; truth Chamfer 0.219 mm.)
+  // (Measured, honest pipeline: nominal 3.35 mm model error, Chamfer 1.86 mm,
+  // F 0.11; calibrated 0.11 mm, Chamfer 0.202 mm, F 0.966; truth 0.18 mm
+  // (survey), Chamfer 0.232 mm. Before, with the exact base fit, exact scan
+  // poses and the object ICP started at the truth: nominal 2.9 mm, Chamfer
+  // 1.98 mm; calibrated 0.044 mm, Chamfer 0.212 mm; truth Chamfer 0.219 mm.)
   EXPECT_LT(cal.camera_m, 0.2 * nom.camera_m);
   EXPECT_LT(3 * cal.chamfer_m, nom.chamfer_m);
   EXPECT_LT(cal.chamfer_m, ideal.chamfer_m + 0.05e-3);

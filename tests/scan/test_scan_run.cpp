@@ -279,6 +279,22 @@ TEST(ScanRun, BadConfigNamesTheField) {
     EXPECT_EQ(e.field(), "trajectory.count");
     EXPECT_EQ(e.line(), 4);
   }
+  // Processing options are named by the YAML key typed (not registration.preprocess.voxel_m).
+  write_file_atomic(dir + "/bad3.yaml", "scan:\n  seed: 3\nreconstruction:\n  voxel_m: -1\n");
+  try {
+    (void)jobs::ScanRunConfig::from_yaml(dir + "/bad3.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "reconstruction.voxel_m");
+    EXPECT_EQ(e.line(), 4);
+  }
+  write_file_atomic(dir + "/bad4.yaml", "robot:\n  sigma_translation_m: -0.1\n");
+  try {
+    (void)jobs::ScanRunConfig::from_yaml(dir + "/bad4.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "robot.sigma_translation_m");
+  }
   write_file_atomic(dir + "/bad2.yaml", "camera:\n  modle: d435\n");
   EXPECT_THROW((void)jobs::ScanRunConfig::from_yaml(dir + "/bad2.yaml"), InputError);
   fs::remove_all(dir);

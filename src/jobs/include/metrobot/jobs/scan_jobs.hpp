@@ -10,8 +10,10 @@
 //   reconstruction.json (options, per-edge fitness/RMSE, object pose).
 //   The hand-eye JSON holds "T_flange_camera" (4x4 row-major) and optionally
 //   "std_T_flange_camera" (or "std_X") [wx, wy, wz (rad), tx, ty, tz (m)],
-//   which set the pose-graph priors. Without --handeye, DIR/handeye.json is
-//   used if present, else the identity (camera at the flange) with a warning.
+//   which set the pose-graph priors. Without --handeye: OUT/handeye.json when
+//   DIR is OUT/campaign/data (where `scan run` writes both), else
+//   DIR/handeye.json; neither: InputError naming --handeye (exit 2).
+//   `--handeye identity` places the frames with the identity on purpose.
 //
 // scan run CONFIG --output DIR (simulated; see examples/scan-bunny.yaml)
 //   object + camera + trajectory + hand-eye truth and initial error ->
@@ -34,21 +36,35 @@ namespace metrobot::jobs {
 struct ScanReconstructJob {
   std::string frames;   ///< directory of frames
   std::string output;   ///< directory (created)
-  std::string handeye;  ///< optional hand-eye JSON
+  std::string handeye;  ///< hand-eye JSON, "identity", or "" (found next to the frames, else InputError)
   std::string method = "pose-graph";  ///< none | sequential | pose-graph
   std::string reference;              ///< optional reference object for the object pose (spec or mesh file)
   std::string reference_pose;         ///< "x,y,z,roll,pitch,yaw" initial object pose for the reference ICP
 };
 
-/// Returns the summary (also written as reconstruction.json).
-nlohmann::json run_scan_reconstruct(const ScanReconstructJob& job);
+/// Returns the summary (also written as reconstruction.json). With `stop` set
+/// (SIGINT/SIGTERM) it throws scan::StopRequested within a unit of work,
+/// nothing written.
+nlohmann::json run_scan_reconstruct(const ScanReconstructJob& job, const std::atomic<bool>* stop = nullptr);
 
 /// Reads T_flange_camera (and its stds, if any) from a hand-eye JSON.
 struct HandEyeInput {
   Iso3 T_flange_camera = Iso3::Identity();
   bool has_std = false;
   double std_rotation_rad = 0, std_translation_m = 0;  ///< RMS over the three axes
+  /// "prior_sigma_translation_m" / "prior_sigma_rotation_rad" (written by
+  /// `scan run`: the camera-pose priors it used, robot and model error included).
+  bool has_priors = false;
+  double prior_sigma_translation_m = 0, prior_sigma_rotation_rad = 0;
 };
+
+/// The arm's repeatability at the flange, per axis: the default robot noise
+/// of `scan run` (hand-eye poses and scan frames alike).
+inline constexpr double kRobotRepeatabilityTranslation_m = 1e-4;
+inline constexpr double kRobotRepeatabilityRotation_rad = 5e-4;
+/// Positional error assumed for a believed model without a calibration
+/// (a nominal URDF): an uncalibrated arm's absolute accuracy is millimetres.
+inline constexpr double kUncalibratedModelError_m = 5e-3;
 HandEyeInput read_hand_eye_json(const std::string& path);
 
 struct ScanRunConfig {
@@ -91,10 +107,19 @@ struct ScanRunConfig {
   /// simulation/true.urdf); "" = the believed model (no kinematic error).
   std::string true_robot;
   std::string placement = "runner";  ///< runner (IK, paths, simulated driver, journal) | direct (flange poses set)
-  double robot_sigma_translation_m = 0, robot_sigma_rotation_rad = 0;  ///< noise of the reported flange pose
+  /// Noise of every flange pose the robot reports (repeatability, per axis at
+  /// the flange): the scan frames and the hand-eye calibration poses alike.
+  double robot_sigma_translation_m = kRobotRepeatabilityTranslation_m;
+  double robot_sigma_rotation_rad = kRobotRepeatabilityRotation_rad;
+  /// Positional error (RMS, m) of the believed model itself; -1: from
+  /// calibration.json next to robot.urdf (its validation RMS), else
+  /// kUncalibratedModelError_m (a nominal URDF). Sets the registration priors
+  /// and the residual check of the cell survey.
+  double model_error_m = -1;
   double time_scale = 1e-3;
   // processing
   scan::ReconstructOptions reconstruction;
+  bool priors_given = false;  ///< reconstruction.prior_sigma_* set in the YAML (else derived, see registration_priors)
   int evaluation_samples = 100000;
   bool noise_floor = false;  ///< also reconstruct with the true camera poses (the noise floor)
   std::string source;        ///< config file
@@ -103,6 +128,29 @@ struct ScanRunConfig {
   nlohmann::json to_json() const;
   void validate() const;
 };
+
+/// The believed model's own error at the flange: translation RMS (m) and the
+/// rotation that gives it at `lever_m` (the object's distance from the base).
+struct ModelError {
+  double translation_m = 0, rotation_rad = 0;
+  std::string source;  ///< where the figure comes from (for the report)
+};
+/// robot.model_error_m when set (>= 0); direct placement: 0 (no kinematics);
+/// else calibration.json in the believed URDF's folder: validation.after.rms_mm
+/// (it includes the tracker noise: conservative), else its calibration RMS;
+/// else kUncalibratedModelError_m (a nominal URDF).
+ModelError believed_model_error(const ScanRunConfig& cfg, const std::string& believed_urdf, double lever_m);
+
+/// Prior sigmas of the camera poses in the pose graph: the hand-eye
+/// uncertainty (its std after calibration, else the configured error), the
+/// robot noise and the believed model's error, in quadrature; the YAML's
+/// reconstruction.prior_sigma_* when given.
+struct RegistrationPriors {
+  double translation_m = 0, rotation_rad = 0;
+  std::string source;
+};
+RegistrationPriors registration_priors(const ScanRunConfig& cfg, const ModelError& model, double handeye_std_translation_m,
+                                       double handeye_std_rotation_rad);
 
 /// Returns the report (also written as report.json). With `stop` set during
 /// the campaign (SIGINT/SIGTERM through exec::install_stop_signal_handlers)

@@ -18,6 +18,8 @@
 
 #include <Eigen/Core>
 
+#include <atomic>
+
 #include "metrobot/core/geometry.hpp"
 #include "metrobot/scan/types.hpp"
 
@@ -36,6 +38,7 @@ struct FusionOptions {
   double cloud_voxel_m = 0.0005;    ///< fused cloud downsampling (0: none)
   int cloud_outlier_neighbours = 20;
   double cloud_outlier_std_ratio = 2.0;
+  const std::atomic<bool>* stop = nullptr;  ///< checked between frames (StopRequested); not an option
   void validate() const;  ///< InputError naming fusion.<field>
 };
 
@@ -68,7 +71,13 @@ FusionResult fuse(const std::vector<DepthFrame>& frames, const std::vector<Cloud
 /// Pose of the object in the robot base frame.
 struct ObjectPose {
   Iso3 T_base_object = Iso3::Identity();
-  std::string method;          ///< "reference-icp" or "principal-axes"
+  /// "reference-icp" (ICP from a given start), "global+icp" (FPFH features,
+  /// seeded RANSAC, then ICP: no start needed) or "principal-axes".
+  std::string method;
+  /// False when the registration could not run or does not fit (fitness or
+  /// RMSE below the thresholds): T_base_object is then not an estimate.
+  bool ok = true;
+  std::string failure;         ///< why, when !ok
   double fitness = 0, inlier_rmse_m = 0;  ///< reference-icp only
   Vec3 centroid_m = Vec3::Zero();         ///< of the reconstruction
   Vec3 extent_m = Vec3::Zero();           ///< principal-axes only: spread (2 sigma) along the axes, descending
@@ -79,6 +88,24 @@ struct ObjectPose {
 /// T_base_object_init, with correspondences up to max_correspondence_m.
 ObjectPose object_pose_from_reference(const Cloud& reference_object, const Cloud& reconstruction_base,
                                       const Iso3& T_base_object_init, double max_correspondence_m);
+/// The reference's pose without a start, as a user without the truth gets it:
+/// FPFH features (Rusu 2009; Open3D) of both clouds downsampled at voxel_m,
+/// mutual nearest-feature correspondences, RANSAC over them (3-point rigid
+/// fits, edge-length check; draws from Rng(seed): deterministic, single
+/// thread), then the reference ICP above from the best hypothesis. `ok` is
+/// false (with the reason) when there are too few correspondences or the ICP
+/// fitness / RMSE fail min_fitness / max_correspondence_m / 2.
+struct GlobalPoseOptions {
+  double voxel_m = 0.004;
+  int ransac_iterations = 20000;
+  double min_fitness = 0.3;           ///< ICP inliers / reference points (partial views see a part)
+  double max_correspondence_m = 0.003;
+  unsigned long seed = 1;
+  const std::atomic<bool>* stop = nullptr;  ///< checked every 1000 RANSAC rounds (StopRequested)
+};
+ObjectPose object_pose_global(const Cloud& reference_object, const Cloud& reconstruction_base,
+                              const GlobalPoseOptions& options);
+
 /// Centroid and principal axes (descending spread, right-handed) of the reconstruction.
 ObjectPose object_pose_principal_axes(const Cloud& reconstruction_base);
 

@@ -7,8 +7,10 @@
 //      T_base_camera = T_base_flange * T_flange_camera;
 //   2. register (registration.hpp: ICP + pose graph with kinematic priors);
 //   3. fuse (fusion.hpp: TSDF mesh, fused cloud);
-//   4. object pose (fusion.hpp): reference ICP when a reference is given,
-//      principal axes otherwise.
+//   4. object pose (fusion.hpp): with a reference, ICP from the given start,
+//      or without one global registration (FPFH + seeded RANSAC) then ICP;
+//      principal axes without a reference. A failed fit is reported as such
+//      (object.ok false), never replaced by the start.
 #include <string>
 #include <vector>
 
@@ -26,6 +28,9 @@ struct ReconstructOptions {
   int reference_samples = 20000;          ///< points sampled on the reference for its ICP
   double reference_icp_distance_m = 0.003;
   unsigned long seed = 1;                 ///< reference sampling
+  /// SIGINT/SIGTERM flag, checked between the steps' units of work (frames,
+  /// ICP edges, RANSAC rounds): reconstruct() then throws StopRequested. Not an option.
+  const std::atomic<bool>* stop = nullptr;
   void validate() const;                  ///< InputError naming the field
   nlohmann::json to_json() const;
 };
@@ -39,8 +44,8 @@ struct Reconstruction {
 };
 
 /// InputError: no frames, or no frame with a valid pixel ("empty cloud").
-/// `reference_object` (object frame) and `T_base_object_init` are optional
-/// (both or neither).
+/// `reference_object` (object frame) and `T_base_object_init` are optional;
+/// a start without a reference is ignored.
 Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_flange_camera,
                            const ReconstructOptions& options, const TriMesh* reference_object = nullptr,
                            const Iso3* T_base_object_init = nullptr);

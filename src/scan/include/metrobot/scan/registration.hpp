@@ -19,6 +19,8 @@
 //    overlaps) carry the relative poses with the ICP information matrix
 //    divided by the squared inlier RMSE.
 // Frames: T_a_b maps frame b to frame a; metres, radians.
+#include <atomic>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -28,6 +30,17 @@
 #include "metrobot/scan/types.hpp"
 
 namespace metrobot::scan {
+
+/// Thrown by the long steps (registration, fusion, object pose) when their
+/// stop flag is set (SIGINT/SIGTERM): nothing is half-done, the caller pauses.
+class StopRequested : public std::runtime_error {
+ public:
+  StopRequested() : std::runtime_error("stopped on request") {}
+};
+/// Throws StopRequested when `stop` is set.
+inline void check_stop(const std::atomic<bool>* stop) {
+  if (stop && stop->load()) throw StopRequested();
+}
 
 struct PreprocessOptions {
   double voxel_m = 0.0005;         ///< voxel downsampling size (0: none)
@@ -99,6 +112,7 @@ struct RegistrationOptions {
   double max_correction_sigmas = 6.0;
   double icp_rmse_floor_m = 1e-4;   ///< floor of the RMSE that scales ICP information
   int max_iterations = 100;         ///< pose graph LM iterations
+  const std::atomic<bool>* stop = nullptr;  ///< checked between ICP edges (StopRequested); not an option
   void validate() const;            ///< InputError naming registration.<field>
 };
 
