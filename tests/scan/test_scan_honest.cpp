@@ -14,6 +14,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
@@ -173,4 +174,50 @@ TEST(ScanObjectPose, GlobalRegistrationWithoutAStart) {
               q.failure.c_str());
   EXPECT_FALSE(q.ok);
   EXPECT_FALSE(q.failure.empty());
+}
+
+// Issue 10.3: the true robot's base was placed by a noise-free fit of the
+// exact chains over 300 configurations. Now a simulated tracker survey (16
+// configurations, 0.2 mm per marker) solved as AX = ZB places it, and its
+// residuals are checked against what the believed model claims: a nominal URDF
+// declared as accurate to 0.05 mm under a true robot millimetres away is
+// refused (exit 2) before anything moves; declared honestly (or by default,
+// as a nominal model) the survey fits.
+TEST(ScanRun, CellSurveyRefusesAModelWorseThanStated) {
+  const fs::path dir = temp_dir("survey");
+  jobs::SimulateJob sj;
+  sj.robot = std::string(METROBOT_SOURCE_DIR) + "/data/robots/panda.urdf";
+  sj.tool_link = "panda_link8";
+  sj.markers = std::string(METROBOT_SOURCE_DIR) + "/data/tools/markers7.yaml";
+  sj.configs = 10;
+  sj.validation_configs = 0;
+  sj.seed = 11;
+  sj.output = (dir / "sim").string();
+  jobs::run_simulate(sj);
+  jobs::ScanRunConfig cfg = example_config();
+  cfg.robot = sj.robot;
+  cfg.true_robot = (dir / "sim" / "true.urdf").string();
+  cfg.model_error_m = 0.05e-3;  // claims a calibrated arm
+  try {
+    (void)jobs::run_scan_campaign(cfg, (dir / "scan").string());
+    FAIL() << "a survey millimetres off a model declared at 0.05 mm was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "robot.urdf");
+    EXPECT_NE(std::string(e.what()).find("cell survey"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "scan" / "report.json"));
+  // As a nominal model (the default without calibration.json): it fits; the
+  // survey's figures are in the report.
+  cfg.model_error_m = -1;
+  cfg.count = 3;
+  cfg.calibrate = false;
+  cfg.evaluation_samples = 2000;
+  const auto j = jobs::run_scan_campaign(cfg, (dir / "scan2").string());
+  const auto& b = j["kinematics"]["base_registration"];
+  std::printf("survey: %d configurations, residual %.3f mm RMS, sigma0 %.2f\n", b["configurations"].get<int>(),
+              1e3 * b["rms_residual_m"].get<double>(), b["sigma0"].get<double>());
+  EXPECT_EQ(b["configurations"].get<int>(), 16);
+  EXPECT_GT(b["rms_residual_m"].get<double>(), 0.5e-3);  // the nominal model's error shows in the fit
+  EXPECT_LT(b["sigma0"].get<double>(), 5.0);
+  fs::remove_all(dir);
 }
