@@ -99,8 +99,12 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
 // The same done-when across seeds: the seed draws the camera noise, the
 // direction of the initial hand-eye error and the calibration noise, so the
 // target must hold for every one of them, not for the example's seed only.
-// Seeds 1-6, 8, 9 here (21 of 21 seeds checked by hand pass, worst Chamfer 0.284 mm:
-// examples/scan-bunny.yaml with the seed edited; see issue 5's note).
+// Seeds 1-6, 8, 9 here. With the honest pipeline (issue 10: robot noise on
+// by default, priors from the model, the hand-eye target placed with an
+// error, the object pose found without the truth) the nine seeds 1-9 give
+// Chamfer 0.200-0.244 mm (worst seed 2), F@0.5mm 0.966-0.967; before, with
+// exact scan poses and the object ICP started at the truth, 21 of 21 seeds
+// passed with a worst Chamfer of 0.284 mm. The issue's 0.3 mm / 0.85 target stays.
 class ScanRunSeeds : public ::testing::TestWithParam<unsigned long> {};
 
 TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
