@@ -45,6 +45,10 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
     s->add_option("--min-axis-spread", job->solve.min_axis_spread_rad,
                   "degeneracy threshold on the spread of the rotation axes, rad")
         ->capture_default_str();
+    s->add_option("--max-sigma0", job->solve.max_sigma0,
+                  "refuse (exit 2) when the residuals exceed this many times the noise model (0: never); the "
+                  "reported stds are always scaled by the fitted noise")
+        ->capture_default_str();
     s->add_option("--output", job->output, "output JSON")->required();
     CommandHook h;
     h.command = s;

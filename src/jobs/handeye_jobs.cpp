@@ -95,7 +95,8 @@ json result_json(const handeye::HandEyeResult& r, const handeye::SolveOptions& o
                   {"min_rotation_rad", o.min_rotation_rad},
                   {"min_axis_spread_rad", o.min_axis_spread_rad},
                   {"max_pair_angle_rad", o.max_pair_angle_rad},
-                  {"max_rotation_mismatch_rad", o.max_rotation_mismatch_rad}};
+                  {"max_rotation_mismatch_rad", o.max_rotation_mismatch_rad},
+                  {"max_sigma0", o.max_sigma0}};
   return j;
 }
 
@@ -115,7 +116,8 @@ std::string flag_of(const std::string& field) {
       {"method", "--method"},
       {"loss", "--loss"},
       {"loss_scale", "--loss-scale"},
-      {"min_axis_spread_rad", "--min-axis-spread"}};
+      {"min_axis_spread_rad", "--min-axis-spread"},
+      {"max_sigma0", "--max-sigma0"}};
   const auto it = flags.find(field);
   return it == flags.end() ? field : it->second;
 }

@@ -281,3 +281,25 @@ TEST(HandEyeCli, SimulateEvaluateSummarisesAndErrorsNameFlags) {
   EXPECT_NE(err.find("--sigma-camera-translation"), std::string::npos) << err;
   fs::remove_all(d);
 }
+
+// --max-sigma0 0 turns the refusal off for a user who knows the noise model is
+// far off: the result is written, its stds scaled by the fitted noise.
+TEST(HandEyeCli, MaxSigma0ZeroWritesTheScaledResult) {
+  const fs::path d = scratch("maxs0");
+  ASSERT_EQ(run("handeye simulate --seed 6 --sigma-camera-translation 0.02 --sigma-camera-rotation 0.04 --output " +
+                (d / "sim").string()),
+            0);
+  const std::string in = " --robot-poses " + (d / "sim" / "robot_poses.csv").string() + " --camera-poses " +
+                         (d / "sim" / "camera_poses.csv").string();
+  std::string err;
+  EXPECT_EQ(run("handeye solve" + in + " --output " + (d / "a.json").string(), &err), 2);  // 20x the default model
+  EXPECT_FALSE(fs::exists(d / "a.json"));
+  ASSERT_EQ(run("handeye solve --max-sigma0 0" + in + " --output " + (d / "b.json").string()), 0);
+  const auto j = nlohmann::json::parse(read_text_file((d / "b.json").string()));
+  const double s0 = j["residuals"]["sigma0"].get<double>();
+  EXPECT_GT(s0, 10);
+  EXPECT_NEAR(j["variance_factor"].get<double>(), s0 * s0, 1e-9 * s0 * s0);
+  EXPECT_EQ(run("handeye solve --max-sigma0 0.5" + in + " --output " + (d / "c.json").string(), &err), 2);
+  EXPECT_NE(err.find("--max-sigma0"), std::string::npos) << err;
+  fs::remove_all(d);
+}
