@@ -1,6 +1,6 @@
 # metrobot scan run examples/scan-bunny.yaml --output out/scan-bunny
 # A simulated 10-view ring scan of the 10 cm Stanford bunny with a RealSense
-# D435 on a Panda (issue 5). Units: m, rad. Frames: robot base.
+# D435 on a Panda. Units: m, rad. Frames: robot base.
 scan:
   id: scan-bunny
   seed: 7                 # camera noise, hand-eye error direction, calibration noise (echoed in report.json)
@@ -23,7 +23,7 @@ handeye:
   error_rotation_rad: 0.0045
   calibrate: true              # the robot moves the camera around a target where the object will be
   method: refined
-  # 8 azimuths x 3 latitudes x 3 rolls = 72 poses: the issue's 24 stations, each
+  # 8 azimuths x 3 latitudes x 3 rolls = 72 poses: 24 half-sphere stations, each
   # at three rolls 120 deg apart (build/bench/handeye_design compares designs;
   # rolls [0] is the plain look-at set, whose error has a long tail)
   calibration_azimuths: 8
@@ -35,6 +35,11 @@ robot:
   urdf: panda             # the model the software believes (nominal or calibrated URDF)
   # true_urdf: out/run/calibration/true.urdf   # the simulated arm that really moves (default: urdf)
   placement: runner       # runner: IK + paths + simulated driver + journal; direct: flange poses set directly
+  sigma_translation_m: 0.0001  # repeatability at the flange, per axis: noise of every reported flange pose
+  sigma_rotation_rad: 0.0005   # (scan frames and hand-eye poses alike)
+  # model_error_m: 0.0003      # the believed model's own error (RMS); default: calibration.json's validation
+  #                            # RMS next to robot.urdf, else 5 mm (a nominal URDF). Sets the registration
+  #                            # priors and the cell survey's residual check.
   time_scale: 0.001
 reconstruction:
   method: pose-graph      # none | sequential | pose-graph
