@@ -99,8 +99,12 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
 // The same done-when across seeds: the seed draws the camera noise, the
 // direction of the initial hand-eye error and the calibration noise, so the
 // target must hold for every one of them, not for the example's seed only.
-// Seeds 1-6, 8, 9 here (21 of 21 seeds checked by hand pass, worst Chamfer 0.284 mm:
-// examples/scan-bunny.yaml with the seed edited; see issue 5's note).
+// Seeds 1-6, 8, 9 here. With the honest pipeline (issue 10: robot noise on
+// by default, priors from the model, the hand-eye target placed with an
+// error, the object pose found without the truth) the nine seeds 1-9 give
+// Chamfer 0.200-0.244 mm (worst seed 2), F@0.5mm 0.966-0.967; before, with
+// exact scan poses and the object ICP started at the truth, 21 of 21 seeds
+// passed with a worst Chamfer of 0.284 mm. The issue's 0.3 mm / 0.85 target stays.
 class ScanRunSeeds : public ::testing::TestWithParam<unsigned long> {};
 
 TEST_P(ScanRunSeeds, BunnyRingMeetsTheTargetForEverySeed) {
@@ -278,6 +282,22 @@ TEST(ScanRun, BadConfigNamesTheField) {
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "trajectory.count");
     EXPECT_EQ(e.line(), 4);
+  }
+  // Processing options are named by the YAML key typed (not registration.preprocess.voxel_m).
+  write_file_atomic(dir + "/bad3.yaml", "scan:\n  seed: 3\nreconstruction:\n  voxel_m: -1\n");
+  try {
+    (void)jobs::ScanRunConfig::from_yaml(dir + "/bad3.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "reconstruction.voxel_m");
+    EXPECT_EQ(e.line(), 4);
+  }
+  write_file_atomic(dir + "/bad4.yaml", "robot:\n  sigma_translation_m: -0.1\n");
+  try {
+    (void)jobs::ScanRunConfig::from_yaml(dir + "/bad4.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "robot.sigma_translation_m");
   }
   write_file_atomic(dir + "/bad2.yaml", "camera:\n  modle: d435\n");
   EXPECT_THROW((void)jobs::ScanRunConfig::from_yaml(dir + "/bad2.yaml"), InputError);
