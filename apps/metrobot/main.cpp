@@ -350,7 +350,18 @@ int main(int argc, char** argv) {
                       a["noise_study"]["gain_biased"].back().get<double>(),
                       a["noise_study"]["expected_biased_gain"].get<double>());
       }
+      if (s["acoustics"].is_object() && s["acoustics"].contains("nominal")) {
+        std::printf("  acoustics believing the nominal URDF instead (same true robot, same seed):");
+        for (const auto& f : s["acoustics"]["nominal"]["frequencies"])
+          std::printf(" %g Hz %.2e;", f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>());
+        std::printf("\n");
+      }
       std::printf("report: %s\n", s["report"].get<std::string>().c_str());
+      if (!s["reliable"].get<bool>()) {
+        for (const auto& why : s["reliability_issues"])
+          std::printf("NOT RELIABLE: %s\n", why.get<std::string>().c_str());
+        return exit_code::kUnreliable;
+      }
     } else if (sel->parsed()) {
       parse_center(sel_center, sj.sampling);
       const auto j = run_select(sj);

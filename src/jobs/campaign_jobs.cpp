@@ -459,7 +459,15 @@ Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, cons
   if (!plan.true_robot_urdf.empty()) {
     // Simulation truth: the simulated microphone samples the field where the
     // true arm puts it (the journal records the believed poses).
-    if (!attach_true_arm(*h.device, load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, cfg.seed)))
+    // The cell survey places it with the believed model's stated error (its
+    // calibration.json, else a nominal model's) at the work's distance.
+    double lever = 0;
+    int n = 0;
+    for (const auto& w : plan.waypoints) lever += w.T_base_tool.translation().norm(), ++n;
+    const ModelError me = model_error_of(plan.robot_urdf, n ? lever / n : 0.5);
+    if (!attach_true_arm(*h.device, load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me,
+                                                  kRobotRepeatabilityTranslation_m, kRobotRepeatabilityRotation_rad,
+                                                  cfg.seed, config_path)))
       throw InputError(config_path, 0, "robot.true_urdf",
                        "a simulation setting for the simulated microphone (device type microphone); this device is " +
                            cfg.device_type);

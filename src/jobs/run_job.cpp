@@ -235,8 +235,14 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   ij.output = caldir.string();
   ij.seed = cfg.seed;
   ij.identify = cfg.identify;
+  ij.noise_m = cfg.simulation.tracker_noise_m;  // the tracker's stated noise, as a user knows it from its datasheet
   std::string ident_html;
   json ident = run_identify(ij, &ident_html);
+  // What the tool can tell is wrong anywhere in the chain is collected and
+  // makes the command exit 5 (the report says why at the top).
+  std::vector<std::string> reliability_issues;
+  for (const auto& why : ident.value("reliability_issues", json::array()))
+    reliability_issues.push_back("calibration: " + why.get<std::string>());
 
   // 4. Accuracy versus budget: selected vs random configurations.
   spdlog::info("calibration: accuracy versus number of configurations ({} budgets)", cfg.budgets.size());
@@ -410,17 +416,25 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                     {"hausdorff95_m", sr["summary"]["hausdorff95_m"]},
                     {"time_s", sr["time_s"]}};
     html.paragraph(fmt::format(
-        "A simulated RealSense D435 on the flange scans the {} (a {}-view {} at radius {:.2f} m). The hand-eye "
+        "A simulated {} depth camera on the flange scans the {} (a {}-view {} at radius {:.2f} m). The hand-eye "
         "transform is first calibrated on the robot from {} poses around a target where the object will be "
-        "(Park-Martin, then Ceres refinement): its error drops from {:.2f} mm / {:.2f} mrad to {:.3f} mm / {:.3f} mrad "
+        "({}): its error drops from {:.2f} mm / {:.2f} mrad to {:.3f} mm / {:.3f} mrad "
         "(against the truth the believed model can represent). One depth frame per waypoint goes "
         "through the durable campaign runner with its joint state; clouds are placed by kinematics + hand-eye, "
-        "registered (point-to-plane ICP in a pose graph that keeps the kinematic priors) and fused (TSDF) into a mesh "
-        "in the robot frame, {:.1f} s in all.",
-        scan_summary["what"].get<std::string>(), sc.count, sc.trajectory, sc.radius_m,
-        scan_summary["calibration_poses"].get<int>(), 1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
+        "registered ({}) and fused (TSDF) into a mesh in the robot frame, {:.1f} s in all.",
+        sc.camera, scan_summary["what"].get<std::string>(), sc.count, sc.trajectory, sc.radius_m,
+        scan_summary["calibration_poses"].get<int>(),
+        sc.handeye_method == "refined" ? std::string("closed form, then Ceres refinement") : sc.handeye_method,
+        1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
         1e3 * scan_summary["handeye_after_m"].get<double>(), 1e3 * scan_summary["handeye_after_rad"].get<double>(),
+        sc.reconstruction.registration.method == scan::RegistrationMethod::PoseGraph
+            ? std::string("point-to-plane ICP in a pose graph that keeps the kinematic priors")
+        : sc.reconstruction.registration.method == scan::RegistrationMethod::Sequential
+            ? std::string("sequential point-to-plane ICP")
+            : std::string("no registration: kinematics and hand-eye only"),
         sr["time_s"].get<double>()));
+    for (const auto& why : sr.value("reliability_issues", json::array()))
+      reliability_issues.push_back("scan: " + why.get<std::string>());
     std::vector<std::vector<std::string>> rows;
     for (const char* frame : {"absolute", "aligned"}) {
       if (!ev.contains(frame)) continue;
@@ -481,14 +495,16 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   if (cfg.acoustics_enabled) {
     const fs::path adir = out / "acoustics";
     std::string acfg = cfg.acoustics_campaign;
-    if (acfg.empty()) {
-      // Embedded default: the calibrated robot measures a 362-point sphere
-      // around a source on a stand (monopole + tilted point dipole, off centre).
-      acfg = (adir / "campaign.yaml").string();
-      write_file_atomic(acfg,
-                        fmt::format("# metrobot run: simulated acoustic campaign with the calibrated robot\n"
-                                    "campaign: {{id: run-acoustic, seed: {0}}}\n"
-                                    "robot: {{urdf: \"{1}\", tool_link: {2}}}\n"
+    // Embedded default: the calibrated robot measures a 362-point sphere
+    // around a source on a stand (monopole + tilted point dipole, off centre);
+    // the arm that moves is the calibration's simulated true robot.
+    const auto embedded = [&](const fs::path& dir, const std::string& believed, const std::string& id) {
+      const std::string path = (dir / "campaign.yaml").string();
+      write_file_atomic(path,
+                        fmt::format("# metrobot run: simulated acoustic campaign; the software believes {4}, the "
+                                    "simulated true robot moves\n"
+                                    "campaign: {{id: {5}, seed: {0}}}\n"
+                                    "robot: {{urdf: \"{1}\", true_urdf: \"{6}\", tool_link: {2}}}\n"
                                     "cell: \"{3}\"\n"
                                     "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.05, elements: P1}}\n"
                                     "execution: {{velocity_scaling: 0.5, acceleration_scaling: 0.5, move_retries: 2, measure_retries: 2}}\n"
@@ -496,18 +512,58 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                                     "device: {{type: microphone, source: \"monopole:0.53,0.02,0.47+pointdipole:0.48,-0.01,0.45,1,0.5,0.2,0.05\", "
                                     "frequencies: \"250,500,1000,1500\", sigma_position: 0.0002, sigma_measure: 0.01, "
                                     "settle_time_s: 0.3, measure_time_s: 1.0, seed: {0}}}\n",
-                                    cfg.seed, fs::absolute(caldir / "calibrated.urdf").string(), in.tool_link,
-                                    fs::absolute(find_data_file("cells/acoustic-stand.yaml")).string()));
-    }
+                                    cfg.seed, fs::absolute(believed).string(), in.tool_link,
+                                    fs::absolute(find_data_file("cells/acoustic-stand.yaml")).string(),
+                                    fs::path(believed).filename().string(), id,
+                                    fs::absolute(caldir / "true.urdf").string()));
+      return path;
+    };
+    if (acfg.empty()) acfg = embedded(adir, (caldir / "calibrated.urdf").string(), "run-acoustic");
     fs::remove_all(adir / "journal");  // our own previous output: a fresh campaign each run
     AcousticCampaignJob aj;
     aj.config = acfg;
     aj.output = adir.string();
     spdlog::info("acoustics: microphone campaign on the runner, then reconstruction");
     AcousticCampaignResult ar = run_acoustic_campaign(aj);
+    for (const auto& why : ar.summary.value("reliability_issues", json::array()))
+      reliability_issues.push_back("acoustics: " + why.get<std::string>());
+    // What calibration changes in the field: the same campaign (same true
+    // robot, same seed) believing the nominal URDF.
+    json acoustic_nominal = nullptr;
+    if (cfg.acoustics_campaign.empty()) {
+      const fs::path ndir = out / "acoustics-nominal";
+      fs::remove_all(ndir);
+      AcousticCampaignJob nj = aj;
+      nj.config = embedded(ndir, in.robot_path, "run-acoustic-nominal");
+      nj.output = ndir.string();
+      spdlog::info("acoustics: the same campaign believing the nominal URDF (what calibration changes)");
+      acoustic_nominal = run_acoustic_campaign(nj).summary;
+    }
     acoustic_summary = ar.summary;
     html.heading("Spherical microphone campaign and field reconstruction", 3);
     html.raw(ar.html);
+    if (!acoustic_nominal.is_null()) {
+      acoustic_summary["nominal"] = acoustic_nominal;
+      html.heading("What the kinematic calibration changes in the field", 3);
+      html.paragraph(fmt::format(
+          "The arm that carries the microphone is the calibration's simulated true robot; the software records "
+          "where the model it believes puts the microphone. The same campaign, same seed, believing the "
+          "calibrated URDF and the nominal one ({} and {} points reached). Relative L2 error of the "
+          "prediction on the {:.2f} m circle against the analytic source: a position error d shifts the phase "
+          "by k d, so the nominal model's millimetres matter more as the frequency rises.",
+          ar.summary["measured"].get<int>(), acoustic_nominal["measured"].get<int>(),
+          ar.summary["circle_radius_m"].get<double>()));
+      std::vector<std::vector<std::string>> rows;
+      const auto& fc = ar.summary["frequencies"];
+      const auto& fn = acoustic_nominal["frequencies"];
+      for (size_t i = 0; i < fc.size() && i < fn.size(); ++i)
+        rows.push_back({fmt::format("{:g}", fc[i]["frequency_hz"].get<double>()),
+                        fmt::format("{:.2e}", fc[i]["relative_l2_error"].get<double>()),
+                        fmt::format("{:.2e}", fn[i]["relative_l2_error"].get<double>()),
+                        fmt::format("{:.1f}", fn[i]["relative_l2_error"].get<double>() /
+                                                  std::max(1e-12, fc[i]["relative_l2_error"].get<double>()))});
+      html.table({"frequency (Hz)", "error, calibrated URDF", "error, nominal URDF", "nominal / calibrated"}, rows);
+    }
     html.raw("<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "
              "acoustics/measurements.csv, predictions in acoustics/prediction.csv.</p>\n");
     if (cfg.noise_study) {
@@ -525,7 +581,16 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     html.note("Acoustics disabled in the configuration (acoustics.enabled: false).");
   }
   OutputSet rep(output);
-  rep.add("report.html", html.str());
+  if (reliability_issues.empty()) {
+    rep.add("report.html", html.str());
+  } else {  // said first, where nobody can miss it
+    report::HtmlReport page("metrobot run report");
+    std::string all;
+    for (const auto& why : reliability_issues) all += (all.empty() ? "" : "; ") + why;
+    page.note("Some results are not to be trusted as they stand: " + all);
+    page.raw(html.body());
+    rep.add("report.html", page.str());
+  }
   // The values used, not the empty defaults: a second run from this file is the same run.
   RunConfig effective = cfg;
   effective.tool_link = in.tool_link;
@@ -551,6 +616,8 @@ json run_main(const RunConfig& cfg, const std::string& output) {
                   {"campaign", campaign_summary},
                   {"scan", scan_summary},
                   {"acoustics", acoustic_summary},
+                  {"reliable", reliability_issues.empty()},
+                  {"reliability_issues", reliability_issues},
                   {"report", (out / "report.html").string()}};
   rep.add("summary.json", summary.dump(2) + "\n");
   rep.commit();

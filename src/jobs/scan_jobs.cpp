@@ -485,85 +485,6 @@ struct SimArm {
   Iso3 believed_flange(const Eigen::VectorXd& q) const { return forward_kinematics(*believed, q); }
 };
 
-/// The cell survey a lab makes before scanning: a tracker (fixed in the cell)
-/// measures a marker body on the flange at a few configurations; the robot
-/// reports its believed FK at each. The robot-world hand-eye problem
-/// (eye-to-hand form: T_flange_base_i X C_i = Z with X = T_base_tracker,
-/// Z = T_flange_marker, C_i = T_tracker_marker_i; the handeye module's
-/// closed forms, then its ML refinement) gives where the believed base frame
-/// sits in the cell. The simulation's truths (where the tracker and the true
-/// base are, the marker on the true flange) only make the measurements.
-/// What follows for the simulated arm: B = T_believedbase_truebase =
-/// X T_tracker_truebase (how the true robot sits in the frame the user works
-/// in, survey noise and the believed model's fit error included) and E =
-/// T_believedflange_trueflange = Z T_trueflange_marker^-1 (the constant tool
-/// part, for scoring only). The fit is checked: residuals beyond the noise
-/// model (tracker noise, robot noise and the believed model's stated error)
-/// mean the believed model is worse than stated: InputError.
-struct CellSurvey {
-  Iso3 T_believed_truebase = Iso3::Identity();          ///< B
-  Iso3 T_believedflange_trueflange = Iso3::Identity();  ///< E
-  int configurations = 0;
-  double sigma0 = 0;                   ///< residuals / noise model
-  double residual_translation_rms_m = 0, residual_rotation_rms_rad = 0;
-  std::string brief;
-};
-
-constexpr double kTrackerNoise_m = 0.2e-3;  // per axis and marker (the calibration module's tracker)
-constexpr int kSurveyConfigurations = 16;
-
-CellSurvey survey_cell(const KinematicChain& believed, const KinematicChain& truth, const ModelError& model,
-                       double robot_sigma_t, double robot_sigma_r, const std::string& source, Rng& rng) {
-  // Simulation truths: the tracker 2 m from the true base, a marker body on the flange.
-  const Iso3 T_tracker_truebase = make_transform(Vec3(1.6, -1.1, 0.4), Vec3(0.02, -0.03, 2.4));
-  const Iso3 T_trueflange_marker = make_transform(Vec3(0.01, 0.03, 0.07), Vec3(0.1, 0.2, 0.3));
-  // A regular tetrahedron of markers around the body's origin (rotation std sigma / sqrt(0.02 m^2) = 1.4 mrad).
-  const std::vector<Vec3> markers = {Vec3(0.05, 0.05, 0.05), Vec3(0.05, -0.05, -0.05), Vec3(-0.05, 0.05, -0.05),
-                                     Vec3(-0.05, -0.05, 0.05)};
-  const Eigen::VectorXd lo = believed.lower(), hi = believed.upper();
-  std::uniform_real_distribution<double> U(0.1, 0.9);  // away from the limits, as a survey program would be
-  handeye::PoseData d;
-  d.robot_source = "cell survey: believed FK";
-  d.camera_source = "cell survey: tracker";
-  for (int k = 0; k < kSurveyConfigurations; ++k) {
-    Eigen::VectorXd q(believed.dof());
-    for (int i = 0; i < q.size(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * U(rng);
-    const Iso3 flange_true = handeye::perturb_pose(forward_kinematics(truth, q), robot_sigma_r, robot_sigma_t, rng);
-    const Iso3 M_true = T_tracker_truebase * flange_true * T_trueflange_marker;
-    std::vector<Vec3> measured;
-    for (const Vec3& p : markers) measured.push_back(M_true * p + random_normal3(rng, kTrackerNoise_m));
-    Iso3 M = Iso3::Identity();
-    MB_DEMAND(fit_rigid(markers, measured, M), "cell survey: degenerate marker body");
-    d.T_base_flange.push_back(forward_kinematics(believed, q));
-    d.T_camera_target.push_back(M);
-  }
-  handeye::SolveOptions o;
-  o.mode = handeye::Mode::EyeToHand;
-  o.max_sigma0 = 0;  // checked below with the survey's own message
-  o.noise.camera_translation_m = kTrackerNoise_m / 2;        // 4 markers
-  o.noise.camera_rotation_rad = kTrackerNoise_m / std::sqrt(0.02);
-  o.noise.robot_translation_m = std::hypot(robot_sigma_t, model.translation_m);
-  o.noise.robot_rotation_rad = std::hypot(robot_sigma_r, model.rotation_rad);
-  const handeye::HandEyeResult r = handeye::solve_hand_eye(d, o);
-  CellSurvey s;
-  s.configurations = kSurveyConfigurations;
-  s.sigma0 = r.sigma0;
-  s.residual_translation_rms_m = 1e-3 * r.pose_residuals.translation_rms_mm;
-  s.residual_rotation_rms_rad = 1e-3 * r.pose_residuals.rotation_rms_mrad;
-  s.T_believed_truebase = r.X * T_tracker_truebase;
-  s.T_believedflange_trueflange = r.Z * T_trueflange_marker.inverse();
-  s.brief = r.brief_report();
-  if (r.sigma0 > 5)
-    throw InputError(source, 0, "robot.urdf",
-                     fmt::format("the cell survey does not fit the believed model: residuals {:.3f} mm / {:.3f} mrad "
-                                 "RMS are {:.1f}x what the tracker noise, the robot noise and the model's stated "
-                                 "error ({:.3f} mm, {}) allow. The believed URDF is worse than stated: calibrate it, "
-                                 "or set robot.model_error_m",
-                                 1e3 * s.residual_translation_rms_m, 1e3 * s.residual_rotation_rms_rad, r.sigma0,
-                                 1e3 * model.translation_m, model.source));
-  return s;
-}
-
 /// The depth camera on the flange of the simulated robot: renders the scene
 /// from the true flange pose times T_flange_camera(truth), records the joint
 /// state and the flange pose the robot reports (believed FK, plus noise),
@@ -654,39 +575,7 @@ ModelError believed_model_error(const ScanRunConfig& cfg, const std::string& bel
   } else if (cfg.placement == "direct") {
     m.source = "direct placement (no kinematic model)";
   } else {
-    const fs::path cal = believed_urdf.empty() ? fs::path() : fs::path(believed_urdf).parent_path() / "calibration.json";
-    json j;
-    bool found = false;
-    if (!cal.empty() && fs::is_regular_file(cal)) {
-      try {
-        j = json::parse(read_text_file(cal.string()));
-        found = j.is_object();
-      } catch (const json::exception&) {
-        throw InputError(cal.string(), 0, "", "not valid JSON (read for the believed model's validation error)");
-      }
-    }
-    const auto number = [&](std::initializer_list<const char*> path) -> double {
-      const json* n = &j;
-      for (const char* k : path) {
-        if (!n->is_object() || !n->contains(k)) return NAN;
-        n = &(*n)[k];
-      }
-      return n->is_number() ? n->get<double>() : NAN;
-    };
-    double mm = found ? number({"validation", "after", "rms_mm"}) : NAN;
-    std::string what = "validation RMS";
-    if (found && !std::isfinite(mm)) {
-      mm = number({"identification", "calibration_rms_after_mm"});
-      what = "calibration RMS";
-    }
-    if (found && std::isfinite(mm) && mm >= 0) {
-      m.translation_m = 1e-3 * mm;
-      m.source = fmt::format("{} of {} (tracker noise included)", what, cal.string());
-    } else {
-      m.translation_m = kUncalibratedModelError_m;
-      m.source = fmt::format("no calibration.json next to {}: a nominal model, {:g} mm assumed (robot.model_error_m sets it)",
-                             believed_urdf, 1e3 * kUncalibratedModelError_m);
-    }
+    m = model_error_of(believed_urdf, lever_m);
   }
   m.rotation_rad = m.translation_m / lever;
   return m;

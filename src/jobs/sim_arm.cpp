@@ -1,21 +1,126 @@
 #include "metrobot/jobs/sim_arm.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <vector>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/handeye/handeye.hpp"
+#include "metrobot/handeye/simulation.hpp"
 #include "metrobot/jobs/common.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
 
 namespace metrobot::jobs {
 
+ModelError model_error_of(const std::string& believed_urdf, double lever_m) {
+  ModelError m;
+  {
+    const fs::path cal = believed_urdf.empty() ? fs::path() : fs::path(believed_urdf).parent_path() / "calibration.json";
+    json j;
+    bool found = false;
+    if (!cal.empty() && fs::is_regular_file(cal)) {
+      try {
+        j = json::parse(read_text_file(cal.string()));
+        found = j.is_object();
+      } catch (const json::exception&) {
+        throw InputError(cal.string(), 0, "", "not valid JSON (read for the believed model's validation error)");
+      }
+    }
+    const auto number = [&](std::initializer_list<const char*> path) -> double {
+      const json* n = &j;
+      for (const char* k : path) {
+        if (!n->is_object() || !n->contains(k)) return NAN;
+        n = &(*n)[k];
+      }
+      return n->is_number() ? n->get<double>() : NAN;
+    };
+    double mm = found ? number({"validation", "after", "rms_mm"}) : NAN;
+    std::string what = "validation RMS";
+    if (found && !std::isfinite(mm)) {
+      mm = number({"identification", "calibration_rms_after_mm"});
+      what = "calibration RMS";
+    }
+    if (found && std::isfinite(mm) && mm >= 0) {
+      m.translation_m = 1e-3 * mm;
+      m.source = fmt::format("{} of {} (tracker noise included)", what, cal.string());
+    } else {
+      m.translation_m = kUncalibratedModelError_m;
+      m.source = fmt::format("no calibration.json next to {}: a nominal model, {:g} mm assumed (robot.model_error_m sets it)",
+                             believed_urdf, 1e3 * kUncalibratedModelError_m);
+    }
+  }
+  m.rotation_rad = m.translation_m / std::max(lever_m, 0.3);
+  return m;
+}
+
+CellSurvey survey_cell(const KinematicChain& believed, const KinematicChain& truth, const ModelError& model,
+                       double robot_sigma_t, double robot_sigma_r, const std::string& source, Rng& rng) {
+  // Simulation truths: the tracker 2 m from the true base, a marker body on the flange.
+  const Iso3 T_tracker_truebase = make_transform(Vec3(1.6, -1.1, 0.4), Vec3(0.02, -0.03, 2.4));
+  const Iso3 T_trueflange_marker = make_transform(Vec3(0.01, 0.03, 0.07), Vec3(0.1, 0.2, 0.3));
+  // A regular tetrahedron of markers around the body's origin (rotation std sigma / sqrt(0.02 m^2) = 1.4 mrad).
+  const std::vector<Vec3> markers = {Vec3(0.05, 0.05, 0.05), Vec3(0.05, -0.05, -0.05), Vec3(-0.05, 0.05, -0.05),
+                                     Vec3(-0.05, -0.05, 0.05)};
+  const Eigen::VectorXd lo = believed.lower(), hi = believed.upper();
+  std::uniform_real_distribution<double> U(0.1, 0.9);  // away from the limits, as a survey program would be
+  handeye::PoseData d;
+  d.robot_source = "cell survey: believed FK";
+  d.camera_source = "cell survey: tracker";
+  for (int k = 0; k < kSurveyConfigurations; ++k) {
+    Eigen::VectorXd q(believed.dof());
+    for (int i = 0; i < q.size(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * U(rng);
+    const Iso3 flange_true = handeye::perturb_pose(forward_kinematics(truth, q), robot_sigma_r, robot_sigma_t, rng);
+    const Iso3 M_true = T_tracker_truebase * flange_true * T_trueflange_marker;
+    std::vector<Vec3> measured;
+    for (const Vec3& p : markers) measured.push_back(M_true * p + random_normal3(rng, kTrackerNoise_m));
+    Iso3 M = Iso3::Identity();
+    MB_DEMAND(fit_rigid(markers, measured, M), "cell survey: degenerate marker body");
+    d.T_base_flange.push_back(forward_kinematics(believed, q));
+    d.T_camera_target.push_back(M);
+  }
+  handeye::SolveOptions o;
+  o.mode = handeye::Mode::EyeToHand;
+  o.max_sigma0 = 0;  // checked below with the survey's own message
+  o.noise.camera_translation_m = kTrackerNoise_m / 2;        // 4 markers
+  o.noise.camera_rotation_rad = kTrackerNoise_m / std::sqrt(0.02);
+  o.noise.robot_translation_m = std::hypot(robot_sigma_t, model.translation_m);
+  o.noise.robot_rotation_rad = std::hypot(robot_sigma_r, model.rotation_rad);
+  const handeye::HandEyeResult r = handeye::solve_hand_eye(d, o);
+  CellSurvey s;
+  s.configurations = kSurveyConfigurations;
+  s.sigma0 = r.sigma0;
+  s.residual_translation_rms_m = 1e-3 * r.pose_residuals.translation_rms_mm;
+  s.residual_rotation_rms_rad = 1e-3 * r.pose_residuals.rotation_rms_mrad;
+  s.T_believed_truebase = r.X * T_tracker_truebase;
+  s.T_believedflange_trueflange = r.Z * T_trueflange_marker.inverse();
+  s.brief = r.brief_report();
+  if (r.sigma0 > 5)
+    throw InputError(source, 0, "robot.urdf",
+                     fmt::format("the cell survey does not fit the believed model: residuals {:.3f} mm / {:.3f} mrad "
+                                 "RMS are {:.1f}x what the tracker noise, the robot noise and the model's stated "
+                                 "error ({:.3f} mm, {}) allow. The believed URDF is worse than stated: calibrate it, "
+                                 "or set robot.model_error_m",
+                                 1e3 * s.residual_translation_rms_m, 1e3 * s.residual_rotation_rms_rad, r.sigma0,
+                                 1e3 * model.translation_m, model.source));
+  return s;
+}
+
+
 Iso3 TrueArm::tool_pose(const Eigen::VectorXd& q) const {
-  return T_world_truebase * forward_kinematics(*chain, q) * T_believedflange_trueflange.inverse();
+  return survey.T_believed_truebase * forward_kinematics(*chain, q) * survey.T_believedflange_trueflange.inverse();
 }
 
 std::shared_ptr<const TrueArm> load_true_arm(const KinematicChain& believed, const std::string& true_urdf,
-                                             const std::string& tool_link, unsigned long seed,
-                                             const std::string& field) {
+                                             const std::string& tool_link, const ModelError& model_error,
+                                             double robot_sigma_t, double robot_sigma_r, unsigned long seed,
+                                             const std::string& source, const std::string& field) {
   auto arm = std::make_shared<TrueArm>();
   arm->urdf = resolve_robot(true_urdf);
   auto model = std::make_shared<RobotModel>(RobotModel::from_urdf_file(arm->urdf));
@@ -24,42 +129,8 @@ std::shared_ptr<const TrueArm> load_true_arm(const KinematicChain& believed, con
     throw InputError(arm->urdf, 0, field, "its joints differ from the believed robot's (not the same arm)");
   arm->model = model;
   arm->chain = chain;
-  // Placement: flange points and points 0.1 m along its axes at 300 random
-  // configurations, alternating the base and flange fits.
   Rng rng(seed * 7 + 3);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  const Eigen::VectorXd lo = believed.lower(), hi = believed.upper();
-  std::vector<Iso3> Tt, Tb;
-  for (int k = 0; k < 300; ++k) {
-    Eigen::VectorXd q(believed.dof());
-    for (int i = 0; i < q.size(); ++i) q[i] = lo[i] + (hi[i] - lo[i]) * U(rng);
-    Tt.push_back(forward_kinematics(*chain, q));
-    Tb.push_back(forward_kinematics(believed, q));
-  }
-  const std::vector<Vec3> pts = {Vec3(0, 0, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), Vec3(0, 0, 0.1)};
-  Iso3& B = arm->T_world_truebase;
-  Iso3& E = arm->T_believedflange_trueflange;
-  for (int it = 0; it < 30; ++it) {
-    std::vector<Vec3> src, dst;
-    for (size_t k = 0; k < Tt.size(); ++k)
-      for (const Vec3& p : pts) {
-        src.push_back(Tt[k] * p);
-        dst.push_back(Tb[k] * (E * p));
-      }
-    MB_DEMAND(fit_rigid(src, dst, B), "true arm placement: degenerate point set");
-    src.clear();
-    dst.clear();
-    for (size_t k = 0; k < Tt.size(); ++k)
-      for (const Vec3& p : pts) {
-        src.push_back(p);
-        dst.push_back(Tb[k].inverse() * (B * (Tt[k] * p)));
-      }
-    MB_DEMAND(fit_rigid(src, dst, E), "true arm placement: degenerate point set");
-  }
-  double s2 = 0;
-  for (size_t k = 0; k < Tt.size(); ++k)
-    for (const Vec3& p : pts) s2 += (B * (Tt[k] * p) - Tb[k] * (E * p)).squaredNorm();
-  arm->fit_rms_m = std::sqrt(s2 / double(Tt.size() * pts.size()));
+  arm->survey = survey_cell(believed, *chain, model_error, robot_sigma_t, robot_sigma_r, source, rng);
   return arm;
 }
 

@@ -287,8 +287,14 @@ TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
             0);
   const RobotModel model = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
   const KinematicChain chain = model.chain("panda_link8");
-  auto arm = jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", 5);
-  EXPECT_LT(arm->fit_rms_m, 0.01);
+  // The nominal model's stated error (5 mm) with the arm's repeatability: the survey fits.
+  jobs::ModelError me;
+  me.translation_m = jobs::kUncalibratedModelError_m;
+  me.rotation_rad = me.translation_m / 0.5;
+  auto arm = jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", me,
+                                 jobs::kRobotRepeatabilityTranslation_m, jobs::kRobotRepeatabilityRotation_rad, 5, "test");
+  EXPECT_LT(arm->survey.sigma0, 5);
+  EXPECT_EQ(arm->survey.configurations, jobs::kSurveyConfigurations);
   nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0},
                         {"settle_time_s", 0.0}, {"seed", 9}};
   auto opt = jobs::MicrophoneDeviceOptions::from_json(sec, "test");

@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/scan/reconstruct.hpp"
 
 namespace metrobot::jobs {
@@ -58,13 +59,6 @@ struct HandEyeInput {
   double prior_sigma_translation_m = 0, prior_sigma_rotation_rad = 0;
 };
 
-/// The arm's repeatability at the flange, per axis: the default robot noise
-/// of `scan run` (hand-eye poses and scan frames alike).
-inline constexpr double kRobotRepeatabilityTranslation_m = 1e-4;
-inline constexpr double kRobotRepeatabilityRotation_rad = 5e-4;
-/// Positional error assumed for a believed model without a calibration
-/// (a nominal URDF): an uncalibrated arm's absolute accuracy is millimetres.
-inline constexpr double kUncalibratedModelError_m = 5e-3;
 HandEyeInput read_hand_eye_json(const std::string& path);
 
 struct ScanRunConfig {
@@ -129,12 +123,6 @@ struct ScanRunConfig {
   void validate() const;
 };
 
-/// The believed model's own error at the flange: translation RMS (m) and the
-/// rotation that gives it at `lever_m` (the object's distance from the base).
-struct ModelError {
-  double translation_m = 0, rotation_rad = 0;
-  std::string source;  ///< where the figure comes from (for the report)
-};
 /// robot.model_error_m when set (>= 0); direct placement: 0 (no kinematics);
 /// else calibration.json in the believed URDF's folder: validation.after.rms_mm
 /// (it includes the tracker noise: conservative), else its calibration RMS;
