@@ -2,6 +2,7 @@
 // reconstruction against a reference mesh). `scan run` and `scan reconstruct`
 // are added below, in the marked place.
 #include "commands.hpp"
+#include "metrobot/jobs/common.hpp"
 
 #include <cstdio>
 #include <memory>
@@ -20,7 +21,7 @@ CommandHook add_scan_evaluate(CLI::App& scan) {
   ev->add_option("--reference", job->reference,
                  "reference mesh (.ply .stl .obj ...) or bunny | box:SX,SY,SZ | cylinder:R,H | sphere:R | composite[:L]")
       ->required();
-  ev->add_option("--reference-pose", job->reference_pose, "T_base_object as x,y,z,qx,qy,qz,qw (m, quaternion scalar last)");
+  ev->add_option("--reference-pose", job->reference_pose, std::string("T_base_object: ") + jobs::kPoseArgHelp);
   auto* sc = ev->add_option("--scale", job->scale, "uniform scale of the reference about its origin");
   auto* sz = ev->add_option("--size-m", job->size_m, "scale the reference so that its largest extent is this, m");
   sc->excludes(sz);

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "metrobot/jobs/common.hpp"
 #include "metrobot/core/exit_codes.hpp"
 #include "metrobot/execution/runner.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
@@ -35,7 +36,7 @@ std::vector<CommandHook> add_scan_run_commands(CLI::App& app) {
                    "FRAMES = OUT/campaign/data, else FRAMES/handeye.json; none found: exit 2)");
     rc->add_option("--method", job->method, "none | sequential | pose-graph")->capture_default_str();
     rc->add_option("--reference", job->reference, "reference object (bunny, sphere:R, mesh file) for the object pose");
-    rc->add_option("--reference-pose", job->reference_pose, "start of the object-pose ICP x,y,z,roll,pitch,yaw (m, rad); without it the reference is found by "
+    rc->add_option("--reference-pose", job->reference_pose, std::string("start of the object-pose ICP, ") + jobs::kPoseArgHelp + "; without it the reference is found by "
                    "global registration (FPFH + RANSAC), then ICP");
     CommandHook h;
     h.command = rc;

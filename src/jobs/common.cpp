@@ -1,6 +1,7 @@
 #include "metrobot/jobs/common.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
@@ -61,6 +62,34 @@ std::string resolve_robot(const std::string& arg) {
     return find_data_file("robots/" + arg + ".urdf");
   }
   return arg;
+}
+
+Iso3 parse_pose_arg(const std::string& text, const std::string& flag) {
+  std::vector<double> v;
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t comma = std::min(text.find(',', at), text.size());
+    const std::string tok = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double x = std::strtod(tok.c_str(), &end);
+    if (tok.empty() || *end != '\0') throw InputError("", 0, flag, std::string("expected ") + kPoseArgHelp, text);
+    if (!std::isfinite(x)) throw InputError("", 0, flag, "values must be finite (no nan/inf)", text);
+    v.push_back(x);
+    at = comma + 1;
+  }
+  if (v.size() == 6) return make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+  if (v.size() != 7)
+    throw InputError("", 0, flag, fmt::format("expected 6 or 7 numbers, got {}: {}", v.size(), kPoseArgHelp), text);
+  const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+  if (std::abs(q.norm() - 1.0) > 1e-3)
+    throw InputError("", 0, flag,
+                     fmt::format("the quaternion is not unit (norm {:.4f}); written scalar first? the order is "
+                                 "qx,qy,qz,qw", q.norm()),
+                     text);
+  Iso3 T = Iso3::Identity();
+  T.translation() = Vec3(v[0], v[1], v[2]);
+  T.linear() = q.normalized().toRotationMatrix();
+  return T;
 }
 
 std::string default_tool_link(const RobotModel& robot) {

@@ -136,9 +136,7 @@ std::string reachability_svg(const plan::Environment& env, const plan::Trajector
 json run_tool_create(const ToolCreateJob& job) {
   if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
   OutputSet out(job.output);
-  std::vector<double> v = parse_numbers(job.tcp, "--tcp", "x,y,z,roll,pitch,yaw (m, rad)");
-  if (v.size() != 6) throw InputError("", 0, "--tcp", "expected 6 values x,y,z,roll,pitch,yaw (m, rad)", job.tcp);
-  const Iso3 tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
+  const Iso3 tcp = parse_pose_arg(job.tcp, "--tcp");
   auto tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
   out.add("tool.yaml", tool.yaml());
   out.add("visual.stl", plan::stl_text(tool.visual, job.name));

@@ -34,20 +34,6 @@ Iso3 pose_from(const double* v, const std::string& file, int line, const std::st
   return T;
 }
 
-Iso3 parse_pose_flag(const std::string& s, const std::string& flag) {
-  std::vector<double> v;
-  std::stringstream ss(s);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    char* end = nullptr;
-    const double x = std::strtod(tok.c_str(), &end);
-    if (tok.empty() || *end != '\0') throw InputError("", 0, flag, "expected x,y,z,qx,qy,qz,qw (numbers)", s);
-    v.push_back(x);
-  }
-  if (v.size() != 7) throw InputError("", 0, flag, "expected 7 numbers x,y,z,qx,qy,qz,qw (m, quaternion scalar last)", s);
-  return pose_from(v.data(), "", 0, flag);
-}
-
 std::vector<Iso3> read_views(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -138,7 +124,7 @@ nlohmann::json run_scan_evaluate(const ScanEvaluateJob& job) {
     throw InputError("", 0, e.field() == "reference_samples" ? "--samples" : e.field(), e.message(), e.value());
   }
   const DepthCameraModel cam = DepthCameraModel::preset(job.camera, "--camera");
-  const Iso3 T_base_object = job.reference_pose.empty() ? Iso3::Identity() : parse_pose_flag(job.reference_pose, "--reference-pose");
+  const Iso3 T_base_object = job.reference_pose.empty() ? Iso3::Identity() : parse_pose_arg(job.reference_pose, "--reference-pose");
 
   // Reference, in the base frame.
   std::string bunny;

@@ -217,11 +217,7 @@ json run_scan_reconstruct(const ScanReconstructJob& job, const std::atomic<bool>
   if (!job.reference.empty()) {
     ref = std::make_unique<scan::TriMesh>(
         scan::reference_object(job.reference, "--reference", find_data_file("objects/bunny.ply")));
-    if (!job.reference_pose.empty()) {
-      Vec3 rpy;
-      const Vec3 xyz = parse_vec3(job.reference_pose, "--reference-pose", 6, &rpy);
-      T_init = make_transform(xyz, rpy);
-    }
+    if (!job.reference_pose.empty()) T_init = parse_pose_arg(job.reference_pose, "--reference-pose");
   } else if (!job.reference_pose.empty()) {
     throw InputError("", 0, "--reference-pose", "needs --reference (the object whose start pose it is)");
   }

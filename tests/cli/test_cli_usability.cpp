@@ -3,23 +3,19 @@
 // names units and exit statuses (17.17).
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <string>
 
 #include <unistd.h>
 
+#include "../execution/test_util.hpp"
+
 namespace {
-const std::string kBin = METROBOT_BINARY;
 const std::string kData = METROBOT_DATA_DIR;
 
+/// Exit status and everything printed (stdout then stderr).
 std::pair<int, std::string> run(const std::string& args) {
-  std::array<char, 4096> buf{};
-  std::string out;
-  FILE* p = popen((kBin + " " + args + " 2>&1").c_str(), "r");
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  const auto r = testutil::run_cli(args);
+  return {r.status, r.out + r.err};
 }
 }  // namespace
 

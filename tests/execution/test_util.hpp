@@ -97,6 +97,14 @@ inline CliResult run_cli(const std::vector<std::string>& args) {
   return r;
 }
 
+/// The same with the arguments in one line, split at white space (no quoting).
+inline CliResult run_cli(const std::string& args) {
+  std::vector<std::string> v;
+  std::istringstream ss(args);
+  for (std::string a; ss >> a;) v.push_back(a);
+  return run_cli(v);
+}
+
 /// sha256sum of a file through the coreutils tool (independent of the code under test).
 inline std::string sha256sum(const std::string& path) {
   std::string cmd = "sha256sum '" + path + "'";

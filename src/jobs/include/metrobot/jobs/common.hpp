@@ -16,6 +16,15 @@ std::string find_data_file(const std::string& relative);
 /// Resolves a robot argument: a path to a URDF, or a shipped name ("panda", "ur10e").
 std::string resolve_robot(const std::string& arg);
 
+/// A pose given on the command line, one convention for every flag: 6 numbers
+/// x,y,z,roll,pitch,yaw (m, rad; fixed-axis roll-pitch-yaw as in URDF) or 7
+/// numbers x,y,z,qx,qy,qz,qw (m; Hamilton unit quaternion, scalar last, as in
+/// the pose CSVs). InputError naming `flag` on anything else (NaN/inf, a
+/// quaternion that is not unit, another count).
+Iso3 parse_pose_arg(const std::string& text, const std::string& flag);
+inline constexpr const char* kPoseArgHelp =
+    "x,y,z,roll,pitch,yaw (m, rad) or x,y,z,qx,qy,qz,qw (m, unit quaternion scalar last)";
+
 /// The leaf link with the longest chain from the root (the usual tool link).
 std::string default_tool_link(const RobotModel& robot);
 
