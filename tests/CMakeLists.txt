@@ -44,3 +44,7 @@ add_test(NAME Calibration.IndependentGeneratorRoundTrip
 add_test(NAME Report.CheckerCatchesBrokenPages
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/report/test_check_report.py)
 set_tests_properties(Report.CheckerCatchesBrokenPages PROPERTIES TIMEOUT 300)
+
+# docs/CONFIG.md names every key the configuration readers accept.
+add_test(NAME Docs.EveryConfigKeyIsDocumented
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/docs/check_config_doc.py ${CMAKE_SOURCE_DIR})

@@ -1,4 +1,5 @@
 #include "metrobot/jobs/calibrate_jobs.hpp"
+#include "metrobot/acoustics/measurement_io.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -141,7 +142,7 @@ json run_select(const SelectJob& job) {
           {"reliable", issues.empty()},
           {"reliability_issues", issues}};
   write_file_atomic(job.output, calib::format_configurations(chosen));
-  write_file_atomic(job.output + ".json", summary.dump(2) + "\n");
+  write_file_atomic(acoustics::sidecar_path(job.output), summary.dump(2) + "\n");  // OUTPUT.json beside OUTPUT.csv
   return summary;
 }
 
@@ -454,7 +455,7 @@ json run_compensate(const CompensateJob& job) {
                   {"failed", failed},
                   {"seed", job.seed}};
   write_file_atomic(job.output, format_csv(header, rows));
-  write_file_atomic(job.output + ".json", summary.dump(2) + "\n");
+  write_file_atomic(acoustics::sidecar_path(job.output), summary.dump(2) + "\n");  // OUTPUT.json beside OUTPUT.csv
   return summary;
 }
 

@@ -51,7 +51,12 @@ Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
   if (int(v.size()) != chain.dof())
     throw InputError("", 0, "--home", fmt::format("expected {} joint values", chain.dof()), s);
   Eigen::VectorXd q = Eigen::Map<Eigen::VectorXd>(v.data(), v.size());
-  if (!chain.within_limits(q)) throw InputError("", 0, "--home", "outside the joint limits (rad)", s);
+  if (!chain.within_limits(q)) {
+    // Degrees typed for radians: outside the limits, but inside them once read as degrees (or beyond 2 pi).
+    const bool degrees = q.cwiseAbs().maxCoeff() > 2 * M_PI || chain.within_limits(q * (M_PI / 180.0));
+    throw InputError("", 0, "--home",
+                     degrees ? "outside the joint limits (joints are in rad; degrees given?)" : "outside the joint limits (rad)", s);
+  }
   return q;
 }
 

@@ -180,10 +180,10 @@ TEST(CalibrateCli, SelectWritesTheRequestedConfigurations) {
           " --candidates 60 --select 20 --sampler scan --seed 5 --output " + (out.parent_path() / "scan.csv").string());
   EXPECT_EQ(r.status, 5) << r.out;
   EXPECT_TRUE(fs::exists(out.parent_path() / "scan.csv"));
-  auto js = nlohmann::json::parse(read_lines(out.parent_path() / "scan.csv.json"));
+  auto js = nlohmann::json::parse(read_lines(out.parent_path() / "scan.json"));
   EXPECT_EQ(js["reliable"], false);
   EXPECT_GT(js["condition_own_scaling"].get<double>(), 1e4);
-  EXPECT_EQ(nlohmann::json::parse(read_lines(out.string() + ".json"))["reliable"], true);
+  EXPECT_EQ(nlohmann::json::parse(read_lines(out.parent_path() / "sel.json"))["reliable"], true);  // OUTPUT.json beside OUTPUT.csv
 }
 
 TEST(CalibrateCli, BadMeasurementFilesNameFileLineAndField) {
@@ -324,7 +324,7 @@ TEST(CalibrateCli, SelectRefusesTooFewConfigurations) {
   expect_bad_input(run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
                        " --candidates 50 --select 2 --output " + out.string()),
                    out, {"--select", "at least 6"});
-  EXPECT_FALSE(fs::exists(out.string() + ".json"));
+  EXPECT_FALSE(fs::exists(out.parent_path() / "sel.json"));
 }
 
 TEST(CalibrateCli, ScanOnlyCalibrationIsWrittenButExits5) {
@@ -408,7 +408,7 @@ TEST(CalibrateCli, SamplingClearanceAndScanOptionsAreHonoured) {
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_GE(lowest_marker(dir / "default.csv"), 0.05);
   EXPECT_LT(lowest_marker(dir / "default.csv"), 0.35);
-  auto j = nlohmann::json::parse(read_lines(dir / "high.csv.json"));
+  auto j = nlohmann::json::parse(read_lines(dir / "high.json"));
   EXPECT_EQ(j["sampling_options"]["clearance_m"], 0.35);
   r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
           " --candidates 20 --select 10 --sampler scan --scan-center 0.4,0.1,0.3 --scan-radius 0.25 --seed 5 "
@@ -483,7 +483,7 @@ TEST(CalibrateCli, CompensationRefusesReconfigurationWithExit4) {
   EXPECT_LT(ct.rows[0][ct.require_column("max_joint_change_rad")], 1e-6);  // the seed itself reaches it
   EXPECT_EQ(ct.rows[1][ct.require_column("ok")], 0.0);
   EXPECT_TRUE(std::isnan(ct.rows[1][ct.require_column("q1")]));
-  auto j = nlohmann::json::parse(read_lines(dir / "c.csv.json"));
+  auto j = nlohmann::json::parse(read_lines(dir / "c.json"));
   ASSERT_EQ(j["failed"].size(), 1u);
   EXPECT_EQ(j["failed"][0]["row"], 2);
   EXPECT_NE(j["failed"][0]["reason"].get<std::string>().find("joint change"), std::string::npos);

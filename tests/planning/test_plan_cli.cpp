@@ -140,3 +140,16 @@ TEST(ToolCli, CreateWritesToolAndRobotUrdfAndRejectsBadTcp) {
   EXPECT_EQ(st5, 2) << text4 << text5;
   EXPECT_NE(text5.find("tool.yaml"), std::string::npos) << text5;
 }
+
+// Issue 17.16: `--home 0,-45,...` got no degrees hint.
+TEST(PlanCli, HomeInDegreesGetsTheHint) {
+  auto [st, text] = run("plan --robot panda --cell " + kSrc + "/data/cells/table-wall.yaml --trajectory " + kSrc +
+                        "/data/trajectories/rings.yaml --home 0,-45,0,-135,0,90,45");
+  EXPECT_EQ(st, 2) << text;
+  EXPECT_NE(text.find("--home"), std::string::npos) << text;
+  EXPECT_NE(text.find("degrees given?"), std::string::npos) << text;
+  auto [st2, text2] = run("plan --robot panda --cell " + kSrc + "/data/cells/table-wall.yaml --trajectory " + kSrc +
+                          "/data/trajectories/rings.yaml --home 0,-0.785,0,-2.356,0,1.571,3.5");
+  EXPECT_EQ(st2, 2) << text2;  // slightly outside in rad: no degrees hint
+  EXPECT_EQ(text2.find("degrees given?"), std::string::npos) << text2;
+}

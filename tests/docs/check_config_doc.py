@@ -1,0 +1,82 @@
+#!/usr/bin/python3
+"""Every key a configuration reader accepts is documented in docs/CONFIG.md.
+
+The readers declare their keys in a few literal forms (known-key lists, the
+section readers of the run/scan/campaign configs, per-key branches); this
+check collects those literals from the reader sources and requires each key
+to appear in docs/CONFIG.md as `key`. A key added to a reader without a line
+in the documentation fails the test (CTest: Docs.EveryConfigKeyIsDocumented).
+
+Usage: check_config_doc.py SOURCE_DIR     (prints 'N passed, M failed')
+"""
+import os
+import re
+import sys
+
+READERS = [
+    "src/jobs/run_job.cpp",            # metrobot run CONFIG
+    "src/jobs/campaign_jobs.cpp",      # campaign YAML: campaign, execution, driver, device
+    "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
+    "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
+    "src/jobs/scan_jobs.cpp",          # scan run CONFIG
+    "src/devices/service_options.cpp", # device service
+    "src/planning/environment.cpp",    # cell YAML
+    "src/planning/trajectories.cpp",   # measurement trajectory YAML
+    "src/planning/tool.cpp",           # tool.yaml
+    "src/jobs/acoustic_transfer.cpp",  # recordings manifest
+]
+
+KEY = r"[a-z][a-z0-9_]*"
+LIST_FORMS = [
+    re.compile(r"known\[\]\s*=\s*\{([^}]*)\}"),
+    re.compile(r"std::set<std::string>\s+\w+\s*=\s*\{([^}]*)\}"),
+    re.compile(r"section\(\s*\"" + KEY + r"\"\s*,\s*\{([^}]*)\}"),
+]
+ONE_FORMS = [
+    re.compile(r"\bs\.get\(\"(" + KEY + r")\""),
+    re.compile(r"\bget\(\w+,\s*\"(" + KEY + r")\",\s*c\."),
+    re.compile(r"\b(?:k|key)\s*[!=]=\s*\"(" + KEY + r")\""),
+    re.compile(r"\bneed\(\"(" + KEY + r")\"\)"),
+    re.compile(r"\bnumber\(\"(" + KEY + r")\","),
+    re.compile(r"\b(?:robot|traj)\[\"(" + KEY + r")\"\]"),
+]
+
+
+def keys_of(text):
+    keys = set()
+    for f in LIST_FORMS:
+        for m in f.finditer(text):
+            keys.update(re.findall(r"\"(" + KEY + r")\"", m.group(1)))
+    for f in ONE_FORMS:
+        keys.update(m.group(1) for m in f.finditer(text))
+    return keys
+
+
+def main():
+    src = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
+    doc = open(os.path.join(src, "docs", "CONFIG.md")).read()
+    # `key`, `section.key`, `objects[].key`: every name inside back-quotes counts.
+    documented = set()
+    for quoted in re.findall(r"`([^`\n]+)`", doc):
+        if re.fullmatch(r"[a-z0-9_.\[\]]+", quoted):
+            documented.update(re.findall(KEY, quoted))
+    passed = failed = 0
+    for r in READERS:
+        text = open(os.path.join(src, r)).read()
+        keys = {k for k in keys_of(text) if not k.endswith("_sha256")}  # records, not configuration
+        if not keys:
+            print("FAIL %s: no key found (did the reader change its form? update this check)" % r)
+            failed += 1
+            continue
+        for k in sorted(keys):
+            if k in documented:
+                passed += 1
+            else:
+                failed += 1
+                print("FAIL %s accepts `%s`, not documented in docs/CONFIG.md" % (r, k))
+    print("%d passed, %d failed" % (passed, failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
