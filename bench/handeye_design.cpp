@@ -1,6 +1,6 @@
 // Hand-eye pose designs side by side: for each design (stations on a
 // half-sphere around the target, optionally repeated with rolls about the
-// optical axis and tilted off the target), T seeded trials with the issue's
+// optical axis and tilted off the target), T seeded trials with the reference
 // noise (camera 2 mrad / 1 mm, robot 0.5 mrad / 0.1 mm per axis), solved by
 // the refined solver; prints the median, 99th percentile and maximum of the
 // true translation and rotation errors. This is what chose the scan's
@@ -27,7 +27,17 @@ double quantile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::printf("usage: handeye_design [TRIALS]   (default 200)\n"
+                "Compares hand-eye pose designs over TRIALS seeded trials (camera 2 mrad / 1 mm, robot 0.5 mrad /\n"
+                "0.1 mm per axis): median, 99th percentile and maximum of the true errors per design.\n");
+    return 0;
+  }
   const int trials = argc > 1 ? std::atoi(argv[1]) : 200;
+  if (trials < 1) {
+    std::fprintf(stderr, "handeye_design: TRIALS must be a positive integer (got '%s'); see --help\n", argv[1]);
+    return 2;
+  }
   struct Design {
     std::string name;
     std::vector<double> lat;
@@ -43,12 +53,12 @@ int main(int argc, char** argv) {
       {"3 lat x 8 az x rolls +-0.5 (48)", {p3, p4, p6}, 8, {-0.5, 0.5}, 0},
       {"3 lat x 8 az, tilt 0.25 (24)", {p3, p4, p6}, 8, {0}, 0.25},
       {"3 lat x 8 az x rolls +-0.5, tilt 0.25 (48)", {p3, p4, p6}, 8, {-0.5, 0.5}, 0.25},
-      {"issue's 24, rolls cycling -0.5,+0.5", {p3, p4, p6}, 8, {-0.5, 0.5}, 0, true},
-      {"issue's 24, rolls cycling -1,0,+1", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0, true},
-      {"issue's 24, rolls cycling -1,0,+1, tilt 0.15", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0.15, true},
-      {"issue's 24, rolls cycling -1.5,-0.5,0.5,1.5", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0, true},
-      {"issue's 24, rolls cycling +-1.5..., tilt 0.15", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0.15, true},
-      {"issue's 24, rolls cycling 0,2.1,-2.1", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0, true},
+      {"24 stations, rolls cycling -0.5,+0.5", {p3, p4, p6}, 8, {-0.5, 0.5}, 0, true},
+      {"24 stations, rolls cycling -1,0,+1", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0, true},
+      {"24 stations, rolls cycling -1,0,+1, tilt 0.15", {p3, p4, p6}, 8, {-1.0, 0.0, 1.0}, 0.15, true},
+      {"24 stations, rolls cycling -1.5,-0.5,0.5,1.5", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0, true},
+      {"24 stations, rolls cycling +-1.5..., tilt 0.15", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0.15, true},
+      {"24 stations, rolls cycling 0,2.1,-2.1", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0, true},
       {"5 lat 15-75 deg x 8 az, look-at (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0}, 0},
       {"5 lat x 8 az, rolls cycling 0,2.1,-2.1 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0, true},
       {"5 lat x 8 az, rolls cycling 0,+-2.1, tilt 0.25 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0.25, true},

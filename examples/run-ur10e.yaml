@@ -1,4 +1,4 @@
-# metrobot run: calibrate a simulated UR10e with the seed's budget (90 configurations).
+# metrobot run: calibrate a simulated UR10e with 90 configurations (the reference setup's budget).
 seed: 7
 calibration:
   robot: ur10e

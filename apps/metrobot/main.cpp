@@ -129,7 +129,8 @@ int main(int argc, char** argv) {
 
   CLI::App app{"metrobot: robotized metrology: kinematic calibration, robot cells and durable campaigns, hand-eye "
                "calibration and 3D scans, acoustic field reconstruction.\n"
-               "Units: m, rad, s, Hz, Pa unless a flag says otherwise; poses x,y,z,qx,qy,qz,qw (scalar last).\n"
+               "Units: m, rad, s, Hz, Pa unless a flag says otherwise; a pose flag takes x,y,z,roll,pitch,yaw or "
+               "x,y,z,qx,qy,qz,qw (scalar last).\n"
                "Exit status: 0 ok, 1 internal error, 2 bad input (nothing written), 3 paused (resume), 4 partial "
                "(some waypoints/targets failed), 5 written but unreliable (see the JSON's reliability_issues)."};
   app.require_subcommand(1);
@@ -342,7 +343,7 @@ int main(int argc, char** argv) {
           std::printf(" %g Hz %.2e;", f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>());
         std::printf("\n");
         if (a.contains("noise_study"))
-          std::printf("  acoustics noise study (5 %%): error %.3g -> %.3g from %d to %d points; seed's biased model "
+          std::printf("  acoustics noise study (5 %%): error %.3g -> %.3g from %d to %d points; reference setup's biased model "
                       "amplitude gain %.4f (expected %.4f)\n",
                       a["noise_study"]["error_unbiased"].front().get<double>(),
                       a["noise_study"]["error_unbiased"].back().get<double>(),

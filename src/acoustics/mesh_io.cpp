@@ -83,7 +83,7 @@ std::string format_gmsh(const TriMesh& m, std::optional<ElementKind> kind) {
   s += "$Nodes\n";
   s += fmt::format("{}\n", m.vertices_m.size());
   for (size_t i = 0; i < m.vertices_m.size(); ++i)
-    s += fmt::format("{} {:.17g} {:.17g} {:.17g}\n", i + 1, m.vertices_m[i].x(), m.vertices_m[i].y(), m.vertices_m[i].z());
+    s += fmt::format("{} {} {} {}\n", i + 1, m.vertices_m[i].x(), m.vertices_m[i].y(), m.vertices_m[i].z());
   s += fmt::format("$EndNodes\n$Elements\n{}\n", m.triangles.size());
   for (size_t t = 0; t < m.triangles.size(); ++t)
     s += fmt::format("{} 2 2 1 1 {} {} {}\n", t + 1, m.triangles[t][0] + 1, m.triangles[t][1] + 1, m.triangles[t][2] + 1);
@@ -159,7 +159,7 @@ std::string format_ply(const TriMesh& m, std::optional<ElementKind> kind) {
       "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n"
       "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
       kind ? "comment " + element_marker(*kind) + "\n" : std::string(), m.vertices_m.size(), m.triangles.size());
-  for (const auto& v : m.vertices_m) s += fmt::format("{:.17g} {:.17g} {:.17g}\n", v.x(), v.y(), v.z());
+  for (const auto& v : m.vertices_m) s += fmt::format("{} {} {}\n", v.x(), v.y(), v.z());
   for (const auto& t : m.triangles) s += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
   return s;
 }
@@ -229,7 +229,7 @@ TriMesh parse_ply(const std::string& text, const std::string& source) {
 std::string format_medit(const TriMesh& m, std::optional<ElementKind> kind) {
   std::string s = fmt::format("MeshVersionFormatted 2\n{}Dimension 3\nVertices\n{}\n",
                               kind ? "# " + element_marker(*kind) + "\n" : std::string(), m.vertices_m.size());
-  for (const auto& v : m.vertices_m) s += fmt::format("{:.17g} {:.17g} {:.17g} 0\n", v.x(), v.y(), v.z());
+  for (const auto& v : m.vertices_m) s += fmt::format("{} {} {} 0\n", v.x(), v.y(), v.z());
   s += fmt::format("Triangles\n{}\n", m.triangles.size());
   for (const auto& t : m.triangles) s += fmt::format("{} {} {} 0\n", t[0] + 1, t[1] + 1, t[2] + 1);
   s += "End\n";

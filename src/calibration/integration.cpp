@@ -38,8 +38,8 @@ std::string urdf_with_chain_origins(const RobotModel& nominal, const KinematicCh
       }
       const Vec3 t = j.origin.translation();
       const Vec3 rpy = matrix_to_rpy(j.origin.linear());
-      o->SetAttribute("xyz", fmt::format("{:.17g} {:.17g} {:.17g}", t.x(), t.y(), t.z()));
-      o->SetAttribute("rpy", fmt::format("{:.17g} {:.17g} {:.17g}", rpy.x(), rpy.y(), rpy.z()));
+      o->SetAttribute("xyz", fmt::format("{} {} {}", t.x(), t.y(), t.z()));
+      o->SetAttribute("rpy", fmt::format("{} {} {}", rpy.x(), rpy.y(), rpy.z()));
     }
   }
   TiXmlComment comment((" " + note + " ").c_str());

@@ -294,7 +294,7 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
         "({:.3f}, {:.3f}, {:.3f}) m, source radius {:.3f} m (expansion order ceil(k r) + 3).",
         mpts.size(), to_string(traj.elements), traj.summary.contains("sphere") ? "geodesic sphere" : "mesh file",
         measured, campaign_s, col.skipped.size(), col.failed.size(), dev.source, dev.microphone.sigma_position_m,
-        dev.microphone.sigma_measure, dev.microphone.biased ? "the seed's biased model" : "unbiased, complex circular",
+        dev.microphone.sigma_measure, dev.microphone.biased ? "the reference setup's biased model" : "unbiased, complex circular",
         to_string(ropt.method), to_string(ropt.regularisation), center.x(), center.y(), center.z(),
         ropt.source_radius_m));
     std::vector<std::vector<std::string>> rows;
@@ -426,7 +426,7 @@ NoiseStudyResult run_noise_study(const NoiseStudyOptions& o) {
   c.log_y = true;
   const std::string e_svg = report::line_chart(
       {report::Series{"unbiased (complex circular) noise", n, r.error_unbiased},
-       report::Series{"the seed's biased model", n, r.error_biased}},
+       report::Series{"the reference setup's biased model", n, r.error_biased}},
       c);
   report::ChartOptions g;
   g.title = "Mean amplitude of the prediction relative to the truth";
@@ -443,7 +443,7 @@ NoiseStudyResult run_noise_study(const NoiseStudyOptions& o) {
   frag.paragraph(fmt::format(
       "Off-centre monopole + point dipole, spherical-wave expansion by least squares, {} noise draws per mesh. With unbiased noise "
       "the error falls from {:.3g} ({} points) to {:.3g} ({} points) and the predicted amplitude stays unbiased "
-      "({:.4f}); the seed's model P(1+e_a)e^(i e_φ), σφ = 2π σ, shrinks every amplitude by exp(-σφ²/2) = {:.4f} on average "
+      "({:.4f}); the reference setup's model P(1+e_a)e^(i e_φ), σφ = 2π σ, shrinks every amplitude by exp(-σφ²/2) = {:.4f} on average "
       "(measured {:.4f} at {} points), a bias that no number of points removes.",
       o.trials, r.error_unbiased.front(), r.points.front(), r.error_unbiased.back(), r.points.back(),
       r.gain_unbiased.back(), r.expected_biased_gain, r.gain_biased.back(), r.points.back()));

@@ -445,7 +445,7 @@ json run_compensate(const CompensateJob& job) {
                   {"targets_file", job.targets},
                   {"mode", pose_mode ? "poses" : "nominal joint commands"},
                   {"note", "ok = 1 when FK(calibrated, q) reaches the target within the joint limits and, for "
-                           "seeded targets, on the seed's IK branch (max |q - seed| <= max_joint_change_rad); "
+                           "seeded targets, on the seed command's IK branch (max |q - seed| <= max_joint_change_rad); "
                            "refused rows have NaN joints and their reason under 'failed'"},
                   {"targets", res.size()},
                   {"reached", ok},

@@ -377,7 +377,11 @@ json plan_to_json(const CampaignPlan& p) {
   for (const auto& w : p.waypoints) wps.push_back(waypoint_to_json(w));
   json j = {{"robot_urdf", p.robot_urdf}, {"tool_link", p.tool_link}, {"dof", p.dof},
             {"home", vec_json(p.home)},   {"waypoints", wps},          {"summary", p.summary}};
-  if (!p.true_robot_urdf.empty()) j["true_robot_urdf"] = p.true_robot_urdf;
+  if (!p.true_robot_urdf.empty()) {
+    j["true_robot_urdf"] = p.true_robot_urdf;
+    j["model_error"] = {{"translation_m", p.model_error_m}, {"rotation_rad", p.model_error_rad},
+                        {"source", p.model_error_source}};
+  }
   return j;
 }
 
@@ -386,6 +390,11 @@ CampaignPlan plan_from_json(const json& j) {
   p.robot_urdf = j.at("robot_urdf").get<std::string>();
   p.tool_link = j.at("tool_link").get<std::string>();
   p.true_robot_urdf = j.value("true_robot_urdf", std::string());
+  if (j.contains("model_error")) {
+    p.model_error_m = j["model_error"].at("translation_m").get<double>();
+    p.model_error_rad = j["model_error"].at("rotation_rad").get<double>();
+    p.model_error_source = j["model_error"].at("source").get<std::string>();
+  }
   p.dof = j.at("dof").get<int>();
   p.home = vec_of(j.at("home"));
   p.summary = j.at("summary");
@@ -446,7 +455,8 @@ std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfi
 
 /// `urdf_text`: the robot's URDF (the copy kept in campaign.json on resume).
 Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, const std::string& urdf_text,
-                       const std::string& config_path, std::unique_ptr<exec::MeasurementDevice> device) {
+                       const std::string& config_path, std::unique_ptr<exec::MeasurementDevice> device,
+                       const std::string& true_urdf_text = "") {
   RobotModel model = RobotModel::from_urdf_string(urdf_text, plan.robot_urdf);
   KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");
   if (cfg.driver_type != "simulated")
@@ -459,15 +469,17 @@ Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, cons
   if (!plan.true_robot_urdf.empty()) {
     // Simulation truth: the simulated microphone samples the field where the
     // true arm puts it (the journal records the believed poses).
-    // The cell survey places it with the believed model's stated error (its
-    // calibration.json, else a nominal model's) at the work's distance.
-    double lever = 0;
-    int n = 0;
-    for (const auto& w : plan.waypoints) lever += w.T_base_tool.translation().norm(), ++n;
-    const ModelError me = model_error_of(plan.robot_urdf, n ? lever / n : 0.5);
+    // The cell survey places it with the believed model's stated error, as
+    // recorded with the plan (stored_model_error), from the journal's copy
+    // of the true URDF: a resume places the arm exactly as the first run.
+    ModelError me;
+    me.translation_m = plan.model_error_m;
+    me.rotation_rad = plan.model_error_rad;
+    me.source = plan.model_error_source;
+    MB_DEMAND(me.translation_m >= 0, "true robot without a recorded model error");
     if (!attach_true_arm(*h.device, load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me,
                                                   kRobotRepeatabilityTranslation_m, kRobotRepeatabilityRotation_rad,
-                                                  cfg.seed, config_path)))
+                                                  cfg.seed, config_path, "robot.true_urdf", true_urdf_text)))
       throw InputError(config_path, 0, "robot.true_urdf",
                        "a simulation setting for the simulated microphone (device type microphone); this device is " +
                            cfg.device_type);
@@ -554,6 +566,12 @@ const json* input_of(const json& inputs, const std::string& role) {
   return nullptr;
 }
 
+/// The journal's copy of the true robot's URDF ("" without one).
+std::string true_urdf_text(const json& inputs) {
+  const json* t = input_of(inputs, "true_robot");
+  return t && t->contains("text") ? (*t)["text"].get<std::string>() : std::string();
+}
+
 /// Continues the campaign recorded in `c` from its stored configuration text,
 /// plan and URDF: nothing is planned again and no original file is needed.
 CampaignRunResult resume_recorded(const json& c, const std::string& dir, const std::atomic<bool>* stop) {
@@ -570,7 +588,8 @@ CampaignRunResult resume_recorded(const json& c, const std::string& dir, const s
   if (!robot || !robot->contains("text"))
     throw InputError(cpath, 0, "inputs", "the robot's URDF is not stored in campaign.json (corrupt)");
   auto device = make_checked_device(cfg, config_path);
-  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device));
+  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device),
+                              true_urdf_text(c.at("inputs")));
   return execute(cfg, plan, hw, dir, "resumed",
                  {{"definition_hash", c.at("definition_hash")}, {"inputs_hash", c.at("inputs_hash")}}, stop);
 }
@@ -736,13 +755,25 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
     if (created && fs::is_empty(dir, ec)) fs::remove(dir, ec);  // bad input leaves nothing behind
     throw;
   }
+  if (!plan.true_robot_urdf.empty()) {
+    // The believed model's stated error at the work's distance (its
+    // calibration.json, else a nominal model's), once, for the survey.
+    double lever = 0;
+    int n = 0;
+    for (const auto& w : plan.waypoints) lever += w.T_base_tool.translation().norm(), ++n;
+    const ModelError me = model_error_of(plan.robot_urdf, n ? lever / n : 0.5);
+    plan.model_error_m = me.translation_m;
+    plan.model_error_rad = me.rotation_rad;
+    plan.model_error_source = me.source;
+  }
   const json def = make_definition(cfg, plan);
   const std::string hash = definition_hash(def);
   const json* config = input_of(inputs.files, "campaign");
   const json* robot = input_of(inputs.files, "robot");
   if (!config || !config->contains("text") || !robot || !robot->contains("text"))
     throw InputError(config_path, 0, "", "the campaign file or the robot's URDF is not valid UTF-8 text");
-  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device));
+  Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device),
+                              true_urdf_text(inputs.files));
   const json stored_plan = plan_to_json(plan);
   json c = {{"format", kFormat},
             {"config_path", fs::absolute(config_path).lexically_normal().string()},

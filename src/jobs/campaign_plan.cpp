@@ -11,6 +11,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/suggest.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/planning/motion_planner.hpp"
@@ -67,6 +68,11 @@ std::string relative_to(const std::string& yaml_path, const std::string& p) {
   if (q.is_relative()) q = fs::path(yaml_path).parent_path() / q;
   return q.lexically_normal().string();
 }
+/// robot.true_urdf: a shipped name, or a file relative to the campaign YAML (as `cell`), absolute.
+std::string true_urdf_path(const std::string& yaml_path, const std::string& value) {
+  if (value.find('/') == std::string::npos && value.find('.') == std::string::npos) return resolve_robot(value);
+  return fs::absolute(relative_to(yaml_path, value)).lexically_normal().string();
+}
 }  // namespace
 
 std::vector<CampaignInput> campaign_input_files(const std::string& path) {
@@ -80,11 +86,7 @@ std::vector<CampaignInput> campaign_input_files(const std::string& path) {
     if (urdf.find('/') != std::string::npos && fs::path(urdf).is_relative())
       urdf = (fs::path(path).parent_path() / urdf).string();
     in.push_back({"robot", resolve_robot(urdf)});
-    if (const YAML::Node t = robot["true_urdf"]; t && t.IsScalar()) {
-      std::string tu = t.as<std::string>();
-      if (tu.find('/') != std::string::npos && fs::path(tu).is_relative()) tu = (fs::path(path).parent_path() / tu).string();
-      in.push_back({"true_robot", resolve_robot(tu)});
-    }
+    if (const YAML::Node t = robot["true_urdf"]; t && t.IsScalar()) in.push_back({"true_robot", true_urdf_path(path, t.as<std::string>())});
     if (const YAML::Node c = root["cell"]) {
       const std::string cell = relative_to(path, c.as<std::string>());
       in.push_back({"cell", cell});
@@ -120,13 +122,18 @@ CampaignPlan plan_campaign_yaml(YAML::Node root, const std::string& path, bool p
     urdf = (fs::path(path).parent_path() / urdf).string();
   CampaignPlan plan;
   plan.robot_urdf = resolve_robot(urdf);
+  if (robot.IsMap())
+    for (auto it = robot.begin(); it != robot.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      if (k != "urdf" && k != "true_urdf" && k != "tool_link" && k != "home")
+        throw InputError(path, it->first.Mark().line + 1, "robot." + k,
+                         "unknown key (robot: urdf, true_urdf, tool_link, home)" + did_you_mean(k, {"urdf", "true_urdf", "tool_link", "home"}));
+    }
   if (YAML::Node t = robot["true_urdf"]) {
     if (!t.IsScalar()) throw InputError(path, t.Mark().line + 1, "robot.true_urdf", "expected a file name or shipped robot");
-    std::string tu = t.as<std::string>();
-    if (tu.find('/') != std::string::npos && fs::path(tu).is_relative()) tu = (fs::path(path).parent_path() / tu).string();
-    plan.true_robot_urdf = resolve_robot(tu);
+    plan.true_robot_urdf = true_urdf_path(path, t.as<std::string>());
     if (!fs::exists(plan.true_robot_urdf))
-      throw InputError(path, t.Mark().line + 1, "robot.true_urdf", "no such file", tu);
+      throw InputError(path, t.Mark().line + 1, "robot.true_urdf", "no such file", t.as<std::string>());
   }
   RobotModel model = RobotModel::from_urdf_file(plan.robot_urdf);
   plan.tool_link = robot["tool_link"] ? robot["tool_link"].as<std::string>() : default_tool_link(model);

@@ -530,7 +530,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     // What calibration changes in the field: the same campaign (same true
     // robot, same seed) believing the nominal URDF.
     json acoustic_nominal = nullptr;
-    if (cfg.acoustics_campaign.empty()) {
+    if (cfg.acoustics_campaign.empty() && ar.summary.contains("frequencies")) {
       const fs::path ndir = out / "acoustics-nominal";
       fs::remove_all(ndir);
       AcousticCampaignJob nj = aj;
@@ -542,7 +542,7 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     acoustic_summary = ar.summary;
     html.heading("Spherical microphone campaign and field reconstruction", 3);
     html.raw(ar.html);
-    if (!acoustic_nominal.is_null()) {
+    if (!acoustic_nominal.is_null() && acoustic_nominal.contains("frequencies") && ar.summary.contains("frequencies")) {
       acoustic_summary["nominal"] = acoustic_nominal;
       html.heading("What the kinematic calibration changes in the field", 3);
       html.paragraph(fmt::format(
@@ -567,11 +567,11 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     html.raw("<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "
              "acoustics/measurements.csv, predictions in acoustics/prediction.csv.</p>\n");
     if (cfg.noise_study) {
-      spdlog::info("acoustics: noise study (unbiased vs the seed's biased model)");
+      spdlog::info("acoustics: noise study (unbiased vs the reference setup's biased model)");
       NoiseStudyOptions no;
       no.seed = cfg.seed;
       NoiseStudyResult nr = run_noise_study(no);
-      html.heading("Measurement noise: unbiased model vs the seed's", 3);
+      html.heading("Measurement noise: unbiased model vs the reference setup's", 3);
       html.raw(nr.html);
       acoustic_summary["noise_study"] = {{"points", nr.points}, {"error_unbiased", nr.error_unbiased},
                                          {"error_biased", nr.error_biased}, {"gain_unbiased", nr.gain_unbiased},

@@ -120,10 +120,12 @@ Iso3 TrueArm::tool_pose(const Eigen::VectorXd& q) const {
 std::shared_ptr<const TrueArm> load_true_arm(const KinematicChain& believed, const std::string& true_urdf,
                                              const std::string& tool_link, const ModelError& model_error,
                                              double robot_sigma_t, double robot_sigma_r, unsigned long seed,
-                                             const std::string& source, const std::string& field) {
+                                             const std::string& source, const std::string& field,
+                                             const std::string& urdf_text) {
   auto arm = std::make_shared<TrueArm>();
-  arm->urdf = resolve_robot(true_urdf);
-  auto model = std::make_shared<RobotModel>(RobotModel::from_urdf_file(arm->urdf));
+  arm->urdf = urdf_text.empty() ? resolve_robot(true_urdf) : true_urdf;
+  auto model = std::make_shared<RobotModel>(urdf_text.empty() ? RobotModel::from_urdf_file(arm->urdf)
+                                                              : RobotModel::from_urdf_string(urdf_text, arm->urdf));
   auto chain = std::make_shared<KinematicChain>(model->chain(tool_link, "", field));
   if (chain->active_joint_names() != believed.active_joint_names())
     throw InputError(arm->urdf, 0, field, "its joints differ from the believed robot's (not the same arm)");

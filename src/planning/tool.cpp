@@ -165,7 +165,7 @@ std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& fla
       "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/></joint>\n"
       "  <link name=\"{0}_tcp\"/>\n"
       "  <joint name=\"{0}_tcp_joint\" type=\"fixed\"><parent link=\"{0}\"/><child link=\"{0}_tcp\"/>"
-      "<origin xyz=\"{12:.17g} {13:.17g} {14:.17g}\" rpy=\"{15:.17g} {16:.17g} {17:.17g}\"/></joint>\n",
+      "<origin xyz=\"{12} {13} {14}\" rpy=\"{15} {16} {17}\"/></joint>\n",
       t.name, t.safety_distance_m, visual_uri, collision_uri, c.x(), c.y(), c.z(), m,
       m * (ext.y() * ext.y() + ext.z() * ext.z()) / 12, m * (ext.x() * ext.x() + ext.z() * ext.z()) / 12,
       m * (ext.x() * ext.x() + ext.y() * ext.y()) / 12, flange, p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z());

@@ -124,7 +124,7 @@ std::string poses_to_csv(const std::vector<Iso3>& poses) {
     q.normalize();
     if (q.w() < 0) q.coeffs() = -q.coeffs();
     const Vec3 t = T.translation();
-    s += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n", t.x(), t.y(), t.z(), q.x(), q.y(),
+    s += fmt::format("{},{},{},{},{},{},{}\n", t.x(), t.y(), t.z(), q.x(), q.y(),
                      q.z(), q.w());
   }
   return s;

@@ -102,9 +102,9 @@ AudioData read_audio(const std::string& path) {
   // Read in blocks: the header's frame count is a claim, not a size to
   // allocate (a corrupt or hostile header announces billions of frames), so
   // memory follows the samples actually present, up to a hard cap.
-  constexpr sf_count_t kBlock = 1 << 16;
-  constexpr size_t kMaxSamples = size_t(1) << 31;  // 16 GiB of doubles: no recording of a campaign is that long
+  constexpr size_t kMaxSamples = size_t(1) << 28;  // 2 GiB of doubles: no recording of a campaign is that long
   const size_t nch = static_cast<size_t>(info.channels);
+  const sf_count_t kBlock = std::max<sf_count_t>(1, (1 << 16) / static_cast<sf_count_t>(nch));  // 512 KiB whatever the channel count
   std::vector<double> inter;
   std::vector<double> block(static_cast<size_t>(kBlock) * nch);
   sf_count_t got = 0;
@@ -113,7 +113,7 @@ AudioData read_audio(const std::string& path) {
     if (n <= 0) break;
     if (inter.size() + static_cast<size_t>(n) * nch > kMaxSamples) {
       sf_close(f);
-      throw InputError(path, 0, "frames", "recording too long (more than 2^31 samples)");
+      throw InputError(path, 0, "frames", "recording too long (more than 2^28 samples)");
     }
     inter.insert(inter.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(n) * nch));
     got += n;

@@ -76,10 +76,8 @@ void expect_same_line(const std::string& readme_line, const std::string& printed
   for (auto it = std::sregex_iterator(printed.begin(), printed.end(), num); it != std::sregex_iterator(); ++it) b.push_back(*it);
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
-    const std::string after = readme.substr(size_t(a[i].position() + a[i].length()), 4);
-    if (after.rfind(" s", 0) == 0 || after.rfind(" ms", 0) == 0 || after.rfind("s,", 0) == 0 ||
-        after.rfind("s)", 0) == 0)
-      continue;  // a time: machine-dependent
+    static const std::regex time_unit(R"(^ ?m?s\b)");  // "0.017 s", "15.2 ms": machine-dependent
+    if (std::regex_search(readme.substr(size_t(a[i].position() + a[i].length()), 5), time_unit)) continue;
     const std::string x = a[i].str(), y = b[i].str();
     if (x.find('.') == std::string::npos && x.find('e') == std::string::npos) {
       // Counts: exact, except the reachable waypoints of time-limited planning (within 2 %).

@@ -7,7 +7,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <atomic>
+#include <chrono>
+#include <map>
 #include <set>
+#include <tuple>
+#include <thread>
 
 #include <signal.h>
 
@@ -342,5 +347,67 @@ TEST(AcousticCampaign, PredictionCircleInsideTheSourceRegionIsUnreliable) {
   EXPECT_EQ(run("acoustic campaign " + cfg + " --output " + out, &err), 0) << err;  // resumes, 0.5 m circle
   s = nlohmann::json::parse(read_text_file(out + "/summary.json"));
   EXPECT_TRUE(s["reliable"].get<bool>());
+  fs::remove_all(d);
+}
+
+// A campaign on the true arm that is paused and resumed after the true URDF
+// was deleted measures exactly what an uninterrupted one does: the survey's
+// inputs (the journal's copy of the URDF, the model error recorded with the
+// plan) are part of the durable state, not re-read from disk.
+TEST(AcousticCampaign, TrueArmCampaignResumesFromTheJournalAlone) {
+  const fs::path d = scratch("trueresume");
+  ASSERT_EQ(run(std::string("calibrate simulate --robot panda --markers ") + METROBOT_DATA_DIR +
+                "/tools/markers7.yaml --configs 3 --validation-configs 1 --seed 2 --output " + (d / "sim").string()),
+            0);
+  auto make = [&](const std::string& name) {
+    fs::create_directories(d / name);
+    fs::copy_file(d / "sim" / "true.urdf", d / name / "true.urdf");
+    std::string text = read_text_file(config(d / name));
+    text.replace(text.find("tool_link: panda_link8"), 22, "tool_link: panda_link8, true_urdf: true.urdf");
+    text.replace(text.find("time_scale: 0.001"), 17, "time_scale: 0.01");
+    write_file_atomic((d / name / "campaign.yaml").string(), text);
+    return (d / name / "campaign.yaml").string();
+  };
+  const std::string straight = make("straight"), paused = make("paused");
+  ASSERT_EQ(run("acoustic campaign " + straight + " --output " + (d / "straight" / "out").string()), 0);
+  // Pause after a few measurements (the runner's stop flag, as Ctrl-C sets it).
+  std::atomic<bool> stop{false};
+  std::thread presser([&] {
+    const fs::path j = d / "paused" / "out" / "journal" / "journal.jsonl";
+    for (int i = 0; i < 600 && !stop; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (fs::exists(j)) {
+        const std::string t = read_text_file(j.string());
+        size_t n = 0;
+        for (size_t at = t.find("\"measured\""); at != std::string::npos; at = t.find("\"measured\"", at + 1)) ++n;
+        if (n >= 5) stop = true;
+      }
+    }
+  });
+  jobs::AcousticCampaignJob job;
+  job.config = paused;
+  job.output = (d / "paused" / "out").string();
+  job.stop_flag = &stop;
+  const auto first = jobs::run_acoustic_campaign(job);
+  presser.join();
+  ASSERT_EQ(first.summary.value("exit_status", 0), 3) << first.summary.dump();
+  fs::remove(d / "paused" / "true.urdf");  // the journal holds its copy
+  job.stop_flag = nullptr;
+  const auto second = jobs::run_acoustic_campaign(job);
+  ASSERT_TRUE(second.summary.contains("frequencies")) << second.summary.dump();
+  // Every point both campaigns measured reads the same (the two plan on their
+  // own, so OMPL's time limit under load may leave a point reachable in one only).
+  std::map<std::tuple<double, double, double, double>, cd> a, b;
+  for (const auto& r : read_measurements_csv((d / "paused" / "out" / "measurements.csv").string()))
+    a[{r.x_m.x(), r.x_m.y(), r.x_m.z(), r.frequency_hz}] = r.pressure_pa;
+  for (const auto& r : read_measurements_csv((d / "straight" / "out" / "measurements.csv").string()))
+    b[{r.x_m.x(), r.x_m.y(), r.x_m.z(), r.frequency_hz}] = r.pressure_pa;
+  size_t common = 0;
+  for (const auto& [k, p] : a)
+    if (auto it = b.find(k); it != b.end()) {
+      ++common;
+      EXPECT_EQ(p, it->second);  // bit for bit: the arm stands where it stood
+    }
+  EXPECT_GE(common, 9 * std::max(a.size(), b.size()) / 10);
   fs::remove_all(d);
 }

@@ -105,6 +105,8 @@ def main():
         secs = res["sections"]
         for k, s in enumerate(secs):
             y0 = max(0, int(s["top"]) - 10)
+            if y0 >= img.shape[0] - 10:
+                continue  # below the screenshot's height limit: not pictured (not a blank section)
             y1 = int(secs[k + 1]["top"]) - 10 if k + 1 < len(secs) else img.shape[0]
             y1 = min(max(y1, y0 + 50), img.shape[0], y0 + 4000)
             crop = img[y0:y1]

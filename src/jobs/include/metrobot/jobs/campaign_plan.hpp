@@ -23,6 +23,11 @@ struct PlannedWaypoint {
 struct CampaignPlan {
   std::string robot_urdf, tool_link;
   std::string true_robot_urdf;              ///< robot.true_urdf: the simulated robot that really moves ("" = the model)
+  /// With a true robot: the believed model's stated error for the cell survey
+  /// that places it (from calibration.json next to robot.urdf at `campaign
+  /// run`), stored with the plan so that a resume places the arm identically.
+  double model_error_m = -1, model_error_rad = -1;
+  std::string model_error_source;
   int dof = 0;
   Eigen::VectorXd home;                     ///< start configuration
   std::vector<PlannedWaypoint> waypoints;

@@ -76,13 +76,16 @@ struct TrueArm {
   Iso3 tool_pose(const Eigen::VectorXd& q) const;
 };
 
-/// Loads `true_urdf` (a file or shipped name) for the chain of `believed`
-/// ending at `tool_link` and places it with a simulated cell survey (robot
-/// noise `robot_sigma_*` per axis, seeded). InputError naming `field` when the
-/// file is bad or its joints are not the believed arm's.
+/// Loads `true_urdf` (a file or shipped name; or, when `urdf_text` is given,
+/// that text, e.g. the copy a campaign journal keeps) for the chain of
+/// `believed` ending at `tool_link` and places it with a simulated cell survey
+/// (robot noise `robot_sigma_*` per axis, seeded: the same inputs place it
+/// identically). InputError naming `field` when the file is bad or its joints
+/// are not the believed arm's.
 std::shared_ptr<const TrueArm> load_true_arm(const KinematicChain& believed, const std::string& true_urdf,
                                              const std::string& tool_link, const ModelError& model_error,
                                              double robot_sigma_t, double robot_sigma_r, unsigned long seed,
-                                             const std::string& source, const std::string& field = "robot.true_urdf");
+                                             const std::string& source, const std::string& field = "robot.true_urdf",
+                                             const std::string& urdf_text = "");
 
 }  // namespace metrobot::jobs
