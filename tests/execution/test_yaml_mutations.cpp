@@ -19,6 +19,8 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/campaign_plan.hpp"
+#include "metrobot/jobs/run_job.hpp"
+#include "metrobot/jobs/scan_jobs.hpp"
 #include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectories.hpp"
 #include "test_util.hpp"
@@ -174,20 +176,29 @@ TEST(YamlMutations, EveryReaderGivesSuccessOrInputErrorNeverAnotherException) {
     const auto spec = plan::TrajectorySpec::from_yaml_file(p);
     (void)plan::generate_trajectory(spec, table_wall);
   };
+  // The main job's and the scan's configurations (read only: nothing runs).
+  auto run_config = [](const std::string& p) { (void)jobs::RunConfig::from_yaml(p); };
+  auto scan_config = [](const std::string& p) { jobs::ScanRunConfig::from_yaml(p).validate(); };
   std::vector<Reader> readers;
-  for (const auto& dir_reader : std::vector<std::pair<std::string, std::function<void(const std::string&)>>>{
-           {"examples", campaign}, {"data/cells", cell}, {"data/trajectories", trajectory}}) {
+  struct Kind {
+    std::string dir, prefix;
+    std::function<void(const std::string&)> read;
+  };
+  for (const auto& kind : std::vector<Kind>{{"examples", "campaign-", campaign},
+                                            {"examples", "run-", run_config},
+                                            {"examples", "scan-", scan_config},
+                                            {"data/cells", "", cell},
+                                            {"data/trajectories", "", trajectory}}) {
     std::vector<std::string> names;
-    for (const auto& f : fs::directory_iterator(kSrc + "/" + dir_reader.first)) {
+    for (const auto& f : fs::directory_iterator(kSrc + "/" + kind.dir)) {
       const std::string n = f.path().filename().string();
-      if (f.path().extension() != ".yaml") continue;
-      if (dir_reader.first == "examples" && n.rfind("campaign-", 0) != 0) continue;  // run/scan configs: other readers
+      if (f.path().extension() != ".yaml" || n.rfind(kind.prefix, 0) != 0) continue;
       names.push_back(n);
     }
     std::sort(names.begin(), names.end());
-    for (const auto& n : names) readers.push_back({dir_reader.first + "/" + n, dir_reader.second});
+    for (const auto& n : names) readers.push_back({kind.dir + "/" + n, kind.read});
   }
-  ASSERT_GE(readers.size(), 7u);  // 3 campaign examples, 2 cells, 2 trajectories
+  ASSERT_GE(readers.size(), 9u);  // 3 campaign, 1 run and 1+ scan examples, 2 cells, 2 trajectories
   int runs = 0, input_errors = 0;
   run_mutations(readers, runs, input_errors);
   std::printf("yaml mutations (seed %u): %d reads of %zu files, %d InputError, %d accepted\n", kSeed, runs,
