@@ -701,6 +701,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     Rng rng_cal(cfg.seed * 7 + 2);
     handeye::PoseData measured;
     json cal_info = json::object();
+    Iso3 target_believed = Iso3::Identity(), target_true = Iso3::Identity();  // runner: the calibration target
     if (runner) {
       // The robot carries the camera to the stations around a target placed
       // where the object will be (before the object is): IK on the believed
@@ -714,6 +715,8 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       const Iso3 Z = make_transform(centre, Vec3(0, 0, 0.3));  // T_base_target as placed (believed)
       Rng rng_target(cfg.seed * 7 + 5);
       const Iso3 Z_true = handeye::perturb_pose(Z, 0.01, 0.003, rng_target);
+      target_believed = Z;
+      target_true = Z_true;
       plan::ReachabilityOptions ro;
       ro.T_tip_sensor = X_initial;
       ro.free_rotation = false;  // the station's roll is part of the design
@@ -777,6 +780,14 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     cal_info["poses"] = measured.T_base_flange.size();
     cal_info["method"] = he.method;
     cal_info["T_flange_camera"] = pose_json(he.X);
+    if (runner) {
+      // Where the calibration found the target, against where the user
+      // placed it (they differ by the simulated placement error) and, for
+      // scoring only, where it really stood.
+      cal_info["T_base_target_estimated"] = pose_json(he.Z);
+      cal_info["target_offset_from_believed_m"] = (he.Z.translation() - target_believed.translation()).norm();
+      cal_info["target_error_vs_truth_m"] = (he.Z.translation() - target_true.translation()).norm();
+    }
     cal_info["error"] = he_err(he.X, X_true);
     cal_info["brief_report"] = he.brief_report();
     report["handeye"]["calibration"] = cal_info;

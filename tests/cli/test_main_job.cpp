@@ -198,3 +198,32 @@ TEST(MainJob, Ur10eExampleOfTheReadmeRunsToTheEnd) {
   ASSERT_FALSE(s["acoustics"].is_null());
   EXPECT_GT(s["acoustics"]["measured"].get<int>(), 50);
 }
+
+// Issue 10.10: the report's scan section said D435 / Park-Martin / pose graph
+// whatever was configured. With a D405, Park's closed form and sequential ICP
+// it says so (a small calibration, no cell and no acoustics to stay quick).
+TEST(MainJob, ReportSaysWhatTheScanWasConfiguredWith) {
+  const fs::path d = scratch("configured");
+  std::string scan = read_text_file(kSrc + "/examples/scan-bunny.yaml");
+  for (auto [from, to] : {std::pair<std::string, std::string>{"model: d435", "model: d405"},
+                          {"method: refined", "method: park"},
+                          {"method: pose-graph", "method: sequential"}}) {
+    const size_t at = scan.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    scan.replace(at, from.size(), to);
+  }
+  write_file_atomic((d / "scan.yaml").string(), scan);
+  write_file_atomic((d / "run.yaml").string(),
+                    "seed: 3\ncalibration: {candidates: 80, select: 30, validation: 20, budgets: [15, 30], "
+                    "random_draws: 2}\ncell: {enabled: false}\nacoustics: {enabled: false}\nscan: {config: \"" +
+                        (d / "scan.yaml").string() + "\"}\n");
+  const CliResult r = run("run " + (d / "run.yaml").string() + " --output " + (d / "out").string());
+  ASSERT_TRUE(r.status == 0 || r.status == 5) << r.out;
+  const std::string html = read_text_file((d / "out" / "report.html").string());
+  EXPECT_NE(html.find("simulated d405 depth camera"), std::string::npos);
+  EXPECT_EQ(html.find("D435"), std::string::npos);
+  EXPECT_NE(html.find("(park)"), std::string::npos);
+  EXPECT_EQ(html.find("Ceres refinement"), std::string::npos);
+  EXPECT_NE(html.find("sequential point-to-plane ICP"), std::string::npos);
+  EXPECT_EQ(html.find("pose graph"), std::string::npos);
+}

@@ -74,6 +74,15 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
               j["object_pose"]["error_translation_m"].get<double>() * 1e3, j["time_s"].get<double>());
   std::printf("timing: %s\n", j["timing"].dump().c_str());
   EXPECT_EQ(j["campaign"]["measured"].get<int>(), 10);
+  // Issue 10.3: the calibration target stands where the user believes it is
+  // plus a placement error (3 mm per axis), not at the exact object centre;
+  // the calibration finds where it really stood.
+  const auto& cal = j["handeye"]["calibration"];
+  std::printf("calibration target: %.2f mm from where it was believed, estimate %.3f mm from the truth\n",
+              1e3 * cal["target_offset_from_believed_m"].get<double>(), 1e3 * cal["target_error_vs_truth_m"].get<double>());
+  EXPECT_GT(cal["target_offset_from_believed_m"].get<double>(), 1e-3);
+  EXPECT_LT(cal["target_offset_from_believed_m"].get<double>(), 15e-3);
+  EXPECT_LT(cal["target_error_vs_truth_m"].get<double>(), 1e-3);
   EXPECT_LE(chamfer, 0.3e-3);
   EXPECT_GE(f05, 0.85);
   EXPECT_EQ(j["seed"].get<unsigned long>(), 7ul);
