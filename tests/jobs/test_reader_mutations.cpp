@@ -2,7 +2,7 @@
 // files of every non-YAML format metrobot reads (the YAML readers have their
 // own, tests/execution/test_yaml_mutations.cpp): CSV tables, acoustic
 // measurement CSVs, calibration measurement CSVs, hand-eye pose CSVs, Gmsh /
-// PLY / Medit meshes and WAV recordings. Every mutated input must be read or
+// PLY / Medit meshes, WAV recordings, markers YAML and URDF. Every mutated input must be read or
 // refused with an InputError (the CLI's exit 2), never another exception.
 #include <gtest/gtest.h>
 
@@ -21,6 +21,7 @@
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_util.hpp"
 #include "metrobot/handeye/pose_io.hpp"
 #include "metrobot/robot/robot_model.hpp"
 #include "metrobot/signal/audio_io.hpp"
@@ -142,6 +143,10 @@ TEST(ReaderMutations, EveryNonYamlReaderGivesSuccessOrInputErrorNeverAnotherExce
       {"sphere.ply", acoustics::format_ply(sphere), [](const std::string& p) { (void)acoustics::read_mesh(p); }},
       {"sphere.mesh", acoustics::format_medit(sphere), [](const std::string& p) { (void)acoustics::read_mesh(p); }},
       {"recording.wav", wav, [](const std::string& p) { (void)signal::read_audio(p); }},
+      {"markers.yaml", read_text_file(std::string(METROBOT_DATA_DIR) + "/tools/markers7.yaml"),
+       [](const std::string& p) { (void)read_point_list_yaml(p, "markers"); }},
+      {"panda.urdf", read_text_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf"),
+       [](const std::string& p) { (void)RobotModel::from_urdf_file(p).chain("panda_link8"); }},
   };
   run_cases(cases, 60);
 }
