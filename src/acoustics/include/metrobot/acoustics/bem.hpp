@@ -3,7 +3,7 @@
 // pressures measured on a closed surface (the measurement mesh is the BEM
 // surface).
 //
-// Convention (DESIGN.md): p(t) = Re{P e^{+i w t}}, k = w / c, outgoing waves
+// Convention (docs/ARCHITECTURE.md): p(t) = Re{P e^{+i w t}}, k = w / c, outgoing waves
 // e^{-ikr}, free-field Green's function
 //   G(x, y) = e^{-ik|x-y|} / (4 pi |x-y|).
 // Units m, Hz, Pa; positions in the robot base frame; normals n point out of

@@ -3,7 +3,7 @@
 // around the source: outgoing spherical-wave expansion and equivalent
 // sources, each a regularised linear least-squares fit.
 //
-// Convention (DESIGN.md): p(t) = Re{P e^{+i w t}}, k = w / c, outgoing waves
+// Convention (docs/ARCHITECTURE.md): p(t) = Re{P e^{+i w t}}, k = w / c, outgoing waves
 // e^{-ikr}. Units m, Hz, Pa; positions in the robot base frame.
 //
 // Spherical-wave expansion about a centre c, r = |x - c|, (theta, phi) the

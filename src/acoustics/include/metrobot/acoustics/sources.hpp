@@ -1,7 +1,7 @@
 #pragma once
 // Analytic sound sources in a homogeneous medium.
 //
-// Convention (DESIGN.md): p(t) = Re{P e^{+i w t}}, k = w / c. With this
+// Convention (docs/ARCHITECTURE.md): p(t) = Re{P e^{+i w t}}, k = w / c. With this
 // sign an outgoing wave is e^{-ikr}, and the free-field Green's function is
 // g(r) = e^{-ikr} / (4 pi r).
 //

@@ -1,7 +1,7 @@
 #pragma once
 // Shared data types of the scan module (depth camera, frames, clouds).
 //
-// Frames: T_a_b maps coordinates in frame b to frame a (DESIGN.md). The
+// Frames: T_a_b maps coordinates in frame b to frame a (docs/ARCHITECTURE.md). The
 // camera frame is the optical frame: z along the viewing direction, x to the
 // right of the image, y down. Units: metres, radians. Depth is the z
 // coordinate of the surface point in the camera frame (not the ray length),
