@@ -187,6 +187,11 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   cfg.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const std::string markers = cfg.markers.empty() ? find_data_file("tools/markers7.yaml") : cfg.markers;
+  // The shipped defaults resolved once: the cell step uses them and the effective configuration records them.
+  const std::string cell_path =
+      cfg.cell_enabled && cfg.cell.empty() ? find_data_file("cells/table-wall.yaml") : cfg.cell;
+  const std::string trajectory_path =
+      cfg.cell_enabled && cfg.trajectory.empty() ? find_data_file("trajectories/sphere.yaml") : cfg.trajectory;
   RobotInputs in = load_robot(cfg.robot, cfg.tool_link, markers);
   const fs::path out(output);
   const fs::path caldir = out / "calibration";
@@ -328,8 +333,8 @@ json run_main(const RunConfig& cfg, const std::string& output) {
     PlanJob pj;
     pj.robot = (caldir / "calibrated.urdf").string();
     pj.tool_link = in.tool_link;
-    pj.cell = cfg.cell.empty() ? find_data_file("cells/table-wall.yaml") : cfg.cell;
-    pj.trajectory = cfg.trajectory.empty() ? find_data_file("trajectories/sphere.yaml") : cfg.trajectory;
+    pj.cell = cell_path;
+    pj.trajectory = trajectory_path;
     pj.output = (out / "cell").string();
     pj.seed = cfg.seed;
     spdlog::info("cell: planning the measurement campaign with the calibrated robot");
@@ -596,8 +601,8 @@ json run_main(const RunConfig& cfg, const std::string& output) {
   effective.tool_link = in.tool_link;
   effective.markers = markers;
   if (cfg.cell_enabled) {
-    effective.cell = cfg.cell.empty() ? find_data_file("cells/table-wall.yaml") : cfg.cell;
-    effective.trajectory = cfg.trajectory.empty() ? find_data_file("trajectories/sphere.yaml") : cfg.trajectory;
+    effective.cell = cell_path;
+    effective.trajectory = trajectory_path;
   }
   rep.add("effective_config.yaml", effective.to_yaml());
   json summary = {{"seed", cfg.seed},
