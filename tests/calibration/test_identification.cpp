@@ -513,6 +513,35 @@ TEST(Integration, CompensationRefusesATargetOnAnotherBranch) {
   EXPECT_LT(ok[0].position_error_m, 1e-6);
 }
 
+TEST(Integration, CompensationRefusesASolutionBeyondTheWristSingularity) {
+  // Seed with the UR10e wrist slightly bent one way (q5 = +0.03 rad), target
+  // taught with it bent the other way (q5 = -0.03): the joint change is only
+  // 0.06 rad, under the 0.1 rad bound, but the wrist passes through its
+  // singularity (q5 = 0) and the Jacobian determinant changes sign: another
+  // wrist branch, refused. The same small change that keeps the sign
+  // (q5 = +0.09) is accepted.
+  Rig s = load("ur10e.urdf", "tool0");
+  Eigen::VectorXd seed(6);
+  seed << 0.3, -1.2, 1.4, -1.6, 0.03, 0.2;
+  auto det = [&](const Eigen::VectorXd& q) { return Eigen::MatrixXd(geometric_jacobian(s.chain, q)).determinant(); };
+  Eigen::VectorXd flipped = seed, same = seed;
+  flipped[4] = -0.03;
+  same[4] = 0.09;
+  ASSERT_LT(det(seed) * det(flipped), 0);  // independent check of the premise
+  ASSERT_GT(det(seed) * det(same), 0);
+  Rng rng(920);
+  auto out = compensate(s.chain, {forward_kinematics(s.chain, flipped), forward_kinematics(s.chain, same)},
+                        {seed, seed}, rng);
+  ASSERT_EQ(out.size(), 2u);
+  EXPECT_FALSE(out[0].ok);
+  EXPECT_LT(out[0].max_joint_change_rad, 0.1) << "the bound alone would have accepted it";
+  EXPECT_LT(out[0].position_error_m, 1e-6) << "the pose itself was reached";
+  EXPECT_LT(det(seed) * det(out[0].q), 0);
+  EXPECT_NE(out[0].reason.find("determinant"), std::string::npos) << out[0].reason;
+  EXPECT_TRUE(out[1].ok) << out[1].reason;
+  EXPECT_NEAR(out[1].max_joint_change_rad, 0.06, 1e-6);
+}
+
 TEST(Sampling, ClearanceDecidesWhichConfigurationsAreAccepted) {
   Rig s = load("panda.urdf", "panda_link8");
   auto lowest_marker = [&](const std::vector<Eigen::VectorXd>& qs) {
