@@ -12,6 +12,7 @@
 #include "metrobot/calibration/integration.hpp"
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/calibration/selection.hpp"
+#include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
@@ -59,85 +60,10 @@ std::string shown_path(const fs::path& p, const fs::path& report_dir) {
   return p.filename().string();
 }
 
-template <class T>
-void get(const YAML::Node& n, const std::string& key, T& out, const std::string& path, const std::string& section,
-         std::set<std::string>& seen) {
-  seen.insert(key);
-  if (!n[key]) return;
-  try {
-    out = n[key].as<T>();
-  } catch (const YAML::Exception&) {
-    throw InputError(path, n[key].Mark().line + 1, section + "." + key, "wrong type", YAML::Dump(n[key]));
-  }
-}
-void check_unknown(const YAML::Node& n, const std::set<std::string>& seen, const std::string& path,
-                   const std::string& section) {
-  for (auto it = n.begin(); it != n.end(); ++it) {
-    const std::string k = it->first.as<std::string>();
-    if (!seen.count(k))
-      throw InputError(path, it->first.Mark().line + 1, section.empty() ? k : section + "." + k, "unknown key");
-  }
-}
 }  // namespace
 
 RunConfig RunConfig::from_yaml(const std::string& path) {
-  RunConfig c;
-  YAML::Node root = load_yaml_file(path);
-  if (root.IsNull()) return c;
-  if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");
-  std::set<std::string> top;
-  get(root, "seed", c.seed, path, "", top);
-  top.insert("calibration");
-  top.insert("cell");
-  top.insert("scan");
-  top.insert("acoustics");
-  check_unknown(root, top, path, "");
-  if (YAML::Node cal = root["calibration"]) {
-    if (!cal.IsMap()) throw InputError(path, cal.Mark().line + 1, "calibration", "expected a mapping");
-    std::set<std::string> s;
-    const std::string sec = "calibration";
-    get(cal, "robot", c.robot, path, sec, s);
-    get(cal, "tool_link", c.tool_link, path, sec, s);
-    get(cal, "markers", c.markers, path, sec, s);
-    get(cal, "candidates", c.candidates, path, sec, s);
-    get(cal, "select", c.select, path, sec, s);
-    get(cal, "validation", c.validation, path, sec, s);
-    get(cal, "budgets", c.budgets, path, sec, s);
-    get(cal, "random_draws", c.random_draws, path, sec, s);
-    get(cal, "sampler", c.sampling.sampler, path, sec, s);
-    get(cal, "tracker_noise_m", c.simulation.tracker_noise_m, path, sec, s);
-    get(cal, "occlusion_probability", c.simulation.occlusion_probability, path, sec, s);
-    get(cal, "outlier_probability", c.simulation.outlier_probability, path, sec, s);
-    get(cal, "origin_translation_sigma_m", c.simulation.origin_translation_sigma_m, path, sec, s);
-    get(cal, "origin_rotation_sigma_rad", c.simulation.origin_rotation_sigma_rad, path, sec, s);
-    get(cal, "joint_offset_sigma_rad", c.simulation.joint_offset_sigma_rad, path, sec, s);
-    get(cal, "robust_loss", c.identify.robust_loss, path, sec, s);
-    get(cal, "robust_scale_m", c.identify.robust_scale_m, path, sec, s);
-    check_unknown(cal, s, path, sec);
-  }
-  if (YAML::Node cell = root["cell"]) {
-    if (!cell.IsMap()) throw InputError(path, cell.Mark().line + 1, "cell", "expected a mapping");
-    std::set<std::string> s;
-    get(cell, "enabled", c.cell_enabled, path, "cell", s);
-    get(cell, "cell", c.cell, path, "cell", s);
-    get(cell, "trajectory", c.trajectory, path, "cell", s);
-    check_unknown(cell, s, path, "cell");
-  }
-  if (YAML::Node sc = root["scan"]) {
-    if (!sc.IsMap()) throw InputError(path, sc.Mark().line + 1, "scan", "expected a mapping");
-    std::set<std::string> s;
-    get(sc, "enabled", c.scan_enabled, path, "scan", s);
-    get(sc, "config", c.scan_config, path, "scan", s);
-    check_unknown(sc, s, path, "scan");
-  }
-  if (YAML::Node a = root["acoustics"]) {
-    if (!a.IsMap()) throw InputError(path, a.Mark().line + 1, "acoustics", "expected a mapping");
-    std::set<std::string> s;
-    get(a, "enabled", c.acoustics_enabled, path, "acoustics", s);
-    get(a, "campaign", c.acoustics_campaign, path, "acoustics", s);
-    get(a, "noise_study", c.noise_study, path, "acoustics", s);
-    check_unknown(a, s, path, "acoustics");
-  }
+  RunConfig c = config::read_config<RunConfig>(load_yaml_file(path), path);
   try {
     c.validate();
   } catch (const InputError& e) {
@@ -147,40 +73,7 @@ RunConfig RunConfig::from_yaml(const std::string& path) {
 }
 
 std::string RunConfig::to_yaml() const {
-  YAML::Emitter e;
-  // Doubles in their shortest round-tripping form (0.15, not the emitter's
-  // 0.14999999999999999).
-  auto num = [](double x) { return fmt::format("{}", x); };
-  e << YAML::BeginMap << YAML::Key << "seed" << YAML::Value << seed;
-  e << YAML::Key << "calibration" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "robot" << YAML::Value << robot << YAML::Key << "tool_link" << YAML::Value << tool_link;
-  e << YAML::Key << "markers" << YAML::Value << markers << YAML::Key << "candidates" << YAML::Value << candidates;
-  e << YAML::Key << "select" << YAML::Value << select << YAML::Key << "validation" << YAML::Value << validation;
-  e << YAML::Key << "budgets" << YAML::Value << YAML::Flow << budgets;
-  e << YAML::Key << "random_draws" << YAML::Value << random_draws;
-  e << YAML::Key << "sampler" << YAML::Value << sampling.sampler;
-  e << YAML::Key << "tracker_noise_m" << YAML::Value << num(simulation.tracker_noise_m);
-  e << YAML::Key << "occlusion_probability" << YAML::Value << num(simulation.occlusion_probability);
-  e << YAML::Key << "outlier_probability" << YAML::Value << num(simulation.outlier_probability);
-  e << YAML::Key << "origin_translation_sigma_m" << YAML::Value << num(simulation.origin_translation_sigma_m);
-  e << YAML::Key << "origin_rotation_sigma_rad" << YAML::Value << num(simulation.origin_rotation_sigma_rad);
-  e << YAML::Key << "joint_offset_sigma_rad" << YAML::Value << num(simulation.joint_offset_sigma_rad);
-  e << YAML::Key << "robust_loss" << YAML::Value << identify.robust_loss;
-  e << YAML::Key << "robust_scale_m" << YAML::Value << num(identify.robust_scale_m);
-  e << YAML::EndMap;
-  e << YAML::Key << "cell" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "enabled" << YAML::Value << cell_enabled << YAML::Key << "cell" << YAML::Value << cell;
-  e << YAML::Key << "trajectory" << YAML::Value << trajectory;
-  e << YAML::EndMap;
-  e << YAML::Key << "scan" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "enabled" << YAML::Value << scan_enabled << YAML::Key << "config" << YAML::Value << scan_config;
-  e << YAML::EndMap;
-  e << YAML::Key << "acoustics" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "enabled" << YAML::Value << acoustics_enabled << YAML::Key << "campaign" << YAML::Value
-    << acoustics_campaign << YAML::Key << "noise_study" << YAML::Value << noise_study;
-  e << YAML::EndMap << YAML::EndMap;
-  return std::string("# metrobot run: effective configuration (defaults live in the C++ RunConfig)\n") + e.c_str() +
-         "\n";
+  return "# metrobot run: effective configuration (defaults live in the C++ RunConfig)\n" + config::write_config(*this);
 }
 
 json run_main(const RunConfig& cfg, const std::string& output) {

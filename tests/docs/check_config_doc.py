@@ -14,7 +14,7 @@ import re
 import sys
 
 READERS = [
-    "src/jobs/run_job.cpp",            # metrobot run CONFIG
+    "src/jobs/include/metrobot/jobs/run_job.hpp",  # metrobot run CONFIG (config archive: serialize())
     "src/jobs/campaign_jobs.cpp",      # campaign YAML: campaign, execution, driver, device
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
     "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
@@ -34,6 +34,8 @@ LIST_FORMS = [
 ]
 ONE_FORMS = [
     re.compile(r"\bs\.get\(\"(" + KEY + r")\""),
+    re.compile(r"\ba\(\"(" + KEY + r")\","),           # config archive: a("key", field, "doc")
+    re.compile(r"\ba\.section\(\"(" + KEY + r")\","),  # config archive: a.section("key", ...)
     re.compile(r"\bget\(\w+,\s*\"(" + KEY + r")\",\s*c\."),
     re.compile(r"\b(?:k|key)\s*[!=]=\s*\"(" + KEY + r")\""),
     re.compile(r"\bneed\(\"(" + KEY + r")\"\)"),

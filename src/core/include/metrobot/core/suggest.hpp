@@ -5,7 +5,8 @@
 
 namespace metrobot {
 
-/// Levenshtein distance (insertions, deletions, substitutions; case-sensitive).
+/// Edit distance: insertions, deletions, substitutions and swaps of two
+/// adjacent letters (optimal string alignment; case-sensitive).
 int edit_distance(const std::string& a, const std::string& b);
 
 /// The candidates closest to `typed` (distance <= max(1, typed.size() / 3),
