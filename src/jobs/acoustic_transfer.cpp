@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -264,20 +265,33 @@ struct ChannelRef {
   int channel = 1;
 };
 
-}  // namespace
+// --- the command's phases ---------------------------------------------------
 
-nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job) {
+/// The command line and recordings.yaml merged: what the run uses.
+struct TransferSetup {
+  bool farina = true;
+  std::string manifest, config_path, freq_field;
+  Config cfg;
+  std::vector<double> freqs;
+  std::vector<PointRow> rows;
+  double fs_hz = 0;                        ///< sample rate of every file
+  std::map<std::string, AudioInfo> infos;  ///< audio headers by path
+};
+
+TransferSetup read_setup(const AcousticTransferJob& job) {
+  TransferSetup t;
   if (job.recordings.empty()) throw InputError("", 0, "--recordings", "a recordings directory is required");
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
-  const bool farina = job.method == "farina";
+  const bool farina = t.farina = job.method == "farina";
   if (!farina && job.method != "welch") throw InputError("", 0, "--method", "expected farina or welch", job.method);
   std::error_code ec;
   if (!fs::is_directory(job.recordings, ec))
     throw InputError(job.recordings, 0, "--recordings", "not a directory");
-  const std::string manifest = (fs::path(job.recordings) / kManifest).string();
-  const std::string config_path = (fs::path(job.recordings) / kConfig).string();
+  const std::string manifest = t.manifest = (fs::path(job.recordings) / kManifest).string();
+  const std::string config_path = t.config_path = (fs::path(job.recordings) / kConfig).string();
 
-  Config cfg = read_config(config_path);
+  Config& cfg = t.cfg;
+  cfg = read_config(config_path);
   // Command-line overrides.
   if (job.ir_pre_s >= 0) cfg.farina.ir_pre_s = job.ir_pre_s;
   if (job.ir_length_s >= 0) cfg.farina.ir_length_s = job.ir_length_s;
@@ -294,16 +308,30 @@ nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job) {
   const std::string freq_text = !job.frequencies.empty() ? job.frequencies
                                 : !cfg.frequencies.empty() ? cfg.frequencies
                                                            : std::string(kDefaultFrequencies);
-  const std::string freq_field = !job.frequencies.empty() ? "--frequencies" : !cfg.frequencies.empty() ? "frequencies" : "default frequencies";
-  const std::vector<double> freqs = acoustics::parse_frequency_list(freq_text, freq_field);
+  const std::string freq_field = t.freq_field = !job.frequencies.empty() ? "--frequencies" : !cfg.frequencies.empty() ? "frequencies" : "default frequencies";
+  const std::vector<double>& freqs = t.freqs = acoustics::parse_frequency_list(freq_text, freq_field);
   if (freqs.empty()) throw InputError("", 0, "--frequencies", "no frequencies", freq_text);
 
-  std::vector<PointRow> rows = read_manifest(job.recordings, manifest);
+  t.rows = read_manifest(job.recordings, manifest);
+  (void)farina;
+  return t;
+}
 
-  // Every audio header before any processing: existence, channels, sample rate, length.
-  double fs_hz = cfg.sample_rate_hz;
+/// Every audio header before any processing: existence, channels, sample
+/// rate, length; the method's parameters against them.
+void check_recordings(TransferSetup& t) {
+  const bool farina = t.farina;
+  const std::string& manifest = t.manifest;
+  const std::string& config_path = t.config_path;
+  const std::string& freq_field = t.freq_field;
+  const std::vector<double>& freqs = t.freqs;
+  const std::vector<PointRow>& rows = t.rows;
+  Config& cfg = t.cfg;
+  std::map<std::string, AudioInfo>& infos = t.infos;
+  std::error_code ec;
+  double& fs_hz = t.fs_hz;
+  fs_hz = cfg.sample_rate_hz;
   std::string fs_source = fs_hz > 0 ? config_path + " sample_rate" : std::string();
-  std::map<std::string, AudioInfo> infos;
   auto probe = [&](const std::string& path, const std::string& name, int line, const char* field, int channel,
                    const char* channel_field) {
     if (!fs::exists(path, ec)) throw InputError(manifest, line, field, "audio file not found", name);
@@ -356,6 +384,100 @@ nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job) {
                                 : fmt::format("the recording is shorter than one Welch segment plus latency ({} samples)", needed),
                          fmt::format("{} frames", infos[*p].frames));
 
+}
+
+/// One point's transfer functions at every frequency (appended to `samples`)
+/// and its sidecar entry.
+nlohmann::json process_point(const TransferSetup& t, const PointRow& r,
+                             const std::function<std::vector<double>(const std::string&, int)>& load,
+                             const std::function<DeconvolutionResult(const std::vector<double>&)>& deconvolve,
+                             std::vector<acoustics::PressureSample>& samples) {
+  const bool farina = t.farina;
+  const Config& cfg = t.cfg;
+  const std::vector<double>& freqs = t.freqs;
+  const std::string& manifest = t.manifest;
+  const double fs_hz = t.fs_hz;
+  const double cal = (std::isfinite(r.calibration) ? r.calibration : cfg.calibration) /
+                     (r.reference.empty() ? 1.0 : cfg.reference_calibration);
+  const std::vector<double> y = load(r.file_path, r.channel);
+  std::vector<cd> h(freqs.size());
+  std::vector<double> coh(freqs.size(), NAN);
+  nlohmann::json pj;
+  pj["line"] = r.line;
+  pj["x_m"] = {r.x, r.y, r.z};
+  pj["file"] = r.file;
+  pj["channel"] = r.channel;
+  pj["calibration_pa_per_fs"] = cal;
+  if (!r.reference.empty()) {
+    pj["reference"] = r.reference;
+    pj["reference_channel"] = r.reference_channel;
+  }
+  if (farina) {
+    const DeconvolutionResult d = deconvolve(y);
+    if (d.status != SignalStatus::Ok)
+      throw InputError(r.file_path, 0, "samples", std::string("cannot deconvolve: ") + to_string(d.status));
+    DeconvolutionResult dref;
+    if (!r.reference.empty()) {
+      dref = deconvolve(load(r.reference_path, r.reference_channel));
+      if (dref.status != SignalStatus::Ok)
+        throw InputError(r.reference_path, 0, "samples", std::string("cannot deconvolve: ") + to_string(dref.status));
+      pj["reference_peak_time_s"] = dref.linear.peak_time_s();
+    }
+    for (size_t k = 0; k < freqs.size(); ++k) {
+      h[k] = d.linear.response(freqs[k]);
+      coh[k] = d.coherence(freqs[k]);
+      if (!r.reference.empty()) {
+        const cd hr = dref.linear.response(freqs[k]);
+        h[k] = std::abs(hr) > 0 ? h[k] / hr : cd(NAN, NAN);
+        coh[k] *= dref.coherence(freqs[k]);
+      }
+    }
+    pj["peak_time_s"] = d.linear.peak_time_s();
+    nlohmann::json harm = nlohmann::json::array();
+    const double fc = std::sqrt(cfg.sweep.f1_hz * cfg.sweep.f2_hz);
+    const double lin = std::abs(d.linear.response(fc));
+    for (const auto& hk : d.harmonics) {
+      const double fk = std::min(fc * hk.order, cfg.sweep.f2_hz);
+      harm.push_back({{"order", hk.order},
+                      {"advance_s", -hk.origin_s},
+                      {"frequency_hz", fk},
+                      {"level_db_re_linear", 20.0 * std::log10(std::abs(hk.response(fk)) / lin + 1e-300)}});
+    }
+    pj["harmonics"] = harm;
+  } else {
+    const std::vector<double> x = load(r.reference_path, r.reference_channel);
+    const WelchResult w = welch_h1(x, y, fs_hz, cfg.welch);
+    if (w.status != SignalStatus::Ok)
+      throw InputError(r.file_path, 0, "samples", std::string("cannot estimate H1: ") + to_string(w.status));
+    for (size_t k = 0; k < freqs.size(); ++k) {
+      h[k] = w.response(freqs[k]);
+      coh[k] = w.coherence(freqs[k]);
+    }
+    pj["delay_samples"] = w.delay_samples;
+    pj["segments"] = w.segments;
+  }
+  for (size_t k = 0; k < freqs.size(); ++k) {
+    const cd p = cal * h[k];
+    if (!std::isfinite(p.real()) || !std::isfinite(p.imag()))
+      throw InputError(manifest, r.line, "file", fmt::format("no finite transfer function at {} Hz", freqs[k]), r.file);
+    samples.push_back({Vec3(r.x, r.y, r.z), freqs[k], p});
+  }
+  pj["coherence"] = to_json(coh);
+  return pj;
+}
+}  // namespace
+
+nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job) {
+  TransferSetup t = read_setup(job);
+  check_recordings(t);
+  const bool farina = t.farina;
+  const Config& cfg = t.cfg;
+  const std::vector<double>& freqs = t.freqs;
+  const std::vector<PointRow>& rows = t.rows;
+  const std::string& manifest = t.manifest;
+  const std::string& config_path = t.config_path;
+  const double fs_hz = t.fs_hz;
+
   // Processing, one point at a time (one file in memory at a time).
   auto load = [&](const std::string& path, int channel) {
     AudioData a = read_audio(path);
@@ -376,74 +498,7 @@ nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job) {
   };
   Progress progress("acoustic transfer", static_cast<long>(rows.size()));
   for (size_t i = 0; i < rows.size(); ++i) {
-    const PointRow& r = rows[i];
-    const double cal = (std::isfinite(r.calibration) ? r.calibration : cfg.calibration) /
-                       (r.reference.empty() ? 1.0 : cfg.reference_calibration);
-    const std::vector<double> y = load(r.file_path, r.channel);
-    std::vector<cd> h(freqs.size());
-    std::vector<double> coh(freqs.size(), NAN);
-    nlohmann::json pj;
-    pj["line"] = r.line;
-    pj["x_m"] = {r.x, r.y, r.z};
-    pj["file"] = r.file;
-    pj["channel"] = r.channel;
-    pj["calibration_pa_per_fs"] = cal;
-    if (!r.reference.empty()) {
-      pj["reference"] = r.reference;
-      pj["reference_channel"] = r.reference_channel;
-    }
-    if (farina) {
-      const DeconvolutionResult d = deconvolve(y);
-      if (d.status != SignalStatus::Ok)
-        throw InputError(r.file_path, 0, "samples", std::string("cannot deconvolve: ") + to_string(d.status));
-      DeconvolutionResult dref;
-      if (!r.reference.empty()) {
-        dref = deconvolve(load(r.reference_path, r.reference_channel));
-        if (dref.status != SignalStatus::Ok)
-          throw InputError(r.reference_path, 0, "samples", std::string("cannot deconvolve: ") + to_string(dref.status));
-        pj["reference_peak_time_s"] = dref.linear.peak_time_s();
-      }
-      for (size_t k = 0; k < freqs.size(); ++k) {
-        h[k] = d.linear.response(freqs[k]);
-        coh[k] = d.coherence(freqs[k]);
-        if (!r.reference.empty()) {
-          const cd hr = dref.linear.response(freqs[k]);
-          h[k] = std::abs(hr) > 0 ? h[k] / hr : cd(NAN, NAN);
-          coh[k] *= dref.coherence(freqs[k]);
-        }
-      }
-      pj["peak_time_s"] = d.linear.peak_time_s();
-      nlohmann::json harm = nlohmann::json::array();
-      const double fc = std::sqrt(cfg.sweep.f1_hz * cfg.sweep.f2_hz);
-      const double lin = std::abs(d.linear.response(fc));
-      for (const auto& hk : d.harmonics) {
-        const double fk = std::min(fc * hk.order, cfg.sweep.f2_hz);
-        harm.push_back({{"order", hk.order},
-                        {"advance_s", -hk.origin_s},
-                        {"frequency_hz", fk},
-                        {"level_db_re_linear", 20.0 * std::log10(std::abs(hk.response(fk)) / lin + 1e-300)}});
-      }
-      pj["harmonics"] = harm;
-    } else {
-      const std::vector<double> x = load(r.reference_path, r.reference_channel);
-      const WelchResult w = welch_h1(x, y, fs_hz, cfg.welch);
-      if (w.status != SignalStatus::Ok)
-        throw InputError(r.file_path, 0, "samples", std::string("cannot estimate H1: ") + to_string(w.status));
-      for (size_t k = 0; k < freqs.size(); ++k) {
-        h[k] = w.response(freqs[k]);
-        coh[k] = w.coherence(freqs[k]);
-      }
-      pj["delay_samples"] = w.delay_samples;
-      pj["segments"] = w.segments;
-    }
-    for (size_t k = 0; k < freqs.size(); ++k) {
-      const cd p = cal * h[k];
-      if (!std::isfinite(p.real()) || !std::isfinite(p.imag()))
-        throw InputError(manifest, r.line, "file", fmt::format("no finite transfer function at {} Hz", freqs[k]), r.file);
-      samples.push_back({Vec3(r.x, r.y, r.z), freqs[k], p});
-    }
-    pj["coherence"] = to_json(coh);
-    points.push_back(pj);
+    points.push_back(process_point(t, rows[i], load, deconvolve, samples));
     progress.update(static_cast<long>(i + 1));
   }
   progress.finish();
