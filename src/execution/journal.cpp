@@ -21,7 +21,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

@@ -10,8 +10,8 @@
 #include <spdlog/spdlog.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/execution/hash.hpp"
-#include "metrobot/execution/simulated.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/hash.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

@@ -13,9 +13,9 @@
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
+#include "metrobot/execution/campaign_store.hpp"
 #include "metrobot/execution/journal.hpp"
-#include "metrobot/execution/simulated.hpp"
 
 namespace metrobot::jobs {
 
@@ -104,165 +104,14 @@ AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& p
   return a;
 }
 
-// ---- microphone device ----
-
-namespace {
-
-double get_number(const json& v, const std::string& key, const std::string& src) {
-  if (!v.is_number()) throw InputError(src, 0, "device." + key, "must be a number", v.dump());
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) throw InputError(src, 0, "device." + key, "must be finite", v.dump());
-  return x;
-}
-
-std::string get_string(const json& v, const std::string& key, const std::string& src) {
-  if (v.is_string()) return v.get<std::string>();
-  if (v.is_number()) return v.dump();  // e.g. `frequencies: 1000`
-  throw InputError(src, 0, "device." + key, "must be a string", v.dump());
-}
-
-class SimulatedMicrophoneDevice final : public exec::MeasurementDevice {
- public:
-  explicit SimulatedMicrophoneDevice(MicrophoneDeviceOptions o) : o_(std::move(o)), sources_(parse_source_spec(o_.source, "device.source")) {}
-  std::string name() const override { return "simulated-microphone"; }
-  double settle_time_s() const override { return o_.settle_time_s * o_.time_scale; }
-
-  exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
-    exec::MeasurementReply r;
-    std::this_thread::sleep_for(std::chrono::duration<double>(o_.measure_time_s * o_.time_scale));
-    // Draws depend on (seed, waypoint) only: a retried or resumed waypoint
-    // measures the same (the journal then holds exactly one reading).
-    Rng rng(o_.seed * 1000003ULL + static_cast<unsigned long>(req.waypoint_id) * 7919ULL + 17ULL);
-    const Vec3 commanded = req.T_base_tool.translation();
-    const Vec3 placed = o_.true_arm && req.q.size() > 0 ? Vec3(o_.true_arm->tool_pose(req.q).translation()) : commanded;
-    const Vec3 actual = perturb_positions({placed}, o_.microphone.sigma_position_m, rng)[0];
-    std::vector<PressureSample> rows;
-    for (double f : o_.frequencies_hz) {
-      const cd p = pressure(sources_, actual, f, o_.medium);
-      if (!std::isfinite(p.real()) || !std::isfinite(p.imag())) {
-        r.status = exec::MeasureStatus::Failed;
-        r.message = fmt::format("the microphone at ({:.4f}, {:.4f}, {:.4f}) m is inside or on a source", actual.x(),
-                                actual.y(), actual.z());
-        return r;
-      }
-      rows.push_back({commanded, f, add_measurement_noise(p, o_.microphone, rng)});
-    }
-    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
-    const std::string content = format_measurements_csv(rows);
-    try {
-      exec::write_file_durable(req.data_dir, file, content);
-    } catch (const std::exception& e) {
-      r.status = exec::MeasureStatus::Failed;
-      r.message = e.what();
-      return r;
-    }
-    r.status = exec::MeasureStatus::Ok;
-    r.files.push_back({file, exec::sha256_hex(content)});
-    r.metadata = {{"frequencies", rows.size()}, {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)}};
-    return r;
-  }
-
-  void set_true_arm(std::shared_ptr<const TrueArm> arm) { o_.true_arm = std::move(arm); }
-
- private:
-  MicrophoneDeviceOptions o_;
-  std::vector<Source> sources_;
-};
-
-}  // namespace
-
-MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const std::string& src) {
-  if (!j.is_object()) throw InputError(src, 0, "device", "must be a mapping", j.dump());
-  MicrophoneDeviceOptions o;
-  bool have_source = false, have_freq = false;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    const json& v = it.value();
-    if (k == "type") continue;
-    if (k == "source") {
-      o.source = get_string(v, k, src);
-      (void)parse_source_spec(o.source, "device.source");
-      have_source = true;
-    } else if (k == "frequencies") {
-      o.frequencies_hz = parse_frequency_list(get_string(v, k, src), "device.frequencies");
-      have_freq = true;
-    } else if (k == "sigma_position") {
-      o.microphone.sigma_position_m = get_number(v, k, src);
-    } else if (k == "sigma_measure") {
-      o.microphone.sigma_measure = get_number(v, k, src);
-    } else if (k == "biased") {
-      if (!v.is_boolean()) throw InputError(src, 0, "device.biased", "must be true or false", v.dump());
-      o.microphone.biased = v.get<bool>();
-    } else if (k == "sound_speed") {
-      o.medium.sound_speed_m_s = get_number(v, k, src);
-    } else if (k == "density") {
-      o.medium.density_kg_m3 = get_number(v, k, src);
-    } else if (k == "settle_time_s") {
-      o.settle_time_s = get_number(v, k, src);
-    } else if (k == "measure_time_s") {
-      o.measure_time_s = get_number(v, k, src);
-    } else if (k == "seed") {
-      if (!v.is_number_integer() || v.get<long>() < 0)
-        throw InputError(src, 0, "device.seed", "must be a non-negative integer", v.dump());
-      o.seed = v.get<unsigned long>();
-    } else {
-      throw InputError(src, 0, "device." + k,
-                       "unknown key for a microphone (source, frequencies, sigma_position, sigma_measure, biased, "
-                       "sound_speed, density, settle_time_s, measure_time_s, seed)");
-    }
-  }
-  if (!have_source) throw InputError(src, 0, "device.source", "a microphone campaign needs a source spec");
-  if (!have_freq) throw InputError(src, 0, "device.frequencies", "a microphone campaign needs frequencies (Hz)");
-  try {
-    o.microphone.validate();
-    o.medium.validate();
-  } catch (const InputError& e) {
-    std::string f = e.field();
-    if (f == "--sigma-position") f = "device.sigma_position";
-    else if (f == "--sigma-measure") f = "device.sigma_measure";
-    else if (f == "--sound-speed") f = "device.sound_speed";
-    else if (f == "--density") f = "device.density";
-    throw InputError(src, 0, f, e.message(), e.value());
-  }
-  if (o.settle_time_s < 0) throw InputError(src, 0, "device.settle_time_s", "must be >= 0");
-  if (o.measure_time_s < 0) throw InputError(src, 0, "device.measure_time_s", "must be >= 0");
-  return o;
-}
-
-json MicrophoneDeviceOptions::to_json() const {
-  return {{"type", "microphone"},
-          {"source", source},
-          {"frequencies_hz", frequencies_hz},
-          {"sigma_position_m", microphone.sigma_position_m},
-          {"sigma_measure", microphone.sigma_measure},
-          {"biased", microphone.biased},
-          {"sound_speed_m_s", medium.sound_speed_m_s},
-          {"density_kg_m3", medium.density_kg_m3},
-          {"seed", seed}};
-}
-
-std::unique_ptr<exec::MeasurementDevice> make_microphone_device(const MicrophoneDeviceOptions& o) {
-  return std::make_unique<SimulatedMicrophoneDevice>(o);
-}
-
-bool attach_true_arm(exec::MeasurementDevice& device, std::shared_ptr<const TrueArm> arm) {
-  auto* mic = dynamic_cast<SimulatedMicrophoneDevice*>(&device);
-  if (mic) mic->set_true_arm(std::move(arm));
-  return mic != nullptr;
-}
-
 // ---- collection ----
 
 CollectedMeasurements collect_acoustic_campaign(const std::string& dir) {
-  const std::string cpath = (fs::path(dir) / "campaign.json").string();
-  if (!fs::exists(cpath))
-    throw InputError(dir, 0, "--journal", "holds no campaign (no campaign.json); start one with `metrobot campaign run`");
+  const std::string cpath = exec::campaign_record_path(dir);
   CollectedMeasurements c;
-  try {
-    c.campaign = json::parse(read_text_file(cpath));
-  } catch (const json::exception& e) {
-    throw InputError(cpath, 0, "", std::string("corrupt campaign file: ") + e.what());
-  }
+  exec::StoreOptions store;
+  store.accepted_formats = {"metrobot-campaign/1"};
+  c.campaign = exec::read_campaign_record(dir, store);  // verified: format and definition hash
   const json& def = c.campaign.at("definition");
   if (def["options"]["device"].value("type", std::string()) != "microphone")
     throw InputError(cpath, 0, "device.type", "not an acoustic campaign (device type is not microphone)",
@@ -276,7 +125,7 @@ CollectedMeasurements collect_acoustic_campaign(const std::string& dir) {
       const std::string p = (fs::path(dir) / rel).string();
       if (!fs::exists(p)) throw InputError(p, 0, "", fmt::format("data file of waypoint {} is missing", m.waypoint));
       const std::string text = read_text_file(p);
-      if (exec::sha256_hex(text) != sha)
+      if (sha256_hex(text) != sha)
         throw InputError(p, 0, "sha256", fmt::format("data file of waypoint {} does not match its journal checksum", m.waypoint));
       for (auto& s : parse_measurements_csv(text, p)) c.samples.push_back(s);
     }

@@ -20,6 +20,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_node.hpp"
+#include "metrobot/devices/microphone_device.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/common.hpp"
@@ -143,8 +144,7 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   }
   const CollectedMeasurements col = collect_acoustic_campaign(jdir.string());
   if (col.samples.empty()) throw InputError(jdir.string(), 0, "--journal", "no point of the mesh could be measured");
-  const MicrophoneDeviceOptions dev =
-      MicrophoneDeviceOptions::from_json(col.campaign["definition"]["options"]["device"], job.config);
+  const metrobot::dev::MicrophoneDeviceOptions dev = metrobot::dev::MicrophoneDeviceOptions::from_json(col.campaign["definition"]["options"]["device"], job.config);
   const auto sources = parse_source_spec(dev.source, "device.source");
   ropt.medium = dev.medium;
   ropt.validate();

@@ -18,10 +18,14 @@
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/progress.hpp"
-#include "metrobot/devices/service_device.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
+#include "metrobot/devices/arm_truth.hpp"
+#include "metrobot/devices/registry.hpp"
+#include "metrobot/execution/campaign_store.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/jobs/campaign_plan.hpp"
+#include "metrobot/jobs/common.hpp"
+#include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/robot/robot_model.hpp"
 
 namespace fs = std::filesystem;
@@ -99,7 +103,16 @@ json yaml_to_json(const YAML::Node& n) {
 
 json vec_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
-std::string campaign_file(const std::string& dir) { return (fs::path(dir) / "campaign.json").string(); }
+std::string campaign_file(const std::string& dir) { return exec::campaign_record_path(dir); }
+
+/// The campaign store's options for campaign.json (execution/campaign_store.hpp).
+exec::StoreOptions store_options(json record = json::object()) {
+  exec::StoreOptions o;
+  o.format = kFormat;
+  o.accepted_formats = {kFormatV1};
+  o.record = std::move(record);
+  return o;
+}
 
 /// The campaign definition whose hash resume compares: campaign id, robot,
 /// the expanded waypoints (joint targets to 1e-9 rad) and every execution,
@@ -113,13 +126,13 @@ json make_definition(const CampaignConfig& cfg, const CampaignPlan& plan) {
   }
   std::string urdf_hash;
   try {
-    urdf_hash = exec::sha256_file(plan.robot_urdf);
+    urdf_hash = sha256_file(plan.robot_urdf);
   } catch (const std::exception&) {
   }
   json robot = {{"urdf", fs::path(plan.robot_urdf).filename().string()}, {"urdf_sha256", urdf_hash},
                 {"tool_link", plan.tool_link}, {"dof", plan.dof}};
   if (!plan.true_robot_urdf.empty())  // simulation truth: a changed true robot is another campaign
-    robot["true_urdf_sha256"] = exec::sha256_file(plan.true_robot_urdf);
+    robot["true_urdf_sha256"] = sha256_file(plan.true_robot_urdf);
   return {{"format", kFormat},
           {"campaign_id", cfg.id},
           {"robot", robot},
@@ -127,7 +140,7 @@ json make_definition(const CampaignConfig& cfg, const CampaignPlan& plan) {
           {"options", cfg.to_json()}};
 }
 
-std::string definition_hash(const json& def) { return exec::sha256_hex(def.dump()); }
+std::string definition_hash(const json& def) { return exec::definition_hash(def); }
 
 std::vector<exec::CampaignWaypoint> to_waypoints(const CampaignPlan& plan) {
   std::vector<exec::CampaignWaypoint> out;
@@ -144,44 +157,19 @@ std::vector<exec::CampaignWaypoint> to_waypoints(const CampaignPlan& plan) {
   return out;
 }
 
-std::unique_ptr<exec::MeasurementDevice> make_device(const CampaignConfig& cfg, const std::string& config_path) {
-  if (cfg.device_type == "simulated") return std::make_unique<exec::SimulatedFileDevice>(cfg.device);
-  if (cfg.device_type == "microphone") {
-    MicrophoneDeviceOptions o = MicrophoneDeviceOptions::from_json(cfg.device_section, config_path);
-    o.time_scale = cfg.driver.time_scale;
-    return make_microphone_device(o);
-  }
-  // device: {type: service, ...}: the loopback measurement-service client
-  return dev::make_service_device(dev::ServiceDeviceOptions::from_json(cfg.device_section, config_path));
-}
-
 /// Reads and checks DIR/campaign.json: format, the definition's and the
 /// plan's checksums. A missing key or a wrong type is an InputError naming
 /// the file and the key, never an internal error.
 json read_campaign(const std::string& dir) {
   const std::string path = campaign_file(dir);
-  if (!fs::exists(path))
-    throw InputError(dir, 0, "--journal", "holds no campaign (no campaign.json); start one with `metrobot campaign run`");
-  json c;
+  const json c = exec::read_campaign_record(dir, store_options());
+  std::string key = "definition.waypoints";
   try {
-    c = json::parse(read_text_file(path));
-  } catch (const json::exception& e) {
-    throw InputError(path, 0, "", std::string("corrupt campaign file: ") + e.what());
-  }
-  std::string key = "format";
-  try {
-    if (!c.is_object()) throw InputError(path, 0, "", "corrupt campaign file: not a JSON object");
     const std::string format = c.at("format").get<std::string>();
-    if (format != kFormat && format != kFormatV1)
-      throw InputError(path, 0, "format", "unsupported campaign file format", format);
-    key = "definition";
-    if (definition_hash(c.at("definition")) != c.at("definition_hash").get<std::string>())
-      throw InputError(path, 0, "definition_hash", "campaign.json does not match its own hash (corrupt)");
-    key = "definition.waypoints";
     for (const auto& w : c.at("definition").at("waypoints")) (void)w.at("id").get<int>();
     if (format == kFormat) {
       key = "plan";
-      if (exec::sha256_hex(c.at("plan").dump()) != c.at("plan_sha256").get<std::string>())
+      if (sha256_hex(c.at("plan").dump()) != c.at("plan_sha256").get<std::string>())
         throw InputError(path, 0, "plan_sha256", "the stored plan does not match its checksum (corrupt)");
       key = "inputs";
       for (const auto& f : c.at("inputs"))
@@ -208,8 +196,8 @@ std::vector<int> waypoint_ids(const json& campaign) {
 /// Content hash of one input: a YAML by its data (canonical JSON, so that
 /// comments and formatting do not count), any other file by its bytes.
 std::string content_hash(const std::string& role, const std::string& text, const std::string& source) {
-  if (role == "campaign" || role == "cell") return exec::sha256_hex(yaml_to_json(parse_yaml(text, source)).dump());
-  return exec::sha256_hex(text);
+  if (role == "campaign" || role == "cell") return sha256_hex(yaml_to_json(parse_yaml(text, source)).dump());
+  return sha256_hex(text);
 }
 
 bool valid_utf8(const std::string& s) {
@@ -229,7 +217,7 @@ struct Inputs {
 std::string inputs_hash(const json& files) {
   std::string all;
   for (const auto& f : files) all += f.at("role").get<std::string>() + " " + f.at("sha256").get<std::string>() + "\n";
-  return exec::sha256_hex(all);
+  return sha256_hex(all);
 }
 
 Inputs read_inputs(const std::string& config_path) {
@@ -413,7 +401,7 @@ std::vector<PlannedWaypoint> read_partial_plan(const std::string& dir, const std
   if (!fs::exists(p)) return {};
   try {
     const json j = json::parse(read_text_file(p));
-    if (j.at("inputs_hash") != inputs_hash || exec::sha256_hex(j.at("waypoints").dump()) != j.at("sha256")) {
+    if (j.at("inputs_hash") != inputs_hash || sha256_hex(j.at("waypoints").dump()) != j.at("sha256")) {
       spdlog::warn("{} is for other inputs or corrupt: planning from the start", p);
       return {};
     }
@@ -430,14 +418,14 @@ void write_partial_plan(const std::string& dir, const std::string& inputs_hash,
                         const std::vector<PlannedWaypoint>& done) {
   json wps = json::array();
   for (const auto& w : done) wps.push_back(waypoint_to_json(w));
-  const json j = {{"inputs_hash", inputs_hash}, {"waypoints", wps}, {"sha256", exec::sha256_hex(wps.dump())}};
+  const json j = {{"inputs_hash", inputs_hash}, {"waypoints", wps}, {"sha256", sha256_hex(wps.dump())}};
   write_file_atomic(partial_plan_file(dir), j.dump() + "\n");
 }
 
 /// Driver and device, created before anything is written so that a device
 /// that cannot start leaves no campaign behind.
 struct Hardware {
-  std::unique_ptr<exec::SimulatedDriver> driver;
+  std::unique_ptr<exec::RobotDriver> driver;
   std::unique_ptr<exec::MeasurementDevice> device;
 };
 
@@ -445,7 +433,13 @@ struct Hardware {
 /// (a service that is not listening) ends the command before planning,
 /// before anything is written and before the robot moves.
 std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfig& cfg, const std::string& config_path) {
-  auto device = make_device(cfg, config_path);
+  std::unique_ptr<exec::MeasurementDevice> device;
+  try {
+    device = dev::make_device(cfg.device_type, cfg.device);
+  } catch (const InputError& e) {  // e.g. the depth camera's object file: the section's line
+    if (e.line() > 0) throw;
+    throw InputError(config_path, cfg.device_line, e.field(), e.message(), e.value());
+  }
   std::string why;
   if (!device->check_ready(&why))
     throw InputError(config_path, cfg.device_line, "device",
@@ -459,16 +453,14 @@ Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, cons
                        const std::string& true_urdf_text = "") {
   RobotModel model = RobotModel::from_urdf_string(urdf_text, plan.robot_urdf);
   KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");
-  if (cfg.driver_type != "simulated")
-    throw InputError(config_path, 0, "driver.type", "unknown driver type (supported: simulated)", cfg.driver_type);
-  if (plan.home.size() != chain.dof())
-    throw InputError(config_path, 0, "robot.home", fmt::format("expected {} joint values (rad)", chain.dof()));
+  dev::DriverConfig driver = cfg.driver;
+  driver.q_start = plan.home;
   Hardware h;
-  h.driver = std::make_unique<exec::SimulatedDriver>(chain, plan.home, cfg.driver);
+  h.driver = dev::make_driver(cfg.driver_type, driver, chain);
   h.device = std::move(device);
   if (!plan.true_robot_urdf.empty()) {
-    // Simulation truth: the simulated microphone samples the field where the
-    // true arm puts it (the journal records the believed poses).
+    // Simulation truth: a simulated sensor (microphone, depth camera) measures
+    // where the true arm puts it (the journal records the believed poses).
     // The cell survey places it with the believed model's stated error, as
     // recorded with the plan (stored_model_error), from the journal's copy
     // of the true URDF: a resume places the arm exactly as the first run.
@@ -477,12 +469,16 @@ Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, cons
     me.rotation_rad = plan.model_error_rad;
     me.source = plan.model_error_source;
     MB_DEMAND(me.translation_m >= 0, "true robot without a recorded model error");
-    if (!attach_true_arm(*h.device, load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me,
-                                                  kRobotRepeatabilityTranslation_m, kRobotRepeatabilityRotation_rad,
-                                                  cfg.seed, config_path, "robot.true_urdf", true_urdf_text)))
+    const std::shared_ptr<const TrueArm> arm =
+        load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me, kRobotRepeatabilityTranslation_m,
+                      kRobotRepeatabilityRotation_rad, cfg.seed, config_path, "robot.true_urdf", true_urdf_text);
+    dev::ArmTruth truth;
+    truth.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
+    if (!dev::attach_arm_truth(*h.device, std::move(truth)))
       throw InputError(config_path, 0, "robot.true_urdf",
-                       "a simulation setting for the simulated microphone (device type microphone); this device is " +
-                           cfg.device_type);
+                       std::string("a simulation setting for the simulated sensors on the arm (device types "
+                                   "microphone, depth_camera); this device is ") +
+                           dev::to_string(cfg.device_type));
   }
   return h;
 }
@@ -515,12 +511,12 @@ class CampaignProgress {
   Clock::time_point t0_, last_;
 };
 
-CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, Hardware& hw, const std::string& dir,
-                          const std::string& first_event, const json& run_info, const std::atomic<bool>* stop_flag) {
+CampaignRunResult execute(const CampaignConfig& cfg, const CampaignPlan& plan, Hardware& hw, exec::Journal& journal,
+                          const std::string& dir, const std::string& first_event, const json& run_info,
+                          const std::atomic<bool>* stop_flag) {
   exec::RobotDriver& driver = *hw.driver;
   exec::MeasurementDevice* device = hw.device.get();
 
-  exec::Journal journal(dir);
   if (journal.recovered_bytes() > 0)
     spdlog::warn("journal: removed a torn last event ({} bytes) left by a crash", journal.recovered_bytes());
   const int stale = exec::remove_stale_temp_files((fs::path(dir) / "data").string()) +
@@ -590,8 +586,62 @@ CampaignRunResult resume_recorded(const json& c, const std::string& dir, const s
   auto device = make_checked_device(cfg, config_path);
   Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device),
                               true_urdf_text(c.at("inputs")));
-  return execute(cfg, plan, hw, dir, "resumed",
+  // The store's one door: verified, locked, the torn last event recovered.
+  exec::OpenedCampaign opened = exec::open_campaign(dir, c.at("definition"), store_options());
+  return execute(cfg, plan, hw, *opened.journal, dir, "resumed",
                  {{"definition_hash", c.at("definition_hash")}, {"inputs_hash", c.at("inputs_hash")}}, stop);
+}
+
+/// The `driver:` and `device:` sections: each one's type (default
+/// simulated) and other keys go to the registry, which checks them; its
+/// errors get the line of their key (else of the section).
+void read_hardware(const YAML::Node& root, const std::string& path, std::map<std::string, int>& lines,
+                   CampaignConfig& c) {
+  struct Raw {
+    std::string type = "simulated";
+    json keys = json::object();
+    int line = 0;
+  };
+  const auto read = [&](const char* name) {
+    Raw r;
+    const YAML::Node n = root[name];
+    if (!n) return r;
+    if (!n.IsMap()) throw InputError(path, n.Mark().line + 1, name, "expected a mapping");
+    r.line = n.Mark().line + 1;
+    for (auto it = n.begin(); it != n.end(); ++it)
+      lines[std::string(name) + "." + it->first.as<std::string>()] = it->second.Mark().line + 1;
+    r.keys = yaml_to_json(n);
+    if (const YAML::Node t = n["type"]) {
+      if (!t.IsScalar()) throw InputError(path, t.Mark().line + 1, std::string(name) + ".type", "wrong type", YAML::Dump(t));
+      r.type = t.Scalar();
+      r.keys.erase("type");
+    }
+    return r;
+  };
+  const auto at_line = [&](const InputError& e, int fallback) {
+    const auto l = lines.find(e.field());
+    return InputError(path, l != lines.end() ? l->second : fallback, e.field(), e.message(), e.value());
+  };
+  const Raw driver = read("driver"), device = read("device");
+  c.device_line = device.line;
+  try {
+    c.driver_type = dev::driver_type_from_string(driver.type);
+    c.driver.section = driver.keys;
+    c.driver.source = path;
+    dev::check_driver_config(c.driver_type, c.driver);
+  } catch (const InputError& e) {
+    throw at_line(e, driver.line);
+  }
+  try {
+    c.device_type = dev::device_type_from_string(device.type);
+    c.device.section = device.keys;
+    c.device.source = path;
+    c.device.time_scale = dev::driver_record(c.driver_type, c.driver).value("time_scale", 1.0);
+    if (c.device_type == dev::DeviceType::DepthCamera) c.device.bunny_path = find_data_file("objects/bunny.ply");
+    dev::check_device_config(c.device_type, c.device);
+  } catch (const InputError& e) {
+    throw at_line(e, device.line);
+  }
 }
 
 }  // namespace
@@ -632,91 +682,21 @@ CampaignConfig CampaignConfig::from_yaml_node(const YAML::Node& root, const std:
     s.get("measure_retries", c.execution.measure_retries);
     s.get("stop_on_failure", c.execution.stop_on_failure);
     s.check_unknown();
-  }
-  {
-    Section s(root["driver"], path, "driver", lines);
-    s.get("type", c.driver_type);
-    s.get("time_scale", c.driver.time_scale);
-    s.get("acceleration_limit_rad_s2", c.driver.acceleration_limit_rad_s2);
-    s.get("default_velocity_limit_rad_s", c.driver.default_velocity_limit_rad_s);
-    s.get("protective_stop_probability", c.driver.protective_stop_probability);
-    s.get("timeout_probability", c.driver.timeout_probability);
-    s.get("seed", c.driver.seed);
-    s.check_unknown();
-    if (c.driver_type != "simulated")
-      throw InputError(path, lines.count("driver.type") ? lines["driver.type"] : 0, "driver.type",
-                       "unknown driver type (supported: simulated)", c.driver_type);
-  }
-  {
-    YAML::Node dev = root["device"];
-    Section s(dev, path, "device", lines);
-    if (dev) c.device_line = dev.Mark().line + 1;
-    s.get("type", c.device_type);
-    if (c.device_type == "simulated") {
-      s.get("settle_time_s", c.device.settle_time_s);
-      s.get("measure_time_s", c.device.measure_time_s);
-      s.get("failure_probability", c.device.failure_probability);
-      s.get("seed", c.device.seed);
-      s.check_unknown();
-    } else if (c.device_type == "microphone") {
-      c.device_section = yaml_to_json(dev);
-      c.device_section.erase("type");
-      for (auto it = dev.begin(); it != dev.end(); ++it)
-        lines["device." + it->first.as<std::string>()] = it->first.Mark().line + 1;
-      try {
-        (void)MicrophoneDeviceOptions::from_json(c.device_section, path);
-      } catch (const InputError& e) {
-        auto l = lines.find(e.field());
-        throw InputError(path, l != lines.end() ? l->second : dev.Mark().line + 1, e.field(), e.message(), e.value());
-      }
-    } else if (c.device_type == "service") {
-      c.device_section = yaml_to_json(dev);
-      c.device_section.erase("type");
-      for (auto it = dev.begin(); it != dev.end(); ++it)
-        lines["device." + it->first.as<std::string>()] = it->first.Mark().line + 1;
-      try {
-        (void)dev::ServiceDeviceOptions::from_json(c.device_section, path);
-      } catch (const InputError& e) {
-        auto l = lines.find(e.field());
-        throw InputError(path, l != lines.end() ? l->second : dev.Mark().line + 1, e.field(), e.message(), e.value());
-      }
-    } else {
-      throw InputError(path, lines.count("device.type") ? lines["device.type"] : 0, "device.type",
-                       "unknown device type (supported: simulated, microphone, service)", c.device_type);
+    try {
+      c.execution.validate();
+    } catch (const InputError& e) {
+      auto it = lines.find(e.field());
+      throw InputError(path, it != lines.end() ? it->second : 0, e.field(), e.message(), e.value());
     }
-    c.device.time_scale = c.driver.time_scale;
   }
-  try {
-    c.execution.validate();
-    c.driver.validate();
-    if (c.device_type == "simulated") c.device.validate();
-  } catch (const InputError& e) {
-    auto it = lines.find(e.field());
-    throw InputError(path, it != lines.end() ? it->second : 0, e.field(), e.message(), e.value());
-  }
+  read_hardware(root, path, lines, c);
   return c;
 }
 
 json CampaignConfig::to_json() const {
   json j = {{"campaign_id", id}, {"seed", seed}, {"execution", execution.to_json()}};
-  j["driver"] = {{"type", driver_type},
-                 {"time_scale", driver.time_scale},
-                 {"acceleration_limit_rad_s2", driver.acceleration_limit_rad_s2},
-                 {"default_velocity_limit_rad_s", driver.default_velocity_limit_rad_s},
-                 {"protective_stop_probability", driver.protective_stop_probability},
-                 {"timeout_probability", driver.timeout_probability},
-                 {"seed", driver.seed}};
-  if (device_type == "simulated")
-    j["device"] = {{"type", device_type},
-                   {"settle_time_s", device.settle_time_s},
-                   {"measure_time_s", device.measure_time_s},
-                   {"failure_probability", device.failure_probability},
-                   {"time_scale", device.time_scale},
-                   {"seed", device.seed}};
-  else {
-    j["device"] = device_section;
-    j["device"]["type"] = device_type;
-  }
+  j["driver"] = dev::driver_record(driver_type, driver);
+  j["device"] = dev::device_record(device_type, device);
   return j;
 }
 
@@ -775,24 +755,23 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
   Hardware hw = make_hardware(cfg, plan, (*robot)["text"].get<std::string>(), config_path, std::move(device),
                               true_urdf_text(inputs.files));
   const json stored_plan = plan_to_json(plan);
-  json c = {{"format", kFormat},
-            {"config_path", fs::absolute(config_path).lexically_normal().string()},
-            {"config_text", (*config)["text"]},
-            {"config_sha256", exec::sha256_hex((*config)["text"].get<std::string>())},
-            {"created", std::time(nullptr)},
-            {"inputs", inputs.files},
-            {"inputs_hash", inputs.hash},
-            {"definition", def},
-            {"definition_hash", hash},
-            {"plan", stored_plan},
-            {"plan_sha256", exec::sha256_hex(stored_plan.dump())},
-            {"plan_summary", plan.summary}};
-  // One atomic write: the definition, the plan and the inputs are durable
-  // together before the first event; a resume never plans again.
-  write_file_atomic(campaign_file(dir), c.dump(1) + "\n");
+  const json record = {{"config_path", fs::absolute(config_path).lexically_normal().string()},
+                       {"config_text", (*config)["text"]},
+                       {"config_sha256", sha256_hex((*config)["text"].get<std::string>())},
+                       {"created", std::time(nullptr)},
+                       {"inputs", inputs.files},
+                       {"inputs_hash", inputs.hash},
+                       {"plan", stored_plan},
+                       {"plan_sha256", sha256_hex(stored_plan.dump())},
+                       {"plan_summary", plan.summary}};
+  // The store writes campaign.json in one atomic write: the definition, the
+  // plan and the inputs are durable together before the first event; a
+  // resume never plans again.
+  exec::OpenedCampaign opened = exec::open_campaign(dir, def, store_options(record));
   std::error_code ec;
   fs::remove(partial_plan_file(dir), ec);  // campaign.json holds the whole plan now
-  return execute(cfg, plan, hw, dir, "started", {{"definition_hash", hash}, {"inputs_hash", inputs.hash}}, stop);
+  return execute(cfg, plan, hw, *opened.journal, dir, "started",
+                 {{"definition_hash", hash}, {"inputs_hash", inputs.hash}}, stop);
 }
 
 CampaignRunResult campaign_resume(const std::string& dir, const std::atomic<bool>* stop) {

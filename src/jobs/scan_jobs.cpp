@@ -14,10 +14,13 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_node.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
+#include "metrobot/core/timing.hpp"
+#include "metrobot/devices/arm_truth.hpp"
+#include "metrobot/devices/registry.hpp"
+#include "metrobot/execution/campaign_store.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/execution/runner.hpp"
-#include "metrobot/execution/simulated.hpp"
 #include "metrobot/handeye/handeye.hpp"
 #include "metrobot/handeye/simulation.hpp"
 #include "metrobot/jobs/common.hpp"
@@ -40,9 +43,6 @@ using nlohmann::json;
 namespace metrobot::jobs {
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 json pose_json(const Iso3& T) { return to_rows(T); }
 
@@ -481,53 +481,28 @@ struct SimArm {
   Iso3 believed_flange(const Eigen::VectorXd& q) const { return forward_kinematics(*believed, q); }
 };
 
-/// The depth camera on the flange of the simulated robot: renders the scene
-/// from the true flange pose times T_flange_camera(truth), records the joint
-/// state and the flange pose the robot reports (believed FK, plus noise),
-/// writes the frame atomically.
-class DepthCameraDevice final : public exec::MeasurementDevice {
- public:
-  DepthCameraDevice(const SimArm* arm, scan::DepthCameraModel model, const scan::MeshBvh& scene, Iso3 X_true,
-                    unsigned long seed, double sigma_t, double sigma_r)
-      : arm_(arm), model_(std::move(model)), scene_(scene), X_(X_true), seed_(seed), st_(sigma_t), sr_(sigma_r) {}
-  std::string name() const override { return "simulated-depth-camera:" + model_.name; }
-  exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
-    exec::MeasurementReply rep;
-    try {
-      const Iso3 T_true = arm_ ? arm_->true_flange(req.q) : req.T_base_tool;
-      // One stream per waypoint: a retry or a resumed campaign reproduces the frame.
-      Rng rng(seed_ * 1000003ul + static_cast<unsigned long>(req.waypoint_id));
-      scan::DepthFrame f = scan::render(model_, scene_, T_true * X_, rng, 2);
-      Iso3 reported = arm_ ? arm_->believed_flange(req.q) : req.T_base_tool;
-      if (st_ > 0 || sr_ > 0) {
-        reported.linear() = random_small_rotation(rng, sr_) * reported.linear();
-        reported.translation() += random_normal3(rng, st_);
-      }
-      f.T_base_flange = reported;
-      f.q_rad.assign(req.q.data(), req.q.data() + req.q.size());
-      f.index = req.waypoint_id;
-      scan::write_frame(req.data_dir, f);
-      for (const std::string& n : {scan::frame_depth_name(f.index), scan::frame_json_name(f.index)})
-        rep.files.push_back({n, exec::sha256_file((fs::path(req.data_dir) / n).string())});
-      rep.status = exec::MeasureStatus::Ok;
-      long valid = 0;
-      for (float z : f.depth_m) valid += z > 0;
-      rep.metadata = {{"valid_pixels", valid}};
-    } catch (const std::exception& e) {
-      rep.status = exec::MeasureStatus::Failed;
-      rep.message = e.what();
-    }
-    return rep;
-  }
-
- private:
-  const SimArm* arm_;
-  scan::DepthCameraModel model_;
-  const scan::MeshBvh& scene_;
-  Iso3 X_;
-  unsigned long seed_;
-  double st_, sr_;
-};
+/// The depth camera's section for the registry (devices/depth_camera_device.hpp):
+/// the camera, the object in the base frame and the hand-eye truth of the
+/// configuration; the frames record the flange pose with the robot's noise.
+dev::DeviceConfig depth_camera_config(const ScanRunConfig& cfg) {
+  dev::DeviceConfig d;
+  d.section = {{"camera", cfg.camera},
+               {"min_range_m", cfg.min_range_m},
+               {"max_range_m", cfg.max_range_m},
+               {"noise", cfg.camera_noise},
+               {"object", cfg.object},
+               {"object_size_m", cfg.object_size_m},
+               {"object_pose", {cfg.object_xyz.x(), cfg.object_xyz.y(), cfg.object_xyz.z(), cfg.object_rpy.x(),
+                                cfg.object_rpy.y(), cfg.object_rpy.z()}},
+               {"T_tool_camera", {cfg.handeye_xyz.x(), cfg.handeye_xyz.y(), cfg.handeye_xyz.z(), cfg.handeye_rpy.x(),
+                                  cfg.handeye_rpy.y(), cfg.handeye_rpy.z()}},
+               {"sigma_translation_m", cfg.robot_sigma_translation_m},
+               {"sigma_rotation_rad", cfg.robot_sigma_rotation_rad},
+               {"seed", cfg.seed}};
+  d.source = cfg.source;
+  d.bunny_path = find_data_file("objects/bunny.ply");
+  return d;
+}
 
 json metrics_json(const scan::QualityMetrics& q) {
   json f = json::array();
@@ -826,33 +801,18 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   json frames_definition = cfg.to_json();
   for (const char* k : {"reconstruction", "evaluation", "noise_floor"}) frames_definition.erase(k);
   if (runner) {
-    frames_definition["believed_urdf_sha256"] = exec::sha256_file(believed_path);
-    if (!true_path.empty()) frames_definition["true_urdf_sha256"] = exec::sha256_file(true_path);
+    frames_definition["believed_urdf_sha256"] = sha256_file(believed_path);
+    if (!true_path.empty()) frames_definition["true_urdf_sha256"] = sha256_file(true_path);
   }
-  if (fs::exists(cfg.object)) frames_definition["object_sha256"] = exec::sha256_file(cfg.object);
-  const std::string config_hash = exec::sha256_hex(frames_definition.dump());
+  if (fs::exists(cfg.object)) frames_definition["object_sha256"] = sha256_file(cfg.object);
+  // The campaign store (execution/campaign_store.hpp) decides: the same
+  // definition resumes, another is refused naming what changed.
+  exec::StoreOptions store;
+  store.flag = "--output";
+  store.refusal_field = "config_hash";
+  store.record = {{"kind", "scan"}};
+  const std::string config_hash = exec::definition_hash(frames_definition);
   bool resuming = false;
-  const fs::path journal_file = fs::path(campaign_dir) / "journal.jsonl";
-  if (fs::exists(journal_file)) {
-    const auto events = exec::Journal::read(campaign_dir);
-    std::string previous;
-    bool any_measured = false;
-    for (const auto& e : events) {
-      if (e.type == "started") previous = e.payload.value("config_hash", "");
-      any_measured = any_measured || e.type == "measured";
-    }
-    if (previous.empty() && any_measured)
-      throw InputError(journal_file.string(), 0, "started",
-                       "the journal has measurements but no 'started' event (not a scan journal, or damaged); "
-                       "use a new directory");
-    if (!previous.empty() && previous != config_hash)
-      throw InputError(journal_file.string(), 0, "config_hash",
-                       fmt::format("holds a scan campaign of another configuration or robot files ({} vs {}); use a "
-                                   "new directory",
-                                   previous.substr(0, 12), config_hash.substr(0, 12)));
-    // No event at all (a kill during the very first append): a fresh start.
-    resuming = !previous.empty();
-  }
   if (!runner && fs::exists(fs::path(campaign_dir) / "data") && !fs::is_empty(fs::path(campaign_dir) / "data"))
     throw InputError(output, 0, "--output", "already holds scan frames (direct placement cannot resume); use a new directory");
   const bool output_existed = fs::exists(output);
@@ -902,20 +862,27 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
                                    waypoints.size(), cfg.trajectory, believed_path, cfg.radius_m, centre.x(), centre.y(),
                                    centre.z(), why));
     }
-    exec::SimulatedDriverOptions dopt;
-    dopt.time_scale = cfg.time_scale;
-    dopt.seed = cfg.seed;
-    exec::SimulatedDriver driver(*chain, home, dopt);
-    DepthCameraDevice device(&arm, cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
-                             cfg.robot_sigma_rotation_rad);
-    exec::Journal journal(campaign_dir);
+    dev::DriverConfig dopt;
+    dopt.section = {{"time_scale", cfg.time_scale}, {"seed", cfg.seed}};
+    dopt.source = cfg.source;
+    dopt.q_start = home;
+    const auto driver = dev::make_driver(dev::DriverType::Simulated, dopt, *chain);
+    const auto device = dev::make_device(dev::DeviceType::DepthCamera, depth_camera_config(cfg));
+    dev::ArmTruth truth;  // the camera sees from the true flange; the frames record the believed FK
+    truth.true_mount = [&arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm.true_flange(q)); };
+    truth.reported_mount = [&arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm.believed_flange(q)); };
+    dev::attach_arm_truth(*device, std::move(truth));
+    exec::OpenedCampaign opened = exec::open_campaign(campaign_dir, frames_definition, store);
+    exec::Journal& journal = *opened.journal;
+    // No event at all (a kill during the very first append): a fresh start.
+    resuming = opened.resuming && !journal.events().empty();
     int stale = 0;
     if (resuming) {
       stale = exec::remove_stale_temp_files((fs::path(campaign_dir) / "data").string());
       spdlog::info("scan {}: resuming the campaign in {} ({} partial file(s) removed)", cfg.id, campaign_dir, stale);
     }
     journal.append(resuming ? "resumed" : "started", -1,
-                   {{"kind", "scan"}, {"driver", driver.name()}, {"device", device.name()}, {"seed", cfg.seed},
+                   {{"kind", "scan"}, {"driver", driver->name()}, {"device", device->name()}, {"seed", cfg.seed},
                     {"config_hash", config_hash}, {"recovered_bytes", journal.recovered_bytes()},
                     {"removed_temp_files", stale}});
     std::vector<int> ids;
@@ -925,7 +892,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     ctx.campaign_id = cfg.id;
     ctx.journal_dir = campaign_dir;
     ctx.stop_flag = stop;
-    const exec::RunSummary sum = exec::run_waypoints(waypoints, driver, device, journal, exec::ExecutionOptions{}, ctx);
+    const exec::RunSummary sum = exec::run_waypoints(waypoints, *driver, *device, journal, exec::ExecutionOptions{}, ctx);
     const auto after = exec::replay(journal.events(), ids);
     if (sum.paused) {
       // Interrupted: the frames measured so far are in the journal; the same command resumes.
@@ -944,8 +911,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   } else {
     // Direct placement: the flange is put where the camera station needs it
     // (T_base_flange = T_base_camera * X_used^-1), no robot, no planning.
-    DepthCameraDevice device(nullptr, cam, scene, X_true, cfg.seed, cfg.robot_sigma_translation_m,
-                             cfg.robot_sigma_rotation_rad);
+    const auto device = dev::make_device(dev::DeviceType::DepthCamera, depth_camera_config(cfg));
     const std::string data = (fs::path(campaign_dir) / "data").string();
     fs::create_directories(data);
     int measured = 0;
@@ -955,7 +921,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       req.T_base_tool = stations[k] * X_used.inverse();
       req.q = Eigen::VectorXd::Zero(0);
       req.data_dir = data;
-      measured += device.measure(req).status == exec::MeasureStatus::Ok;
+      measured += device->measure(req).status == exec::MeasureStatus::Ok;
     }
     campaign["measured"] = measured;
     campaign["note"] = "direct placement: flange poses set from the stations, no robot kinematics or planning";

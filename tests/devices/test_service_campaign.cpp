@@ -24,11 +24,12 @@
 #include "metrobot/devices/service_device.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/execution/runner.hpp"
-#include "metrobot/execution/simulated.hpp"
+#include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/robot/robot_model.hpp"
 
 using namespace metrobot;
 using namespace metrobot::exec;
+using namespace metrobot::dev;
 namespace fs = std::filesystem;
 
 namespace {

@@ -20,6 +20,10 @@ READERS = [
     "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
     "src/jobs/scan_jobs.cpp",          # scan run CONFIG
     "src/devices/service_options.cpp", # device service
+    "src/devices/simulated_driver.cpp",       # driver simulated
+    "src/devices/simulated_file_device.cpp",  # device simulated
+    "src/devices/microphone_device.cpp",      # device microphone
+    "src/devices/depth_camera_device.cpp",    # device depth_camera
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml

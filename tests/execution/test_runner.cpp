@@ -11,15 +11,17 @@
 
 #include <gtest/gtest.h>
 
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
+#include "metrobot/devices/simulated_driver.hpp"
+#include "metrobot/devices/simulated_file_device.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/execution/runner.hpp"
-#include "metrobot/execution/simulated.hpp"
 #include "metrobot/robot/robot_model.hpp"
 #include "test_util.hpp"
 
 using namespace metrobot;
 using namespace metrobot::exec;
+using namespace metrobot::dev;
 namespace fs = std::filesystem;
 
 namespace {

@@ -24,8 +24,10 @@
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/devices/microphone_device.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
+#include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/report/surface.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
@@ -103,7 +105,7 @@ TEST(AcousticCampaign, DeviceDrawsDependOnlyOnTheWaypoint) {
   const fs::path d = scratch("device");
   nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000"}, {"sigma_measure", 0.05},
                         {"sigma_position", 0.001}, {"measure_time_s", 0.0}, {"settle_time_s", 0.0}, {"seed", 9}};
-  auto dev = jobs::make_microphone_device(jobs::MicrophoneDeviceOptions::from_json(sec, "test"));
+  auto dev = dev::make_microphone_device(dev::MicrophoneDeviceOptions::from_json(sec, "test"));
   exec::MeasurementRequest q;
   q.waypoint_id = 3;
   q.T_base_tool.translation() = Vec3(0.5, 0.25, 0.45);
@@ -302,9 +304,9 @@ TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
   EXPECT_EQ(arm->survey.configurations, jobs::kSurveyConfigurations);
   nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0},
                         {"settle_time_s", 0.0}, {"seed", 9}};
-  auto opt = jobs::MicrophoneDeviceOptions::from_json(sec, "test");
-  opt.true_arm = arm;
-  auto dev = jobs::make_microphone_device(opt);
+  auto opt = dev::MicrophoneDeviceOptions::from_json(sec, "test");
+  opt.arm.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
+  auto dev = dev::make_microphone_device(opt);
   const auto src = parse_source_spec(kSource);
   Eigen::VectorXd q(7);
   q << 0.1, -0.3, 0.05, -2.2, 0.1, 1.9, 0.6;

@@ -20,7 +20,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/hash.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
 
@@ -152,7 +152,7 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
   const auto full = jobs::run_scan_campaign(cfg, dir);
   const fs::path cdir = fs::path(dir) / "campaign";
   std::map<std::string, std::string> hashes;
-  for (const auto& f : fs::directory_iterator(cdir / "data")) hashes[f.path().filename().string()] = exec::sha256_file(f.path().string());
+  for (const auto& f : fs::directory_iterator(cdir / "data")) hashes[f.path().filename().string()] = sha256_file(f.path().string());
   ASSERT_EQ(hashes.size(), 20u);
   // The kill: the journal up to the 4th "measured" event, then a torn line;
   // the frames of later waypoints gone, one partial temp file left.
@@ -193,7 +193,7 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
     ++files;
     const std::string name = f.path().filename().string();
     ASSERT_TRUE(hashes.count(name)) << name;  // no leftovers, nothing new
-    EXPECT_EQ(exec::sha256_file(f.path().string()), hashes[name]) << name;
+    EXPECT_EQ(sha256_file(f.path().string()), hashes[name]) << name;
   }
   EXPECT_EQ(files, 20);
   for (const auto& [name, t] : kept_mtime) EXPECT_EQ(fs::last_write_time(cdir / "data" / name), t) << name << " re-rendered";

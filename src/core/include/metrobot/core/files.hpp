@@ -21,4 +21,11 @@ void write_all(int fd, const std::string& data, const std::string& what);
 /// exists and is not a directory.
 void ensure_directory(const std::string& path, const std::string& flag = "--output");
 
+/// True for the temporary names write_file_atomic() uses (".NAME.tmp.PID..."):
+/// they start with '.' and contain ".tmp.", so a resumed campaign can remove
+/// what a crash left behind.
+inline bool is_temp_file_name(const std::string& file_name) {
+  return !file_name.empty() && file_name[0] == '.' && file_name.find(".tmp.") != std::string::npos;
+}
+
 }  // namespace metrobot

@@ -1,8 +1,7 @@
 #pragma once
 // Measurement device interface, synchronised with motion by the campaign
-// runner: move -> settle -> measure -> record. Implementations: the simulated
-// file device (execution), the loopback service client (devices), later the
-// tracker, depth camera and microphone.
+// runner: move -> settle -> measure -> record. Implementations live in
+// src/devices/ and are made by dev::make_device() (devices/registry.hpp).
 #include <string>
 #include <vector>
 

@@ -1,8 +1,9 @@
 #pragma once
 // Robot driver interface: what a campaign needs from a robot controller.
-// Implementations: SimulatedDriver (execution module); real controllers plug
-// in behind the same interface. All methods but stop() are called from the
-// campaign thread; stop() may be called from any thread (signal handling).
+// Implementations live in src/devices/ and are made by dev::make_driver()
+// (devices/registry.hpp); real controllers plug in behind the same
+// interface. All methods but stop() are called from the campaign thread;
+// stop() may be called from any thread (signal handling).
 #include <string>
 #include <vector>
 

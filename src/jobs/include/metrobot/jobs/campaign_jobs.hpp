@@ -10,7 +10,7 @@
 
 #include "metrobot/core/exit_codes.hpp"
 #include "metrobot/execution/runner.hpp"
-#include "metrobot/execution/simulated.hpp"
+#include "metrobot/devices/registry.hpp"
 
 namespace YAML {
 class Node;
@@ -24,16 +24,16 @@ inline constexpr int kCampaignPaused = exit_code::kPaused;          ///< SIGINT/
 inline constexpr int kCampaignFinishedFailed = exit_code::kPartial; ///< finished, some waypoints failed (resume retries them)
 
 /// The execution sections of a campaign YAML (campaign, execution, driver,
-/// device); robot, cell and trajectory are read by plan_campaign().
+/// device); robot, cell and trajectory are read by plan_campaign(). The
+/// driver and device types and keys are the registry's (devices/registry.hpp).
 struct CampaignConfig {
   std::string id;                              ///< campaign.id (default: the file's stem)
   unsigned long seed = 1;                      ///< campaign.seed: planning (IK restarts, OMPL); in the definition hash
   exec::ExecutionOptions execution;
-  std::string driver_type = "simulated";
-  exec::SimulatedDriverOptions driver;
-  std::string device_type = "simulated";
-  exec::SimulatedDeviceOptions device;         ///< device.time_scale = driver.time_scale
-  nlohmann::json device_section = nlohmann::json::object();  ///< raw device section (service devices)
+  dev::DriverType driver_type = dev::DriverType::Simulated;
+  dev::DriverConfig driver;                    ///< driver section (keys but type), checked by the registry
+  dev::DeviceType device_type = dev::DeviceType::Simulated;
+  dev::DeviceConfig device;                    ///< device section; device.time_scale = driver.time_scale
   int device_line = 0;                         ///< line of the `device:` section (messages)
   /// InputError with file, line and key: unknown keys, wrong types, negative
   /// times, probabilities outside [0, 1).

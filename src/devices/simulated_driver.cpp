@@ -1,15 +1,7 @@
-#include "metrobot/execution/simulated.hpp"
-
-#include "metrobot/core/files.hpp"
-
-#include <dirent.h>
-#include <fcntl.h>
-#include <unistd.h>
+#include "metrobot/devices/simulated_driver.hpp"
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
 #include <random>
 #include <stdexcept>
 #include <thread>
@@ -17,11 +9,14 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/execution/hash.hpp"
+#include "metrobot/core/timing.hpp"
+#include "json_section.hpp"
 
-namespace fs = std::filesystem;
+namespace metrobot::dev {
 
-namespace metrobot::exec {
+using exec::MotionLimits;
+using exec::MoveResult;
+using exec::MoveStatus;
 
 double trapezoid_duration(double d, double v, double a) {
   d = std::abs(d);
@@ -37,11 +32,7 @@ void check_probability(double p, const char* field) {
 void check_positive(double x, const char* field) {
   if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
 }
-void check_nonnegative(double x, const char* field) {
-  if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
-}
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 }  // namespace
 
 void SimulatedDriverOptions::validate() const {
@@ -52,11 +43,27 @@ void SimulatedDriverOptions::validate() const {
   check_probability(timeout_probability, "driver.timeout_probability");
 }
 
-void SimulatedDeviceOptions::validate() const {
-  check_nonnegative(settle_time_s, "device.settle_time_s");
-  check_nonnegative(measure_time_s, "device.measure_time_s");
-  check_probability(failure_probability, "device.failure_probability");
-  check_positive(time_scale, "device.time_scale");
+SimulatedDriverOptions SimulatedDriverOptions::from_json(const nlohmann::json& section, const std::string& source) {
+  SimulatedDriverOptions o;
+  detail::JsonSection s(section, "driver", source);
+  s.get("time_scale", o.time_scale);
+  s.get("acceleration_limit_rad_s2", o.acceleration_limit_rad_s2);
+  s.get("default_velocity_limit_rad_s", o.default_velocity_limit_rad_s);
+  s.get("protective_stop_probability", o.protective_stop_probability);
+  s.get("timeout_probability", o.timeout_probability);
+  s.get("seed", o.seed);
+  s.check_unknown("the simulated driver");
+  return o;
+}
+
+nlohmann::json SimulatedDriverOptions::to_json() const {
+  return {{"type", "simulated"},
+          {"time_scale", time_scale},
+          {"acceleration_limit_rad_s2", acceleration_limit_rad_s2},
+          {"default_velocity_limit_rad_s", default_velocity_limit_rad_s},
+          {"protective_stop_probability", protective_stop_probability},
+          {"timeout_probability", timeout_probability},
+          {"seed", seed}};
 }
 
 SimulatedDriver::SimulatedDriver(const KinematicChain& chain, const Eigen::VectorXd& q_start,
@@ -222,58 +229,4 @@ MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const
   return r;
 }
 
-// ---------------------------------------------------------------- file device
-
-bool is_temp_file_name(const std::string& n) { return !n.empty() && n[0] == '.' && n.find(".tmp.") != std::string::npos; }
-
-void write_file_durable(const std::string& dir, const std::string& name, const std::string& content) {
-  // Temp name ".NAME.tmp.PID.*" in the same folder, fsync, rename, folder fsync.
-  write_file_atomic((fs::path(dir) / name).string(), content);
-}
-
-SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {
-  opt_.validate();
-}
-
-std::string SimulatedFileDevice::file_name(int waypoint_id) { return fmt::format("wp_{:05d}.json", waypoint_id); }
-
-MeasurementReply SimulatedFileDevice::measure(const MeasurementRequest& req) {
-  MeasurementReply r;
-  std::this_thread::sleep_for(std::chrono::duration<double>(opt_.measure_time_s * opt_.time_scale));
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::normal_distribution<double> N(0.0, 1e-4);
-  if (U(rng_) < opt_.failure_probability) {
-    r.status = MeasureStatus::Failed;
-    r.message = fmt::format("simulated device failure (attempt {})", req.attempt);
-    return r;
-  }
-  const Eigen::Vector3d p = req.T_base_tool.translation();
-  nlohmann::json pose = nlohmann::json::array();
-  for (int i = 0; i < 4; ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int j = 0; j < 4; ++j) row.push_back(req.T_base_tool.matrix()(i, j));
-    pose.push_back(row);
-  }
-  nlohmann::json j = {{"campaign_id", req.campaign_id},
-                      {"waypoint", req.waypoint_id},
-                      {"attempt", req.attempt},
-                      {"device", name()},
-                      {"T_base_tool", pose},
-                      {"q_rad", std::vector<double>(req.q.data(), req.q.data() + req.q.size())},
-                      {"reading", {{"range_m", p.norm() + N(rng_)}, {"unit", "m"}}}};
-  const std::string name = file_name(req.waypoint_id);
-  const std::string content = j.dump(1) + "\n";
-  try {
-    write_file_durable(req.data_dir, name, content);
-  } catch (const std::exception& e) {
-    r.status = MeasureStatus::Failed;
-    r.message = e.what();
-    return r;
-  }
-  r.status = MeasureStatus::Ok;
-  r.files.push_back({name, sha256_hex(content)});
-  r.metadata = {{"range_m", j["reading"]["range_m"]}};
-  return r;
-}
-
-}  // namespace metrobot::exec
+}  // namespace metrobot::dev

@@ -9,13 +9,16 @@
 #include <nlohmann/json.hpp>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/execution/hash.hpp"
-#include "metrobot/execution/simulated.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/hash.hpp"
+#include "metrobot/devices/simulated_driver.hpp"
+#include "metrobot/devices/simulated_file_device.hpp"
 #include "metrobot/robot/robot_model.hpp"
-#include "test_util.hpp"
+#include "../execution/test_util.hpp"
 
 using namespace metrobot;
 using namespace metrobot::exec;
+using namespace metrobot::dev;
 namespace fs = std::filesystem;
 
 namespace {

@@ -1,0 +1,156 @@
+#include "metrobot/devices/registry.hpp"
+
+#include <array>
+#include <utility>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/suggest.hpp"
+#include "metrobot/devices/depth_camera_device.hpp"
+#include "metrobot/devices/microphone_device.hpp"
+#include "metrobot/devices/service_device.hpp"
+#include "metrobot/devices/simulated_driver.hpp"
+#include "metrobot/devices/simulated_file_device.hpp"
+
+namespace metrobot::dev {
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr std::array<std::pair<DeviceType, const char*>, 4> kDevices = {{{DeviceType::Simulated, "simulated"},
+                                                                         {DeviceType::Service, "service"},
+                                                                         {DeviceType::Microphone, "microphone"},
+                                                                         {DeviceType::DepthCamera, "depth_camera"}}};
+constexpr std::array<std::pair<DriverType, const char*>, 1> kDrivers = {{{DriverType::Simulated, "simulated"}}};
+
+template <class Table>
+std::vector<std::string> names_of(const Table& t) {
+  std::vector<std::string> out;
+  for (const auto& [v, n] : t) out.push_back(n);
+  return out;
+}
+
+template <class Table>
+auto from_string(const Table& t, const std::string& name, const std::string& field, const char* what) {
+  for (const auto& [v, n] : t)
+    if (name == n) return v;
+  const auto names = names_of(t);
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw InputError("", 0, field, std::string("unknown ") + what + " type (registered: " + list + ")" +
+                                     did_you_mean(name, names), name);
+}
+
+SimulatedDeviceOptions simulated_device_options(const DeviceConfig& c) {
+  SimulatedDeviceOptions o = SimulatedDeviceOptions::from_json(c.section, c.source);
+  o.time_scale = c.time_scale;
+  o.validate();
+  return o;
+}
+
+MicrophoneDeviceOptions microphone_options(const DeviceConfig& c) {
+  MicrophoneDeviceOptions o = MicrophoneDeviceOptions::from_json(c.section, c.source);
+  o.time_scale = c.time_scale;
+  return o;
+}
+
+DepthCameraDeviceOptions depth_camera_options(const DeviceConfig& c) {
+  DepthCameraDeviceOptions o = DepthCameraDeviceOptions::from_json(c.section, c.source);
+  o.time_scale = c.time_scale;
+  o.bunny_path = c.bunny_path;
+  return o;
+}
+
+SimulatedDriverOptions simulated_driver_options(const DriverConfig& c) {
+  SimulatedDriverOptions o = SimulatedDriverOptions::from_json(c.section, c.source);
+  o.validate();
+  return o;
+}
+
+}  // namespace
+
+const char* to_string(DeviceType t) {
+  for (const auto& [v, n] : kDevices)
+    if (v == t) return n;
+  return "unknown";
+}
+
+const char* to_string(DriverType t) {
+  for (const auto& [v, n] : kDrivers)
+    if (v == t) return n;
+  return "unknown";
+}
+
+std::vector<std::string> device_type_names() { return names_of(kDevices); }
+std::vector<std::string> driver_type_names() { return names_of(kDrivers); }
+
+DeviceType device_type_from_string(const std::string& name, const std::string& field) {
+  return from_string(kDevices, name, field, "device");
+}
+
+DriverType driver_type_from_string(const std::string& name, const std::string& field) {
+  return from_string(kDrivers, name, field, "driver");
+}
+
+void check_device_config(DeviceType type, const DeviceConfig& c) {
+  switch (type) {
+    case DeviceType::Simulated: (void)simulated_device_options(c); return;
+    case DeviceType::Service: ServiceDeviceOptions::from_json(c.section, c.source).validate(); return;
+    case DeviceType::Microphone: (void)microphone_options(c); return;
+    case DeviceType::DepthCamera: (void)depth_camera_options(c).camera_model(); return;
+  }
+}
+
+std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const DeviceConfig& c) {
+  switch (type) {
+    case DeviceType::Simulated: return std::make_unique<SimulatedFileDevice>(simulated_device_options(c));
+    case DeviceType::Service: return make_service_device(ServiceDeviceOptions::from_json(c.section, c.source));
+    case DeviceType::Microphone: return make_microphone_device(microphone_options(c));
+    case DeviceType::DepthCamera: return make_depth_camera_device(depth_camera_options(c));
+  }
+  MB_DEMAND(false, "unhandled device type");
+  return nullptr;
+}
+
+std::unique_ptr<exec::MeasurementDevice> make_device(const std::string& type, const DeviceConfig& c) {
+  return make_device(device_type_from_string(type), c);
+}
+
+json device_record(DeviceType type, const DeviceConfig& c) {
+  if (type == DeviceType::Simulated) return simulated_device_options(c).to_json();
+  json j = c.section;
+  j["type"] = to_string(type);
+  return j;
+}
+
+void check_driver_config(DriverType type, const DriverConfig& c) {
+  switch (type) {
+    case DriverType::Simulated: (void)simulated_driver_options(c); return;
+  }
+}
+
+std::unique_ptr<exec::RobotDriver> make_driver(DriverType type, const DriverConfig& c, const KinematicChain& chain) {
+  switch (type) {
+    case DriverType::Simulated: {
+      if (c.q_start.size() != chain.dof())
+        throw InputError(c.source, 0, "robot.home", "expected " + std::to_string(chain.dof()) + " joint values (rad)");
+      return std::make_unique<SimulatedDriver>(chain, c.q_start, simulated_driver_options(c));
+    }
+  }
+  MB_DEMAND(false, "unhandled driver type");
+  return nullptr;
+}
+
+std::unique_ptr<exec::RobotDriver> make_driver(const std::string& type, const DriverConfig& c,
+                                               const KinematicChain& chain) {
+  return make_driver(driver_type_from_string(type), c, chain);
+}
+
+json driver_record(DriverType type, const DriverConfig& c) {
+  switch (type) {
+    case DriverType::Simulated: return simulated_driver_options(c).to_json();
+  }
+  return json::object();
+}
+
+}  // namespace metrobot::dev

@@ -1,0 +1,104 @@
+#include "metrobot/devices/simulated_file_device.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/hash.hpp"
+#include "json_section.hpp"
+
+namespace fs = std::filesystem;
+
+namespace metrobot::dev {
+
+using exec::MeasurementReply;
+using exec::MeasurementRequest;
+using exec::MeasureStatus;
+
+namespace {
+void check_probability(double p, const char* field) {
+  if (!(p >= 0 && p < 1)) throw InputError("", 0, field, "must be in [0, 1)", fmt::format("{}", p));
+}
+void check_positive(double x, const char* field) {
+  if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
+}
+void check_nonnegative(double x, const char* field) {
+  if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
+}
+}  // namespace
+
+void SimulatedDeviceOptions::validate() const {
+  check_nonnegative(settle_time_s, "device.settle_time_s");
+  check_nonnegative(measure_time_s, "device.measure_time_s");
+  check_probability(failure_probability, "device.failure_probability");
+  check_positive(time_scale, "device.time_scale");
+}
+
+SimulatedDeviceOptions SimulatedDeviceOptions::from_json(const nlohmann::json& section, const std::string& source) {
+  SimulatedDeviceOptions o;
+  detail::JsonSection s(section, "device", source);
+  s.get("settle_time_s", o.settle_time_s);
+  s.get("measure_time_s", o.measure_time_s);
+  s.get("failure_probability", o.failure_probability);
+  s.get("seed", o.seed);
+  s.check_unknown("the simulated device");
+  return o;
+}
+
+nlohmann::json SimulatedDeviceOptions::to_json() const {
+  return {{"type", "simulated"},         {"settle_time_s", settle_time_s}, {"measure_time_s", measure_time_s},
+          {"failure_probability", failure_probability}, {"time_scale", time_scale}, {"seed", seed}};
+}
+
+SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {
+  opt_.validate();
+}
+
+std::string SimulatedFileDevice::file_name(int waypoint_id) { return fmt::format("wp_{:05d}.json", waypoint_id); }
+
+MeasurementReply SimulatedFileDevice::measure(const MeasurementRequest& req) {
+  MeasurementReply r;
+  std::this_thread::sleep_for(std::chrono::duration<double>(opt_.measure_time_s * opt_.time_scale));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::normal_distribution<double> N(0.0, 1e-4);
+  if (U(rng_) < opt_.failure_probability) {
+    r.status = MeasureStatus::Failed;
+    r.message = fmt::format("simulated device failure (attempt {})", req.attempt);
+    return r;
+  }
+  const Eigen::Vector3d p = req.T_base_tool.translation();
+  nlohmann::json pose = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < 4; ++j) row.push_back(req.T_base_tool.matrix()(i, j));
+    pose.push_back(row);
+  }
+  nlohmann::json j = {{"campaign_id", req.campaign_id},
+                      {"waypoint", req.waypoint_id},
+                      {"attempt", req.attempt},
+                      {"device", name()},
+                      {"T_base_tool", pose},
+                      {"q_rad", std::vector<double>(req.q.data(), req.q.data() + req.q.size())},
+                      {"reading", {{"range_m", p.norm() + N(rng_)}, {"unit", "m"}}}};
+  const std::string name = file_name(req.waypoint_id);
+  const std::string content = j.dump(1) + "\n";
+  try {
+    write_file_atomic((fs::path(req.data_dir) / name).string(), content);
+  } catch (const std::exception& e) {
+    r.status = MeasureStatus::Failed;
+    r.message = e.what();
+    return r;
+  }
+  r.status = MeasureStatus::Ok;
+  r.files.push_back({name, sha256_hex(content)});
+  r.metadata = {{"range_m", j["reading"]["range_m"]}};
+  return r;
+}
+
+}  // namespace metrobot::dev
