@@ -1,5 +1,4 @@
 #include "metrobot/jobs/campaign_jobs.hpp"
-#include "metrobot/jobs/acoustic_campaign.hpp"
 
 #include <chrono>
 #include <cmath>
