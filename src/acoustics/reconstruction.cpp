@@ -193,13 +193,22 @@ cd spherical_harmonic(int n, int m, double theta, double phi) {
   return (am % 2 ? -1.0 : 1.0) * std::conj(y);
 }
 
-ReconstructionMethod parse_method(const std::string& text, const std::string& field) {
+namespace {
+constexpr ReconstructionMethod kMethods[] = {ReconstructionMethod::Expansion, ReconstructionMethod::EquivalentSources,
+                                             ReconstructionMethod::BemCombined, ReconstructionMethod::BemSingle};
+}  // namespace
+
+ReconstructionMethod reconstruction_method_from_string(const std::string& text, const std::string& field) {
   const std::string t = lower(text);
-  if (t == "expansion") return ReconstructionMethod::Expansion;
-  if (t == "equivalent-sources") return ReconstructionMethod::EquivalentSources;
-  if (t == "bem-cl") return ReconstructionMethod::BemCombined;
-  if (t == "bem-sl") return ReconstructionMethod::BemSingle;
-  throw InputError("", 0, field, "unknown method (expected expansion, equivalent-sources, bem-cl or bem-sl)", text);
+  for (ReconstructionMethod m : kMethods)
+    if (t == to_string(m)) return m;
+  throw InputError("", 0, field, "unknown method (expected one of " + reconstruction_method_names() + ")", text);
+}
+
+std::string reconstruction_method_names() {
+  std::string out;
+  for (ReconstructionMethod m : kMethods) out += (out.empty() ? "" : ", ") + std::string(to_string(m));
+  return out;
 }
 
 const char* to_string(ReconstructionMethod m) {

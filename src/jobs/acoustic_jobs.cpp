@@ -4,12 +4,14 @@
 #include <cmath>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "metrobot/acoustics/bem.hpp"
+#include "metrobot/acoustics/field_reconstructor.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
@@ -228,184 +230,50 @@ void mark_validity(nlohmann::json& j, const std::vector<Vec3>& targets, const st
   j["reliability_issues"] = issues;
 }
 
-/// `acoustic predict --method bem-cl|bem-sl`.
-nlohmann::json run_bem_predict(const AcousticPredictJob& job, const ReconstructionOptions& opt) {
-  if (job.mesh.empty())
-    throw InputError("", 0, "--mesh", std::string("method ") + to_string(opt.method) +
-                                          " needs the measurement mesh (the BEM surface)");
-  if (!(std::isfinite(job.match_tolerance_m) && job.match_tolerance_m > 0))
-    throw InputError("", 0, "--match-tolerance", "must be positive (m)", fmt::format("{}", job.match_tolerance_m));
-  BemProblemOptions po;
-  if (!job.elements.empty()) po.elements = parse_element_kind(job.elements);
-  po.geometry = parse_bem_geometry(job.geometry);
-  BemSolveOptions so;
-  so.formulation = opt.method == ReconstructionMethod::BemSingle ? BemFormulation::Single : BemFormulation::Combined;
-  so.eta = job.eta;
-  so.tikhonov_lambda = job.tikhonov;
-  so.quadrature_tolerance = job.quadrature_tolerance;
-  so.gmres_tolerance = job.gmres_tolerance;
-  so.lu_max_unknowns = job.lu_max_unknowns;
-  so.threads = job.threads;
-  so.medium = opt.medium;
-  if (job.eta == 0) throw InputError("", 0, "--eta", "must not be 0 (the combined layer needs eta != 0)", "0");
-  if (!(job.eta < 0 || job.eta > 0)) throw InputError("", 0, "--eta", "must be finite", fmt::format("{}", job.eta));
-  if (so.eta < 0) so.eta = -1;
-  so.validate();
+/// The acoustics library names the fields of its option structs; the CLI's flags for them.
+[[noreturn]] void rethrow_with_flag(const InputError& e) {
+  static const std::map<std::string, std::string> flags = {
+      {"method", "--method"},           {"mesh_path", "--mesh"},
+      {"match_tolerance_m", "--match-tolerance"}, {"geometry", "--geometry"},
+      {"elements", "--elements"},       {"eta", "--eta"},
+      {"tikhonov_lambda", "--tikhonov"}, {"quadrature_tolerance", "--quadrature-tolerance"},
+      {"gmres_tolerance", "--gmres-tolerance"}, {"lu_max_unknowns", "--lu-max-unknowns"},
+      {"threads", "--threads"}};
+  const auto it = flags.find(e.field());
+  if (it == flags.end()) throw e;
+  throw InputError(e.file(), e.line(), it->second, e.message(), e.value());
+}
 
-  std::optional<ElementKind> declared;
-  const TriMesh mesh = read_mesh(job.mesh, &declared);
-  if (job.elements.empty() && declared) po.elements = *declared;  // what the mesh was made for
-  BemProblem problem = bem_problem(mesh, po, job.mesh);
-  const std::string meas_text = read_text_file(job.measurements);
-  const auto rows = parse_measurements_csv(meas_text, job.measurements);
-  const CsvTable meas_table = parse_csv(meas_text, job.measurements);
-  const std::string target_text = read_text_file(job.targets);
-  const auto targets = parse_targets_csv(target_text, job.targets);
-  const CsvTable target_table = parse_csv(target_text, job.targets);
-  if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");
-  if (targets.empty()) throw InputError(job.targets, 0, "", "no target rows");
-
-  // Measurement rows -> collocation points.
-  std::vector<Vec3> pos;
-  for (const auto& r : rows) pos.push_back(r.x_m);
-  auto match = match_collocation_points(problem, pos, job.match_tolerance_m);
-  const auto all_matched = [](const std::vector<int>& m) {
-    return std::all_of(m.begin(), m.end(), [](int c) { return c >= 0; });
-  };
-  std::string geometry_rule = po.geometry == BemGeometry::Auto ? "auto" : "given (--geometry)";
-  if (po.geometry == BemGeometry::Auto && problem.elements == ElementKind::P0 && !all_matched(match)) {
-    // A mesh tool (or FreeFEM) puts P0 data at the centroids of the flat
-    // triangles, not on the exact / curved surface: collocate there.
-    BemProblemOptions flat = po;
-    flat.geometry = BemGeometry::Flat;
-    BemProblem pf = bem_problem(mesh, flat, job.mesh);
-    auto mf = match_collocation_points(pf, pos, job.match_tolerance_m);
-    if (all_matched(mf)) {
-      spdlog::warn("--geometry auto: the measurements lie at the centroids of the flat triangles of {}, not on the {} "
-                   "surface: using the flat geometry (--geometry flat says so explicitly)",
-                   job.mesh, to_string(problem.geometry));
-      geometry_rule = fmt::format("auto: measurements at flat centroids (the {} surface's do not match)",
-                                  to_string(problem.geometry));
-      problem = std::move(pf);
-      match = std::move(mf);
+/// The reconstructor the job asks for (options validated, the BEM's mesh read).
+std::unique_ptr<FieldReconstructor> predict_reconstructor(const AcousticPredictJob& job, ReconstructionOptions opt) {
+  FieldReconstructorOptions fo;
+  fo.reconstruction = opt;
+  fo.estimate_center = job.center.empty();
+  try {
+    if (needs_complete_surface(opt.method)) {
+      BemReconstructionOptions& b = fo.bem;
+      b.mesh_path = job.mesh;
+      if (!job.elements.empty()) b.elements = parse_element_kind(job.elements);
+      b.geometry = bem_geometry_from_string(job.geometry, "--geometry");
+      b.match_tolerance_m = job.match_tolerance_m;
+      b.solve.eta = job.eta;
+      b.solve.tikhonov_lambda = job.tikhonov;
+      b.solve.quadrature_tolerance = job.quadrature_tolerance;
+      b.solve.gmres_tolerance = job.gmres_tolerance;
+      b.solve.lu_max_unknowns = job.lu_max_unknowns;
+      b.solve.threads = job.threads;
     }
+    return make_field_reconstructor(fo);
+  } catch (const InputError& e) {
+    rethrow_with_flag(e);
   }
-  const int n = problem.unknowns();
-  const std::string where = problem.elements == ElementKind::P0
-                                ? fmt::format("element centroids on the {} surface", to_string(problem.geometry))
-                                : std::string("mesh vertices");
-  for (size_t i = 0; i < rows.size(); ++i)
-    if (match[i] < 0)
-      throw InputError(job.measurements, meas_table.line_of_row[i], "x,y,z",
-                       fmt::format("measurement point ({}, {}, {}) m is off the mesh {}: no {} collocation point ({}) "
-                                   "within --match-tolerance {} m (--geometry flat|sphere|curved chooses the surface "
-                                   "whose centroids are the collocation points, --elements P0|P1 centroids or "
-                                   "vertices)",
-                                   rows[i].x_m.x(), rows[i].x_m.y(), rows[i].x_m.z(), job.mesh,
-                                   to_string(problem.elements), where, job.match_tolerance_m));
-  std::map<double, std::vector<size_t>> by_freq;
-  for (size_t i = 0; i < rows.size(); ++i) by_freq[rows[i].frequency_hz].push_back(i);
-  std::vector<std::vector<cd>> data;
-  for (const auto& [f, idx] : by_freq) {
-    std::vector<cd> p(n, cd(0));
-    std::vector<int> line(n, 0);
-    for (size_t i : idx) {
-      const int c = match[i];
-      if (line[c] != 0)
-        throw InputError(job.measurements, meas_table.line_of_row[i], "x,y,z",
-                         fmt::format("second measurement of collocation point {} at {} Hz (the first is on line {})",
-                                     c + 1, f, line[c]));
-      line[c] = meas_table.line_of_row[i];
-      p[c] = rows[i].pressure_pa;
-    }
-    for (int c = 0; c < n; ++c)
-      if (line[c] == 0) {
-        const Vec3& x = problem.collocation_m[c];
-        throw InputError(job.measurements, meas_table.line_of_row[idx.front()], "x,y,z",
-                         fmt::format("no measurement at {} Hz (rows from this line on) for collocation point {} at "
-                                     "({:.6f}, {:.6f}, {:.6f}) m of {} ({} {}): every point needs one row per "
-                                     "frequency",
-                                     f, c + 1, x.x(), x.y(), x.z(), job.mesh, to_string(problem.elements), where));
-      }
-    data.push_back(std::move(p));
-  }
-  // The representation is the exterior field: targets inside (or on) the
-  // closed surface get the interior field of the layer potentials, not the field.
-  std::vector<char> valid(targets.size(), 1);
-  for (size_t t = 0; t < targets.size(); ++t)
-    valid[t] = problem.geometry == BemGeometry::Sphere
-                   ? (targets[t] - problem.sphere_center_m).norm() > problem.sphere_radius_m * (1 + 1e-9)
-                   : !inside_closed_mesh(mesh, targets[t]);
-  std::vector<std::vector<cd>> predicted(targets.size());
-  nlohmann::json per = nlohmann::json::array();
-  size_t fi = 0;
-  for (const auto& [f, idx] : by_freq) {
-    const BemSolution sol = bem_solve(problem, data[fi++], f, so);
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto q = bem_predict(problem, sol, targets, so);
-    const double predict_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (size_t t = 0; t < targets.size(); ++t) predicted[t].push_back(q[t]);
-    nlohmann::json e;
-    e["frequency_hz"] = f;
-    e["method"] = to_string(opt.method);
-    e["measurements"] = idx.size();
-    e["unknowns"] = n;
-    e["wavenumber_rad_m"] = sol.wavenumber;
-    if (so.formulation == BemFormulation::Combined) e["eta_1_m"] = sol.eta;
-    e["solver"] = sol.solver;
-    e["iterations"] = sol.iterations;
-    e["converged"] = sol.converged;
-    e["residual_relative"] = sol.residual_rel;
-    e["condition_number"] = std::isfinite(sol.condition_estimate) ? nlohmann::json(sol.condition_estimate)
-                                                                   : nlohmann::json(nullptr);
-    e["assembly_s"] = sol.assembly_s;
-    e["solve_s"] = sol.solve_s;
-    e["predict_s"] = predict_s;
-    e["kernel_evaluations"] = sol.kernel_evaluations;
-    e["matrix_bytes"] = sol.matrix_bytes;
-    if (problem.geometry == BemGeometry::Sphere) e["ka"] = sol.wavenumber * problem.sphere_radius_m;
-    per.push_back(e);
-  }
-  const std::vector<PressureSample> out = prediction_rows(targets, by_freq, predicted);
-  nlohmann::json j = prediction_sidecar(job, opt.method);
-  j["representation"] = so.formulation == BemFormulation::Single
-                            ? "u = S sigma, collocation S sigma = p (first kind)"
-                            : "u = D sigma + i eta S sigma, collocation (1/2 I + K + i eta S) sigma = p (Brakhage-Werner)";
-  j["mesh"] = job.mesh;
-  j["elements"] = to_string(problem.elements);
-  j["geometry"] = to_string(problem.geometry);
-  j["geometry_rule"] = geometry_rule;
-  if (problem.geometry == BemGeometry::Sphere) {
-    j["sphere_center_m"] = {problem.sphere_center_m.x(), problem.sphere_center_m.y(), problem.sphere_center_m.z()};
-    j["sphere_radius_m"] = problem.sphere_radius_m;
-  }
-  j["unknowns"] = n;
-  j["match_tolerance_m"] = job.match_tolerance_m;
-  j["quadrature_tolerance"] = so.quadrature_tolerance;
-  j["gmres_tolerance"] = so.gmres_tolerance;
-  j["lu_max_unknowns"] = so.lu_max_unknowns;
-  j["tikhonov_lambda"] = so.tikhonov_lambda;
-  j["threads"] = so.threads;
-  std::vector<std::string> issues;
-  for (const auto& e : per)
-    if (!e["converged"].get<bool>())
-      issues.push_back(fmt::format("{:g} Hz: the solver did not converge (residual {:.3e})",
-                                   e["frequency_hz"].get<double>(), e["residual_relative"].get<double>()));
-  mark_validity(j, targets, target_table.line_of_row, job.targets, valid,
-                problem.geometry == BemGeometry::Sphere
-                    ? fmt::format("the BEM predicts the exterior field only, outside the measurement sphere of radius "
-                                  "{:.4f} m",
-                                  problem.sphere_radius_m)
-                    : "the BEM predicts the exterior field only, outside the mesh " + job.mesh,
-                issues);
-  return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 
 }  // namespace
 
 nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   ReconstructionOptions opt;
-  opt.method = parse_method(job.method);
+  opt.method = reconstruction_method_from_string(job.method, "--method");
   opt.order = job.order;
   opt.source_radius_m = job.source_radius_m;
   opt.retraction = job.retraction;
@@ -416,43 +284,32 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
   if (job.targets.empty()) throw InputError("", 0, "--targets", "a target CSV is required");
-  if (opt.method == ReconstructionMethod::BemCombined || opt.method == ReconstructionMethod::BemSingle)
-    return run_bem_predict(job, opt);
-  const auto rows = read_measurements_csv(job.measurements);
+  const std::unique_ptr<FieldReconstructor> rec = predict_reconstructor(job, opt);
+  const std::string meas_text = read_text_file(job.measurements);
+  const auto rows = parse_measurements_csv(meas_text, job.measurements);
+  const CsvTable meas_table = parse_csv(meas_text, job.measurements);
   const std::string target_text = read_text_file(job.targets);
   const auto targets = parse_targets_csv(target_text, job.targets);
   const CsvTable target_table = parse_csv(target_text, job.targets);
   if (rows.empty()) throw InputError(job.measurements, 0, "", "no measurement rows");
   if (targets.empty()) throw InputError(job.targets, 0, "", "no target rows");
 
+  std::vector<Vec3> pos;
+  std::vector<double> freqs;
+  for (const auto& r : rows) {
+    pos.push_back(r.x_m);
+    freqs.push_back(r.frequency_hz);
+  }
+  for (const auto& note : rec->prepare(pos, freqs, MeasurementOrigin{job.measurements, meas_table.line_of_row}))
+    spdlog::warn("{}", note);
+  rec->check_targets(targets, job.targets);
   std::map<double, std::vector<size_t>> by_freq;
   for (size_t i = 0; i < rows.size(); ++i) by_freq[rows[i].frequency_hz].push_back(i);
-
-  std::string center_rule = "given";
-  if (job.center.empty()) {
-    std::vector<Vec3> pts;
-    for (const auto& r : rows) pts.push_back(r.x_m);
-    Vec3 c;
-    double rad = 0;
-    if (pts.size() >= 4 && fit_sphere(pts, c, rad, 1e-3)) {
-      opt.center_m = c;
-      center_rule = "centre of the sphere through the measurement points";
-    } else {
-      c = Vec3::Zero();
-      for (const auto& p : pts) c += p;
-      opt.center_m = c / static_cast<double>(pts.size());
-      center_rule = "mean of the measurement points";
-    }
-  }
-  for (const auto& t : targets)
-    if (opt.method == ReconstructionMethod::Expansion && (t - opt.center_m).norm() < 1e-9)
-      throw InputError(job.targets, 0, "x,y,z", "a target lies at the expansion centre (the outgoing expansion is singular there)");
 
   std::vector<std::vector<cd>> predicted(targets.size());
   nlohmann::json per = nlohmann::json::array();
   std::vector<char> valid(targets.size(), 1);
   std::vector<std::string> issues;
-  double region_radius = 0;
   for (const auto& [f, idx] : by_freq) {
     std::vector<Vec3> x;
     std::vector<cd> p;
@@ -460,72 +317,19 @@ nlohmann::json run_acoustic_predict(const AcousticPredictJob& job) {
       x.push_back(rows[i].x_m);
       p.push_back(rows[i].pressure_pa);
     }
-    const FieldModel model = reconstruct(x, p, f, opt);
-    const auto q = predict(model, targets);
+    const FitReport& fit = rec->fit(x, p, f);
+    for (const auto& s : fit.reliability_issues) issues.push_back(s);
+    const auto q = rec->predict(targets);
     for (size_t t = 0; t < targets.size(); ++t) predicted[t].push_back(q[t]);
-    nlohmann::json e;
-    e["frequency_hz"] = f;
-    e["measurements"] = idx.size();
-    e["unknowns"] = model.coefficients.size();
-    if (opt.method == ReconstructionMethod::Expansion) e["order"] = model.order;
-    e["lambda"] = model.solve.lambda;
-    e["gcv"] = std::isfinite(model.solve.gcv) ? nlohmann::json(model.solve.gcv) : nlohmann::json(nullptr);
-    e["effective_dof"] = model.solve.dof;
-    e["residual_relative"] = model.solve.residual_rel;
-    e["condition_number"] = model.solve.condition;
-    double rmax = 0;
-    for (const auto& xi : x) rmax = std::max(rmax, (xi - opt.center_m).norm());
-    e["ka_max"] = model.wavenumber * rmax;
-    e["source_radius_m"] = model.source_radius_m;
-    e["source_radius_rule"] = model.source_radius_estimated
-                                  ? (opt.method == ReconstructionMethod::Expansion && opt.order >= 0
-                                         ? "(order - 3) / k from the given --order"
-                                         : "estimated: smallest order ceil(k r) + 3 within 5 % of the least-squares "
-                                           "GCV minimum, r = (order - 3) / k")
-                                  : "given (--source-radius)";
-    if (!model.order_candidates.empty()) {
-      e["order_candidates"] = model.order_candidates;
-      e["order_gcv"] = model.order_gcv;
-    }
-    if (opt.method == ReconstructionMethod::EquivalentSources) {
-      double rs_min = std::numeric_limits<double>::infinity(), rs_max = 0;
-      for (const auto& y : model.sources_m) {
-        rs_min = std::min(rs_min, (y - opt.center_m).norm());
-        rs_max = std::max(rs_max, (y - opt.center_m).norm());
-      }
-      e["source_shell_radii_m"] = {rs_min, rs_max};
-    }
-    const double vr = validity_radius(model);
-    region_radius = std::max(region_radius, vr);
-    e["validity_radius_m"] = vr;
-    const auto inval = invalid_targets(model, targets);
-    for (size_t t : inval) valid[t] = 0;
-    e["invalid_targets"] = inval.size();
-    e["lambda_at_search_border"] = model.solve.at_upper_border;
-    e["reliable"] = model.reliable;
-    e["reliability_issues"] = model.reliability_issues;
-    for (const auto& s : model.reliability_issues) issues.push_back(s);
-    per.push_back(e);
+    const std::vector<char> v = rec->valid_targets(targets);
+    for (size_t t = 0; t < targets.size(); ++t)
+      if (!v[t]) valid[t] = 0;
+    per.push_back(rec->fit_json(targets));
   }
   const std::vector<PressureSample> out = prediction_rows(targets, by_freq, predicted);
   nlohmann::json j = prediction_sidecar(job, opt.method);
-  mark_validity(j, targets, target_table.line_of_row, job.targets, valid,
-                fmt::format("{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give --source-radius "
-                            "if the region is known",
-                            opt.method == ReconstructionMethod::Expansion ? "the expansion is valid"
-                                                                          : "equivalent sources represent the field",
-                            opt.method == ReconstructionMethod::Expansion ? "the source sphere"
-                                                                          : "their surface",
-                            region_radius, opt.center_m.x(), opt.center_m.y(), opt.center_m.z()),
-                issues);
-  j["regularisation"] = to_string(opt.regularisation);
-  j["lambda_definition"] = "Tikhonov on unit-norm columns, lambda relative to the largest singular value";
-  j["center_m"] = {opt.center_m.x(), opt.center_m.y(), opt.center_m.z()};
-  j["center_rule"] = center_rule;
-  if (opt.method == ReconstructionMethod::EquivalentSources)
-    j["retraction"] = opt.retraction > 0 ? nlohmann::json(opt.retraction) : nlohmann::json("auto: two shells at N/k and 0.8 N/k");
-  j["order_option"] = opt.order;
-  j["source_radius_option_m"] = opt.source_radius_m;
+  j.update(rec->setup_json());
+  mark_validity(j, targets, target_table.line_of_row, job.targets, valid, rec->validity_region(), issues);
   return finish_prediction(job, opt.medium, per, out, std::move(j));
 }
 

@@ -6,12 +6,14 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <memory>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
+#include "metrobot/acoustics/field_reconstructor.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
@@ -87,9 +89,9 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   if (!(job.circle_radius_m > 0)) throw InputError("", 0, "--circle-radius", "must be positive (m)");
   if (job.circle_points < 8) throw InputError("", 0, "--circle-points", "need at least 8 points");
   ReconstructionOptions ropt;
-  ropt.method = parse_method(job.method);
+  ropt.method = reconstruction_method_from_string(job.method, "--method");
   ropt.regularisation = parse_regularisation(job.regularisation);
-  if (ropt.method == ReconstructionMethod::BemCombined || ropt.method == ReconstructionMethod::BemSingle)
+  if (needs_complete_surface(ropt.method))
     throw InputError("", 0, "--method",
                      "BEM needs every point of the closed mesh; a campaign measures only the reachable ones "
                      "(use expansion or equivalent-sources)",
@@ -157,7 +159,9 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   std::vector<std::string> reliability_issues;
   json per_f = json::array();
   std::vector<double> fs_hz, err, lambdas;
-  std::vector<FieldModel> models;
+  std::vector<std::unique_ptr<FieldReconstructor>> models;
+  FieldReconstructorOptions fopt;
+  fopt.reconstruction = ropt;
   std::vector<std::vector<cd>> pred_c, ref_c;
   for (const auto& [f, rows] : by_f) {
     std::vector<Vec3> x;
@@ -166,39 +170,41 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
       x.push_back(r->x_m);
       p.push_back(r->pressure_pa);
     }
-    FieldModel m = reconstruct(x, p, f, ropt);
+    std::unique_ptr<FieldReconstructor> m = make_field_reconstructor(fopt);
+    const FitReport& fit = m->fit(x, p, f);
     // What the tool can tell is wrong is said, not hidden in a small figure:
     // prediction points inside the region where the method is valid, and a
     // fit the reconstruction itself marks unreliable (issue 17.4).
-    const auto inside = invalid_targets(m, circle);
-    if (!inside.empty()) {
+    const std::vector<char> valid = m->valid_targets(circle);
+    const size_t inside = static_cast<size_t>(std::count(valid.begin(), valid.end(), 0));
+    if (inside > 0) {
       const std::string why = fmt::format(
           "{:g} Hz: {} of {} prediction points lie within {:.3f} m of the centre, inside the region where the {} is "
           "not valid (the field there is not the radiated field); use a larger --circle-radius",
-          f, inside.size(), circle.size(), validity_radius(m), job.method);
+          f, inside, circle.size(), fit.validity_radius_m, job.method);
       spdlog::warn("acoustic campaign: {}", why);
       reliability_issues.push_back(why);
     }
-    for (const auto& why : m.reliability_issues) {
+    for (const auto& why : fit.reliability_issues) {
       spdlog::warn("acoustic campaign: {:g} Hz: {}", f, why);
       reliability_issues.push_back(fmt::format("{:g} Hz: {}", f, why));
     }
-    std::vector<cd> pc = predict(m, circle);
+    std::vector<cd> pc = m->predict(circle);
     std::vector<cd> rc;
     for (const auto& c : circle) rc.push_back(pressure(sources, c, f, dev.medium));
     const double e = relative_l2_error(pc, rc);
+    const RegularisationReport& reg = fit.regularisation;
     fs_hz.push_back(f);
     err.push_back(e);
-    lambdas.push_back(m.solve.lambda);
+    lambdas.push_back(reg.lambda);
     for (size_t i = 0; i < circle.size(); ++i) predicted_rows.push_back({circle[i], f, pc[i]});
     per_f.push_back({{"frequency_hz", f}, {"points", x.size()}, {"relative_l2_error", e},
-                     {"lambda", m.solve.lambda}, {"condition", m.solve.condition}, {"residual_rel", m.solve.residual_rel},
-                     {"order", m.order}});
+                     {"lambda", reg.lambda}, {"condition", reg.condition}, {"residual_rel", reg.residual_rel},
+                     {"order", fit.order}});
     models.push_back(std::move(m));
     pred_c.push_back(std::move(pc));
     ref_c.push_back(std::move(rc));
   }
-
   // Pictures at the middle frequency.
   const size_t mid = fs_hz.size() / 2;
   const double fm = fs_hz[mid];
@@ -269,7 +275,7 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   for (const auto& t : unit.triangles)
     far_pts.push_back(center +
                       far_r * ((unit.vertices_m[t[0]] + unit.vertices_m[t[1]] + unit.vertices_m[t[2]]) / 3.0).normalized());
-  const std::vector<cd> far_p = predict(models[mid], far_pts);
+  const std::vector<cd> far_p = models[mid]->predict(far_pts);
   std::vector<report::Facet> bal;
   for (size_t t = 0; t < unit.triangles.size(); ++t) {
     report::Facet x;
@@ -376,6 +382,8 @@ NoiseStudyResult run_noise_study(const NoiseStudyOptions& o) {
   // points), so the mean prediction shows the data's bias alone, not a
   // noise-dependent regularisation shrinkage.
   ro.regularisation.kind = RegularisationKind::None;
+  FieldReconstructorOptions fro;
+  fro.reconstruction = ro;
   MicrophoneOptions unb, bia;
   unb.sigma_measure = o.sigma;
   bia.sigma_measure = o.sigma;
@@ -400,7 +408,9 @@ NoiseStudyResult run_noise_study(const NoiseStudyOptions& o) {
       for (int which = 0; which < 2; ++which) {
         std::vector<cd> noisy;
         for (const auto& v : p) noisy.push_back(add_measurement_noise(v, which == 0 ? unb : bia, rng));
-        const auto pred = predict(reconstruct(x, noisy, o.frequency_hz, ro), circle);
+        const auto rec = make_field_reconstructor(fro);
+        rec->fit(x, noisy, o.frequency_hz);
+        const auto pred = rec->predict(circle);
         cd num = 0;
         double den = 0;
         for (size_t i = 0; i < pred.size(); ++i) {

@@ -339,8 +339,8 @@ TEST(BemSolver, OptionsValidate) {
   o = {};
   o.threads = 0;
   EXPECT_THROW(o.validate(), InputError);
-  EXPECT_THROW(parse_bem_geometry("round"), InputError);
-  EXPECT_EQ(parse_bem_geometry("PN"), BemGeometry::Curved);
+  EXPECT_THROW(bem_geometry_from_string("round"), InputError);
+  EXPECT_EQ(bem_geometry_from_string("PN"), BemGeometry::Curved);
 }
 
 TEST(BemGeometryKinds, CurvedPnTrianglesRemoveTheFlatFacetFloor) {

@@ -191,12 +191,12 @@ TEST(Reconstruction, OptionsAndParsing) {
   EXPECT_DOUBLE_EQ(r.lambda, 1e-4);
   EXPECT_THROW(parse_regularisation("fixed:-1"), InputError);
   EXPECT_THROW(parse_regularisation("tsvd"), InputError);
-  EXPECT_EQ(parse_method("equivalent-sources"), ReconstructionMethod::EquivalentSources);
-  EXPECT_THROW(parse_method("bem"), InputError);
+  EXPECT_EQ(reconstruction_method_from_string("equivalent-sources"), ReconstructionMethod::EquivalentSources);
+  EXPECT_THROW(reconstruction_method_from_string("bem"), InputError);
   ReconstructionOptions o;
-  o.method = parse_method("bem-cl");  // valid options; the BEM itself is bem_solve() (test_bem.cpp)
+  o.method = reconstruction_method_from_string("bem-cl");  // valid options; the BEM itself is bem_solve() (test_bem.cpp)
   EXPECT_NO_THROW(o.validate());
-  EXPECT_EQ(parse_method("bem-sl"), ReconstructionMethod::BemSingle);
+  EXPECT_EQ(reconstruction_method_from_string("bem-sl"), ReconstructionMethod::BemSingle);
   o.method = ReconstructionMethod::EquivalentSources;
   o.retraction = 1.2;
   EXPECT_THROW(o.validate(), InputError);

@@ -61,9 +61,13 @@
 //    `quadrature_tolerance`.
 // Solvers: dense LU (Eigen PartialPivLU) for n <= lu_max_unknowns (by default
 // 300 for the combined layer, 1500 for the first-kind single layer), otherwise
-// restarted GMRES (Saad & Schultz 1986) with a 2-thread dense matvec.
+// restarted GMRES (Saad & Schultz 1986; metrobot/core/gmres.hpp) with a 2-thread dense matvec.
 // Assembly runs on `threads` threads (rows split). Numeric kernels never
-// throw; bad input (to bem_problem / the CLI) throws InputError.
+// throw; bad input (to bem_problem, validate()) throws InputError naming the
+// struct field. Files: bem.cpp (geometry, problem, solve, prediction),
+// bem_quadrature.cpp (rules, Duffy singular, adaptive near), bem_kernel_avx2.cpp
+// (vectorised far-field kernel), bem_assembly.cpp (rows, matvec); the
+// reconstruction interface in bem_reconstructor.cpp (field_reconstructor.hpp).
 #include <array>
 #include <complex>
 #include <string>
@@ -78,8 +82,9 @@
 namespace metrobot::acoustics {
 
 enum class BemGeometry { Auto, Sphere, Curved, Flat };
-/// "auto" | "sphere" | "curved" | "flat"; InputError naming `field`.
-BemGeometry parse_bem_geometry(const std::string& text, const std::string& field = "--geometry");
+/// "auto" | "sphere" | "curved" ("pn") | "flat" (case-insensitive); otherwise InputError naming
+/// `field` and listing the valid names. to_string() is its inverse.
+BemGeometry bem_geometry_from_string(const std::string& text, const std::string& field = "geometry");
 const char* to_string(BemGeometry g);
 
 enum class BemFormulation { Combined, Single };
@@ -145,7 +150,8 @@ struct BemSolveOptions {
   double tikhonov_lambda = 0;       ///< > 0: Tikhonov (SVD, relative to s_1) instead of a plain solve; small n only
   bool progress = true;             ///< progress lines for large problems (n > 4000)
   Medium medium;
-  /// InputError naming the field.
+  /// InputError naming the field (quadrature_tolerance, singular_order, threads, gmres_tolerance,
+  /// gmres_restart, gmres_max_iterations, tikhonov_lambda, eta, medium).
   void validate() const;
 };
 
@@ -190,17 +196,6 @@ std::vector<cd> bem_predict(const BemProblem& problem, const BemSolution& soluti
 /// adaptive scheme with relative tolerance `tol`. Tests and calibration.
 void bem_element_integrals(const BemProblem& problem, int e, const Vec3& x, double k, int degree, double tol, cd s[3],
                            cd d[3]);
-
-/// Restarted GMRES on y = A x with a user matvec (numeric kernel). Returns the
-/// iteration count; `residual_rel` the final true relative residual estimate.
-struct GmresResult {
-  int iterations = 0;
-  bool converged = false;
-  double residual_rel = 1;
-  double condition_estimate = 0;
-};
-GmresResult gmres_dense(const BemMatrix& A, const Eigen::VectorXcd& b, Eigen::VectorXcd& x, double tolerance, int restart,
-                        int max_iterations, int threads);
 
 /// y = A x on `threads` threads (rows split).
 void parallel_matvec(const BemMatrix& A, const Eigen::VectorXcd& x, Eigen::VectorXcd& y, int threads);

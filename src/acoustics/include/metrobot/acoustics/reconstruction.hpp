@@ -97,9 +97,12 @@ cd sph_hankel2(int n, double x);
 cd spherical_harmonic(int n, int m, double theta, double phi);
 
 enum class ReconstructionMethod { Expansion, EquivalentSources, BemCombined, BemSingle };
-/// "expansion" | "equivalent-sources" | "bem-cl" | "bem-sl"; InputError naming `field` otherwise.
-ReconstructionMethod parse_method(const std::string& text, const std::string& field = "--method");
+/// "expansion" | "equivalent-sources" | "bem-cl" | "bem-sl" (case-insensitive); otherwise
+/// InputError naming `field` and listing the valid names. to_string() is its inverse.
+ReconstructionMethod reconstruction_method_from_string(const std::string& text, const std::string& field = "method");
 const char* to_string(ReconstructionMethod m);
+/// The valid method names, comma separated (help texts, errors).
+std::string reconstruction_method_names();
 
 struct ReconstructionOptions {
   ReconstructionMethod method = ReconstructionMethod::Expansion;
@@ -110,8 +113,9 @@ struct ReconstructionOptions {
   Regularisation regularisation;
   Medium medium;
   /// InputError naming the field (--order, --retraction, --center, medium). bem-* are
-  /// valid here but reconstruct() handles only expansion / equivalent sources; the
-  /// BEM lives in bem.hpp (it needs the mesh).
+  /// valid here but reconstruct() handles only expansion / equivalent sources; every
+  /// method, the BEM included, is reached through make_field_reconstructor()
+  /// (field_reconstructor.hpp).
   void validate() const;
 };
 

@@ -22,7 +22,7 @@ namespace metrobot::jobs {
 struct AcousticCampaignJob {
   std::string config;                 ///< campaign YAML
   std::string output;                 ///< DIR: journal/, measurements.csv, prediction.csv, report.html, summary.json
-  std::string method = "expansion";   ///< acoustics::parse_method (expansion | equivalent-sources)
+  std::string method = "expansion";   ///< acoustics::reconstruction_method_from_string (expansion | equivalent-sources)
   std::string regularisation = "gcv";
   /// Radius (m) about the mesh centre that holds the source, for the
   /// expansion order ceil(k r) + 3; < 0: the half-diagonal of the cell's
