@@ -37,6 +37,7 @@
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
+#include "metrobot/core/gmres.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -130,7 +131,8 @@ nlohmann::json run_case(double h, double f) {
   c0 = cpu_s();
   Eigen::VectorXcd b(n), x = Eigen::VectorXcd::Zero(n);
   for (int i = 0; i < n; ++i) b(i) = p[i];
-  const GmresResult g = gmres_dense(A, b, x, so.gmres_tolerance, so.gmres_restart, so.gmres_max_iterations, so.threads);
+  const GmresResult g = gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { parallel_matvec(A, v, w, so.threads); },
+                              b, x, so.gmres_tolerance, so.gmres_restart, so.gmres_max_iterations);
   const double t_solve = now_s() - t0, cpu_solve = cpu_s() - c0;
   const double mem_solve = status_mb("VmHWM:");
 

@@ -57,6 +57,22 @@ const char* to_string(BemGeometry g) {
   return "?";
 }
 
+BemSolver bem_solver_from_string(const std::string& text, const std::string& field) {
+  const std::string t = lower(text);
+  for (BemSolver b : {BemSolver::Lu, BemSolver::Gmres, BemSolver::Tikhonov})
+    if (t == to_string(b)) return b;
+  throw InputError("", 0, field, "unknown solver (expected one of lu, gmres, tikhonov)", text);
+}
+
+const char* to_string(BemSolver s) {
+  switch (s) {
+    case BemSolver::Lu: return "lu";
+    case BemSolver::Gmres: return "gmres";
+    case BemSolver::Tikhonov: return "tikhonov";
+  }
+  return "?";
+}
+
 void bem_element_point(const BemProblem& P, int e, double u, double v, Vec3& x, Vec3& x_u, Vec3& x_v) {
   const auto& T = P.mesh.triangles[e];
   const Vec3& p0 = P.mesh.vertices_m[T[0]];
@@ -241,14 +257,14 @@ BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double freq
     const Eigen::MatrixXcd Ac = A;
     const TikhonovResult t = solve_tikhonov(Ac, b, reg);
     sol.density = t.x;
-    sol.solver = "tikhonov";
+    sol.solver = BemSolver::Tikhonov;
     sol.condition_estimate = t.condition;
   } else if (n <= (o.lu_max_unknowns >= 0 ? o.lu_max_unknowns
                                              : (o.formulation == BemFormulation::Single ? 1500 : 300))) {
     const Eigen::MatrixXcd Ac = A;
     Eigen::PartialPivLU<Eigen::MatrixXcd> lu(Ac);
     sol.density = lu.solve(b);
-    sol.solver = "lu";
+    sol.solver = BemSolver::Lu;
     const double rc = lu.rcond();
     sol.condition_estimate = rc > 0 ? 1.0 / rc : std::numeric_limits<double>::infinity();
   } else {
@@ -258,7 +274,7 @@ BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double freq
                                 b, x, o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
     progress.finish();
     sol.density = x;
-    sol.solver = "gmres";
+    sol.solver = BemSolver::Gmres;
     sol.iterations = g.iterations;
     sol.converged = g.converged;
     sol.condition_estimate = g.condition_estimate;

@@ -57,6 +57,7 @@ class BemReconstructor final : public FieldReconstructor {
 
   const FitReport& fit(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa,
                        double frequency_hz) override {
+    MB_DEMAND(points_m.size() == pressures_pa.size(), "BemReconstructor::fit(): one pressure per point");
     const std::vector<int> match = match_collocation_points(problem_, points_m, options_.match_tolerance_m);
     const std::vector<int> none;
     check_rows(match, none, MeasurementOrigin{}, frequency_hz);
@@ -71,8 +72,8 @@ class BemReconstructor final : public FieldReconstructor {
     r.wavenumber = solution_.wavenumber;
     r.measurements = static_cast<int>(points_m.size());
     r.unknowns = problem_.unknowns();
-    r.regularisation.criterion = solution_.solver;
-    r.regularisation.lambda = solution_.solver == "tikhonov" ? options_.solve.tikhonov_lambda : 0.0;
+    r.regularisation.criterion = to_string(solution_.solver);
+    r.regularisation.lambda = solution_.solver == BemSolver::Tikhonov ? options_.solve.tikhonov_lambda : 0.0;
     r.regularisation.gcv = std::numeric_limits<double>::quiet_NaN();
     r.regularisation.effective_dof = std::numeric_limits<double>::quiet_NaN();
     r.regularisation.residual_rel = solution_.residual_rel;
@@ -123,7 +124,7 @@ class BemReconstructor final : public FieldReconstructor {
     e["unknowns"] = problem_.unknowns();
     e["wavenumber_rad_m"] = sol.wavenumber;
     if (options_.solve.formulation == BemFormulation::Combined) e["eta_1_m"] = sol.eta;
-    e["solver"] = sol.solver;
+    e["solver"] = to_string(sol.solver);
     e["iterations"] = sol.iterations;
     e["converged"] = sol.converged;
     e["residual_relative"] = sol.residual_rel;

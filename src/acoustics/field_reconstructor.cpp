@@ -51,6 +51,7 @@ class ModelReconstructor : public FieldReconstructor {
 
   const FitReport& fit(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa,
                        double frequency_hz) override {
+    MB_DEMAND(points_m.size() == pressures_pa.size(), "FieldReconstructor::fit(): one pressure per point");
     model_ = reconstruct(points_m, pressures_pa, frequency_hz, options_);
     rmax_ = 0;
     for (const auto& x : points_m) rmax_ = std::max(rmax_, (x - options_.center_m).norm());

@@ -201,7 +201,7 @@ TEST(BemSphere, MonopoleP0MeetsTheTargets) {
     const BemProblem P = bem_problem(sphere_mesh(0.05), {});
     ASSERT_EQ(P.unknowns(), 720);
     const Case c = run_case(P, src, 1000, BemFormulation::Combined);
-    std::printf("P0 h=5 cm 1 kHz monopole bem-cl: %.3e (%s, residual %.1e)\n", c.error, c.solution.solver.c_str(),
+    std::printf("P0 h=5 cm 1 kHz monopole bem-cl: %.3e (%s, residual %.1e)\n", c.error, to_string(c.solution.solver),
                 c.solution.residual_rel);
     EXPECT_LT(c.error, 4e-3);
     EXPECT_LT(c.error, 1e-3);  // measured 7.4e-4
@@ -212,10 +212,10 @@ TEST(BemSphere, MonopoleP0MeetsTheTargets) {
     ASSERT_EQ(P.unknowns(), 2880);
     const Case c = run_case(P, src, 2500, BemFormulation::Combined);
     std::printf("P0 h=2.5 cm 2.5 kHz monopole bem-cl: %.3e (%s, %d iterations, residual %.1e)\n", c.error,
-                c.solution.solver.c_str(), c.solution.iterations, c.solution.residual_rel);
+                to_string(c.solution.solver), c.solution.iterations, c.solution.residual_rel);
     EXPECT_LT(c.error, 2.5e-3);
     EXPECT_LT(c.error, 1e-3);  // measured 7.5e-4
-    EXPECT_EQ(c.solution.solver, "gmres");
+    EXPECT_EQ(to_string(c.solution.solver), std::string("gmres"));
     EXPECT_TRUE(c.solution.converged);
     EXPECT_LT(c.solution.iterations, 40);
   }
@@ -306,7 +306,7 @@ TEST(BemSphere, SingleLayerAwayFromEigenfrequenciesAndTikhonov) {
   BemSolveOptions so;
   so.tikhonov_lambda = 1e-4;
   const Case t = run_case(P, src, 800, BemFormulation::Single, so);
-  EXPECT_EQ(t.solution.solver, "tikhonov");
+  EXPECT_EQ(to_string(t.solution.solver), std::string("tikhonov"));
   EXPECT_LT(t.error, 5e-3);
 }
 
@@ -319,8 +319,8 @@ TEST(BemSolver, GmresMatchesLu) {
   gm.gmres_restart = 5;  // exercises restarts
   const Case a = run_case(P, src, 1200, BemFormulation::Combined, lu);
   const Case b = run_case(P, src, 1200, BemFormulation::Combined, gm);
-  EXPECT_EQ(a.solution.solver, "lu");
-  EXPECT_EQ(b.solution.solver, "gmres");
+  EXPECT_EQ(to_string(a.solution.solver), std::string("lu"));
+  EXPECT_EQ(to_string(b.solution.solver), std::string("gmres"));
   EXPECT_TRUE(b.solution.converged);
   EXPECT_GT(b.solution.iterations, 5);
   EXPECT_LT(rel(b.solution.density, a.solution.density), 1e-7);

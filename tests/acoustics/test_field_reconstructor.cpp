@@ -148,6 +148,10 @@ TEST(FieldReconstructor, MethodNamesFactoryAndBemData) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
   }
   EXPECT_EQ(reconstruction_method_names(), "expansion, equivalent-sources, bem-cl, bem-sl");
+  for (auto s : {BemSolver::Lu, BemSolver::Gmres, BemSolver::Tikhonov}) EXPECT_EQ(bem_solver_from_string(to_string(s)), s);
+  EXPECT_THROW(bem_solver_from_string("cg"), InputError);
+  for (auto g : {BemGeometry::Auto, BemGeometry::Sphere, BemGeometry::Curved, BemGeometry::Flat})
+    EXPECT_EQ(bem_geometry_from_string(to_string(g)), g);
   EXPECT_FALSE(needs_complete_surface(ReconstructionMethod::Expansion));
   EXPECT_TRUE(needs_complete_surface(ReconstructionMethod::BemSingle));
 

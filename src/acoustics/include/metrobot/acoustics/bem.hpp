@@ -89,6 +89,12 @@ const char* to_string(BemGeometry g);
 
 enum class BemFormulation { Combined, Single };
 
+/// How a density was solved for: dense LU, restarted GMRES, Tikhonov (SVD).
+enum class BemSolver { Lu, Gmres, Tikhonov };
+/// "lu" | "gmres" | "tikhonov"; otherwise InputError naming `field` and listing them.
+BemSolver bem_solver_from_string(const std::string& text, const std::string& field = "solver");
+const char* to_string(BemSolver s);
+
 struct BemProblemOptions {
   ElementKind elements = ElementKind::P0;
   BemGeometry geometry = BemGeometry::Auto;  ///< Auto: Sphere when fit_sphere() holds (rel 1e-6), else Curved
@@ -160,7 +166,7 @@ struct BemSolution {
   BemFormulation formulation = BemFormulation::Combined;
   double frequency_hz = 0, wavenumber = 0, eta = 0;
   Eigen::VectorXcd density;    ///< sigma at the unknowns
-  std::string solver;          ///< "lu", "gmres", "tikhonov"
+  BemSolver solver = BemSolver::Lu;
   int iterations = 0;          ///< GMRES iterations (0 for LU)
   bool converged = true;
   double residual_rel = 0;     ///< |A sigma - p| / |p|
