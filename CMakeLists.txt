@@ -24,6 +24,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+include(cmake/metrobotPackage.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
@@ -58,10 +59,11 @@ function(metrobot_add_module name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(metrobot_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
   set_target_properties(metrobot_${name} PROPERTIES EXPORT_NAME ${name})
-  install(TARGETS metrobot_${name} EXPORT metrobotTargets
+  install(TARGETS metrobot_${name} EXPORT metrobot_${name}Targets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  metrobot_register_module(${name})
 endfunction()
 
 add_subdirectory(src/core)
@@ -87,14 +89,8 @@ install(TARGETS metrobot_all EXPORT metrobotTargets)
 add_subdirectory(apps/metrobot)
 
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/metrobot)
-install(EXPORT metrobotTargets NAMESPACE metrobot:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
-configure_package_config_file(cmake/metrobotConfig.cmake.in
-  ${CMAKE_BINARY_DIR}/metrobotConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
-write_basic_package_version_file(${CMAKE_BINARY_DIR}/metrobotConfigVersion.cmake
-  COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_BINARY_DIR}/metrobotConfig.cmake ${CMAKE_BINARY_DIR}/metrobotConfigVersion.cmake
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/metrobot)
+# metrobotConfig.cmake with one component per module (cmake/metrobotPackage.cmake).
+metrobot_install_package()
 
 if(METROBOT_BUILD_TESTS)
   enable_testing()

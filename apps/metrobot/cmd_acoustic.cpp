@@ -1,186 +1,337 @@
-// `metrobot acoustic`: measurement meshes and simulated microphone campaigns.
-#include "cmd_acoustic.hpp"
-
+// `metrobot acoustic ...`: measurement meshes (sphere, offset), simulated
+// measurements, field reconstruction and its evaluation, microphone campaigns
+// on the runner (campaign, collect) and transfer functions from recordings.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <string>
 
+#include <fmt/format.h>
+
+#include "commands.hpp"
 #include "metrobot/core/exit_codes.hpp"
+#include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
+#include "metrobot/jobs/acoustic_offset.hpp"
+#include "metrobot/jobs/acoustic_report.hpp"
+#include "metrobot/jobs/acoustic_transfer.hpp"
+#include "metrobot/jobs/campaign_jobs.hpp"
+#include "metrobot/signal/deconvolution.hpp"
+#include "metrobot/signal/welch.hpp"
 
 using namespace metrobot;
 
-std::vector<CommandHook> add_acoustic_commands(CLI::App& app) {
+namespace {
+
+// `acoustic mesh sphere`
+void add_mesh_sphere(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticMeshSphereJob>();
+  auto* sph = parent.add_subcommand("sphere", "geodesic sphere (subdivided icosahedron) and its measurement points");
+  sph->add_option("--diameter", job->diameter_m, "sphere diameter, m")->required();
+  sph->add_option("--resolution", job->resolution_m, "target mean edge length, m")->required();
+  sph->add_option("--elements", job->elements, "P0 (measure at triangle centroids on the sphere) or P1 (vertices)")
+      ->capture_default_str();
+  sph->add_option("--center", job->center, "sphere centre x,y,z in the robot base frame, m")->capture_default_str();
+  sph->add_option("--output", job->output, "mesh file: .msh (Gmsh 2.2), .ply or .mesh (Medit)")->required();
+  commands.on(sph, [job]() {
+    auto j = jobs::run_acoustic_mesh_sphere(*job);
+    std::printf("geodesic sphere D = %g m, frequency %d: %zu vertices, %zu triangles, edge mean %.4f m (min %.4f, "
+                "max %.4f); %zu %s measurement points\n",
+                j["diameter_m"].get<double>(), j["frequency"].get<int>(), j["vertices"].get<size_t>(),
+                j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(), j["edge_min_m"].get<double>(),
+                j["edge_max_m"].get<double>(), j["points"].get<size_t>(), j["elements"].get<std::string>().c_str());
+    std::printf("wrote %s, %s\n", j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
+    return 0;
+  });
+}
+
+// `acoustic mesh offset`: conformal meshes around an object
+void add_mesh_offset(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticMeshOffsetJob>();
+  auto* o = parent.add_subcommand("offset", "conformal measurement mesh at a distance from an object's surface");
+  o->add_option("--object", job->object, "object surface mesh (.ply, .msh, .stl or .obj; m)")->required();
+  o->add_option("--distance", job->distance_m, "stand-off from the object's surface, m")->required();
+  o->add_option("--resolution", job->resolution_m, "target mean edge length, m")->required();
+  o->add_option("--elements", job->elements, "P0 or P1 (measurement points file)")->capture_default_str();
+  o->add_option("--smoothing", job->smoothing_iterations, "relax + re-project rounds")->capture_default_str();
+  o->add_option("--output", job->output, "mesh file: .msh, .ply or .mesh")->required();
+  commands.on(o, [job]() {
+    auto j = jobs::run_acoustic_mesh_offset(*job);
+    std::printf("offset mesh at %g m: %zu vertices, %zu triangles, edge mean %.4f m, smallest angle "
+                "%.1f deg, level-set error %.2g m; %zu %s points\nwrote %s, %s\n",
+                j["distance_m"].get<double>(), j["vertices"].get<size_t>(),
+                j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(),
+                j["min_angle_deg"].get<double>(), j["max_level_error_m"].get<double>(),
+                j["points"].get<size_t>(), j["elements"].get<std::string>().c_str(),
+                j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
+    return 0;
+  });
+}
+
+// `acoustic simulate`
+void add_simulate(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticSimulateJob>();
+  auto* sim = parent.add_subcommand("simulate", "simulated microphone measurements of analytic sources on a mesh");
+  sim->add_option("--mesh", job->mesh, "measurement mesh (.msh, .ply or .mesh, m, robot base frame); or --points");
+  sim->add_option("--points", job->points,
+                  "instead of a mesh: CSV x,y,z (m, robot base frame), e.g. the targets of a prediction (the "
+                  "analytic reference there)");
+  sim->add_option("--elements", job->elements,
+                  "P0 (triangle centroids) or P1 (vertices) (default: what the mesh file records, written by "
+                  "`acoustic mesh`; else P0)");
+  sim->add_option("--source", job->source,
+                  "monopole:x,y,z[,amp] | dipole:x,y,z,nx,ny,nz,d[,amp] | pointdipole:x,y,z,nx,ny,nz[,amp] | "
+                  "sphere:x,y,z,a,u, joined with +")
+      ->required();
+  sim->add_option("--frequencies", job->frequencies, "Hz: 500,1000 or 100:100:1000")->required();
+  sim->add_option("--sigma-position", job->sigma_position_m,
+                  "microphone position noise, standard deviation per axis, m (optional; default 0: exact positions)")
+      ->capture_default_str();
+  sim->add_option("--sigma-measure", job->sigma_measure,
+                  "relative pressure noise, standard deviation as a fraction of |P| (0.05 = 5 %; optional; default "
+                  "0: noise-free)")
+      ->capture_default_str();
+  sim->add_flag("--biased-noise", job->biased_noise, "biased model P (1 + e_a) exp(i e_phi) (amplitude and phase errors; the mean shrinks) instead of circular noise");
+  sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
+                  "phase sigma of the biased model, rad (default: --sigma-measure)");
+  sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
+  sim->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
+  sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
+  sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")->required();
+  commands.on(sim, [job]() {
+    auto j = jobs::run_acoustic_simulate(*job);
+    std::printf("simulated %zu points x %zu frequencies = %zu rows (%s, seed %lu, %s noise, mean factor %.6f); wrote "
+                "%s and its .json\n",
+                j["points"].get<size_t>(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
+                j.value("elements", std::string("points file")).c_str(), j["seed"].get<unsigned long>(),
+                job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
+                job->output.c_str());
+    return 0;
+  });
+}
+
+// `acoustic predict`
+void add_predict(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticPredictJob>();
+  auto* pr = parent.add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
+  pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
+      ->required();
+  pr->add_option("--targets", job->targets, "CSV x,y,z (m, in the frame of the measurements, e.g. the robot base frame)")->required();
+  pr->add_option("--method", job->method,
+                 "expansion | equivalent-sources | bem-cl (combined layer) | bem-sl (single layer; fails at interior "
+                 "eigenfrequencies)")
+      ->capture_default_str();
+  pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh, .ply or .mesh); required for bem-*");
+  pr->add_option("--elements", job->elements,
+                 "bem-*: P0 (collocation at element centroids) or P1 (vertices) (default: what the mesh file "
+                 "records; else P0)");
+  pr->add_option("--geometry", job->geometry,
+                 "bem-*: auto | sphere (exact) | curved (PN triangles) | flat; auto: sphere when the vertices lie "
+                 "on one, else curved, and flat when the P0 measurements lie at the flat triangles' centroids")
+      ->capture_default_str();
+  pr->add_option("--match-tolerance", job->match_tolerance_m,
+                 "bem-*: measurement position to collocation point tolerance, m")
+      ->capture_default_str();
+  pr->add_option("--eta", job->eta, "bem-cl: coupling eta, 1/m (default: k)");
+  pr->add_option("--tikhonov", job->tikhonov,
+                 "bem-*: Tikhonov lambda relative to s_1 instead of a plain solve (0: plain; small problems)")
+      ->capture_default_str();
+  pr->add_option("--quadrature-tolerance", job->quadrature_tolerance,
+                 "bem-*: relative error target of each element integral")
+      ->capture_default_str();
+  pr->add_option("--gmres-tolerance", job->gmres_tolerance, "bem-*: GMRES relative residual")->capture_default_str();
+  pr->add_option("--lu-max-unknowns", job->lu_max_unknowns, "bem-*: dense LU up to this size, GMRES above (< 0: 300 for bem-cl, 1500 for bem-sl)")
+      ->capture_default_str();
+  pr->add_option("--threads", job->threads, "bem-*: assembly / matvec threads")->capture_default_str();
+  pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m, in the frame of the measurements (default: fitted sphere centre)");
+  pr->add_option("--order", job->order,
+                 "spherical-wave expansion order N (default ceil(k r_src) + 3 from the source region)");
+  pr->add_option("--source-radius", job->source_radius_m,
+                 "radius of the source region about the centre, m (default: estimated per frequency from the data, "
+                 "the smallest order ceil(k r) + 3 within 5 % of the least-squares GCV minimum); predictions "
+                 "inside it are marked invalid");
+  pr->add_option("--retraction", job->retraction,
+                 "equivalent sources at c + retraction (x - c), 0 < retraction < 1 (default: automatic, two shells "
+                 "of radius N/k and 0.8 N/k about the source region)");
+  pr->add_option("--regularisation", job->regularisation, "gcv | lcurve | none | fixed:LAMBDA (relative to s_1)")
+      ->capture_default_str();
+  pr->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
+  pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
+  pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension replaced; per-target validity, reliability)")->required();
+  commands.on(pr, [job]() {
+    auto j = jobs::run_acoustic_predict(*job);
+    for (const auto& e : j["frequencies"]) {
+      const double cond = e["condition_number"].is_number() ? e["condition_number"].get<double>() : INFINITY;
+      if (e.contains("solver"))
+        std::printf("%10.2f Hz: %zu unknowns, %s, %d iterations, residual %.3e, cond ~%.3e, assembly %.2f s, "
+                    "solve %.2f s\n",
+                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(),
+                    e["solver"].get<std::string>().c_str(), e["iterations"].get<int>(),
+                    e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
+                    e["solve_s"].get<double>());
+      else
+        std::printf("%10.2f Hz: %zu unknowns, source radius %.3f m (%s), lambda %.3e, dof %.1f, residual %.3e, "
+                    "cond %.3e\n",
+                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
+                    e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
+                    e["lambda"].get<double>(), e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
+                    cond);
+    }
+    std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
+                j["rows"].get<size_t>(), job->output.c_str());
+    if (!j.value("reliable", true)) {
+      std::printf("NOT RELIABLE (exit %d): see reliability_issues in the .json\n", exit_code::kUnreliable);
+      return exit_code::kUnreliable;
+    }
+    return 0;
+  });
+}
+
+// `acoustic evaluate`
+void add_evaluate(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticEvaluateJob>();
+  auto* ev = parent.add_subcommand("evaluate", "error of predicted pressures against reference pressures");
+  ev->add_option("--predicted", job->predicted, "CSV x,y,z,frequency,re,im")->required();
+  ev->add_option("--reference", job->reference, "CSV x,y,z,frequency,re,im")->required();
+  ev->add_option("--tolerance", job->tolerance_m, "position match tolerance, m")->capture_default_str();
+  ev->add_option("--output", job->output, "optional JSON report");
+  commands.on(ev, [job]() {
+    auto j = jobs::run_acoustic_evaluate(*job);
+    std::printf("%12s %8s %14s %14s %14s\n", "frequency_hz", "points", "rel_l2_error", "max_error_pa", "max_err_rel");
+    for (const auto& e : j["frequencies"])
+      std::printf("%12.3f %8zu %14.6e %14.6e %14.6e\n", e["frequency_hz"].get<double>(), e["points"].get<size_t>(),
+                  e["relative_l2_error"].get<double>(), e["max_error_pa"].get<double>(),
+                  e["max_error_relative"].get<double>());
+    std::printf("all frequencies: relative L2 error %.6e\n", j["relative_l2_error"].get<double>());
+    return 0;
+  });
+}
+
+// `acoustic collect`: the measurements of an acoustic campaign as one CSV
+void add_collect(CLI::App& parent, Commands& commands) {
+  auto dir = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto* c = parent.add_subcommand("collect", "measurements of an acoustic campaign (journal) as one CSV");
+  c->add_option("--journal", *dir, "campaign directory (campaign run --journal DIR)")->required();
+  c->add_option("--output", *out, "CSV x,y,z,frequency,re,im (sidecar .json: skipped points and reasons)")->required();
+  commands.on(c, [dir, out]() {
+    auto j = jobs::run_acoustic_collect(*dir, *out);
+    std::printf("collected %zu samples from %zu measured points (%zu skipped, %zu failed, %zu pending) "
+                "-> %s\n",
+                j["samples"].get<size_t>(), j["measured"].get<size_t>(), j["skipped"].size(),
+                j["failed"].get<size_t>(), j["pending"].get<size_t>(), out->c_str());
+    return 0;
+  });
+}
+
+// `acoustic campaign`
+void add_campaign(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticCampaignJob>();
+  auto* c = parent.add_subcommand("campaign",
+                               "microphone campaign on the runner, reconstruction, prediction and report (resumable)");
+  c->add_option("config", job->config, "campaign YAML (trajectory acoustic_mesh, device microphone)")->required();
+  c->add_option("--output", job->output, "directory: journal/, measurements.csv, prediction.csv, report.html")
+      ->required();
+  c->add_option("--method", job->method, "expansion | equivalent-sources")->capture_default_str();
+  c->add_option("--regularisation", job->regularisation, "gcv | lcurve | none | fixed:LAMBDA")->capture_default_str();
+  c->add_option("--circle-radius", job->circle_radius_m, "prediction circle radius about the mesh centre, m")
+      ->capture_default_str();
+  c->add_option("--circle-points", job->circle_points, "points on the circle")->capture_default_str();
+  c->add_option("--source-radius", job->source_radius_m,
+                "radius holding the source, m (expansion order); default: from the cell's studied object");
+  commands.on(c, [job]() {
+    job->stop_flag = exec::install_stop_signal_handlers();
+    auto r = jobs::run_acoustic_campaign(*job);
+    const auto& s = r.summary;
+    if (!s.contains("frequencies")) {
+      const int code = s["exit_status"].get<int>();
+      if (code == jobs::kCampaignPaused)
+        std::printf("paused: resume with `metrobot acoustic campaign %s --output %s`\n",
+                    job->config.c_str(), job->output.c_str());
+      else
+        std::printf("campaign stopped (exit %d); resume with `metrobot acoustic campaign %s --output %s`\n",
+                    code, job->config.c_str(), job->output.c_str());
+      return code;
+    }
+    std::printf("acoustic campaign: %zu of %zu points measured (%zu unreachable, %zu failed) in %.1f s\n",
+                s["measured"].get<size_t>(), s["points"].get<size_t>(), s["skipped"].get<size_t>(),
+                s["failed"].get<size_t>(), s["campaign_time_s"].get<double>());
+    for (const auto& f : s["frequencies"])
+      std::printf("  %8.1f Hz: relative L2 error on the circle %.3e (lambda %.2e)\n",
+                  f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>(),
+                  f["lambda"].get<double>());
+    std::printf("report: %s/report.html\n", job->output.c_str());
+    if (!s["reliable"].get<bool>()) {
+      for (const auto& why : s["reliability_issues"])
+        std::printf("NOT RELIABLE: %s\n", why.get<std::string>().c_str());
+      return exit_code::kUnreliable;
+    }
+    return s["failed"].get<size_t>() > 0 ? jobs::kCampaignFinishedFailed : 0;
+  });
+}
+
+// `acoustic transfer`: recordings (WAV + manifest) -> complex pressure per
+// frequency (docs/RECORDINGS.md)
+void add_transfer(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticTransferJob>();
+  auto* tr = parent.add_subcommand("transfer",
+                                "transfer functions from recordings: Farina sweep deconvolution or Welch H1 -> CSV "
+                                "x,y,z,frequency,re,im (Pa) + coherence in the .json");
+  tr->add_option("--recordings", job->recordings, "directory with recordings.csv and recordings.yaml (docs/RECORDINGS.md)")
+      ->required();
+  tr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (m, Hz, Pa; + .json sidecar)")->required();
+  tr->add_option("--method", job->method, "farina (sweep deconvolution, harmonics separated) | welch (H1 vs reference)")
+      ->capture_default_str();
+  tr->add_option("--frequencies", job->frequencies,
+                 "Hz: 500,1000 or 100:100:10000 (default: recordings.yaml frequencies, else 100:100:10000)");
+  // Defaults shown are the library's (recordings.yaml may change them).
+  const signal::DeconvolutionOptions d;
+  const signal::WelchOptions w;
+  tr->add_option("--ir-pre", job->ir_pre_s, fmt::format("farina: window before t = 0, s (default {})", d.ir_pre_s));
+  tr->add_option("--ir-length", job->ir_length_s, fmt::format("farina: window after t = 0, s (default {})", d.ir_length_s));
+  tr->add_option("--ir-fade-out", job->ir_fade_out_s,
+                 fmt::format("farina: half-Hann fall at the window end, s (default {})", d.ir_fade_out_s));
+  tr->add_option("--regularisation", job->regularisation,
+                 fmt::format("farina: in-band regularisation relative to max |X|^2 (default {})", d.regularisation));
+  tr->add_option("--harmonics", job->harmonics,
+                 fmt::format("farina: highest harmonic order separated (default {})", d.harmonics));
+  tr->add_option("--segment", job->segment, fmt::format("welch: segment length, samples (default {})", w.segment_length));
+  tr->add_option("--overlap", job->overlap, fmt::format("welch: segment overlap fraction (default {})", w.overlap));
+  tr->add_option("--align-delay", job->align_delay,
+                 fmt::format("welch: true | false, remove the bulk delay before averaging (default {})", w.align_delay));
+  commands.on(tr, [job]() {
+    const auto j = jobs::run_acoustic_transfer(*job);
+    double cmin = 1.0;
+    bool any = false;
+    for (const auto& p : j["points"])
+      for (const auto& c : p["coherence"])
+        if (c.is_number()) {
+          cmin = std::min(cmin, c.get<double>());
+          any = true;
+        }
+    std::printf("%s: %zu points x %zu frequencies = %zu rows at %g Hz", j["method"].get<std::string>().c_str(),
+                j["points"].size(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
+                j["sample_rate_hz"].get<double>());
+    if (any) std::printf(", lowest coherence %.4f", cmin);
+    std::printf("; wrote %s and its .json\n", job->output.c_str());
+    return 0;
+  });
+}
+
+}  // namespace
+
+void add_acoustic_verb(CLI::App& app, Commands& commands) {
   auto* ac = app.add_subcommand("acoustic", "acoustic measurement meshes, simulated measurements, field reconstruction");
   ac->require_subcommand(1);
-  std::vector<CommandHook> hooks;
-
   auto* mesh = ac->add_subcommand("mesh", "measurement meshes");
   mesh->require_subcommand(1);
-  {
-    auto job = std::make_shared<jobs::AcousticMeshSphereJob>();
-    auto* sph = mesh->add_subcommand("sphere", "geodesic sphere (subdivided icosahedron) and its measurement points");
-    sph->add_option("--diameter", job->diameter_m, "sphere diameter, m")->required();
-    sph->add_option("--resolution", job->resolution_m, "target mean edge length, m")->required();
-    sph->add_option("--elements", job->elements, "P0 (measure at triangle centroids on the sphere) or P1 (vertices)")
-        ->capture_default_str();
-    sph->add_option("--center", job->center, "sphere centre x,y,z in the robot base frame, m")->capture_default_str();
-    sph->add_option("--output", job->output, "mesh file: .msh (Gmsh 2.2), .ply or .mesh (Medit)")->required();
-    CommandHook h;
-    h.command = sph;
-    h.run = [job]() {
-      auto j = jobs::run_acoustic_mesh_sphere(*job);
-      std::printf("geodesic sphere D = %g m, frequency %d: %zu vertices, %zu triangles, edge mean %.4f m (min %.4f, "
-                  "max %.4f); %zu %s measurement points\n",
-                  j["diameter_m"].get<double>(), j["frequency"].get<int>(), j["vertices"].get<size_t>(),
-                  j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(), j["edge_min_m"].get<double>(),
-                  j["edge_max_m"].get<double>(), j["points"].get<size_t>(), j["elements"].get<std::string>().c_str());
-      std::printf("wrote %s, %s\n", j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
-      return 0;
-    };
-    hooks.push_back(h);
-  }
-  {
-    auto job = std::make_shared<jobs::AcousticSimulateJob>();
-    auto* sim = ac->add_subcommand("simulate", "simulated microphone measurements of analytic sources on a mesh");
-    sim->add_option("--mesh", job->mesh, "measurement mesh (.msh, .ply or .mesh, m, robot base frame); or --points");
-    sim->add_option("--points", job->points,
-                    "instead of a mesh: CSV x,y,z (m, robot base frame), e.g. the targets of a prediction (the "
-                    "analytic reference there)");
-    sim->add_option("--elements", job->elements,
-                    "P0 (triangle centroids) or P1 (vertices) (default: what the mesh file records, written by "
-                    "`acoustic mesh`; else P0)");
-    sim->add_option("--source", job->source,
-                    "monopole:x,y,z[,amp] | dipole:x,y,z,nx,ny,nz,d[,amp] | pointdipole:x,y,z,nx,ny,nz[,amp] | "
-                    "sphere:x,y,z,a,u, joined with +")
-        ->required();
-    sim->add_option("--frequencies", job->frequencies, "Hz: 500,1000 or 100:100:1000")->required();
-    sim->add_option("--sigma-position", job->sigma_position_m,
-                    "microphone position noise, standard deviation per axis, m (optional; default 0: exact positions)")
-        ->capture_default_str();
-    sim->add_option("--sigma-measure", job->sigma_measure,
-                    "relative pressure noise, standard deviation as a fraction of |P| (0.05 = 5 %; optional; default "
-                    "0: noise-free)")
-        ->capture_default_str();
-    sim->add_flag("--biased-noise", job->biased_noise, "biased model P (1 + e_a) exp(i e_phi) (amplitude and phase errors; the mean shrinks) instead of circular noise");
-    sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
-                    "phase sigma of the biased model, rad (default: --sigma-measure)");
-    sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
-    sim->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
-    sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
-    sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")->required();
-    CommandHook h;
-    h.command = sim;
-    h.run = [job]() {
-      auto j = jobs::run_acoustic_simulate(*job);
-      std::printf("simulated %zu points x %zu frequencies = %zu rows (%s, seed %lu, %s noise, mean factor %.6f); wrote "
-                  "%s and its .json\n",
-                  j["points"].get<size_t>(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
-                  j.value("elements", std::string("points file")).c_str(), j["seed"].get<unsigned long>(),
-                  job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
-                  job->output.c_str());
-      return 0;
-    };
-    hooks.push_back(h);
-  }
-  {
-    auto job = std::make_shared<jobs::AcousticPredictJob>();
-    auto* pr = ac->add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
-    pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
-        ->required();
-    pr->add_option("--targets", job->targets, "CSV x,y,z (m)")->required();
-    pr->add_option("--method", job->method,
-                   "expansion | equivalent-sources | bem-cl (combined layer) | bem-sl (single layer; fails at interior "
-                   "eigenfrequencies)")
-        ->capture_default_str();
-    pr->add_option("--mesh", job->mesh, "measurement mesh = BEM surface (.msh, .ply or .mesh); required for bem-*");
-    pr->add_option("--elements", job->elements,
-                   "bem-*: P0 (collocation at element centroids) or P1 (vertices) (default: what the mesh file "
-                   "records; else P0)");
-    pr->add_option("--geometry", job->geometry,
-                   "bem-*: auto | sphere (exact) | curved (PN triangles) | flat; auto: sphere when the vertices lie "
-                   "on one, else curved, and flat when the P0 measurements lie at the flat triangles' centroids")
-        ->capture_default_str();
-    pr->add_option("--match-tolerance", job->match_tolerance_m,
-                   "bem-*: measurement position to collocation point tolerance, m")
-        ->capture_default_str();
-    pr->add_option("--eta", job->eta, "bem-cl: coupling eta, 1/m (default: k)");
-    pr->add_option("--tikhonov", job->tikhonov,
-                   "bem-*: Tikhonov lambda relative to s_1 instead of a plain solve (0: plain; small problems)")
-        ->capture_default_str();
-    pr->add_option("--quadrature-tolerance", job->quadrature_tolerance,
-                   "bem-*: relative error target of each element integral")
-        ->capture_default_str();
-    pr->add_option("--gmres-tolerance", job->gmres_tolerance, "bem-*: GMRES relative residual")->capture_default_str();
-    pr->add_option("--lu-max-unknowns", job->lu_max_unknowns, "bem-*: dense LU up to this size, GMRES above (< 0: 300 for bem-cl, 1500 for bem-sl)")
-        ->capture_default_str();
-    pr->add_option("--threads", job->threads, "bem-*: assembly / matvec threads")->capture_default_str();
-    pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m (default: fitted sphere centre)");
-    pr->add_option("--order", job->order,
-                   "spherical-wave expansion order N (default ceil(k r_src) + 3 from the source region)");
-    pr->add_option("--source-radius", job->source_radius_m,
-                   "radius of the source region about the centre, m (default: estimated per frequency from the data, "
-                   "the smallest order ceil(k r) + 3 within 5 % of the least-squares GCV minimum); predictions "
-                   "inside it are marked invalid");
-    pr->add_option("--retraction", job->retraction,
-                   "equivalent sources at c + retraction (x - c), 0 < retraction < 1 (default: automatic, two shells "
-                   "of radius N/k and 0.8 N/k about the source region)");
-    pr->add_option("--regularisation", job->regularisation, "gcv | lcurve | none | fixed:LAMBDA (relative to s_1)")
-        ->capture_default_str();
-    pr->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
-    pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
-    pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension replaced; per-target validity, reliability)")->required();
-    CommandHook h;
-    h.command = pr;
-    h.run = [job]() {
-      auto j = jobs::run_acoustic_predict(*job);
-      for (const auto& e : j["frequencies"]) {
-        const double cond = e["condition_number"].is_number() ? e["condition_number"].get<double>() : INFINITY;
-        if (e.contains("solver"))
-          std::printf("%10.2f Hz: %zu unknowns, %s, %d iterations, residual %.3e, cond ~%.3e, assembly %.2f s, "
-                      "solve %.2f s\n",
-                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(),
-                      e["solver"].get<std::string>().c_str(), e["iterations"].get<int>(),
-                      e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
-                      e["solve_s"].get<double>());
-        else
-          std::printf("%10.2f Hz: %zu unknowns, source radius %.3f m (%s), lambda %.3e, dof %.1f, residual %.3e, "
-                      "cond %.3e\n",
-                      e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
-                      e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
-                      e["lambda"].get<double>(), e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
-                      cond);
-      }
-      std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
-                  j["rows"].get<size_t>(), job->output.c_str());
-      if (!j.value("reliable", true)) {
-        std::printf("NOT RELIABLE (exit %d): see reliability_issues in the .json\n", exit_code::kUnreliable);
-        return exit_code::kUnreliable;
-      }
-      return 0;
-    };
-    hooks.push_back(h);
-  }
-  {
-    auto job = std::make_shared<jobs::AcousticEvaluateJob>();
-    auto* ev = ac->add_subcommand("evaluate", "error of predicted pressures against reference pressures");
-    ev->add_option("--predicted", job->predicted, "CSV x,y,z,frequency,re,im")->required();
-    ev->add_option("--reference", job->reference, "CSV x,y,z,frequency,re,im")->required();
-    ev->add_option("--tolerance", job->tolerance_m, "position match tolerance, m")->capture_default_str();
-    ev->add_option("--output", job->output, "optional JSON report");
-    CommandHook h;
-    h.command = ev;
-    h.run = [job]() {
-      auto j = jobs::run_acoustic_evaluate(*job);
-      std::printf("%12s %8s %14s %14s %14s\n", "frequency_hz", "points", "rel_l2_error", "max_error_pa", "max_err_rel");
-      for (const auto& e : j["frequencies"])
-        std::printf("%12.3f %8zu %14.6e %14.6e %14.6e\n", e["frequency_hz"].get<double>(), e["points"].get<size_t>(),
-                    e["relative_l2_error"].get<double>(), e["max_error_pa"].get<double>(),
-                    e["max_error_relative"].get<double>());
-      std::printf("all frequencies: relative L2 error %.6e\n", j["relative_l2_error"].get<double>());
-      return 0;
-    };
-    hooks.push_back(h);
-  }
-  return hooks;
+  add_mesh_sphere(*mesh, commands);
+  add_mesh_offset(*mesh, commands);
+  add_simulate(*ac, commands);
+  add_predict(*ac, commands);
+  add_evaluate(*ac, commands);
+  add_collect(*ac, commands);
+  add_campaign(*ac, commands);
+  add_transfer(*ac, commands);
 }

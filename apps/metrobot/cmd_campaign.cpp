@@ -37,7 +37,7 @@ int report(const jobs::CampaignRunResult& r, const std::string& journal) {
 }
 }  // namespace
 
-std::vector<CommandHook> add_campaign_commands(CLI::App& app) {
+void add_campaign_verb(CLI::App& app, Commands& commands) {
   auto args = std::make_shared<CampaignArgs>();
   auto* camp = app.add_subcommand("campaign", "durable measurement campaigns (journal, resume after crash or stop)");
   camp->require_subcommand(1);
@@ -55,19 +55,17 @@ std::vector<CommandHook> add_campaign_commands(CLI::App& app) {
   status->add_option("--journal", args->journal, "journal directory")->required();
   status->add_flag("--json", args->json, "machine-readable JSON on stdout");
 
-  std::vector<CommandHook> hooks;
-  hooks.push_back({run, [args] {
-                     const auto* stop = exec::install_stop_signal_handlers();
-                     return report(jobs::campaign_run(args->config, args->journal, stop), args->journal);
-                   }});
-  hooks.push_back({resume, [args] {
-                     const auto* stop = exec::install_stop_signal_handlers();
-                     return report(jobs::campaign_resume(args->journal, stop), args->journal);
-                   }});
-  hooks.push_back({status, [args] {
-                     if (args->json) std::printf("%s\n", jobs::campaign_status(args->journal).dump(1).c_str());
-                     else std::fputs(jobs::format_campaign_status(args->journal).c_str(), stdout);
-                     return 0;
-                   }});
-  return hooks;
+  commands.on(run, [args] {
+    const auto* stop = exec::install_stop_signal_handlers();
+    return report(jobs::campaign_run(args->config, args->journal, stop), args->journal);
+  });
+  commands.on(resume, [args] {
+    const auto* stop = exec::install_stop_signal_handlers();
+    return report(jobs::campaign_resume(args->journal, stop), args->journal);
+  });
+  commands.on(status, [args] {
+    if (args->json) std::printf("%s\n", jobs::campaign_status(args->journal).dump(1).c_str());
+    else std::fputs(jobs::format_campaign_status(args->journal).c_str(), stdout);
+    return 0;
+  });
 }

@@ -1,4 +1,4 @@
-// `metrobot handeye ...` commands (see commands.hpp).
+// `metrobot handeye solve|simulate`: hand-eye calibration from pose pairs.
 #include <cstdio>
 #include <memory>
 
@@ -23,10 +23,9 @@ void add_noise_flags(CLI::App* c, handeye::NoiseModel& n) {
 
 }  // namespace
 
-std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
+void add_handeye_verb(CLI::App& app, Commands& commands) {
   auto* he = app.add_subcommand("handeye", "hand-eye calibration (AX = XB / AX = ZB, eye-in-hand or eye-to-hand)");
   he->require_subcommand(1);
-  std::vector<CommandHook> hooks;
   {
     auto job = std::make_shared<jobs::HandeyeSolveJob>();
     auto eye_to_hand = std::make_shared<bool>(false);
@@ -50,16 +49,13 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
                   "reported stds are always scaled by the fitted noise")
         ->capture_default_str();
     s->add_option("--output", job->output, "output JSON")->required();
-    CommandHook h;
-    h.command = s;
-    h.run = [job, eye_to_hand]() {
+    commands.on(s, [job, eye_to_hand]() {
       job->solve.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
       auto j = jobs::run_handeye_solve(*job);
       std::printf("%s", j["brief_report"].get<std::string>().c_str());
       std::printf("wrote %s\n", job->output.c_str());
       return 0;
-    };
-    hooks.push_back(h);
+    });
   }
   {
     auto job = std::make_shared<jobs::HandeyeSimulateJob>();
@@ -88,9 +84,7 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
     s->add_flag("--evaluate", job->evaluate, "solve every trial with every method and write evaluation.json");
     s->add_option("--seed", job->seed, "random seed")->capture_default_str();
     s->add_option("--output", job->output, "output directory")->required();
-    CommandHook h;
-    h.command = s;
-    h.run = [job, eye_to_hand, roll_mode]() {
+    commands.on(s, [job, eye_to_hand, roll_mode]() {
       job->simulation.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
       job->simulation.cycle_rolls = *roll_mode == "cycle";
       auto j = jobs::run_handeye_simulate(*job);
@@ -114,8 +108,6 @@ std::vector<CommandHook> add_handeye_commands(CLI::App& app) {
         }
       }
       return 0;
-    };
-    hooks.push_back(h);
+    });
   }
-  return hooks;
 }

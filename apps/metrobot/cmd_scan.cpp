@@ -1,29 +1,33 @@
-// `metrobot scan ...` commands (see commands.hpp): scan evaluate (quality of a
-// reconstruction against a reference mesh). `scan run` and `scan reconstruct`
-// are added below, in the marked place.
-#include "commands.hpp"
-#include "metrobot/jobs/common.hpp"
-
+// `metrobot scan evaluate|reconstruct|run`: quality of a reconstruction
+// against a reference mesh; registration and fusion of depth frames; simulated
+// scan campaigns (hand-eye, views, reconstruction, metrics).
 #include <cstdio>
 #include <memory>
+#include <string>
 
+#include "commands.hpp"
+#include "metrobot/core/exit_codes.hpp"
+#include "metrobot/execution/runner.hpp"
+#include "metrobot/jobs/campaign_jobs.hpp"
+#include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/scan_evaluate.hpp"
+#include "metrobot/jobs/scan_jobs.hpp"
 
 using namespace metrobot;
 
 namespace {
 
-CommandHook add_scan_evaluate(CLI::App& scan) {
+void add_scan_evaluate(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::ScanEvaluateJob>();
-  auto* ev = scan.add_subcommand("evaluate", "quality of a reconstruction against a reference mesh (accuracy, "
+  auto* ev = parent.add_subcommand("evaluate", "quality of a reconstruction against a reference mesh (accuracy, "
                                              "completeness, Chamfer, F-score, Hausdorff 95), absolute and aligned");
   ev->add_option("--reconstruction", job->reconstruction, "PLY point cloud or mesh, robot base frame, m")->required();
   ev->add_option("--reference", job->reference,
                  "reference mesh (.ply .stl .obj ...) or bunny | box:SX,SY,SZ | cylinder:R,H | sphere:R | composite[:L]")
       ->required();
   ev->add_option("--reference-pose", job->reference_pose, std::string("T_base_object: ") + jobs::kPoseArgHelp);
-  auto* sc = ev->add_option("--scale", job->scale, "uniform scale of the reference about its origin");
-  auto* sz = ev->add_option("--size-m", job->size_m, "scale the reference so that its largest extent is this, m");
+  auto* sc = ev->add_option("--scale", job->scale, "uniform scale of the reference about its origin (default: none)");
+  auto* sz = ev->add_option("--size-m", job->size_m, "scale the reference so that its largest extent is this, m (default: none)");
   sc->excludes(sz);
   ev->add_option("--views", job->views,
                  "camera poses T_base_camera for the observability mask: CSV x,y,z,qx,qy,qz,qw or JSON list of 4x4");
@@ -35,25 +39,87 @@ CommandHook add_scan_evaluate(CLI::App& scan) {
   auto no_align_flag = std::make_shared<bool>(false);
   ev->add_flag("--no-align", *no_align_flag, "absolute metrics only");
   ev->add_option("--output", job->output, "JSON report");
-  CommandHook h;
-  h.command = ev;
-  h.run = [job, no_align_flag]() {
+  commands.on(ev, [job, no_align_flag]() {
     job->align = !*no_align_flag;
     const auto j = jobs::run_scan_evaluate(*job);
     std::fputs(j["report"].get<std::string>().c_str(), stdout);
     if (!job->output.empty()) std::printf("wrote %s\n", job->output.c_str());
     return 0;
-  };
-  return h;
+  });
+}
+
+
+void add_scan_reconstruct(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::ScanReconstructJob>();
+  auto* rc = parent.add_subcommand("reconstruct", "register and fuse a directory of depth frames into a mesh (robot frame)");
+  rc->add_option("--frames", job->frames, "directory of frame_NNNNNN.json + .depth.f32")->required();
+  rc->add_option("--output", job->output, "output directory: mesh.ply, cloud.ply, poses.csv, reconstruction.json")
+      ->required();
+  rc->add_option("--handeye", job->handeye, "hand-eye JSON with T_flange_camera, or 'identity' (default: the handeye.json `scan run` wrote for "
+                 "FRAMES = OUT/campaign/data, else FRAMES/handeye.json; none found: exit 2)");
+  rc->add_option("--method", job->method, "none | sequential | pose-graph")->capture_default_str();
+  rc->add_option("--reference", job->reference, "reference object (bunny, sphere:R, mesh file) for the object pose");
+  rc->add_option("--reference-pose", job->reference_pose, std::string("start of the object-pose ICP, T_base_object: ") + jobs::kPoseArgHelp + "; without it the reference is found by "
+                 "global registration (FPFH + RANSAC), then ICP");
+  commands.on(rc, [job]() {
+    nlohmann::json j;
+    try {
+      j = jobs::run_scan_reconstruct(*job, exec::install_stop_signal_handlers());
+    } catch (const scan::StopRequested&) {
+      std::printf("stopped before the end of the reconstruction: nothing written; run the same command again\n");
+      return exit_code::kPaused;
+    }
+    std::printf("%s\nwrote %s/{mesh.ply, cloud.ply, poses.csv, reconstruction.json}\n",
+                j["brief_report"].get<std::string>().c_str(), job->output.c_str());
+    return 0;
+  });
+}
+
+void add_scan_run(CLI::App& parent, Commands& commands) {
+  auto config = std::make_shared<std::string>();
+  auto output = std::make_shared<std::string>();
+  auto* run = parent.add_subcommand("run", "simulated scan campaign: hand-eye, ring of views, reconstruction, metrics");
+  run->add_option("config", *config, "scan YAML (see examples/scan-bunny.yaml)")->required();
+  run->add_option("--output", *output, "output directory")->required();
+  commands.on(run, [config, output]() {
+    const auto cfg = jobs::ScanRunConfig::from_yaml(*config);
+    const auto j = jobs::run_scan_campaign(cfg, *output, exec::install_stop_signal_handlers());
+    if (j.value("paused", false)) {
+      std::printf("paused after %d of the frames (%d remaining); run the same command again to resume\n",
+                  j["campaign"]["measured"].get<int>(), j["campaign"]["remaining"].get<int>());
+      return jobs::kCampaignPaused;
+    }
+    const auto& s = j["summary"];
+    std::printf("%s\n", j["reconstruction"]["registration"]["brief_report"].get<std::string>().c_str());
+    std::printf("hand-eye used: %.3f mm / %.3f mrad from the truth; seed %lu\n",
+                s["handeye_error_used_translation_m"].get<double>() * 1e3,
+                s["handeye_error_used_rotation_rad"].get<double>() * 1e3, j["seed"].get<unsigned long>());
+    if (s.contains("handeye_error_model_equivalent_translation_m"))
+      std::printf("  (%.3f mm / %.3f mrad from the truth the believed model can hold; its own error at the views "
+                  "%.3f mm RMS)\n",
+                  s["handeye_error_model_equivalent_translation_m"].get<double>() * 1e3,
+                  s["handeye_error_model_equivalent_rotation_rad"].get<double>() * 1e3,
+                  s["kinematic_model_error_rms_m"].get<double>() * 1e3);
+    std::printf("robot frame, observed part: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f, Hausdorff95 %.3f mm\n",
+                s["chamfer_m"].get<double>() * 1e3, s["fscore_0_5mm"].get<double>(), s["fscore_1mm"].get<double>(),
+                s["hausdorff95_m"].get<double>() * 1e3);
+    std::printf("wrote %s/{mesh.ply, cloud.ply, poses.csv, report.json, report.html, config.json, campaign/}\n",
+                output->c_str());
+    if (!j.value("reliable", true)) {
+      for (const auto& issue : j["reliability_issues"])
+        std::fprintf(stderr, "metrobot: warning: %s\n", issue.get<std::string>().c_str());
+      return exit_code::kUnreliable;
+    }
+    return 0;
+  });
 }
 
 }  // namespace
 
-std::vector<CommandHook> add_scan_commands(CLI::App& app) {
+void add_scan_verb(CLI::App& app, Commands& commands) {
   auto* scan = app.add_subcommand("scan", "geometric scan: simulated depth camera, reconstruction, quality metrics");
   scan->require_subcommand(1);
-  std::vector<CommandHook> hooks;
-  hooks.push_back(add_scan_evaluate(*scan));
-  // ---- `scan run` and `scan reconstruct` go here (one add_scan_<name>(*scan) each, as above).
-  return hooks;
+  add_scan_evaluate(*scan, commands);
+  add_scan_reconstruct(*scan, commands);
+  add_scan_run(*scan, commands);
 }

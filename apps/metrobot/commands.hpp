@@ -1,26 +1,54 @@
 #pragma once
-// Command groups register their subcommands here; main() runs the one parsed.
-// Each group lives in its own cmd_<group>.cpp. A command returns its exit
-// status; InputError thrown from it becomes exit status 2 in main().
+// The metrobot command line. Each top-level verb lives in its own
+// cmd_<verb>.cpp: its add_<verb>_verb() creates the verb's subcommand tree and
+// registers the handler of every leaf command with Commands::on(). After the
+// parse, Commands::run_parsed() runs the handler of the leaf that was parsed,
+// looked up by the command itself, so no verb depends on another one or on the
+// order the verbs are added in. A handler returns its exit status
+// (metrobot/core/exit_codes.hpp); an InputError thrown from it becomes exit
+// status 2 in main().
 #include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
-struct CommandHook {
-  CLI::App* command = nullptr;
-  std::function<int()> run;
+class Commands {
+ public:
+  using Handler = std::function<int()>;
+  /// Registers `run` as what the leaf command `cmd` does.
+  void on(CLI::App* cmd, Handler run);
+  /// The handler registered for `cmd`, or nullptr.
+  const Handler* handler(const CLI::App* cmd) const;
+  /// The deepest subcommand the parse selected (the app itself when none).
+  static const CLI::App* parsed_leaf(const CLI::App& app);
+  /// Runs the handler of the parsed leaf command; throws std::logic_error
+  /// when it has none (a command added without a handler).
+  int run_parsed(const CLI::App& app) const;
+
+ private:
+  std::map<const CLI::App*, Handler> handlers_;
 };
 
-std::vector<CommandHook> add_campaign_commands(CLI::App& app);
-std::vector<CommandHook> add_plan_commands(CLI::App& app);
-std::vector<CommandHook> add_tool_commands(CLI::App& app);
-// Filled in by their groups (cmd_handeye.cpp, cmd_scan.cpp, cmd_transfer.cpp).
-std::vector<CommandHook> add_handeye_commands(CLI::App& app);
-std::vector<CommandHook> add_scan_commands(CLI::App& app);
-/// Adds `transfer` under the existing `acoustic` subcommand (registered first).
-std::vector<CommandHook> add_transfer_commands(CLI::App& app);
-/// Adds `collect` and `mesh offset` under the existing `acoustic` subcommand.
-std::vector<CommandHook> add_acoustic_campaign_commands(CLI::App& app);
-/// Adds `reconstruct` and `run` under the `scan` subcommand.
-std::vector<CommandHook> add_scan_run_commands(CLI::App& app);
+/// One line of the exit-status table (`metrobot --help`, README "Exit statuses").
+struct ExitStatusDoc {
+  int code;
+  const char* meaning;
+};
+/// Every exit status of metrobot/core/exit_codes.hpp, in increasing order.
+const std::vector<ExitStatusDoc>& exit_status_docs();
+
+/// The whole command line: global flags, every verb and its handlers.
+/// `quiet` receives -q/--quiet.
+void build_cli(CLI::App& app, Commands& commands, bool& quiet);
+
+// The verbs (one file each).
+void add_run_verb(CLI::App& app, Commands& commands);        // cmd_run.cpp
+void add_calibrate_verb(CLI::App& app, Commands& commands);  // cmd_calibrate.cpp
+void add_plan_verb(CLI::App& app, Commands& commands);       // cmd_plan.cpp
+void add_tool_verb(CLI::App& app, Commands& commands);       // cmd_tool.cpp
+void add_campaign_verb(CLI::App& app, Commands& commands);   // cmd_campaign.cpp
+void add_acoustic_verb(CLI::App& app, Commands& commands);   // cmd_acoustic.cpp
+void add_handeye_verb(CLI::App& app, Commands& commands);    // cmd_handeye.cpp
+void add_scan_verb(CLI::App& app, Commands& commands);       // cmd_scan.cpp

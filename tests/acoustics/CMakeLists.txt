@@ -1,8 +1,5 @@
+# The acoustics module's own tests: they link metrobot::acoustics only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_SOURCES)
-  metrobot_test(test_acoustics ${TEST_SOURCES})
-endif()
-if(TARGET test_acoustics)
-  target_link_libraries(test_acoustics PRIVATE nlohmann_json::nlohmann_json)
-  add_dependencies(test_acoustics metrobot)
-endif()
+metrobot_test(test_acoustics MODULE metrobot::acoustics LABEL unit SOURCES ${TEST_SOURCES}
+  SLOW Reconstruction.SourceRegionOrderOnALargeMeasurementSphere BemSphere.SingleLayerAwayFromEigenfrequenciesAndTikhonov
+       BemSphere.IrregularFrequenciesCombinedHoldsSingleFails)

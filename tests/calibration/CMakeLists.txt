@@ -1,1 +1,2 @@
-metrobot_test(test_calibration test_model.cpp test_identification.cpp)
+# The calibration module's own tests: they link metrobot::calibration only.
+metrobot_test(test_calibration MODULE metrobot::calibration LABEL unit SOURCES test_model.cpp test_identification.cpp)

@@ -1,7 +1,8 @@
-metrobot_test(test_cli test_calibrate_cli.cpp)
-target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
-add_dependencies(test_cli metrobot)
+# The command line as a user runs it (tests/support/cli_runner.hpp), and the
+# command tree itself (metrobot_cli: every subcommand's help, the dispatcher).
+file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(REMOVE_ITEM TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/test_main_job.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_usability.cpp)
+metrobot_test(test_cli MODULE metrobot_cli LABEL e2e SOURCES ${TEST_SOURCES})
 # The main job end to end (README figures, Chromium render, UR10e example).
-metrobot_test(test_main_job test_main_job.cpp test_cli_usability.cpp)
-target_link_libraries(test_main_job PRIVATE nlohmann_json::nlohmann_json)
-add_dependencies(test_main_job metrobot)
+metrobot_test(test_main_job MODULE metrobot::jobs LABEL e2e SOURCES test_main_job.cpp test_cli_usability.cpp)

@@ -20,6 +20,7 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_util.hpp"
 #include "metrobot/robot/kinematics.hpp"
+#include "cli_runner.hpp"
 
 namespace fs = std::filesystem;
 using namespace metrobot;
@@ -36,13 +37,8 @@ struct CliResult {
 };
 
 CliResult run(const std::string& args) {
-  std::string cmd = kBin + " -q " + args + " 2>&1";
-  std::array<char, 4096> buf{};
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  const auto r = testsupport::run_cli_merged("-q " + args);
+  return {r.status, r.out};
 }
 
 fs::path scratch(const std::string& name) {

@@ -7,7 +7,7 @@
 
 #include <unistd.h>
 
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 
 namespace {
 const std::string kData = METROBOT_DATA_DIR;

@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 #include "metrobot/core/files.hpp"
 
 namespace fs = std::filesystem;

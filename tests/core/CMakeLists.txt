@@ -1,1 +1,2 @@
-metrobot_test(test_core test_csv.cpp test_geometry.cpp test_files.cpp test_triangle_bvh.cpp test_suggest.cpp)
+# The core module's own tests: they link metrobot::core only.
+metrobot_test(test_core MODULE metrobot::core LABEL unit SOURCES test_csv.cpp test_geometry.cpp test_files.cpp test_triangle_bvh.cpp test_suggest.cpp)

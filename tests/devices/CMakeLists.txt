@@ -1,4 +1,3 @@
+# The devices module's own tests: they link metrobot::devices only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_SOURCES)
-  metrobot_test(test_devices ${TEST_SOURCES})
-endif()
+metrobot_test(test_devices MODULE metrobot::devices LABEL unit SOURCES ${TEST_SOURCES})

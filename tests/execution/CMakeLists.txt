@@ -1,4 +1,3 @@
+# The execution module's own tests: they link metrobot::execution only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_SOURCES)
-  metrobot_test(test_execution ${TEST_SOURCES})
-endif()
+metrobot_test(test_execution MODULE metrobot::execution LABEL unit SOURCES ${TEST_SOURCES})

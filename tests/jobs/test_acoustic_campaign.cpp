@@ -28,6 +28,7 @@
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/report/surface.hpp"
 #include "metrobot/robot/kinematics.hpp"
+#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -43,11 +44,9 @@ fs::path scratch(const std::string& name) {
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const std::string errfile = (fs::temp_directory_path() / ("mb_jobs_err_" + std::to_string(::getpid()))).string();
-  const int rc = std::system((std::string(METROBOT_BINARY) + " --quiet " + args + " >/dev/null 2>" + errfile).c_str());
-  if (err) *err = read_text_file(errfile);
-  std::remove(errfile.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  const auto r = testsupport::run_cli_shell("--quiet " + args);
+  if (err) *err = r.err;
+  return r.status;
 }
 
 const char* kSource = "monopole:0.52,0.01,0.46+pointdipole:0.49,-0.01,0.45,1,0.5,0.2,0.05";

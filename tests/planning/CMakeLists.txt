@@ -1,8 +1,4 @@
+# The planning module's own tests: they link metrobot::planning only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_SOURCES)
-  metrobot_test(test_planning ${TEST_SOURCES})
-endif()
-if(TARGET test_planning)
-  target_link_libraries(test_planning PRIVATE nlohmann_json::nlohmann_json)
-  add_dependencies(test_planning metrobot)
-endif()
+metrobot_test(test_planning MODULE metrobot::planning LABEL unit SOURCES ${TEST_SOURCES}
+  SLOW TrajectoryPlan.SphereCampaignInTableAndWallCellHasPathOrReasonForEveryWaypoint)

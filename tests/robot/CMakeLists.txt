@@ -1,1 +1,2 @@
-metrobot_test(test_robot test_kinematics.cpp)
+# The robot module's own tests: they link metrobot::robot only.
+metrobot_test(test_robot MODULE metrobot::robot LABEL unit SOURCES test_kinematics.cpp)

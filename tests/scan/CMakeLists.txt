@@ -1,6 +1,4 @@
+# The scan module's own tests: they link metrobot::scan only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(TEST_SOURCES)
-  metrobot_test(test_scan ${TEST_SOURCES})
-  target_link_libraries(test_scan PRIVATE nlohmann_json::nlohmann_json)
-  add_dependencies(test_scan metrobot)
-endif()
+metrobot_test(test_scan MODULE metrobot::scan LABEL unit SOURCES ${TEST_SOURCES}
+  SLOW Registration.PoseGraphPriorsKeepAbsolutePosition)

@@ -15,6 +15,7 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/scan/camera.hpp"
 #include "metrobot/scan/objects.hpp"
+#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::scan;
@@ -31,13 +32,8 @@ struct CliResult {
 };
 
 CliResult run(const std::string& args) {
-  const std::string cmd = kBin + " -q " + args + " 2>&1";
-  std::array<char, 4096> buf{};
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  const auto r = testsupport::run_cli_merged("-q " + args);
+  return {r.status, r.out};
 }
 
 Iso3 look_at(const Vec3& c, const Vec3& target) {

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "metrobot/core/files.hpp"
+#include "cli_runner.hpp"
 
 namespace fs = std::filesystem;
 
@@ -19,12 +20,8 @@ const std::string kBin = METROBOT_BINARY;
 const std::string kSrc = METROBOT_SOURCE_DIR;
 
 std::pair<int, std::string> run(const std::string& args) {
-  std::array<char, 4096> buf{};
-  std::string out;
-  FILE* p = popen((kBin + " -q " + args + " 2>&1").c_str(), "r");
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  const auto r = testsupport::run_cli_merged("-q " + args);
+  return {r.status, r.out};
 }
 
 fs::path scratch(const std::string& name) {

@@ -1,5 +1,6 @@
 #pragma once
-// Helpers shared by the execution tests: temp dirs, running the CLI.
+// Helpers shared by the execution, devices and CLI tests: the shipped Panda,
+// temp dirs, small campaign YAMLs; running the CLI (cli_runner.hpp).
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_runner.hpp"
 #include "metrobot/robot/robot_model.hpp"
 
 namespace testutil {
@@ -55,55 +57,10 @@ inline std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
-/// Starts the metrobot binary with args; stdout/stderr to files. Returns the pid.
-inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& out_file, const std::string& err_file) {
-  pid_t pid = ::fork();
-  if (pid == 0) {
-    int o = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    int e = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(o, 1);
-    ::dup2(e, 2);
-    std::vector<char*> argv;
-    std::string bin = METROBOT_BINARY;
-    argv.push_back(bin.data());
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(bin.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-/// Exit status, or 128 + signal number when killed.
-inline int wait_status(pid_t pid) {
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  if (WIFEXITED(st)) return WEXITSTATUS(st);
-  if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
-  return -1;
-}
-
-struct CliResult {
-  int status;
-  std::string out, err;
-};
-
-inline CliResult run_cli(const std::vector<std::string>& args) {
-  const std::string d = temp_dir("cli");
-  pid_t pid = spawn_cli(args, d + "/out", d + "/err");
-  CliResult r{wait_status(pid), slurp(d + "/out"), slurp(d + "/err")};
-  fs::remove_all(d);
-  return r;
-}
-
-/// The same with the arguments in one line, split at white space (no quoting).
-inline CliResult run_cli(const std::string& args) {
-  std::vector<std::string> v;
-  std::istringstream ss(args);
-  for (std::string a; ss >> a;) v.push_back(a);
-  return run_cli(v);
-}
+using testsupport::CliResult;
+using testsupport::run_cli;
+using testsupport::spawn_cli;
+using testsupport::wait_status;
 
 /// sha256sum of a file through the coreutils tool (independent of the code under test).
 inline std::string sha256sum(const std::string& path) {

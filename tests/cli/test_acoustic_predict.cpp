@@ -17,6 +17,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
+#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -31,14 +32,10 @@ fs::path scratch_dir(const std::string& name) {
 }
 
 int run_cli(const std::string& args, std::string* out = nullptr, std::string* err = nullptr) {
-  const std::string base = (fs::temp_directory_path() / ("mb_acpred_" + std::to_string(::getpid()))).string();
-  const int rc = std::system(
-      (std::string(METROBOT_BINARY) + " --quiet " + args + " >" + base + ".out 2>" + base + ".err").c_str());
-  if (out) *out = read_text_file(base + ".out");
-  if (err) *err = read_text_file(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  const auto r = testsupport::run_cli_shell("--quiet " + args);
+  if (out) *out = r.out;
+  if (err) *err = r.err;
+  return r.status;
 }
 
 std::vector<Vec3> ring(int n, double r) {

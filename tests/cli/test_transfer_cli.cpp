@@ -18,6 +18,7 @@
 #include "metrobot/signal/audio_io.hpp"
 #include "metrobot/signal/sweep.hpp"
 #include "metrobot/signal/synthetic.hpp"
+#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::signal;
@@ -33,11 +34,9 @@ fs::path scratch(const std::string& name) {
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const std::string errfile = (fs::temp_directory_path() / ("mb_tr_err_" + std::to_string(::getpid()))).string();
-  const int rc = std::system((std::string(METROBOT_BINARY) + " --quiet " + args + " >/dev/null 2>" + errfile).c_str());
-  if (err) *err = read_text_file(errfile);
-  std::remove(errfile.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  const auto r = testsupport::run_cli_shell("--quiet " + args);
+  if (err) *err = r.err;
+  return r.status;
 }
 
 void write_text(const fs::path& p, const std::string& s) {

@@ -17,7 +17,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 #include <nlohmann/json.hpp>
 
 #include "metrobot/core/error.hpp"

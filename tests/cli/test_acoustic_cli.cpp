@@ -15,6 +15,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
+#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -29,11 +30,9 @@ fs::path scratch(const std::string& name) {
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const std::string errfile = (fs::temp_directory_path() / ("mb_ac_err_" + std::to_string(::getpid()))).string();
-  const int rc = std::system((std::string(METROBOT_BINARY) + " --quiet " + args + " >/dev/null 2>" + errfile).c_str());
-  if (err) *err = read_text_file(errfile);
-  std::remove(errfile.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  const auto r = testsupport::run_cli_shell("--quiet " + args);
+  if (err) *err = r.err;
+  return r.status;
 }
 
 // Noise-free pressures in the CSV equal the analytic field at the points.

@@ -1,0 +1,277 @@
+// `metrobot calibrate select|simulate|identify|compensate`: kinematic
+// calibration with a tracker measuring markers on the tool.
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/exit_codes.hpp"
+#include "metrobot/jobs/calibrate_jobs.hpp"
+
+using namespace metrobot;
+
+namespace {
+
+void print_selection(const nlohmann::json& j) {
+  const auto& s = j["selected_index"];
+  const auto& r = j["random_subset_index"];
+  std::printf("selected %d of %d candidates (%s sampler, seed %lu), %d parameters\n", j["selected"].get<int>(),
+              j["candidates"].get<int>(), j["sampler"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
+              j["n_parameters"].get<int>());
+  std::printf("  %-16s %12s %12s %12s %12s %12s %12s\n", "", "O1", "O2", "O3", "O4", "O5", "condition");
+  for (auto [name, x] : {std::pair{"selected", &s}, std::pair{"random subset", &r}})
+    std::printf("  %-16s %12.5g %12.5g %12.5g %12.5g %12.5g %12.5g\n", name, (*x)["O1"].get<double>(),
+                (*x)["O2"].get<double>(), (*x)["O3"].get<double>(), (*x)["O4"].get<double>(), (*x)["O5"].get<double>(),
+                (*x)["condition"].get<double>());
+}
+
+void print_identify(const nlohmann::json& j, const std::string& out) {
+  const auto& id = j["identification"];
+  std::printf("identified %d of %d parameters from %d configurations in %.3f s (%d LM iterations, %s)\n",
+              j["n_estimated"].get<int>(), j["n_parameters"].get<int>(), id["n_configurations"].get<int>(),
+              id["time_s"].get<double>(), id["iterations"].get<int>(),
+              id["converged"].get<bool>() ? "converged" : "NOT converged");
+  for (const auto& u : j["unidentifiable"])
+    std::printf("  held at nominal: %s (%s)\n", u["name"].get<std::string>().c_str(),
+                u["reason"].get<std::string>().c_str());
+  std::printf("  condition number of the scaled identification Jacobian: %.3g\n",
+              id["condition"].is_number() ? id["condition"].get<double>() : INFINITY);
+  if (j.contains("validation")) {
+    const auto& v = j["validation"];
+    std::printf("validation (%d configurations), marker error mean / RMS / max:\n", v["n_configurations"].get<int>());
+    auto line = [](const char* name, const nlohmann::json& s) {
+      std::printf("  %-36s %8.4f / %8.4f / %8.4f mm\n", name, s["mean_mm"].get<double>(), s["rms_mm"].get<double>(),
+                  s["max_mm"].get<double>());
+    };
+    line("before (nominal), vs measurements", v["before"]);
+    line("after (calibrated), vs measurements", v["after"]);
+    const auto& nf = v["noise_floor"];
+    std::printf("  %-36s %8.4f / %8.4f mm   (sigma %.4f mm per axis, %s)\n", "tracker noise alone (floor)",
+                nf["mean_mm"].get<double>(), nf["rms_mm"].get<double>(), nf["sigma_mm"].get<double>(),
+                nf["source"].get<std::string>().c_str());
+    std::printf("  'vs measurements' includes the tracker noise; the calibrated model's own error is about %.4f mm "
+                "RMS (after with the floor removed)\n",
+                v["model_error_rms_mm"].get<double>());
+    if (v.contains("truth_after")) {
+      line("before, vs noise-free truth", v["truth_before"]);
+      line("after, vs noise-free truth", v["truth_after"]);
+    }
+    std::printf("  predicted RMS error from the covariance: %.4f mm (noise excluded)\n", v["predicted_rms_mm"].get<double>());
+  }
+  std::printf("wrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", out.c_str());
+}
+
+/// Sampling of reachable configurations (select, simulate): a table plane
+/// below the robot and, for --sampler scan, the sphere the tool looks from.
+void add_sampling(CLI::App* c, calib::SamplingOptions& so, std::string& center) {
+  c->add_option("--sampler", so.sampler,
+                "random: uniform in the joint limits; scan: tool pointing at --scan-center from a half-sphere of "
+                "radius --scan-radius, as a 3D scan would")
+      ->capture_default_str();
+  c->add_option("--table-height", so.table_height_m, "z of the table plane in the robot base frame, m")
+      ->capture_default_str();
+  c->add_option("--clearance", so.clearance_m,
+                "markers and distal link origins stay this far above the table plane, m")
+      ->capture_default_str();
+  c->add_option("--scan-center", center, "scan sampler: point looked at, x,y,z in the robot base frame, m")
+      ->default_str("0.5,0,0.15");
+  c->add_option("--scan-radius", so.scan_radius_m, "scan sampler: distance of the tool-link origin from --scan-center, m")
+      ->capture_default_str();
+}
+
+void parse_center(const std::string& s, calib::SamplingOptions& so) {
+  if (s.empty()) return;
+  std::vector<double> v;
+  std::stringstream ss(s);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      throw InputError("", 0, "--scan-center", "expected x,y,z in metres (base frame)", s);
+    }
+  }
+  if (v.size() != 3) throw InputError("", 0, "--scan-center", "expected three values x,y,z in metres", s);
+  so.scan_center_m = Vec3(v[0], v[1], v[2]);
+}
+
+
+struct SelectArgs {
+  jobs::SelectJob job;
+  std::string center;
+};
+struct SimulateArgs {
+  jobs::SimulateJob job;
+  double noise_mm = 0.2;
+  std::string center;
+};
+struct IdentifyArgs {
+  jobs::IdentifyJob job;
+  double robust_scale_mm = 1.0, noise_mm = 0;
+};
+struct CompensateArgs {
+  jobs::CompensateJob job;
+};
+
+void add_select(CLI::App& cal, Commands& commands) {
+  auto a = std::make_shared<SelectArgs>();
+  auto* sel = cal.add_subcommand("select", "pick the K most informative of N reachable candidate configurations");
+  sel->add_option("--robot", a->job.robot, "URDF file (or shipped name: panda, ur10e)")->required();
+  sel->add_option("--tool-link", a->job.tool_link, "link carrying the markers")->required();
+  sel->add_option("--markers", a->job.markers, "markers YAML (key markers: list of [x,y,z] m, tool-link frame)")->required();
+  sel->add_option("--candidates", a->job.candidates, "number of reachable candidates sampled")->capture_default_str();
+  sel->add_option("--select", a->job.select,
+                  "number of configurations to keep (at least the minimum the parameters need: Panda 6, UR10e 5 with 7 "
+                  "markers; refused below)")
+      ->capture_default_str();
+  add_sampling(sel, a->job.sampling, a->center);
+  sel->add_option("--seed", a->job.seed, "random seed (sampling), echoed in OUTPUT.json")->capture_default_str();
+  sel->add_option("--output", a->job.output, "output CSV (q1..qN, rad); the summary goes to OUTPUT.json")->required();
+
+  commands.on(sel, [a]() {
+    parse_center(a->center, a->job.sampling);
+    const auto j = jobs::run_select(a->job);
+    print_selection(j);
+    std::printf("wrote %s\n", a->job.output.c_str());
+    if (!j["reliable"].get<bool>()) {
+      for (const auto& i : j["reliability_issues"])
+        std::fprintf(stderr, "metrobot: WARNING: selection NOT reliable: %s\n", i.get<std::string>().c_str());
+      return exit_code::kUnreliable;
+    }
+    return exit_code::kOk;
+  });
+}
+
+void add_simulate(CLI::App& cal, Commands& commands) {
+  auto a = std::make_shared<SimulateArgs>();
+  auto* sim = cal.add_subcommand("simulate", "measure a simulated robot with a simulated tracker");
+  sim->add_option("--robot", a->job.robot, "URDF file (or shipped name)")->required();
+  sim->add_option("--tool-link", a->job.tool_link, "link carrying the markers (default: the longest chain's leaf)");
+  sim->add_option("--markers", a->job.markers, "markers YAML (list of [x,y,z] m, tool-link frame)")->required();
+  auto* oc = sim->add_option("--configs", a->job.configs, "number of random reachable configurations (no default: give this or --configs-file)");
+  auto* of = sim->add_option("--configs-file", a->job.configs_file, "configurations to measure (CSV q1..qN, rad)");
+  oc->excludes(of);
+  sim->add_option("--validation-configs", a->job.validation_configs, "fresh validation configurations")->capture_default_str();
+  sim->add_option("--noise-mm", a->noise_mm, "tracker noise per axis, mm (Gaussian, tracker frame)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
+  sim->add_option("--occlusion", a->job.simulation.occlusion_probability,
+                  "probability that a marker is not seen, per marker and configuration, in [0, 1)")
+      ->capture_default_str();
+  sim->add_option("--outliers", a->job.simulation.outlier_probability,
+                  "probability of an outlier measurement (5 mm off), per marker and configuration, in [0, 1)")
+      ->capture_default_str();
+  add_sampling(sim, a->job.sampling, a->center);
+  sim->add_option("--seed", a->job.seed, "random seed (configurations, true robot, noise), echoed in truth.json")
+      ->capture_default_str();
+  sim->add_option("--output", a->job.output, "output directory")->required();
+
+  commands.on(sim, [a]() {
+    parse_center(a->center, a->job.sampling);
+    a->job.simulation.tracker_noise_m = a->noise_mm * 1e-3;
+    auto j = jobs::run_simulate(a->job);
+    std::printf("simulated %zu calibration and %zu validation configurations (seed %lu); wrote %s/{calibration.csv, "
+                "validation.csv, calibration_truth.csv, validation_truth.csv, truth.json}\n",
+                j["calibration_configs"].get<size_t>(), j["validation_configs"].get<size_t>(), a->job.seed,
+                a->job.output.c_str());
+    return exit_code::kOk;
+  });
+}
+
+void add_identify(CLI::App& cal, Commands& commands) {
+  auto a = std::make_shared<IdentifyArgs>();
+  auto* idf = cal.add_subcommand("identify", "identify the kinematic parameters from tracker measurements");
+  idf->add_option("--robot", a->job.robot, "URDF file (or shipped name)")->required();
+  idf->add_option("--tool-link", a->job.tool_link, "link carrying the markers")->required();
+  idf->add_option("--markers", a->job.markers, "markers YAML (nominal marker positions, m, tool-link frame)")->required();
+  idf->add_option("--measurements", a->job.measurements,
+                  "measurement CSV (q1..qN in rad, m1_x..mM_z in m, tracker frame; nan = not seen)")
+      ->required();
+  idf->add_option("--validation", a->job.validation, "validation measurement CSV (fresh configurations, same format)");
+  idf->add_option("--validation-truth", a->job.validation_truth,
+                  "noise-free validation positions, same format (simulation only; used to score, never to estimate)");
+  idf->add_option("--noise-mm", a->noise_mm,
+                  "stated tracker noise per axis, mm (optional; default: unknown, the noise floor then comes from the "
+                  "fitted residual); a residual above 3x it marks the result unreliable")
+      ->check(CLI::Range(0.0, 10.0));
+  idf->add_option("--robust-loss", a->job.identify.robust_loss, "none | huber | cauchy (per marker observation)")
+      ->capture_default_str();
+  idf->add_option("--robust-scale-mm", a->robust_scale_mm, "robust loss scale, mm")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 999.0));
+  idf->add_option("--seed", a->job.seed, "seed of the model's numeric checks")->capture_default_str();
+  idf->add_option("--output", a->job.output, "output directory")->required();
+  idf->footer(
+      "Exit status: 0 reliable; 2 refused, nothing written (bad input, or fewer independent equations than "
+      "parameters: 6 per configuration plus 3M-6 for the marker body); 5 written but NOT reliable "
+      "(calibration.json: reliable false, reliability_issues): parameters held at nominal, condition number of the "
+      "column-scaled identification Jacobian above 1e4, residual above 3x --noise-mm, or on --validation a "
+      "calibrated error not below the nominal one, above 2x what the noise floor and the covariance predict, or a "
+      "predicted error as large as the nominal one.");
+
+  commands.on(idf, [a]() {
+    a->job.identify.robust_scale_m = a->robust_scale_mm * 1e-3;
+    a->job.noise_m = a->noise_mm * 1e-3;
+    const auto j = jobs::run_identify(a->job);
+    print_identify(j, a->job.output);
+    if (!j["reliable"].get<bool>()) {
+      std::fprintf(stderr, "metrobot: WARNING: the calibration is NOT reliable (calibration.json: reliable false):\n");
+      for (const auto& i : j["reliability_issues"])
+        std::fprintf(stderr, "  - %s\n", i.get<std::string>().c_str());
+      return exit_code::kUnreliable;
+    }
+    return exit_code::kOk;
+  });
+}
+
+void add_compensate(CLI::App& cal, Commands& commands) {
+  auto a = std::make_shared<CompensateArgs>();
+  auto* cmp = cal.add_subcommand("compensate", "joint commands that bring the calibrated robot to target poses");
+  cmp->add_option("--calibration", a->job.calibration_dir, "directory written by calibrate identify")->required();
+  cmp->add_option("--targets", a->job.targets,
+                  "CSV x,y,z (m),qx,qy,qz,qw (tool-link pose in the calibrated base frame, scalar-last quaternion; "
+                  "optional q1..qN seeds, rad) or q1..qN (nominal commands, rad)")
+      ->required();
+  cmp->add_option("--max-joint-change", a->job.max_joint_change_rad,
+                  "largest joint change from the seed / nominal command, rad; targets needing more (another IK "
+                  "branch) are refused")
+      ->capture_default_str();
+  cmp->add_option("--seed", a->job.seed, "random seed (IK restarts of targets without a seed command)")->capture_default_str();
+  cmp->add_option("--output", a->job.output,
+                  "output CSV q1..qN (rad; nan when refused),position_error_mm,rotation_error_mrad,"
+                  "max_joint_change_rad,ok; reasons in OUTPUT.json")
+      ->required();
+  cmp->footer("Exit status: 0 every target reached; 4 some targets refused or not reached (ok = 0, reason in "
+              "OUTPUT.json); 2 bad input.");
+
+  commands.on(cmp, [a]() {
+    auto j = jobs::run_compensate(a->job);
+    std::printf("compensated %d targets: %d reached (worst position error %.2e mm, largest joint change %.4f rad); "
+                "wrote %s\n",
+                j["targets"].get<int>(), j["reached"].get<int>(), j["worst_position_error_mm"].get<double>(),
+                j["worst_joint_change_rad"].get<double>(), a->job.output.c_str());
+    for (const auto& f : j["failed"])
+      std::fprintf(stderr, "metrobot: target %d (%s line %d) refused: %s\n", f["row"].get<int>(), a->job.targets.c_str(),
+                   f["line"].get<int>(), f["reason"].get<std::string>().c_str());
+    if (j["reached"].get<int>() != j["targets"].get<int>()) return exit_code::kPartial;
+    return exit_code::kOk;
+  });
+}
+
+}  // namespace
+
+void add_calibrate_verb(CLI::App& app, Commands& commands) {
+  auto* cal = app.add_subcommand("calibrate", "kinematic calibration (joints in rad, lengths in m unless a flag says mm)");
+  cal->require_subcommand(1);
+  add_select(*cal, commands);
+  add_simulate(*cal, commands);
+  add_identify(*cal, commands);
+  add_compensate(*cal, commands);
+}
