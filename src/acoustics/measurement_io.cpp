@@ -8,17 +8,13 @@
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/strings.hpp"
 
 namespace metrobot::acoustics {
 
 namespace {
 const std::vector<std::string> kMeasurementHeader = {"x", "y", "z", "frequency", "re", "im"};
 const std::vector<std::string> kTargetHeader = {"x", "y", "z"};
-
-std::string trim(const std::string& s) {
-  size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
-  return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
-}
 
 double to_number(const std::string& item, const std::string& field, const std::string& whole) {
   const std::string t = trim(item);

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/strings.hpp"
 
 namespace metrobot::acoustics {
 
@@ -72,11 +73,6 @@ double clearance(const Source& s, const Vec3& x) {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
-  return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
-}
-
 std::vector<double> parse_numbers(const std::string& list, const std::string& token, const std::string& field) {
   std::vector<double> v;
   std::stringstream in(list);
@@ -129,8 +125,7 @@ std::vector<Source> parse_source_spec(const std::string& spec, const std::string
       throw InputError("", 0, field,
                        fmt::format("source '{}' needs KIND:parameters (monopole, dipole, pointdipole, sphere)", tok),
                        tok);
-    std::string kind = trim(tok.substr(0, colon));
-    for (auto& c : kind) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::string kind = lower(trim(tok.substr(0, colon)));
     const auto v = parse_numbers(tok.substr(colon + 1), tok, field);
     auto need = [&](size_t lo, size_t hi, const char* form) {
       if (v.size() < lo || v.size() > hi)

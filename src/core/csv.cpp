@@ -11,16 +11,10 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/strings.hpp"
 
 namespace metrobot {
 namespace {
-
-std::string trim(std::string_view s) {
-  size_t b = 0, e = s.size();
-  while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r')) ++b;
-  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
-  return std::string(s.substr(b, e - b));
-}
 
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
@@ -40,8 +34,7 @@ std::vector<std::string> split(const std::string& line) {
 bool is_nan_token(const std::string& s) {
   if (s.empty()) return true;
   if (s.size() != 3 && s.size() != 4) return false;
-  std::string l;
-  for (char c : s) l += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string l = lower(s);
   return l == "nan" || l == "-nan" || l == "+nan";
 }
 

@@ -1,4 +1,5 @@
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/rotation.hpp"
 
 #include <cmath>
 
@@ -127,6 +128,12 @@ Iso3 look_frame(const Vec3& p, const Vec3& z_dir, const Vec3& x_hint) {
   T.linear().col(2) = z;
   T.translation() = p;
   return T;
+}
+
+double orthonormality_error(const Mat3& R) { return (R.transpose() * R - Mat3::Identity()).norm(); }
+
+bool is_rotation(const Mat3& R, double tol) {
+  return R.allFinite() && orthonormality_error(R) <= tol && R.determinant() > 0;
 }
 
 }  // namespace metrobot

@@ -15,6 +15,7 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/progress.hpp"
+#include "metrobot/core/strings.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/signal/audio_io.hpp"
@@ -32,13 +33,6 @@ namespace {
 constexpr const char* kManifest = "recordings.csv";
 constexpr const char* kConfig = "recordings.yaml";
 constexpr const char* kDefaultFrequencies = "100:100:10000";
-
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
 
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;

@@ -9,6 +9,8 @@
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/rotation.hpp"
+#include "metrobot/core/strings.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/scan/camera.hpp"
 #include "metrobot/scan/metrics.hpp"
@@ -35,8 +37,7 @@ Iso3 pose_from(const double* v, const std::string& file, int line, const std::st
 }
 
 std::vector<Iso3> read_views(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = lower(fs::path(path).extension().string());
   std::vector<Iso3> out;
   if (ext == ".json") {
     const std::string text = read_text_file(path);
@@ -67,7 +68,7 @@ std::vector<Iso3> read_views(const std::string& path) {
         }
       }
       const Mat3 R = M.topLeftCorner<3, 3>();
-      if (!M.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0 ||
+      if (!M.allFinite() || !is_rotation(R) ||
           (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
         throw InputError(path, 0, f, "not a rigid transform (orthonormal rotation, last row 0 0 0 1)");
       Iso3 T = Iso3::Identity();

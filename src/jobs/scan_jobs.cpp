@@ -13,6 +13,8 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/rotation.hpp"
+#include "metrobot/core/timing.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/execution/hash.hpp"
 #include "metrobot/execution/journal.hpp"
@@ -40,9 +42,6 @@ using nlohmann::json;
 namespace metrobot::jobs {
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 json pose_json(const Iso3& T) { return to_rows(T); }
 
@@ -131,7 +130,7 @@ HandEyeInput read_hand_eye_json(const std::string& path) {
     throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix of numbers");
   }
   const Mat3 R = h.T_flange_camera.linear();
-  if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0)
+  if (!is_rotation(R))
     throw InputError(path, 0, "T_flange_camera", "the rotation block is not a rotation");
   for (const char* key : {"T_flange_camera_std", "std_T_flange_camera", "std_X"}) {
     if (!j.contains(key) || !j[key].is_object()) continue;

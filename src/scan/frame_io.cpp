@@ -13,6 +13,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/rotation.hpp"
 
 namespace fs = std::filesystem;
 
@@ -28,8 +29,8 @@ void check_rigid(const Iso3& T, const std::string& file, const std::string& fiel
   const Eigen::Matrix4d M = T.matrix();
   if (!M.allFinite()) throw InputError(file, 0, field, "not finite");
   const Mat3 R = T.linear();
-  const double orth = (R.transpose() * R - Mat3::Identity()).norm();
-  if (orth > 1e-6 || R.determinant() < 0)
+  const double orth = orthonormality_error(R);
+  if (!is_rotation(R))
     throw InputError(file, 0, field, fmt::format("rotation part is not a rotation (|R^T R - I| = {:.3g}, det = {:.6f})", orth,
                                                  R.determinant()));
   if (M.row(3).cwiseAbs().maxCoeff() > 1e-12 && (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)

@@ -19,6 +19,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
+#include "metrobot/core/timing.hpp"
 #include "registration_open3d.hpp"
 
 namespace reg = open3d::pipelines::registration;
@@ -28,10 +29,6 @@ namespace {
 
 void require(bool ok, const std::string& field, const std::string& msg, double v) {
   if (!ok) throw InputError("", 0, field, msg, fmt::format("{}", v));
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
