@@ -22,12 +22,9 @@ nlohmann::json run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job) {
   o.validate();
   const ElementKind kind = parse_element_kind(job.elements);
   (void)format_mesh_for_path(TriMesh{}, job.output);  // unknown extension: InputError before any work
-  // Scanned objects are often open or self-touching: load through assimp
-  // (welded vertices) rather than the watertight-checking readers.
-  const plan::Mesh m = plan::Mesh::load(job.object, "--object");
-  TriMesh object;
-  object.vertices_m = m.vertices;
-  for (const auto& t : m.triangles) object.triangles.push_back({t[0], t[1], t[2]});
+  // Scanned objects are often open or self-touching: load with welded
+  // vertices (plan::load_mesh) rather than the watertight-checking readers.
+  const TriMesh object = plan::load_mesh(job.object, "--object");
   const OffsetMeshResult r = offset_mesh(object, o, job.object);
   const auto pts = measurement_points(r.mesh, kind);
   std::vector<Vec3> xyz;

@@ -73,7 +73,7 @@ std::vector<std::pair<std::vector<double>, std::vector<double>>> outline(const p
     case plan::CellObject::Type::Cylinder:
       box(Vec3(-o.size.x(), -o.size.x(), -o.size.y() / 2), Vec3(o.size.x(), o.size.x(), o.size.y() / 2));
       break;
-    case plan::CellObject::Type::Mesh: box(o.mesh.min(), o.mesh.max()); break;
+    case plan::CellObject::Type::Mesh: box(mesh_min(o.mesh), mesh_max(o.mesh)); break;
     case plan::CellObject::Type::Border: box(Vec3(-1.5, -1.5, 0), Vec3(1.5, 1.5, 0)); break;
   }
   double a0 = INFINITY, a1 = -INFINITY, b0 = INFINITY, b1 = -INFINITY;

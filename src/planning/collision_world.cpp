@@ -23,9 +23,9 @@ void CollisionOptions::validate() const {
 }
 
 namespace {
-std::shared_ptr<fcl::CollisionGeometryd> mesh_geometry(const Mesh& m) {
+std::shared_ptr<fcl::CollisionGeometryd> mesh_geometry(const TriMesh& m) {
   auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-  std::vector<fcl::Vector3d> v(m.vertices.begin(), m.vertices.end());
+  std::vector<fcl::Vector3d> v(m.vertices_m.begin(), m.vertices_m.end());
   std::vector<fcl::Triangle> t;
   for (const auto& tri : m.triangles) t.emplace_back(tri[0], tri[1], tri[2]);
   bvh->beginModel();

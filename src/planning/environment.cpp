@@ -5,15 +5,13 @@
 #include <map>
 #include <filesystem>
 
-#include <assimp/Importer.hpp>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/mesh_io.hpp"
 
 namespace fs = std::filesystem;
 
@@ -30,67 +28,10 @@ const char* to_string(CellObject::Type t) {
   return "?";
 }
 
-Mesh Mesh::load(const std::string& path, const std::string& field) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path, 0, field, "mesh file not found");
-  Assimp::Importer imp;
-  const aiScene* sc = imp.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
-  if (!sc || !sc->mRootNode || sc->mNumMeshes == 0)
-    throw InputError(path, 0, field, std::string("cannot read mesh: ") + imp.GetErrorString());
-  Mesh m;
-  for (unsigned k = 0; k < sc->mNumMeshes; ++k) {
-    const aiMesh* a = sc->mMeshes[k];
-    const int base = static_cast<int>(m.vertices.size());
-    for (unsigned i = 0; i < a->mNumVertices; ++i)
-      m.vertices.emplace_back(a->mVertices[i].x, a->mVertices[i].y, a->mVertices[i].z);
-    for (unsigned f = 0; f < a->mNumFaces; ++f) {
-      if (a->mFaces[f].mNumIndices != 3) continue;
-      m.triangles.emplace_back(base + int(a->mFaces[f].mIndices[0]), base + int(a->mFaces[f].mIndices[1]),
-                               base + int(a->mFaces[f].mIndices[2]));
-    }
-  }
+TriMesh load_mesh(const std::string& path, const std::string& field) {
+  TriMesh m = welded(read_mesh_file(path, field).mesh);
   if (m.triangles.empty()) throw InputError(path, 0, field, "mesh has no triangles");
-  // Weld vertices that share a position (STL stores one copy per face), so
-  // that vertex normals and offsets see the connected surface.
-  {
-    std::map<std::array<long long, 3>, int> index;
-    std::vector<Vec3> welded;
-    std::vector<int> remap(m.vertices.size());
-    Vec3 lo = m.vertices[0], hi = m.vertices[0];
-    for (const auto& v : m.vertices) {
-      lo = lo.cwiseMin(v);
-      hi = hi.cwiseMax(v);
-    }
-    const double q = std::max(1e-12, 1e-9 * (hi - lo).norm());
-    for (size_t i = 0; i < m.vertices.size(); ++i) {
-      const Vec3& v = m.vertices[i];
-      std::array<long long, 3> key = {std::llround(v.x() / q), std::llround(v.y() / q), std::llround(v.z() / q)};
-      auto [it, fresh] = index.emplace(key, static_cast<int>(welded.size()));
-      if (fresh) welded.push_back(v);
-      remap[i] = it->second;
-    }
-    std::vector<Eigen::Vector3i> tris;
-    for (const auto& t : m.triangles) {
-      Eigen::Vector3i r(remap[t[0]], remap[t[1]], remap[t[2]]);
-      if (r[0] != r[1] && r[1] != r[2] && r[0] != r[2]) tris.push_back(r);
-    }
-    m.vertices = std::move(welded);
-    m.triangles = std::move(tris);
-  }
-  for (const auto& v : m.vertices)
-    if (!v.allFinite()) throw InputError(path, 0, field, "mesh has non-finite vertices");
   return m;
-}
-
-Vec3 Mesh::min() const {
-  Vec3 r = Vec3::Constant(INFINITY);
-  for (const auto& v : vertices) r = r.cwiseMin(v);
-  return r;
-}
-Vec3 Mesh::max() const {
-  Vec3 r = Vec3::Constant(-INFINITY);
-  for (const auto& v : vertices) r = r.cwiseMax(v);
-  return r;
 }
 
 namespace {
@@ -188,7 +129,7 @@ Environment Environment::from_yaml_string(const std::string& text, const std::st
           if (p.is_relative()) p = fs::path(base_dir) / p;
           c.file = p.string();
           try {
-            c.mesh = Mesh::load(c.file, f + ".file");
+            c.mesh = load_mesh(c.file, f + ".file");
           } catch (const InputError& e) {
             throw InputError(src, line_of(o["file"]), f + ".file", e.message(), c.file);
           }
@@ -196,7 +137,7 @@ Environment Environment::from_yaml_string(const std::string& text, const std::st
           if (sz.size() == 1) scale.setConstant(sz[0]);
           else if (sz.size() == 3) scale = Vec3(sz[0], sz[1], sz[2]);
           else if (!sz.empty()) throw InputError(src, line_of(o["size"]), f + ".size", "mesh scale is [s] or [sx, sy, sz]");
-          for (auto& v : c.mesh.vertices) v = v.cwiseProduct(scale);
+          for (auto& v : c.mesh.vertices_m) v = v.cwiseProduct(scale);
           c.size = scale;
         }
         c.collision = flag(o, "collision", true, src, f);

@@ -9,19 +9,20 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/mesh_io.hpp"
 
 namespace fs = std::filesystem;
 
 namespace metrobot::plan {
 namespace {
 
-std::vector<Vec3> vertex_normals(const Mesh& m) {
-  std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
+std::vector<Vec3> vertex_normals(const TriMesh& m) {
+  std::vector<Vec3> n(m.vertices_m.size(), Vec3::Zero());
   for (const auto& t : m.triangles) {
-    const Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    const Vec3 fn = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]);
     if (fn.norm() < 1e-300) continue;
     for (int j = 0; j < 3; ++j) {
-      const Vec3 e1 = m.vertices[t[(j + 1) % 3]] - m.vertices[t[j]], e2 = m.vertices[t[(j + 2) % 3]] - m.vertices[t[j]];
+      const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]], e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
       n[t[j]] += std::atan2(e1.cross(e2).norm(), e1.dot(e2)) * fn.normalized();
     }
   }
@@ -39,9 +40,9 @@ ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& 
   if (!(scale > 0)) throw InputError("", 0, "--scale", "must be positive");
   ToolDescription t;
   t.name = name;
-  t.visual = Mesh::load(path, "--mesh");
-  for (auto& v : t.visual.vertices) v *= scale;
-  const double extent = (t.visual.max() - t.visual.min()).norm();
+  t.visual = load_mesh(path, "--mesh");
+  for (auto& v : t.visual.vertices_m) v *= scale;
+  const double extent = (mesh_max(t.visual) - mesh_min(t.visual)).norm();
   if (extent > 3.0)
     throw InputError(path, 0, "--mesh", fmt::format("mesh is {:.1f} m across: units must be metres (use --scale 0.001 for mm)", extent));
   t.T_flange_tcp = tcp;
@@ -54,36 +55,27 @@ ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& 
   t.collision = t.visual;
   auto n = vertex_normals(t.visual);
   Vec3 c = Vec3::Zero();
-  for (const auto& v : t.visual.vertices) c += v;
-  c /= double(t.visual.vertices.size());
+  for (const auto& v : t.visual.vertices_m) c += v;
+  c /= double(t.visual.vertices_m.size());
   double out = 0;
-  for (size_t i = 0; i < n.size(); ++i) out += n[i].dot(t.visual.vertices[i] - c);
+  for (size_t i = 0; i < n.size(); ++i) out += n[i].dot(t.visual.vertices_m[i] - c);
   const double sign = out >= 0 ? 1.0 : -1.0;
   std::vector<double> min_cos(n.size(), 1.0);
   for (const auto& tr : t.visual.triangles) {
-    Vec3 fn = (t.visual.vertices[tr[1]] - t.visual.vertices[tr[0]]).cross(t.visual.vertices[tr[2]] - t.visual.vertices[tr[0]]);
+    Vec3 fn = (t.visual.vertices_m[tr[1]] - t.visual.vertices_m[tr[0]]).cross(t.visual.vertices_m[tr[2]] - t.visual.vertices_m[tr[0]]);
     if (fn.norm() < 1e-300) continue;
     fn.normalize();
     for (int j = 0; j < 3; ++j) min_cos[tr[j]] = std::min(min_cos[tr[j]], n[tr[j]].dot(fn));
   }
   for (size_t i = 0; i < n.size(); ++i)
-    t.collision.vertices[i] += sign * safety / std::max(min_cos[i], 1.0 / 3.0) * n[i];
+    t.collision.vertices_m[i] += sign * safety / std::max(min_cos[i], 1.0 / 3.0) * n[i];
   return t;
 }
 
-std::string stl_text(const Mesh& m, const std::string& name) {
-  std::string s = "solid " + name + "\n";
-  for (const auto& t : m.triangles) {
-    Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
-    if (fn.norm() > 0) fn.normalize();
-    s += fmt::format(" facet normal {:.9g} {:.9g} {:.9g}\n  outer loop\n", fn.x(), fn.y(), fn.z());
-    for (int j = 0; j < 3; ++j) {
-      const Vec3& v = m.vertices[t[j]];
-      s += fmt::format("   vertex {:.9g} {:.9g} {:.9g}\n", v.x(), v.y(), v.z());
-    }
-    s += "  endloop\n endfacet\n";
-  }
-  return s + "endsolid " + name + "\n";
+std::string stl_text(const TriMesh& m, const std::string& name) {
+  MeshWriteOptions o;
+  o.name = name;
+  return format_mesh(m, MeshFormat::Stl, o);
 }
 
 std::string ToolDescription::yaml() const {
@@ -132,8 +124,8 @@ ToolDescription ToolDescription::load(const std::string& dir) {
   t.T_flange_tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
   t.safety_distance_m = number("safety_distance", 0.0, 0.5);
   t.mass_kg = number("mass", 0.0, 100.0);
-  t.visual = Mesh::load((fs::path(dir) / need("visual").as<std::string>()).string(), "visual");
-  t.collision = Mesh::load((fs::path(dir) / need("collision").as<std::string>()).string(), "collision");
+  t.visual = load_mesh((fs::path(dir) / need("visual").as<std::string>()).string(), "visual");
+  t.collision = load_mesh((fs::path(dir) / need("collision").as<std::string>()).string(), "collision");
   return t;
 }
 
@@ -151,7 +143,7 @@ std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& fla
   const auto end = xml.rfind("</robot>");
   MB_DEMAND(end != std::string::npos, "URDF without </robot> parsed earlier");
   const Vec3 p = t.T_flange_tcp.translation(), rpy = matrix_to_rpy(t.T_flange_tcp.linear());
-  const Vec3 c = 0.5 * (t.visual.min() + t.visual.max()), ext = t.visual.max() - t.visual.min();
+  const Vec3 c = 0.5 * (mesh_min(t.visual) + mesh_max(t.visual)), ext = mesh_max(t.visual) - mesh_min(t.visual);
   const double m = std::max(t.mass_kg, 1e-3);
   const std::string add = fmt::format(
       "  <!-- tool '{0}' attached by metrobot tool create (safety distance {1} m) -->\n"

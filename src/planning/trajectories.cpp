@@ -169,27 +169,27 @@ std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const 
       add(p, c - p, s.end - s.start);
     }
   } else {  // mesh: vertices, probe along the inward normal
-    Mesh m = Mesh::load(s.file, "trajectory.file");
-    std::vector<Vec3> n(m.vertices.size(), Vec3::Zero());
+    TriMesh m = load_mesh(s.file, "trajectory.file");
+    std::vector<Vec3> n(m.vertices_m.size(), Vec3::Zero());
     for (const auto& t : m.triangles) {  // angle-weighted vertex normals (independent of the triangulation)
-      const Vec3 fn = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+      const Vec3 fn = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]);
       if (fn.norm() < 1e-300) continue;
       for (int j = 0; j < 3; ++j) {
-        const Vec3 e1 = m.vertices[t[(j + 1) % 3]] - m.vertices[t[j]], e2 = m.vertices[t[(j + 2) % 3]] - m.vertices[t[j]];
+        const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]], e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
         const double ang = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
         n[t[j]] += ang * fn.normalized();
       }
     }
     Vec3 centroid = Vec3::Zero();
-    for (const auto& v : m.vertices) centroid += v;
-    centroid /= double(m.vertices.size());
+    for (const auto& v : m.vertices_m) centroid += v;
+    centroid /= double(m.vertices_m.size());
     double outward = 0;  // orientation check: normals should point away from the centroid
-    for (size_t i = 0; i < n.size(); ++i) outward += n[i].dot(m.vertices[i] - centroid);
+    for (size_t i = 0; i < n.size(); ++i) outward += n[i].dot(m.vertices_m[i] - centroid);
     const double sign = outward >= 0 ? 1.0 : -1.0;
-    for (size_t i = 0; i < m.vertices.size(); ++i) {
+    for (size_t i = 0; i < m.vertices_m.size(); ++i) {
       if (n[i].norm() < 1e-12) continue;
       const Vec3 nn = sign * n[i].normalized();
-      const Vec3 p = s.mesh_pose * Vec3(m.vertices[i] + s.offset * nn);
+      const Vec3 p = s.mesh_pose * Vec3(m.vertices_m[i] + s.offset * nn);
       add(p, -(s.mesh_pose.linear() * nn), Vec3::UnitZ());
     }
   }

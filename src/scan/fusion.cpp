@@ -18,6 +18,7 @@
 #include <open3d/pipelines/integration/ScalableTSDFVolume.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/mesh_io.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/scan/registration.hpp"
 #include "registration_open3d.hpp"
@@ -27,13 +28,6 @@ namespace {
 
 void require(bool ok, const std::string& field, const std::string& msg, double v) {
   if (!ok) throw InputError("", 0, field, msg, fmt::format("{}", v));
-}
-
-template <class T>
-void put(std::string& s, T v) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  s.append(b, sizeof(T));
 }
 
 }  // namespace
@@ -248,37 +242,24 @@ ObjectPose object_pose_principal_axes(const Cloud& rec) {
   return p;
 }
 
+namespace {
+/// Binary little-endian PLY, double coordinates, float normals (when there is one per vertex).
+std::string binary_ply(const TriMesh& mesh, const std::vector<Vec3>& normals, const std::string& comment) {
+  MeshWriteOptions o;
+  o.binary = true;
+  o.comments = {comment};
+  if (normals.size() == mesh.vertices_m.size()) o.normals = normals;
+  o.float_normals = true;
+  return format_mesh(mesh, MeshFormat::Ply, o);
+}
+}  // namespace
+
 std::string mesh_to_ply(const TriMesh& mesh, const std::vector<Vec3>& normals) {
-  const bool with_n = normals.size() == mesh.vertices_m.size() && !normals.empty();
-  std::string s = "ply\nformat binary_little_endian 1.0\ncomment metrobot scan reconstruction, metres, robot base frame\n";
-  s += fmt::format("element vertex {}\nproperty double x\nproperty double y\nproperty double z\n", mesh.vertices_m.size());
-  if (with_n) s += "property float nx\nproperty float ny\nproperty float nz\n";
-  s += fmt::format("element face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.triangles.size());
-  s.reserve(s.size() + mesh.vertices_m.size() * 36 + mesh.triangles.size() * 13);
-  for (size_t i = 0; i < mesh.vertices_m.size(); ++i) {
-    for (int a = 0; a < 3; ++a) put<double>(s, mesh.vertices_m[i][a]);
-    if (with_n)
-      for (int a = 0; a < 3; ++a) put<float>(s, float(normals[i][a]));
-  }
-  for (const auto& t : mesh.triangles) {
-    put<unsigned char>(s, 3);
-    for (int a = 0; a < 3; ++a) put<int>(s, t[a]);
-  }
-  return s;
+  return binary_ply(mesh, normals, "metrobot scan reconstruction, metres, robot base frame");
 }
 
 std::string cloud_to_ply(const Cloud& cloud) {
-  const bool with_n = cloud.normals.size() == cloud.points_m.size() && !cloud.normals.empty();
-  std::string s = "ply\nformat binary_little_endian 1.0\ncomment metrobot scan fused cloud, metres, robot base frame\n";
-  s += fmt::format("element vertex {}\nproperty double x\nproperty double y\nproperty double z\n", cloud.points_m.size());
-  if (with_n) s += "property float nx\nproperty float ny\nproperty float nz\n";
-  s += "end_header\n";
-  for (size_t i = 0; i < cloud.points_m.size(); ++i) {
-    for (int a = 0; a < 3; ++a) put<double>(s, cloud.points_m[i][a]);
-    if (with_n)
-      for (int a = 0; a < 3; ++a) put<float>(s, float(cloud.normals[i][a]));
-  }
-  return s;
+  return binary_ply(TriMesh{cloud.points_m, {}}, cloud.normals, "metrobot scan fused cloud, metres, robot base frame");
 }
 
 Cloud sample_surface_points(const TriMesh& mesh, int count, Rng& rng) {

@@ -1,11 +1,8 @@
 #include "metrobot/scan/objects.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -15,6 +12,8 @@
 #include <open3d/utility/Logging.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/strings.hpp"
 
 namespace fs = std::filesystem;
 
@@ -179,294 +178,45 @@ TriMesh transformed(const TriMesh& m, const Iso3& T) {
   return r;
 }
 
-// ---------------------------------------------------------------- PLY
-
-namespace {
-
-enum class PType { I8, U8, I16, U16, I32, U32, F32, F64 };
-
-bool parse_ptype(const std::string& s, PType& t) {
-  static const std::map<std::string, PType> m = {
-      {"char", PType::I8},    {"int8", PType::I8},     {"uchar", PType::U8},   {"uint8", PType::U8},
-      {"short", PType::I16},  {"int16", PType::I16},   {"ushort", PType::U16}, {"uint16", PType::U16},
-      {"int", PType::I32},    {"int32", PType::I32},   {"uint", PType::U32},   {"uint32", PType::U32},
-      {"float", PType::F32},  {"float32", PType::F32}, {"double", PType::F64}, {"float64", PType::F64}};
-  auto it = m.find(s);
-  if (it == m.end()) return false;
-  t = it->second;
-  return true;
-}
-
-size_t ptype_size(PType t) {
-  switch (t) {
-    case PType::I8: case PType::U8: return 1;
-    case PType::I16: case PType::U16: return 2;
-    case PType::I32: case PType::U32: case PType::F32: return 4;
-    case PType::F64: return 8;
-  }
-  return 0;
-}
-
-struct Property {
-  std::string name;
-  bool list = false;
-  PType count_type = PType::U8, type = PType::F32;
-};
-struct Element {
-  std::string name;
-  long long count = 0;
-  std::vector<Property> props;
-  int line = 0;
-};
-
-struct BinReader {
-  const std::string& data;
-  size_t pos;
-  bool big;
-  const std::string& path;
-  double read(PType t, const std::string& what) {
-    const size_t n = ptype_size(t);
-    if (pos + n > data.size())
-      throw InputError(path, 0, what, fmt::format("binary body ends early at byte {} (file truncated?)", pos));
-    unsigned char b[8];
-    std::memcpy(b, data.data() + pos, n);
-    pos += n;
-    if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + n);
-    switch (t) {
-      case PType::I8: { int8_t v; std::memcpy(&v, b, 1); return v; }
-      case PType::U8: { uint8_t v; std::memcpy(&v, b, 1); return v; }
-      case PType::I16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-      case PType::U16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case PType::I32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-      case PType::U32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case PType::F32: { float v; std::memcpy(&v, b, 4); return v; }
-      case PType::F64: { double v; std::memcpy(&v, b, 8); return v; }
-    }
-    return 0;
-  }
-};
-
-std::string read_binary_file(const std::string& path, const std::string& field) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path, 0, field, "file not found");
-  if (fs::is_directory(path, ec)) throw InputError(path, 0, field, "is a directory, expected a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, field, "cannot open the file");
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(path, 0, field, "cannot read the file");
-  return data;
-}
-
-}  // namespace
+// ---------------------------------------------------------------- files
 
 PlyData read_ply(const std::string& path) {
-  const std::string data = read_binary_file(path, "ply");
-  size_t pos = 0;
-  int line_no = 0;
-  auto next_line = [&](std::string& l) {
-    if (pos >= data.size()) return false;
-    size_t e = data.find('\n', pos);
-    if (e == std::string::npos) e = data.size();
-    l = data.substr(pos, e - pos);
-    if (!l.empty() && l.back() == '\r') l.pop_back();
-    pos = e + 1;
-    ++line_no;
-    return true;
-  };
-  std::string l;
-  if (!next_line(l) || l != "ply") throw InputError(path, 1, "header", "not a PLY file (first line must be 'ply')", l.substr(0, 40));
-  std::string format;
-  std::vector<Element> elems;
-  bool ended = false;
-  while (next_line(l)) {
-    std::istringstream in(l);
-    std::string kw;
-    in >> kw;
-    if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
-    if (kw == "end_header") {
-      ended = true;
-      break;
-    }
-    if (kw == "format") {
-      std::string ver;
-      in >> format >> ver;
-      if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-        throw InputError(path, line_no, "format", "unknown PLY format (ascii, binary_little_endian, binary_big_endian)", format);
-    } else if (kw == "element") {
-      Element e;
-      std::string cnt;
-      in >> e.name >> cnt;
-      char* end = nullptr;
-      e.count = std::strtoll(cnt.c_str(), &end, 10);
-      if (e.name.empty() || cnt.empty() || *end != '\0' || e.count < 0)
-        throw InputError(path, line_no, "element", "expected 'element NAME COUNT'", l);
-      e.line = line_no;
-      elems.push_back(e);
-    } else if (kw == "property") {
-      if (elems.empty()) throw InputError(path, line_no, "property", "property before any element", l);
-      Property p;
-      std::string t;
-      in >> t;
-      if (t == "list") {
-        std::string ct, it;
-        in >> ct >> it >> p.name;
-        p.list = true;
-        if (!parse_ptype(ct, p.count_type) || !parse_ptype(it, p.type) || p.name.empty())
-          throw InputError(path, line_no, "property", "expected 'property list COUNT_TYPE ITEM_TYPE NAME'", l);
-      } else {
-        in >> p.name;
-        if (!parse_ptype(t, p.type) || p.name.empty())
-          throw InputError(path, line_no, "property", "unknown property type or missing name", l);
-      }
-      elems.back().props.push_back(p);
-    } else {
-      throw InputError(path, line_no, "header", "unknown header keyword", kw);
-    }
-  }
-  if (!ended) throw InputError(path, line_no, "header", "no end_header line");
-  if (format.empty()) throw InputError(path, line_no, "format", "no format line in the header");
-
-  PlyData out;
-  TriMesh& m = out.mesh;
-  bool have_vertex = false;
-  const bool ascii = format == "ascii";
-  BinReader br{data, pos, format == "binary_big_endian", path};
-  for (const Element& e : elems) {
-    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
-    int ix = -1, iy = -1, iz = -1, inx = -1, iny = -1, inz = -1, iface = -1;
-    for (size_t k = 0; k < e.props.size(); ++k) {
-      const auto& n = e.props[k].name;
-      if (is_vertex && !e.props[k].list) {
-        if (n == "x") ix = int(k);
-        if (n == "y") iy = int(k);
-        if (n == "z") iz = int(k);
-        if (n == "nx") inx = int(k);
-        if (n == "ny") iny = int(k);
-        if (n == "nz") inz = int(k);
-      }
-      if (is_face && e.props[k].list && (n == "vertex_indices" || n == "vertex_index")) iface = int(k);
-    }
-    if (is_vertex) {
-      if (ix < 0 || iy < 0 || iz < 0) throw InputError(path, e.line, "vertex", "vertex element needs x, y and z properties");
-      have_vertex = true;
-      if (e.count > 200000000) throw InputError(path, e.line, "vertex", "too many vertices", std::to_string(e.count));
-      m.vertices_m.reserve(static_cast<size_t>(e.count));
-    }
-    if (is_face && iface < 0) throw InputError(path, e.line, "face", "face element needs a vertex_indices list");
-    const bool normals = is_vertex && inx >= 0 && iny >= 0 && inz >= 0;
-    for (long long r = 0; r < e.count; ++r) {
-      std::vector<double> scalars(e.props.size(), 0.0);
-      std::vector<double> listv;
-      int row_line = 0;
-      const std::string where = fmt::format("{} {}", e.name, r);
-      if (ascii) {
-        if (!next_line(l)) throw InputError(path, line_no, e.name, fmt::format("file ends before {} {} of {}", e.name, r, e.count));
-        row_line = line_no;
-        std::istringstream in(l);
-        auto num = [&](const std::string& prop) {
-          std::string tok;
-          if (!(in >> tok)) throw InputError(path, row_line, e.name + "." + prop, "missing value", l);
-          char* end = nullptr;
-          const double v = std::strtod(tok.c_str(), &end);
-          if (end == tok.c_str() || *end != '\0') throw InputError(path, row_line, e.name + "." + prop, "not a number", tok);
-          return v;
-        };
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          if (e.props[k].list) {
-            const double c = num(e.props[k].name);
-            if (c < 0 || c != std::floor(c) || c > 1000)
-              throw InputError(path, row_line, e.name + "." + e.props[k].name, "bad list count", fmt::format("{}", c));
-            std::vector<double> vals;
-            for (int q = 0; q < int(c); ++q) vals.push_back(num(e.props[k].name));
-            if (int(k) == iface) listv = vals;
-          } else {
-            scalars[k] = num(e.props[k].name);
-          }
-        }
-        std::string extra;
-        if (in >> extra) throw InputError(path, row_line, e.name, "more values than the header declares", l);
-      } else {
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          if (e.props[k].list) {
-            const double c = br.read(e.props[k].count_type, where);
-            if (c < 0 || c > 1000) throw InputError(path, 0, where, "bad list count", fmt::format("{}", c));
-            std::vector<double> vals;
-            for (int q = 0; q < int(c); ++q) vals.push_back(br.read(e.props[k].type, where));
-            if (int(k) == iface) listv = vals;
-          } else {
-            scalars[k] = br.read(e.props[k].type, where);
-          }
-        }
-      }
-      if (is_vertex) {
-        const Vec3 p(scalars[ix], scalars[iy], scalars[iz]);
-        if (!p.allFinite())
-          throw InputError(path, row_line, ascii ? "vertex" : where, "vertex coordinate is not finite (NaN or inf)",
-                           fmt::format("{} {} {}", p.x(), p.y(), p.z()));
-        m.vertices_m.push_back(p);
-        if (normals) out.normals.emplace_back(scalars[inx], scalars[iny], scalars[inz]);
-      } else if (is_face) {
-        if (listv.size() < 3)
-          throw InputError(path, row_line, ascii ? "face" : where, "a face needs at least 3 vertex indices");
-        for (double v : listv)
-          if (v < 0 || v != std::floor(v) || v >= static_cast<double>(m.vertices_m.size()) + 0.5)
-            throw InputError(path, row_line, ascii ? "face" : where,
-                             fmt::format("vertex index out of range ({} vertices)", m.vertices_m.size()), fmt::format("{}", v));
-        for (size_t q = 1; q + 1 < listv.size(); ++q)
-          m.triangles.push_back({int(listv[0]), int(listv[q]), int(listv[q + 1])});
-      }
-    }
-  }
-  if (!have_vertex) throw InputError(path, line_no, "vertex", "the PLY file has no vertex element");
-  return out;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path, 0, "ply", "file not found");
+  return parse_mesh(read_text_file(path), path, MeshFormat::Ply);
 }
 
 std::string format_ply(const TriMesh& m, const std::vector<Vec3>& normals, const std::string& comment) {
-  MB_DEMAND(normals.empty() || normals.size() == m.vertices_m.size(), "one normal per vertex");
-  std::string s = "ply\nformat binary_little_endian 1.0\n";
-  if (!comment.empty()) s += "comment " + comment + "\n";
-  s += fmt::format("element vertex {}\nproperty double x\nproperty double y\nproperty double z\n", m.vertices_m.size());
-  if (!normals.empty()) s += "property double nx\nproperty double ny\nproperty double nz\n";
-  if (!m.triangles.empty()) s += fmt::format("element face {}\nproperty list uchar int vertex_indices\n", m.triangles.size());
-  s += "end_header\n";
-  auto put = [&s](const void* p, size_t n) { s.append(static_cast<const char*>(p), n); };
-  static_assert(std::endian::native == std::endian::little, "format_ply writes little-endian");
-  for (size_t i = 0; i < m.vertices_m.size(); ++i) {
-    put(m.vertices_m[i].data(), 3 * sizeof(double));
-    if (!normals.empty()) put(normals[i].data(), 3 * sizeof(double));
-  }
-  for (const auto& t : m.triangles) {
-    const unsigned char three = 3;
-    put(&three, 1);
-    const int32_t idx[3] = {t[0], t[1], t[2]};
-    put(idx, sizeof(idx));
-  }
-  return s;
+  MeshWriteOptions o;
+  o.binary = true;
+  o.normals = normals;
+  if (!comment.empty()) o.comments.push_back(comment);
+  return format_mesh(m, MeshFormat::Ply, o);
 }
 
-// ---------------------------------------------------------------- loading
+namespace {
+/// Formats only Open3D reads (core/mesh_io.hpp reads the others).
+TriMesh read_with_open3d(const std::string& path, const std::string& ext, const std::string& field) {
+  open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);
+  open3d::geometry::TriangleMesh tm;
+  open3d::io::ReadTriangleMeshOptions opt;
+  opt.enable_post_processing = false;
+  opt.print_progress = false;
+  if (!open3d::io::ReadTriangleMesh(path, tm, opt) || tm.triangles_.empty())
+    throw InputError(path, 0, field, "cannot read a triangle mesh from this file (" + ext + ")");
+  TriMesh m;
+  for (const auto& v : tm.vertices_) m.vertices_m.emplace_back(v.x(), v.y(), v.z());
+  for (const auto& t : tm.triangles_) m.triangles.push_back({t.x(), t.y(), t.z()});
+  return m;
+}
+}  // namespace
 
 TriMesh load_mesh(const std::string& path, const std::string& field) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw InputError(path, 0, field, "mesh file not found");
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  TriMesh m;
-  if (ext == ".ply") {
-    m = read_ply(path).mesh;
-  } else if (ext == ".stl" || ext == ".obj" || ext == ".off" || ext == ".gltf" || ext == ".glb") {
-    open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Error);
-    open3d::geometry::TriangleMesh tm;
-    open3d::io::ReadTriangleMeshOptions opt;
-    opt.enable_post_processing = false;
-    opt.print_progress = false;
-    if (!open3d::io::ReadTriangleMesh(path, tm, opt) || tm.triangles_.empty())
-      throw InputError(path, 0, field, "cannot read a triangle mesh from this file (" + ext + ")");
-    for (const auto& v : tm.vertices_) m.vertices_m.emplace_back(v.x(), v.y(), v.z());
-    for (const auto& t : tm.triangles_) m.triangles.push_back({t.x(), t.y(), t.z()});
-  } else {
-    throw InputError(path, 0, field, "unknown mesh format (expected .ply, .stl, .obj, .off, .gltf or .glb)", ext);
-  }
+  const std::string ext = lower_extension(path);
+  const TriMesh m = ext == ".off" || ext == ".gltf" || ext == ".glb" ? read_with_open3d(path, ext, field)
+                                                                      : read_mesh_file(path, field).mesh;
   check_mesh(m, path, field);
   return m;
 }

@@ -91,7 +91,7 @@ TEST(Environment, LoadsMeshesWithAssimp) {
                                            "cell.yaml", dir.string());
   ASSERT_EQ(env.objects.size(), 1u);
   EXPECT_EQ(env.objects[0].mesh.triangles.size(), 12u);
-  EXPECT_NEAR((env.objects[0].mesh.max() - Vec3(0.2, 0.2, 0.2)).norm(), 0.0, 1e-6);
+  EXPECT_NEAR((mesh_max(env.objects[0].mesh) - Vec3(0.2, 0.2, 0.2)).norm(), 0.0, 1e-6);
 }
 
 TEST(CollisionWorld, ObstaclesTableContactAndBorders) {

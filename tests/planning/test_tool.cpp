@@ -18,11 +18,11 @@ const std::string kData = METROBOT_DATA_DIR;
 
 // Closed cube [-s/2, s/2]^2 x [0, s] (outward normals), ASCII STL.
 std::string cube_stl(double s) {
-  Mesh m;
-  for (int i = 0; i < 8; ++i) m.vertices.emplace_back(i & 1 ? s / 2 : -s / 2, i & 2 ? s / 2 : -s / 2, i & 4 ? s : 0.0);
+  TriMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices_m.emplace_back(i & 1 ? s / 2 : -s / 2, i & 2 ? s / 2 : -s / 2, i & 4 ? s : 0.0);
   const int t[12][3] = {{0, 3, 1}, {0, 2, 3}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
                         {1, 3, 7}, {1, 7, 5}, {3, 2, 6}, {3, 6, 7}, {2, 0, 4}, {2, 4, 6}};
-  for (auto& tri : t) m.triangles.emplace_back(tri[0], tri[1], tri[2]);
+  for (auto& tri : t) m.triangles.push_back({tri[0], tri[1], tri[2]});
   return stl_text(m, "cube");
 }
 }  // namespace
@@ -36,10 +36,10 @@ TEST(Tool, CreateInflatesSavesAndLoads) {
   auto t = ToolDescription::from_mesh((dir / "probe.stl").string(), tcp, 0.01, 0.3, "probe");
   // Every face moves out by exactly the safety distance (corners along their diagonal).
   const double d = 0.01;
-  EXPECT_EQ(t.visual.vertices.size(), 8u);  // STL's per-face copies are welded
-  EXPECT_NEAR((t.collision.max() - t.visual.max()).norm(), std::sqrt(3.0) * d, 1e-9);
-  EXPECT_NEAR(t.collision.max().x() - t.visual.max().x(), d, 1e-9);
-  EXPECT_NEAR(t.visual.min().x() - t.collision.min().x(), d, 1e-9);
+  EXPECT_EQ(t.visual.vertices_m.size(), 8u);  // STL's per-face copies are welded
+  EXPECT_NEAR((mesh_max(t.collision) - mesh_max(t.visual)).norm(), std::sqrt(3.0) * d, 1e-9);
+  EXPECT_NEAR(mesh_max(t.collision).x() - mesh_max(t.visual).x(), d, 1e-9);
+  EXPECT_NEAR(mesh_min(t.visual).x() - mesh_min(t.collision).x(), d, 1e-9);
   // Save and load again.
   fs::path td = dir / "tool";
   fs::create_directories(td);
@@ -49,7 +49,7 @@ TEST(Tool, CreateInflatesSavesAndLoads) {
   auto l = ToolDescription::load(td.string());
   EXPECT_EQ(l.name, "probe");
   EXPECT_LT((l.T_flange_tcp.matrix() - tcp.matrix()).norm(), 1e-12);
-  EXPECT_NEAR((l.collision.max() - t.collision.max()).norm(), 0, 1e-8);
+  EXPECT_NEAR((mesh_max(l.collision) - mesh_max(t.collision)).norm(), 0, 1e-8);
   EXPECT_DOUBLE_EQ(l.mass_kg, 0.3);
 }
 

@@ -103,7 +103,7 @@ TEST(Objects, PlyRoundTripAndStlThroughOpen3d) {
   const PlyData q = read_ply(a);
   ASSERT_EQ(q.mesh.triangles.size(), 2u);
   EXPECT_NEAR(mesh_stats(q.mesh).area_m2, 1.0, 1e-12);
-  // STL (ASCII) via Open3D.
+  // STL (ASCII).
   std::string stl = "solid t\n";
   for (const auto& t : box.triangles) {
     stl += " facet normal 0 0 0\n  outer loop\n";

@@ -13,14 +13,14 @@
 #include <vector>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/mesh.hpp"
 
 namespace metrobot::acoustics {
 
-/// Triangle surface mesh (0-based vertex indices).
-struct TriMesh {
-  std::vector<Vec3> vertices_m;
-  std::vector<std::array<int, 3>> triangles;
-};
+/// Triangle surface mesh: the core type (core/mesh.hpp). What acoustics adds
+/// (the element kind a mesh was made for, measurement points and normals)
+/// travels beside it.
+using TriMesh = metrobot::TriMesh;
 
 enum class ElementKind { P0, P1 };
 /// "P0" / "P1" (case-insensitive); InputError naming `field` otherwise.
@@ -88,10 +88,11 @@ bool inside_closed_mesh(const TriMesh& mesh, const Vec3& x);
 /// Probe pose with the z axis along `inward_normal` at `position_m`.
 Iso3 probe_pose(const Vec3& position_m, const Vec3& inward_normal);
 
-// ---- files (ASCII, metres). Readers run check_mesh(). ----
-// Writers given an element kind record it (PLY and Medit: a comment
-// "metrobot elements P1"; Gmsh: the triangles' physical name), so that a
-// command reading the mesh measures at the points it was made for.
+// ---- files (ASCII, metres; core/mesh_io.hpp reads and writes them). ----
+// Readers run check_mesh(). Writers given an element kind record it (PLY and
+// Medit: a comment "metrobot elements P1"; Gmsh: the triangles' physical
+// name), so that a command reading the mesh measures at the points it was
+// made for.
 /// Gmsh MSH 2.2 ASCII, 3-node triangles (type 2). Points and lines are skipped
 /// when reading; other element types are InputErrors with the line.
 std::string format_gmsh(const TriMesh& mesh, std::optional<ElementKind> kind = std::nullopt);
@@ -107,7 +108,8 @@ TriMesh parse_medit(const std::string& text, const std::string& source);
 /// The element kind a file written above records, if any.
 std::optional<ElementKind> declared_element_kind(const std::string& text);
 
-/// By extension: .msh, .ply, .mesh. InputError otherwise. `declared`
+/// By extension (.msh, .ply, .mesh, and .stl, .obj; core/mesh_io.hpp),
+/// checked (check_mesh). InputError naming the file otherwise. `declared`
 /// receives the element kind the file records (nullopt when it says nothing).
 TriMesh read_mesh(const std::string& path, std::optional<ElementKind>* declared = nullptr);
 std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path,

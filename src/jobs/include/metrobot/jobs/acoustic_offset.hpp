@@ -8,7 +8,7 @@
 namespace metrobot::jobs {
 
 struct AcousticMeshOffsetJob {
-  std::string object;            ///< .ply/.msh (our readers) or .stl/.obj (assimp); need not be watertight
+  std::string object;            ///< .ply/.msh/.mesh/.stl/.obj (core/mesh_io.hpp); need not be watertight
   double distance_m = 0.05;
   double resolution_m = 0.02;    ///< target mean edge length
   std::string elements = "P0";

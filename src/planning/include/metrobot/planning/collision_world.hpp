@@ -16,7 +16,7 @@ namespace metrobot::plan {
 struct ToolGeometry {
   std::string name = "tool";
   std::vector<CollisionShape> primitives;  ///< origins in the tip-link frame
-  Mesh mesh;                               ///< optional, tip-link frame
+  TriMesh mesh;                            ///< optional, tip-link frame
 };
 
 struct CollisionOptions {

@@ -9,7 +9,7 @@
 //       pose: [0.4, 0, -0.02, 0, 0, 0]
 //       size: [1.2, 1.0, 0.04]   # box: x y z extents; sphere: [r]; cylinder: [r, length along z]
 //                                # mesh: scale [s] or [sx, sy, sz] (default 1); border: ignored
-//       file: part.stl       # mesh only (STL/OBJ/PLY via assimp), relative to the YAML file
+//       file: part.stl       # mesh only (STL/OBJ/PLY/MSH/MESH), relative to the YAML file
 //       collision: true      # default true
 //       allowed_base_contact: true   # the robot base may touch it (the table it stands on)
 //   studied_object:
@@ -22,17 +22,15 @@
 #include <vector>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/mesh.hpp"
 
 namespace metrobot::plan {
 
-struct Mesh {
-  std::vector<Vec3> vertices;
-  std::vector<Eigen::Vector3i> triangles;
-  /// Loads STL/OBJ/PLY with assimp; InputError naming the file on failure.
-  static Mesh load(const std::string& path, const std::string& field = "file");
-  Vec3 min() const;
-  Vec3 max() const;
-};
+/// A cell or tool mesh file (.stl, .obj, .ply, .msh, .mesh; core/mesh_io.hpp)
+/// with its vertices welded (core welded(): STL stores one copy per facet),
+/// so that vertex normals and offsets see the connected surface. InputError
+/// naming the file and `field` when it is missing, malformed or has no triangles.
+TriMesh load_mesh(const std::string& path, const std::string& field = "file");
 
 struct CellObject {
   enum class Type { Box, Sphere, Cylinder, Mesh, Border };
@@ -41,7 +39,7 @@ struct CellObject {
   Iso3 pose = Iso3::Identity();  ///< T_base_object
   Vec3 size = Vec3::Zero();      ///< box extents; sphere (r,0,0); cylinder (r,len,0); mesh scale
   std::string file;              ///< mesh path (resolved)
-  Mesh mesh;                     ///< loaded, scaled, in the object frame
+  TriMesh mesh;                  ///< loaded, scaled, in the object frame
   bool collision = true;
   bool allowed_base_contact = false;
   int source_line = 0;

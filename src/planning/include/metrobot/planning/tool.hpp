@@ -11,8 +11,8 @@ namespace metrobot::plan {
 
 struct ToolDescription {
   std::string name = "tool";
-  Mesh visual;                               ///< flange frame, m
-  Mesh collision;                            ///< visual grown by safety_distance_m along vertex normals
+  TriMesh visual;                            ///< flange frame, m
+  TriMesh collision;                         ///< visual grown by safety_distance_m along vertex normals
   Iso3 T_flange_tcp = Iso3::Identity();      ///< TCP (sensor) frame in the flange frame
   double safety_distance_m = 0.0;
   double mass_kg = 0.0;
@@ -29,7 +29,7 @@ struct ToolDescription {
 };
 
 /// ASCII STL of a mesh.
-std::string stl_text(const Mesh& mesh, const std::string& name);
+std::string stl_text(const TriMesh& mesh, const std::string& name);
 
 /// The robot URDF with the tool attached to `flange_link` (fixed joint), a
 /// `<name>` link with visual / collision meshes and inertial, and a

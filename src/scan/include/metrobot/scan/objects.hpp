@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "metrobot/core/mesh_io.hpp"
 #include "metrobot/scan/types.hpp"
 
 namespace metrobot::scan {
@@ -39,20 +40,19 @@ TriMesh load_bunny(const std::string& path);
 TriMesh reference_object(const std::string& spec, const std::string& field = "--reference",
                          const std::string& bunny_path = "");
 
-/// Contents of a PLY file (ASCII, binary little- or big-endian): vertices,
-/// optional per-vertex normals (nx, ny, nz) and faces (polygons are fanned
-/// into triangles). Errors name the file and the header / ASCII body line.
-struct PlyData {
-  TriMesh mesh;              ///< triangles empty for a point cloud
-  std::vector<Vec3> normals; ///< empty or one per vertex
-};
+/// A PLY file (core/mesh_io.hpp: ASCII, binary little- or big-endian;
+/// vertices, optional per-vertex normals, faces fanned into triangles; a
+/// point cloud has no triangles), whatever its extension. Errors name the
+/// file and the header / ASCII body line.
+using PlyData = MeshData;
 PlyData read_ply(const std::string& path);
 /// Binary little-endian PLY (double coordinates) of a mesh or cloud (no faces),
 /// with optional per-vertex normals.
 std::string format_ply(const TriMesh& mesh, const std::vector<Vec3>& normals = {}, const std::string& comment = {});
 
-/// Reads a triangle mesh file (.ply here; .stl, .obj, .off, .gltf, .glb via
-/// Open3D) and checks it (check_mesh). InputError names the file and `field`.
+/// Reads a triangle mesh file (.ply, .stl, .obj, .msh, .mesh through
+/// core/mesh_io.hpp; .off, .gltf, .glb through Open3D) and checks it
+/// (check_mesh). InputError names the file and `field`.
 TriMesh load_mesh(const std::string& path, const std::string& field = "--reference");
 
 /// InputError (source, field) when the mesh has no triangles, an index out of

@@ -6,11 +6,11 @@
 // right of the image, y down. Units: metres, radians. Depth is the z
 // coordinate of the surface point in the camera frame (not the ray length),
 // as a RealSense reports it; 0 means "no return".
-#include <array>
 #include <string>
 #include <vector>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/mesh.hpp"
 
 namespace metrobot::scan {
 
@@ -41,12 +41,8 @@ struct Cloud {
 /// Points only (no normals); row-major pixel order.
 Cloud back_project(const DepthFrame& frame);
 
-/// Indexed triangle surface (metres, in the frame the owner states).
-/// Triangles are counter-clockwise seen from outside (outward normals) when
-/// the mesh is closed.
-struct TriMesh {
-  std::vector<Vec3> vertices_m;
-  std::vector<std::array<int, 3>> triangles;
-};
+/// Indexed triangle surface: the core type (core/mesh.hpp), metres, in the
+/// frame the owner states.
+using TriMesh = metrobot::TriMesh;
 
 }  // namespace metrobot::scan

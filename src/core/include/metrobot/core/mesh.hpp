@@ -1,0 +1,30 @@
+#pragma once
+// The triangle surface every module shares (scan objects and reconstructions,
+// acoustic measurement meshes, planning cell and tool meshes). Units: metres;
+// the frame is the one its owner states. Triangles hold 0-based vertex
+// indices and are counter-clockwise seen from outside (outward normals) when
+// the surface is closed. Files: core/mesh_io.hpp.
+#include <array>
+#include <vector>
+
+#include "metrobot/core/geometry.hpp"
+
+namespace metrobot {
+
+struct TriMesh {
+  std::vector<Vec3> vertices_m;
+  std::vector<std::array<int, 3>> triangles;
+};
+
+/// Component-wise minimum / maximum of the vertices (+inf / -inf when empty).
+Vec3 mesh_min(const TriMesh& mesh);
+Vec3 mesh_max(const TriMesh& mesh);
+
+/// The vertices the triangles use, in the order the triangle corners first
+/// use them, with vertices whose positions agree within `rel_tol` times the
+/// bounding-box diagonal merged (quantised positions); triangles that
+/// collapse onto an edge or a point are dropped. This is what an STL file
+/// (one copy of a vertex per facet) needs to become a connected surface.
+TriMesh welded(const TriMesh& mesh, double rel_tol = 1e-9);
+
+}  // namespace metrobot

@@ -1,0 +1,49 @@
+#include "metrobot/core/mesh.hpp"
+
+#include <cmath>
+#include <map>
+
+#include "metrobot/core/error.hpp"
+
+namespace metrobot {
+
+Vec3 mesh_min(const TriMesh& m) {
+  Vec3 r = Vec3::Constant(INFINITY);
+  for (const auto& v : m.vertices_m) r = r.cwiseMin(v);
+  return r;
+}
+
+Vec3 mesh_max(const TriMesh& m) {
+  Vec3 r = Vec3::Constant(-INFINITY);
+  for (const auto& v : m.vertices_m) r = r.cwiseMax(v);
+  return r;
+}
+
+TriMesh welded(const TriMesh& m, double rel_tol) {
+  const int nv = static_cast<int>(m.vertices_m.size());
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (const auto& t : m.triangles)
+    for (int k : t) {
+      MB_DEMAND(k >= 0 && k < nv, "welded: triangle index out of range");
+      lo = lo.cwiseMin(m.vertices_m[k]);
+      hi = hi.cwiseMax(m.vertices_m[k]);
+    }
+  TriMesh r;
+  if (m.triangles.empty()) return r;
+  const double q = std::max(1e-12, rel_tol * (hi - lo).norm());
+  std::map<std::array<long long, 3>, int> index;
+  for (const auto& t : m.triangles) {
+    std::array<int, 3> w{};
+    for (int c = 0; c < 3; ++c) {
+      const Vec3& v = m.vertices_m[t[c]];
+      const std::array<long long, 3> key = {std::llround(v.x() / q), std::llround(v.y() / q), std::llround(v.z() / q)};
+      auto [it, fresh] = index.emplace(key, static_cast<int>(r.vertices_m.size()));
+      if (fresh) r.vertices_m.push_back(v);
+      w[c] = it->second;
+    }
+    if (w[0] != w[1] && w[1] != w[2] && w[0] != w[2]) r.triangles.push_back(w);
+  }
+  return r;
+}
+
+}  // namespace metrobot
