@@ -14,6 +14,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/timing.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
 namespace ob = ompl::base;
@@ -98,7 +99,7 @@ PlannedPath MotionPlanner::plan(const Eigen::VectorXd& from, const Eigen::Vector
   const auto t0 = std::chrono::steady_clock::now();
   PlannedPath out;
   auto finish = [&](PlannedPath& p) {
-    p.planning_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    p.planning_time_s = seconds_since(t0);
     if (p.ok) {
       Eigen::VectorXd v(chain_.dof()), a(chain_.dof());
       for (int j = 0; j < chain_.dof(); ++j) {
