@@ -13,6 +13,8 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/rotation.hpp"
+#include "metrobot/core/timing.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/hash.hpp"
 #include "metrobot/core/timing.hpp"
@@ -131,7 +133,7 @@ HandEyeInput read_hand_eye_json(const std::string& path) {
     throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix of numbers");
   }
   const Mat3 R = h.T_flange_camera.linear();
-  if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0)
+  if (!is_rotation(R))
     throw InputError(path, 0, "T_flange_camera", "the rotation block is not a rotation");
   for (const char* key : {"T_flange_camera_std", "std_T_flange_camera", "std_X"}) {
     if (!j.contains(key) || !j[key].is_object()) continue;
