@@ -17,6 +17,8 @@
 
 #include "bem_parallel.hpp"
 #include "bem_quadrature.hpp"
+#include "metrobot/core/strings.hpp"
+#include "metrobot/core/timing.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/gmres.hpp"
 #include "metrobot/core/progress.hpp"
@@ -24,19 +26,6 @@
 namespace metrobot::acoustics {
 
 using namespace detail;
-
-namespace {
-
-std::string lower(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 BemGeometry bem_geometry_from_string(const std::string& text, const std::string& field) {
   const std::string t = lower(text);

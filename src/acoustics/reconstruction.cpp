@@ -8,16 +8,10 @@
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
+#include "metrobot/core/strings.hpp"
 #include "metrobot/core/error.hpp"
 
 namespace metrobot::acoustics {
-
-namespace {
-std::string lower(std::string s) {
-  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-}  // namespace
 
 Regularisation parse_regularisation(const std::string& text, const std::string& field) {
   const std::string t = lower(text);

@@ -29,6 +29,13 @@ InputError::InputError(std::string file, int line, std::string field, std::strin
       value_(std::move(value)),
       line_(line) {}
 
+void expect_failed(const char* expr, const char* file, int line, const std::string& msg) {
+  // The file name without its directories: the message names the function's source, not this machine.
+  std::string f = file;
+  if (const auto slash = f.find_last_of('/'); slash != std::string::npos) f = f.substr(slash + 1);
+  throw UsageError("precondition violated at " + f + ":" + std::to_string(line) + ": " + msg + " (" + expr + ")");
+}
+
 void demand_failed(const char* expr, const char* file, int line, const std::string& msg) {
   std::fprintf(stderr, "metrobot: internal invariant violated at %s:%d: %s (%s)\n", file, line,
                msg.c_str(), expr);

@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "metrobot/core/strings.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/hash.hpp"
 #include "metrobot/devices/service_device.hpp"
@@ -52,10 +53,6 @@ bool is_hex64(const std::string& s) {
   return true;
 }
 
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 struct TryOutcome {
   exec::MeasureStatus status = exec::MeasureStatus::Failed;

@@ -208,12 +208,7 @@ void report_calibration_stage(RunContext& ctx, const CalibrationStage& r) {
 }
 
 CellStage run_cell_stage(RunContext& ctx) {
-  const RunConfig& cfg = ctx.cfg;
-  const RobotInputs& in = ctx.in;
-  const fs::path& out = ctx.out;
-  const fs::path& caldir = ctx.caldir;
-  report::HtmlReport& html = ctx.html;
-  std::vector<std::string>& reliability_issues = ctx.reliability_issues;
+  auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
   (void)reliability_issues;
   // 6. Robot cell: a spherical measurement campaign planned with the calibrated robot.
   CellStage r;
@@ -280,12 +275,7 @@ CellStage run_cell_stage(RunContext& ctx) {
 }
 
 json run_scan_stage(RunContext& ctx) {
-  const RunConfig& cfg = ctx.cfg;
-  const RobotInputs& in = ctx.in;
-  const fs::path& out = ctx.out;
-  const fs::path& caldir = ctx.caldir;
-  report::HtmlReport& html = ctx.html;
-  std::vector<std::string>& reliability_issues = ctx.reliability_issues;
+  auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
   html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
   json scan_summary = nullptr;
   if (cfg.scan_enabled) {
@@ -399,12 +389,7 @@ json run_scan_stage(RunContext& ctx) {
 }
 
 json run_acoustics_stage(RunContext& ctx) {
-  const RunConfig& cfg = ctx.cfg;
-  const RobotInputs& in = ctx.in;
-  const fs::path& out = ctx.out;
-  const fs::path& caldir = ctx.caldir;
-  report::HtmlReport& html = ctx.html;
-  std::vector<std::string>& reliability_issues = ctx.reliability_issues;
+  auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
   html.heading(cfg.cell_enabled ? "4. Acoustic characterisation" : "3. Acoustic characterisation");
   json acoustic_summary = nullptr;
   if (cfg.acoustics_enabled) {

@@ -1,6 +1,8 @@
 #include "metrobot/planning/motion_planner.hpp"
 
+#include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <mutex>
 
@@ -27,6 +29,8 @@ void PlannerOptions::validate() const {
     throw InputError("", 0, "planner", "must be RRTConnect, RRT or PRM", planner);
   if (!(time_limit_s > 0 && time_limit_s < 600)) throw InputError("", 0, "time_limit_s", "must be in (0, 600) s");
   if (attempts < 1) throw InputError("", 0, "attempts", "must be >= 1");
+  if (max_iterations < 1) throw InputError("", 0, "max_iterations", "must be >= 1");
+  if (simplify_iterations < 0) throw InputError("", 0, "simplify_iterations", "must be >= 0");
   if (!(resolution_rad > 1e-4 && resolution_rad < 0.5)) throw InputError("", 0, "resolution_rad", "must be in (1e-4, 0.5)");
   if (!(velocity_scaling > 0 && velocity_scaling <= 1)) throw InputError("", 0, "velocity_scaling", "must be in (0, 1]");
   if (!(acceleration_scaling > 0 && acceleration_scaling <= 1))
@@ -157,13 +161,32 @@ PlannedPath MotionPlanner::plan(const Eigen::VectorXd& from, const Eigen::Vector
   out.used_sampling_planner = true;
   for (int attempt = 0; attempt < o_.attempts; ++attempt) {
     ss.clear();
-    const ob::PlannerStatus st = ss.solve(o_.time_limit_s);
+    // An iteration budget, not a time budget: the planner's result must not
+    // depend on how loaded the machine is. The wall-clock cap is a safety net.
+    std::atomic<long> iterations{0};  // PRM grows its roadmap in a second thread
+    const auto t_attempt = std::chrono::steady_clock::now();
+    bool timed_out = false;
+    const ob::PlannerTerminationCondition ptc([&] {
+      if (++iterations > o_.max_iterations) return true;
+      if ((iterations & 63) == 0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_attempt).count() > o_.time_limit_s)
+        return timed_out = true;
+      return false;
+    });
+    const ob::PlannerStatus st = ss.solve(ptc);
+    out.planner_iterations += iterations;
     if (st != ob::PlannerStatus::EXACT_SOLUTION) {
-      out.reason = fmt::format("planning: no path found in {} attempt(s) of {:.1f} s ({})", attempt + 1,
-                               o_.time_limit_s, st.asString());
+      out.reason = timed_out ? fmt::format("planning: no path found in {} attempt(s): the {:.1f} s safety cap was reached "
+                                           "before the {} iterations ({})",
+                                           attempt + 1, o_.time_limit_s, o_.max_iterations, st.asString())
+                             : fmt::format("planning: no path found in {} attempt(s) of {} iterations ({})", attempt + 1,
+                                           o_.max_iterations, st.asString());
       continue;
     }
-    if (o_.simplify) ss.simplifySolution(o_.time_limit_s);
+    if (o_.simplify) {
+      long simplify_calls = 0;
+      ss.simplifySolution(ob::PlannerTerminationCondition([&] { return ++simplify_calls > o_.simplify_iterations; }));
+    }
     const og::PathGeometric& path = ss.getSolutionPath();
     std::vector<Eigen::VectorXd> pts;
     for (std::size_t i = 0; i < path.getStateCount(); ++i) {

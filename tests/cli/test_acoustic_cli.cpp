@@ -22,18 +22,8 @@ using namespace metrobot::acoustics;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("metrobot_acoustic_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-int run(const std::string& args, std::string* err = nullptr) {
-  const auto r = testsupport::run_cli_shell("--quiet " + args);
-  if (err) *err = r.err;
-  return r.status;
-}
+fs::path scratch(const std::string& name) { return testsupport::scratch_dir("acoustic", name); }
+int run(const std::string& args, std::string* err = nullptr) { return testsupport::run_quiet(args, err); }
 
 // Noise-free pressures in the CSV equal the analytic field at the points.
 void check_noise_free(const std::string& csv, const std::string& spec, size_t points, size_t nfreq) {

@@ -26,18 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("metrobot_transfer_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-int run(const std::string& args, std::string* err = nullptr) {
-  const auto r = testsupport::run_cli_shell("--quiet " + args);
-  if (err) *err = r.err;
-  return r.status;
-}
+fs::path scratch(const std::string& name) { return testsupport::scratch_dir("transfer", name); }
+int run(const std::string& args, std::string* err = nullptr) { return testsupport::run_quiet(args, err); }
 
 void write_text(const fs::path& p, const std::string& s) {
   std::ofstream f(p);

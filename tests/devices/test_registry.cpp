@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/devices/arm_truth.hpp"
 #include "metrobot/devices/registry.hpp"

@@ -14,7 +14,7 @@
 #include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/devices/simulated_file_device.hpp"
 #include "metrobot/robot/robot_model.hpp"
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 
 using namespace metrobot;
 using namespace metrobot::exec;

@@ -38,18 +38,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("metrobot_jobs_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-int run(const std::string& args, std::string* err = nullptr) {
-  const auto r = testsupport::run_cli_shell("--quiet " + args);
-  if (err) *err = r.err;
-  return r.status;
-}
+fs::path scratch(const std::string& name) { return testsupport::scratch_dir("jobs", name); }
+int run(const std::string& args, std::string* err = nullptr) { return testsupport::run_quiet(args, err); }
 
 const char* kSource = "monopole:0.52,0.01,0.46+pointdipole:0.49,-0.01,0.45,1,0.5,0.2,0.05";
 

@@ -105,4 +105,20 @@ inline CliResult run_cli_merged(const std::string& args) {
   return r;
 }
 
+/// A fresh, empty scratch folder for one test: metrobot_PREFIX_NAME_PID.
+inline std::filesystem::path scratch_dir(const std::string& prefix, const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() /
+                 ("metrobot_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+/// Runs `metrobot --quiet ARGS` through the shell; the exit status, stderr in *err.
+inline int run_quiet(const std::string& args, std::string* err = nullptr) {
+  const auto r = run_cli_shell("--quiet " + args);
+  if (err) *err = r.err;
+  return r.status;
+}
+
 }  // namespace testsupport

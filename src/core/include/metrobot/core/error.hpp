@@ -1,8 +1,13 @@
 #pragma once
 // Error tiers (see docs/ARCHITECTURE.md):
 //  - InputError: bad user input (file, line, field, offending value). The CLI
-//    turns it into a one-line message and exit status 2.
+//    turns it into a one-line message and exit status 2. Libraries name the
+//    struct field; only jobs translate it into a flag or a YAML key:line.
+//  - MB_EXPECT: a caller broke a function's precondition ("3 clouds but 2
+//    poses": the calling code is wrong, not the user's file). Throws
+//    UsageError (a std::logic_error); the CLI reports an internal error, exit 1.
 //  - MB_DEMAND: a broken internal invariant; aborts with file:line.
+//  - MB_ASSERT: MB_DEMAND in debug builds only, for hot loops; nothing in release.
 //  - numeric kernels return status values and never throw.
 #include <stdexcept>
 #include <string>
@@ -27,6 +32,13 @@ class InputError : public std::runtime_error {
   int line_;
 };
 
+/// A caller broke a precondition of a library function (thrown by MB_EXPECT).
+class UsageError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
+[[noreturn]] void expect_failed(const char* expr, const char* file, int line, const std::string& msg);
 [[noreturn]] void demand_failed(const char* expr, const char* file, int line, const std::string& msg);
 
 }  // namespace metrobot
@@ -35,3 +47,16 @@ class InputError : public std::runtime_error {
   do {                                                                        \
     if (!(cond)) ::metrobot::demand_failed(#cond, __FILE__, __LINE__, (msg)); \
   } while (0)
+
+#define MB_EXPECT(cond, msg)                                                  \
+  do {                                                                        \
+    if (!(cond)) ::metrobot::expect_failed(#cond, __FILE__, __LINE__, (msg)); \
+  } while (0)
+
+#ifdef NDEBUG
+#define MB_ASSERT(cond) \
+  do {                  \
+  } while (0)
+#else
+#define MB_ASSERT(cond) MB_DEMAND(cond, "debug assertion")
+#endif

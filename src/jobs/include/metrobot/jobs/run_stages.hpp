@@ -35,6 +35,18 @@ struct RunContext {
   Rng rng;
   report::HtmlReport html;
   std::vector<std::string> reliability_issues;  ///< "stage: why", collected over all stages
+
+  /// What a stage mostly uses, by reference:
+  ///   auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
+  struct View {
+    const RunConfig& cfg;
+    const RobotInputs& in;
+    const std::filesystem::path& out;
+    const std::filesystem::path& caldir;
+    report::HtmlReport& html;
+    std::vector<std::string>& reliability_issues;
+  };
+  View view() { return {cfg, in, out, caldir, html, reliability_issues}; }
 };
 
 /// Selection, simulated tracker measurements of the true robot, identification

@@ -13,7 +13,13 @@ namespace metrobot::plan {
 
 struct PlannerOptions {
   std::string planner = "RRTConnect";   ///< RRTConnect | RRT | PRM
-  double time_limit_s = 1.0;            ///< per planning attempt
+  /// Per planning attempt: the sampling planner stops after this many
+  /// iterations (deterministic: the same path on a fast or a loaded machine)...
+  int max_iterations = 20000;
+  /// ... or after this wall-clock time, a safety cap only (it makes the result
+  /// depend on the machine's speed if reached; a timed-out attempt says so).
+  double time_limit_s = 30.0;
+  int simplify_iterations = 100000;     ///< path-simplification budget (condition checks, deterministic; it usually converges long before)
   int attempts = 3;
   double resolution_rad = 0.02;         ///< max joint step between checked states
   bool simplify = true;
@@ -36,6 +42,7 @@ struct PlannedPath {
   double min_sigma_translation = 0;      ///< along the densely checked path
   double planning_time_s = 0;
   bool used_sampling_planner = false;
+  long planner_iterations = 0;           ///< of the sampling planner, over all attempts
 };
 
 class MotionPlanner {

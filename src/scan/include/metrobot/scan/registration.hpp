@@ -139,7 +139,8 @@ struct RegistrationResult {
 };
 
 /// Registers frames (clouds in their camera frames, priors T_base_camera).
-/// InputError if the sizes differ or there are no frames; frames with empty
+/// UsageError (caller misuse) if the sizes differ, InputError if there are
+/// no frames; frames with empty
 /// clouds keep their prior.
 RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds,
                                    const std::vector<Iso3>& T_base_camera_prior, const RegistrationOptions& options);

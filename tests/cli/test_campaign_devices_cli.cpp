@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "../execution/test_util.hpp"
+#include "test_util.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/scan/frame_io.hpp"
