@@ -48,26 +48,6 @@ namespace {
 
 json pose_json(const Iso3& T) { return to_rows(T); }
 
-Vec3 parse_vec3(const std::string& s, const std::string& field, int n_expected, Vec3* second = nullptr) {
-  std::vector<double> v;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    const size_t e = s.find(',', pos);
-    const std::string tok = s.substr(pos, e == std::string::npos ? std::string::npos : e - pos);
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(tok, &used));
-      if (used != tok.size() || !std::isfinite(v.back())) throw std::invalid_argument(tok);
-    } catch (const std::exception&) {
-      throw InputError("", 0, field, "not a number", tok);
-    }
-    if (e == std::string::npos) break;
-    pos = e + 1;
-  }
-  if (int(v.size()) != n_expected) throw InputError("", 0, field, fmt::format("expected {} numbers", n_expected), s);
-  if (second) *second = Vec3(v[3], v[4], v[5]);
-  return Vec3(v[0], v[1], v[2]);
-}
 
 json edges_json(const scan::RegistrationResult& r) {
   json a = json::array();
