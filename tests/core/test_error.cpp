@@ -23,7 +23,7 @@ TEST(ErrorTiers, ExpectThrowsAUsageErrorNamingTheSourceNotAnInputError) {
     FAIL() << "a caller's mistake is not the user's input";
   } catch (const std::logic_error& e) {
     const std::string w = e.what();
-    EXPECT_NE(w.find("test_suggest.cpp:"), std::string::npos) << w;
+    EXPECT_NE(w.find("test_error.cpp:"), std::string::npos) << w;
     EXPECT_NE(w.find("negative argument"), std::string::npos) << w;
     EXPECT_EQ(w.find("/tests/"), std::string::npos) << "no directories of this machine: " << w;
   }

@@ -113,7 +113,8 @@ TEST(Fusion, EmptyInputIsAnInputError) {
   f.intrinsics.fx = f.intrinsics.fy = 2;
   f.depth_m.assign(8, 0.0f);
   EXPECT_THROW(fuse_tsdf({f}, {Iso3::Identity()}, FusionOptions{}), InputError);
-  EXPECT_THROW(fuse_tsdf({f}, {}, FusionOptions{}), InputError);
+  // Frames without poses: the calling code's mistake, not the user's input (issue 11.7).
+  EXPECT_THROW(fuse_tsdf({f}, {}, FusionOptions{}), UsageError);
   FusionOptions bad;
   bad.truncation_m = bad.voxel_m;
   EXPECT_THROW(bad.validate(), InputError);

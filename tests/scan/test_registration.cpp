@@ -103,7 +103,8 @@ TEST(Registration, IcpOnEmptyCloudReturnsZeroFitness) {
   const IcpResult r = icp_point_to_plane(empty, one, Iso3::Identity(), IcpOptions{});
   EXPECT_EQ(r.fitness, 0.0);
   EXPECT_THROW(register_frames({}, {}, RegistrationOptions{}), InputError);
-  EXPECT_THROW(register_frames({one}, {}, RegistrationOptions{}), InputError);
+  // A cloud without a pose: the calling code's mistake, not the user's input (issue 11.7).
+  EXPECT_THROW(register_frames({one}, {}, RegistrationOptions{}), UsageError);
   RegistrationOptions bad;
   bad.prior_sigma_translation_m = 0;
   EXPECT_THROW(bad.validate(), InputError);
