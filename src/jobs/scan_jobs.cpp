@@ -48,6 +48,17 @@ namespace {
 
 json pose_json(const Iso3& T) { return to_rows(T); }
 
+// What a registration depends on: the frames (pixels, flange poses), the hand-eye and the options.
+std::string registration_key(const std::vector<scan::DepthFrame>& frames, const Iso3& X,
+                             const scan::ReconstructOptions& o) {
+  std::string data = o.to_json().dump() + pose_json(X).dump();
+  for (const auto& f : frames) {
+    data += std::to_string(f.index) + pose_json(f.T_base_flange).dump();
+    data.append(reinterpret_cast<const char*>(f.depth_m.data()), f.depth_m.size() * sizeof(float));
+  }
+  return sha256_hex(data);
+}
+
 
 json edges_json(const scan::RegistrationResult& r) {
   json a = json::array();
@@ -930,6 +941,31 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   // The object's pose is estimated as a user would (global registration of
   // the reference, then ICP, no start); the truth only scores it.
   ropt.stop = stop;  // Ctrl-C during the reconstruction acts within a unit of work (a frame, an ICP edge)
+  // A registration finished before a pause is kept (campaign/registration.json,
+  // keyed by the frames, the hand-eye and the options) and not redone on resume.
+  const fs::path reg_file = fs::path(campaign_dir) / "registration.json";
+  const std::string reg_key = registration_key(frames, X_used, ropt);
+  std::vector<Iso3> kept_poses;
+  json kept_report;
+  if (fs::exists(reg_file)) {
+    const json k = json::parse(read_text_file(reg_file.string()), nullptr, false);
+    if (k.is_object() && k.value("key", std::string()) == reg_key && k.contains("T_base_camera")) {
+      for (const auto& t : k["T_base_camera"]) kept_poses.push_back(from_rows(t.get<std::vector<std::vector<double>>>()));
+      kept_report = k["report"];
+      ropt.registered_T_base_camera = &kept_poses;
+      spdlog::info("scan: registration of these {} frames kept from before the pause", kept_poses.size());
+    }
+  }
+  ropt.on_registered = [&](const scan::RegistrationResult& r) {
+    scan::Reconstruction partial;
+    partial.registration = r;
+    json rows = json::array();
+    for (const Iso3& T : r.T_base_camera) rows.push_back(pose_json(T));
+    write_file_atomic(reg_file.string(),
+                      json{{"key", reg_key}, {"T_base_camera", rows}, {"report", reconstruction_json(partial)["registration"]}}
+                              .dump() +
+                          "\n");
+  };
   scan::Reconstruction rec;
   try {
     rec = scan::reconstruct(frames, X_used, ropt, &object, nullptr);
@@ -938,6 +974,10 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
   }
   timing["reconstruction_s"] = seconds_since(tp0);
   report["reconstruction"] = reconstruction_json(rec);
+  if (rec.registration.reused) {  // what the registration found, as it was reported before the pause
+    report["reconstruction"]["registration"] = kept_report;
+    report["reconstruction"]["registration"]["kept_from_before_the_pause"] = true;
+  }
   json reliability_issues = json::array();
   {
     const auto e = handeye::pose_error(rec.object.T_base_object, T_base_object);

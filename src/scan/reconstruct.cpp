@@ -71,7 +71,23 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
   ro.stop = o.stop;
   FusionOptions fo = o.fusion;
   fo.stop = o.stop;
-  r.registration = register_frames(clouds, prior, ro);
+  if (o.registered_T_base_camera && o.registered_T_base_camera->size() == clouds.size()) {
+    // Kept from before a pause: only the (deterministic) preprocessing is redone.
+    RegistrationOptions keep = ro;
+    keep.method = RegistrationMethod::None;
+    r.registration = register_frames(clouds, prior, keep);
+    r.registration.method = ro.method;
+    r.registration.T_base_camera = *o.registered_T_base_camera;
+    r.registration.reused = true;
+    for (size_t k = 0; k < clouds.size(); ++k) {
+      const Iso3 D = r.registration.T_base_camera[k] * prior[k].inverse();
+      r.registration.correction_translation_m[k] = D.translation().norm();
+      r.registration.correction_rotation_rad[k] = rotation_log(D.linear()).norm();
+    }
+  } else {
+    r.registration = register_frames(clouds, prior, ro);
+    if (o.on_registered) o.on_registered(r.registration);
+  }
   check_stop(o.stop);
   r.fusion = fuse(frames, r.registration.clouds, r.registration.T_base_camera, fo);
   check_stop(o.stop);

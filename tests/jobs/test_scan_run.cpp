@@ -281,6 +281,37 @@ TEST(ScanRun, StopFlagPausesAfterTheCurrentFrameAndTheSameCallResumes) {
   fs::remove_all(ref_dir);
 }
 
+// Ctrl-C once the registration is done (during fusion): the resume keeps the
+// registration (issue 17.9: it used to redo it) and ends with the result of an
+// uninterrupted run.
+TEST(ScanRun, ResumeKeepsTheRegistrationFinishedBeforeThePause) {
+  jobs::ScanRunConfig cfg = example_config();
+  cfg.count = 4;
+  cfg.evaluation_samples = 5000;
+  const std::string ref_dir = temp_dir("reg_ref"), dir = temp_dir("reg");
+  const auto reference = jobs::run_scan_campaign(cfg, ref_dir);
+  EXPECT_FALSE(reference["reconstruction"]["registration"].contains("kept_from_before_the_pause"));
+  std::atomic<bool> stop{false};
+  std::thread presser([&] {  // presses as soon as the registration is stored
+    const fs::path reg = fs::path(dir) / "campaign" / "registration.json";
+    for (int i = 0; i < 120000 && !fs::exists(reg); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    stop = true;
+  });
+  const auto paused = jobs::run_scan_campaign(cfg, dir, &stop);
+  presser.join();
+  ASSERT_TRUE(paused.value("paused", false)) << "the stop came too late to test the resume";
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "mesh.ply"));
+  const auto done = jobs::run_scan_campaign(cfg, dir);
+  EXPECT_FALSE(done.value("paused", false));
+  const auto& reg = done["reconstruction"]["registration"];
+  EXPECT_TRUE(reg.value("kept_from_before_the_pause", false)) << reg.dump();
+  // The kept registration is the one an uninterrupted run computes.
+  EXPECT_EQ(reg["edges"], reference["reconstruction"]["registration"]["edges"]);
+  expect_same_summary(done["summary"], reference["summary"]);
+  fs::remove_all(dir);
+  fs::remove_all(ref_dir);
+}
+
 TEST(ScanRun, BadConfigNamesTheField) {
   const std::string dir = temp_dir("cfg");
   fs::create_directories(dir);

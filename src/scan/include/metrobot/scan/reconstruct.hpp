@@ -31,6 +31,12 @@ struct ReconstructOptions {
   /// SIGINT/SIGTERM flag, checked between the steps' units of work (frames,
   /// ICP edges, RANSAC rounds): reconstruct() then throws StopRequested. Not an option.
   const std::atomic<bool>* stop = nullptr;
+  /// Resume after a pause (not options): the corrected poses of a registration
+  /// of these same frames with these same options, done before the pause. The
+  /// registration step is then only its preprocessing (the result's `reused`).
+  const std::vector<Iso3>* registered_T_base_camera = nullptr;
+  /// Told the registration as soon as it is done (to keep it across a pause).
+  std::function<void(const RegistrationResult&)> on_registered;
   void validate() const;                  ///< InputError naming the field
   nlohmann::json to_json() const;
 };

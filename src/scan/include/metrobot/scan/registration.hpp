@@ -133,6 +133,7 @@ struct RegistrationResult {
   std::vector<EdgeReport> edges;
   int iterations = 0;
   double time_s = 0;
+  bool reused = false;                    ///< poses kept from before a pause (edges not recomputed)
   /// Per frame: change from the prior (translation m, rotation rad).
   std::vector<double> correction_translation_m, correction_rotation_rad;
   std::string brief_report() const;
