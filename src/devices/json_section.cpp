@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/geometry.hpp"
 #include "metrobot/core/suggest.hpp"
@@ -10,6 +12,16 @@
 namespace metrobot::dev::detail {
 
 using json = nlohmann::json;
+
+void check_probability(double p, const char* field) {
+  if (!(p >= 0 && p < 1)) throw InputError("", 0, field, "must be in [0, 1)", fmt::format("{}", p));
+}
+void check_positive(double x, const char* field) {
+  if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
+}
+void check_nonnegative(double x, const char* field) {
+  if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
+}
 
 JsonSection::JsonSection(const json& j, std::string prefix, std::string source)
     : j_(j), prefix_(std::move(prefix)), source_(std::move(source)) {

@@ -36,4 +36,9 @@ class JsonSection {
   std::vector<std::string> asked_;
 };
 
+/// Range checks of the options' validate(): InputError naming `field`.
+void check_probability(double p, const char* field);  ///< in [0, 1)
+void check_positive(double x, const char* field);     ///< finite, > 0
+void check_nonnegative(double x, const char* field);  ///< finite, >= 0
+
 }  // namespace metrobot::dev::detail

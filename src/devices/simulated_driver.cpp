@@ -26,12 +26,8 @@ double trapezoid_duration(double d, double v, double a) {
 }
 
 namespace {
-void check_probability(double p, const char* field) {
-  if (!(p >= 0 && p < 1)) throw InputError("", 0, field, "must be in [0, 1)", fmt::format("{}", p));
-}
-void check_positive(double x, const char* field) {
-  if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
-}
+using detail::check_positive;
+using detail::check_probability;
 using Clock = std::chrono::steady_clock;
 }  // namespace
 

@@ -21,17 +21,9 @@ using exec::MeasurementReply;
 using exec::MeasurementRequest;
 using exec::MeasureStatus;
 
-namespace {
-void check_probability(double p, const char* field) {
-  if (!(p >= 0 && p < 1)) throw InputError("", 0, field, "must be in [0, 1)", fmt::format("{}", p));
-}
-void check_positive(double x, const char* field) {
-  if (!(x > 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be positive", fmt::format("{}", x));
-}
-void check_nonnegative(double x, const char* field) {
-  if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
-}
-}  // namespace
+using detail::check_nonnegative;
+using detail::check_positive;
+using detail::check_probability;
 
 void SimulatedDeviceOptions::validate() const {
   check_nonnegative(settle_time_s, "device.settle_time_s");
