@@ -70,15 +70,19 @@ json edges_json(const scan::RegistrationResult& r) {
   return a;
 }
 
+json registration_json(const scan::RegistrationResult& r) {
+  return {{"method", to_string(r.method)},
+          {"frames", r.T_base_camera.size()},
+          {"edges", edges_json(r)},
+          {"correction_translation_m", r.correction_translation_m},
+          {"correction_rotation_rad", r.correction_rotation_rad},
+          {"time_s", r.time_s},
+          {"brief_report", r.brief_report()}};
+}
+
 json reconstruction_json(const scan::Reconstruction& rec) {
   json j;
-  j["registration"] = {{"method", to_string(rec.registration.method)},
-                       {"frames", rec.registration.T_base_camera.size()},
-                       {"edges", edges_json(rec.registration)},
-                       {"correction_translation_m", rec.registration.correction_translation_m},
-                       {"correction_rotation_rad", rec.registration.correction_rotation_rad},
-                       {"time_s", rec.registration.time_s},
-                       {"brief_report", rec.registration.brief_report()}};
+  j["registration"] = registration_json(rec.registration);
   j["fusion"] = {{"frames_integrated", rec.fusion.frames_integrated},
                  {"mesh_vertices", rec.fusion.mesh.vertices_m.size()},
                  {"mesh_triangles", rec.fusion.mesh.triangles.size()},
@@ -957,14 +961,10 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
     }
   }
   ropt.on_registered = [&](const scan::RegistrationResult& r) {
-    scan::Reconstruction partial;
-    partial.registration = r;
     json rows = json::array();
     for (const Iso3& T : r.T_base_camera) rows.push_back(pose_json(T));
     write_file_atomic(reg_file.string(),
-                      json{{"key", reg_key}, {"T_base_camera", rows}, {"report", reconstruction_json(partial)["registration"]}}
-                              .dump() +
-                          "\n");
+                      json{{"key", reg_key}, {"T_base_camera", rows}, {"report", registration_json(r)}}.dump() + "\n");
   };
   scan::Reconstruction rec;
   try {

@@ -81,8 +81,7 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
                   const FusionOptions& o, FusionResult* stats) {
   o.validate();
   quiet_open3d();
-  if (frames.size() != T_base_camera.size())
-    MB_EXPECT(false, fmt::format("{} frames but {} poses", frames.size(), T_base_camera.size()));
+  MB_EXPECT(frames.size() == T_base_camera.size(), fmt::format("{} frames but {} poses", frames.size(), T_base_camera.size()));
   const auto t0 = std::chrono::steady_clock::now();
   open3d::pipelines::integration::ScalableTSDFVolume volume(
       o.voxel_m, o.truncation_m, open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
@@ -169,8 +168,7 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
 Cloud fuse_clouds(const std::vector<Cloud>& camera_clouds, const std::vector<Iso3>& T_base_camera,
                   const FusionOptions& o) {
   quiet_open3d();
-  if (camera_clouds.size() != T_base_camera.size())
-    MB_EXPECT(false, fmt::format("{} clouds but {} poses", camera_clouds.size(), T_base_camera.size()));
+  MB_EXPECT(camera_clouds.size() == T_base_camera.size(), fmt::format("{} clouds but {} poses", camera_clouds.size(), T_base_camera.size()));
   Cloud all;
   bool normals = true;
   for (size_t k = 0; k < camera_clouds.size(); ++k) {

@@ -174,8 +174,7 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
                                    const RegistrationOptions& o) {
   o.validate();
   if (camera_clouds.empty()) throw InputError("", 0, "frames", "no frames to register");
-  if (camera_clouds.size() != prior.size())
-    MB_EXPECT(false, fmt::format("{} clouds but {} poses", camera_clouds.size(), prior.size()));
+  MB_EXPECT(camera_clouds.size() == prior.size(), fmt::format("{} clouds but {} poses", camera_clouds.size(), prior.size()));
   quiet_open3d();
   const auto t0 = std::chrono::steady_clock::now();
   const int n = int(camera_clouds.size());
