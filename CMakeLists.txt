@@ -77,13 +77,14 @@ add_subdirectory(src/signal)
 add_subdirectory(src/handeye)
 add_subdirectory(src/scan)
 add_subdirectory(src/report)
+add_subdirectory(src/pipelines)
 add_subdirectory(src/jobs)
 
 # Umbrella target: find_package(metrobot) -> metrobot::metrobot
 add_library(metrobot_all INTERFACE)
 add_library(metrobot::metrobot ALIAS metrobot_all)
 set_target_properties(metrobot_all PROPERTIES EXPORT_NAME metrobot)
-target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_signal metrobot_handeye metrobot_scan metrobot_report metrobot_jobs)
+target_link_libraries(metrobot_all INTERFACE metrobot_core metrobot_robot metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_signal metrobot_handeye metrobot_scan metrobot_report metrobot_pipelines metrobot_jobs)
 install(TARGETS metrobot_all EXPORT metrobotTargets)
 
 add_subdirectory(apps/metrobot)

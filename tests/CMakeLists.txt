@@ -53,6 +53,7 @@ add_subdirectory(acoustics)
 add_subdirectory(signal)
 add_subdirectory(handeye)
 add_subdirectory(scan)
+add_subdirectory(pipelines)
 add_subdirectory(jobs)
 
 # The exported CMake package works from an install tree: all of it, and the
