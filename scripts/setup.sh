@@ -10,7 +10,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev liburdfdom-dev liburdfdom-headers-dev libtinyxml-dev libfcl-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libassimp-dev libssl-dev
+  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libssl-dev
   libopen3d-dev libfftw3-dev libsndfile1-dev
   python3 python3-numpy python3-scipy python3-yaml python3-open3d python3-opencv
   chromium fonts-dejavu-core

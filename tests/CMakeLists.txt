@@ -57,7 +57,7 @@ add_subdirectory(pipelines)
 add_subdirectory(jobs)
 
 # The exported CMake package works from an install tree: all of it, and the
-# calibration components alone with Open3D, OMPL and assimp unfindable (OpenSSL is core's).
+# calibration components alone with Open3D and OMPL unfindable (OpenSSL is core's).
 add_test(NAME Package.ConsumerBuildsAgainstInstalledTree
          COMMAND bash ${CMAKE_SOURCE_DIR}/tests/package/check_install.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR} all)
 add_test(NAME Package.CalibrationComponentsNeedNeitherOpen3DNorOmpl

@@ -2,7 +2,7 @@
 # Installs the build tree into a temporary prefix, builds examples/consumer
 # against it with find_package(metrobot ...), and checks its answer (49).
 #   check_install.sh SRC BUILD components: COMPONENTS core robot calibration,
-#       with Open3D, OMPL and assimp made unfindable (a package that
+#       with Open3D and OMPL made unfindable (a package that
 #       asked for them fails to configure; checked with COMPONENTS scan)
 #   check_install.sh SRC BUILD all: find_package(metrobot), metrobot::metrobot
 set -euo pipefail
@@ -12,8 +12,7 @@ trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build" --prefix "$tmp/prefix" > /dev/null
 # The heavy, optional stacks must not be needed by core/robot/calibration;
 # OpenSSL is (core's SHA-256 of journals and files, libssl-dev).
-without=(-DCMAKE_DISABLE_FIND_PACKAGE_Open3D=TRUE -DCMAKE_DISABLE_FIND_PACKAGE_ompl=TRUE
-         -DCMAKE_DISABLE_FIND_PACKAGE_assimp=TRUE)
+without=(-DCMAKE_DISABLE_FIND_PACKAGE_Open3D=TRUE -DCMAKE_DISABLE_FIND_PACKAGE_ompl=TRUE)
 configure() {  # configure DIR ARGS...
   local dir=$1; shift
   cmake -S "$src/examples/consumer" -B "$dir" -G Ninja -DCMAKE_PREFIX_PATH="$tmp/prefix" "$@" > "$dir.log" 2>&1
