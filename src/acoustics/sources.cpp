@@ -58,6 +58,66 @@ cd pressure(const std::vector<Source>& sources, const Vec3& x, double f, const M
   return p;
 }
 
+namespace {
+/// Gradient of a monopole's Green's function about s: g' r^ with
+/// g' = -(1 + ikr) g / r.
+Vec3c green_gradient(double k, const Vec3& d) {
+  const double r = d.norm();
+  return (-cd(1.0, k * r) * green(k, r) / (r * r)) * d.cast<cd>();
+}
+}  // namespace
+
+Vec3c pressure_gradient(const Source& s, const Vec3& x, double f, const Medium& med) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Vec3c bad = Vec3c::Constant(cd(nan, nan));
+  const double k = med.wavenumber(f);
+  switch (s.kind) {
+    case SourceKind::Monopole: {
+      const Vec3 d = x - s.position_m;
+      return d.norm() > 0 ? Vec3c(s.amplitude * green_gradient(k, d)) : bad;
+    }
+    case SourceKind::Dipole: {
+      const Vec3 h = 0.5 * s.separation_m * s.axis;
+      const Vec3 dp = x - s.position_m - h, dm = x - s.position_m + h;
+      if (!(dp.norm() > 0 && dm.norm() > 0)) return bad;
+      return s.amplitude * (green_gradient(k, dp) - green_gradient(k, dm));
+    }
+    case SourceKind::PointDipole: {
+      // P = A (n.r^) F(r), F = (1 + ikr) e^{-ikr} / (4 pi r^2):
+      // grad P = A [F (n - (n.r^) r^) / r + (n.r^) F' r^],
+      // F' = e^{-ikr} (k^2 r^2 - 2 - 2ikr) / (4 pi r^3).
+      const Vec3 d = x - s.position_m;
+      const double r = d.norm();
+      if (!(r > 0)) return bad;
+      const Vec3 u = d / r;
+      const double c = s.axis.dot(u);
+      const cd e = std::exp(cd(0, -k * r)) / (4.0 * M_PI);
+      const cd F = cd(1.0, k * r) * e / (r * r), dF = cd(k * k * r * r - 2.0, -2.0 * k * r) * e / (r * r * r);
+      return s.amplitude * (F / r * (s.axis - c * u).cast<cd>() + c * dF * u.cast<cd>());
+    }
+    case SourceKind::PulsatingSphere: {
+      const Vec3 d = x - s.position_m;
+      const double r = d.norm(), a = s.radius_m;
+      if (!(r >= a)) return bad;
+      const double rc = med.density_kg_m3 * med.sound_speed_m_s;
+      const cd C = cd(0, rc * k * a * a * s.velocity_m_s) / cd(1.0, k * a);
+      return (C * std::exp(cd(0, -k * (r - a))) * -cd(1.0, k * r) / (r * r * r)) * d.cast<cd>();
+    }
+  }
+  return bad;
+}
+
+Vec3c pressure_gradient(const std::vector<Source>& sources, const Vec3& x, double f, const Medium& med) {
+  Vec3c g = Vec3c::Zero();
+  for (const auto& s : sources) g += pressure_gradient(s, x, f, med);
+  return g;
+}
+
+Vec3c particle_velocity(const std::vector<Source>& sources, const Vec3& x, double f, const Medium& med) {
+  const double w = 2.0 * M_PI * f;
+  return cd(0, 1.0 / (w * med.density_kg_m3)) * pressure_gradient(sources, x, f, med);
+}
+
 double clearance(const Source& s, const Vec3& x) {
   switch (s.kind) {
     case SourceKind::Dipole: {

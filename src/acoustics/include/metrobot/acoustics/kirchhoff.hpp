@@ -1,0 +1,38 @@
+#pragma once
+// The radiated field from pressure and normal particle velocity measured on
+// a closed surface around the sources (a pressure-velocity probe such as a
+// Microflown PU): the Kirchhoff-Helmholtz integral, with no inverse problem.
+//
+// For x outside the closed surface S (outward unit normal n, sources inside),
+//   P(x) = int_S [ P(y) dG/dn_y(x, y) - G(x, y) dP/dn(y) ] dS_y,
+//   G = e^{-ikR} / (4 pi R), R = |x - y|,
+//   dG/dn_y = (1 + ikR) G (x - y).n / R^2,
+//   dP/dn = -i w rho V_n   (linearised Euler, p(t) = Re{P e^{+iwt}}),
+// and for x inside S the same integral is 0 (the extinction theorem: a check
+// of the data). Quadrature: per flat triangle, P and V_n constant (P0, values
+// at the centroids) or linear (P1, values at the vertices), Dunavant's
+// degree-5 7-point rule for the kernel, each triangle split into four
+// (recursively, up to 4 levels) while the target is closer than 3 edges.
+// Units: m, Pa, m/s, Hz; frame: the mesh's.
+#include <string>
+#include <vector>
+
+#include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/acoustics/sources.hpp"
+
+namespace metrobot::acoustics {
+
+struct SurfaceField {
+  ElementKind kind = ElementKind::P0;
+  std::vector<cd> pressure;           ///< Pa, one per triangle (P0) or vertex (P1)
+  std::vector<cd> normal_velocity;    ///< m/s along the outward normal, same layout
+};
+
+/// P at `targets_m` from the surface data at `frequency_hz`. InputError
+/// (naming `source`) when the mesh is not closed and outward or the data's
+/// sizes do not match the mesh.
+std::vector<cd> kirchhoff_helmholtz(const TriMesh& surface, const SurfaceField& data, double frequency_hz,
+                                    const Medium& medium, const std::vector<Vec3>& targets_m,
+                                    const std::string& source = "measurement surface");
+
+}  // namespace metrobot::acoustics
