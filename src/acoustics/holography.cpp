@@ -1,7 +1,11 @@
 #include "metrobot/acoustics/holography.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
+#include <random>
+
+#include <Eigen/Eigenvalues>
 
 #include <fmt/format.h>
 
@@ -24,8 +28,8 @@ BemSolveOptions solve_options(const HolographyOptions& o) {
 BemSolution as_solution(const HolographyResult& r) {
   BemSolution s;
   s.formulation = BemFormulation::Single;
-  s.frequency_hz = r.frequency_hz;
-  s.wavenumber = r.wavenumber;
+  s.frequency_hz = r.model->frequency_hz;
+  s.wavenumber = r.model->wavenumber;
   s.density = r.density;
   return s;
 }
@@ -46,15 +50,10 @@ Eigen::MatrixXcd transfer(const BemProblem& P, const std::vector<Vec3>& x, doubl
   return T;
 }
 
-/// du/dn at the collocation points: u there (single layer, continuous) and at
-/// three points out along the normal; a cubic through the four values.
-std::vector<cd> normal_derivative(const HolographyResult& r, const HolographyOptions& o) {
-  const BemProblem& P = r.problem;
+/// Characteristic element size at each unknown (P0: the element's diameter,
+/// P1: the largest around the vertex).
+std::vector<double> unknown_size(const BemProblem& P) {
   const int n = P.unknowns();
-  const BemSolveOptions so = solve_options(o);
-  BemMatrix S, K;
-  bem_assemble_operators(P, r.wavenumber, so, S, K);
-  const Eigen::VectorXcd u0 = S * r.density;
   std::vector<double> h(static_cast<size_t>(n), 0.0);
   if (P.elements == ElementKind::P0) {
     for (int e = 0; e < n; ++e) h[size_t(e)] = P.element_diameter_m[size_t(e)];
@@ -62,21 +61,52 @@ std::vector<cd> normal_derivative(const HolographyResult& r, const HolographyOpt
     for (int v = 0; v < n; ++v)
       for (int e : P.vertex_elements[size_t(v)]) h[size_t(v)] = std::max(h[size_t(v)], P.element_diameter_m[size_t(e)]);
   }
-  const double frac[3] = {0.3, 0.6, 0.9};
-  std::vector<Vec3> off;
-  for (int m = 0; m < 3; ++m)
+  return h;
+}
+
+/// W: V_n = W sigma. du/dn at each collocation point from u there (S, the
+/// continuous single layer) and at 0.3, 0.6, 0.9 sizes out along the normal;
+/// the derivative at 0 of the cubic through the four values is
+/// (-11 u0 + 18 u1 - 9 u2 + 2 u3) / (6 a).
+Eigen::MatrixXcd velocity_operator(const BemProblem& P, double k, double frequency_hz, const HolographyOptions& o) {
+  const int n = P.unknowns();
+  BemMatrix S, K;
+  bem_assemble_operators(P, k, solve_options(o), S, K);
+  const std::vector<double> h = unknown_size(P);
+  const double frac[3] = {0.3, 0.6, 0.9}, coef[3] = {18.0, -9.0, 2.0};
+  Eigen::MatrixXcd W = -11.0 * Eigen::MatrixXcd(S);
+  for (int m = 0; m < 3; ++m) {
+    std::vector<Vec3> off;
     for (int i = 0; i < n; ++i)
       off.push_back(P.collocation_m[size_t(i)] + frac[m] * h[size_t(i)] * P.collocation_normal[size_t(i)]);
-  const std::vector<cd> u = bem_predict(P, as_solution(r), off, so);
-  // Derivative at 0 of the cubic through (0, u0), (a, u1), (2a, u2), (3a, u3):
-  // (-11 u0 + 18 u1 - 9 u2 + 2 u3) / (6 a).
-  std::vector<cd> dudn(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    const double a = frac[0] * h[size_t(i)];
-    dudn[size_t(i)] = (-11.0 * u0(i) + 18.0 * u[size_t(i)] - 9.0 * u[size_t(n + i)] + 2.0 * u[size_t(2 * n + i)]) /
-                      (6.0 * a);
+    W += coef[m] * transfer(P, off, k, o.quadrature_tolerance);
   }
-  return dudn;
+  const cd to_v(0, 1.0 / (2.0 * M_PI * frequency_hz * o.medium.density_kg_m3));  // V_n = i (du/dn) / (w rho)
+  for (int i = 0; i < n; ++i) W.row(i) *= to_v / (6.0 * frac[0] * h[size_t(i)]);
+  return W;
+}
+
+/// R: sigma = R b at the fit's lambda (column-scaled Tikhonov, as
+/// solve_tikhonov), from the eigen-decomposition of the data-side Gram matrix.
+Eigen::MatrixXcd resolvent(const Eigen::MatrixXcd& T, double lambda_rel) {
+  Eigen::VectorXd scale(T.cols());
+  for (Eigen::Index j = 0; j < T.cols(); ++j) {
+    const double c = T.col(j).norm();
+    scale(j) = c > 0 && std::isfinite(c) ? c : 1.0;
+  }
+  const Eigen::MatrixXcd As = T * scale.cwiseInverse().asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXcd> eig(As * As.adjoint());
+  const Eigen::VectorXd ev = eig.eigenvalues().cwiseMax(0.0);
+  const double s1sq = ev.maxCoeff(), mu = lambda_rel * lambda_rel * s1sq;
+  Eigen::VectorXd inv(ev.size());
+  for (Eigen::Index j = 0; j < ev.size(); ++j) inv(j) = ev(j) + mu > 1e-14 * s1sq ? 1.0 / (ev(j) + mu) : 0.0;
+  const Eigen::MatrixXcd& Q = eig.eigenvectors();
+  return scale.cwiseInverse().asDiagonal() * (As.adjoint() * (Q * inv.asDiagonal() * Q.adjoint()));
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[std::min(v.size() - 1, size_t(q * double(v.size())))];
 }
 
 }  // namespace
@@ -88,37 +118,127 @@ void HolographyOptions::validate() const {
   medium.validate();
 }
 
-HolographyResult holography_fit(const TriMesh& surface, const std::vector<Vec3>& points, const std::vector<cd>& p,
-                                double f, const HolographyOptions& o, const std::string& source) {
+HolographyModel holography_model(const TriMesh& surface, const std::vector<Vec3>& points, double f,
+                                 const HolographyOptions& o, const std::string& source) {
   o.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  if (points.size() != p.size() || points.empty())
-    throw InputError(source, 0, "pressures", fmt::format("{} points but {} pressures", points.size(), p.size()));
+  if (points.empty()) throw InputError(source, 0, "points", "no measurement point");
   if (!(std::isfinite(f) && f > 0)) throw InputError(source, 0, "frequency_hz", "must be positive", fmt::format("{}", f));
-  HolographyResult r;
-  r.problem = bem_problem(surface, o.surface, source);
+  HolographyModel m;
+  m.problem = bem_problem(surface, o.surface, source);
   for (size_t i = 0; i < points.size(); ++i)
-    if (inside_closed_mesh(r.problem.mesh, points[i]))
+    if (inside_closed_mesh(m.problem.mesh, points[i]))
       throw InputError(source, 0, fmt::format("points[{}]", i),
                        fmt::format("measurement point ({:.4f}, {:.4f}, {:.4f}) m lies inside the object's surface",
                                    points[i].x(), points[i].y(), points[i].z()));
-  r.frequency_hz = f;
-  r.wavenumber = o.medium.wavenumber(f);
-  const Eigen::MatrixXcd T = transfer(r.problem, points, r.wavenumber, o.quadrature_tolerance);
+  m.frequency_hz = f;
+  m.wavenumber = o.medium.wavenumber(f);
+  m.points_m = points;
+  m.transfer = transfer(m.problem, points, m.wavenumber, o.quadrature_tolerance);
+  m.velocity = velocity_operator(m.problem, m.wavenumber, f, o);
+  m.time_s = seconds_since(t0);
+  return m;
+}
+
+HolographyResult holography_solve(std::shared_ptr<const HolographyModel> model, const std::vector<cd>& p,
+                                  const HolographyOptions& o, const std::string& source) {
+  const HolographyModel& m = *model;
+  if (p.size() != m.points_m.size())
+    throw InputError(source, 0, "pressures", fmt::format("{} points but {} pressures", m.points_m.size(), p.size()));
+  HolographyResult r;
+  r.model = std::move(model);
   const Eigen::VectorXcd b = Eigen::Map<const Eigen::VectorXcd>(p.data(), long(p.size()));
-  r.fit = solve_tikhonov(T, b, o.regularisation);
+  r.fit = solve_tikhonov(m.transfer, b, o.regularisation);
   r.density = r.fit.x;
-  const std::vector<cd> dudn = normal_derivative(r, o);
-  const double w = 2.0 * M_PI * f;
-  r.normal_velocity.resize(dudn.size());
-  for (size_t i = 0; i < dudn.size(); ++i) r.normal_velocity[i] = cd(0, 1.0 / (w * o.medium.density_kg_m3)) * dudn[i];
-  r.time_s = seconds_since(t0);
+  const Eigen::VectorXcd v = m.velocity * r.density, fitted = m.transfer * r.density;
+  r.normal_velocity.assign(v.data(), v.data() + v.size());
+  r.fitted_pa.assign(fitted.data(), fitted.data() + fitted.size());
+  r.measured_pa = p;
   return r;
+}
+
+HolographyResult holography_fit(const TriMesh& surface, const std::vector<Vec3>& points, const std::vector<cd>& p,
+                                double f, const HolographyOptions& o, const std::string& source) {
+  if (points.size() != p.size())
+    throw InputError(source, 0, "pressures", fmt::format("{} points but {} pressures", points.size(), p.size()));
+  return holography_solve(std::make_shared<const HolographyModel>(holography_model(surface, points, f, o, source)), p,
+                          o, source);
 }
 
 std::vector<cd> holography_predict(const HolographyResult& r, const std::vector<Vec3>& targets,
                                    const HolographyOptions& o) {
-  return bem_predict(r.problem, as_solution(r), targets, solve_options(o));
+  return bem_predict(r.model->problem, as_solution(r), targets, solve_options(o));
+}
+
+HolographyUncertainty holography_uncertainty(const HolographyResult& r, const std::vector<Vec3>& targets,
+                                             const MeasurementNoise& noise, const HolographyOptions& o, int draws,
+                                             Rng& rng) {
+  const HolographyModel& m = *r.model;
+  const long M = long(m.points_m.size());
+  // Data covariance from the fitted field: relative noise and the position
+  // error through the field's gradient (central differences of the model).
+  const double h = 1e-4;
+  std::vector<Vec3> shifted;
+  for (const Vec3& x : m.points_m)
+    for (int a = 0; a < 3; ++a) {
+      shifted.push_back(x + h * Vec3::Unit(a));
+      shifted.push_back(x - h * Vec3::Unit(a));
+    }
+  const std::vector<cd> ps = holography_predict(r, shifted, o);
+  Eigen::VectorXd c(M);
+  for (long i = 0; i < M; ++i) {
+    double g2 = 0;
+    for (int a = 0; a < 3; ++a) g2 += std::norm((ps[size_t(6 * i + 2 * a)] - ps[size_t(6 * i + 2 * a + 1)]) / (2 * h));
+    c(i) = noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) + noise.position_m * noise.position_m * g2;
+  }
+  HolographyUncertainty u;
+  // The residual the noise explains: |b - T sigma|^2 ~ (M - dof) mean(c).
+  const double expected = std::max(1e-300, (double(M) - r.fit.dof) * c.mean());
+  double res2 = 0;
+  for (long i = 0; i < M; ++i) res2 += std::norm(r.measured_pa[size_t(i)] - r.fitted_pa[size_t(i)]);
+  u.noise_scale = std::max(1.0, std::sqrt(res2 / expected));
+  const Eigen::VectorXd sd = c.cwiseSqrt() * u.noise_scale;
+  const Eigen::MatrixXcd R = resolvent(m.transfer, r.fit.lambda);
+  Eigen::MatrixXcd Pt = transfer(m.problem, targets, m.wavenumber, o.quadrature_tolerance);
+  const Eigen::MatrixXcd Gp = Pt * R, Gv = m.velocity * R;
+  const Eigen::VectorXcd pt = Pt * r.density;
+  for (long t = 0; t < Gp.rows(); ++t) u.pressure_std_pa.push_back((Gp.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  for (long t = 0; t < Gv.rows(); ++t) u.velocity_std_m_s.push_back((Gv.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  // The regularisation's bias: E[sigma^] = R T sigma, so it is
+  // (R T - I) sigma. Its plug-in estimate at sigma^ carries noise,
+  // (R T - I) R delta_b, whose mean square is subtracted (an unbiased
+  // estimate of the squared bias); the bias vector is scaled to that norm.
+  const Eigen::VectorXcd bias = R * (m.transfer * r.density) - r.density;
+  const Eigen::MatrixXcd Kb = R * (m.transfer * R) - R;  // (R T - I) R
+  const Eigen::MatrixXcd Gpb = Pt * Kb, Gvb = m.velocity * Kb;
+  Eigen::VectorXcd bp = Pt * bias, bv = m.velocity * bias;
+  std::normal_distribution<double> N(0.0, std::sqrt(0.5));
+  std::vector<Eigen::VectorXcd> dbs;
+  double noise_bp2 = 0, noise_bv2 = 0;
+  for (int d = 0; d < draws; ++d) {
+    Eigen::VectorXcd db(M);
+    for (long i = 0; i < M; ++i) db(i) = sd(i) * cd(N(rng), N(rng));
+    noise_bp2 += (Gpb * db).squaredNorm() / draws;
+    noise_bv2 += (Gvb * db).squaredNorm() / draws;
+    dbs.push_back(std::move(db));
+  }
+  auto debias = [](Eigen::VectorXcd& b, double noise2) {
+    const double n2 = b.squaredNorm();
+    b *= n2 > 0 ? std::sqrt(std::max(0.0, n2 - noise2) / n2) : 0.0;
+  };
+  debias(bp, noise_bp2);
+  debias(bv, noise_bv2);
+  std::vector<double> ep, ev;
+  const Eigen::VectorXcd v = Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
+  for (const auto& db : dbs) {
+    ep.push_back((bp + Gp * db).norm() / std::max(1e-300, pt.norm()));
+    ev.push_back((bv + Gv * db).norm() / std::max(1e-300, v.norm()));
+  }
+  u.pressure_rel_median = quantile(ep, 0.5);
+  u.pressure_rel_p90 = quantile(ep, 0.9);
+  u.velocity_rel_median = quantile(ev, 0.5);
+  u.velocity_rel_p90 = quantile(ev, 0.9);
+  return u;
 }
 
 }  // namespace metrobot::acoustics

@@ -61,9 +61,9 @@ Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::On
   std::vector<cd> want_far, want_near, want_v;
   for (const Vec3& x : far) want_far.push_back(pressure(src, x, f, med));
   for (const Vec3& x : near) want_near.push_back(pressure(src, x, f, med));
-  for (size_t i = 0; i < r.problem.collocation_m.size(); ++i)
-    want_v.push_back(particle_velocity(src, r.problem.collocation_m[i], f, med)
-                         .cwiseProduct(r.problem.collocation_normal[i].cast<cd>())
+  for (size_t i = 0; i < r.model->problem.collocation_m.size(); ++i)
+    want_v.push_back(particle_velocity(src, r.model->problem.collocation_m[i], f, med)
+                         .cwiseProduct(r.model->problem.collocation_normal[i].cast<cd>())
                          .sum());
   Errors e;
   e.far = rel_l2(holography_predict(r, far, o), want_far);
@@ -71,7 +71,7 @@ Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::On
   e.velocity = rel_l2(r.normal_velocity, want_v);
   e.lambda = r.fit.lambda;
   std::printf("holography %g Hz noise %g: far %.2e near %.2e velocity %.2e (lambda %.2e, %zu unknowns, %.1f s)\n", f,
-              noise, e.far, e.near, e.velocity, e.lambda, r.problem.collocation_m.size(), r.time_s);
+              noise, e.far, e.near, e.velocity, e.lambda, r.model->problem.collocation_m.size(), r.model->time_s);
   return e;
 }
 
@@ -113,4 +113,65 @@ TEST(Holography, RefusesAPointInsideTheObject) {
     EXPECT_NE(std::string(e.what()).find("points[1]"), std::string::npos) << e.what();
   }
   EXPECT_THROW(holography_fit(object, pts, {1.0}, 1000, HolographyOptions{}), InputError);
+}
+
+// The stated uncertainty is honest for the field: 20 data sets with 1 %
+// pressure noise and 0.2 mm position errors (the model built once at the
+// believed positions); the true error of the far field falls below the
+// predicted 90 % quantile in about 90 % of them and below the median in
+// about half.
+TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
+  const Medium med;
+  const auto src =
+      parse_source_spec("monopole:0.02,0.01,-0.01,1+pointdipole:-0.02,0.02,0.03,0,0.6,0.8,0.02", "test");
+  GeodesicSphereOptions obj;
+  obj.diameter_m = 0.2;
+  obj.target_edge_m = 0.03;
+  const TriMesh object = geodesic_sphere(obj);
+  const std::vector<Vec3> pts = fibonacci(0.15, 300), far = fibonacci(0.8, 40);
+  const double f = 2000;
+  HolographyOptions o;
+  const auto model = std::make_shared<const HolographyModel>(holography_model(object, pts, f, o));
+  std::vector<cd> want_far, want_v;
+  for (const Vec3& x : far) want_far.push_back(pressure(src, x, f, med));
+  for (size_t i = 0; i < model->problem.collocation_m.size(); ++i)
+    want_v.push_back(particle_velocity(src, model->problem.collocation_m[i], f, med)
+                         .cwiseProduct(model->problem.collocation_normal[i].cast<cd>())
+                         .sum());
+  const MeasurementNoise noise{0.01, 0.0002};
+  int p_in90 = 0, p_in50 = 0, v_in90 = 0, v_in50 = 0;
+  const int seeds = 20;
+  for (int seed = 0; seed < seeds; ++seed) {
+    Rng rng(100 + seed);
+    std::normal_distribution<double> N(0.0, 1.0);
+    std::vector<cd> p;
+    for (const Vec3& x : pts) {
+      const Vec3 truly = x + noise.position_m * Vec3(N(rng), N(rng), N(rng));
+      p.push_back(pressure(src, truly, f, med) *
+                  (1.0 + noise.relative / std::sqrt(2.0) * cd(N(rng), N(rng))));
+    }
+    const HolographyResult r = holography_solve(model, p, o);
+    const HolographyUncertainty u = holography_uncertainty(r, far, noise, o, 200, rng);
+    const double ep = rel_l2(holography_predict(r, far, o), want_far), ev = rel_l2(r.normal_velocity, want_v);
+    p_in90 += ep <= u.pressure_rel_p90;
+    p_in50 += ep <= u.pressure_rel_median;
+    v_in90 += ev <= u.velocity_rel_p90;
+    v_in50 += ev <= u.velocity_rel_median;
+    if (seed < 3)
+      std::printf("seed %d: far %.2e (band median %.2e, p90 %.2e), velocity %.2e (%.2e, %.2e), scale %.2f\n", seed, ep,
+                  u.pressure_rel_median, u.pressure_rel_p90, ev, u.velocity_rel_median, u.velocity_rel_p90,
+                  u.noise_scale);
+  }
+  std::printf("within p90: far %d/20, velocity %d/20; within median: far %d/20, velocity %d/20\n", p_in90, v_in90,
+              p_in50, v_in50);
+  // Binomial(20, 0.9): P(X <= 14) = 1.1 %; Binomial(20, 0.5): P(X <= 4 or X >= 16) = 1.2 %.
+  EXPECT_GE(p_in90, 15);
+  EXPECT_GE(p_in50, 5);
+  EXPECT_LE(p_in50, 15);
+  // The velocity band has no term for the elements' discretisation error
+  // (about 2e-2 here, beside the noise's 5e-2): it is optimistic at its
+  // median (2 of 20 below it) and about right at 90 % (15 of 20). Asserted as
+  // it is, so that a change shows: a discretisation term is open work.
+  EXPECT_GE(v_in90, 13);
+  EXPECT_LE(v_in50, 8);
 }

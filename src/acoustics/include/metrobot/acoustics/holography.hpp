@@ -17,11 +17,13 @@
 //   normal velocity on Gamma (outward, p(t) = Re{P e^{+iwt}}):
 //     V_n = i (du/dn) / (w rho),  du/dn from u at the collocation point (the
 //     continuous single layer) and at 0.3, 0.6, 0.9 element diameters out
-//     along the normal (a cubic through the four values).
+//     along the normal (a cubic through the four values), assembled once as
+//     a matrix W so that V_n = W sigma.
 // The single layer's interior resonances (k^2 an interior Dirichlet
 // eigenvalue of Gamma) make T rank-deficient there; the regularisation
 // handles it like any other small singular value.
 // Units m, Hz, Pa, m/s; frame: the mesh's (normally the robot base frame).
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,18 +41,67 @@ struct HolographyOptions {
   void validate() const;            ///< InputError naming the field
 };
 
-struct HolographyResult {
+/// What does not depend on the pressures: the surface model, the transfer
+/// matrix to the measurement points and the operator from the density to the
+/// normal velocity (build once per frequency, solve for many data sets).
+struct HolographyModel {
   BemProblem problem;               ///< the object's surface model
   double frequency_hz = 0, wavenumber = 0;
-  Eigen::VectorXcd density;         ///< single-layer sigma at the unknowns
-  TikhonovResult fit;               ///< lambda, GCV, residual, condition
-  std::vector<cd> normal_velocity;  ///< m/s at problem.collocation_m, outward normal
+  std::vector<Vec3> points_m;       ///< measurement points
+  Eigen::MatrixXcd transfer;        ///< T: pressures at the points from the density
+  Eigen::MatrixXcd velocity;        ///< W: outward normal velocity at the collocation points from the density
   double time_s = 0;
 };
 
-/// Fits the layer on `object_surface` (closed, outward) to `pressures_pa` at
-/// `points_m` (outside the object). InputError (naming `source`) for a bad
-/// mesh, mismatched sizes or a measurement point inside the object.
+struct HolographyResult {
+  std::shared_ptr<const HolographyModel> model;  ///< the model solved
+  Eigen::VectorXcd density;         ///< single-layer sigma at the unknowns
+  TikhonovResult fit;               ///< lambda, GCV, residual, condition
+  std::vector<cd> normal_velocity;  ///< m/s at problem.collocation_m, outward normal
+  std::vector<cd> fitted_pa;        ///< the model's pressures at the measurement points
+  std::vector<cd> measured_pa;      ///< the data fitted
+};
+
+/// The model of `object_surface` (closed, outward) for data at `points_m`
+/// (outside the object). InputError (naming `source`) for a bad mesh, a
+/// measurement point inside the object or a bad frequency.
+HolographyModel holography_model(const TriMesh& object_surface, const std::vector<Vec3>& points_m,
+                                 double frequency_hz, const HolographyOptions& options,
+                                 const std::string& source = "object surface");
+
+/// Fits the density to `pressures_pa` (one per measurement point).
+HolographyResult holography_solve(std::shared_ptr<const HolographyModel> model, const std::vector<cd>& pressures_pa,
+                                  const HolographyOptions& options, const std::string& source = "object surface");
+
+/// Measurement noise as the user states it (not the truth): relative complex
+/// noise on the pressure and an isotropic position error per axis.
+struct MeasurementNoise {
+  double relative = 0.01;
+  double position_m = 0.0002;
+};
+
+/// Uncertainty of a reconstruction, by linear propagation of the stated
+/// noise through the regularised solve at its chosen lambda (the data's
+/// covariance diag(relative^2 |p_i|^2 + position^2 |grad p_i|^2) from the
+/// fitted field), with `draws` Gaussian draws for the distribution of the
+/// relative L2 deviation, plus the regularisation's bias ((R T - I) sigma at
+/// the estimate, its noise part's mean square subtracted). When the residual
+/// exceeds what the stated noise explains, the covariance is scaled up by
+/// their ratio (`noise_scale` > 1). Not in it: the elements' discretisation
+/// error (the velocity band is optimistic by about that, 2e-2 at 3 cm
+/// elements and 2 kHz) and the geometry's error.
+struct HolographyUncertainty {
+  std::vector<double> pressure_std_pa;   ///< per target, |delta p| RMS
+  double pressure_rel_median = 0, pressure_rel_p90 = 0;  ///< relative L2 deviation over the targets
+  std::vector<double> velocity_std_m_s;  ///< per collocation point
+  double velocity_rel_median = 0, velocity_rel_p90 = 0;
+  double noise_scale = 1;
+};
+HolographyUncertainty holography_uncertainty(const HolographyResult& result, const std::vector<Vec3>& targets_m,
+                                             const MeasurementNoise& noise, const HolographyOptions& options,
+                                             int draws, Rng& rng);
+
+/// Model and solve in one call.
 HolographyResult holography_fit(const TriMesh& object_surface, const std::vector<Vec3>& points_m,
                                 const std::vector<cd>& pressures_pa, double frequency_hz,
                                 const HolographyOptions& options, const std::string& source = "object surface");
