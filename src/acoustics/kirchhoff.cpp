@@ -2,7 +2,6 @@
 
 #include <array>
 #include <cmath>
-#include <map>
 
 #include <fmt/format.h>
 
@@ -38,16 +37,10 @@ struct Tri {
 };
 
 void check_surface(const TriMesh& m, const SurfaceField& d, const std::string& source) {
-  std::map<std::pair<int, int>, int> directed;
-  double volume = 0;
-  for (const auto& t : m.triangles) {
-    for (int c = 0; c < 3; ++c) ++directed[{t[size_t(c)], t[size_t((c + 1) % 3)]}];
-    volume += m.vertices_m[size_t(t[0])].dot(m.vertices_m[size_t(t[1])].cross(m.vertices_m[size_t(t[2])])) / 6.0;
-  }
-  for (const auto& [e, n] : directed)
-    if (n != 1 || directed.count({e.second, e.first}) == 0)
-      throw InputError(source, 0, "mesh", "the Kirchhoff-Helmholtz integral needs a closed, consistently oriented surface");
-  if (!(volume > 0)) throw InputError(source, 0, "mesh", "the surface's normals point inwards (it must be outward-wound)");
+  if (!is_closed_oriented(m))
+    throw InputError(source, 0, "mesh", "the Kirchhoff-Helmholtz integral needs a closed, consistently oriented surface");
+  if (!(enclosed_volume(m) > 0))
+    throw InputError(source, 0, "mesh", "the surface's normals point inwards (it must be outward-wound)");
   const size_t n = d.kind == ElementKind::P0 ? m.triangles.size() : m.vertices_m.size();
   if (d.pressure.size() != n || d.normal_velocity.size() != n)
     throw InputError(source, 0, "pressure", fmt::format("{} pressures and {} velocities for {} {} elements",

@@ -46,4 +46,23 @@ TriMesh welded(const TriMesh& m, double rel_tol) {
   return r;
 }
 
+bool is_closed_oriented(const TriMesh& mesh) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c) ++directed[{t[c], t[(c + 1) % 3]}];
+  for (const auto& [e, count] : directed) {
+    if (count != 1) return false;
+    const auto back = directed.find({e.second, e.first});
+    if (back == directed.end() || back->second != 1) return false;
+  }
+  return !mesh.triangles.empty();
+}
+
+double enclosed_volume(const TriMesh& mesh) {
+  double v = 0;
+  for (const auto& t : mesh.triangles)
+    v += mesh.vertices_m[size_t(t[0])].dot(mesh.vertices_m[size_t(t[1])].cross(mesh.vertices_m[size_t(t[2])])) / 6.0;
+  return v;
+}
+
 }  // namespace metrobot

@@ -218,3 +218,27 @@ TEST(Mesh, WeldingMergesCopiesInFirstUseOrderAndDropsCollapsedTriangles) {
   EXPECT_EQ(mesh_max(w), Vec3(1, 1, 0));
   EXPECT_EQ(mesh_min(TriMesh{}).x(), INFINITY);
 }
+
+// Closedness and enclosed volume of a unit cube (12 outward triangles).
+TEST(MeshTopology, ClosedOrientedAndVolume) {
+  TriMesh m;
+  for (int i = 0; i < 8; ++i) m.vertices_m.emplace_back(i & 1 ? 1 : 0, i & 2 ? 2 : 0, i & 4 ? 3 : 0);
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : q) {
+    m.triangles.push_back({f[0], f[1], f[2]});
+    m.triangles.push_back({f[0], f[2], f[3]});
+  }
+  EXPECT_TRUE(is_closed_oriented(m));
+  EXPECT_NEAR(enclosed_volume(m), 6.0, 1e-12);
+  TriMesh flipped = m;
+  for (auto& t : flipped.triangles) std::swap(t[1], t[2]);
+  EXPECT_TRUE(is_closed_oriented(flipped));
+  EXPECT_NEAR(enclosed_volume(flipped), -6.0, 1e-12);
+  TriMesh one_flipped = m;
+  std::swap(one_flipped.triangles[3][1], one_flipped.triangles[3][2]);
+  EXPECT_FALSE(is_closed_oriented(one_flipped));
+  TriMesh open = m;
+  open.triangles.pop_back();
+  EXPECT_FALSE(is_closed_oriented(open));
+  EXPECT_FALSE(is_closed_oriented(TriMesh{}));
+}

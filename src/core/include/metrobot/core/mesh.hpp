@@ -27,4 +27,11 @@ Vec3 mesh_max(const TriMesh& mesh);
 /// (one copy of a vertex per facet) needs to become a connected surface.
 TriMesh welded(const TriMesh& mesh, double rel_tol = 1e-9);
 
+/// True when every edge of `mesh` is shared by exactly two triangles with
+/// opposite orientations (a closed, consistently oriented surface).
+bool is_closed_oriented(const TriMesh& mesh);
+
+/// Signed volume enclosed by a closed mesh (positive when oriented outwards).
+double enclosed_volume(const TriMesh& mesh);
+
 }  // namespace metrobot

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/mesh.hpp"
 #include "metrobot/scan/types.hpp"
 
 namespace metrobot::scan {
@@ -75,12 +76,5 @@ struct ClosedSurfaceResult {
 /// touches the region's sides or top (the region is too small).
 ClosedSurfaceResult closed_surface(const std::vector<DepthFrame>& frames, const std::vector<Iso3>& T_base_camera,
                                    const ClosedSurfaceOptions& options, const std::string& source = "frames");
-
-/// True when every edge of `mesh` is shared by exactly two triangles with
-/// opposite orientations (a closed, consistently oriented surface).
-bool is_closed_oriented(const TriMesh& mesh);
-
-/// Signed volume enclosed by a closed mesh (positive when oriented outwards).
-double enclosed_volume(const TriMesh& mesh);
 
 }  // namespace metrobot::scan
