@@ -41,8 +41,8 @@ void add_scan_evaluate(CLI::App& parent, Commands& commands) {
   ev->add_option("--output", job->output, "JSON report");
   commands.on(ev, [job, no_align_flag]() {
     job->align = !*no_align_flag;
-    const auto j = jobs::run_scan_evaluate(*job);
-    std::fputs(j["report"].get<std::string>().c_str(), stdout);
+    const auto summary = jobs::run_scan_evaluate(*job);
+    std::fputs(summary.brief_report().c_str(), stdout);
     if (!job->output.empty()) std::printf("wrote %s\n", job->output.c_str());
     return 0;
   });
@@ -62,15 +62,15 @@ void add_scan_reconstruct(CLI::App& parent, Commands& commands) {
   rc->add_option("--reference-pose", job->reference_pose, std::string("start of the object-pose ICP, T_base_object: ") + jobs::kPoseArgHelp + "; without it the reference is found by "
                  "global registration (FPFH + RANSAC), then ICP");
   commands.on(rc, [job]() {
-    nlohmann::json j;
+    jobs::ScanReconstructSummary summary;
     try {
-      j = jobs::run_scan_reconstruct(*job, exec::install_stop_signal_handlers());
+      summary = jobs::reconstruct_frames(*job, exec::install_stop_signal_handlers());
     } catch (const scan::StopRequested&) {
       std::printf("stopped before the end of the reconstruction: nothing written; run the same command again\n");
       return exit_code::kPaused;
     }
     std::printf("%s\nwrote %s/{mesh.ply, cloud.ply, poses.csv, reconstruction.json}\n",
-                j["brief_report"].get<std::string>().c_str(), job->output.c_str());
+                summary.brief_report.c_str(), job->output.c_str());
     return 0;
   });
 }
@@ -83,31 +83,13 @@ void add_scan_run(CLI::App& parent, Commands& commands) {
   run->add_option("--output", *output, "output directory")->required();
   commands.on(run, [config, output]() {
     const auto cfg = jobs::ScanRunConfig::from_yaml(*config);
-    const auto j = jobs::run_scan_campaign(cfg, *output, exec::install_stop_signal_handlers());
-    if (j.value("paused", false)) {
-      std::printf("paused after %d of the frames (%d remaining); run the same command again to resume\n",
-                  j["campaign"]["measured"].get<int>(), j["campaign"]["remaining"].get<int>());
-      return jobs::kCampaignPaused;
-    }
-    const auto& s = j["summary"];
-    std::printf("%s\n", j["reconstruction"]["registration"]["brief_report"].get<std::string>().c_str());
-    std::printf("hand-eye used: %.3f mm / %.3f mrad from the truth; seed %lu\n",
-                s["handeye_error_used_translation_m"].get<double>() * 1e3,
-                s["handeye_error_used_rotation_rad"].get<double>() * 1e3, j["seed"].get<unsigned long>());
-    if (s.contains("handeye_error_model_equivalent_translation_m"))
-      std::printf("  (%.3f mm / %.3f mrad from the truth the believed model can hold; its own error at the views "
-                  "%.3f mm RMS)\n",
-                  s["handeye_error_model_equivalent_translation_m"].get<double>() * 1e3,
-                  s["handeye_error_model_equivalent_rotation_rad"].get<double>() * 1e3,
-                  s["kinematic_model_error_rms_m"].get<double>() * 1e3);
-    std::printf("robot frame, observed part: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f, Hausdorff95 %.3f mm\n",
-                s["chamfer_m"].get<double>() * 1e3, s["fscore_0_5mm"].get<double>(), s["fscore_1mm"].get<double>(),
-                s["hausdorff95_m"].get<double>() * 1e3);
+    const auto s = jobs::run_scan(cfg, *output, exec::install_stop_signal_handlers());
+    std::fputs(s.brief_report().c_str(), stdout);
+    if (s.paused) return jobs::kCampaignPaused;
     std::printf("wrote %s/{mesh.ply, cloud.ply, poses.csv, report.json, report.html, config.json, campaign/}\n",
                 output->c_str());
-    if (!j.value("reliable", true)) {
-      for (const auto& issue : j["reliability_issues"])
-        std::fprintf(stderr, "metrobot: warning: %s\n", issue.get<std::string>().c_str());
+    if (!s.reliable()) {
+      for (const auto& issue : s.reliability_issues) std::fprintf(stderr, "metrobot: warning: %s\n", issue.c_str());
       return exit_code::kUnreliable;
     }
     return 0;

@@ -287,29 +287,25 @@ json run_scan_stage(RunContext& ctx) {
       sc.true_robot = (caldir / "true.urdf").string();    // ... and the simulated true robot really moves
     }
     spdlog::info("scan: hand-eye calibration, then a {}-view {} scan of the {} on the campaign runner", sc.count,
-                 sc.trajectory, sc.object);
+                 pipelines::to_string(sc.trajectory), sc.object);
     fs::remove_all(out / "scan");  // our own previous output: a fresh scan campaign each run
-    const json sr = run_scan_campaign(sc, (out / "scan").string());
-    const auto& he = sr["handeye"];
-    const auto& ev = sr["evaluation"]["mesh"];
-    auto num = [](const json& j, const char* k) { return j.contains(k) && j[k].is_number() ? j[k].get<double>() : NAN; };
+    const ScanRunSummary sr = run_scan(sc, (out / "scan").string());
     // With a true robot under the model the estimate also absorbs the constant
     // tool error: compare with the model-equivalent truth when there is one.
-    const auto he_error = [&](const std::string& which) -> const json& {
-      return he.contains(which + "_vs_model_equivalent") ? he[which + "_vs_model_equivalent"] : he[which];
-    };
-    scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, sc.trajectory,
+    const handeye::PoseError& he_before = sr.has_model_equivalent ? sr.initial_error_vs_model_equivalent : sr.initial_error;
+    const handeye::PoseError& he_after = sr.has_model_equivalent ? sr.used_error_vs_model_equivalent : sr.used_error;
+    scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, pipelines::to_string(sc.trajectory),
                                          1e3 * sc.object_size_m, sc.object)},
-                    {"handeye_before_m", num(he_error("initial_error"), "translation_m")},
-                    {"handeye_before_rad", num(he_error("initial_error"), "rotation_rad")},
-                    {"handeye_after_m", num(he_error("used_error"), "translation_m")},
-                    {"handeye_after_rad", num(he_error("used_error"), "rotation_rad")},
-                    {"calibration_poses", he.contains("calibration") ? he["calibration"]["poses"] : json(0)},
-                    {"chamfer_m", sr["summary"]["chamfer_m"]},
-                    {"fscore_0_5mm", sr["summary"]["fscore_0_5mm"]},
-                    {"fscore_1mm", sr["summary"]["fscore_1mm"]},
-                    {"hausdorff95_m", sr["summary"]["hausdorff95_m"]},
-                    {"time_s", sr["time_s"]}};
+                    {"handeye_before_m", he_before.translation_m},
+                    {"handeye_before_rad", he_before.rotation_rad},
+                    {"handeye_after_m", he_after.translation_m},
+                    {"handeye_after_rad", he_after.rotation_rad},
+                    {"calibration_poses", sr.calibration ? sr.calibration->poses : 0},
+                    {"chamfer_m", sr.chamfer_m()},
+                    {"fscore_0_5mm", sr.fscore_0_5mm()},
+                    {"fscore_1mm", sr.fscore_1mm()},
+                    {"hausdorff95_m", sr.hausdorff95_m()},
+                    {"time_s", sr.time_s}};
     html.paragraph(fmt::format(
         "A simulated {} depth camera on the flange scans the {} (a {}-view {} at radius {:.2f} m). The hand-eye "
         "transform is first calibrated on the robot from {} poses around a target where the object will be "
@@ -317,33 +313,33 @@ json run_scan_stage(RunContext& ctx) {
         "(against the truth the believed model can represent). One depth frame per waypoint goes "
         "through the durable campaign runner with its joint state; clouds are placed by kinematics + hand-eye, "
         "registered ({}) and fused (TSDF) into a mesh in the robot frame, {:.1f} s in all.",
-        sc.camera, scan_summary["what"].get<std::string>(), sc.count, sc.trajectory, sc.radius_m,
-        scan_summary["calibration_poses"].get<int>(),
+        sc.camera, scan_summary["what"].get<std::string>(), sc.count, pipelines::to_string(sc.trajectory), sc.radius_m,
+        sr.calibration ? sr.calibration->poses : 0,
         sc.handeye_method == "refined" ? std::string("closed form, then Ceres refinement") : sc.handeye_method,
-        1e3 * scan_summary["handeye_before_m"].get<double>(), 1e3 * scan_summary["handeye_before_rad"].get<double>(),
-        1e3 * scan_summary["handeye_after_m"].get<double>(), 1e3 * scan_summary["handeye_after_rad"].get<double>(),
+        1e3 * he_before.translation_m, 1e3 * he_before.rotation_rad, 1e3 * he_after.translation_m,
+        1e3 * he_after.rotation_rad,
         sc.reconstruction.registration.method == scan::RegistrationMethod::PoseGraph
             ? std::string("point-to-plane ICP in a pose graph that keeps the kinematic priors")
         : sc.reconstruction.registration.method == scan::RegistrationMethod::Sequential
             ? std::string("sequential point-to-plane ICP")
             : std::string("no registration: kinematics and hand-eye only"),
-        sr["time_s"].get<double>()));
-    for (const auto& why : sr.value("reliability_issues", json::array()))
-      reliability_issues.push_back("scan: " + why.get<std::string>());
+        sr.time_s));
+    for (const auto& why : sr.reliability_issues) reliability_issues.push_back("scan: " + why);
     std::vector<std::vector<std::string>> rows;
-    for (const char* frame : {"absolute", "aligned"}) {
-      if (!ev.contains(frame)) continue;
-      const auto& q = ev[frame];
-      rows.push_back({std::string(frame) == "absolute" ? "robot frame (absolute)" : "after best alignment (shape)",
-                      fmt::format("{:.3f}", 1e3 * num(q, "chamfer_m")), fmt::format("{:.3f}", 1e3 * num(q, "accuracy_mean_m")),
-                      fmt::format("{:.3f}", 1e3 * num(q, "completeness_mean_m")),
-                      fmt::format("{:.3f}", 1e3 * num(q, "hausdorff95_m"))});
+    const scan::EvaluationResult& ev = sr.evaluation.mesh;
+    for (const bool aligned : {false, true}) {
+      if (aligned && !ev.has_aligned) continue;
+      const scan::QualityMetrics& q = aligned ? ev.aligned : ev.absolute;
+      rows.push_back({aligned ? "after best alignment (shape)" : "robot frame (absolute)",
+                      fmt::format("{:.3f}", 1e3 * q.chamfer_m), fmt::format("{:.3f}", 1e3 * q.accuracy.mean_m),
+                      fmt::format("{:.3f}", 1e3 * q.completeness.mean_m),
+                      fmt::format("{:.3f}", 1e3 * q.hausdorff95_m)});
     }
     html.table({"mesh vs reference, observed part", "Chamfer (mm)", "accuracy (mm)", "completeness (mm)",
                 "Hausdorff 95 % (mm)"},
                rows);
     html.paragraph(fmt::format("F-score in the robot frame: {:.3f} at 0.5 mm, {:.3f} at 1 mm.",
-                               scan_summary["fscore_0_5mm"].get<double>(), scan_summary["fscore_1mm"].get<double>()));
+                               sr.fscore_0_5mm(), sr.fscore_1mm()));
     html.raw("<p>Details: <a href=\"scan/report.html\">scan report</a>, mesh scan/mesh.ply, poses, hand-eye and "
              "frames in scan/.</p>\n");
     if (!sc.true_robot.empty()) {
@@ -355,18 +351,18 @@ json run_scan_stage(RunContext& ctx) {
       sn.robot = in.robot_path;
       spdlog::info("scan: the same scan believing the nominal URDF (what calibration changes)");
       fs::remove_all(out / "scan-nominal");
-      const json rn = run_scan_campaign(sn, (out / "scan-nominal").string());
-      auto row = [&](const std::string& name, const json& r) {
-        const auto& su = r["summary"];
+      const ScanRunSummary rn = run_scan(sn, (out / "scan-nominal").string());
+      auto row = [&](const std::string& name, const ScanRunSummary& r) {
+        const auto& obj = r.evaluation.object_pose;
         return std::vector<std::string>{
             name,
-            fmt::format("{:.3f}", 1e3 * num(su, "kinematic_model_error_rms_m")),
-            fmt::format("{:.3f} / {:.3f}", 1e3 * num(su, "handeye_error_model_equivalent_translation_m"),
-                        1e3 * num(su, "handeye_error_model_equivalent_rotation_rad")),
-            fmt::format("{:.3f}", 1e3 * num(su, "camera_position_rms_error_kinematic_m")),
-            fmt::format("{:.3f}", 1e3 * num(su, "object_pose_error_m")),
-            fmt::format("{:.3f}", 1e3 * num(su, "chamfer_m")), fmt::format("{:.3f}", num(su, "fscore_0_5mm")),
-            fmt::format("{:.3f}", num(su, "fscore_1mm"))};
+            fmt::format("{:.3f}", 1e3 * (r.kinematics && r.kinematics->has_view_error ? r.kinematics->view_error_rms_m : NAN)),
+            fmt::format("{:.3f} / {:.3f}", 1e3 * (r.has_model_equivalent ? r.used_error_vs_model_equivalent.translation_m : NAN),
+                        1e3 * (r.has_model_equivalent ? r.used_error_vs_model_equivalent.rotation_rad : NAN)),
+            fmt::format("{:.3f}", 1e3 * r.evaluation.camera_rms_kinematic_m),
+            fmt::format("{:.3f}", 1e3 * (obj.ok ? obj.error.translation_m : NAN)),
+            fmt::format("{:.3f}", 1e3 * r.chamfer_m()), fmt::format("{:.3f}", r.fscore_0_5mm()),
+            fmt::format("{:.3f}", r.fscore_1mm())};
       };
       html.heading("What the kinematic calibration changes", 3);
       html.paragraph(
@@ -379,8 +375,8 @@ json run_scan_stage(RunContext& ctx) {
                   "camera position error, kinematic (mm RMS)", "object position error (mm)", "Chamfer (mm)",
                   "F@0.5mm", "F@1mm"},
                  {row("calibrated URDF", sr), row("nominal URDF", rn)});
-      scan_summary["nominal"] = rn["summary"];
-      scan_summary["calibrated"] = sr["summary"];
+      scan_summary["nominal"] = rn.summary_json();
+      scan_summary["calibrated"] = sr.summary_json();
     }
   } else {
     html.note("Scan disabled in the configuration (scan.enabled: false).");

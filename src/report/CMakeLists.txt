@@ -1,4 +1,4 @@
 metrobot_add_module(report
-  SOURCES svg.cpp html.cpp surface.cpp
+  SOURCES svg.cpp html.cpp surface.cpp scan_mesh_view.cpp
   PUBLIC_DEPS metrobot_core
   PRIVATE_DEPS fmt::fmt)

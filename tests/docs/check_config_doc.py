@@ -18,7 +18,7 @@ READERS = [
     "src/jobs/campaign_jobs.cpp",      # campaign YAML: campaign, execution, driver, device
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
     "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
-    "src/jobs/scan_jobs.cpp",          # scan run CONFIG
+    "src/pipelines/include/metrobot/pipelines/scan_config.hpp",  # scan run CONFIG (config archive: serialize())
     "src/devices/service_options.cpp", # device service
     "src/devices/simulated_driver.cpp",       # driver simulated
     "src/devices/simulated_file_device.cpp",  # device simulated
@@ -40,6 +40,7 @@ ONE_FORMS = [
     re.compile(r"\bs\.get\(\"(" + KEY + r")\""),
     re.compile(r"\ba\(\"(" + KEY + r")\","),           # config archive: a("key", field, "doc")
     re.compile(r"\ba\.section\(\"(" + KEY + r")\","),  # config archive: a.section("key", ...)
+    re.compile(r"\b(?:named|pose6)\(a,\s*\"(" + KEY + r")\","),  # scan config: enum and pose keys
     re.compile(r"\bget\(\w+,\s*\"(" + KEY + r")\",\s*c\."),
     re.compile(r"\b(?:k|key)\s*[!=]=\s*\"(" + KEY + r")\""),
     re.compile(r"\bneed\(\"(" + KEY + r")\"\)"),

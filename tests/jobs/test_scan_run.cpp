@@ -226,11 +226,11 @@ TEST(ScanRun, HalfSphereWithD405OnTheComposite) {
   cfg.object_size_m = 0.08;
   cfg.camera = "d405";
   cfg.min_range_m = 0.07;
-  cfg.trajectory = "half-sphere";
+  cfg.trajectory = pipelines::ScanTrajectory::HalfSphere;
   cfg.latitudes_rad = {M_PI / 3, M_PI / 6};
   cfg.radius_m = 0.15;
   cfg.count = 6;  // per latitude
-  cfg.placement = "direct";
+  cfg.placement = pipelines::ScanPlacement::Direct;
   cfg.evaluation_samples = 20000;
   const auto j = jobs::run_scan_campaign(cfg, dir);
   const auto& s = j["summary"];

@@ -2,7 +2,7 @@
 // `metrobot scan evaluate`: quality of a reconstruction against a reference mesh.
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include "metrobot/pipelines/scan_evaluate.hpp"
 
 namespace metrobot::jobs {
 
@@ -22,7 +22,7 @@ struct ScanEvaluateJob {
 };
 
 /// Reads everything, validates (InputError, exit 2), computes the metrics and
-/// writes the JSON report when `output` is set. Returns the report.
-nlohmann::json run_scan_evaluate(const ScanEvaluateJob& job);
+/// writes the JSON report (to_json()) when `output` is set.
+pipelines::ScanEvaluateSummary run_scan_evaluate(const ScanEvaluateJob& job);
 
 }  // namespace metrobot::jobs
