@@ -78,6 +78,13 @@ TEST(ScanRunConfigArchive, TheExampleRoundTripsThroughTheEffectiveConfiguration)
   expected.source = r.source;
   expected.id = c.id;
   EXPECT_EQ(r.to_json(), expected.to_json());
+  EXPECT_FALSE(r.priors_given);  // absent priors stay absent (derived from the noise)
+  ScanRunConfig g = c;
+  g.priors_given = true;
+  g.reconstruction.registration.prior_sigma_translation_m = 3e-3;
+  const ScanRunConfig rg = read(g.to_yaml());
+  EXPECT_TRUE(rg.priors_given);
+  EXPECT_EQ(rg.reconstruction.registration.prior_sigma_translation_m, 3e-3);
 }
 
 TEST(ScanRunConfigArchive, UnknownKeysWrongValuesAndBadNamesNameTheFileLineAndKey) {

@@ -6,6 +6,7 @@
 // the documentation test. Units m, rad; frames: the robot base.
 #include <cmath>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -144,8 +145,11 @@ struct ScanRunConfig {
       a("tukey_k_m", r.icp.tukey_k_m, "ICP robust kernel (m)");
       a("tsdf_voxel_m", reconstruction.fusion.voxel_m, "fusion grid (m)");
       a("tsdf_truncation_m", reconstruction.fusion.truncation_m, "fusion truncation (m)");
-      a("prior_sigma_translation_m", r.prior_sigma_translation_m, "pose-graph prior (m); absent: from the noise");
-      a("prior_sigma_rotation_rad", r.prior_sigma_rotation_rad, "pose-graph prior (rad); absent: from the noise");
+      // Absent means derived (priors_given): the effective configuration writes them only when given.
+      if (!std::is_same_v<A, config::YamlWriter> || priors_given) {
+        a("prior_sigma_translation_m", r.prior_sigma_translation_m, "pose-graph prior (m); absent: from the noise");
+        a("prior_sigma_rotation_rad", r.prior_sigma_rotation_rad, "pose-graph prior (rad); absent: from the noise");
+      }
       a("noise_floor", noise_floor, "also reconstruct with the true camera poses");
     });
     a.section("evaluation", [&] { a("samples", evaluation_samples, "reference samples of the metrics"); });
