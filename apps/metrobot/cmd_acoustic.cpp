@@ -1,8 +1,6 @@
 // `metrobot acoustic ...`: measurement meshes (sphere, offset), simulated
 // measurements, field reconstruction and its evaluation, microphone campaigns
 // on the runner (campaign, collect) and transfer functions from recordings.
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -13,7 +11,6 @@
 #include "metrobot/core/exit_codes.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
-#include "metrobot/jobs/acoustic_offset.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/jobs/acoustic_transfer.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
@@ -35,13 +32,7 @@ void add_mesh_sphere(CLI::App& parent, Commands& commands) {
   sph->add_option("--center", job->center, "sphere centre x,y,z in the robot base frame, m")->capture_default_str();
   sph->add_option("--output", job->output, "mesh file: .msh (Gmsh 2.2), .ply or .mesh (Medit)")->required();
   commands.on(sph, [job]() {
-    auto j = jobs::run_acoustic_mesh_sphere(*job);
-    std::printf("geodesic sphere D = %g m, frequency %d: %zu vertices, %zu triangles, edge mean %.4f m (min %.4f, "
-                "max %.4f); %zu %s measurement points\n",
-                j["diameter_m"].get<double>(), j["frequency"].get<int>(), j["vertices"].get<size_t>(),
-                j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(), j["edge_min_m"].get<double>(),
-                j["edge_max_m"].get<double>(), j["points"].get<size_t>(), j["elements"].get<std::string>().c_str());
-    std::printf("wrote %s, %s\n", j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
+    std::fputs(jobs::run_acoustic_mesh_sphere(*job).brief_report().c_str(), stdout);
     return 0;
   });
 }
@@ -57,14 +48,7 @@ void add_mesh_offset(CLI::App& parent, Commands& commands) {
   o->add_option("--smoothing", job->smoothing_iterations, "relax + re-project rounds")->capture_default_str();
   o->add_option("--output", job->output, "mesh file: .msh, .ply or .mesh")->required();
   commands.on(o, [job]() {
-    auto j = jobs::run_acoustic_mesh_offset(*job);
-    std::printf("offset mesh at %g m: %zu vertices, %zu triangles, edge mean %.4f m, smallest angle "
-                "%.1f deg, level-set error %.2g m; %zu %s points\nwrote %s, %s\n",
-                j["distance_m"].get<double>(), j["vertices"].get<size_t>(),
-                j["triangles"].get<size_t>(), j["edge_mean_m"].get<double>(),
-                j["min_angle_deg"].get<double>(), j["max_level_error_m"].get<double>(),
-                j["points"].get<size_t>(), j["elements"].get<std::string>().c_str(),
-                j["mesh"].get<std::string>().c_str(), j["points_file"].get<std::string>().c_str());
+    std::fputs(jobs::run_acoustic_mesh_offset(*job).brief_report().c_str(), stdout);
     return 0;
   });
 }
@@ -100,13 +84,7 @@ void add_simulate(CLI::App& parent, Commands& commands) {
   sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
   sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")->required();
   commands.on(sim, [job]() {
-    auto j = jobs::run_acoustic_simulate(*job);
-    std::printf("simulated %zu points x %zu frequencies = %zu rows (%s, seed %lu, %s noise, mean factor %.6f); wrote "
-                "%s and its .json\n",
-                j["points"].get<size_t>(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
-                j.value("elements", std::string("points file")).c_str(), j["seed"].get<unsigned long>(),
-                job->biased_noise ? "biased" : "unbiased", j["noise"]["mean_factor"].get<double>(),
-                job->output.c_str());
+    std::fputs(jobs::run_acoustic_simulate(*job).brief_report().c_str(), stdout);
     return 0;
   });
 }
@@ -160,27 +138,9 @@ void add_predict(CLI::App& parent, Commands& commands) {
   pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
   pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension replaced; per-target validity, reliability)")->required();
   commands.on(pr, [job]() {
-    auto j = jobs::run_acoustic_predict(*job);
-    for (const auto& e : j["frequencies"]) {
-      const double cond = e["condition_number"].is_number() ? e["condition_number"].get<double>() : INFINITY;
-      if (e.contains("solver"))
-        std::printf("%10.2f Hz: %zu unknowns, %s, %d iterations, residual %.3e, cond ~%.3e, assembly %.2f s, "
-                    "solve %.2f s\n",
-                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(),
-                    e["solver"].get<std::string>().c_str(), e["iterations"].get<int>(),
-                    e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
-                    e["solve_s"].get<double>());
-      else
-        std::printf("%10.2f Hz: %zu unknowns, source radius %.3f m (%s), lambda %.3e, dof %.1f, residual %.3e, "
-                    "cond %.3e\n",
-                    e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
-                    e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
-                    e["lambda"].get<double>(), e["effective_dof"].get<double>(), e["residual_relative"].get<double>(),
-                    cond);
-    }
-    std::printf("%s: wrote %zu rows to %s and its .json\n", j["method"].get<std::string>().c_str(),
-                j["rows"].get<size_t>(), job->output.c_str());
-    if (!j.value("reliable", true)) {
+    const auto s = jobs::run_acoustic_predict(*job);
+    std::fputs(s.brief_report().c_str(), stdout);
+    if (!s.reliable()) {
       std::printf("NOT RELIABLE (exit %d): see reliability_issues in the .json\n", exit_code::kUnreliable);
       return exit_code::kUnreliable;
     }
@@ -197,13 +157,7 @@ void add_evaluate(CLI::App& parent, Commands& commands) {
   ev->add_option("--tolerance", job->tolerance_m, "position match tolerance, m")->capture_default_str();
   ev->add_option("--output", job->output, "optional JSON report");
   commands.on(ev, [job]() {
-    auto j = jobs::run_acoustic_evaluate(*job);
-    std::printf("%12s %8s %14s %14s %14s\n", "frequency_hz", "points", "rel_l2_error", "max_error_pa", "max_err_rel");
-    for (const auto& e : j["frequencies"])
-      std::printf("%12.3f %8zu %14.6e %14.6e %14.6e\n", e["frequency_hz"].get<double>(), e["points"].get<size_t>(),
-                  e["relative_l2_error"].get<double>(), e["max_error_pa"].get<double>(),
-                  e["max_error_relative"].get<double>());
-    std::printf("all frequencies: relative L2 error %.6e\n", j["relative_l2_error"].get<double>());
+    std::fputs(jobs::run_acoustic_evaluate(*job).brief_report().c_str(), stdout);
     return 0;
   });
 }
@@ -216,11 +170,7 @@ void add_collect(CLI::App& parent, Commands& commands) {
   c->add_option("--journal", *dir, "campaign directory (campaign run --journal DIR)")->required();
   c->add_option("--output", *out, "CSV x,y,z,frequency,re,im (sidecar .json: skipped points and reasons)")->required();
   commands.on(c, [dir, out]() {
-    auto j = jobs::run_acoustic_collect(*dir, *out);
-    std::printf("collected %zu samples from %zu measured points (%zu skipped, %zu failed, %zu pending) "
-                "-> %s\n",
-                j["samples"].get<size_t>(), j["measured"].get<size_t>(), j["skipped"].size(),
-                j["failed"].get<size_t>(), j["pending"].get<size_t>(), out->c_str());
+    std::fputs(jobs::run_acoustic_collect(*dir, *out).brief_report().c_str(), stdout);
     return 0;
   });
 }
@@ -242,32 +192,11 @@ void add_campaign(CLI::App& parent, Commands& commands) {
                 "radius holding the source, m (expansion order); default: from the cell's studied object");
   commands.on(c, [job]() {
     job->stop_flag = exec::install_stop_signal_handlers();
-    auto r = jobs::run_acoustic_campaign(*job);
-    const auto& s = r.summary;
-    if (!s.contains("frequencies")) {
-      const int code = s["exit_status"].get<int>();
-      if (code == jobs::kCampaignPaused)
-        std::printf("paused: resume with `metrobot acoustic campaign %s --output %s`\n",
-                    job->config.c_str(), job->output.c_str());
-      else
-        std::printf("campaign stopped (exit %d); resume with `metrobot acoustic campaign %s --output %s`\n",
-                    code, job->config.c_str(), job->output.c_str());
-      return code;
-    }
-    std::printf("acoustic campaign: %zu of %zu points measured (%zu unreachable, %zu failed) in %.1f s\n",
-                s["measured"].get<size_t>(), s["points"].get<size_t>(), s["skipped"].get<size_t>(),
-                s["failed"].get<size_t>(), s["campaign_time_s"].get<double>());
-    for (const auto& f : s["frequencies"])
-      std::printf("  %8.1f Hz: relative L2 error on the circle %.3e (lambda %.2e)\n",
-                  f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>(),
-                  f["lambda"].get<double>());
-    std::printf("report: %s/report.html\n", job->output.c_str());
-    if (!s["reliable"].get<bool>()) {
-      for (const auto& why : s["reliability_issues"])
-        std::printf("NOT RELIABLE: %s\n", why.get<std::string>().c_str());
-      return exit_code::kUnreliable;
-    }
-    return s["failed"].get<size_t>() > 0 ? jobs::kCampaignFinishedFailed : 0;
+    const jobs::AcousticCampaignSummary s = jobs::run_acoustic_campaign(*job).summary;
+    std::fputs(s.brief_report().c_str(), stdout);
+    if (!s.finished) return s.exit_status;
+    if (!s.reliable()) return exit_code::kUnreliable;
+    return s.failed > 0 ? jobs::kCampaignFinishedFailed : 0;
   });
 }
 
@@ -301,20 +230,7 @@ void add_transfer(CLI::App& parent, Commands& commands) {
   tr->add_option("--align-delay", job->align_delay,
                  fmt::format("welch: true | false, remove the bulk delay before averaging (default {})", w.align_delay));
   commands.on(tr, [job]() {
-    const auto j = jobs::run_acoustic_transfer(*job);
-    double cmin = 1.0;
-    bool any = false;
-    for (const auto& p : j["points"])
-      for (const auto& c : p["coherence"])
-        if (c.is_number()) {
-          cmin = std::min(cmin, c.get<double>());
-          any = true;
-        }
-    std::printf("%s: %zu points x %zu frequencies = %zu rows at %g Hz", j["method"].get<std::string>().c_str(),
-                j["points"].size(), j["frequencies_hz"].size(), j["rows"].get<size_t>(),
-                j["sample_rate_hz"].get<double>());
-    if (any) std::printf(", lowest coherence %.4f", cmin);
-    std::printf("; wrote %s and its .json\n", job->output.c_str());
+    std::fputs(jobs::run_acoustic_transfer(*job).brief_report().c_str(), stdout);
     return 0;
   });
 }

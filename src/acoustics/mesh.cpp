@@ -28,12 +28,12 @@ const char* to_string(ElementKind kind) { return kind == ElementKind::P0 ? "P0" 
 
 void GeodesicSphereOptions::validate() const {
   if (!(std::isfinite(diameter_m) && diameter_m > 0))
-    throw InputError("", 0, "--diameter", "sphere diameter must be positive (m)", fmt::format("{}", diameter_m));
+    throw InputError("", 0, "diameter_m", "sphere diameter must be positive (m)", fmt::format("{}", diameter_m));
   if (!(std::isfinite(target_edge_m) && target_edge_m > 0))
-    throw InputError("", 0, "--resolution", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
-  if (!center_m.allFinite()) throw InputError("", 0, "--center", "sphere centre must be finite");
+    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
+  if (!center_m.allFinite()) throw InputError("", 0, "center_m", "sphere centre must be finite");
   if (geodesic_frequency(diameter_m, target_edge_m) > 200)
-    throw InputError("", 0, "--resolution",
+    throw InputError("", 0, "target_edge_m",
                      fmt::format("edge {} m on a {} m sphere needs more than 800,000 triangles", target_edge_m,
                                  diameter_m),
                      fmt::format("{}", target_edge_m));

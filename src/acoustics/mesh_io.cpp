@@ -67,7 +67,7 @@ TriMesh parse_medit(const std::string& text, const std::string& source) {
 }
 
 TriMesh read_mesh(const std::string& path, std::optional<ElementKind>* declared) {
-  const MeshFormat f = mesh_format_from_path(path, "--mesh");
+  const MeshFormat f = mesh_format_from_path(path, "mesh_path");
   const std::string text = read_text_file(path);
   if (declared) *declared = declared_element_kind(text);
   return parse_checked(text, path, f);
@@ -76,8 +76,8 @@ TriMesh read_mesh(const std::string& path, std::optional<ElementKind>* declared)
 std::string format_mesh_for_path(const TriMesh& mesh, const std::string& path, std::optional<ElementKind> kind) {
   const std::string e = lower_extension(path);
   if (e != ".msh" && e != ".ply" && e != ".mesh")
-    throw InputError("", 0, "--output", "unknown mesh format (extension .msh, .ply or .mesh)", path);
-  const MeshFormat f = mesh_format_from_path(path, "--output");
+    throw InputError("", 0, "output_path", "unknown mesh format (extension .msh, .ply or .mesh)", path);
+  const MeshFormat f = mesh_format_from_path(path, "output_path");
   return format_mesh(mesh, f, write_options(f, kind));
 }
 

@@ -11,11 +11,11 @@ namespace metrobot::acoustics {
 
 void MicrophoneOptions::validate() const {
   if (!(std::isfinite(sigma_position_m) && sigma_position_m >= 0))
-    throw InputError("", 0, "--sigma-position", "must be >= 0 (m)", fmt::format("{}", sigma_position_m));
+    throw InputError("", 0, "sigma_position_m", "must be >= 0 (m)", fmt::format("{}", sigma_position_m));
   if (!(std::isfinite(sigma_measure) && sigma_measure >= 0))
-    throw InputError("", 0, "--sigma-measure", "must be >= 0 (relative, 0.05 = 5 %)", fmt::format("{}", sigma_measure));
+    throw InputError("", 0, "sigma_measure", "must be >= 0 (relative, 0.05 = 5 %)", fmt::format("{}", sigma_measure));
   if (!std::isfinite(biased_phase_sigma_rad))
-    throw InputError("", 0, "--biased-phase-sigma", "must be finite (rad)");
+    throw InputError("", 0, "biased_phase_sigma_rad", "must be finite (rad)");
 }
 
 cd add_measurement_noise(cd p, const MicrophoneOptions& o, Rng& rng) {

@@ -15,14 +15,14 @@ namespace metrobot::acoustics {
 
 void OffsetMeshOptions::validate() const {
   if (!(std::isfinite(distance_m) && distance_m > 0))
-    throw InputError("", 0, "--distance", "offset distance must be positive (m)", fmt::format("{}", distance_m));
+    throw InputError("", 0, "distance_m", "offset distance must be positive (m)", fmt::format("{}", distance_m));
   if (!(std::isfinite(target_edge_m) && target_edge_m > 0))
-    throw InputError("", 0, "--resolution", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
+    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
   if (smoothing_iterations < 0 || smoothing_iterations > 1000)
-    throw InputError("", 0, "--smoothing", "smoothing iterations must be in [0, 1000]",
+    throw InputError("", 0, "smoothing_iterations", "smoothing iterations must be in [0, 1000]",
                      fmt::format("{}", smoothing_iterations));
   if (!(std::isfinite(tolerance_m) && tolerance_m > 0))
-    throw InputError("", 0, "--tolerance", "tolerance must be positive (m)", fmt::format("{}", tolerance_m));
+    throw InputError("", 0, "tolerance_m", "tolerance must be positive (m)", fmt::format("{}", tolerance_m));
 }
 
 namespace {
@@ -122,7 +122,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
     for (auto& v : mesh.vertices_m) {
       const Vec3 u = (v - c).normalized();
       if (!project_radial(u, v))
-        throw InputError(source, 0, "--distance",
+        throw InputError(source, 0, "distance_m",
                          "a ray from the object's centre never comes within the offset distance of the object "
                          "(the object does not enclose its bounding-box centre); use a larger distance");
     }
@@ -186,7 +186,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
   for (const auto& v : m.vertices_m)
     r.max_level_error_m = std::max(r.max_level_error_m, std::abs(closest(v, nullptr) - d));
   if (r.max_level_error_m > o.tolerance_m)
-    throw InputError(source, 0, "--distance",
+    throw InputError(source, 0, "distance_m",
                      fmt::format("the offset surface could not be meshed within {} m of the level set (worst {:.3g} m); "
                                  "try a finer --resolution or a larger --distance",
                                  o.tolerance_m, r.max_level_error_m));
@@ -195,7 +195,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
     const Vec3 &a = m.vertices_m[T[0]], &b = m.vertices_m[T[1]], &e = m.vertices_m[T[2]];
     const Vec3 n = (b - a).cross(e - a);
     if (n.dot((a + b + e) / 3.0 - c) <= 0)
-      throw InputError(source, 0, "--distance",
+      throw InputError(source, 0, "distance_m",
                        fmt::format("the offset surface at {} m is not star-shaped about the object's centre "
                                    "(triangle {} folds over); use a larger --distance",
                                    d, t));

@@ -216,14 +216,14 @@ const char* to_string(ReconstructionMethod m) {
 }
 
 void ReconstructionOptions::validate() const {
-  if (order > 60) throw InputError("", 0, "--order", "order above 60 is not supported", std::to_string(order));
+  if (order > 60) throw InputError("", 0, "order", "order above 60 is not supported", std::to_string(order));
   if (!(retraction < 0 || (retraction > 0 && retraction < 1)))
-    throw InputError("", 0, "--retraction", "must lie strictly between 0 and 1 (or be negative: automatic, from the source region)",
+    throw InputError("", 0, "retraction", "must lie strictly between 0 and 1 (or be negative: automatic, from the source region)",
                      fmt::format("{}", retraction));
   if (!(source_radius_m < 0 || (std::isfinite(source_radius_m) && source_radius_m > 0)))
-    throw InputError("", 0, "--source-radius", "must be positive (m), or negative for the estimate from the data",
+    throw InputError("", 0, "source_radius_m", "must be positive (m), or negative for the estimate from the data",
                      fmt::format("{}", source_radius_m));
-  if (!center_m.allFinite()) throw InputError("", 0, "--center", "must be finite");
+  if (!center_m.allFinite()) throw InputError("", 0, "center_m", "must be finite");
   medium.validate();
 }
 

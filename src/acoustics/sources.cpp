@@ -14,9 +14,9 @@ namespace metrobot::acoustics {
 
 void Medium::validate() const {
   if (!(std::isfinite(sound_speed_m_s) && sound_speed_m_s > 0))
-    throw InputError("", 0, "--sound-speed", "sound speed must be positive (m/s)", fmt::format("{}", sound_speed_m_s));
+    throw InputError("", 0, "sound_speed_m_s", "sound speed must be positive (m/s)", fmt::format("{}", sound_speed_m_s));
   if (!(std::isfinite(density_kg_m3) && density_kg_m3 > 0))
-    throw InputError("", 0, "--density", "density must be positive (kg/m^3)", fmt::format("{}", density_kg_m3));
+    throw InputError("", 0, "density_kg_m3", "density must be positive (kg/m^3)", fmt::format("{}", density_kg_m3));
 }
 
 cd green(double k, double r) { return std::exp(cd(0, -k * r)) / (4.0 * M_PI * r); }

@@ -131,10 +131,10 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
     o.medium.validate();
   } catch (const InputError& e) {
     std::string f = e.field();
-    if (f == "--sigma-position") f = "device.sigma_position";
-    else if (f == "--sigma-measure") f = "device.sigma_measure";
-    else if (f == "--sound-speed") f = "device.sound_speed";
-    else if (f == "--density") f = "device.density";
+    if (f == "sigma_position_m") f = "device.sigma_position";
+    else if (f == "sigma_measure") f = "device.sigma_measure";
+    else if (f == "sound_speed_m_s") f = "device.sound_speed";
+    else if (f == "density_kg_m3") f = "device.density";
     throw InputError(src, 0, f, e.message(), e.value());
   }
   if (o.settle_time_s < 0) throw InputError(src, 0, "device.settle_time_s", "must be >= 0");

@@ -2,15 +2,13 @@
 // simulated microphone device and collection of the measurements.
 #include "metrobot/jobs/acoustic_campaign.hpp"
 
-#include <chrono>
 #include <filesystem>
-#include <set>
-#include <thread>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/acoustics/sources.hpp"
+#include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/hash.hpp"
@@ -24,84 +22,37 @@ using json = nlohmann::json;
 using namespace metrobot::acoustics;
 
 namespace {
-
 int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
-
-double yaml_number(const YAML::Node& n, const std::string& path, const std::string& key) {
-  try {
-    const double v = n.as<double>();
-    if (!std::isfinite(v)) throw InputError(path, line_of(n), key, "must be finite", n.Scalar());
-    return v;
-  } catch (const YAML::Exception&) {
-    throw InputError(path, line_of(n), key, "not a number", n.Scalar());
-  }
-}
-
 }  // namespace
 
 AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& path, const plan::Environment& env) {
-  static const std::set<std::string> keys = {"type", "center", "diameter", "resolution", "mesh", "elements"};
-  for (auto it = t.begin(); it != t.end(); ++it) {
-    const std::string k = it->first.as<std::string>();
-    if (!keys.count(k))
-      throw InputError(path, line_of(it->first), "trajectory." + k,
-                       "unknown key for type acoustic_mesh (center, diameter, resolution, mesh, elements)");
+  YAML::Node doc;
+  doc["trajectory"] = t;  // the keys as the user wrote them: trajectory.KEY
+  const auto c = config::read_config<pipelines::AcousticMeshTrajectoryConfig>(doc, path);
+  auto at = [&](const char* key) { return t[key] ? line_of(t[key]) : line_of(t); };
+  ElementKind elements = ElementKind::P0;
+  try {
+    elements = parse_element_kind(c.elements, "trajectory.elements");
+  } catch (const InputError& e) {
+    throw InputError(path, at("elements"), e.field(), e.message(), e.value());
   }
-  AcousticTrajectory a;
-  if (t["elements"]) {
-    try {
-      a.elements = parse_element_kind(t["elements"].as<std::string>(), "trajectory.elements");
-    } catch (const InputError& e) {
-      throw InputError(path, line_of(t["elements"]), e.field(), e.message(), e.value());
-    }
-  }
-  Vec3 center = Vec3::Zero();
-  bool center_given = false;
-  if (YAML::Node c = t["center"]) {
-    if (!c.IsSequence() || c.size() != 3)
-      throw InputError(path, line_of(c), "trajectory.center", "expected [x, y, z] (m)");
-    for (int k = 0; k < 3; ++k) center[k] = yaml_number(c[k], path, "trajectory.center");
-    center_given = true;
-  } else if (env.studied.defined) {
-    center = env.studied.center();
-    center_given = true;
-  }
-  if (YAML::Node m = t["mesh"]) {
+  if (t["center"] && c.center.size() != 3) throw InputError(path, at("center"), "trajectory.center", "expected [x, y, z] (m)");
+  if (!c.mesh.empty()) {
     if (t["diameter"] || t["resolution"])
-      throw InputError(path, line_of(m), "trajectory.mesh", "give either mesh or diameter/resolution, not both");
-    fs::path mp = m.as<std::string>();
+      throw InputError(path, at("mesh"), "trajectory.mesh", "give either mesh or diameter/resolution, not both");
+    fs::path mp = c.mesh;
     if (mp.is_relative()) mp = fs::path(path).parent_path() / mp;
-    a.mesh = read_mesh(mp.string());
-    a.summary["mesh"] = mp.string();
-  } else {
-    if (!center_given)
-      throw InputError(path, line_of(t), "trajectory.center",
-                       "no centre: give trajectory.center or a cell with a studied_object");
-    GeodesicSphereOptions so;
-    so.center_m = center;
-    if (t["diameter"]) so.diameter_m = yaml_number(t["diameter"], path, "trajectory.diameter");
-    if (t["resolution"]) so.target_edge_m = yaml_number(t["resolution"], path, "trajectory.resolution");
-    try {
-      so.validate();
-    } catch (const InputError& e) {
-      const std::string key = e.field() == "--diameter" ? "diameter" : "resolution";
-      throw InputError(path, t[key] ? line_of(t[key]) : line_of(t), "trajectory." + key, e.message(), e.value());
-    }
-    int nu = 0;
-    a.mesh = geodesic_sphere(so, &nu);
-    a.summary["sphere"] = {{"diameter_m", so.diameter_m}, {"target_edge_m", so.target_edge_m}, {"frequency", nu},
-                           {"center_m", {center.x(), center.y(), center.z()}}};
+    return pipelines::acoustic_mesh_trajectory(read_mesh(mp.string()), mp.string(), elements);
   }
-  const auto pts = measurement_points(a.mesh, a.elements);
-  for (size_t i = 0; i < pts.size(); ++i) {
-    plan::MeasurementPose p;
-    p.id = static_cast<int>(i);
-    p.T_base_sensor = pts[i].T_base_probe;
-    a.poses.push_back(p);
+  if (c.center.empty() && !env.studied.defined)
+    throw InputError(path, line_of(t), "trajectory.center", "no centre: give trajectory.center or a cell with a studied_object");
+  const Vec3 center = c.center.empty() ? env.studied.center() : Vec3(c.center[0], c.center[1], c.center[2]);
+  try {
+    return pipelines::acoustic_sphere_trajectory(c.diameter, c.resolution, center, elements);
+  } catch (const InputError& e) {
+    const char* key = e.field() == "diameter_m" ? "diameter" : "resolution";
+    throw InputError(path, at(key), std::string("trajectory.") + key, e.message(), e.value());
   }
-  a.summary["elements"] = to_string(a.elements);
-  a.summary["points"] = pts.size();
-  return a;
 }
 
 // ---- collection ----
@@ -136,25 +87,23 @@ CollectedMeasurements collect_acoustic_campaign(const std::string& dir) {
   return c;
 }
 
-json run_acoustic_collect(const std::string& dir, const std::string& out) {
+pipelines::CollectSummary run_acoustic_collect(const std::string& dir, const std::string& out) {
   if (out.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   const CollectedMeasurements c = collect_acoustic_campaign(dir);
   if (c.samples.empty()) throw InputError(dir, 0, "--journal", "the campaign has no measured waypoint yet");
-  json side;
-  side["convention"] = kConvention;
-  side["journal"] = dir;
-  side["measured"] = c.measured_waypoints.size();
-  side["samples"] = c.samples.size();
-  json sk = json::array();
-  for (const auto& [w, why] : c.skipped) sk.push_back({{"waypoint", w}, {"reason", why}});
-  side["skipped"] = sk;
-  side["failed"] = c.failed.size();
-  side["pending"] = c.pending.size();
-  side["device"] = c.campaign["definition"]["options"]["device"];
-  side["campaign_id"] = c.campaign["definition"].value("campaign_id", std::string());
+  pipelines::CollectSummary s;
+  s.journal = dir;
+  s.output = out;
+  s.measured = c.measured_waypoints.size();
+  s.samples = c.samples.size();
+  s.skipped = c.skipped;
+  s.failed = c.failed.size();
+  s.pending = c.pending.size();
+  s.device = c.campaign["definition"]["options"]["device"];
+  s.campaign_id = c.campaign["definition"].value("campaign_id", std::string());
   write_file_atomic(out, format_measurements_csv(c.samples));
-  write_file_atomic(sidecar_path(out), side.dump(2) + "\n");
-  return side;
+  write_file_atomic(sidecar_path(out), s.to_json().dump(2) + "\n");
+  return s;
 }
 
 }  // namespace metrobot::jobs

@@ -425,12 +425,11 @@ json run_acoustics_stage(RunContext& ctx) {
     aj.output = adir.string();
     spdlog::info("acoustics: microphone campaign on the runner, then reconstruction");
     AcousticCampaignResult ar = run_acoustic_campaign(aj);
-    for (const auto& why : ar.summary.value("reliability_issues", json::array()))
-      reliability_issues.push_back("acoustics: " + why.get<std::string>());
+    for (const auto& why : ar.summary.reliability_issues) reliability_issues.push_back("acoustics: " + why);
     // What calibration changes in the field: the same campaign (same true
     // robot, same seed) believing the nominal URDF.
-    json acoustic_nominal = nullptr;
-    if (cfg.acoustics_campaign.empty() && ar.summary.contains("frequencies")) {
+    AcousticCampaignSummary acoustic_nominal;
+    if (cfg.acoustics_campaign.empty() && ar.summary.finished) {
       const fs::path ndir = out / "acoustics-nominal";
       fs::remove_all(ndir);
       AcousticCampaignJob nj = aj;
@@ -439,11 +438,11 @@ json run_acoustics_stage(RunContext& ctx) {
       spdlog::info("acoustics: the same campaign believing the nominal URDF (what calibration changes)");
       acoustic_nominal = run_acoustic_campaign(nj).summary;
     }
-    acoustic_summary = ar.summary;
+    acoustic_summary = ar.summary.to_json();
     html.heading("Spherical microphone campaign and field reconstruction", 3);
     html.raw(ar.html);
-    if (!acoustic_nominal.is_null() && acoustic_nominal.contains("frequencies") && ar.summary.contains("frequencies")) {
-      acoustic_summary["nominal"] = acoustic_nominal;
+    if (acoustic_nominal.finished && ar.summary.finished) {
+      acoustic_summary["nominal"] = acoustic_nominal.to_json();
       html.heading("What the kinematic calibration changes in the field", 3);
       html.paragraph(fmt::format(
           "The arm that carries the microphone is the calibration's simulated true robot; the software records "
@@ -451,17 +450,14 @@ json run_acoustics_stage(RunContext& ctx) {
           "calibrated URDF and the nominal one ({} and {} points reached). Relative L2 error of the "
           "prediction on the {:.2f} m circle against the analytic source: a position error d shifts the phase "
           "by k d, so the nominal model's millimetres matter more as the frequency rises.",
-          ar.summary["measured"].get<int>(), acoustic_nominal["measured"].get<int>(),
-          ar.summary["circle_radius_m"].get<double>()));
+          ar.summary.measured, acoustic_nominal.measured, ar.summary.circle_radius_m));
       std::vector<std::vector<std::string>> rows;
-      const auto& fc = ar.summary["frequencies"];
-      const auto& fn = acoustic_nominal["frequencies"];
+      const auto& fc = ar.summary.frequencies;
+      const auto& fn = acoustic_nominal.frequencies;
       for (size_t i = 0; i < fc.size() && i < fn.size(); ++i)
-        rows.push_back({fmt::format("{:g}", fc[i]["frequency_hz"].get<double>()),
-                        fmt::format("{:.2e}", fc[i]["relative_l2_error"].get<double>()),
-                        fmt::format("{:.2e}", fn[i]["relative_l2_error"].get<double>()),
-                        fmt::format("{:.1f}", fn[i]["relative_l2_error"].get<double>() /
-                                                  std::max(1e-12, fc[i]["relative_l2_error"].get<double>()))});
+        rows.push_back({fmt::format("{:g}", fc[i].frequency_hz), fmt::format("{:.2e}", fc[i].relative_l2_error),
+                        fmt::format("{:.2e}", fn[i].relative_l2_error),
+                        fmt::format("{:.1f}", fn[i].relative_l2_error / std::max(1e-12, fc[i].relative_l2_error))});
       html.table({"frequency (Hz)", "error, calibrated URDF", "error, nominal URDF", "nominal / calibrated"}, rows);
     }
     html.raw("<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "

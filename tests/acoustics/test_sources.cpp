@@ -144,7 +144,7 @@ TEST(SourceSpec, BadTokensAreInputErrorsNamingTheToken) {
                                 "quadrupole:0,0,0", "monopole:0,0,x", "monopole 0,0,0", "monopole:0,0,0+",
                                 "pointdipole:0,0,0,0,0,0", "monopole:0,0,nan"}) {
     try {
-      parse_source_spec("monopole:1,1,1+" + bad);
+      parse_source_spec("monopole:1,1,1+" + bad, "--source");
       FAIL() << bad;
     } catch (const InputError& e) {
       EXPECT_EQ(e.field(), "--source");

@@ -45,7 +45,7 @@ TEST(AcousticJobs, MeshThenSimulateRoundTrip) {
   mj.elements = "P0";
   mj.center = "0.1,0,0.4";
   mj.output = (d / "sphere.msh").string();
-  const auto mjson = jobs::run_acoustic_mesh_sphere(mj);
+  const auto mjson = jobs::run_acoustic_mesh_sphere(mj).to_json();
   EXPECT_EQ(mjson["triangles"].get<int>(), 720);
   const auto pts = parse_targets_csv(read_text_file(mj.output + ".points.csv"), "points");
   ASSERT_EQ(pts.size(), 720u);
@@ -57,7 +57,7 @@ TEST(AcousticJobs, MeshThenSimulateRoundTrip) {
   sj.source = "monopole:0.12,0.01,0.41,2+pointdipole:0.1,0,0.4,0,0,1,0.01";
   sj.frequencies = "500,1000";
   sj.output = (d / "meas.csv").string();
-  const auto sjson = jobs::run_acoustic_simulate(sj);
+  const auto sjson = jobs::run_acoustic_simulate(sj).to_json();
   EXPECT_EQ(sjson["rows"].get<int>(), 1440);
   check_noise_free(sj.output, sj.source, 720, 2);
   // Rows follow the points file (visiting order), point-major.

@@ -72,7 +72,7 @@ TEST(AcousticEvaluate, KnownErrorOfAPerturbedFile) {
   jobs::AcousticEvaluateJob job;
   job.predicted = pp;
   job.reference = rp;
-  const auto j = jobs::run_acoustic_evaluate(job);
+  const auto j = jobs::run_acoustic_evaluate(job).to_json();
   ASSERT_EQ(j["frequencies"].size(), 2u);
   EXPECT_NEAR(j["frequencies"][0]["relative_l2_error"].get<double>(), 0.01, 1e-12);
   EXPECT_NEAR(j["frequencies"][1]["relative_l2_error"].get<double>(), 2 * std::sin(0.01), 1e-12);

@@ -227,7 +227,7 @@ TEST(TransferJob, SyntheticCampaignDirectoryRoundTrip) {
   job.recordings = d.string();
   job.output = (d / "p.csv").string();
   job.frequencies = "100,300,1000,3000,10000";
-  const auto j = jobs::run_acoustic_transfer(job);
+  const auto j = jobs::run_acoustic_transfer(job).to_json();
   EXPECT_EQ(j["rows"].get<size_t>(), 20u);
   const auto rows = acoustics::read_measurements_csv(job.output);
   double max_db = 0, max_deg = 0;

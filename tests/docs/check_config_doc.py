@@ -17,7 +17,7 @@ READERS = [
     "src/jobs/include/metrobot/jobs/run_job.hpp",  # metrobot run CONFIG (config archive: serialize())
     "src/jobs/campaign_jobs.cpp",      # campaign YAML: campaign, execution, driver, device
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
-    "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
+    "src/pipelines/include/metrobot/pipelines/acoustic_trajectory.hpp",  # trajectory acoustic_mesh (config archive)
     "src/jobs/scan_jobs.cpp",          # scan run CONFIG
     "src/devices/service_options.cpp", # device service
     "src/devices/simulated_driver.cpp",       # driver simulated
@@ -27,7 +27,8 @@ READERS = [
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml
-    "src/jobs/acoustic_transfer.cpp",  # recordings manifest
+    "src/signal/recordings.cpp",       # recordings manifest (recordings.csv columns)
+    "src/signal/include/metrobot/signal/recordings.hpp",  # recordings.yaml (config archive: serialize())
 ]
 
 KEY = r"[a-z][a-z0-9_]*"

@@ -66,7 +66,7 @@ TEST(AcousticCampaign, MeasuresReachablePointsAndReconstructsTheField) {
   job.config = config(d);
   job.output = (d / "out").string();
   const auto r = jobs::run_acoustic_campaign(job);
-  const auto& s = r.summary;
+  const auto s = r.summary.to_json();
   ASSERT_TRUE(s.contains("frequencies"));
   const int points = s["points"].get<int>();
   EXPECT_EQ(points, 92);  // P1 geodesic sphere, frequency 3
@@ -86,7 +86,7 @@ TEST(AcousticCampaign, MeasuresReachablePointsAndReconstructsTheField) {
   EXPECT_NE(html.find("Measured phase"), std::string::npos);
   // Running the same command again resumes the finished campaign: nothing re-measured.
   const auto again = jobs::run_acoustic_campaign(job);
-  EXPECT_EQ(again.summary["measured"], s["measured"]);
+  EXPECT_EQ(again.summary.to_json()["measured"], s["measured"]);
   fs::remove_all(d);
 }
 
@@ -381,11 +381,11 @@ TEST(AcousticCampaign, TrueArmCampaignResumesFromTheJournalAlone) {
   job.stop_flag = &stop;
   const auto first = jobs::run_acoustic_campaign(job);
   presser.join();
-  ASSERT_EQ(first.summary.value("exit_status", 0), 3) << first.summary.dump();
+  ASSERT_EQ(first.summary.to_json().value("exit_status", 0), 3) << first.summary.to_json().dump();
   fs::remove(d / "paused" / "true.urdf");  // the journal holds its copy
   job.stop_flag = nullptr;
   const auto second = jobs::run_acoustic_campaign(job);
-  ASSERT_TRUE(second.summary.contains("frequencies")) << second.summary.dump();
+  ASSERT_TRUE(second.summary.to_json().contains("frequencies")) << second.summary.to_json().dump();
   // Every point both campaigns measured reads the same (the two plan on their
   // own, so OMPL's time limit under load may leave a point reachable in one only).
   std::map<std::tuple<double, double, double, double>, cd> a, b;

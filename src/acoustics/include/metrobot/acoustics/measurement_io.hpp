@@ -37,7 +37,7 @@ std::vector<Vec3> read_targets_csv(const std::string& path);
 
 /// "500,1000", "100:100:1000" (start:step:stop, stop included within 1e-9
 /// step) or a comma list mixing both; Hz. InputError naming `field`.
-std::vector<double> parse_frequency_list(const std::string& text, const std::string& field = "--frequencies");
+std::vector<double> parse_frequency_list(const std::string& text, const std::string& field = "frequencies");
 
 /// "x,y,z" (m); InputError naming `field`.
 Vec3 parse_point(const std::string& text, const std::string& field);

@@ -24,7 +24,7 @@ using TriMesh = metrobot::TriMesh;
 
 enum class ElementKind { P0, P1 };
 /// "P0" / "P1" (case-insensitive); InputError naming `field` otherwise.
-ElementKind parse_element_kind(const std::string& text, const std::string& field = "--elements");
+ElementKind parse_element_kind(const std::string& text, const std::string& field = "elements");
 const char* to_string(ElementKind kind);
 
 struct GeodesicSphereOptions {

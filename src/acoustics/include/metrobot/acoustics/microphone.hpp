@@ -23,7 +23,7 @@ struct MicrophoneOptions {
   double sigma_measure = 0.0;     ///< relative standard deviation of the pressure (0.05 = 5 %)
   bool biased = false;            ///< use the seed's amplitude/phase model instead of the circular one
   double biased_phase_sigma_rad = -1.0;  ///< phase sigma of the biased model; < 0: equal to sigma_measure
-  void validate() const;  ///< InputError naming --sigma-position / --sigma-measure
+  void validate() const;  ///< InputError naming sigma_position_m / sigma_measure / biased_phase_sigma_rad
   double phase_sigma() const { return biased_phase_sigma_rad >= 0 ? biased_phase_sigma_rad : sigma_measure; }
   /// E[noisy P] / P for the chosen model (1 for the unbiased one).
   double mean_factor() const { return biased ? std::exp(-0.5 * phase_sigma() * phase_sigma()) : 1.0; }

@@ -28,7 +28,7 @@ struct OffsetMeshOptions {
   double target_edge_m = 0.02;    ///< mean edge length of the result
   int smoothing_iterations = 10;  ///< relax + re-project rounds
   double tolerance_m = 1e-6;      ///< |dist - d| allowed at every vertex after projection
-  /// InputError naming --distance / --resolution / --smoothing.
+  /// InputError naming distance_m / target_edge_m / smoothing_iterations / tolerance_m.
   void validate() const;
 };
 

@@ -73,7 +73,7 @@ struct Regularisation {
   double lambda = 0;  ///< Fixed only: relative to the largest singular value
 };
 /// "gcv" | "lcurve" | "none" | "fixed:LAMBDA" (LAMBDA >= 0, finite); InputError naming `field`.
-Regularisation parse_regularisation(const std::string& text, const std::string& field = "--regularisation");
+Regularisation parse_regularisation(const std::string& text, const std::string& field = "regularisation");
 std::string to_string(const Regularisation& r);
 
 /// Outcome of a regularised solve (a numeric kernel: never throws).
@@ -112,7 +112,7 @@ struct ReconstructionOptions {
   double retraction = -1;         ///< equivalent sources: y = c + retraction (x - c), in (0, 1); <= 0: two shells at N/k, 0.8 N/k
   Regularisation regularisation;
   Medium medium;
-  /// InputError naming the field (--order, --retraction, --center, medium). bem-* are
+  /// InputError naming the field (order, retraction, source_radius_m, center_m, medium). bem-* are
   /// valid here but reconstruct() handles only expansion / equivalent sources; every
   /// method, the BEM included, is reached through make_field_reconstructor()
   /// (field_reconstructor.hpp).

@@ -33,7 +33,7 @@ using cd = std::complex<double>;
 struct Medium {
   double sound_speed_m_s = 343.0;
   double density_kg_m3 = 1.2;
-  void validate() const;  ///< InputError naming --sound-speed / --density
+  void validate() const;  ///< InputError naming sound_speed_m_s / density_kg_m3
   double wavenumber(double frequency_hz) const { return 2.0 * M_PI * frequency_hz / sound_speed_m_s; }
 };
 
@@ -66,7 +66,7 @@ double clearance(const Source& s, const Vec3& x_m);
 ///   monopole:x,y,z[,amp]   dipole:x,y,z,nx,ny,nz,d[,amp]
 ///   pointdipole:x,y,z,nx,ny,nz[,amp]   sphere:x,y,z,a,u
 /// (amp real, default 1; axes are normalised). InputError naming `field` and the token.
-std::vector<Source> parse_source_spec(const std::string& spec, const std::string& field = "--source");
+std::vector<Source> parse_source_spec(const std::string& spec, const std::string& field = "source");
 /// Canonical spec text of a source list (parse_source_spec round-trips it).
 std::string format_source_spec(const std::vector<Source>& sources);
 

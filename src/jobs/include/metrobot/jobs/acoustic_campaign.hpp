@@ -27,6 +27,8 @@
 #include "metrobot/acoustics/microphone.hpp"
 #include "metrobot/execution/device.hpp"
 #include "metrobot/planning/environment.hpp"
+#include "metrobot/pipelines/acoustic_summaries.hpp"
+#include "metrobot/pipelines/acoustic_trajectory.hpp"
 #include "metrobot/planning/trajectories.hpp"
 
 namespace YAML {
@@ -35,13 +37,7 @@ class Node;
 
 namespace metrobot::jobs {
 
-/// Mesh and probe poses of an `acoustic_mesh` trajectory section.
-struct AcousticTrajectory {
-  acoustics::TriMesh mesh;
-  acoustics::ElementKind elements = acoustics::ElementKind::P0;
-  std::vector<plan::MeasurementPose> poses;   ///< id = index in visiting order
-  nlohmann::json summary = nlohmann::json::object();
-};
+using pipelines::AcousticTrajectory;
 /// InputError with file, line and key on bad input.
 AcousticTrajectory acoustic_trajectory(const YAML::Node& trajectory, const std::string& config_path,
                                        const plan::Environment& env);
@@ -61,6 +57,6 @@ CollectedMeasurements collect_acoustic_campaign(const std::string& journal_dir);
 /// `metrobot acoustic collect --journal DIR --output CSV`: writes the
 /// measurement CSV and its sidecar (counts, skipped waypoints with reasons,
 /// the device's source and noise settings). Returns the sidecar.
-nlohmann::json run_acoustic_collect(const std::string& journal_dir, const std::string& output_csv);
+pipelines::CollectSummary run_acoustic_collect(const std::string& journal_dir, const std::string& output_csv);
 
 }  // namespace metrobot::jobs

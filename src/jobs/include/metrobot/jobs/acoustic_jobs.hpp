@@ -1,12 +1,18 @@
 #pragma once
-// `metrobot acoustic mesh sphere` and `metrobot acoustic simulate`.
+// `metrobot acoustic mesh sphere | offset`, `simulate`, `predict`, `evaluate`.
 // Units m, Hz, Pa; coordinates in the robot base frame; convention
 // p(t) = Re{P e^{+i w t}} (see metrobot/acoustics/sources.hpp).
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include "metrobot/pipelines/acoustic_summaries.hpp"
 
 namespace metrobot::jobs {
+
+using pipelines::EvaluateSummary;
+using pipelines::OffsetMeshSummary;
+using pipelines::PredictSummary;
+using pipelines::SimulateSummary;
+using pipelines::SphereMeshSummary;
 
 struct AcousticMeshSphereJob {
   double diameter_m = 0.5;
@@ -17,7 +23,21 @@ struct AcousticMeshSphereJob {
 };
 /// Writes MESH and MESH.points.csv (x,y,z of the measurement points in
 /// visiting order); returns counts, frequency and edge statistics.
-nlohmann::json run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
+SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
+
+/// `acoustic mesh offset`: a conformal measurement mesh at a distance from an
+/// object's surface (acoustics/offset_mesh.hpp).
+struct AcousticMeshOffsetJob {
+  std::string object;            ///< .ply/.msh/.mesh/.stl/.obj (core/mesh_io.hpp); need not be watertight
+  double distance_m = 0.05;
+  double resolution_m = 0.02;    ///< target mean edge length
+  std::string elements = "P0";
+  int smoothing_iterations = 10;
+  std::string output;            ///< MESH (.msh, .ply, .mesh); MESH.points.csv beside it
+};
+/// Writes the offset mesh and its measurement points (visiting order);
+/// returns counts, edge statistics, smallest angle and level-set error.
+pipelines::OffsetMeshSummary run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job);
 
 struct AcousticSimulateJob {
   std::string mesh;             ///< .msh, .ply or .mesh (checked: watertight, no duplicate nodes)
@@ -38,7 +58,7 @@ struct AcousticSimulateJob {
 /// point), positions as commanded (noise-free), pressure at the perturbed
 /// position with measurement noise. Writes CSV and sidecar JSON; returns the
 /// sidecar content.
-nlohmann::json run_acoustic_simulate(const AcousticSimulateJob& job);
+SimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job);
 
 struct AcousticPredictJob {
   std::string measurements;     ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)
@@ -78,7 +98,7 @@ struct AcousticPredictJob {
 /// (`targets_valid`, `invalid_targets`); they and any unreliable fit make
 /// `reliable` false with `reliability_issues` (the CLI exits 5).
 /// Returns the sidecar content.
-nlohmann::json run_acoustic_predict(const AcousticPredictJob& job);
+PredictSummary run_acoustic_predict(const AcousticPredictJob& job);
 
 struct AcousticEvaluateJob {
   std::string predicted;        ///< CSV x,y,z,frequency,re,im
@@ -91,6 +111,6 @@ struct AcousticEvaluateJob {
 /// a match is an InputError naming the reference file and line. Per
 /// frequency: relative L2 error sqrt(sum |p - q|^2 / sum |q|^2), max |p - q|
 /// (Pa) and max |p - q| / max |q|.
-nlohmann::json run_acoustic_evaluate(const AcousticEvaluateJob& job);
+EvaluateSummary run_acoustic_evaluate(const AcousticEvaluateJob& job);
 
 }  // namespace metrobot::jobs

@@ -17,6 +17,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "metrobot/pipelines/acoustic_noise_study.hpp"
+#include "metrobot/pipelines/acoustic_summaries.hpp"
+
 namespace metrobot::jobs {
 
 struct AcousticCampaignJob {
@@ -38,8 +41,10 @@ struct AcousticCampaignJob {
   const std::atomic<bool>* stop_flag = nullptr;
 };
 
+using pipelines::AcousticCampaignSummary;  ///< summary.json
+
 struct AcousticCampaignResult {
-  nlohmann::json summary;
+  AcousticCampaignSummary summary;
   std::string html;  ///< report body (headings level 3 and below) for embedding in the main report
 };
 
@@ -47,24 +52,8 @@ struct AcousticCampaignResult {
 /// campaign, collects, reconstructs at every frequency and writes the report.
 AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job);
 
-struct NoiseStudyOptions {
-  double diameter_m = 0.5;
-  std::vector<double> edges_m = {0.1, 0.07, 0.05, 0.035};  ///< mesh resolutions (number of points grows)
-  double sigma = 0.05;                ///< relative noise
-  int trials = 10;                    ///< noise draws per mesh
-  double frequency_hz = 1000;
-  unsigned long seed = 7;
-};
-struct NoiseStudyResult {
-  std::vector<int> points;
-  std::vector<double> error_unbiased, error_biased;  ///< mean relative L2 error on the circle
-  std::vector<double> gain_unbiased, gain_biased;    ///< mean (sum p.conj(q)) / |q|^2 : amplitude scale of the prediction
-  double expected_biased_gain = 1;    ///< exp(-sigma_phi^2 / 2)
-  std::string html;
-};
-/// Reconstruction (spherical-wave expansion, least squares) from P1 spheres with 5 %
-/// noise, unbiased and the seed's biased model (phase sigma 2 pi sigma, as its
-/// script draws it), for growing point counts.
-NoiseStudyResult run_noise_study(const NoiseStudyOptions& options);
+using pipelines::NoiseStudyOptions;
+using pipelines::NoiseStudyResult;
+using pipelines::run_noise_study;
 
 }  // namespace metrobot::jobs

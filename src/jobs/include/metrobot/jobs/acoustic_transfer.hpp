@@ -13,7 +13,7 @@
 // r / c appears as e^{-i k r} (outgoing monopole e^{-ikr}/(4 pi r)).
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include "metrobot/pipelines/acoustic_summaries.hpp"
 
 namespace metrobot::jobs {
 
@@ -34,6 +34,6 @@ struct AcousticTransferJob {
 /// any processing; processes the points; writes CSV and sidecar (atomically)
 /// only when everything succeeded. InputError (file, line, field, value) on
 /// bad input, so nothing is written. Returns the sidecar content.
-nlohmann::json run_acoustic_transfer(const AcousticTransferJob& job);
+pipelines::TransferSummary run_acoustic_transfer(const AcousticTransferJob& job);
 
 }  // namespace metrobot::jobs
