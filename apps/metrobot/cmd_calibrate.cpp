@@ -1,13 +1,10 @@
 // `metrobot calibrate select|simulate|identify|compensate`: kinematic
 // calibration with a tracker measuring markers on the tool.
-#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
@@ -17,55 +14,6 @@
 using namespace metrobot;
 
 namespace {
-
-void print_selection(const nlohmann::json& j) {
-  const auto& s = j["selected_index"];
-  const auto& r = j["random_subset_index"];
-  std::printf("selected %d of %d candidates (%s sampler, seed %lu), %d parameters\n", j["selected"].get<int>(),
-              j["candidates"].get<int>(), j["sampler"].get<std::string>().c_str(), j["seed"].get<unsigned long>(),
-              j["n_parameters"].get<int>());
-  std::printf("  %-16s %12s %12s %12s %12s %12s %12s\n", "", "O1", "O2", "O3", "O4", "O5", "condition");
-  for (auto [name, x] : {std::pair{"selected", &s}, std::pair{"random subset", &r}})
-    std::printf("  %-16s %12.5g %12.5g %12.5g %12.5g %12.5g %12.5g\n", name, (*x)["O1"].get<double>(),
-                (*x)["O2"].get<double>(), (*x)["O3"].get<double>(), (*x)["O4"].get<double>(), (*x)["O5"].get<double>(),
-                (*x)["condition"].get<double>());
-}
-
-void print_identify(const nlohmann::json& j, const std::string& out) {
-  const auto& id = j["identification"];
-  std::printf("identified %d of %d parameters from %d configurations in %.3f s (%d LM iterations, %s)\n",
-              j["n_estimated"].get<int>(), j["n_parameters"].get<int>(), id["n_configurations"].get<int>(),
-              id["time_s"].get<double>(), id["iterations"].get<int>(),
-              id["converged"].get<bool>() ? "converged" : "NOT converged");
-  for (const auto& u : j["unidentifiable"])
-    std::printf("  held at nominal: %s (%s)\n", u["name"].get<std::string>().c_str(),
-                u["reason"].get<std::string>().c_str());
-  std::printf("  condition number of the scaled identification Jacobian: %.3g\n",
-              id["condition"].is_number() ? id["condition"].get<double>() : INFINITY);
-  if (j.contains("validation")) {
-    const auto& v = j["validation"];
-    std::printf("validation (%d configurations), marker error mean / RMS / max:\n", v["n_configurations"].get<int>());
-    auto line = [](const char* name, const nlohmann::json& s) {
-      std::printf("  %-36s %8.4f / %8.4f / %8.4f mm\n", name, s["mean_mm"].get<double>(), s["rms_mm"].get<double>(),
-                  s["max_mm"].get<double>());
-    };
-    line("before (nominal), vs measurements", v["before"]);
-    line("after (calibrated), vs measurements", v["after"]);
-    const auto& nf = v["noise_floor"];
-    std::printf("  %-36s %8.4f / %8.4f mm   (sigma %.4f mm per axis, %s)\n", "tracker noise alone (floor)",
-                nf["mean_mm"].get<double>(), nf["rms_mm"].get<double>(), nf["sigma_mm"].get<double>(),
-                nf["source"].get<std::string>().c_str());
-    std::printf("  'vs measurements' includes the tracker noise; the calibrated model's own error is about %.4f mm "
-                "RMS (after with the floor removed)\n",
-                v["model_error_rms_mm"].get<double>());
-    if (v.contains("truth_after")) {
-      line("before, vs noise-free truth", v["truth_before"]);
-      line("after, vs noise-free truth", v["truth_after"]);
-    }
-    std::printf("  predicted RMS error from the covariance: %.4f mm (noise excluded)\n", v["predicted_rms_mm"].get<double>());
-  }
-  std::printf("wrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", out.c_str());
-}
 
 /// Sampling of reachable configurations (select, simulate): a table plane
 /// below the robot and, for --sampler scan, the sphere the tool looks from.
@@ -115,6 +63,7 @@ struct SimulateArgs {
 struct IdentifyArgs {
   jobs::IdentifyJob job;
   double robust_scale_mm = 1.0, noise_mm = 0;
+  std::string robust_loss = "none";
 };
 struct CompensateArgs {
   jobs::CompensateJob job;
@@ -137,12 +86,12 @@ void add_select(CLI::App& cal, Commands& commands) {
 
   commands.on(sel, [a]() {
     parse_center(a->center, a->job.sampling);
-    const auto j = jobs::run_select(a->job);
-    print_selection(j);
+    const auto s = jobs::run_select(a->job);
+    std::printf("%s", s.brief_report().c_str());
     std::printf("wrote %s\n", a->job.output.c_str());
-    if (!j["reliable"].get<bool>()) {
-      for (const auto& i : j["reliability_issues"])
-        std::fprintf(stderr, "metrobot: WARNING: selection NOT reliable: %s\n", i.get<std::string>().c_str());
+    if (!s.reliable()) {
+      for (const auto& i : s.reliability_issues)
+        std::fprintf(stderr, "metrobot: WARNING: selection NOT reliable: %s\n", i.c_str());
       return exit_code::kUnreliable;
     }
     return exit_code::kOk;
@@ -176,11 +125,7 @@ void add_simulate(CLI::App& cal, Commands& commands) {
   commands.on(sim, [a]() {
     parse_center(a->center, a->job.sampling);
     a->job.simulation.tracker_noise_m = a->noise_mm * 1e-3;
-    auto j = jobs::run_simulate(a->job);
-    std::printf("simulated %zu calibration and %zu validation configurations (seed %lu); wrote %s/{calibration.csv, "
-                "validation.csv, calibration_truth.csv, validation_truth.csv, truth.json}\n",
-                j["calibration_configs"].get<size_t>(), j["validation_configs"].get<size_t>(), a->job.seed,
-                a->job.output.c_str());
+    std::printf("%s", jobs::run_simulate(a->job).brief_report().c_str());
     return exit_code::kOk;
   });
 }
@@ -201,7 +146,7 @@ void add_identify(CLI::App& cal, Commands& commands) {
                   "stated tracker noise per axis, mm (optional; default: unknown, the noise floor then comes from the "
                   "fitted residual); a residual above 3x it marks the result unreliable")
       ->check(CLI::Range(0.0, 10.0));
-  idf->add_option("--robust-loss", a->job.identify.robust_loss, "none | huber | cauchy (per marker observation)")
+  idf->add_option("--robust-loss", a->robust_loss, "none | huber | cauchy (per marker observation)")
       ->capture_default_str();
   idf->add_option("--robust-scale-mm", a->robust_scale_mm, "robust loss scale, mm")
       ->capture_default_str()
@@ -217,14 +162,15 @@ void add_identify(CLI::App& cal, Commands& commands) {
       "predicted error as large as the nominal one.");
 
   commands.on(idf, [a]() {
+    a->job.identify.robust_loss = robust_loss_from_string(a->robust_loss, "--robust-loss");
     a->job.identify.robust_scale_m = a->robust_scale_mm * 1e-3;
     a->job.noise_m = a->noise_mm * 1e-3;
-    const auto j = jobs::run_identify(a->job);
-    print_identify(j, a->job.output);
-    if (!j["reliable"].get<bool>()) {
+    const auto s = jobs::run_identify(a->job);
+    std::printf("%swrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", s.brief_report().c_str(),
+                a->job.output.c_str());
+    if (!s.reliable()) {
       std::fprintf(stderr, "metrobot: WARNING: the calibration is NOT reliable (calibration.json: reliable false):\n");
-      for (const auto& i : j["reliability_issues"])
-        std::fprintf(stderr, "  - %s\n", i.get<std::string>().c_str());
+      for (const auto& i : s.reliability.issues) std::fprintf(stderr, "  - %s\n", i.c_str());
       return exit_code::kUnreliable;
     }
     return exit_code::kOk;
@@ -252,15 +198,12 @@ void add_compensate(CLI::App& cal, Commands& commands) {
               "OUTPUT.json); 2 bad input.");
 
   commands.on(cmp, [a]() {
-    auto j = jobs::run_compensate(a->job);
-    std::printf("compensated %d targets: %d reached (worst position error %.2e mm, largest joint change %.4f rad); "
-                "wrote %s\n",
-                j["targets"].get<int>(), j["reached"].get<int>(), j["worst_position_error_mm"].get<double>(),
-                j["worst_joint_change_rad"].get<double>(), a->job.output.c_str());
-    for (const auto& f : j["failed"])
-      std::fprintf(stderr, "metrobot: target %d (%s line %d) refused: %s\n", f["row"].get<int>(), a->job.targets.c_str(),
-                   f["line"].get<int>(), f["reason"].get<std::string>().c_str());
-    if (j["reached"].get<int>() != j["targets"].get<int>()) return exit_code::kPartial;
+    const auto s = jobs::run_compensate(a->job);
+    std::printf("%s; wrote %s\n", s.brief_report().c_str(), a->job.output.c_str());
+    for (const auto& f : s.failed)
+      std::fprintf(stderr, "metrobot: target %d (%s line %d) refused: %s\n", f.row, a->job.targets.c_str(), f.line,
+                   f.reason.c_str());
+    if (s.reached != s.targets()) return exit_code::kPartial;
     return exit_code::kOk;
   });
 }

@@ -29,17 +29,19 @@ void add_handeye_verb(CLI::App& app, Commands& commands) {
   {
     auto job = std::make_shared<jobs::HandeyeSolveJob>();
     auto eye_to_hand = std::make_shared<bool>(false);
+    auto method = std::make_shared<std::string>(handeye::to_string(job->solve.method));
+    auto loss = std::make_shared<std::string>(to_string(job->solve.loss));
     auto* s = he->add_subcommand("solve", "solve the hand-eye transform from robot and camera poses");
     s->add_option("--robot-poses", job->robot_poses, "CSV x,y,z,qx,qy,qz,qw of T_base_flange (m, quaternion scalar last)")
         ->required();
     s->add_option("--camera-poses", job->camera_poses, "CSV x,y,z,qx,qy,qz,qw of T_camera_target, one per robot pose")
         ->required();
-    s->add_option("--method", job->solve.method,
+    s->add_option("--method", *method,
                   "park | daniilidis | shah (closed forms) | refined (best closed form, then ML refinement)")
         ->capture_default_str();
     s->add_flag("--eye-to-hand", *eye_to_hand, "camera fixed in the base frame, target on the flange");
     add_noise_flags(s, job->solve.noise);
-    s->add_option("--loss", job->solve.loss, "robust loss of the refinement: none | huber | cauchy")->capture_default_str();
+    s->add_option("--loss", *loss, "robust loss of the refinement: none | huber | cauchy")->capture_default_str();
     s->add_option("--loss-scale", job->solve.loss_scale, "robust loss scale, in sigmas")->capture_default_str();
     s->add_option("--min-axis-spread", job->solve.min_axis_spread_rad,
                   "degeneracy threshold on the spread of the rotation axes, rad")
@@ -49,10 +51,11 @@ void add_handeye_verb(CLI::App& app, Commands& commands) {
                   "reported stds are always scaled by the fitted noise")
         ->capture_default_str();
     s->add_option("--output", job->output, "output JSON")->required();
-    commands.on(s, [job, eye_to_hand]() {
+    commands.on(s, [job, eye_to_hand, method, loss]() {
       job->solve.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
-      auto j = jobs::run_handeye_solve(*job);
-      std::printf("%s", j["brief_report"].get<std::string>().c_str());
+      job->solve.method = handeye::method_from_string(*method, "--method");
+      job->solve.loss = robust_loss_from_string(*loss, "--loss");
+      std::printf("%s", jobs::run_handeye_solve(*job).brief_report().c_str());
       std::printf("wrote %s\n", job->output.c_str());
       return 0;
     });
@@ -87,26 +90,7 @@ void add_handeye_verb(CLI::App& app, Commands& commands) {
     commands.on(s, [job, eye_to_hand, roll_mode]() {
       job->simulation.mode = *eye_to_hand ? handeye::Mode::EyeToHand : handeye::Mode::EyeInHand;
       job->simulation.cycle_rolls = *roll_mode == "cycle";
-      auto j = jobs::run_handeye_simulate(*job);
-      std::printf("simulated %d trial(s) of %zu poses (%s, seed %lu); wrote %s\n", job->trials,
-                  handeye::half_sphere_stations(job->simulation).size(), j["mode"].get<std::string>().c_str(),
-                  job->seed, job->output.c_str());
-      if (j.contains("error_summary")) {
-        // True errors of X over the trials, per method (the truth is known here).
-        std::printf("true error of %s over %d trial(s): median / 95th percentile / max\n",
-                    j["x_name"].get<std::string>().c_str(), job->trials);
-        std::printf("  %-11s %-26s %s\n", "method", "translation (mm)", "rotation (mrad)");
-        for (const char* m : {"park", "daniilidis", "shah", "refined"}) {
-          const auto& x = j["error_summary"][m]["X"];
-          auto three = [](const nlohmann::json& d) {
-            char b[96];
-            std::snprintf(b, sizeof b, "%.3f / %.3f / %.3f", 1e3 * d["median"].get<double>(),
-                          1e3 * d["p95"].get<double>(), 1e3 * d["max"].get<double>());
-            return std::string(b);
-          };
-          std::printf("  %-11s %-26s %s\n", m, three(x["translation_m"]).c_str(), three(x["rotation_rad"]).c_str());
-        }
-      }
+      std::printf("%s", jobs::run_handeye_simulate(*job).brief_report().c_str());
       return 0;
     });
   }

@@ -21,16 +21,7 @@ void add_plan_verb(CLI::App& app, Commands& commands) {
   cmd->add_flag("!--no-paths", job->plan_paths, "only check the waypoints, do not plan paths between them");
   cmd->add_option("--output", job->output, "directory for plan.json and reachability.svg");
   commands.on(cmd, [job]() {
-    auto j = jobs::run_plan(*job);
-    std::printf("%s trajectory, %d waypoints: %d reachable (seed %lu)\n", j["trajectory"].get<std::string>().c_str(),
-                j["total"].get<int>(), j["reachable"].get<int>(), j["seed"].get<unsigned long>());
-    for (auto& [k, v] : j["counts"].items()) std::printf("  %-12s %d\n", k.c_str(), v.get<int>());
-    std::printf("  median IK time per pose %.2f ms, median planning time per waypoint %.2f ms\n",
-                1e3 * j["median_ik_time_s"].get<double>(), 1e3 * j["median_planning_time_s"].get<double>());
-    int shown = 0;
-    for (const auto& w : j["waypoints"])
-      if (!w["reachable"].get<bool>() && shown++ < 10)
-        std::printf("  waypoint %d: %s\n", w["id"].get<int>(), w["reason"].get<std::string>().c_str());
+    std::printf("%s", jobs::run_plan(*job).brief_report().c_str());
     if (!job->output.empty()) std::printf("wrote %s/{plan.json, reachability.svg}\n", job->output.c_str());
     return 0;
   });

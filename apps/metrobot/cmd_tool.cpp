@@ -23,11 +23,7 @@ void add_tool_verb(CLI::App& app, Commands& commands) {
   create->add_option("--flange-link", job->flange_link, "link the tool mounts on (default: the longest chain's leaf)");
   create->add_option("--output", job->output, "output directory")->required();
   commands.on(create, [job]() {
-    auto j = jobs::run_tool_create(*job);
-    std::printf("tool '%s': %zu triangles, collision mesh grown by %.4f m; wrote %s/{tool.yaml, visual.stl, "
-                "collision.stl%s}\n",
-                j["name"].get<std::string>().c_str(), j["triangles"].get<size_t>(), j["safety_distance_m"].get<double>(),
-                job->output.c_str(), j.contains("urdf") ? (", " + j["urdf"].get<std::string>()).c_str() : "");
+    std::printf("%s", jobs::run_tool_create(*job).brief_report().c_str());
     return 0;
   });
 }

@@ -14,8 +14,6 @@
 namespace metrobot::calib {
 
 void IdentifyOptions::validate() const {
-  if (robust_loss != "none" && robust_loss != "huber" && robust_loss != "cauchy")
-    throw InputError("", 0, "robust_loss", "must be none, huber or cauchy", robust_loss);
   if (!(robust_scale_m > 0 && robust_scale_m < 1))
     throw InputError("", 0, "robust_scale_m", "must be in (0, 1) m", std::to_string(robust_scale_m));
   if (max_iterations < 1) throw InputError("", 0, "max_iterations", "must be >= 1", std::to_string(max_iterations));
@@ -229,7 +227,7 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   const Eigen::VectorXd base_values = res.values;
   for (const auto& ob : data) {
     if (ob.observed_count() == 0) continue;
-    if (o.robust_loss == "none") {  // one block per configuration: the chain is walked once
+    if (o.robust_loss == RobustLoss::None) {  // one block per configuration: the chain is walked once
       problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, -1),
                                nullptr, x.data());
       continue;
@@ -237,8 +235,8 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
     for (int m = 0; m < model.n_markers(); ++m) {
       if (!ob.markers[m].allFinite()) continue;
       ceres::LossFunction* loss = nullptr;
-      if (o.robust_loss == "huber") loss = new ceres::HuberLoss(o.robust_scale_m);
-      if (o.robust_loss == "cauchy") loss = new ceres::CauchyLoss(o.robust_scale_m);
+      if (o.robust_loss == RobustLoss::Huber) loss = new ceres::HuberLoss(o.robust_scale_m);
+      if (o.robust_loss == RobustLoss::Cauchy) loss = new ceres::CauchyLoss(o.robust_scale_m);
       problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, m),
                                loss, x.data());
     }

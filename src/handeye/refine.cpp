@@ -149,8 +149,8 @@ void refine(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& 
     ceres::Problem problem(popt);
     for (int i = 0; i < n; ++i) {
       ceres::LossFunction* loss = nullptr;
-      if (o.loss == "huber") loss = new ceres::HuberLoss(o.loss_scale);
-      if (o.loss == "cauchy") loss = new ceres::CauchyLoss(o.loss_scale);
+      if (o.loss == RobustLoss::Huber) loss = new ceres::HuberLoss(o.loss_scale);
+      if (o.loss == RobustLoss::Cauchy) loss = new ceres::CauchyLoss(o.loss_scale);
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PoseResidual, 6, 6, 6>(
                                    new PoseResidual(P[i], C[i], X, Z, W[i])),
                                loss, dx, dz);

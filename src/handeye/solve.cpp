@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/suggest.hpp"
 #include "metrobot/handeye/handeye.hpp"
 
 namespace metrobot::handeye {
@@ -26,11 +27,33 @@ void NoiseModel::validate() const {
   non_negative(robot_translation_m, "robot_translation_m", "m");
 }
 
+namespace {
+constexpr std::pair<Method, const char*> kMethods[] = {
+    {Method::Park, "park"}, {Method::Daniilidis, "daniilidis"}, {Method::Shah, "shah"}, {Method::Refined, "refined"}};
+}  // namespace
+
+const char* to_string(Method m) {
+  for (const auto& [v, n] : kMethods)
+    if (v == m) return n;
+  return "unknown";
+}
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> out;
+  for (const auto& [v, n] : kMethods) out.push_back(n);
+  return out;
+}
+
+Method method_from_string(const std::string& name, const std::string& field) {
+  for (const auto& [v, n] : kMethods)
+    if (name == n) return v;
+  throw InputError("", 0, field,
+                   "unknown hand-eye method (expected park, daniilidis, shah or refined)" +
+                       did_you_mean(name, method_names()),
+                   name);
+}
+
 void SolveOptions::validate() const {
-  if (method != "park" && method != "daniilidis" && method != "shah" && method != "refined")
-    throw InputError("", 0, "method", "must be park, daniilidis, shah or refined", method);
-  if (loss != "none" && loss != "huber" && loss != "cauchy")
-    throw InputError("", 0, "loss", "must be none, huber or cauchy", loss);
   if (!(loss_scale > 0 && std::isfinite(loss_scale)))
     throw InputError("", 0, "loss_scale", "must be > 0 (in sigmas)", fmt::format("{}", loss_scale));
   if (max_iterations < 1) throw InputError("", 0, "max_iterations", "must be >= 1", std::to_string(max_iterations));
@@ -155,7 +178,7 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
 
   HandEyeResult res;
   res.mode = o.mode;
-  res.method = o.method;
+  res.method = to_string(o.method);
   res.conditioning = check_conditioning(P, C, o);
   if (!res.conditioning.ok) {
     // A count mismatch is the camera file's fault; everything else is about the robot motions.
@@ -171,10 +194,10 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
   }
 
   ClosedFormResult cf;
-  if (o.method == "park") cf = solve_park(P, C, o);
-  if (o.method == "daniilidis") cf = solve_daniilidis(P, C, o);
-  if (o.method == "shah") cf = solve_shah(P, C);
-  if (o.method == "refined") {
+  if (o.method == Method::Park) cf = solve_park(P, C, o);
+  if (o.method == Method::Daniilidis) cf = solve_daniilidis(P, C, o);
+  if (o.method == Method::Shah) cf = solve_shah(P, C);
+  if (o.method == Method::Refined) {
     const ClosedFormResult all[3] = {solve_shah(P, C), solve_park(P, C, o), solve_daniilidis(P, C, o)};
     const char* names[3] = {"shah", "park", "daniilidis"};
     double best = std::numeric_limits<double>::infinity();
@@ -189,9 +212,9 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
   }
   if (!cf.ok)
     throw InputError(data.robot_source, 0, "poses",
-                     fmt::format("the {} closed form failed on these poses: {}", o.method, cf.message));
+                     fmt::format("the {} closed form failed on these poses: {}", to_string(o.method), cf.message));
   const MotionPairs pairs = make_pairs(P, C, o.min_rotation_rad, o.max_pair_angle_rad);
-  if (o.method == "refined") {
+  if (o.method == Method::Refined) {
     refine(P, C, cf.X, cf.Z, o, res);
   } else {
     res.X = cf.X;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -12,7 +11,6 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/planning/tool.hpp"
-#include "metrobot/report/svg.hpp"
 
 using nlohmann::json;
 
@@ -60,85 +58,9 @@ Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
   return q;
 }
 
-// Outline of an object projected on plane (a, b) of the base frame.
-std::vector<std::pair<std::vector<double>, std::vector<double>>> outline(const plan::CellObject& o, int a, int b) {
-  std::vector<Vec3> pts;
-  auto box = [&](const Vec3& lo, const Vec3& hi) {
-    for (int i = 0; i < 8; ++i)
-      pts.push_back(o.pose * Vec3(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z()));
-  };
-  switch (o.type) {
-    case plan::CellObject::Type::Box: box(-o.size / 2, o.size / 2); break;
-    case plan::CellObject::Type::Sphere: box(Vec3::Constant(-o.size.x()), Vec3::Constant(o.size.x())); break;
-    case plan::CellObject::Type::Cylinder:
-      box(Vec3(-o.size.x(), -o.size.x(), -o.size.y() / 2), Vec3(o.size.x(), o.size.x(), o.size.y() / 2));
-      break;
-    case plan::CellObject::Type::Mesh: box(mesh_min(o.mesh), mesh_max(o.mesh)); break;
-    case plan::CellObject::Type::Border: box(Vec3(-1.5, -1.5, 0), Vec3(1.5, 1.5, 0)); break;
-  }
-  double a0 = INFINITY, a1 = -INFINITY, b0 = INFINITY, b1 = -INFINITY;
-  for (const auto& p : pts) {
-    a0 = std::min(a0, p[a]);
-    a1 = std::max(a1, p[a]);
-    b0 = std::min(b0, p[b]);
-    b1 = std::max(b1, p[b]);
-  }
-  return {{{a0, a1, a1, a0, a0}, {b0, b0, b1, b1, b0}}};
-}
-
-std::string view(const plan::Environment& env, const plan::TrajectoryPlan& tp, int a, int b, const std::string& title) {
-  const char* axes = "xyz";
-  std::vector<report::Series> series;
-  for (const auto& o : env.objects)
-    for (auto& [xs, ys] : outline(o, a, b)) {
-      report::Series s{"", xs, ys, o.collision ? "#777777" : "#bbbbbb", false, true};
-      series.push_back(s);
-    }
-  std::map<std::string, report::Series> by;
-  const std::map<std::string, std::string> colors = {{"reachable", "#2ca02c"},   {"ik", "#d62728"},
-                                                     {"limits", "#ff7f0e"},      {"collision", "#9467bd"},
-                                                     {"singularity", "#8c564b"}, {"planning", "#17becf"}};
-  for (size_t i = 0; i < tp.poses.size(); ++i) {
-    const auto& w = tp.waypoints[i];
-    std::string k = w.verdict == plan::Verdict::Reachable ? "reachable" : w.reason.substr(0, w.reason.find(':'));
-    if (!colors.count(k)) k = "planning";
-    auto& s = by[k];
-    s.color = colors.at(k);
-    s.line = false;
-    s.x.push_back(tp.poses[i].T_base_sensor.translation()[a]);
-    s.y.push_back(tp.poses[i].T_base_sensor.translation()[b]);
-  }
-  for (auto& [k, s] : by) {
-    s.name = fmt::format("{} ({})", k, s.x.size());
-    series.push_back(s);
-  }
-  series.push_back({"robot base", {0.0}, {0.0}, "#000000", true, false});
-  report::ChartOptions co;
-  co.title = title;
-  co.x_label = std::string(1, axes[a]) + " (m, base frame)";
-  co.y_label = std::string(1, axes[b]) + " (m)";
-  co.y_from_zero = false;
-  co.width = 560;
-  co.height = 460;
-  return report::line_chart(series, co);
-}
-
 }  // namespace
 
-std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& tp) {
-  std::string top = view(env, tp, 0, 1, "Top view");
-  std::string side = view(env, tp, 0, 2, "Side view");
-  // Two charts side by side in one document.
-  auto strip = [](std::string s) {
-    auto b = s.find('>');
-    return s.substr(b + 1, s.rfind("</svg>") - b - 1);
-  };
-  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1120\" height=\"460\" viewBox=\"0 0 1120 460\">\n"
-         "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" + strip(top) +
-         "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
-}
-
-json run_tool_create(const ToolCreateJob& job) {
+ToolSummary run_tool_create(const ToolCreateJob& job) {
   if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
   OutputSet out(job.output);
   const Iso3 tcp = parse_pose_arg(job.tcp, "--tcp");
@@ -146,20 +68,33 @@ json run_tool_create(const ToolCreateJob& job) {
   out.add("tool.yaml", tool.yaml());
   out.add("visual.stl", plan::stl_text(tool.visual, job.name));
   out.add("collision.stl", plan::stl_text(tool.collision, job.name + "_collision"));
-  json j = {{"name", job.name}, {"triangles", tool.visual.triangles.size()}, {"safety_distance_m", job.safety_distance_m},
-            {"output", job.output}};
+  ToolSummary s{job.name, job.output, tool.visual.triangles.size(), job.safety_distance_m, "", ""};
   if (!job.robot.empty()) {
     RobotInputs in = load_robot(job.robot, job.flange_link, "");
-    const std::string urdf_name = fmt::format("{}_with_{}.urdf", in.robot.name(), job.name);
-    out.add(urdf_name, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
-    j["urdf"] = urdf_name;
-    j["flange_link"] = in.tool_link;
+    s.urdf = fmt::format("{}_with_{}.urdf", in.robot.name(), job.name);
+    out.add(s.urdf, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
+    s.flange_link = in.tool_link;
   }
   out.commit();
+  return s;
+}
+
+json ToolSummary::to_json() const {
+  json j = {{"name", name}, {"triangles", triangles}, {"safety_distance_m", safety_distance_m}, {"output", output}};
+  if (!urdf.empty()) {
+    j["urdf"] = urdf;
+    j["flange_link"] = flange_link;
+  }
   return j;
 }
 
-json run_plan(const PlanJob& job) {
+std::string ToolSummary::brief_report() const {
+  return fmt::format("tool '{}': {} triangles, collision mesh grown by {:.4f} m; wrote {}/{{tool.yaml, visual.stl, "
+                     "collision.stl{}}}\n",
+                     name, triangles, safety_distance_m, output, urdf.empty() ? "" : ", " + urdf);
+}
+
+PlanSummary run_plan(const PlanJob& job) {
   RobotInputs in = load_robot(job.robot, job.tool_link, "");
   plan::Environment env = job.cell.empty() ? plan::Environment{} : plan::Environment::from_yaml_file(job.cell);
   if (job.trajectory.empty()) throw InputError("", 0, "--trajectory", "a trajectory YAML is required");
@@ -185,54 +120,19 @@ json run_plan(const PlanJob& job) {
   o.seed = job.seed;
   spdlog::info("planning {} waypoints of a {} trajectory", poses.size(), spec.type);
   auto tp = plan::plan_trajectory(in.chain, world, poses, home, o);
-  json j;
-  j["robot"] = in.robot.name();
-  j["tool_link"] = in.tool_link;
-  j["cell"] = job.cell;
-  j["trajectory"] = spec.type;
-  j["seed"] = job.seed;
-  j["home"] = std::vector<double>(home.data(), home.data() + home.size());
-  j["total"] = poses.size();
-  j["reachable"] = tp.reachable;
-  std::map<std::string, int> counts;
-  j["waypoints"] = json::array();
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const auto& w = tp.waypoints[i];
-    const Vec3 p = poses[i].T_base_sensor.translation();
-    const Vec3 z = poses[i].T_base_sensor.linear().col(2);
-    json e = {{"id", w.id},
-              {"position", {p.x(), p.y(), p.z()}},
-              {"axis", {z.x(), z.y(), z.z()}},
-              {"reachable", w.verdict == plan::Verdict::Reachable}};
-    if (w.verdict == plan::Verdict::Reachable) {
-      e["q"] = std::vector<double>(w.q.data(), w.q.data() + w.q.size());
-      e["clearance_m"] = w.clearance_m;
-      e["sigma_translation"] = w.sigma_translation;
-      if (!tp.paths[i].points.empty()) {
-        e["path_points"] = tp.paths[i].points.size();
-        e["path_duration_s"] = tp.paths[i].times_s.empty() ? 0.0 : tp.paths[i].times_s.back();
-      }
-      counts["reachable"]++;
-    } else {
-      e["reason"] = w.reason;
-      counts[w.reason.substr(0, w.reason.find(':'))]++;
-    }
-    j["waypoints"].push_back(e);
-  }
-  j["counts"] = counts;
-  auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
-  j["median_ik_time_s"] = median(tp.ik_time_s);
-  j["median_planning_time_s"] = median(tp.planning_time_s);
+  PlanSummary s = pipelines::summarize_plan(poses, tp);
+  s.robot = in.robot.name();
+  s.tool_link = in.tool_link;
+  s.cell = job.cell;
+  s.trajectory = spec.type;
+  s.seed = job.seed;
+  s.home = home;
   if (out) {
-    out->add("plan.json", j.dump(2) + "\n");
+    out->add("plan.json", s.to_json().dump(2) + "\n");
     out->add("reachability.svg", reachability_svg(env, tp));
     out->commit();
   }
-  return j;
+  return s;
 }
 
 }  // namespace metrobot::jobs

@@ -103,16 +103,14 @@ CalibrationStage run_calibration_stage(RunContext& ctx) {
   ij.seed = cfg.seed;
   ij.identify = cfg.identify;
   ij.noise_m = cfg.simulation.tracker_noise_m;  // the tracker's stated noise, as a user knows it from its datasheet
-  json& ident = r.identification;
-  ident = run_identify(ij, &r.identification_html);
+  r.identification = run_identify(ij, &r.identification_html);
   // What the tool can tell is wrong anywhere in the chain is collected and
   // makes the command exit 5 (the report says why at the top).
-  for (const auto& why : ident.value("reliability_issues", json::array()))
-    reliability_issues.push_back("calibration: " + why.get<std::string>());
+  for (const auto& why : r.identification.reliability.issues) reliability_issues.push_back("calibration: " + why);
 
   // 4. Accuracy versus budget: selected vs random configurations.
   spdlog::info("calibration: accuracy versus number of configurations ({} budgets)", cfg.budgets.size());
-  BudgetCurve& curve = r.curve;
+  pipelines::BudgetCurve& curve = r.curve;
   curve.metric = "validation RMS error vs truth (mm)";
   auto js = calib::candidate_jacobians(model, pool.configurations);
   auto scale = calib::column_scale(js);
@@ -161,13 +159,13 @@ CalibrationStage run_calibration_stage(RunContext& ctx) {
 
   r.calibrated_urdf = (caldir / "calibrated.urdf").string();
   r.true_urdf = (caldir / "true.urdf").string();
-  const auto& vb = r.identification["validation"]["truth_before"];
-  const auto& va = r.identification["validation"]["truth_after"];
-  r.before_mean_mm = vb["mean_mm"].get<double>();
-  r.after_mean_mm = va["mean_mm"].get<double>();
-  r.before_rms_mm = vb["rms_mm"].get<double>();
-  r.after_rms_mm = va["rms_mm"].get<double>();
-  r.identification_time_s = r.identification["identification"]["time_s"].get<double>();
+  const calib::ErrorStats& vb = r.identification.truth_before.overall;
+  const calib::ErrorStats& va = r.identification.truth_after.overall;
+  r.before_mean_mm = vb.mean_mm;
+  r.after_mean_mm = va.mean_mm;
+  r.before_rms_mm = vb.rms_mm;
+  r.after_rms_mm = va.rms_mm;
+  r.identification_time_s = r.identification.result.time_s;
   return r;
 }
 
@@ -175,9 +173,8 @@ void report_calibration_stage(RunContext& ctx, const CalibrationStage& r) {
   const RunConfig& cfg = ctx.cfg;
   report::HtmlReport& html = ctx.html;
   // 5. Report.
-  const json& ident = r.identification;
-  const auto& vb = ident["validation"]["truth_before"];
-  const auto& va = ident["validation"]["truth_after"];
+  const calib::ErrorStats& vb = r.identification.truth_before.overall;
+  const calib::ErrorStats& va = r.identification.truth_after.overall;
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.t0).count();
   html.paragraph(fmt::format("{} — simulated hardware (embedded default), seed {}; calibration took {:.1f} s in total.",
                              version_string(), cfg.seed, elapsed));
@@ -185,14 +182,13 @@ void report_calibration_stage(RunContext& ctx, const CalibrationStage& r) {
   html.raw(fmt::format("<p><b>Accuracy on {} fresh configurations: mean marker error {:.3f} mm before, {:.4f} mm "
                        "after calibration</b> (RMS {:.3f} → {:.4f} mm, max {:.3f} → {:.4f} mm, against the "
                        "simulator's noise-free truth; tracker noise {:.2f} mm per axis).</p>\n",
-                       cfg.validation, vb["mean_mm"].get<double>(), va["mean_mm"].get<double>(),
-                       vb["rms_mm"].get<double>(), va["rms_mm"].get<double>(), vb["max_mm"].get<double>(),
-                       va["max_mm"].get<double>(), 1e3 * cfg.simulation.tracker_noise_m));
+                       cfg.validation, vb.mean_mm, va.mean_mm, vb.rms_mm, va.rms_mm, vb.max_mm, va.max_mm,
+                       1e3 * cfg.simulation.tracker_noise_m));
   html.raw(r.identification_html);
   html.raw(fmt::format("<p>Details: <a href=\"calibration/report.html\">calibration report</a>, "
                        "<a href=\"calibration/calibration.json\">calibration.json</a>, "
                        "<a href=\"calibration/calibrated.urdf\">calibrated.urdf</a>.</p>\n"));
-  html.figure(budget_curve_svg(r.curve),
+  html.figure(pipelines::budget_curve_svg(r.curve),
               "Validation RMS error (vs truth) after calibration with K configurations: chosen by maximising the "
               "identifiability index O1 from the candidate pool, or drawn at random from it (mean ± std over " +
               std::to_string(cfg.random_draws) + " draws).");
@@ -223,17 +219,16 @@ CellStage run_cell_stage(RunContext& ctx) {
     pj.output = (out / "cell").string();
     pj.seed = cfg.seed;
     spdlog::info("cell: planning the measurement campaign with the calibrated robot");
-    json pr = run_plan(pj);
-    cell_summary = {{"total", pr["total"]}, {"reachable", pr["reachable"]}, {"counts", pr["counts"]},
-                    {"median_ik_time_s", pr["median_ik_time_s"]}, {"median_planning_time_s", pr["median_planning_time_s"]}};
+    const PlanSummary pr = run_plan(pj);
+    cell_summary = {{"total", pr.total()}, {"reachable", pr.reachable}, {"counts", pr.counts},
+                    {"median_ik_time_s", pr.median_ik_time_s}, {"median_planning_time_s", pr.median_planning_time_s}};
     html.heading("2. Robot cell: reachability of a measurement campaign");
     std::string counts;
-    for (auto& [k, v] : pr["counts"].items()) counts += fmt::format("{} {}, ", k, v.get<int>());
+    for (const auto& [k, v] : pr.counts) counts += fmt::format("{} {}, ", k, v);
     html.paragraph(fmt::format("{} trajectory ({} poses) around the studied object of {}, planned with the calibrated "
                                "URDF: {}median IK {:.1f} ms per pose, median planning {:.1f} ms per waypoint.",
-                               pr["trajectory"].get<std::string>(), pr["total"].get<int>(), shown_path(pj.cell, out), counts,
-                               1e3 * pr["median_ik_time_s"].get<double>(),
-                               1e3 * pr["median_planning_time_s"].get<double>()));
+                               pr.trajectory, pr.total(), shown_path(pj.cell, out), counts, 1e3 * pr.median_ik_time_s,
+                               1e3 * pr.median_planning_time_s));
     html.figure(read_text_file((out / "cell" / "reachability.svg").string()),
                 "Waypoints reachable (green) and not (by reason) in the cell, top and side views (base frame). "
                 "Details per waypoint: cell/plan.json.");

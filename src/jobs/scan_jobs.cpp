@@ -738,7 +738,7 @@ json run_scan_campaign(const ScanRunConfig& cfg, const std::string& output, cons
       measured = handeye::simulate_half_sphere(so, rng_cal).measured;
     }
     handeye::SolveOptions sol;
-    sol.method = cfg.handeye_method;
+    sol.method = handeye::method_from_string(cfg.handeye_method, "handeye.method");
     sol.noise = so.noise;  // the same model the poses were drawn with (robot noise: robot.sigma_*)
     const handeye::HandEyeResult he = handeye::solve_hand_eye(measured, sol);
     X_used = he.X;

@@ -6,5 +6,5 @@ file(GLOB PIPELINES_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 metrobot_add_module(pipelines
   SOURCES ${PIPELINES_SOURCES}
   PUBLIC_DEPS metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_signal metrobot_handeye metrobot_scan
-              metrobot_robot metrobot_core nlohmann_json::nlohmann_json
+              metrobot_report metrobot_robot metrobot_core nlohmann_json::nlohmann_json
   PRIVATE_DEPS fmt::fmt)

@@ -122,7 +122,7 @@ TEST(Identification, OcclusionsAreSkippedAndOutliersHandledByRobustLoss) {
   Rng r1(9), r2(9);
   Trial plain = run_trial(s, qcal, qval, so, r1);
   IdentifyOptions robust;
-  robust.robust_loss = "cauchy";
+  robust.robust_loss = RobustLoss::Cauchy;
   robust.robust_scale_m = 0.5e-3;
   Trial rob = run_trial(s, qcal, qval, so, r2, robust);
   EXPECT_LT(plain.result.n_observations, 100 * 7 * 0.9);  // occluded markers were dropped

@@ -252,7 +252,7 @@ TEST(HandEyeCli, SimulateEvaluateSummarisesAndErrorsNameFlags) {
   job.evaluate = true;
   job.seed = 3;
   job.output = (d / "ev").string();
-  const auto j = jobs::run_handeye_simulate(job);
+  const auto j = jobs::run_handeye_simulate(job).to_json();
   const auto e = nlohmann::json::parse(read_text_file((d / "ev" / "evaluation.json").string()));
   std::vector<double> t;
   for (const auto& r : e["results"]) t.push_back(r["refined"]["X"]["translation_m"].get<double>());

@@ -236,7 +236,7 @@ TEST(HandEyeAccuracy, RobustLossRejectsAnOutlierPose) {
   SolveOptions o;
   o.noise = so.noise;
   const PoseError plain = pose_error(solve_hand_eye(s.measured, o).X, s.X);
-  o.loss = "cauchy";
+  o.loss = RobustLoss::Cauchy;
   const PoseError robust = pose_error(solve_hand_eye(s.measured, o).X, s.X);
   std::printf("outlier pose: plain %.3f mm, cauchy %.3f mm\n", 1e3 * plain.translation_m, 1e3 * robust.translation_m);
   EXPECT_LT(robust.translation_m, 2e-3);

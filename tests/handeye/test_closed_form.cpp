@@ -53,7 +53,7 @@ TEST(HandEyeClosedForm, RecoverTruthExactlyOnFullCircleSet) {
     expect_exact(shah.Z, s.Z, 1e-9, "shah Z " + m);
     // Through the public entry point, refinement included.
     for (const char* method : {"park", "daniilidis", "shah", "refined"}) {
-      o.method = method;
+      o.method = method_from_string(method);
       const HandEyeResult r = solve_hand_eye(s.measured, o);
       expect_exact(r.X, s.X, 1e-9, std::string(method) + " X " + m);
       expect_exact(r.Z, s.Z, 1e-9, std::string(method) + " Z " + m);
@@ -160,16 +160,15 @@ TEST(HandEyeConditioning, DegeneratePoseSetsAreReportedNotSolved) {
 
 TEST(HandEyeOptions, ValidateNamesTheField) {
   SolveOptions o;
-  o.method = "tsai";
   try {
+    o.method = method_from_string("tsai");
     o.validate();
     ADD_FAILURE();
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "method");
   }
   o = SolveOptions{};
-  o.loss = "l1";
-  EXPECT_THROW(o.validate(), InputError);
+  EXPECT_THROW(o.loss = robust_loss_from_string("l1"), InputError);
   o = SolveOptions{};
   o.noise.camera_translation_m = 0;
   EXPECT_THROW(o.validate(), InputError);

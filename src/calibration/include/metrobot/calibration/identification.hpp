@@ -6,12 +6,13 @@
 
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/calibration/model.hpp"
+#include "metrobot/core/robust_loss.hpp"
 
 namespace metrobot::calib {
 
 struct IdentifyOptions {
-  /// "none", "huber" or "cauchy" (per marker observation).
-  std::string robust_loss = "none";
+  /// Per marker observation (core/robust_loss.hpp).
+  RobustLoss robust_loss = RobustLoss::None;
   /// Scale of the robust loss, m (residuals well below it count as inliers).
   double robust_scale_m = 1e-3;
   int max_iterations = 200;

@@ -43,6 +43,7 @@
 #include <Eigen/Core>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/core/robust_loss.hpp"
 
 namespace metrobot::handeye {
 
@@ -50,6 +51,16 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat12 = Eigen::Matrix<double, 12, 12>;
 
 enum class Mode { EyeInHand, EyeToHand };
+
+/// park | daniilidis | shah (closed forms alone) | refined (every closed form,
+/// the best one on the absolute poses as the start, then the ML refinement).
+enum class Method { Park, Daniilidis, Shah, Refined };
+/// "park", "daniilidis", "shah", "refined".
+const char* to_string(Method m);
+/// The names, in declaration order.
+std::vector<std::string> method_names();
+/// InputError naming `field` (line 0), listing the names with a did-you-mean.
+Method method_from_string(const std::string& name, const std::string& field = "method");
 
 /// "eye_in_hand" / "eye_to_hand".
 std::string mode_name(Mode m);
@@ -79,12 +90,10 @@ struct PoseData {
 
 struct SolveOptions {
   Mode mode = Mode::EyeInHand;
-  /// park | daniilidis | shah (closed forms alone) | refined (every closed form,
-  /// the best one on the absolute poses as the start, then the ML refinement).
-  std::string method = "refined";
+  Method method = Method::Refined;
   NoiseModel noise;
-  /// Robust loss of the refinement on whitened pose residuals: none | huber | cauchy.
-  std::string loss = "none";
+  /// Robust loss of the refinement on whitened pose residuals.
+  RobustLoss loss = RobustLoss::None;
   double loss_scale = 3.0;            ///< robust loss scale, in units of the pose's own sigma
   int max_iterations = 100;           ///< Levenberg-Marquardt iterations per pass
   /// Degeneracy tests on the relative robot motions of all pose pairs:
@@ -155,7 +164,7 @@ struct ResidualStats {
 
 struct HandEyeResult {
   Mode mode = Mode::EyeInHand;
-  std::string method;          ///< method asked for
+  std::string method;          ///< method asked for (to_string(Method))
   std::string initial_method;  ///< closed form that started the refinement ("" for closed forms)
   Iso3 X = Iso3::Identity();   ///< T_flange_camera (eye-in-hand) or T_base_camera
   Iso3 Z = Iso3::Identity();   ///< T_base_target (eye-in-hand) or T_flange_target

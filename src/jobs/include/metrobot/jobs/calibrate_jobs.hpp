@@ -2,12 +2,11 @@
 // `metrobot calibrate ...` commands as library functions.
 #include <string>
 
-#include <nlohmann/json.hpp>
-
-#include "metrobot/calibration/identification.hpp"
 #include "metrobot/calibration/sampling.hpp"
-#include "metrobot/calibration/selection.hpp"
-#include "metrobot/calibration/simulation.hpp"
+#include "metrobot/pipelines/calibration_compensate.hpp"
+#include "metrobot/pipelines/calibration_identify.hpp"
+#include "metrobot/pipelines/calibration_select.hpp"
+#include "metrobot/pipelines/calibration_simulate.hpp"
 
 namespace metrobot::jobs {
 
@@ -26,7 +25,7 @@ struct SelectJob {
 /// a parameter unidentified (infinite condition). A selection whose condition
 /// exceeds calib::ReliabilityOptions::max_condition is written with
 /// "reliable": false and its reasons in "reliability_issues".
-nlohmann::json run_select(const SelectJob& job);
+pipelines::SelectSummary run_select(const SelectJob& job);
 
 struct SimulateJob {
   std::string robot, tool_link, markers, output;  ///< output: directory
@@ -37,8 +36,9 @@ struct SimulateJob {
   calib::SimulationOptions simulation;
   calib::SamplingOptions sampling;
 };
+using pipelines::SimulateSummary;
 /// Writes calibration.csv, validation.csv, their noise-free *_truth.csv and truth.json.
-nlohmann::json run_simulate(const SimulateJob& job);
+SimulateSummary run_simulate(const SimulateJob& job);
 
 struct IdentifyJob {
   std::string robot, tool_link, markers, measurements, validation, validation_truth, output;
@@ -56,7 +56,7 @@ struct IdentifyJob {
 /// "reliability_issues" (calib::assess_reliability); the caller decides the
 /// exit status (exit_code::kUnreliable when not reliable).
 /// `html_section`, if given, receives the report body (for larger reports).
-nlohmann::json run_identify(const IdentifyJob& job, std::string* html_section = nullptr);
+pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* html_section = nullptr);
 
 struct CompensateJob {
   std::string calibration_dir, targets, output;
@@ -68,6 +68,6 @@ struct CompensateJob {
 /// pose the nominal model gives them is the target). Commands stay on the
 /// seed's IK branch; refused targets get ok = 0, NaN joints and a reason in
 /// the JSON beside the output ("failed").
-nlohmann::json run_compensate(const CompensateJob& job);
+pipelines::CompensateSummary run_compensate(const CompensateJob& job);
 
 }  // namespace metrobot::jobs

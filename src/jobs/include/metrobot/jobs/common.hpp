@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "metrobot/core/error.hpp"
+
 #include "metrobot/robot/robot_model.hpp"
 
 namespace metrobot::jobs {
@@ -53,5 +55,20 @@ class OutputSet {
 };
 
 std::string version_string();
+
+/// Field -> flag names of a command's options.
+using FlagNames = std::vector<std::pair<std::string, std::string>>;
+/// Runs `f` (a library validate()); an InputError naming one of the fields
+/// in `names` is re-issued under the flag the user typed.
+template <class F>
+void with_flag_names(F&& f, const FlagNames& names) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    for (const auto& [field, flag] : names)
+      if (e.field() == field) throw InputError(e.file(), e.line(), flag, e.message(), e.value());
+    throw;
+  }
+}
 
 }  // namespace metrobot::jobs

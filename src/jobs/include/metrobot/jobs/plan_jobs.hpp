@@ -4,8 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "metrobot/planning/environment.hpp"
-#include "metrobot/planning/trajectory_plan.hpp"
+#include "metrobot/pipelines/plan_summary.hpp"
 
 namespace metrobot::jobs {
 
@@ -18,23 +17,28 @@ struct PlanJob {
   plan::TrajectoryPlanOptions options;
 };
 
+using pipelines::PlanSummary;
 /// Plans; writes DIR/plan.json and DIR/reachability.svg when `output` is set.
-nlohmann::json run_plan(const PlanJob& job);
+PlanSummary run_plan(const PlanJob& job);
 
 struct ToolCreateJob {
   std::string mesh, tcp = "0,0,0,0,0,0", name = "tool", output;
   double safety_distance_m = 0.01, mass_kg = 0.0, scale = 1.0;
   std::string robot, flange_link;  ///< optional: also write a URDF of robot + tool
 };
+struct ToolSummary {
+  std::string name, output;
+  size_t triangles = 0;
+  double safety_distance_m = 0;
+  std::string urdf, flange_link;  ///< "" without a robot
+  nlohmann::json to_json() const;
+  std::string brief_report() const;
+};
 /// Writes DIR/tool.yaml, visual.stl, collision.stl (and DIR/<robot>_with_<tool>.urdf).
-nlohmann::json run_tool_create(const ToolCreateJob& job);
+ToolSummary run_tool_create(const ToolCreateJob& job);
 
 /// Default start configuration of a chain (a "ready" pose for the shipped
 /// Panda and UR10e, otherwise zeros clamped to the limits).
 Eigen::VectorXd default_home(const KinematicChain& chain);
-
-/// Top and side views of the cell with reachable (green) and unreachable
-/// (by reason) waypoints, as one SVG document.
-std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& plan);
 
 }  // namespace metrobot::jobs

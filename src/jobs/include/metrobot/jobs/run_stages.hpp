@@ -15,7 +15,7 @@
 
 #include "metrobot/calibration/selection.hpp"
 #include "metrobot/core/geometry.hpp"
-#include "metrobot/jobs/calibration_report.hpp"
+#include "metrobot/pipelines/calibration_report.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/run_job.hpp"
 #include "metrobot/report/html.hpp"
@@ -57,9 +57,9 @@ struct CalibrationStage {
   double before_mean_mm = 0, after_mean_mm = 0, before_rms_mm = 0, after_rms_mm = 0;  ///< vs the simulated truth
   double identification_time_s = 0;
   calib::Identifiability selected_index, random_index;
-  BudgetCurve curve;
+  pipelines::BudgetCurve curve;
   nlohmann::json curve_json;      ///< per budget: configurations, selected/random RMS (mm)
-  nlohmann::json identification;  ///< run_identify's summary
+  pipelines::IdentifySummary identification;  ///< run_identify's summary
   std::string identification_html;
   std::string calibrated_urdf, true_urdf;  ///< paths
 };

@@ -1,4 +1,4 @@
-#include "metrobot/jobs/calibration_report.hpp"
+#include "metrobot/pipelines/calibration_report.hpp"
 
 #include <algorithm>
 
@@ -7,7 +7,7 @@
 #include "metrobot/report/html.hpp"
 #include "metrobot/report/svg.hpp"
 
-namespace metrobot::jobs {
+namespace metrobot::pipelines {
 namespace {
 
 std::string stats_row(const char* name, const calib::ErrorStats& s) {
@@ -27,14 +27,14 @@ std::string format_value(const calib::Parameter& p, double v, double sd) {
 
 }  // namespace
 
-std::string calibration_markdown(const CalibrationSummary& s) {
-  const auto& m = *s.model;
-  const auto& r = *s.result;
+std::string calibration_markdown(const IdentifySummary& s) {
+  const auto& m = s.model;
+  const auto& r = s.result;
   std::string o = fmt::format("# Kinematic calibration report\n\nRobot `{}`, tool link `{}`, seed {}.\n\n", s.robot_name,
                               s.tool_link, s.seed);
-  if (!s.reliable) {
+  if (!s.reliable()) {
     o += "## NOT RELIABLE: do not use this calibration\n\n";
-    for (const auto& i : s.reliability_issues) o += "- " + i + "\n";
+    for (const auto& i : s.reliability.issues) o += "- " + i + "\n";
     o += "\n";
   }
   o += fmt::format("- Model: {} parameters in the minimal set (expected 4R+2P+3M = {}), {}.\n", m.n_free(),
@@ -58,7 +58,7 @@ std::string calibration_markdown(const CalibrationSummary& s) {
       o += stats_row("before, vs noise-free truth", s.truth_before.overall);
       o += stats_row("after, vs noise-free truth", s.truth_after.overall);
     }
-    const calib::ErrorStats nf = calib::noise_floor(1e-3 * s.noise_sigma_mm);
+    const calib::ErrorStats nf = s.noise_floor();
     o += fmt::format("\nErrors vs measurements include the tracker noise: noise alone (sigma {:.4f} mm per axis, {}) "
                      "gives mean {:.4f} / RMS {:.4f} mm.\n",
                      s.noise_sigma_mm, s.noise_source, nf.mean_mm, nf.rms_mm);
@@ -81,9 +81,9 @@ std::string calibration_markdown(const CalibrationSummary& s) {
   return o;
 }
 
-std::string calibration_html_section(const CalibrationSummary& s) {
-  const auto& m = *s.model;
-  const auto& r = *s.result;
+std::string calibration_html_section(const IdentifySummary& s) {
+  const auto& m = s.model;
+  const auto& r = s.result;
   report::HtmlReport h("");
   std::string out;
   out += fmt::format("<p>Robot <b>{}</b>, tool link <b>{}</b>: {} parameters (minimal set; expected {}), {} "
@@ -91,9 +91,9 @@ std::string calibration_html_section(const CalibrationSummary& s) {
                      "residual σ = {:.4f} mm per coordinate.</p>\n",
                      report::escape(s.robot_name), report::escape(s.tool_link), m.n_free(), m.expected_minimal_count(),
                      s.n_configurations, r.n_observations, r.iterations, r.time_s, 1e3 * r.sigma_m);
-  if (!s.reliable) {
+  if (!s.reliable()) {
     out += "<div class=\"note\"><b>NOT RELIABLE: do not use this calibration.</b><ul>";
-    for (const auto& i : s.reliability_issues) out += "<li>" + report::escape(i) + "</li>";
+    for (const auto& i : s.reliability.issues) out += "<li>" + report::escape(i) + "</li>";
     out += "</ul></div>\n";
   }
   if (!r.unidentifiable.empty()) {
@@ -109,7 +109,7 @@ std::string calibration_html_section(const CalibrationSummary& s) {
     };
     std::vector<std::vector<std::string>> rows = {row("before (nominal), vs measurements", s.before.overall),
                                                   row("after (calibrated), vs measurements", s.after.overall)};
-    const calib::ErrorStats nf = calib::noise_floor(1e-3 * s.noise_sigma_mm);
+    const calib::ErrorStats nf = s.noise_floor();
     rows.push_back({"tracker noise alone (floor of the two rows above)", fmt::format("{:.4f}", nf.mean_mm),
                     fmt::format("{:.4f}", nf.rms_mm), "", ""});
     if (s.has_truth) {
@@ -174,4 +174,4 @@ std::string budget_curve_svg(const BudgetCurve& c) {
   return report::line_chart({sel, rnd}, o);
 }
 
-}  // namespace metrobot::jobs
+}  // namespace metrobot::pipelines

@@ -1,0 +1,87 @@
+#pragma once
+// Kinematic identification as a stage: measurements in, a typed summary out
+// (the estimated parameters, the validation figures against measurements and,
+// in simulation, against the noise-free truth, and the reliability verdict).
+// The summary is what `calibrate identify` writes as calibration.json
+// (to_json()), prints (brief_report()) and reports (calibration_report.hpp).
+// Reading the files and writing the outputs stays with the caller.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "metrobot/calibration/identification.hpp"
+#include "metrobot/calibration/model.hpp"
+#include "metrobot/calibration/selection.hpp"
+#include "metrobot/robot/kinematics.hpp"
+
+namespace metrobot::pipelines {
+
+/// What the identification stage takes besides the robot.
+struct IdentifyInputs {
+  std::vector<calib::Observation> data;              ///< calibration measurements
+  std::vector<calib::Observation> validation;        ///< fresh configurations (may be empty)
+  std::vector<calib::Observation> validation_truth;  ///< empty, or noise-free `validation` (simulation only)
+  calib::IdentifyOptions identify;
+  calib::ModelOptions model;
+  /// Stated tracker noise per axis, m (0 = unknown: the noise floor then
+  /// comes from the fitted residual) and how the caller names it.
+  double noise_m = 0;
+  std::string noise_source = "stated tracker noise";
+};
+
+/// The input files as calibration.json's "options" echo them.
+struct IdentifyFiles {
+  std::string robot, markers, measurements, validation, validation_truth;
+};
+
+struct IdentifySummary {
+  // Set by the caller (who read the files):
+  std::string metrobot;     ///< version
+  std::string robot_path;   ///< absolute URDF path
+  std::string robot_name, tool_link;
+  IdentifyFiles files;
+  unsigned long seed = 1;
+  // Set by identify_calibration():
+  std::vector<std::string> joints;
+  calib::CalibrationModel model;
+  calib::IdentificationResult result;
+  calib::IdentifyOptions identify;
+  double parallel_tolerance = 0;
+  int n_configurations = 0;
+  int n_validation = 0;
+  int max_independent_equations = 0;
+  bool has_validation = false;
+  calib::Verification before, after;              ///< validation vs measurements
+  bool has_truth = false;
+  calib::Verification truth_before, truth_after;  ///< validation vs noise-free truth (simulation)
+  double predicted_rms_mm = 0;
+  double noise_m = 0;             ///< as stated (0: unknown)
+  double noise_sigma_mm = 0;      ///< tracker noise per axis behind the noise floor
+  std::string noise_source;       ///< IdentifyInputs::noise_source or "fitted residual sigma"
+  double max_condition = 0;       ///< calib::ReliabilityOptions used
+  calib::Reliability reliability;
+
+  bool reliable() const { return reliability.reliable; }
+  /// The noise floor of errors against tracker data (calib::noise_floor).
+  calib::ErrorStats noise_floor() const;
+  /// The calibrated model's own error, RMS mm: sqrt(after^2 - floor^2).
+  double model_error_rms_mm() const;
+  /// calibration.json.
+  nlohmann::json to_json() const;
+  /// What `calibrate identify` prints (without the "wrote" line).
+  std::string brief_report() const;
+};
+
+/// Builds the minimal model of `chain` with `markers`, identifies, verifies
+/// on the validation data and assesses the reliability. InputError (from
+/// calib::identify) when the data cannot identify the parameters.
+IdentifySummary identify_calibration(const KinematicChain& chain, const std::vector<Vec3>& markers,
+                                     const IdentifyInputs& in);
+
+/// {O1..O5, condition, configurations}.
+nlohmann::json identifiability_json(const calib::Identifiability& i);
+/// {mean_mm, rms_mm, max_mm, count, per_marker: [...]}.
+nlohmann::json verification_json(const calib::Verification& v);
+
+}  // namespace metrobot::pipelines

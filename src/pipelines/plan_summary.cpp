@@ -1,0 +1,165 @@
+#include "metrobot/pipelines/plan_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "metrobot/report/svg.hpp"
+
+namespace metrobot::pipelines {
+
+using nlohmann::json;
+
+PlanSummary summarize_plan(const std::vector<plan::MeasurementPose>& poses, const plan::TrajectoryPlan& tp) {
+  PlanSummary s;
+  s.reachable = tp.reachable;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const auto& w = tp.waypoints[i];
+    PlanSummary::Waypoint e;
+    e.id = w.id;
+    e.position = poses[i].T_base_sensor.translation();
+    e.axis = poses[i].T_base_sensor.linear().col(2);
+    e.reachable = w.verdict == plan::Verdict::Reachable;
+    if (e.reachable) {
+      e.q = w.q;
+      e.clearance_m = w.clearance_m;
+      e.sigma_translation = w.sigma_translation;
+      e.path_points = static_cast<int>(tp.paths[i].points.size());
+      e.path_duration_s = tp.paths[i].times_s.empty() ? 0.0 : tp.paths[i].times_s.back();
+      s.counts["reachable"]++;
+    } else {
+      e.reason = w.reason;
+      s.counts[w.reason.substr(0, w.reason.find(':'))]++;
+    }
+    s.waypoints.push_back(e);
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  s.median_ik_time_s = median(tp.ik_time_s);
+  s.median_planning_time_s = median(tp.planning_time_s);
+  return s;
+}
+
+json PlanSummary::to_json() const {
+  auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  json j = {{"robot", robot}, {"tool_link", tool_link}, {"cell", cell}, {"trajectory", trajectory}, {"seed", seed},
+            {"home", vec(home)}, {"total", waypoints.size()}, {"reachable", reachable}, {"counts", counts},
+            {"median_ik_time_s", median_ik_time_s}, {"median_planning_time_s", median_planning_time_s}};
+  j["waypoints"] = json::array();
+  for (const auto& w : waypoints) {
+    json e = {{"id", w.id},
+              {"position", {w.position.x(), w.position.y(), w.position.z()}},
+              {"axis", {w.axis.x(), w.axis.y(), w.axis.z()}},
+              {"reachable", w.reachable}};
+    if (w.reachable) {
+      e["q"] = vec(w.q);
+      e["clearance_m"] = w.clearance_m;
+      e["sigma_translation"] = w.sigma_translation;
+      if (w.path_points > 0) {
+        e["path_points"] = w.path_points;
+        e["path_duration_s"] = w.path_duration_s;
+      }
+    } else {
+      e["reason"] = w.reason;
+    }
+    j["waypoints"].push_back(e);
+  }
+  return j;
+}
+
+std::string PlanSummary::brief_report() const {
+  std::string o = fmt::format("{} trajectory, {} waypoints: {} reachable (seed {})\n", trajectory, total(), reachable, seed);
+  for (const auto& [k, v] : counts) o += fmt::format("  {:<12} {}\n", k, v);
+  o += fmt::format("  median IK time per pose {:.2f} ms, median planning time per waypoint {:.2f} ms\n",
+                   1e3 * median_ik_time_s, 1e3 * median_planning_time_s);
+  int shown = 0;
+  for (const auto& w : waypoints)
+    if (!w.reachable && shown++ < 10) o += fmt::format("  waypoint {}: {}\n", w.id, w.reason);
+  return o;
+}
+
+namespace {
+
+// Outline of an object projected on plane (a, b) of the base frame.
+std::vector<std::pair<std::vector<double>, std::vector<double>>> outline(const plan::CellObject& o, int a, int b) {
+  std::vector<Vec3> pts;
+  auto box = [&](const Vec3& lo, const Vec3& hi) {
+    for (int i = 0; i < 8; ++i)
+      pts.push_back(o.pose * Vec3(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z()));
+  };
+  switch (o.type) {
+    case plan::CellObject::Type::Box: box(-o.size / 2, o.size / 2); break;
+    case plan::CellObject::Type::Sphere: box(Vec3::Constant(-o.size.x()), Vec3::Constant(o.size.x())); break;
+    case plan::CellObject::Type::Cylinder:
+      box(Vec3(-o.size.x(), -o.size.x(), -o.size.y() / 2), Vec3(o.size.x(), o.size.x(), o.size.y() / 2));
+      break;
+    case plan::CellObject::Type::Mesh: box(mesh_min(o.mesh), mesh_max(o.mesh)); break;
+    case plan::CellObject::Type::Border: box(Vec3(-1.5, -1.5, 0), Vec3(1.5, 1.5, 0)); break;
+  }
+  double a0 = INFINITY, a1 = -INFINITY, b0 = INFINITY, b1 = -INFINITY;
+  for (const auto& p : pts) {
+    a0 = std::min(a0, p[a]);
+    a1 = std::max(a1, p[a]);
+    b0 = std::min(b0, p[b]);
+    b1 = std::max(b1, p[b]);
+  }
+  return {{{a0, a1, a1, a0, a0}, {b0, b0, b1, b1, b0}}};
+}
+
+std::string view(const plan::Environment& env, const plan::TrajectoryPlan& tp, int a, int b, const std::string& title) {
+  const char* axes = "xyz";
+  std::vector<report::Series> series;
+  for (const auto& o : env.objects)
+    for (auto& [xs, ys] : outline(o, a, b)) {
+      report::Series s{"", xs, ys, o.collision ? "#777777" : "#bbbbbb", false, true};
+      series.push_back(s);
+    }
+  std::map<std::string, report::Series> by;
+  const std::map<std::string, std::string> colors = {{"reachable", "#2ca02c"},   {"ik", "#d62728"},
+                                                     {"limits", "#ff7f0e"},      {"collision", "#9467bd"},
+                                                     {"singularity", "#8c564b"}, {"planning", "#17becf"}};
+  for (size_t i = 0; i < tp.poses.size(); ++i) {
+    const auto& w = tp.waypoints[i];
+    std::string k = w.verdict == plan::Verdict::Reachable ? "reachable" : w.reason.substr(0, w.reason.find(':'));
+    if (!colors.count(k)) k = "planning";
+    auto& s = by[k];
+    s.color = colors.at(k);
+    s.line = false;
+    s.x.push_back(tp.poses[i].T_base_sensor.translation()[a]);
+    s.y.push_back(tp.poses[i].T_base_sensor.translation()[b]);
+  }
+  for (auto& [k, s] : by) {
+    s.name = fmt::format("{} ({})", k, s.x.size());
+    series.push_back(s);
+  }
+  series.push_back({"robot base", {0.0}, {0.0}, "#000000", true, false});
+  report::ChartOptions co;
+  co.title = title;
+  co.x_label = std::string(1, axes[a]) + " (m, base frame)";
+  co.y_label = std::string(1, axes[b]) + " (m)";
+  co.y_from_zero = false;
+  co.width = 560;
+  co.height = 460;
+  return report::line_chart(series, co);
+}
+
+}  // namespace
+
+std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& tp) {
+  std::string top = view(env, tp, 0, 1, "Top view");
+  std::string side = view(env, tp, 0, 2, "Side view");
+  // Two charts side by side in one document.
+  auto strip = [](std::string s) {
+    auto b = s.find('>');
+    return s.substr(b + 1, s.rfind("</svg>") - b - 1);
+  };
+  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1120\" height=\"460\" viewBox=\"0 0 1120 460\">\n"
+         "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" + strip(top) +
+         "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
+}
+
+}  // namespace metrobot::pipelines
