@@ -129,7 +129,7 @@ PlanSummary run_plan(const PlanJob& job) {
   s.home = home;
   if (out) {
     out->add("plan.json", s.to_json().dump(2) + "\n");
-    out->add("reachability.svg", reachability_svg(env, tp));
+    out->add("reachability.svg", pipelines::reachability_svg(env, tp));
     out->commit();
   }
   return s;
