@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/handeye/handeye.hpp"
 #include "metrobot/core/suggest.hpp"
 
 namespace fs = std::filesystem;
@@ -130,9 +131,7 @@ void ScanRunConfig::validate() const {
     bad("robot.sigma_rotation_rad", "must be >= 0 rad (per axis at the flange)", robot_sigma_rotation_rad);
   if (!(model_error_m == -1 || (model_error_m >= 0 && std::isfinite(model_error_m))))
     bad("robot.model_error_m", "must be >= 0 m (or -1: from calibration.json, else a nominal model's)", model_error_m);
-  if (handeye_method != "park" && handeye_method != "daniilidis" && handeye_method != "shah" &&
-      handeye_method != "refined")
-    throw InputError("", 0, "handeye.method", "must be park, daniilidis, shah or refined", handeye_method);
+  handeye::method_from_string(handeye_method, "handeye.method");  // InputError with did-you-mean
   if (evaluation_samples < 1000) bad("evaluation.samples", "must be >= 1000", evaluation_samples);
   reconstruction.validate();
 }
