@@ -91,13 +91,13 @@ OffsetMeshSummary mesh_offset(const AcousticMeshOffsetJob& job) {
   return s;
 }
 
-SimulateSummary simulate(const AcousticSimulateJob& job) {
+AcousticSimulateSummary simulate(const AcousticSimulateJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   if (job.mesh.empty() && job.points.empty())
     throw InputError("", 0, "--mesh", "a mesh file (or --points CSV x,y,z) is required");
   if (!job.mesh.empty() && !job.points.empty())
     throw InputError("", 0, "--points", "give either --mesh or --points, not both", job.points);
-  SimulateSummary s;
+  AcousticSimulateSummary s;
   s.medium = Medium{job.sound_speed_m_s, job.density_kg_m3};
   s.medium.validate();
   MicrophoneOptions& mic = s.microphone;
@@ -256,7 +256,7 @@ SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job) {
 OffsetMeshSummary run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job) {
   return acoustic_flags::run([&] { return mesh_offset(job); });
 }
-SimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job) {
+AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job) {
   return acoustic_flags::run([&] { return simulate(job); });
 }
 PredictSummary run_acoustic_predict(const AcousticPredictJob& job) {

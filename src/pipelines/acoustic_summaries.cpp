@@ -49,7 +49,7 @@ std::string OffsetMeshSummary::brief_report() const {
                      mesh, points_file);
 }
 
-json SimulateSummary::to_json() const {
+json AcousticSimulateSummary::to_json() const {
   json j;
   j["convention"] = kConvention;
   j["units"] = kUnits;
@@ -83,7 +83,7 @@ json SimulateSummary::to_json() const {
   j["version"] = version;
   return j;
 }
-std::string SimulateSummary::brief_report() const {
+std::string AcousticSimulateSummary::brief_report() const {
   return fmt::format("simulated {} points x {} frequencies = {} rows ({}, seed {}, {} noise, mean factor {:.6f}); "
                      "wrote {} and its .json\n",
                      points, frequencies_hz.size(), rows, mesh.empty() ? std::string("points file") : elements, seed,

@@ -11,7 +11,7 @@ namespace metrobot::jobs {
 using pipelines::EvaluateSummary;
 using pipelines::OffsetMeshSummary;
 using pipelines::PredictSummary;
-using pipelines::SimulateSummary;
+using pipelines::AcousticSimulateSummary;
 using pipelines::SphereMeshSummary;
 
 struct AcousticMeshSphereJob {
@@ -58,7 +58,7 @@ struct AcousticSimulateJob {
 /// point), positions as commanded (noise-free), pressure at the perturbed
 /// position with measurement noise. Writes CSV and sidecar JSON; returns the
 /// sidecar content.
-SimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job);
+AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job);
 
 struct AcousticPredictJob {
   std::string measurements;     ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)

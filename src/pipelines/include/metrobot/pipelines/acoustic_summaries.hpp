@@ -42,7 +42,7 @@ struct OffsetMeshSummary : MeshFigures {
 };
 
 /// `acoustic simulate` (the sidecar).
-struct SimulateSummary {
+struct AcousticSimulateSummary {
   std::string csv, mesh, points_file;  ///< mesh or points_file (the other empty)
   std::string elements, elements_rule; ///< with a mesh
   std::string source, source_canonical;
