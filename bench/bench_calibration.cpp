@@ -47,7 +47,7 @@ BENCHMARK(BM_IdentifyPanda98)->Unit(benchmark::kMillisecond);
 static void BM_IdentifyPanda98Cauchy(benchmark::State& st) {
   auto& c = panda();
   IdentifyOptions o;
-  o.robust_loss = "cauchy";
+  o.robust_loss = metrobot::RobustLoss::Cauchy;
   for (auto _ : st) benchmark::DoNotOptimize(identify(c.model, c.data, o));
 }
 BENCHMARK(BM_IdentifyPanda98Cauchy)->Unit(benchmark::kMillisecond);
