@@ -84,6 +84,61 @@ json read_campaign_record(const std::string& dir, const StoreOptions& options) {
   return c;
 }
 
+namespace {
+
+[[noreturn]] void refuse(const std::string& file, const std::string& field, const std::string& what,
+                         const StoreOptions& options) {
+  throw InputError(file, 0, field,
+                   "the campaign definition changed (" + (what.empty() ? std::string("definition hash differs") : what) +
+                       "): restore it, or start a new campaign in another " + options.flag + " directory");
+}
+
+/// Writes campaign.json for a new campaign (one atomic write: the definition
+/// and the caller's record are durable before the first event).
+void refuse_orphan_journal(const std::string& dir, const StoreOptions& options) {
+  if (journal_has_events(dir))
+    throw InputError((fs::path(dir) / "journal.jsonl").string(), 0, "campaign.json",
+                     "the journal has events but there is no campaign.json (written by an older metrobot, or "
+                     "damaged); use another " + options.flag + " directory");
+}
+
+void start_new(const std::string& dir, OpenedCampaign& o, json record, const json& definition,
+               const StoreOptions& options) {
+  refuse_orphan_journal(dir, options);
+  ensure_directory(dir, options.flag);
+  o.record = std::move(record);
+  o.record["format"] = options.format;
+  o.record["definition"] = definition;
+  o.record["definition_hash"] = o.definition_hash;
+  write_file_atomic(campaign_record_path(dir), o.record.dump(1) + "\n");
+}
+
+/// Refuses when the recorded inputs differ from `inputs`.
+void check_inputs(const std::string& dir, const json& record, const std::vector<InputFile>& inputs,
+                  const StoreOptions& options) {
+  const auto recorded = recorded_inputs(record, dir);  // InputError when the record has none
+  if (inputs_hash(inputs) == record.at("inputs_hash").get<std::string>()) return;
+  auto changes = input_changes(recorded, inputs);
+  if (changes.empty()) changes.push_back({campaign_record_path(dir), "inputs_hash", "inputs hash differs"});
+  std::string what;
+  for (const auto& c : changes) what += (what.empty() ? "" : "; ") + c.what;
+  refuse(changes.front().file, changes.front().field, what, options);
+}
+
+}  // namespace
+
+std::vector<InputFile> recorded_inputs(const json& record, const std::string& dir) {
+  std::vector<InputFile> out;
+  try {
+    (void)record.at("inputs_hash").get<std::string>();
+    for (const auto& f : record.at("inputs")) out.push_back(InputFile::from_json(f));
+  } catch (const std::exception& e) {
+    throw InputError(campaign_record_path(dir), 0, "inputs",
+                     std::string("corrupt campaign file: missing key or wrong type (") + e.what() + ")");
+  }
+  return out;
+}
+
 OpenedCampaign open_campaign(const std::string& dir, const json& definition, const StoreOptions& options) {
   OpenedCampaign o;
   o.definition_hash = definition_hash(definition);
@@ -94,26 +149,54 @@ OpenedCampaign open_campaign(const std::string& dir, const json& definition, con
                                                     : changed_keys(o.record.at("definition"), definition);
       std::string what;
       for (const auto& c : changes) what += (what.empty() ? "" : ", ") + c;
-      throw InputError(campaign_record_path(dir), 0, options.refusal_field,
-                       "the campaign definition changed (" + (what.empty() ? std::string("definition hash differs") : what) +
-                           "): restore it, or start a new campaign in another " + options.flag + " directory");
+      refuse(campaign_record_path(dir), options.refusal_field, what, options);
     }
     o.resuming = true;
   } else {
-    if (journal_has_events(dir))
-      throw InputError((fs::path(dir) / "journal.jsonl").string(), 0, "campaign.json",
-                       "the journal has events but there is no campaign.json (written by an older metrobot, or "
-                       "damaged); use another " + options.flag + " directory");
-    ensure_directory(dir, options.flag);
-    o.record = options.record;
-    o.record["format"] = options.format;
-    o.record["definition"] = definition;
-    o.record["definition_hash"] = o.definition_hash;
-    // One atomic write: the definition (and the caller's record) is durable
-    // before the first event.
-    write_file_atomic(campaign_record_path(dir), o.record.dump(1) + "\n");
+    start_new(dir, o, options.record, definition, options);
   }
   o.journal = std::make_unique<Journal>(dir);
+  return o;
+}
+
+OpenedCampaign open_campaign(const std::string& dir, const std::vector<InputFile>& inputs,
+                             const std::function<NewCampaign()>& start, const StoreOptions& options) {
+  OpenedCampaign o;
+  if (holds_campaign(dir)) {
+    o.record = read_campaign_record(dir, options);
+    check_inputs(dir, o.record, inputs, options);
+    o.definition_hash = o.record.at("definition_hash").get<std::string>();
+    o.resuming = true;
+  } else {
+    refuse_orphan_journal(dir, options);  // before start(), which may plan for minutes
+    MB_DEMAND(bool(start), "open_campaign: a new campaign needs start()");
+    NewCampaign n = start();
+    o.definition_hash = definition_hash(n.definition);
+    json files = json::array();
+    for (const auto& f : inputs) files.push_back(f.to_json());
+    n.record["inputs"] = files;
+    n.record["inputs_hash"] = inputs_hash(inputs);
+    start_new(dir, o, std::move(n.record), n.definition, options);
+  }
+  o.journal = std::make_unique<Journal>(dir);
+  return o;
+}
+
+OpenedCampaign reopen_campaign(const std::string& dir, const StoreOptions& options) {
+  const json record = read_campaign_record(dir, options);
+  std::vector<InputFile> now;
+  std::vector<std::string> gone;
+  for (const auto& f : recorded_inputs(record, dir)) {
+    std::error_code ec;
+    if (!fs::is_regular_file(f.path, ec)) {
+      gone.push_back(f.role + " file " + f.path);
+      now.push_back(f);
+    } else {
+      now.push_back(hash_input(f.role, f.path, f.kind));
+    }
+  }
+  OpenedCampaign o = open_campaign(dir, now, nullptr, options);
+  o.gone = std::move(gone);
   return o;
 }
 

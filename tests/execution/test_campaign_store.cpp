@@ -134,3 +134,120 @@ TEST(CampaignStore, TornJournalIsRecoveredAndCorruptStoreIsRefused) {
   EXPECT_NE(message_of([&] { read_campaign_record(dir); }).find("holds no campaign"), std::string::npos);
   fs::remove_all(dir);
 }
+
+// The inputs are the identity (issue 11.1): every file a campaign is made
+// from, a device's object mesh included, is hashed into campaign.json;
+// open_campaign alone decides whether DIR resumes or refuses.
+namespace {
+
+struct InputsFixture {
+  std::string base, dir, yaml, mesh;
+  explicit InputsFixture(const char* name) : base(testutil::temp_dir(name)) {
+    dir = base + "/j";
+    yaml = base + "/c.yaml";
+    mesh = base + "/object.stl";
+    testutil::spit(yaml, "campaign: {id: in}\ntrajectory: {type: ring, radius: 0.2}\n");
+    testutil::spit(mesh, std::string("solid\0\x01\x02 binary bytes", 20));
+  }
+  ~InputsFixture() { fs::remove_all(base); }
+  std::vector<InputFile> inputs() const {
+    return {hash_input("campaign", yaml, InputKind::Yaml), hash_input("object", mesh, InputKind::Binary)};
+  }
+};
+
+}  // namespace
+
+TEST(CampaignStore, InputsAreRecordedHashedByContentWithTheTextsKept) {
+  InputsFixture f("store_inputs_new");
+  int starts = 0;
+  const auto start = [&] {
+    ++starts;
+    return NewCampaign{definition(), {{"plan", "stored"}}};
+  };
+  const OpenedCampaign c = open_campaign(f.dir, f.inputs(), start);
+  EXPECT_FALSE(c.resuming);
+  EXPECT_EQ(starts, 1);
+  const json stored = json::parse(testutil::slurp(f.dir + "/campaign.json"));
+  EXPECT_EQ(stored["definition"], definition());
+  EXPECT_EQ(stored["plan"], "stored");
+  ASSERT_EQ(stored["inputs"].size(), 2u);
+  // the mesh by its bytes (independent: sha256sum), without a copy
+  EXPECT_EQ(stored["inputs"][1]["role"], "object");
+  EXPECT_EQ(stored["inputs"][1]["path"], fs::absolute(f.mesh).lexically_normal().string());
+  EXPECT_EQ(stored["inputs"][1]["sha256"], testutil::sha256sum(f.mesh));
+  EXPECT_FALSE(stored["inputs"][1].contains("text"));
+  // the YAML by its data, its text kept
+  testutil::spit(f.base + "/data.json", json{{"campaign", {{"id", "in"}}},
+                                             {"trajectory", {{"radius", 0.2}, {"type", "ring"}}}}.dump());
+  EXPECT_EQ(stored["inputs"][0]["sha256"], testutil::sha256sum(f.base + "/data.json"));
+  EXPECT_EQ(stored["inputs"][0]["text"], testutil::slurp(f.yaml));
+  EXPECT_EQ(stored["inputs_hash"], inputs_hash(f.inputs()));
+}
+
+TEST(CampaignStore, UnchangedInputsResumeWithoutStartingAndChangedOnesAreRefusedNamingTheFile) {
+  InputsFixture f("store_inputs_changed");
+  int starts = 0;
+  const auto start = [&] {
+    ++starts;
+    return NewCampaign{definition(), {}};
+  };
+  { open_campaign(f.dir, f.inputs(), start).journal->append("started", -1); }
+  const std::string record = testutil::slurp(f.dir + "/campaign.json");
+  // comments and formatting of the YAML do not count: resumed, not planned again
+  testutil::spit(f.yaml, "# a comment\ncampaign:\n  id: in\ntrajectory: {radius: 0.20, type: ring}\n");
+  {
+    const OpenedCampaign again = open_campaign(f.dir, f.inputs(), start);
+    EXPECT_TRUE(again.resuming);
+    EXPECT_EQ(again.journal->events().size(), 1u);
+  }
+  EXPECT_EQ(starts, 1);
+  // one byte of the object mesh: refused, naming the mesh file, DIR untouched
+  testutil::spit(f.mesh, std::string("solid\0\x01\x03 binary bytes", 20));
+  std::string m = message_of([&] { open_campaign(f.dir, f.inputs(), start); });
+  const std::string abs_mesh = fs::absolute(f.mesh).lexically_normal().string();
+  EXPECT_NE(m.find("definition changed"), std::string::npos) << m;
+  EXPECT_NE(m.find("object file " + abs_mesh + " changed"), std::string::npos) << m;
+  EXPECT_EQ(m.find("campaign file"), std::string::npos) << m;  // the unchanged YAML is not named
+  EXPECT_EQ(m.rfind(abs_mesh, 0), 0u) << m;                    // InputError's file is the mesh
+  EXPECT_NE(m.find("[field object]"), std::string::npos) << m;
+  EXPECT_EQ(starts, 1);
+  EXPECT_EQ(testutil::slurp(f.dir + "/campaign.json"), record);
+  // and the mesh's content back: resumes again
+  testutil::spit(f.mesh, std::string("solid\0\x01\x02 binary bytes", 20));
+  EXPECT_TRUE(open_campaign(f.dir, f.inputs(), start).resuming);
+  // a changed YAML value: refused naming the file and the key (first changed key is the field)
+  testutil::spit(f.yaml, "campaign: {id: in}\ntrajectory: {type: ring, radius: 0.25}\n");
+  m = message_of([&] { open_campaign(f.dir, f.inputs(), start); });
+  EXPECT_NE(m.find("campaign file " + fs::absolute(f.yaml).lexically_normal().string() +
+                   " changed (trajectory.radius changed)"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("[field trajectory.radius]"), std::string::npos) << m;
+  EXPECT_EQ(starts, 1);
+}
+
+TEST(CampaignStore, ReopenRehashesTheRecordedFilesAndAGoneFileIsFine) {
+  InputsFixture f("store_inputs_reopen");
+  { open_campaign(f.dir, f.inputs(), [] { return NewCampaign{definition(), {}}; }); }
+  {
+    const OpenedCampaign c = reopen_campaign(f.dir);
+    EXPECT_TRUE(c.resuming);
+    EXPECT_TRUE(c.gone.empty());
+  }
+  fs::remove(f.yaml);  // gone: campaign.json keeps its copy
+  {
+    const OpenedCampaign c = reopen_campaign(f.dir);
+    EXPECT_TRUE(c.resuming);
+    ASSERT_EQ(c.gone.size(), 1u);
+    EXPECT_EQ(c.gone[0], "campaign file " + fs::absolute(f.yaml).lexically_normal().string());
+  }
+  testutil::spit(f.mesh, "another mesh");
+  const std::string m = message_of([&] { reopen_campaign(f.dir); });
+  EXPECT_NE(m.find("object file " + fs::absolute(f.mesh).lexically_normal().string() + " changed (sha256 "),
+            std::string::npos)
+      << m;
+  // a campaign recorded without inputs cannot be re-opened by its inputs
+  const std::string other = f.base + "/plain";
+  { open_campaign(other, definition()); }
+  EXPECT_NE(message_of([&] { reopen_campaign(other); }).find("[field inputs]"), std::string::npos);
+}

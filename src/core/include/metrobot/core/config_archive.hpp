@@ -21,11 +21,18 @@
 //    0.14999999999999999). Reading what it writes gives the same struct.
 //  - KeyLister: every `section.key` with its documentation and default, for
 //    docs/CONFIG.md and its test.
+// Two more declarations:
+//  - a.required("urdf", robot_urdf, doc): as a("urdf", ...), and an absent key
+//    is an InputError "missing" naming the section's line;
+//  - a.json_section("device", section, doc): a mapping kept as JSON for a
+//    reader of its own (the devices' option readers), its keys' lines
+//    remembered (YamlReader::line_of) so that reader's errors get a line.
 // Enumerations are read and written through `to_string(E)` and
 // `E x_from_string(const std::string&, E*)`-style functions: a type E with
 // `metrobot::config::EnumNames<E>` specialised (a list of {value, name}).
 #include <cmath>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -33,6 +40,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
@@ -73,6 +81,12 @@ E enum_from_string(const std::string& s, const std::string& field) {
     if (s == name) return v;
   throw InputError("", 0, field, "unknown value (expected " + enum_name_list<E>() + ")", s);
 }
+
+/// A YAML node's data as JSON: mappings, lists, and scalars as integers,
+/// numbers, booleans or text (a quoted scalar stays text). The canonical form
+/// of a YAML file's content (comments and formatting do not count) and the
+/// JSON copy of a section that a JSON reader walks.
+nlohmann::json yaml_to_json(const YAML::Node& node);
 
 namespace detail {
 template <class T>
@@ -117,7 +131,27 @@ class YamlReader {
     if (!f.node) return;
     const YAML::Node n = f.node[key];
     if (!n) return;
+    lines_[qualified(key)] = n.Mark().line + 1;
     read_value(n, qualified(key), value);
+  }
+
+  /// A key that must be present (InputError "missing" naming the section's line).
+  template <class T>
+  void required(const char* key, T& value, const char* doc = "") {
+    const Frame& f = frames_.back();
+    if (!f.node || !f.node[key]) throw InputError(path_, f.line, qualified(key), "missing");
+    (*this)(key, value, doc);
+  }
+
+  /// A mapping kept as JSON (config::yaml_to_json) for its own reader; an
+  /// absent section leaves `value` as it is. Remembers its keys' lines.
+  void json_section(const char* key, nlohmann::json& value, const char* doc = "");
+
+  /// The line of `field` ("device.object", "execution.seed") if it was read,
+  /// else 0.
+  int line_of(const std::string& field) const {
+    const auto it = lines_.find(field);
+    return it == lines_.end() ? 0 : it->second;
   }
 
   /// A nested mapping; absent sections keep their defaults.
@@ -131,7 +165,9 @@ class YamlReader {
       if (n.IsNull()) n = YAML::Node();
       else if (!n.IsMap()) throw InputError(path_, n.Mark().line + 1, qualified(key), "expected a mapping");
     }
-    frames_.push_back(Frame{n, qualified(key), {}});
+    const int line = n ? n.Mark().line + 1 : frames_.back().line;
+    if (n) lines_[qualified(key)] = line;
+    frames_.push_back(Frame{n, qualified(key), {}, line});
     body();
     check_unknown(frames_.back());
     frames_.pop_back();
@@ -148,6 +184,7 @@ class YamlReader {
     YAML::Node node;      // null when absent
     std::string prefix;   // "calibration" ("" at the top)
     std::set<std::string> declared;
+    int line = 1;         // of the section (absent: its parent's)
   };
   std::string qualified(const char* key) const;
   void check_unknown(const Frame& f) const;
@@ -192,6 +229,7 @@ class YamlReader {
 
   std::string path_;
   std::vector<Frame> frames_;
+  std::map<std::string, int> lines_;
 };
 
 /// Writes every declared key with its value, as YAML.
@@ -209,6 +247,13 @@ class YamlWriter {
       scalar(value);
     }
   }
+  template <class T>
+  void required(const char* key, const T& value, const char* doc = "") {
+    (*this)(key, value, doc);
+  }
+  /// Written as YAML (strings quoted, so that they read back as text); an
+  /// empty section is left out.
+  void json_section(const char* key, const nlohmann::json& value, const char* doc = "");
   template <class F>
   void section(const char* key, F&& body) {
     out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
@@ -230,6 +275,7 @@ class YamlWriter {
       out_ << format_value(v);
     }
   }
+  void json_value(const nlohmann::json& v);
   YAML::Emitter out_;
   bool closed_ = false;
 };
@@ -246,6 +292,14 @@ class KeyLister {
   template <class T>
   void operator()(const char* key, const T& value, const char* doc = "") {
     keys_.push_back({qualified(key), doc, format_value(value)});
+  }
+  template <class T>
+  void required(const char* key, const T& value, const char* doc = "") {
+    keys_.push_back({qualified(key), doc, "(required)"});
+    (void)value;
+  }
+  void json_section(const char* key, const nlohmann::json& /*value*/, const char* doc = "") {
+    keys_.push_back({qualified(key), doc, "(section)"});
   }
   template <class F>
   void section(const char* key, F&& body) {

@@ -76,6 +76,8 @@ struct CampaignState {
   /// {"total", "measured", "skipped", "failed", "pending"} in this order (status --json).
   nlohmann::ordered_json to_json() const;
 };
+/// A state as JSON (its to_json()), e.g. inside a command's summary.
+inline void to_json(nlohmann::json& j, const CampaignState& s) { j = s.to_json(); }
 /// `ids`: the campaign's waypoint ids in order.
 CampaignState replay(const std::vector<JournalEvent>& events, const std::vector<int>& ids);
 
