@@ -142,7 +142,19 @@ json run_tool_create(const ToolCreateJob& job) {
   if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
   OutputSet out(job.output);
   const Iso3 tcp = parse_pose_arg(job.tcp, "--tcp");
-  auto tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
+  // The library names its parameters; the user gave them as flags.
+  const auto as_flag = [](const InputError& e) {
+    static const std::map<std::string, std::string> flags = {{"safety_distance_m", "--safety-distance"},
+        {"mass_kg", "--mass"}, {"scale", "--scale"}, {"mesh_path", "--mesh"}, {"flange_link", "--flange-link"}};
+    const auto f = flags.find(e.field());
+    return f == flags.end() ? e : InputError(e.file(), e.line(), f->second, e.message(), e.value());
+  };
+  plan::ToolDescription tool;
+  try {
+    tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
+  } catch (const InputError& e) {
+    throw as_flag(e);
+  }
   out.add("tool.yaml", tool.yaml());
   out.add("visual.stl", plan::stl_text(tool.visual, job.name));
   out.add("collision.stl", plan::stl_text(tool.collision, job.name + "_collision"));
@@ -151,7 +163,11 @@ json run_tool_create(const ToolCreateJob& job) {
   if (!job.robot.empty()) {
     RobotInputs in = load_robot(job.robot, job.flange_link, "");
     const std::string urdf_name = fmt::format("{}_with_{}.urdf", in.robot.name(), job.name);
-    out.add(urdf_name, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
+    try {
+      out.add(urdf_name, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
+    } catch (const InputError& e) {
+      throw as_flag(e);
+    }
     j["urdf"] = urdf_name;
     j["flange_link"] = in.tool_link;
   }

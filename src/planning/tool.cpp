@@ -35,16 +35,16 @@ std::vector<Vec3> vertex_normals(const TriMesh& m) {
 
 ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& tcp, double safety, double mass,
                                            const std::string& name, double scale) {
-  if (!(safety >= 0 && safety < 0.5)) throw InputError("", 0, "--safety-distance", "must be in [0, 0.5) m", fmt::format("{}", safety));
-  if (!(mass >= 0 && mass < 100)) throw InputError("", 0, "--mass", "must be in [0, 100) kg", fmt::format("{}", mass));
-  if (!(scale > 0)) throw InputError("", 0, "--scale", "must be positive");
+  if (!(safety >= 0 && safety < 0.5)) throw InputError("", 0, "safety_distance_m", "must be in [0, 0.5) m", fmt::format("{}", safety));
+  if (!(mass >= 0 && mass < 100)) throw InputError("", 0, "mass_kg", "must be in [0, 100) kg", fmt::format("{}", mass));
+  if (!(scale > 0)) throw InputError("", 0, "scale", "must be positive");
   ToolDescription t;
   t.name = name;
-  t.visual = load_mesh(path, "--mesh");
+  t.visual = load_mesh(path, "mesh_path");
   for (auto& v : t.visual.vertices_m) v *= scale;
   const double extent = (mesh_max(t.visual) - mesh_min(t.visual)).norm();
   if (extent > 3.0)
-    throw InputError(path, 0, "--mesh", fmt::format("mesh is {:.1f} m across: units must be metres (use --scale 0.001 for mm)", extent));
+    throw InputError(path, 0, "mesh_path", fmt::format("mesh is {:.1f} m across: units must be metres (scale 0.001 for mm)", extent));
   t.T_flange_tcp = tcp;
   t.safety_distance_m = safety;
   t.mass_kg = mass;
@@ -138,7 +138,7 @@ ToolGeometry ToolDescription::geometry() const {
 
 std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& flange, const ToolDescription& t,
                                  const std::string& visual_uri, const std::string& collision_uri) {
-  if (!robot.has_link(flange)) throw InputError(robot.source(), 0, "--flange-link", "no such link in the URDF", flange);
+  if (!robot.has_link(flange)) throw InputError(robot.source(), 0, "flange_link", "no such link in the URDF", flange);
   std::string xml = robot.urdf_text();
   const auto end = xml.rfind("</robot>");
   MB_DEMAND(end != std::string::npos, "URDF without </robot> parsed earlier");

@@ -2,9 +2,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include <fmt/format.h>
 
+#include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/planning/tool.hpp"
 #include "metrobot/robot/kinematics.hpp"
@@ -80,4 +82,29 @@ TEST(Tool, RobotWithToolUrdfPlacesTheTcpAndTheToolCollides) {
   Contact c;
   ASSERT_TRUE(CollisionWorld(robot, c_flange, env, tool.geometry()).in_collision(q, &c));
   EXPECT_NE(c.describe().find("tool probe"), std::string::npos) << c.describe();
+}
+
+// Issue 11.7: the library names its parameters, not the CLI's flags (the
+// `plan tool create` job maps them back).
+TEST(Tool, ErrorsNameTheParameterNotAFlag) {
+  fs::path dir = fs::temp_directory_path() / "metrobot_tool_fields";
+  fs::create_directories(dir);
+  const std::string stl = (dir / "probe.stl").string();
+  write_file_atomic(stl, cube_stl(0.05));
+  const auto field_of = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(field_of([&] { ToolDescription::from_mesh(stl, Iso3::Identity(), 0.6, 0.3); }), "safety_distance_m");
+  EXPECT_EQ(field_of([&] { ToolDescription::from_mesh(stl, Iso3::Identity(), 0.01, 150); }), "mass_kg");
+  EXPECT_EQ(field_of([&] { ToolDescription::from_mesh(stl, Iso3::Identity(), 0.01, 0.3, "t", 0); }), "scale");
+  EXPECT_EQ(field_of([&] { ToolDescription::from_mesh(stl, Iso3::Identity(), 0.01, 0.3, "t", 1000); }), "mesh_path");
+  const auto tool = ToolDescription::from_mesh(stl, Iso3::Identity(), 0.01, 0.3);
+  const RobotModel robot = RobotModel::from_urdf_file(kData + "/robots/panda.urdf");
+  EXPECT_EQ(field_of([&] { robot_with_tool_urdf(robot, "no_link", tool, "v.stl", "c.stl"); }), "flange_link");
+  fs::remove_all(dir);
 }

@@ -19,6 +19,8 @@ struct ToolDescription {
   std::string dir;                           ///< where it was loaded from
 
   /// Builds a tool from a mesh file (units: m; use `scale` for mm files).
+  /// InputError naming the parameter (safety_distance_m in [0, 0.5),
+  /// mass_kg in [0, 100), scale > 0, mesh_path unreadable or not in metres).
   static ToolDescription from_mesh(const std::string& mesh_path, const Iso3& T_flange_tcp, double safety_distance_m,
                                    double mass_kg, const std::string& name = "tool", double scale = 1.0);
   /// Loads DIR/tool.yaml (+ its meshes). InputError naming file/line/field.
@@ -34,6 +36,7 @@ std::string stl_text(const TriMesh& mesh, const std::string& name);
 /// The robot URDF with the tool attached to `flange_link` (fixed joint), a
 /// `<name>` link with visual / collision meshes and inertial, and a
 /// `<name>_tcp` link at the TCP. Mesh paths are written as given.
+/// InputError naming flange_link when the robot has no such link.
 std::string robot_with_tool_urdf(const RobotModel& robot, const std::string& flange_link, const ToolDescription& tool,
                                  const std::string& visual_uri, const std::string& collision_uri);
 
