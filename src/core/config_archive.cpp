@@ -98,7 +98,9 @@ void YamlWriter::json_value(const nlohmann::json& v) {
   } else if (v.is_boolean()) {
     out_ << v.get<bool>();
   } else if (v.is_number_float()) {
-    out_ << format_value(v.get<double>());
+    std::string x = format_value(v.get<double>());  // stays a float when read back (-0.0, 1.0)
+    if (x.find_first_of(".eEn") == std::string::npos) x += ".0";
+    out_ << x;
   } else if (v.is_number()) {
     out_ << v.dump();
   } else {

@@ -143,4 +143,83 @@ TEST(ConfigArchive, ListsEveryKeyWithItsSectionDocAndDefault) {
   EXPECT_EQ(keys[7].key, "scan.fraction");
 }
 
+// A section kept as JSON for its own reader (the devices' option readers),
+// required keys, and the lines the reader remembers.
+struct WithSections {
+  std::string urdf;
+  std::string id = "stem";
+  nlohmann::json device = nlohmann::json::object();
+  template <class A>
+  void serialize(A& a) {
+    a.section("robot", [&] { a.required("urdf", urdf, "URDF"); });
+    a("id", id, "name");
+    a.json_section("device", device, "device section");
+  }
+};
+
+TEST(ConfigArchive, JsonSectionsKeepTheirDataAndLinesAndRequiredKeysAreRequired) {
+  const std::string text =
+      "robot:\n  urdf: panda\nid: x\ndevice:\n  type: depth_camera\n  object_pose: [0.45, 0, 0.1, 0, 0, 0]\n"
+      "  seed: 3\n  label: \"12\"\n  noise: true\n";
+  YamlReader r(parse_yaml(text, "w.yaml"), "w.yaml");
+  WithSections w;
+  w.serialize(r);
+  r.finish();
+  EXPECT_EQ(w.urdf, "panda");
+  EXPECT_EQ(w.device, (nlohmann::json{{"type", "depth_camera"}, {"object_pose", {0.45, 0, 0.1, 0, 0, 0}},
+                                     {"seed", 3}, {"label", "12"}, {"noise", true}}));
+  EXPECT_TRUE(w.device["seed"].is_number_integer());
+  EXPECT_EQ(r.line_of("device"), 5);  // a section's line: where its mapping starts
+  EXPECT_EQ(r.line_of("device.seed"), 7);
+  EXPECT_EQ(r.line_of("robot.urdf"), 2);
+  EXPECT_EQ(r.line_of("id"), 3);
+  EXPECT_EQ(r.line_of("device.colour"), 0);
+  // written and read again: the same section (the quoted "12" stays text)
+  const std::string out = write_config(w);
+  const WithSections again = read_config<WithSections>(parse_yaml(out, "o.yaml"), "o.yaml");
+  EXPECT_EQ(again.device, w.device) << out;
+  EXPECT_EQ(write_config(again), out);
+  // a required key that is absent: "missing", at its section's line
+  try {
+    (void)read_config<WithSections>(parse_yaml("id: y\nrobot:\n  urdff: panda\n", "m.yaml"), "m.yaml");
+    ADD_FAILURE() << "missing key accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "robot.urdf");
+    EXPECT_EQ(e.line(), 3);  // the robot section's
+    EXPECT_EQ(e.message(), "missing");
+  }
+  // a section that is not a mapping, and an unknown top-level key, with their lines
+  try {
+    (void)read_config<WithSections>(parse_yaml("robot: {urdf: p}\ndevice: [1, 2]\n", "s.yaml"), "s.yaml");
+    ADD_FAILURE() << "list accepted as a section";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "device");
+    EXPECT_EQ(e.line(), 2);
+  }
+  try {
+    (void)read_config<WithSections>(parse_yaml("robot: {urdf: p}\ndevise: {}\n", "u.yaml"), "u.yaml");
+    ADD_FAILURE() << "unknown key accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "devise");
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_NE(e.message().find("device"), std::string::npos) << e.message();  // did you mean
+  }
+  const auto keys = list_keys<WithSections>();
+  ASSERT_EQ(keys.size(), 3u);
+  EXPECT_EQ(keys[0].key, "robot.urdf");
+  EXPECT_EQ(keys[2].key, "device");
+}
+
+TEST(ConfigArchive, YamlToJsonTypesScalarsAsTheYamlReaderWould) {
+  const auto j = yaml_to_json(parse_yaml("a: 1\nb: 1.5\nc: true\nd: text\ne: '7'\nf: [1, x]\ng: ~\n", "y.yaml"));
+  EXPECT_EQ(j["a"], 1);
+  EXPECT_TRUE(j["a"].is_number_integer());
+  EXPECT_EQ(j["b"], 1.5);
+  EXPECT_EQ(j["c"], true);
+  EXPECT_EQ(j["d"], "text");
+  EXPECT_EQ(j["e"], "7");
+  EXPECT_EQ(j["f"], (nlohmann::json{1, "x"}));
+  EXPECT_TRUE(j["g"].is_null());
+}
+
 }  // namespace metrobot::config
