@@ -116,11 +116,30 @@ std::unique_ptr<exec::MeasurementDevice> make_device(const std::string& type, co
   return make_device(device_type_from_string(type), c);
 }
 
+std::unique_ptr<exec::MeasurementDevice> make_ready_device(DeviceType type, const DeviceConfig& c) {
+  auto device = make_device(type, c);
+  std::string why;
+  if (!device->check_ready(&why))
+    throw InputError(c.source, 0, "device",
+                     why + "; start the device (or set device.launch_command): nothing was moved or written");
+  return device;
+}
+
 json device_record(DeviceType type, const DeviceConfig& c) {
   if (type == DeviceType::Simulated) return simulated_device_options(c).to_json();
   json j = c.section;
   j["type"] = to_string(type);
   return j;
+}
+
+std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& c) {
+  if (type != DeviceType::DepthCamera) return {};
+  const DepthCameraDeviceOptions o = depth_camera_options(c);
+  if (o.object == "bunny") return {{"object", c.bunny_path}};
+  const std::string name = o.object.substr(0, o.object.find(':'));
+  for (const char* shape : {"box", "cylinder", "sphere", "composite"})
+    if (name == shape) return {};  // made, not read
+  return {{"object", o.object}};
 }
 
 void check_driver_config(DriverType type, const DriverConfig& c) {

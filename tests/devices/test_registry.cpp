@@ -141,3 +141,35 @@ TEST(DeviceRegistry, DepthCameraSeesItsObjectAtTheGeometricDepthAndFollowsTheTru
   EXPECT_FALSE(dev::attach_arm_truth(*dev::make_device("simulated", sim), truth));
   fs::remove_all(dir);
 }
+
+// The files a device reads are part of the campaign's identity (issue 11.1):
+// the depth camera's object mesh, found without reading it.
+TEST(DeviceRegistry, DeviceInputFilesNameTheDepthCamerasObjectMesh) {
+  const std::string dir = testutil::temp_dir("device_files");
+  testutil::spit(dir + "/part.stl", "solid part\nendsolid part\n");
+  dev::DeviceConfig c;
+  c.source = dir + "/campaign.yaml";
+  c.bunny_path = "/shipped/bunny.ply";
+  const auto files = [&](const json& section) {
+    c.section = section;
+    std::vector<std::string> out;
+    for (const auto& f : dev::device_input_files(dev::DeviceType::DepthCamera, c)) out.push_back(f.role + " " + f.path);
+    return out;
+  };
+  EXPECT_EQ(files(json::object()), (std::vector<std::string>{"object /shipped/bunny.ply"}));  // default object: bunny
+  EXPECT_EQ(files({{"object", "part.stl"}}), (std::vector<std::string>{"object " + dir + "/part.stl"}));  // beside the YAML
+  EXPECT_TRUE(files({{"object", "box:0.1,0.2,0.3"}}).empty());  // made, not read
+  EXPECT_TRUE(files({{"object", "sphere:0.05"}}).empty());
+  c.section = {{"settle_time_s", 0.1}};
+  EXPECT_TRUE(dev::device_input_files(dev::DeviceType::Simulated, c).empty());
+  fs::remove_all(dir);
+}
+
+TEST(DeviceRegistry, AServiceThatIsNotListeningIsRefusedBeforeAnythingMoves) {
+  dev::DeviceConfig c;
+  c.source = "c.yaml";
+  c.section = {{"port", 1}, {"connect_timeout_s", 0.2}};
+  const std::string m = error_of([&] { (void)dev::make_ready_device(dev::DeviceType::Service, c); });
+  EXPECT_NE(m.find("[field device]"), std::string::npos) << m;
+  EXPECT_NE(m.find("nothing was moved or written"), std::string::npos) << m;
+}

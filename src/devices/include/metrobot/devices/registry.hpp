@@ -52,9 +52,21 @@ void check_device_config(DeviceType type, const DeviceConfig& config);
 /// Creates the device (a service device may launch its program).
 std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const DeviceConfig& config);
 std::unique_ptr<exec::MeasurementDevice> make_device(const std::string& type, const DeviceConfig& config);
+/// make_device(), then check_ready(): a device that is not reachable (a
+/// service that is not listening) is an InputError naming "device" (line 0)
+/// with the reason, before anything moved or was written.
+std::unique_ptr<exec::MeasurementDevice> make_ready_device(DeviceType type, const DeviceConfig& config);
 /// The section as recorded in a campaign's definition: the simulated device's
 /// every option (with time_scale); the other types' section as given, with type.
 nlohmann::json device_record(DeviceType type, const DeviceConfig& config);
+
+/// A file a device reads (its content is part of the campaign's identity).
+struct DeviceFile {
+  std::string role;  ///< "object": the depth camera's object mesh (the shipped bunny or a mesh file)
+  std::string path;
+};
+/// The files make_device() would read, found without reading them.
+std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& config);
 
 /// A `driver:` section and the robot's start state.
 struct DriverConfig {
