@@ -20,19 +20,8 @@ struct CampaignArgs {
   bool json = false;
 };
 
-int report(const jobs::CampaignRunResult& r, const std::string& journal) {
-  const auto& s = r.status;
-  std::printf("campaign: %zu measured, %zu skipped, %zu failed, %zu pending of %d waypoints (this run: %d measured, "
-              "%d skipped, %d failed in %.1f s)\n",
-              s["measured"].size(), s["skipped"].size(), s["failed"].size(), s["pending"].size(),
-              s["total"].get<int>(), r.summary.measured, r.summary.skipped, r.summary.failed, r.summary.elapsed_s);
-  if (r.exit_status == jobs::kCampaignPaused)
-    std::printf("paused: continue with `metrobot campaign resume --journal %s`\n", journal.c_str());
-  else if (r.exit_status == jobs::kCampaignFinishedFailed)
-    std::printf("finished with failed waypoints (see `metrobot campaign status --journal %s`; resume retries them)\n",
-                journal.c_str());
-  else
-    std::printf("finished: journal and data in %s\n", journal.c_str());
+int report(const jobs::CampaignRunResult& r) {
+  std::fputs(r.brief_report().c_str(), stdout);
   return r.exit_status;
 }
 }  // namespace
@@ -57,15 +46,16 @@ void add_campaign_verb(CLI::App& app, Commands& commands) {
 
   commands.on(run, [args] {
     const auto* stop = exec::install_stop_signal_handlers();
-    return report(jobs::campaign_run(args->config, args->journal, stop), args->journal);
+    return report(jobs::campaign_run(args->config, args->journal, stop));
   });
   commands.on(resume, [args] {
     const auto* stop = exec::install_stop_signal_handlers();
-    return report(jobs::campaign_resume(args->journal, stop), args->journal);
+    return report(jobs::campaign_resume(args->journal, stop));
   });
   commands.on(status, [args] {
-    if (args->json) std::printf("%s\n", jobs::campaign_status(args->journal).dump(1).c_str());
-    else std::fputs(jobs::format_campaign_status(args->journal).c_str(), stdout);
+    const auto status = jobs::campaign_status(args->journal);
+    if (args->json) std::printf("%s\n", status.to_json().dump(1).c_str());
+    else std::fputs(status.brief_report().c_str(), stdout);
     return 0;
   });
 }

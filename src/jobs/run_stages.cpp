@@ -257,10 +257,10 @@ CellStage run_cell_stage(RunContext& ctx) {
     spdlog::info("campaign: running a short simulated campaign (rings) with the durable journal");
     CampaignRunResult cr = campaign_run((cdir / "campaign.yaml").string(), (cdir / "journal").string());
     const auto& st = cr.status;
-    campaign_summary = {{"total", st["total"]},
-                        {"measured", st["measured"].size()},
-                        {"skipped", st["skipped"].size()},
-                        {"failed", st["failed"].size()},
+    campaign_summary = {{"total", st.total},
+                        {"measured", st.measured.size()},
+                        {"skipped", st.skipped.size()},
+                        {"failed", st.failed.size()},
                         {"exit_status", cr.exit_status},
                         {"journal", (cdir / "journal").string()}};
     html.heading("Durable measurement campaign (simulated)", 3);
@@ -269,7 +269,7 @@ CellStage run_cell_stage(RunContext& ctx) {
         "simulated robot with 10% protective stops and a simulated device with 10% failures, both retried: "
         "{} measured, {} skipped (unreachable), {} failed. Journal (one fsynced, checksummed event per line; "
         "`metrobot campaign status --journal {}`) and data files in campaign/journal/.",
-        st["measured"].size(), st["skipped"].size(), st["failed"].size(), shown_path(cdir / "journal", out)));
+        st.measured.size(), st.skipped.size(), st.failed.size(), shown_path(cdir / "journal", out)));
   }
   return r;
 }

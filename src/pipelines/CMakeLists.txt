@@ -7,4 +7,4 @@ metrobot_add_module(pipelines
   SOURCES ${PIPELINES_SOURCES}
   PUBLIC_DEPS metrobot_calibration metrobot_planning metrobot_execution metrobot_devices metrobot_acoustics metrobot_signal metrobot_handeye metrobot_scan
               metrobot_robot metrobot_core nlohmann_json::nlohmann_json
-  PRIVATE_DEPS fmt::fmt)
+  PRIVATE_DEPS fmt::fmt spdlog::spdlog)

@@ -15,7 +15,7 @@ import sys
 
 READERS = [
     "src/jobs/include/metrobot/jobs/run_job.hpp",  # metrobot run CONFIG (config archive: serialize())
-    "src/jobs/campaign_jobs.cpp",      # campaign YAML: campaign, execution, driver, device
+    "src/pipelines/include/metrobot/pipelines/campaign_config.hpp",  # campaign YAML: campaign, execution (config archive)
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
     "src/jobs/acoustic_campaign.cpp",  # trajectory acoustic_mesh, device microphone
     "src/jobs/scan_jobs.cpp",          # scan run CONFIG
@@ -40,6 +40,7 @@ ONE_FORMS = [
     re.compile(r"\bs\.get\(\"(" + KEY + r")\""),
     re.compile(r"\ba\(\"(" + KEY + r")\","),           # config archive: a("key", field, "doc")
     re.compile(r"\ba\.section\(\"(" + KEY + r")\","),  # config archive: a.section("key", ...)
+    re.compile(r"\ba\.(?:required|json_section)\(\"(" + KEY + r")\","),  # a.required / a.json_section
     re.compile(r"\bget\(\w+,\s*\"(" + KEY + r")\",\s*c\."),
     re.compile(r"\b(?:k|key)\s*[!=]=\s*\"(" + KEY + r")\""),
     re.compile(r"\bneed\(\"(" + KEY + r")\"\)"),

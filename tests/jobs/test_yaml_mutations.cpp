@@ -166,7 +166,7 @@ void run_mutations(const std::vector<Reader>& readers, int& runs, int& input_err
 
 TEST(YamlMutations, EveryReaderGivesSuccessOrInputErrorNeverAnotherException) {
   auto campaign = [](const std::string& p) {
-    (void)jobs::CampaignConfig::from_yaml(p);
+    (void)jobs::read_campaign_config(p);
     (void)jobs::campaign_input_files(p);
     (void)jobs::read_campaign_plan_inputs(p);
   };
