@@ -123,3 +123,39 @@ TEST(CampaignDevicesCli, UnknownDeviceTypeNamesTheRegisteredOnes) {
   EXPECT_NE(r.err.find("did you mean 'depth_camera'"), std::string::npos) << r.err;
   fs::remove_all(base);
 }
+
+// Issue 11.1: the depth camera's object mesh is one of the campaign's inputs.
+// An edited mesh is refused by `resume` and by `run` into the same journal,
+// naming the mesh file; restored, the campaign resumes (nothing left to do).
+TEST(CampaignDevicesCli, AChangedObjectMeshIsRefusedNamingTheFile) {
+  const std::string base = testutil::temp_dir("depthmesh"), dir = base + "/j", cfg = base + "/c.yaml";
+  const std::string mesh = base + "/object.ply";
+  const std::string bunny = testutil::slurp(std::string(METROBOT_DATA_DIR) + "/objects/bunny.ply");
+  testutil::spit(mesh, bunny);
+  std::string yaml = testutil::slurp(example("campaign-depth-camera.yaml"));
+  yaml.replace(yaml.find("count: 8"), 8, "count: 2");
+  yaml.replace(yaml.find("object: bunny"), 13, "object: object.ply");
+  testutil::spit(cfg, yaml);
+  auto r = run_cli({"campaign", "run", cfg, "--journal", dir});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const json stored = json::parse(testutil::slurp(dir + "/campaign.json"));
+  bool recorded = false;
+  for (const auto& f : stored["inputs"])
+    recorded |= f["role"] == "object" && f["path"] == fs::absolute(mesh).lexically_normal().string() &&
+                f["sha256"] == testutil::sha256sum(mesh);
+  EXPECT_TRUE(recorded) << stored["inputs"].dump();
+  testutil::spit(mesh, bunny + "\n");  // one byte more
+  for (const auto& args : {std::vector<std::string>{"campaign", "resume", "--journal", dir},
+                           std::vector<std::string>{"campaign", "run", cfg, "--journal", dir}}) {
+    r = run_cli(args);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("object file " + fs::absolute(mesh).lexically_normal().string() + " changed"),
+              std::string::npos)
+        << r.err;
+  }
+  testutil::spit(mesh, bunny);
+  r = run_cli({"campaign", "resume", "--journal", dir});
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("(this run: 0 measured, 0 skipped, 0 failed"), std::string::npos) << r.out;  // nothing twice
+  fs::remove_all(base);
+}

@@ -13,8 +13,7 @@ using pipelines::CampaignPlan;
 using pipelines::PlanCheckpoint;
 using pipelines::PlannedWaypoint;
 
-/// The sections, strictly (InputError file:line:key), and the reader that
-/// knows each key's line. The id defaults to the file's stem.
+/// The sections, strictly (file:line:key), the id by default the file's stem; the reader knows the lines.
 struct CampaignSections {
   pipelines::CampaignConfig config;
   config::YamlReader reader;
