@@ -214,9 +214,7 @@ PredictSummary predict(const AcousticPredictJob& job) {
   s.method = to_string(opt.method);
   s.setup = rec->setup_json();
   s.frequencies = fp.fit_records;
-  s.targets_valid = v.targets_valid;
-  for (const auto& b : v.invalid_targets) s.invalid_targets.push_back({b.index, b.line, b.x_m});
-  s.reliability_issues = v.reliability_issues;
+  s.validity = v;
   s.medium = opt.medium;
   s.rows = fp.rows.size();
   s.version = version_string();

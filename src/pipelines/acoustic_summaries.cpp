@@ -100,12 +100,13 @@ json PredictSummary::to_json() const {
   j["targets"] = targets;
   j["method"] = method;
   j.update(setup);
-  j["targets_valid"] = targets_valid;
+  j["targets_valid"] = validity.targets_valid;
   json bad = json::array();
-  for (const auto& b : invalid_targets) bad.push_back({{"index", b.index}, {"line", b.line}, {"x_m", xyz(b.x_m)}});
+  for (const auto& b : validity.invalid_targets)
+    bad.push_back({{"index", b.index}, {"line", b.line}, {"x_m", xyz(b.x_m)}});
   j["invalid_targets"] = bad;
   j["reliable"] = reliable();
-  j["reliability_issues"] = reliability_issues;
+  j["reliability_issues"] = validity.reliability_issues;
   j["sound_speed_m_s"] = medium.sound_speed_m_s;
   j["density_kg_m3"] = medium.density_kg_m3;
   j["frequencies"] = frequencies;

@@ -11,6 +11,7 @@
 
 #include "metrobot/acoustics/evaluation.hpp"
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/pipelines/acoustic_predict.hpp"
 #include "metrobot/signal/recordings.hpp"
 
 namespace metrobot::pipelines {
@@ -61,18 +62,11 @@ struct PredictSummary {
   std::string csv, measurements, targets, method;
   nlohmann::json setup;               ///< FieldReconstructor::setup_json (method's own fields, merged at the top)
   std::vector<nlohmann::json> frequencies;  ///< FieldReconstructor::fit_json per frequency (the method's record)
-  std::vector<bool> targets_valid;
-  struct Invalid {
-    size_t index = 0;
-    int line = 0;
-    Vec3 x_m = Vec3::Zero();
-  };
-  std::vector<Invalid> invalid_targets;
-  std::vector<std::string> reliability_issues;
+  ValidityVerdict validity;           ///< targets outside the method's validity, reliability issues
   acoustics::Medium medium;
   size_t rows = 0;
   std::string version;
-  bool reliable() const { return reliability_issues.empty(); }
+  bool reliable() const { return validity.reliable(); }
   nlohmann::json to_json() const;
   std::string brief_report() const;  ///< a line per frequency (BEM: solver figures; else regularisation)
 };
