@@ -2,6 +2,7 @@
 // against finite differences, and the Kirchhoff-Helmholtz integral against
 // the analytic field outside (and the extinction theorem inside).
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -79,9 +80,9 @@ TEST(SourceGradient, MatchesCentralDifferencesForEveryKind) {
 
 // Exact P and V_n on a 0.4 m geodesic sphere around a monopole and a point
 // dipole: the field 0.8 m away within 1.2e-2 (500 Hz, 1 kHz) and 2.5e-2
-// (2 kHz) at ~3 cm flat elements for P0 and P1, converging at second order
-// (halving the elements divides the error by more than 3); inside, the
-// integral vanishes.
+// (2 kHz) at ~3 cm elements for P0 and P1 (on the BEM's exact sphere it is
+// 2.5e-4 to 4e-3), converging at second order (halving the elements divides
+// the error by more than 3); inside, the integral vanishes.
 TEST(KirchhoffHelmholtz, ReproducesTheFieldOutsideAndVanishesInside) {
   const Medium med;
   const auto src = interior_sources();
@@ -99,9 +100,10 @@ TEST(KirchhoffHelmholtz, ReproducesTheFieldOutsideAndVanishesInside) {
         const TriMesh mesh = geodesic_sphere(so);
         const SurfaceField d = exact_data(mesh, kind, src, f, med);
         err[level] = relative_l2(kirchhoff_helmholtz(mesh, d, f, med, far), want_far);
+        std::printf("kirchhoff %g Hz %s edge %g: %.2e\n", f, to_string(kind), so.target_edge_m, err[level]);
         if (level == 0) {
-          // Flat facets sit up to h^2 / (8 a) = 0.56 mm inside the sphere
-          // the data were taken on: a phase error of about k * 0.3 mm.
+          // The bounds a flat-facet integral would meet (facets up to
+          // h^2 / (8 a) = 0.56 mm inside the sphere: 1e-2 at 1 kHz).
           EXPECT_LT(err[0], f <= 1000 ? 1.2e-2 : 2.5e-2) << f << " Hz " << to_string(kind);
           std::vector<cd> zero = kirchhoff_helmholtz(mesh, d, f, med, inside);
           double num = 0, den = 0;

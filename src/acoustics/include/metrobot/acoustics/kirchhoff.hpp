@@ -9,10 +9,11 @@
 //   dG/dn_y = (1 + ikR) G (x - y).n / R^2,
 //   dP/dn = -i w rho V_n   (linearised Euler, p(t) = Re{P e^{+iwt}}),
 // and for x inside S the same integral is 0 (the extinction theorem: a check
-// of the data). Quadrature: per flat triangle, P and V_n constant (P0, values
-// at the centroids) or linear (P1, values at the vertices), Dunavant's
-// degree-5 7-point rule for the kernel, each triangle split into four
-// (recursively, up to 4 levels) while the target is closer than 3 edges.
+// of the data). Discretisation and quadrature are the BEM's (bem.hpp): P and
+// V_n constant per element (P0, values at its collocation point) or linear
+// in the element parameters (P1, values at the vertices), on the exact
+// sphere or curved PN elements, with bem_element_integrals' adaptive rules
+// (relative tolerance BemSolveOptions' default).
 // Units: m, Pa, m/s, Hz; frame: the mesh's.
 #include <string>
 #include <vector>
