@@ -10,29 +10,16 @@
 
 #include "metrobot/acoustics/holography.hpp"
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/geometry.hpp"
+#include "sphere_points.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
 
 namespace {
-
-std::vector<Vec3> fibonacci(double r, int n) {
-  std::vector<Vec3> p;
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - (2 * i + 1.0) / n, phi = i * M_PI * (3 - std::sqrt(5.0));
-    p.push_back(r * Vec3(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z));
-  }
-  return p;
-}
-
-double rel_l2(const std::vector<cd>& a, const std::vector<cd>& b) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.size(); ++i) num += std::norm(a[i] - b[i]), den += std::norm(b[i]);
-  return std::sqrt(num / den);
-}
 
 struct Errors {
   double far, near, velocity, lambda;
@@ -47,7 +34,7 @@ Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::On
   obj.target_edge_m = 0.02;
   TriMesh object = geodesic_sphere(obj);
   for (Vec3& v : object.vertices_m) v = v.cwiseProduct(stretch);  // not a sphere: curved PN elements
-  const std::vector<Vec3> pts = fibonacci(0.15, 500);
+  const std::vector<Vec3> pts = testutil::fibonacci_sphere(500, 0.15);
   std::vector<cd> p;
   Rng rng(seed);
   std::normal_distribution<double> N(0.0, noise / std::sqrt(2.0));
@@ -57,7 +44,7 @@ Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::On
   }
   HolographyOptions o;
   const HolographyResult r = holography_fit(object, pts, p, f, o);
-  const auto far = fibonacci(0.8, 60), near = fibonacci(0.125, 60);
+  const auto far = testutil::fibonacci_sphere(60, 0.8), near = testutil::fibonacci_sphere(60, 0.125);
   std::vector<cd> want_far, want_near, want_v;
   for (const Vec3& x : far) want_far.push_back(pressure(src, x, f, med));
   for (const Vec3& x : near) want_near.push_back(pressure(src, x, f, med));
@@ -66,9 +53,9 @@ Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::On
                          .cwiseProduct(r.model->problem.collocation_normal[i].cast<cd>())
                          .sum());
   Errors e;
-  e.far = rel_l2(holography_predict(r, far, o), want_far);
-  e.near = rel_l2(holography_predict(r, near, o), want_near);
-  e.velocity = rel_l2(r.normal_velocity, want_v);
+  e.far = relative_l2_error(holography_predict(r, far, o), want_far);
+  e.near = relative_l2_error(holography_predict(r, near, o), want_near);
+  e.velocity = relative_l2_error(r.normal_velocity, want_v);
   e.lambda = r.fit.lambda;
   std::printf("holography %g Hz noise %g: far %.2e near %.2e velocity %.2e (lambda %.2e, %zu unknowns, %.1f s)\n", f,
               noise, e.far, e.near, e.velocity, e.lambda, r.model->problem.collocation_m.size(), r.model->time_s);
@@ -128,7 +115,7 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
   obj.diameter_m = 0.2;
   obj.target_edge_m = 0.03;
   const TriMesh object = geodesic_sphere(obj);
-  const std::vector<Vec3> pts = fibonacci(0.15, 300), far = fibonacci(0.8, 40);
+  const std::vector<Vec3> pts = testutil::fibonacci_sphere(300, 0.15), far = testutil::fibonacci_sphere(40, 0.8);
   const double f = 2000;
   HolographyOptions o;
   const auto model = std::make_shared<const HolographyModel>(holography_model(object, pts, f, o));
@@ -152,7 +139,7 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
     }
     const HolographyResult r = holography_solve(model, p, o);
     const HolographyUncertainty u = holography_uncertainty(r, far, noise, o, 200, rng);
-    const double ep = rel_l2(holography_predict(r, far, o), want_far), ev = rel_l2(r.normal_velocity, want_v);
+    const double ep = relative_l2_error(holography_predict(r, far, o), want_far), ev = relative_l2_error(r.normal_velocity, want_v);
     p_in90 += ep <= u.pressure_rel_p90;
     p_in50 += ep <= u.pressure_rel_median;
     v_in90 += ev <= u.velocity_rel_p90;

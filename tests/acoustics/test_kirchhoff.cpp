@@ -8,8 +8,10 @@
 
 #include "metrobot/acoustics/kirchhoff.hpp"
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
+#include "sphere_points.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -18,16 +20,6 @@ namespace {
 
 std::vector<Source> interior_sources() {
   return parse_source_spec("monopole:0.03,0.02,-0.01,1+pointdipole:-0.02,0.01,0.04,0.6,0,0.8,0.02", "test");
-}
-
-/// Points on a sphere of radius r about the origin (a Fibonacci lattice).
-std::vector<Vec3> sphere_points(double r, int n) {
-  std::vector<Vec3> p;
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - (2 * i + 1.0) / n, phi = i * M_PI * (3 - std::sqrt(5.0));
-    p.push_back(r * Vec3(std::sqrt(1 - z * z) * std::cos(phi), std::sqrt(1 - z * z) * std::sin(phi), z));
-  }
-  return p;
 }
 
 /// Exact P and outward V_n at a mesh's measurement points, in element order.
@@ -44,12 +36,6 @@ SurfaceField exact_data(const TriMesh& mesh, ElementKind kind, const std::vector
         particle_velocity(src, p.position_m, f, med).cwiseProduct((-p.inward_normal).cast<cd>()).sum();
   }
   return d;
-}
-
-double relative_l2(const std::vector<cd>& got, const std::vector<cd>& want) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < got.size(); ++i) num += std::norm(got[i] - want[i]), den += std::norm(want[i]);
-  return std::sqrt(num / den);
 }
 
 }  // namespace
@@ -86,7 +72,7 @@ TEST(SourceGradient, MatchesCentralDifferencesForEveryKind) {
 TEST(KirchhoffHelmholtz, ReproducesTheFieldOutsideAndVanishesInside) {
   const Medium med;
   const auto src = interior_sources();
-  const auto far = sphere_points(0.8, 60), inside = sphere_points(0.08, 20);
+  const auto far = testutil::fibonacci_sphere(60, 0.8), inside = testutil::fibonacci_sphere(20, 0.08);
   for (double f : {500.0, 1000.0, 2000.0}) {
     std::vector<cd> want_far, want_in;
     for (const Vec3& x : far) want_far.push_back(pressure(src, x, f, med));
@@ -99,7 +85,7 @@ TEST(KirchhoffHelmholtz, ReproducesTheFieldOutsideAndVanishesInside) {
         so.target_edge_m = level == 0 ? 0.03 : 0.015;
         const TriMesh mesh = geodesic_sphere(so);
         const SurfaceField d = exact_data(mesh, kind, src, f, med);
-        err[level] = relative_l2(kirchhoff_helmholtz(mesh, d, f, med, far), want_far);
+        err[level] = relative_l2_error(kirchhoff_helmholtz(mesh, d, f, med, far), want_far);
         std::printf("kirchhoff %g Hz %s edge %g: %.2e\n", f, to_string(kind), so.target_edge_m, err[level]);
         if (level == 0) {
           // The bounds a flat-facet integral would meet (facets up to

@@ -12,6 +12,7 @@
 #include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
+#include "sphere_points.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -204,17 +205,6 @@ TEST(Reconstruction, OptionsAndParsing) {
 
 namespace {
 // n nearly uniform directions (Fibonacci lattice) on a sphere of radius r.
-std::vector<Vec3> fibonacci_sphere(int n, double r) {
-  std::vector<Vec3> out;
-  const double golden = M_PI * (3 - std::sqrt(5.0));
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - (2 * i + 1) / static_cast<double>(n);
-    const double rho = std::sqrt(1 - z * z);
-    out.emplace_back(r * rho * std::cos(golden * i), r * rho * std::sin(golden * i), r * z);
-  }
-  return out;
-}
-
 // Several monopoles and point dipoles filling a region of 0.15 m (every source
 // within 0.075 m of the origin, the extremes near the boundary), like a
 // loudspeaker or a small machine measured in a directivity lab.
@@ -248,14 +238,14 @@ std::vector<Source> region_sources() {
 // came from the measurement radius (order 54 at 2 kHz: 3,136 unknowns for
 // 639 data, GCV at the top of its range, ~100 % error, reported as fine).
 TEST(Reconstruction, SourceRegionOrderOnALargeMeasurementSphere) {
-  const auto meas = fibonacci_sphere(639, 1.4);
+  const auto meas = testutil::fibonacci_sphere(639, 1.4);
   const auto src = region_sources();
   std::vector<Vec3> targets;  // outside the source region: 0.3 m and 0.8 m spheres
-  for (const auto& p : fibonacci_sphere(60, 0.3)) targets.push_back(p);
-  for (const auto& p : fibonacci_sphere(60, 0.8)) targets.push_back(p);
+  for (const auto& p : testutil::fibonacci_sphere(60, 0.3)) targets.push_back(p);
+  for (const auto& p : testutil::fibonacci_sphere(60, 0.8)) targets.push_back(p);
   std::vector<Vec3> far;  // between the measurement directions, on a 1.6 m sphere
   const Mat3 R = Eigen::AngleAxisd(0.37, Vec3(0.3, 1, 0.2).normalized()).toRotationMatrix();
-  for (const auto& p : fibonacci_sphere(80, 1.6)) far.push_back(R * p);
+  for (const auto& p : testutil::fibonacci_sphere(80, 1.6)) far.push_back(R * p);
   for (double f : {2000.0, 4000.0}) {
     const auto p = noisy(field(src, meas, f), 0.02, 11);
     const auto ref = field(src, targets, f);

@@ -12,6 +12,7 @@
 #include "metrobot/pipelines/scan_stages.hpp"
 #include "metrobot/pipelines/scan_summary.hpp"
 #include "metrobot/scan/frame_io.hpp"
+#include "sphere_points.hpp"
 
 namespace fs = std::filesystem;
 using namespace metrobot;
@@ -28,17 +29,6 @@ ScanRunConfig sphere_config() {
   c.count = 6;
   c.seed = 3;
   return c;
-}
-
-// Points on a sphere of radius r about c (Fibonacci lattice).
-std::vector<Vec3> sphere_points(const Vec3& c, double r, int n) {
-  std::vector<Vec3> p;
-  const double golden = M_PI * (3 - std::sqrt(5.0));
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - 2 * (i + 0.5) / n, rho = std::sqrt(1 - z * z), phi = golden * i;
-    p.push_back(c + r * Vec3(rho * std::cos(phi), rho * std::sin(phi), z));
-  }
-  return p;
 }
 
 }  // namespace
@@ -124,7 +114,7 @@ TEST(ScanEvaluationStage, AnOffsetSphereHasTheKnownChamfer) {
   cfg.evaluation_samples = 20000;
   const ScanWorld w = make_scan_world(cfg, "");
   ScanReconstruction r;
-  r.rec.fusion.mesh.vertices_m = sphere_points(w.centre, 0.051, 60000);
+  r.rec.fusion.mesh.vertices_m = testutil::fibonacci_sphere(60000, 0.051, w.centre);
   r.rec.object.ok = true;
   r.rec.object.T_base_object = Eigen::Translation3d(0.003, 0, 0) * w.T_base_object;
   const ScanEvaluation e = evaluate_scan(cfg, w, nullptr, r);
@@ -146,7 +136,7 @@ TEST(ScanEvaluationStage, AnOffsetSphereHasTheKnownChamfer) {
   EXPECT_FALSE(e.has_view_error);
   EXPECT_FALSE(e.noise_floor.has_value());
   // The same points on the surface: the distance is the tessellation's alone.
-  r.rec.fusion.mesh.vertices_m = sphere_points(w.centre, 0.05, 60000);
+  r.rec.fusion.mesh.vertices_m = testutil::fibonacci_sphere(60000, 0.05, w.centre);
   EXPECT_LT(evaluate_scan(cfg, w, nullptr, r).mesh.absolute.chamfer_m, 0.15e-3);
 }
 

@@ -8,22 +8,12 @@
 #include "metrobot/scan/camera.hpp"
 #include "metrobot/scan/metrics.hpp"
 #include "metrobot/scan/objects.hpp"
+#include "sphere_points.hpp"
 
 using namespace metrobot;
 using namespace metrobot::scan;
 
 namespace {
-
-// Fibonacci lattice: n nearly uniform points on a sphere of radius r.
-std::vector<Vec3> fibonacci_sphere(int n, double r) {
-  std::vector<Vec3> p;
-  const double ga = M_PI * (3 - std::sqrt(5.0));
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - (2 * i + 1.0) / n, rho = std::sqrt(1 - z * z);
-    p.emplace_back(r * rho * std::cos(ga * i), r * rho * std::sin(ga * i), r * z);
-  }
-  return p;
-}
 
 void expect_input_error(const std::function<void()>& f, const std::string& needle) {
   try {
@@ -112,7 +102,7 @@ TEST(Metrics, HalfVisibleObjectIsCompleteOnlyOverTheObservedPart) {
   const double R = 0.05;
   const TriMesh ref = make_sphere(R, 5);
   // The reconstruction covers the upper half (z > 0) of the sphere, as one view from above would.
-  const auto all = fibonacci_sphere(200000, R);
+  const auto all = testutil::fibonacci_sphere(200000, R);
   std::vector<Vec3> upper;
   for (const auto& p : all)
     if (p.z() > 0) upper.push_back(p);
