@@ -2,16 +2,14 @@
 // Open3D only here (UniformTSDFVolume: integration and marching cubes).
 #include "metrobot/scan/closed_surface.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <map>
-#include <numeric>
 
 #include <fmt/format.h>
 
-#include <open3d/camera/PinholeCameraIntrinsic.h>
-#include <open3d/geometry/RGBDImage.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/pipelines/integration/UniformTSDFVolume.h>
 
@@ -66,24 +64,11 @@ int integrate(open3d::pipelines::integration::UniformTSDFVolume& volume, const G
   edges.edge_relative = o.edge_relative;
   int integrated = 0;
   for (size_t f = 0; f < frames.size(); ++f) {
-    const DepthFrame frame = drop_depth_edges(frames[f], edges);
-    const auto& K = frame.intrinsics;
-    if (K.width <= 0 || K.height <= 0 || frame.depth_m.size() != size_t(K.width) * size_t(K.height))
-      throw InputError(source, 0, fmt::format("frames[{}].depth", f), "image size does not match the intrinsics");
-    open3d::geometry::RGBDImage rgbd;
-    rgbd.depth_.Prepare(K.width, K.height, 1, 4);
-    rgbd.color_.Prepare(K.width, K.height, 1, 4);
-    float* dst = rgbd.depth_.PointerAs<float>();
     long valid = 0;
-    for (size_t i = 0; i < frame.depth_m.size(); ++i) {
-      const float z = frame.depth_m[i];
-      const bool ok = std::isfinite(z) && z > 0;
-      dst[i] = ok ? z : 0.0f;
-      valid += ok;
-    }
+    const auto rgbd = to_open3d_depth(drop_depth_edges(frames[f], edges), f, &valid, source);
     if (valid == 0) continue;
-    const open3d::camera::PinholeCameraIntrinsic intr(K.width, K.height, K.fx, K.fy, K.cx, K.cy);
-    volume.Integrate(rgbd, intr, (T_base_camera[f].inverse() * g.T_base_local).matrix());
+    volume.Integrate(*rgbd, to_open3d_intrinsic(frames[f].intrinsics),
+                     (T_base_camera[f].inverse() * g.T_base_local).matrix());
     ++integrated;
   }
   return integrated;
@@ -186,28 +171,15 @@ void fill_field(std::vector<open3d::geometry::TSDFVoxel>& vox, const std::vector
 
 /// The largest connected piece (triangles sharing vertices); unused vertices dropped.
 TriMesh largest_piece(const open3d::geometry::TriangleMesh& m, const Iso3& T_base_local, int* removed) {
-  std::vector<int> parent(m.vertices_.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[size_t(x)] != x) x = parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
-    return x;
-  };
-  for (const auto& t : m.triangles_)
-    for (int c = 1; c < 3; ++c) {
-      const int a = find(t[0]), b = find(t[c]);
-      if (a != b) parent[size_t(b)] = a;
-    }
-  std::map<int, long> count;
-  for (const auto& t : m.triangles_) ++count[find(t[0])];
-  int best = -1;
-  long best_n = 0;
-  for (const auto& [root, c] : count)
-    if (c > best_n) best = root, best_n = c;
+  const TrianglePieces pieces = triangle_pieces(m);
+  const auto& count = pieces.triangles_per_piece;
+  const int best = count.empty() ? -1 : int(std::max_element(count.begin(), count.end()) - count.begin());
   *removed = int(count.size()) - (best >= 0 ? 1 : 0);
   TriMesh out;
   std::vector<int> map(m.vertices_.size(), -1);
-  for (const auto& t : m.triangles_) {
-    if (find(t[0]) != best) continue;
+  for (size_t ti = 0; ti < m.triangles_.size(); ++ti) {
+    if (pieces.piece_of_triangle[ti] != best) continue;
+    const auto& t = m.triangles_[ti];
     std::array<int, 3> tri;
     for (int c = 0; c < 3; ++c) {
       int& id = map[size_t(t[c])];

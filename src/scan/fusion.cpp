@@ -95,25 +95,11 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
     long dropped = 0;
     const DepthFrame f = drop_depth_edges(frames[k], o, &dropped);
     dropped_total += dropped;
-    const auto& K = f.intrinsics;
-    if (K.width <= 0 || K.height <= 0 || f.depth_m.size() != size_t(K.width) * size_t(K.height))
-      throw InputError("", 0, fmt::format("frames[{}].depth", k), "image size does not match the intrinsics");
-    open3d::geometry::RGBDImage rgbd;
-    rgbd.depth_.Prepare(K.width, K.height, 1, 4);
     long valid = 0;
-    float* dst = rgbd.depth_.PointerAs<float>();
-    for (size_t i = 0; i < f.depth_m.size(); ++i) {
-      const float z = f.depth_m[i];
-      const bool ok = std::isfinite(z) && z > 0;
-      dst[i] = ok ? z : 0.0f;
-      valid += ok;
-    }
+    const auto rgbd = to_open3d_depth(f, k, &valid);
     if (valid == 0) continue;
-    // Open3D only reads the colour image when the volume has colour; give it a matching dummy.
-    rgbd.color_.Prepare(K.width, K.height, 1, 4);
-    const open3d::camera::PinholeCameraIntrinsic intr(K.width, K.height, K.fx, K.fy, K.cx, K.cy);
     const Eigen::Matrix4d extrinsic = T_base_camera[k].inverse().matrix();  // T_camera_base
-    volume.Integrate(rgbd, intr, extrinsic);
+    volume.Integrate(*rgbd, to_open3d_intrinsic(f.intrinsics), extrinsic);
     ++integrated;
     pixels += valid;
   }
@@ -122,30 +108,12 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
   check_stop(o.stop);
   auto mesh = volume.ExtractTriangleMesh();
   if (o.min_component_fraction > 0 && !mesh->triangles_.empty()) {
-    // Connected pieces by union-find over shared vertices (Open3D's
-    // ClusterConnectedTriangles is several times slower).
-    std::vector<int> parent(mesh->vertices_.size());
-    for (size_t i = 0; i < parent.size(); ++i) parent[i] = int(i);
-    auto find = [&](int x) {
-      while (parent[size_t(x)] != x) {
-        parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
-        x = parent[size_t(x)];
-      }
-      return x;
-    };
-    for (const Eigen::Vector3i& t : mesh->triangles_) {
-      const int a = find(t[0]);
-      for (int k = 1; k < 3; ++k) {
-        const int b = find(t[k]);
-        if (a != b) parent[size_t(b)] = a;
-      }
-    }
-    std::vector<long> count(parent.size(), 0);
-    for (const Eigen::Vector3i& t : mesh->triangles_) ++count[size_t(find(t[0]))];
-    const long largest = *std::max_element(count.begin(), count.end());
+    const TrianglePieces pieces = triangle_pieces(*mesh);
+    const long largest = *std::max_element(pieces.triangles_per_piece.begin(), pieces.triangles_per_piece.end());
     std::vector<bool> remove(mesh->triangles_.size(), false);
     for (size_t t = 0; t < mesh->triangles_.size(); ++t)
-      remove[t] = double(count[size_t(find(mesh->triangles_[t][0]))]) < o.min_component_fraction * double(largest);
+      remove[t] = double(pieces.triangles_per_piece[size_t(pieces.piece_of_triangle[t])]) <
+                  o.min_component_fraction * double(largest);
     mesh->RemoveTrianglesByMask(remove);
     mesh->RemoveUnreferencedVertices();
   }
