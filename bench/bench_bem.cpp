@@ -20,6 +20,8 @@
 //    at inner step j.
 // Peak memory: VmHWM of /proc/self/status, reset before each phase by writing
 // 5 to /proc/self/clear_refs (so each phase reports its own peak resident set).
+#include <sys/resource.h>
+#include <unistd.h>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -27,8 +29,6 @@
 #include <fstream>
 #include <string>
 #include <thread>
-#include <sys/resource.h>
-#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
@@ -44,9 +44,7 @@ using namespace metrobot::acoustics;
 
 namespace {
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 double status_mb(const char* key) {
   std::ifstream in("/proc/self/status");
@@ -131,8 +129,9 @@ nlohmann::json run_case(double h, double f) {
   c0 = cpu_s();
   Eigen::VectorXcd b(n), x = Eigen::VectorXcd::Zero(n);
   for (int i = 0; i < n; ++i) b(i) = p[i];
-  const GmresResult g = gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { parallel_matvec(A, v, w, so.threads); },
-                              b, x, so.gmres_tolerance, so.gmres_restart, so.gmres_max_iterations);
+  const GmresResult g =
+      gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { parallel_matvec(A, v, w, so.threads); }, b, x,
+            so.gmres_tolerance, so.gmres_restart, so.gmres_max_iterations);
   const double t_solve = now_s() - t0, cpu_solve = cpu_s() - c0;
   const double mem_solve = status_mb("VmHWM:");
 
@@ -165,9 +164,10 @@ nlohmann::json run_case(double h, double f) {
               mem_solve, g.iterations, g.residual_rel, flops_solve / t_solve / 1e9);
   std::printf("assembly+solve  %8.2f s   (matrix %.2f GB complex<double>)\n", t_asm + t_solve,
               double(n) * n * 16 / 1e9);
-  std::printf("process CPU time: assembly %.2f s, solve %.2f s (wall x threads would be %.2f / %.2f s: the machine "
-              "is shared when CPU < wall x 2)\n",
-              cpu_asm, cpu_solve, 2 * t_asm, 2 * t_solve);
+  std::printf(
+      "process CPU time: assembly %.2f s, solve %.2f s (wall x threads would be %.2f / %.2f s: the machine "
+      "is shared when CPU < wall x 2)\n",
+      cpu_asm, cpu_solve, 2 * t_asm, 2 * t_solve);
   std::printf("predict (100)   %8.2f s   relative L2 error vs analytic %.3e\n", t_pred, err);
   j["h_m"] = h;
   j["geodesic_frequency"] = nu;

@@ -46,9 +46,10 @@ int main(int argc, char** argv) {
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     const Eigen::Matrix4d M = r.T_target_source.matrix();
-    std::printf("{\"mode\":\"%s\",\"points\":%zu,\"time_s\":%.6f,\"fitness\":%.6f,\"rmse_m\":%.9f,"
-                "\"t\":[%.9f,%.9f,%.9f]}\n",
-                mode, src.points_m.size(), best, r.fitness, r.inlier_rmse_m, M(0, 3), M(1, 3), M(2, 3));
+    std::printf(
+        "{\"mode\":\"%s\",\"points\":%zu,\"time_s\":%.6f,\"fitness\":%.6f,\"rmse_m\":%.9f,"
+        "\"t\":[%.9f,%.9f,%.9f]}\n",
+        mode, src.points_m.size(), best, r.fitness, r.inlier_rmse_m, M(0, 3), M(1, 3), M(2, 3));
   }
   return 0;
 }

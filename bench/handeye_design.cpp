@@ -28,9 +28,10 @@ double quantile(std::vector<double> v, double q) {
 
 int main(int argc, char** argv) {
   if (argc > 1 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::printf("usage: handeye_design [TRIALS]   (default 200)\n"
-                "Compares hand-eye pose designs over TRIALS seeded trials (camera 2 mrad / 1 mm, robot 0.5 mrad /\n"
-                "0.1 mm per axis): median, 99th percentile and maximum of the true errors per design.\n");
+    std::printf(
+        "usage: handeye_design [TRIALS]   (default 200)\n"
+        "Compares hand-eye pose designs over TRIALS seeded trials (camera 2 mrad / 1 mm, robot 0.5 mrad /\n"
+        "0.1 mm per axis): median, 99th percentile and maximum of the true errors per design.\n");
     return 0;
   }
   const int trials = argc > 1 ? std::atoi(argv[1]) : 200;
@@ -60,8 +61,18 @@ int main(int argc, char** argv) {
       {"24 stations, rolls cycling +-1.5..., tilt 0.15", {p3, p4, p6}, 8, {-1.5, -0.5, 0.5, 1.5}, 0.15, true},
       {"24 stations, rolls cycling 0,2.1,-2.1", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0, true},
       {"5 lat 15-75 deg x 8 az, look-at (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0}, 0},
-      {"5 lat x 8 az, rolls cycling 0,2.1,-2.1 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0, true},
-      {"5 lat x 8 az, rolls cycling 0,+-2.1, tilt 0.25 (40)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {0.0, 2.1, -2.1}, 0.25, true},
+      {"5 lat x 8 az, rolls cycling 0,2.1,-2.1 (40)",
+       {M_PI / 12, p6, p4, p3, 5 * M_PI / 12},
+       8,
+       {0.0, 2.1, -2.1},
+       0,
+       true},
+      {"5 lat x 8 az, rolls cycling 0,+-2.1, tilt 0.25 (40)",
+       {M_PI / 12, p6, p4, p3, 5 * M_PI / 12},
+       8,
+       {0.0, 2.1, -2.1},
+       0.25,
+       true},
       {"3 lat x 8 az x rolls 0,+-2.1 (72)", {p3, p4, p6}, 8, {0.0, 2.1, -2.1}, 0},
       {"5 lat x 8 az x rolls +-0.5, tilt 0.25 (80)", {M_PI / 12, p6, p4, p3, 5 * M_PI / 12}, 8, {-0.5, 0.5}, 0.25},
   };

@@ -87,3 +87,6 @@ set_tests_properties(Report.CheckerCatchesBrokenPages PROPERTIES TIMEOUT 300 LAB
 add_test(NAME Docs.EveryConfigKeyIsDocumented
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/docs/check_config_doc.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(Docs.EveryConfigKeyIsDocumented PROPERTIES LABELS unit)
+add_test(NAME Style.ClangFormat
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/style/check_format.sh ${CMAKE_SOURCE_DIR})
+set_tests_properties(Style.ClangFormat PROPERTIES LABELS unit)

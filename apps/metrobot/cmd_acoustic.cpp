@@ -76,13 +76,17 @@ void add_simulate(CLI::App& parent, Commands& commands) {
                   "relative pressure noise, standard deviation as a fraction of |P| (0.05 = 5 %; optional; default "
                   "0: noise-free)")
       ->capture_default_str();
-  sim->add_flag("--biased-noise", job->biased_noise, "biased model P (1 + e_a) exp(i e_phi) (amplitude and phase errors; the mean shrinks) instead of circular noise");
+  sim->add_flag(
+      "--biased-noise", job->biased_noise,
+      "biased model P (1 + e_a) exp(i e_phi) (amplitude and phase errors; the mean shrinks) instead of circular noise");
   sim->add_option("--biased-phase-sigma", job->biased_phase_sigma_rad,
                   "phase sigma of the biased model, rad (default: --sigma-measure)");
   sim->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
   sim->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
   sim->add_option("--seed", job->seed, "random seed")->capture_default_str();
-  sim->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")->required();
+  sim->add_option("--output", job->output,
+                  "CSV x,y,z,frequency,re,im (provenance in OUTPUT.json beside it: the .csv extension replaced)")
+      ->required();
   commands.on(sim, [job]() {
     std::fputs(jobs::run_acoustic_simulate(*job).brief_report().c_str(), stdout);
     return 0;
@@ -92,10 +96,13 @@ void add_simulate(CLI::App& parent, Commands& commands) {
 // `acoustic predict`
 void add_predict(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::AcousticPredictJob>();
-  auto* pr = parent.add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
+  auto* pr =
+      parent.add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
   pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
       ->required();
-  pr->add_option("--targets", job->targets, "CSV x,y,z (m, in the frame of the measurements, e.g. the robot base frame)")->required();
+  pr->add_option("--targets", job->targets,
+                 "CSV x,y,z (m, in the frame of the measurements, e.g. the robot base frame)")
+      ->required();
   pr->add_option("--method", job->method,
                  "expansion | equivalent-sources | bem-cl (combined layer) | bem-sl (single layer; fails at interior "
                  "eigenfrequencies)")
@@ -119,10 +126,13 @@ void add_predict(CLI::App& parent, Commands& commands) {
                  "bem-*: relative error target of each element integral")
       ->capture_default_str();
   pr->add_option("--gmres-tolerance", job->gmres_tolerance, "bem-*: GMRES relative residual")->capture_default_str();
-  pr->add_option("--lu-max-unknowns", job->lu_max_unknowns, "bem-*: dense LU up to this size, GMRES above (< 0: 300 for bem-cl, 1500 for bem-sl)")
+  pr->add_option("--lu-max-unknowns", job->lu_max_unknowns,
+                 "bem-*: dense LU up to this size, GMRES above (< 0: 300 for bem-cl, 1500 for bem-sl)")
       ->capture_default_str();
   pr->add_option("--threads", job->threads, "bem-*: assembly / matvec threads")->capture_default_str();
-  pr->add_option("--center", job->center, "expansion / retraction centre x,y,z, m, in the frame of the measurements (default: fitted sphere centre)");
+  pr->add_option(
+      "--center", job->center,
+      "expansion / retraction centre x,y,z, m, in the frame of the measurements (default: fitted sphere centre)");
   pr->add_option("--order", job->order,
                  "spherical-wave expansion order N (default ceil(k r_src) + 3 from the source region)");
   pr->add_option("--source-radius", job->source_radius_m,
@@ -136,7 +146,10 @@ void add_predict(CLI::App& parent, Commands& commands) {
       ->capture_default_str();
   pr->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
   pr->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
-  pr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension replaced; per-target validity, reliability)")->required();
+  pr->add_option("--output", job->output,
+                 "CSV x,y,z,frequency,re,im at the targets (sidecar OUTPUT.json beside it: the .csv extension "
+                 "replaced; per-target validity, reliability)")
+      ->required();
   commands.on(pr, [job]() {
     const auto s = jobs::run_acoustic_predict(*job);
     std::fputs(s.brief_report().c_str(), stdout);
@@ -178,8 +191,8 @@ void add_collect(CLI::App& parent, Commands& commands) {
 // `acoustic campaign`
 void add_campaign(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::AcousticCampaignJob>();
-  auto* c = parent.add_subcommand("campaign",
-                               "microphone campaign on the runner, reconstruction, prediction and report (resumable)");
+  auto* c = parent.add_subcommand(
+      "campaign", "microphone campaign on the runner, reconstruction, prediction and report (resumable)");
   c->add_option("config", job->config, "campaign YAML (trajectory acoustic_mesh, device microphone)")->required();
   c->add_option("--output", job->output, "directory: journal/, measurements.csv, prediction.csv, report.html")
       ->required();
@@ -205,9 +218,10 @@ void add_campaign(CLI::App& parent, Commands& commands) {
 void add_transfer(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::AcousticTransferJob>();
   auto* tr = parent.add_subcommand("transfer",
-                                "transfer functions from recordings: Farina sweep deconvolution or Welch H1 -> CSV "
-                                "x,y,z,frequency,re,im (Pa) + coherence in the .json");
-  tr->add_option("--recordings", job->recordings, "directory with recordings.csv and recordings.yaml (docs/RECORDINGS.md)")
+                                   "transfer functions from recordings: Farina sweep deconvolution or Welch H1 -> CSV "
+                                   "x,y,z,frequency,re,im (Pa) + coherence in the .json");
+  tr->add_option("--recordings", job->recordings,
+                 "directory with recordings.csv and recordings.yaml (docs/RECORDINGS.md)")
       ->required();
   tr->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (m, Hz, Pa; + .json sidecar)")->required();
   tr->add_option("--method", job->method, "farina (sweep deconvolution, harmonics separated) | welch (H1 vs reference)")
@@ -218,17 +232,20 @@ void add_transfer(CLI::App& parent, Commands& commands) {
   const signal::DeconvolutionOptions d;
   const signal::WelchOptions w;
   tr->add_option("--ir-pre", job->ir_pre_s, fmt::format("farina: window before t = 0, s (default {})", d.ir_pre_s));
-  tr->add_option("--ir-length", job->ir_length_s, fmt::format("farina: window after t = 0, s (default {})", d.ir_length_s));
+  tr->add_option("--ir-length", job->ir_length_s,
+                 fmt::format("farina: window after t = 0, s (default {})", d.ir_length_s));
   tr->add_option("--ir-fade-out", job->ir_fade_out_s,
                  fmt::format("farina: half-Hann fall at the window end, s (default {})", d.ir_fade_out_s));
   tr->add_option("--regularisation", job->regularisation,
                  fmt::format("farina: in-band regularisation relative to max |X|^2 (default {})", d.regularisation));
   tr->add_option("--harmonics", job->harmonics,
                  fmt::format("farina: highest harmonic order separated (default {})", d.harmonics));
-  tr->add_option("--segment", job->segment, fmt::format("welch: segment length, samples (default {})", w.segment_length));
+  tr->add_option("--segment", job->segment,
+                 fmt::format("welch: segment length, samples (default {})", w.segment_length));
   tr->add_option("--overlap", job->overlap, fmt::format("welch: segment overlap fraction (default {})", w.overlap));
-  tr->add_option("--align-delay", job->align_delay,
-                 fmt::format("welch: true | false, remove the bulk delay before averaging (default {})", w.align_delay));
+  tr->add_option(
+      "--align-delay", job->align_delay,
+      fmt::format("welch: true | false, remove the bulk delay before averaging (default {})", w.align_delay));
   commands.on(tr, [job]() {
     std::fputs(jobs::run_acoustic_transfer(*job).brief_report().c_str(), stdout);
     return 0;
@@ -238,7 +255,8 @@ void add_transfer(CLI::App& parent, Commands& commands) {
 }  // namespace
 
 void add_acoustic_verb(CLI::App& app, Commands& commands) {
-  auto* ac = app.add_subcommand("acoustic", "acoustic measurement meshes, simulated measurements, field reconstruction");
+  auto* ac =
+      app.add_subcommand("acoustic", "acoustic measurement meshes, simulated measurements, field reconstruction");
   ac->require_subcommand(1);
   auto* mesh = ac->add_subcommand("mesh", "measurement meshes");
   mesh->require_subcommand(1);

@@ -24,12 +24,12 @@ void add_sampling(CLI::App* c, calib::SamplingOptions& so, std::string& center) 
       ->capture_default_str();
   c->add_option("--table-height", so.table_height_m, "z of the table plane in the robot base frame, m")
       ->capture_default_str();
-  c->add_option("--clearance", so.clearance_m,
-                "markers and distal link origins stay this far above the table plane, m")
+  c->add_option("--clearance", so.clearance_m, "markers and distal link origins stay this far above the table plane, m")
       ->capture_default_str();
   c->add_option("--scan-center", center, "scan sampler: point looked at, x,y,z in the robot base frame, m")
       ->default_str("0.5,0,0.15");
-  c->add_option("--scan-radius", so.scan_radius_m, "scan sampler: distance of the tool-link origin from --scan-center, m")
+  c->add_option("--scan-radius", so.scan_radius_m,
+                "scan sampler: distance of the tool-link origin from --scan-center, m")
       ->capture_default_str();
 }
 
@@ -49,7 +49,6 @@ void parse_center(const std::string& s, calib::SamplingOptions& so) {
   if (v.size() != 3) throw InputError("", 0, "--scan-center", "expected three values x,y,z in metres", s);
   so.scan_center_m = Vec3(v[0], v[1], v[2]);
 }
-
 
 struct SelectArgs {
   jobs::SelectJob job;
@@ -74,7 +73,8 @@ void add_select(CLI::App& cal, Commands& commands) {
   auto* sel = cal.add_subcommand("select", "pick the K most informative of N reachable candidate configurations");
   sel->add_option("--robot", a->job.robot, "URDF file (or shipped name: panda, ur10e)")->required();
   sel->add_option("--tool-link", a->job.tool_link, "link carrying the markers")->required();
-  sel->add_option("--markers", a->job.markers, "markers YAML (key markers: list of [x,y,z] m, tool-link frame)")->required();
+  sel->add_option("--markers", a->job.markers, "markers YAML (key markers: list of [x,y,z] m, tool-link frame)")
+      ->required();
   sel->add_option("--candidates", a->job.candidates, "number of reachable candidates sampled")->capture_default_str();
   sel->add_option("--select", a->job.select,
                   "number of configurations to keep (at least the minimum the parameters need: Panda 6, UR10e 5 with 7 "
@@ -104,10 +104,12 @@ void add_simulate(CLI::App& cal, Commands& commands) {
   sim->add_option("--robot", a->job.robot, "URDF file (or shipped name)")->required();
   sim->add_option("--tool-link", a->job.tool_link, "link carrying the markers (default: the longest chain's leaf)");
   sim->add_option("--markers", a->job.markers, "markers YAML (list of [x,y,z] m, tool-link frame)")->required();
-  auto* oc = sim->add_option("--configs", a->job.configs, "number of random reachable configurations (no default: give this or --configs-file)");
+  auto* oc = sim->add_option("--configs", a->job.configs,
+                             "number of random reachable configurations (no default: give this or --configs-file)");
   auto* of = sim->add_option("--configs-file", a->job.configs_file, "configurations to measure (CSV q1..qN, rad)");
   oc->excludes(of);
-  sim->add_option("--validation-configs", a->job.validation_configs, "fresh validation configurations")->capture_default_str();
+  sim->add_option("--validation-configs", a->job.validation_configs, "fresh validation configurations")
+      ->capture_default_str();
   sim->add_option("--noise-mm", a->noise_mm, "tracker noise per axis, mm (Gaussian, tracker frame)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 10.0));
@@ -135,7 +137,8 @@ void add_identify(CLI::App& cal, Commands& commands) {
   auto* idf = cal.add_subcommand("identify", "identify the kinematic parameters from tracker measurements");
   idf->add_option("--robot", a->job.robot, "URDF file (or shipped name)")->required();
   idf->add_option("--tool-link", a->job.tool_link, "link carrying the markers")->required();
-  idf->add_option("--markers", a->job.markers, "markers YAML (nominal marker positions, m, tool-link frame)")->required();
+  idf->add_option("--markers", a->job.markers, "markers YAML (nominal marker positions, m, tool-link frame)")
+      ->required();
   idf->add_option("--measurements", a->job.measurements,
                   "measurement CSV (q1..qN in rad, m1_x..mM_z in m, tracker frame; nan = not seen)")
       ->required();
@@ -189,13 +192,15 @@ void add_compensate(CLI::App& cal, Commands& commands) {
                   "largest joint change from the seed / nominal command, rad; targets needing more (another IK "
                   "branch) are refused")
       ->capture_default_str();
-  cmp->add_option("--seed", a->job.seed, "random seed (IK restarts of targets without a seed command)")->capture_default_str();
+  cmp->add_option("--seed", a->job.seed, "random seed (IK restarts of targets without a seed command)")
+      ->capture_default_str();
   cmp->add_option("--output", a->job.output,
                   "output CSV q1..qN (rad; nan when refused),position_error_mm,rotation_error_mrad,"
                   "max_joint_change_rad,ok; reasons in OUTPUT.json")
       ->required();
-  cmp->footer("Exit status: 0 every target reached; 4 some targets refused or not reached (ok = 0, reason in "
-              "OUTPUT.json); 2 bad input.");
+  cmp->footer(
+      "Exit status: 0 every target reached; 4 some targets refused or not reached (ok = 0, reason in "
+      "OUTPUT.json); 2 bad input.");
 
   commands.on(cmp, [a]() {
     const auto s = jobs::run_compensate(a->job);
@@ -211,7 +216,8 @@ void add_compensate(CLI::App& cal, Commands& commands) {
 }  // namespace
 
 void add_calibrate_verb(CLI::App& app, Commands& commands) {
-  auto* cal = app.add_subcommand("calibrate", "kinematic calibration (joints in rad, lengths in m unless a flag says mm)");
+  auto* cal =
+      app.add_subcommand("calibrate", "kinematic calibration (joints in rad, lengths in m unless a flag says mm)");
   cal->require_subcommand(1);
   add_select(*cal, commands);
   add_simulate(*cal, commands);

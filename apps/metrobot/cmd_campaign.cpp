@@ -37,7 +37,9 @@ void add_campaign_verb(CLI::App& app, Commands& commands) {
                   "journal directory (one that holds the same campaign is resumed; another campaign is refused)")
       ->required();
 
-  auto* resume = camp->add_subcommand("resume", "continue a campaign after a crash, kill or pause, from the plan and the copies of the input files stored in the journal");
+  auto* resume = camp->add_subcommand("resume",
+                                      "continue a campaign after a crash, kill or pause, from the plan and the copies "
+                                      "of the input files stored in the journal");
   resume->add_option("--journal", args->journal, "journal directory")->required();
 
   auto* status = camp->add_subcommand("status", "progress of a campaign");
@@ -54,8 +56,10 @@ void add_campaign_verb(CLI::App& app, Commands& commands) {
   });
   commands.on(status, [args] {
     const auto status = jobs::campaign_status(args->journal);
-    if (args->json) std::printf("%s\n", status.to_json().dump(1).c_str());
-    else std::fputs(status.brief_report().c_str(), stdout);
+    if (args->json)
+      std::printf("%s\n", status.to_json().dump(1).c_str());
+    else
+      std::fputs(status.brief_report().c_str(), stdout);
     return 0;
   });
 }

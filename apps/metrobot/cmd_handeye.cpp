@@ -32,7 +32,8 @@ void add_handeye_verb(CLI::App& app, Commands& commands) {
     auto method = std::make_shared<std::string>(handeye::to_string(job->solve.method));
     auto loss = std::make_shared<std::string>(to_string(job->solve.loss));
     auto* s = he->add_subcommand("solve", "solve the hand-eye transform from robot and camera poses");
-    s->add_option("--robot-poses", job->robot_poses, "CSV x,y,z,qx,qy,qz,qw of T_base_flange (m, quaternion scalar last)")
+    s->add_option("--robot-poses", job->robot_poses,
+                  "CSV x,y,z,qx,qy,qz,qw of T_base_flange (m, quaternion scalar last)")
         ->required();
     s->add_option("--camera-poses", job->camera_poses, "CSV x,y,z,qx,qy,qz,qw of T_camera_target, one per robot pose")
         ->required();
@@ -75,7 +76,8 @@ void add_handeye_verb(CLI::App& app, Commands& commands) {
     s->add_option("--rolls", job->simulation.rolls_rad, "camera rolls about the optical axis, rad")
         ->delimiter(',')
         ->capture_default_str();
-    s->add_option("--roll-mode", *roll_mode, "cycle: station n takes rolls[n % count]; repeat: every station at every roll")
+    s->add_option("--roll-mode", *roll_mode,
+                  "cycle: station n takes rolls[n % count]; repeat: every station at every roll")
         ->check(CLI::IsMember({"cycle", "repeat"}))
         ->capture_default_str();
     s->add_option("--tilt", job->simulation.tilt_rad, "optical axis off the target by +-tilt (alternating), rad")

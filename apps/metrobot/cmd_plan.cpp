@@ -10,7 +10,8 @@ using namespace metrobot;
 
 void add_plan_verb(CLI::App& app, Commands& commands) {
   auto job = std::make_shared<jobs::PlanJob>();
-  auto* cmd = app.add_subcommand("plan", "which waypoints of a measurement trajectory are reachable in a cell, and why not");
+  auto* cmd =
+      app.add_subcommand("plan", "which waypoints of a measurement trajectory are reachable in a cell, and why not");
   cmd->add_option("--robot", job->robot, "URDF file (or shipped name: panda, ur10e)")->required();
   cmd->add_option("--tool-link", job->tool_link, "tip link (default: the longest chain's leaf)");
   cmd->add_option("--cell", job->cell, "cell YAML (objects, studied_object)");

@@ -24,20 +24,21 @@ struct RunArgs {
 void print_run_summary(nlohmann::json& s) {
   std::printf("metrobot run (seed %lu): %s, %d parameters, %d configurations\n", s["seed"].get<unsigned long>(),
               s["robot"].get<std::string>().c_str(), s["n_parameters"].get<int>(), s["configurations"].get<int>());
-  std::printf("  calibration accuracy on %d fresh configurations (mean marker error vs truth): %.3f mm -> %.4f mm "
-              "(RMS %.3f -> %.4f mm), identification %.3f s\n",
-              s["validation_configurations"].get<int>(), s["before_mean_mm"].get<double>(),
-              s["after_mean_mm"].get<double>(), s["before_rms_mm"].get<double>(), s["after_rms_mm"].get<double>(),
-              s["identification_time_s"].get<double>());
+  std::printf(
+      "  calibration accuracy on %d fresh configurations (mean marker error vs truth): %.3f mm -> %.4f mm "
+      "(RMS %.3f -> %.4f mm), identification %.3f s\n",
+      s["validation_configurations"].get<int>(), s["before_mean_mm"].get<double>(), s["after_mean_mm"].get<double>(),
+      s["before_rms_mm"].get<double>(), s["after_rms_mm"].get<double>(), s["identification_time_s"].get<double>());
   for (const auto& c : s["curve"])
     std::printf("  %3d configurations: selected %.4f mm, random %.4f ± %.4f mm (validation RMS vs truth)\n",
                 c["configurations"].get<int>(), c["selected_rms_mm"].get<double>(), c["random_rms_mm"].get<double>(),
                 c["random_std_mm"].get<double>());
   if (!s["cell"].is_null())
-    std::printf("  cell: %d of %d waypoints of the spherical campaign reachable with the calibrated robot "
-                "(median IK %.1f ms per pose, planning %.1f ms per waypoint)\n",
-                s["cell"]["reachable"].get<int>(), s["cell"]["total"].get<int>(),
-                1e3 * s["cell"]["median_ik_time_s"].get<double>(), 1e3 * s["cell"]["median_planning_time_s"].get<double>());
+    std::printf(
+        "  cell: %d of %d waypoints of the spherical campaign reachable with the calibrated robot "
+        "(median IK %.1f ms per pose, planning %.1f ms per waypoint)\n",
+        s["cell"]["reachable"].get<int>(), s["cell"]["total"].get<int>(),
+        1e3 * s["cell"]["median_ik_time_s"].get<double>(), 1e3 * s["cell"]["median_planning_time_s"].get<double>());
   if (!s["campaign"].is_null())
     std::printf("  campaign: %d of %d waypoints measured, %d skipped, %d failed (journal %s)\n",
                 s["campaign"]["measured"].get<int>(), s["campaign"]["total"].get<int>(),
@@ -45,35 +46,38 @@ void print_run_summary(nlohmann::json& s) {
                 s["campaign"]["journal"].get<std::string>().c_str());
   if (!s["scan"].is_null()) {
     const auto& sc = s["scan"];
-    std::printf("  scan: %s, hand-eye error %.2f mm / %.2f mrad after calibration (%.1f mm / %.1f mrad before); "
-                "mesh in the robot frame: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f\n",
-                sc["what"].get<std::string>().c_str(), 1e3 * sc["handeye_after_m"].get<double>(),
-                1e3 * sc["handeye_after_rad"].get<double>(), 1e3 * sc["handeye_before_m"].get<double>(),
-                1e3 * sc["handeye_before_rad"].get<double>(), 1e3 * sc["chamfer_m"].get<double>(),
-                sc["fscore_0_5mm"].get<double>(), sc["fscore_1mm"].get<double>());
+    std::printf(
+        "  scan: %s, hand-eye error %.2f mm / %.2f mrad after calibration (%.1f mm / %.1f mrad before); "
+        "mesh in the robot frame: Chamfer %.3f mm, F@0.5mm %.3f, F@1mm %.3f\n",
+        sc["what"].get<std::string>().c_str(), 1e3 * sc["handeye_after_m"].get<double>(),
+        1e3 * sc["handeye_after_rad"].get<double>(), 1e3 * sc["handeye_before_m"].get<double>(),
+        1e3 * sc["handeye_before_rad"].get<double>(), 1e3 * sc["chamfer_m"].get<double>(),
+        sc["fscore_0_5mm"].get<double>(), sc["fscore_1mm"].get<double>());
     if (sc.contains("nominal"))
-      std::printf("  scan believing the nominal URDF instead (same true robot, same seed): Chamfer %.3f mm, "
-                  "F@0.5mm %.3f (camera placed %.3f mm RMS off by the kinematics vs %.3f mm calibrated)\n",
-                  1e3 * sc["nominal"]["chamfer_m"].get<double>(), sc["nominal"]["fscore_0_5mm"].get<double>(),
-                  1e3 * sc["nominal"]["camera_position_rms_error_kinematic_m"].get<double>(),
-                  1e3 * sc["calibrated"]["camera_position_rms_error_kinematic_m"].get<double>());
+      std::printf(
+          "  scan believing the nominal URDF instead (same true robot, same seed): Chamfer %.3f mm, "
+          "F@0.5mm %.3f (camera placed %.3f mm RMS off by the kinematics vs %.3f mm calibrated)\n",
+          1e3 * sc["nominal"]["chamfer_m"].get<double>(), sc["nominal"]["fscore_0_5mm"].get<double>(),
+          1e3 * sc["nominal"]["camera_position_rms_error_kinematic_m"].get<double>(),
+          1e3 * sc["calibrated"]["camera_position_rms_error_kinematic_m"].get<double>());
   }
   if (!s["acoustics"].is_null()) {
     const auto& a = s["acoustics"];
-    std::printf("  acoustics: %d of %zu microphone points measured with the calibrated robot; %s prediction on the "
-                "circle:",
-                a["measured"].get<int>(), a["points"].get<size_t>(), a["method"].get<std::string>().c_str());
+    std::printf(
+        "  acoustics: %d of %zu microphone points measured with the calibrated robot; %s prediction on the "
+        "circle:",
+        a["measured"].get<int>(), a["points"].get<size_t>(), a["method"].get<std::string>().c_str());
     for (const auto& f : a["frequencies"])
       std::printf(" %g Hz %.2e;", f["frequency_hz"].get<double>(), f["relative_l2_error"].get<double>());
     std::printf("\n");
     if (a.contains("noise_study"))
-      std::printf("  acoustics noise study (5 %%): error %.3g -> %.3g from %d to %d points; reference setup's biased model "
-                  "amplitude gain %.4f (expected %.4f)\n",
-                  a["noise_study"]["error_unbiased"].front().get<double>(),
-                  a["noise_study"]["error_unbiased"].back().get<double>(),
-                  a["noise_study"]["points"].front().get<int>(), a["noise_study"]["points"].back().get<int>(),
-                  a["noise_study"]["gain_biased"].back().get<double>(),
-                  a["noise_study"]["expected_biased_gain"].get<double>());
+      std::printf(
+          "  acoustics noise study (5 %%): error %.3g -> %.3g from %d to %d points; reference setup's biased model "
+          "amplitude gain %.4f (expected %.4f)\n",
+          a["noise_study"]["error_unbiased"].front().get<double>(),
+          a["noise_study"]["error_unbiased"].back().get<double>(), a["noise_study"]["points"].front().get<int>(),
+          a["noise_study"]["points"].back().get<int>(), a["noise_study"]["gain_biased"].back().get<double>(),
+          a["noise_study"]["expected_biased_gain"].get<double>());
   }
   if (s["acoustics"].is_object() && s["acoustics"].contains("nominal")) {
     std::printf("  acoustics believing the nominal URDF instead (same true robot, same seed):");
@@ -88,10 +92,13 @@ void print_run_summary(nlohmann::json& s) {
 
 void add_run_verb(CLI::App& app, Commands& commands) {
   auto args = std::make_shared<RunArgs>();
-  auto* run = app.add_subcommand("run", "the main job on the embedded simulated default: calibrate, (scan, acoustics), report");
-  run->add_option("config", args->config, "YAML configuration (optional; defaults are built in)")->check(CLI::ExistingFile);
+  auto* run =
+      app.add_subcommand("run", "the main job on the embedded simulated default: calibrate, (scan, acoustics), report");
+  run->add_option("config", args->config, "YAML configuration (optional; defaults are built in)")
+      ->check(CLI::ExistingFile);
   run->add_option("-o,--output", args->output, "output directory")->capture_default_str();
-  run->add_option("--seed", args->seed, "override the configuration's seed (default: the configuration's; 42 built in)");
+  run->add_option("--seed", args->seed,
+                  "override the configuration's seed (default: the configuration's; 42 built in)");
   commands.on(run, [args, run]() {
     jobs::RunConfig cfg = args->config.empty() ? jobs::RunConfig{} : jobs::RunConfig::from_yaml(args->config);
     if (run->count("--seed")) cfg.seed = args->seed;

@@ -19,22 +19,26 @@ namespace {
 
 void add_scan_evaluate(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::ScanEvaluateJob>();
-  auto* ev = parent.add_subcommand("evaluate", "quality of a reconstruction against a reference mesh (accuracy, "
-                                             "completeness, Chamfer, F-score, Hausdorff 95), absolute and aligned");
+  auto* ev = parent.add_subcommand("evaluate",
+                                   "quality of a reconstruction against a reference mesh (accuracy, "
+                                   "completeness, Chamfer, F-score, Hausdorff 95), absolute and aligned");
   ev->add_option("--reconstruction", job->reconstruction, "PLY point cloud or mesh, robot base frame, m")->required();
-  ev->add_option("--reference", job->reference,
-                 "reference mesh (.ply .stl .obj ...) or bunny | box:SX,SY,SZ | cylinder:R,H | sphere:R | composite[:L]")
+  ev->add_option(
+        "--reference", job->reference,
+        "reference mesh (.ply .stl .obj ...) or bunny | box:SX,SY,SZ | cylinder:R,H | sphere:R | composite[:L]")
       ->required();
   ev->add_option("--reference-pose", job->reference_pose, std::string("T_base_object: ") + jobs::kPoseArgHelp);
   auto* sc = ev->add_option("--scale", job->scale, "uniform scale of the reference about its origin (default: none)");
-  auto* sz = ev->add_option("--size-m", job->size_m, "scale the reference so that its largest extent is this, m (default: none)");
+  auto* sz = ev->add_option("--size-m", job->size_m,
+                            "scale the reference so that its largest extent is this, m (default: none)");
   sc->excludes(sz);
   ev->add_option("--views", job->views,
                  "camera poses T_base_camera for the observability mask: CSV x,y,z,qx,qy,qz,qw or JSON list of 4x4");
   ev->add_option("--camera", job->camera, "camera model of the views: d435 | d405")->capture_default_str();
   ev->add_option("--samples", job->samples, "reference surface samples")->capture_default_str();
   ev->add_option("--seed", job->seed, "sampling seed")->capture_default_str();
-  ev->add_option("--align-max-distance", job->align_max_distance_m, "ICP correspondence distance for the aligned metrics, m")
+  ev->add_option("--align-max-distance", job->align_max_distance_m,
+                 "ICP correspondence distance for the aligned metrics, m")
       ->capture_default_str();
   auto no_align_flag = std::make_shared<bool>(false);
   ev->add_flag("--no-align", *no_align_flag, "absolute metrics only");
@@ -48,19 +52,22 @@ void add_scan_evaluate(CLI::App& parent, Commands& commands) {
   });
 }
 
-
 void add_scan_reconstruct(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::ScanReconstructJob>();
-  auto* rc = parent.add_subcommand("reconstruct", "register and fuse a directory of depth frames into a mesh (robot frame)");
+  auto* rc =
+      parent.add_subcommand("reconstruct", "register and fuse a directory of depth frames into a mesh (robot frame)");
   rc->add_option("--frames", job->frames, "directory of frame_NNNNNN.json + .depth.f32")->required();
   rc->add_option("--output", job->output, "output directory: mesh.ply, cloud.ply, poses.csv, reconstruction.json")
       ->required();
-  rc->add_option("--handeye", job->handeye, "hand-eye JSON with T_flange_camera, or 'identity' (default: the handeye.json `scan run` wrote for "
+  rc->add_option("--handeye", job->handeye,
+                 "hand-eye JSON with T_flange_camera, or 'identity' (default: the handeye.json `scan run` wrote for "
                  "FRAMES = OUT/campaign/data, else FRAMES/handeye.json; none found: exit 2)");
   rc->add_option("--method", job->method, "none | sequential | pose-graph")->capture_default_str();
   rc->add_option("--reference", job->reference, "reference object (bunny, sphere:R, mesh file) for the object pose");
-  rc->add_option("--reference-pose", job->reference_pose, std::string("start of the object-pose ICP, T_base_object: ") + jobs::kPoseArgHelp + "; without it the reference is found by "
-                 "global registration (FPFH + RANSAC), then ICP");
+  rc->add_option("--reference-pose", job->reference_pose,
+                 std::string("start of the object-pose ICP, T_base_object: ") + jobs::kPoseArgHelp +
+                     "; without it the reference is found by "
+                     "global registration (FPFH + RANSAC), then ICP");
   commands.on(rc, [job]() {
     jobs::ScanReconstructSummary summary;
     try {
@@ -69,8 +76,8 @@ void add_scan_reconstruct(CLI::App& parent, Commands& commands) {
       std::printf("stopped before the end of the reconstruction: nothing written; run the same command again\n");
       return exit_code::kPaused;
     }
-    std::printf("%s\nwrote %s/{mesh.ply, cloud.ply, poses.csv, reconstruction.json}\n",
-                summary.brief_report.c_str(), job->output.c_str());
+    std::printf("%s\nwrote %s/{mesh.ply, cloud.ply, poses.csv, reconstruction.json}\n", summary.brief_report.c_str(),
+                job->output.c_str());
     return 0;
   });
 }

@@ -14,7 +14,8 @@ void add_tool_verb(CLI::App& app, Commands& commands) {
   tool->require_subcommand(1);
   auto* create = tool->add_subcommand("create", "tool description (inflated collision mesh, TCP) from an STL/OBJ mesh");
   create->add_option("--mesh", job->mesh, "tool mesh (STL/OBJ, flange frame, metres)")->required();
-  create->add_option("--tcp", job->tcp, std::string("TCP pose in the flange frame: ") + jobs::kPoseArgHelp)->capture_default_str();
+  create->add_option("--tcp", job->tcp, std::string("TCP pose in the flange frame: ") + jobs::kPoseArgHelp)
+      ->capture_default_str();
   create->add_option("--safety-distance", job->safety_distance_m, "collision mesh inflation, m")->capture_default_str();
   create->add_option("--mass", job->mass_kg, "tool mass, kg")->capture_default_str();
   create->add_option("--scale", job->scale, "mesh unit scale (0.001 for a mesh in mm)")->capture_default_str();

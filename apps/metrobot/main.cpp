@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
@@ -56,7 +56,8 @@ void print_suggestion(CLI::App& app, int argc, char** argv) {
       const std::string prev = argv[i - 1];
       for (CLI::App* a = cur; a != nullptr && !is_value; a = a->get_parent())
         for (const CLI::Option* o : a->get_options())
-          if (o->check_name(prev.substr(0, prev.find('=')))) is_value = o->get_expected_min() > 0 && prev.find('=') == std::string::npos;
+          if (o->check_name(prev.substr(0, prev.find('='))))
+            is_value = o->get_expected_min() > 0 && prev.find('=') == std::string::npos;
     }
     if (is_value) continue;
     const std::string hint = did_you_mean(word, names);

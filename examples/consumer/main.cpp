@@ -12,8 +12,8 @@ int main(int argc, char** argv) {
   }
   auto robot = metrobot::RobotModel::from_urdf_file(argv[1]);
   auto markers = metrobot::read_point_list_yaml(argv[3], "markers");
-  auto model = metrobot::calib::CalibrationModel::build(robot.chain(argv[2]), markers,
-                                                        metrobot::calib::MeasurementKind::Points);
+  auto model =
+      metrobot::calib::CalibrationModel::build(robot.chain(argv[2]), markers, metrobot::calib::MeasurementKind::Points);
   std::printf("%d\n", model.n_free());
   return 0;
 }

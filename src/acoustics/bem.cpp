@@ -12,16 +12,16 @@
 #include <limits>
 #include <numeric>
 
-#include <Eigen/Dense>
 #include <fmt/format.h>
+#include <Eigen/Dense>
 
 #include "bem_parallel.hpp"
 #include "bem_quadrature.hpp"
-#include "metrobot/core/strings.hpp"
-#include "metrobot/core/timing.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/gmres.hpp"
 #include "metrobot/core/progress.hpp"
+#include "metrobot/core/strings.hpp"
+#include "metrobot/core/timing.hpp"
 
 namespace metrobot::acoustics {
 
@@ -38,10 +38,14 @@ BemGeometry bem_geometry_from_string(const std::string& text, const std::string&
 
 const char* to_string(BemGeometry g) {
   switch (g) {
-    case BemGeometry::Auto: return "auto";
-    case BemGeometry::Sphere: return "sphere";
-    case BemGeometry::Curved: return "curved";
-    case BemGeometry::Flat: return "flat";
+    case BemGeometry::Auto:
+      return "auto";
+    case BemGeometry::Sphere:
+      return "sphere";
+    case BemGeometry::Curved:
+      return "curved";
+    case BemGeometry::Flat:
+      return "flat";
   }
   return "?";
 }
@@ -55,9 +59,12 @@ BemSolver bem_solver_from_string(const std::string& text, const std::string& fie
 
 const char* to_string(BemSolver s) {
   switch (s) {
-    case BemSolver::Lu: return "lu";
-    case BemSolver::Gmres: return "gmres";
-    case BemSolver::Tikhonov: return "tikhonov";
+    case BemSolver::Lu:
+      return "lu";
+    case BemSolver::Gmres:
+      return "gmres";
+    case BemSolver::Tikhonov:
+      return "tikhonov";
   }
   return "?";
 }
@@ -192,7 +199,8 @@ BemProblem bem_problem(const TriMesh& mesh, const BemProblemOptions& o, const st
   // Area with a high-order rule on each element (4 sub-triangles of the degree-5 rule).
   for (int e = 0; e < ne; ++e)
     for (const auto& q : P.rule5[e]) P.total_area_m2 += q.w;
-  P.curvature_radius_m = P.geometry == BemGeometry::Sphere ? P.sphere_radius_m : std::sqrt(P.total_area_m2 / (4 * M_PI));
+  P.curvature_radius_m =
+      P.geometry == BemGeometry::Sphere ? P.sphere_radius_m : std::sqrt(P.total_area_m2 / (4 * M_PI));
   if (P.elements == ElementKind::P0) {
     P.collocation_m = P.element_center_m;
     P.collocation_normal = center_normal;
@@ -224,7 +232,6 @@ void BemSolveOptions::validate() const {
   medium.validate();
 }
 
-
 BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double frequency_hz, const BemSolveOptions& o) {
   BemSolution sol;
   sol.formulation = o.formulation;
@@ -248,8 +255,8 @@ BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double freq
     sol.density = t.x;
     sol.solver = BemSolver::Tikhonov;
     sol.condition_estimate = t.condition;
-  } else if (n <= (o.lu_max_unknowns >= 0 ? o.lu_max_unknowns
-                                             : (o.formulation == BemFormulation::Single ? 1500 : 300))) {
+  } else if (n <=
+             (o.lu_max_unknowns >= 0 ? o.lu_max_unknowns : (o.formulation == BemFormulation::Single ? 1500 : 300))) {
     const Eigen::MatrixXcd Ac = A;
     Eigen::PartialPivLU<Eigen::MatrixXcd> lu(Ac);
     sol.density = lu.solve(b);
@@ -259,8 +266,9 @@ BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double freq
   } else {
     Progress progress(fmt::format("BEM GMRES ({} unknowns)", n), 1, o.progress && n > 4000);
     Eigen::VectorXcd x = Eigen::VectorXcd::Zero(n);
-    const GmresResult g = gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { parallel_matvec(A, v, w, o.threads); },
-                                b, x, o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
+    const GmresResult g =
+        gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { parallel_matvec(A, v, w, o.threads); }, b, x,
+              o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
     progress.finish();
     sol.density = x;
     sol.solver = BemSolver::Gmres;

@@ -132,7 +132,8 @@ BemMatrix bem_assemble(const BemProblem& P, double k, BemFormulation f, double e
         if (f == BemFormulation::Single)
           assemble_row(P, i, k, o, ev, [&](int j, cd s, cd) { row[j] += s; });
         else
-          assemble_row(P, i, k, o, ev, [&](int j, cd s, cd d) { row[j] += cd(d.real() - eta * s.imag(), d.imag() + eta * s.real()); });
+          assemble_row(P, i, k, o, ev,
+                       [&](int j, cd s, cd d) { row[j] += cd(d.real() - eta * s.imag(), d.imag() + eta * s.real()); });
         if (f == BemFormulation::Combined) row[i] += 0.5;
         evals.fetch_add(ev, std::memory_order_relaxed);
       },

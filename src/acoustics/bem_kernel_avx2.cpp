@@ -81,9 +81,9 @@ __attribute__((target("avx2,fma"))) void batch_kernel_avx2(MB_BEM_BATCH_ARGS) {
     cv = _mm256_xor_pd(cv, _mm256_and_pd(_mm256_or_pd(is1, is2), sign));
     const __m256d g = _mm256_mul_pd(_mm256_mul_pd(_mm256_loadu_pd(W + i), inv4pi), invR);
     const __m256d a = _mm256_mul_pd(g, cv), b = _mm256_xor_pd(_mm256_mul_pd(g, sv), sign);
-    const __m256d dot = _mm256_fmadd_pd(dx, _mm256_loadu_pd(NX + i),
-                                        _mm256_fmadd_pd(dy, _mm256_loadu_pd(NY + i),
-                                                        _mm256_mul_pd(dz, _mm256_loadu_pd(NZ + i))));
+    const __m256d dot =
+        _mm256_fmadd_pd(dx, _mm256_loadu_pd(NX + i),
+                        _mm256_fmadd_pd(dy, _mm256_loadu_pd(NY + i), _mm256_mul_pd(dz, _mm256_loadu_pd(NZ + i))));
     const __m256d dn = _mm256_mul_pd(dot, _mm256_mul_pd(invR, invR)), dnk = _mm256_mul_pd(dn, t);
     _mm256_storeu_pd(gr + i, a);
     _mm256_storeu_pd(gi + i, b);
@@ -102,6 +102,5 @@ void batch_kernel(MB_BEM_BATCH_ARGS) {
   else
     batch_kernel_generic(x0, x1, x2, k, Y, Yy, Yz, NX, NY, NZ, W, i0, m, gr, gi, dr, di);
 }
-
 
 }  // namespace metrobot::acoustics::detail

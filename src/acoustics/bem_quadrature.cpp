@@ -176,8 +176,8 @@ void integrate_singular(const BemProblem& P, int e, const double* p0, const Vec3
 }
 
 /// Integral of element e against collocation point x. `p0` non-null: x = x_e(p0) (singular).
-void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* p0, double k, double tol, int sing_order,
-                       int nphi, ElemIntegral& acc) {
+void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* p0, double k, double tol,
+                       int sing_order, int nphi, ElemIntegral& acc) {
   if (p0) {
     integrate_singular(P, e, p0, x, k, sing_order, nphi, acc);
     return;

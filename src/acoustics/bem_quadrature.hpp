@@ -78,7 +78,6 @@ inline int choose_far_rule(double q, double kd, double dR, double tol) {
   return -1;
 }
 
-
 /// Geometry at one parameter point: position, unit normal, Jacobian.
 inline void element_geo(const BemProblem& P, int e, double u, double v, Vec3& x, Vec3& n, double& J) {
   Vec3 xu, xv;
@@ -97,7 +96,7 @@ void integrate_adaptive(const BemProblem& P, int e, const double* a, const doubl
 void integrate_singular(const BemProblem& P, int e, const double* p0, const Vec3& x, double k, int order, int nphi,
                         ElemIntegral& acc);
 /// Integral of element e against point x: `p0` non-null: x = x_e(p0) (singular); else far rule or adaptive.
-void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* p0, double k, double tol, int sing_order,
-                       int nphi, ElemIntegral& acc);
+void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* p0, double k, double tol,
+                       int sing_order, int nphi, ElemIntegral& acc);
 
 }  // namespace metrobot::acoustics::detail

@@ -35,8 +35,8 @@ class BemReconstructor final : public FieldReconstructor {
         method_ == ReconstructionMethod::BemSingle ? BemFormulation::Single : BemFormulation::Combined;
     options_.solve.medium = o.reconstruction.medium;
     if (options_.mesh_path.empty() && !options_.mesh)
-      throw InputError("", 0, "mesh_path", std::string("method ") + to_string(method_) +
-                                               " needs the measurement mesh (the BEM surface)");
+      throw InputError("", 0, "mesh_path",
+                       std::string("method ") + to_string(method_) + " needs the measurement mesh (the BEM surface)");
     options_.validate();
     std::optional<ElementKind> declared;
     if (!options_.mesh) options_.mesh = read_mesh(options_.mesh_path, &declared);
@@ -82,8 +82,8 @@ class BemReconstructor final : public FieldReconstructor {
     r.regularisation.converged = solution_.converged;
     if (!solution_.converged) {
       r.reliable = false;
-      r.reliability_issues.push_back(fmt::format("{:g} Hz: the solver did not converge (residual {:.3e})", frequency_hz,
-                                                 solution_.residual_rel));
+      r.reliability_issues.push_back(
+          fmt::format("{:g} Hz: the solver did not converge (residual {:.3e})", frequency_hz, solution_.residual_rel));
     }
     return r;
   }
@@ -109,9 +109,10 @@ class BemReconstructor final : public FieldReconstructor {
 
   std::string validity_region() const override {
     return problem_.geometry == BemGeometry::Sphere
-               ? fmt::format("the BEM predicts the exterior field only, outside the measurement sphere of radius "
-                             "{:.4f} m",
-                             problem_.sphere_radius_m)
+               ? fmt::format(
+                     "the BEM predicts the exterior field only, outside the measurement sphere of radius "
+                     "{:.4f} m",
+                     problem_.sphere_radius_m)
                : "the BEM predicts the exterior field only, outside the mesh " + options_.mesh_path;
   }
 
@@ -128,8 +129,8 @@ class BemReconstructor final : public FieldReconstructor {
     e["iterations"] = sol.iterations;
     e["converged"] = sol.converged;
     e["residual_relative"] = sol.residual_rel;
-    e["condition_number"] = std::isfinite(sol.condition_estimate) ? nlohmann::json(sol.condition_estimate)
-                                                                   : nlohmann::json(nullptr);
+    e["condition_number"] =
+        std::isfinite(sol.condition_estimate) ? nlohmann::json(sol.condition_estimate) : nlohmann::json(nullptr);
     e["assembly_s"] = sol.assembly_s;
     e["solve_s"] = sol.solve_s;
     e["predict_s"] = predict_s_;
@@ -142,9 +143,10 @@ class BemReconstructor final : public FieldReconstructor {
   nlohmann::json setup_json() const override {
     const BemSolveOptions& so = options_.solve;
     nlohmann::json j;
-    j["representation"] = so.formulation == BemFormulation::Single
-                              ? "u = S sigma, collocation S sigma = p (first kind)"
-                              : "u = D sigma + i eta S sigma, collocation (1/2 I + K + i eta S) sigma = p (Brakhage-Werner)";
+    j["representation"] =
+        so.formulation == BemFormulation::Single
+            ? "u = S sigma, collocation S sigma = p (first kind)"
+            : "u = D sigma + i eta S sigma, collocation (1/2 I + K + i eta S) sigma = p (Brakhage-Werner)";
     j["mesh"] = options_.mesh_path;
     j["elements"] = to_string(problem_.elements);
     j["geometry"] = to_string(problem_.geometry);
@@ -195,11 +197,11 @@ void BemReconstructor::check_rows(const std::vector<int>& match, const std::vect
   };
   for (size_t i = 0; i < match.size(); ++i)
     if (match[i] < 0)
-      throw InputError(origin.file, origin.lines.empty() ? 0 : line_of(i), "x,y,z",
-                       fmt::format("measurement point {} is off the mesh {}: no {} collocation point ({}) within the "
-                                   "match tolerance {} m",
-                                   i + 1, options_.mesh_path, to_string(problem_.elements), where(),
-                                   options_.match_tolerance_m));
+      throw InputError(
+          origin.file, origin.lines.empty() ? 0 : line_of(i), "x,y,z",
+          fmt::format("measurement point {} is off the mesh {}: no {} collocation point ({}) within the "
+                      "match tolerance {} m",
+                      i + 1, options_.mesh_path, to_string(problem_.elements), where(), options_.match_tolerance_m));
   std::vector<int> line(n, 0);
   for (size_t i = 0; i < match.size(); ++i) {
     const int c = match[i];
@@ -212,12 +214,12 @@ void BemReconstructor::check_rows(const std::vector<int>& match, const std::vect
   for (int c = 0; c < n; ++c)
     if (line[c] == 0) {
       const Vec3& x = problem_.collocation_m[c];
-      throw InputError(origin.file, origin.lines.empty() || match.empty() ? 0 : line_of(0), "x,y,z",
-                       fmt::format("no measurement at {} Hz (rows from this line on) for collocation point {} at "
-                                   "({:.6f}, {:.6f}, {:.6f}) m of {} ({} {}): every point needs one row per "
-                                   "frequency",
-                                   f, c + 1, x.x(), x.y(), x.z(), options_.mesh_path, to_string(problem_.elements),
-                                   where()));
+      throw InputError(
+          origin.file, origin.lines.empty() || match.empty() ? 0 : line_of(0), "x,y,z",
+          fmt::format("no measurement at {} Hz (rows from this line on) for collocation point {} at "
+                      "({:.6f}, {:.6f}, {:.6f}) m of {} ({} {}): every point needs one row per "
+                      "frequency",
+                      f, c + 1, x.x(), x.y(), x.z(), options_.mesh_path, to_string(problem_.elements), where()));
     }
 }
 
@@ -234,9 +236,10 @@ std::vector<std::string> BemReconstructor::prepare(const std::vector<Vec3>& pos,
     BemProblem pf = bem_problem(*options_.mesh, flat, options_.mesh_path);
     auto mf = match_collocation_points(pf, pos, options_.match_tolerance_m);
     if (all_matched(mf)) {
-      notes.push_back(fmt::format("--geometry auto: the measurements lie at the centroids of the flat triangles of {}, "
-                                  "not on the {} surface: using the flat geometry (--geometry flat says so explicitly)",
-                                  options_.mesh_path, to_string(problem_.geometry)));
+      notes.push_back(
+          fmt::format("--geometry auto: the measurements lie at the centroids of the flat triangles of {}, "
+                      "not on the {} surface: using the flat geometry (--geometry flat says so explicitly)",
+                      options_.mesh_path, to_string(problem_.geometry)));
       geometry_rule_ = fmt::format("auto: measurements at flat centroids (the {} surface's do not match)",
                                    to_string(problem_.geometry));
       problem_ = std::move(pf);

@@ -24,7 +24,8 @@ namespace {
 /// Both least-squares methods: reconstruct() / predict() on a FieldModel.
 class ModelReconstructor : public FieldReconstructor {
  public:
-  explicit ModelReconstructor(const FieldReconstructorOptions& o) : options_(o.reconstruction), estimate_(o.estimate_center) {
+  explicit ModelReconstructor(const FieldReconstructorOptions& o)
+      : options_(o.reconstruction), estimate_(o.estimate_center) {
     options_.validate();
     report_.method = options_.method;
   }
@@ -135,10 +136,11 @@ class ModelReconstructor : public FieldReconstructor {
   }
 
   std::string validity_region() const override {
-    return fmt::format("{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give --source-radius if "
-                       "the region is known",
-                       valid_words(), region_words(), region_radius_, options_.center_m.x(), options_.center_m.y(),
-                       options_.center_m.z());
+    return fmt::format(
+        "{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give --source-radius if "
+        "the region is known",
+        valid_words(), region_words(), region_radius_, options_.center_m.x(), options_.center_m.y(),
+        options_.center_m.z());
   }
 
  protected:
@@ -165,7 +167,8 @@ class ExpansionReconstructor final : public ModelReconstructor {
   void check_targets(const std::vector<Vec3>& targets_m, const std::string& file) const override {
     for (const auto& t : targets_m)
       if ((t - options_.center_m).norm() < 1e-9)
-        throw InputError(file, 0, "x,y,z", "a target lies at the expansion centre (the outgoing expansion is singular there)");
+        throw InputError(file, 0, "x,y,z",
+                         "a target lies at the expansion centre (the outgoing expansion is singular there)");
   }
 
  protected:
@@ -209,10 +212,13 @@ std::unique_ptr<FieldReconstructor> make_equivalent_source_reconstructor(const F
 
 std::unique_ptr<FieldReconstructor> make_field_reconstructor(const FieldReconstructorOptions& options) {
   switch (options.reconstruction.method) {
-    case ReconstructionMethod::Expansion: return detail::make_expansion_reconstructor(options);
-    case ReconstructionMethod::EquivalentSources: return detail::make_equivalent_source_reconstructor(options);
+    case ReconstructionMethod::Expansion:
+      return detail::make_expansion_reconstructor(options);
+    case ReconstructionMethod::EquivalentSources:
+      return detail::make_equivalent_source_reconstructor(options);
     case ReconstructionMethod::BemCombined:
-    case ReconstructionMethod::BemSingle: return detail::make_bem_reconstructor(options);
+    case ReconstructionMethod::BemSingle:
+      return detail::make_bem_reconstructor(options);
   }
   MB_DEMAND(false, "make_field_reconstructor(): unknown method");
   return nullptr;

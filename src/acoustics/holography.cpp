@@ -1,7 +1,7 @@
 #include "metrobot/acoustics/holography.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 
@@ -123,7 +123,8 @@ HolographyModel holography_model(const TriMesh& surface, const std::vector<Vec3>
   o.validate();
   const auto t0 = std::chrono::steady_clock::now();
   if (points.empty()) throw InputError(source, 0, "points", "no measurement point");
-  if (!(std::isfinite(f) && f > 0)) throw InputError(source, 0, "frequency_hz", "must be positive", fmt::format("{}", f));
+  if (!(std::isfinite(f) && f > 0))
+    throw InputError(source, 0, "frequency_hz", "must be positive", fmt::format("{}", f));
   HolographyModel m;
   m.problem = bem_problem(surface, o.surface, source);
   for (size_t i = 0; i < points.size(); ++i)
@@ -189,7 +190,8 @@ HolographyUncertainty holography_uncertainty(const HolographyResult& r, const st
   for (long i = 0; i < M; ++i) {
     double g2 = 0;
     for (int a = 0; a < 3; ++a) g2 += std::norm((ps[size_t(6 * i + 2 * a)] - ps[size_t(6 * i + 2 * a + 1)]) / (2 * h));
-    c(i) = noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) + noise.position_m * noise.position_m * g2;
+    c(i) =
+        noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) + noise.position_m * noise.position_m * g2;
   }
   HolographyUncertainty u;
   // The residual the noise explains: |b - T sigma|^2 ~ (M - dof) mean(c).
@@ -202,8 +204,10 @@ HolographyUncertainty holography_uncertainty(const HolographyResult& r, const st
   Eigen::MatrixXcd Pt = transfer(m.problem, targets, m.wavenumber, o.quadrature_tolerance);
   const Eigen::MatrixXcd Gp = Pt * R, Gv = m.velocity * R;
   const Eigen::VectorXcd pt = Pt * r.density;
-  for (long t = 0; t < Gp.rows(); ++t) u.pressure_std_pa.push_back((Gp.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
-  for (long t = 0; t < Gv.rows(); ++t) u.velocity_std_m_s.push_back((Gv.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  for (long t = 0; t < Gp.rows(); ++t)
+    u.pressure_std_pa.push_back((Gp.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  for (long t = 0; t < Gv.rows(); ++t)
+    u.velocity_std_m_s.push_back((Gv.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
   // The regularisation's bias: E[sigma^] = R T sigma, so it is
   // (R T - I) sigma. Its plug-in estimate at sigma^ carries noise,
   // (R T - I) R delta_b, whose mean square is subtracted (an unbiased
@@ -229,7 +233,8 @@ HolographyUncertainty holography_uncertainty(const HolographyResult& r, const st
   debias(bp, noise_bp2);
   debias(bv, noise_bv2);
   std::vector<double> ep, ev;
-  const Eigen::VectorXcd v = Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
+  const Eigen::VectorXcd v =
+      Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
   for (const auto& db : dbs) {
     ep.push_back((bp + Gp * db).norm() / std::max(1e-300, pt.norm()));
     ev.push_back((bv + Gv * db).norm() / std::max(1e-300, v.norm()));

@@ -12,13 +12,15 @@ namespace {
 
 void check_surface(const TriMesh& m, const SurfaceField& d, const std::string& source) {
   if (!is_closed_oriented(m))
-    throw InputError(source, 0, "mesh", "the Kirchhoff-Helmholtz integral needs a closed, consistently oriented surface");
+    throw InputError(source, 0, "mesh",
+                     "the Kirchhoff-Helmholtz integral needs a closed, consistently oriented surface");
   if (!(enclosed_volume(m) > 0))
     throw InputError(source, 0, "mesh", "the surface's normals point inwards (it must be outward-wound)");
   const size_t n = d.kind == ElementKind::P0 ? m.triangles.size() : m.vertices_m.size();
   if (d.pressure.size() != n || d.normal_velocity.size() != n)
-    throw InputError(source, 0, "pressure", fmt::format("{} pressures and {} velocities for {} {} elements",
-                                                        d.pressure.size(), d.normal_velocity.size(), n, to_string(d.kind)));
+    throw InputError(source, 0, "pressure",
+                     fmt::format("{} pressures and {} velocities for {} {} elements", d.pressure.size(),
+                                 d.normal_velocity.size(), n, to_string(d.kind)));
 }
 
 }  // namespace
@@ -27,7 +29,8 @@ std::vector<cd> kirchhoff_helmholtz(const TriMesh& surface, const SurfaceField& 
                                     const std::vector<Vec3>& targets, const std::string& source) {
   medium.validate();
   check_surface(surface, data, source);
-  if (!(std::isfinite(f) && f > 0)) throw InputError(source, 0, "frequency_hz", "must be positive", fmt::format("{}", f));
+  if (!(std::isfinite(f) && f > 0))
+    throw InputError(source, 0, "frequency_hz", "must be positive", fmt::format("{}", f));
   BemProblemOptions geometry;
   geometry.elements = data.kind;
   const BemProblem P = bem_problem(surface, geometry, source);

@@ -50,10 +50,10 @@ std::vector<PressureSample> parse_measurements_csv(const std::string& text, cons
     const int line = t.line_of_row[r];
     for (int c : {0, 1, 2, 4, 5})
       if (!std::isfinite(row[col[c]]))
-        throw InputError(source, line, kMeasurementHeader[c],
-                         c >= 4 ? "pressure is missing or NaN (every row must be an observation)"
-                                : "position is missing or NaN",
-                         "nan");
+        throw InputError(
+            source, line, kMeasurementHeader[c],
+            c >= 4 ? "pressure is missing or NaN (every row must be an observation)" : "position is missing or NaN",
+            "nan");
     const double f = row[col[3]];
     if (!(std::isfinite(f) && f > 0))
       throw InputError(source, line, "frequency", "frequency must be positive (Hz)", fmt::format("{}", f));
@@ -106,7 +106,8 @@ std::vector<double> parse_frequency_list(const std::string& text, const std::str
       if (!(step > 0)) throw InputError("", 0, field, fmt::format("range '{}': step must be positive", item), text);
       if (b < a) throw InputError("", 0, field, fmt::format("range '{}': stop is below start", item), text);
       const double n = std::floor((b - a) / step + 1e-9);
-      if (n > 1e5) throw InputError("", 0, field, fmt::format("range '{}' has more than 100000 frequencies", item), text);
+      if (n > 1e5)
+        throw InputError("", 0, field, fmt::format("range '{}' has more than 100000 frequencies", item), text);
       for (int i = 0; i <= static_cast<int>(n); ++i) out.push_back(a + i * step);
     } else {
       throw InputError("", 0, field, fmt::format("'{}' is neither a frequency nor start:step:stop", item), text);

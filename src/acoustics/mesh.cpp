@@ -30,13 +30,14 @@ void GeodesicSphereOptions::validate() const {
   if (!(std::isfinite(diameter_m) && diameter_m > 0))
     throw InputError("", 0, "diameter_m", "sphere diameter must be positive (m)", fmt::format("{}", diameter_m));
   if (!(std::isfinite(target_edge_m) && target_edge_m > 0))
-    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
+    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)",
+                     fmt::format("{}", target_edge_m));
   if (!center_m.allFinite()) throw InputError("", 0, "center_m", "sphere centre must be finite");
   if (geodesic_frequency(diameter_m, target_edge_m) > 200)
-    throw InputError("", 0, "target_edge_m",
-                     fmt::format("edge {} m on a {} m sphere needs more than 800,000 triangles", target_edge_m,
-                                 diameter_m),
-                     fmt::format("{}", target_edge_m));
+    throw InputError(
+        "", 0, "target_edge_m",
+        fmt::format("edge {} m on a {} m sphere needs more than 800,000 triangles", target_edge_m, diameter_m),
+        fmt::format("{}", target_edge_m));
 }
 
 namespace {
@@ -95,9 +96,18 @@ TriMesh unit_geodesic(int nu) {
       int a = -1, b = -1, wa = 0, wb = 0;
       for (int q = 0; q < 3; ++q)
         if (w[q] > 0) {
-          if (a < 0) { a = F[q]; wa = w[q]; } else { b = F[q]; wb = w[q]; }
+          if (a < 0) {
+            a = F[q];
+            wa = w[q];
+          } else {
+            b = F[q];
+            wb = w[q];
+          }
         }
-      if (a > b) { std::swap(a, b); std::swap(wa, wb); }
+      if (a > b) {
+        std::swap(a, b);
+        std::swap(wa, wb);
+      }
       key = {1, a, b, wa};
       pos = ico.v[a] * (double(wa) / nu) + ico.v[b] * (double(wb) / nu);
     } else {
@@ -115,7 +125,8 @@ TriMesh unit_geodesic(int nu) {
     for (int i = 0; i < nu; ++i)
       for (int j = 0; i + j < nu; ++j) {
         m.triangles.push_back({node(face, i, j), node(face, i + 1, j), node(face, i, j + 1)});
-        if (i + j < nu - 1) m.triangles.push_back({node(face, i + 1, j), node(face, i + 1, j + 1), node(face, i, j + 1)});
+        if (i + j < nu - 1)
+          m.triangles.push_back({node(face, i + 1, j), node(face, i + 1, j + 1), node(face, i, j + 1)});
       }
   // Orientation follows the outward-wound faces (B-A, C-A with i along B, j along C).
   for (auto& t : m.triangles) {
@@ -147,7 +158,10 @@ int geodesic_frequency(double diameter_m, double target_edge_m) {
   const int lo = std::max(1, static_cast<int>(std::floor(est)) - 1), hi = static_cast<int>(std::ceil(est)) + 1;
   for (int nu = lo; nu <= hi; ++nu) {
     const double err = std::abs(r * unit_mean_edge(nu) - target_edge_m);
-    if (err < best_err) { best_err = err; best = nu; }
+    if (err < best_err) {
+      best_err = err;
+      best = nu;
+    }
   }
   return best;
 }
@@ -339,9 +353,8 @@ std::vector<MeasurementPoint> measurement_points(const TriMesh& mesh, ElementKin
     if (band % 2) az = -az;
     keys.push_back({band, az, static_cast<int>(i)});
   }
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return std::tie(a.band, a.az, a.idx) < std::tie(b.band, b.az, b.idx);
-  });
+  std::sort(keys.begin(), keys.end(),
+            [](const Key& a, const Key& b) { return std::tie(a.band, a.az, a.idx) < std::tie(b.band, b.az, b.idx); });
   std::vector<MeasurementPoint> ordered;
   ordered.reserve(pts.size());
   for (const auto& k : keys) {

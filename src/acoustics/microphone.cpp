@@ -14,8 +14,7 @@ void MicrophoneOptions::validate() const {
     throw InputError("", 0, "sigma_position_m", "must be >= 0 (m)", fmt::format("{}", sigma_position_m));
   if (!(std::isfinite(sigma_measure) && sigma_measure >= 0))
     throw InputError("", 0, "sigma_measure", "must be >= 0 (relative, 0.05 = 5 %)", fmt::format("{}", sigma_measure));
-  if (!std::isfinite(biased_phase_sigma_rad))
-    throw InputError("", 0, "biased_phase_sigma_rad", "must be finite (rad)");
+  if (!std::isfinite(biased_phase_sigma_rad)) throw InputError("", 0, "biased_phase_sigma_rad", "must be finite (rad)");
 }
 
 cd add_measurement_noise(cd p, const MicrophoneOptions& o, Rng& rng) {

@@ -17,7 +17,8 @@ void OffsetMeshOptions::validate() const {
   if (!(std::isfinite(distance_m) && distance_m > 0))
     throw InputError("", 0, "distance_m", "offset distance must be positive (m)", fmt::format("{}", distance_m));
   if (!(std::isfinite(target_edge_m) && target_edge_m > 0))
-    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)", fmt::format("{}", target_edge_m));
+    throw InputError("", 0, "target_edge_m", "target edge length must be positive (m)",
+                     fmt::format("{}", target_edge_m));
   if (smoothing_iterations < 0 || smoothing_iterations > 1000)
     throw InputError("", 0, "smoothing_iterations", "smoothing iterations must be in [0, 1000]",
                      fmt::format("{}", smoothing_iterations));
@@ -186,10 +187,11 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
   for (const auto& v : m.vertices_m)
     r.max_level_error_m = std::max(r.max_level_error_m, std::abs(closest(v, nullptr) - d));
   if (r.max_level_error_m > o.tolerance_m)
-    throw InputError(source, 0, "distance_m",
-                     fmt::format("the offset surface could not be meshed within {} m of the level set (worst {:.3g} m); "
-                                 "try a finer --resolution or a larger --distance",
-                                 o.tolerance_m, r.max_level_error_m));
+    throw InputError(
+        source, 0, "distance_m",
+        fmt::format("the offset surface could not be meshed within {} m of the level set (worst {:.3g} m); "
+                    "try a finer --resolution or a larger --distance",
+                    o.tolerance_m, r.max_level_error_m));
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     const auto& T = m.triangles[t];
     const Vec3 &a = m.vertices_m[T[0]], &b = m.vertices_m[T[1]], &e = m.vertices_m[T[2]];

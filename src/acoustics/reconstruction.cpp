@@ -4,12 +4,12 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
 #include <Eigen/QR>
 #include <Eigen/SVD>
-#include <fmt/format.h>
 
-#include "metrobot/core/strings.hpp"
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/strings.hpp"
 
 namespace metrobot::acoustics {
 
@@ -45,10 +45,14 @@ Regularisation parse_regularisation(const std::string& text, const std::string& 
 
 std::string to_string(const Regularisation& r) {
   switch (r.kind) {
-    case RegularisationKind::Gcv: return "gcv";
-    case RegularisationKind::LCurve: return "lcurve";
-    case RegularisationKind::None: return "none";
-    case RegularisationKind::Fixed: return fmt::format("fixed:{}", r.lambda);
+    case RegularisationKind::Gcv:
+      return "gcv";
+    case RegularisationKind::LCurve:
+      return "lcurve";
+    case RegularisationKind::None:
+      return "none";
+    case RegularisationKind::Fixed:
+      return fmt::format("fixed:{}", r.lambda);
   }
   return "?";
 }
@@ -181,8 +185,8 @@ cd sph_hankel2(int n, double x) {
 
 cd spherical_harmonic(int n, int m, double theta, double phi) {
   const int am = std::abs(m);
-  const cd y = std::sph_legendre(static_cast<unsigned>(n), static_cast<unsigned>(am), theta) *
-               std::exp(cd(0, am * phi));
+  const cd y =
+      std::sph_legendre(static_cast<unsigned>(n), static_cast<unsigned>(am), theta) * std::exp(cd(0, am * phi));
   if (m >= 0) return y;
   return (am % 2 ? -1.0 : 1.0) * std::conj(y);
 }
@@ -207,10 +211,14 @@ std::string reconstruction_method_names() {
 
 const char* to_string(ReconstructionMethod m) {
   switch (m) {
-    case ReconstructionMethod::Expansion: return "expansion";
-    case ReconstructionMethod::EquivalentSources: return "equivalent-sources";
-    case ReconstructionMethod::BemCombined: return "bem-cl";
-    case ReconstructionMethod::BemSingle: return "bem-sl";
+    case ReconstructionMethod::Expansion:
+      return "expansion";
+    case ReconstructionMethod::EquivalentSources:
+      return "equivalent-sources";
+    case ReconstructionMethod::BemCombined:
+      return "bem-cl";
+    case ReconstructionMethod::BemSingle:
+      return "bem-sl";
   }
   return "?";
 }
@@ -218,7 +226,8 @@ const char* to_string(ReconstructionMethod m) {
 void ReconstructionOptions::validate() const {
   if (order > 60) throw InputError("", 0, "order", "order above 60 is not supported", std::to_string(order));
   if (!(retraction < 0 || (retraction > 0 && retraction < 1)))
-    throw InputError("", 0, "retraction", "must lie strictly between 0 and 1 (or be negative: automatic, from the source region)",
+    throw InputError("", 0, "retraction",
+                     "must lie strictly between 0 and 1 (or be negative: automatic, from the source region)",
                      fmt::format("{}", retraction));
   if (!(source_radius_m < 0 || (std::isfinite(source_radius_m) && source_radius_m > 0)))
     throw InputError("", 0, "source_radius_m", "must be positive (m), or negative for the estimate from the data",
@@ -300,7 +309,8 @@ OrderSelection select_expansion_order(const std::vector<Vec3>& points_m, const s
     for (int N = nmin; N <= top; ++N) {
       const Eigen::Index p = static_cast<Eigen::Index>(N + 1) * (N + 1);
       const double den = static_cast<double>(M - p);
-      const double g = den > 0 ? static_cast<double>(M) * tail[p] / (den * den) : std::numeric_limits<double>::infinity();
+      const double g =
+          den > 0 ? static_cast<double>(M) * tail[p] / (den * den) : std::numeric_limits<double>::infinity();
       out.orders.push_back(N);
       out.gcv.push_back(g);
       best = std::min(best, g);
@@ -321,8 +331,9 @@ OrderSelection select_expansion_order(const std::vector<Vec3>& points_m, const s
 
 FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>& pressures_pa, double frequency_hz,
                        const ReconstructionOptions& options) {
-  MB_DEMAND(options.method == ReconstructionMethod::Expansion || options.method == ReconstructionMethod::EquivalentSources,
-            "reconstruct(): BEM methods need a mesh, use bem_solve() (metrobot/acoustics/bem.hpp)");
+  MB_DEMAND(
+      options.method == ReconstructionMethod::Expansion || options.method == ReconstructionMethod::EquivalentSources,
+      "reconstruct(): BEM methods need a mesh, use bem_solve() (metrobot/acoustics/bem.hpp)");
   FieldModel model;
   model.method = options.method;
   model.wavenumber = options.medium.wavenumber(frequency_hz);
@@ -393,11 +404,11 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
   };
   const double f = frequency_hz;
   if (model.solve.at_upper_border)
-    issue(fmt::format("{:g} Hz: {} chose lambda = {:.3g} at the top of its search range (residual {:.3f}): the model "
-                      "does not explain the data ({} unknowns for {} measurements{})",
-                      f, to_string(options.regularisation), model.solve.lambda, model.solve.residual_rel,
-                      A.cols(), A.rows(),
-                      options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+    issue(fmt::format(
+        "{:g} Hz: {} chose lambda = {:.3g} at the top of its search range (residual {:.3f}): the model "
+        "does not explain the data ({} unknowns for {} measurements{})",
+        f, to_string(options.regularisation), model.solve.lambda, model.solve.residual_rel, A.cols(), A.rows(),
+        options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
   else if (model.solve.residual_rel > 0.5)
     issue(fmt::format("{:g} Hz: residual {:.3f} of the data: the model does not explain the measurements", f,
                       model.solve.residual_rel));
@@ -407,14 +418,16 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
   else if (model.solve.underdetermined && model.solve.dof > 0.9 * static_cast<double>(A.rows()))
     // More unknowns than data and (almost) every datum used up: the model
     // interpolates the measurements, noise included, and says nothing in between.
-    issue(fmt::format("{:g} Hz: {} unknowns for {} measurements and {:.0f} effective degrees of freedom: the fit "
-                      "interpolates the data (residual {:.3g}) instead of modelling the field{}",
-                      f, A.cols(), A.rows(), model.solve.dof, model.solve.residual_rel,
-                      options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+    issue(
+        fmt::format("{:g} Hz: {} unknowns for {} measurements and {:.0f} effective degrees of freedom: the fit "
+                    "interpolates the data (residual {:.3g}) instead of modelling the field{}",
+                    f, A.cols(), A.rows(), model.solve.dof, model.solve.residual_rel,
+                    options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
   if (at_data_cap && model.solve.residual_rel > 0.1)
-    issue(fmt::format("{:g} Hz: the estimated order {} is the largest {} measurements resolve and the residual is "
-                      "{:.3f}: the field needs more measurement points",
-                      f, region_order, A.rows(), model.solve.residual_rel));
+    issue(
+        fmt::format("{:g} Hz: the estimated order {} is the largest {} measurements resolve and the residual is "
+                    "{:.3f}: the field needs more measurement points",
+                    f, region_order, A.rows(), model.solve.residual_rel));
   return model;
 }
 

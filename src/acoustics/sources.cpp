@@ -14,7 +14,8 @@ namespace metrobot::acoustics {
 
 void Medium::validate() const {
   if (!(std::isfinite(sound_speed_m_s) && sound_speed_m_s > 0))
-    throw InputError("", 0, "sound_speed_m_s", "sound speed must be positive (m/s)", fmt::format("{}", sound_speed_m_s));
+    throw InputError("", 0, "sound_speed_m_s", "sound speed must be positive (m/s)",
+                     fmt::format("{}", sound_speed_m_s));
   if (!(std::isfinite(density_kg_m3) && density_kg_m3 > 0))
     throw InputError("", 0, "density_kg_m3", "density must be positive (kg/m^3)", fmt::format("{}", density_kg_m3));
 }
@@ -239,16 +240,15 @@ std::string format_source_spec(const std::vector<Source>& sources) {
         s += fmt::format("monopole:{},{},{},{}", p.x(), p.y(), p.z(), src.amplitude.real());
         break;
       case SourceKind::Dipole:
-        s += fmt::format("dipole:{},{},{},{},{},{},{},{}", p.x(), p.y(), p.z(),
-                         n.x(), n.y(), n.z(), src.separation_m, src.amplitude.real());
+        s += fmt::format("dipole:{},{},{},{},{},{},{},{}", p.x(), p.y(), p.z(), n.x(), n.y(), n.z(), src.separation_m,
+                         src.amplitude.real());
         break;
       case SourceKind::PointDipole:
-        s += fmt::format("pointdipole:{},{},{},{},{},{},{}", p.x(), p.y(), p.z(),
-                         n.x(), n.y(), n.z(), src.amplitude.real());
+        s += fmt::format("pointdipole:{},{},{},{},{},{},{}", p.x(), p.y(), p.z(), n.x(), n.y(), n.z(),
+                         src.amplitude.real());
         break;
       case SourceKind::PulsatingSphere:
-        s += fmt::format("sphere:{},{},{},{},{}", p.x(), p.y(), p.z(), src.radius_m,
-                         src.velocity_m_s);
+        s += fmt::format("sphere:{},{},{},{},{}", p.x(), p.y(), p.z(), src.radius_m, src.velocity_m_s);
         break;
     }
   }

@@ -39,8 +39,8 @@ CellSurvey survey_cell(const KinematicChain& believed, const KinematicChain& tru
   }
   handeye::SolveOptions o;
   o.mode = handeye::Mode::EyeToHand;
-  o.max_sigma0 = 0;  // checked below with the survey's own message
-  o.noise.camera_translation_m = kTrackerNoise_m / 2;        // 4 markers
+  o.max_sigma0 = 0;                                    // checked below with the survey's own message
+  o.noise.camera_translation_m = kTrackerNoise_m / 2;  // 4 markers
   o.noise.camera_rotation_rad = kTrackerNoise_m / std::sqrt(0.02);
   o.noise.robot_translation_m = std::hypot(robot_sigma_t, model.translation_m);
   o.noise.robot_rotation_rad = std::hypot(robot_sigma_r, model.rotation_rad);
@@ -63,7 +63,6 @@ CellSurvey survey_cell(const KinematicChain& believed, const KinematicChain& tru
                                  1e3 * model.translation_m, model.source));
   return s;
 }
-
 
 Iso3 TrueArm::tool_pose(const Eigen::VectorXd& q) const {
   return survey.T_believed_truebase * forward_kinematics(*chain, q) * survey.T_believedflange_trueflange.inverse();

@@ -1,13 +1,13 @@
 #include "metrobot/calibration/identification.hpp"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
 
@@ -195,8 +195,7 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(G, Eigen::EigenvaluesOnly);
     const Eigen::VectorXd& ev = es.eigenvalues();
     const double floor = std::max(1e-10, o.rank_tolerance * o.rank_tolerance);
-    const bool clearly_full = ev.size() > 0 && ev[0] > floor * ev[ev.size() - 1] &&
-                              A.colwise().norm().minCoeff() > 0;
+    const bool clearly_full = ev.size() > 0 && ev[0] > floor * ev[ev.size() - 1] && A.colwise().norm().minCoeff() > 0;
     kept_cols = clearly_full ? order_cols : greedy_independent(A, order_cols, o.rank_tolerance);
   }
   std::vector<bool> is_kept(free.size(), false);
@@ -209,10 +208,12 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
     const int jq = P[free[c]].joint_q;
     std::string why;
     if (jq >= 0 && still[jq])
-      why = fmt::format("joint q{} ({}) never moves in the data", jq + 1, model.chain().joints[model.chain().active[jq]].name);
+      why = fmt::format("joint q{} ({}) never moves in the data", jq + 1,
+                        model.chain().joints[model.chain().active[jq]].name);
     else
-      why = "not identifiable from these data (rank-deficient identification Jacobian: marker layout or "
-            "configurations hide it)";
+      why =
+          "not identifiable from these data (rank-deficient identification Jacobian: marker layout or "
+          "configurations hide it)";
     res.unidentifiable.push_back({free[c], why});
   }
   std::sort(res.estimated.begin(), res.estimated.end());
@@ -237,8 +238,8 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
       ceres::LossFunction* loss = nullptr;
       if (o.robust_loss == RobustLoss::Huber) loss = new ceres::HuberLoss(o.robust_scale_m);
       if (o.robust_loss == RobustLoss::Cauchy) loss = new ceres::CauchyLoss(o.robust_scale_m);
-      problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, m),
-                               loss, x.data());
+      problem.AddResidualBlock(new MarkerCost(model, res.T_tracker_base_fit, base_values, res.estimated, ob, m), loss,
+                               x.data());
     }
   }
   ceres::Solver::Options sopt;
@@ -301,11 +302,10 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   Eigen::VectorXd ev = es.eigenvalues();
   Eigen::VectorXd inv(ev.size());
   for (int i = 0; i < ev.size(); ++i) inv[i] = ev[i] > 1e-24 * ev[ev.size() - 1] ? 1.0 / ev[i] : 0.0;
-  res.condition = ev.size() == 0 ? 0.0
-                  : ev[0] > 0          ? std::sqrt(ev[ev.size() - 1] / ev[0])
-                                       : INFINITY;
+  res.condition = ev.size() == 0 ? 0.0 : ev[0] > 0 ? std::sqrt(ev[ev.size() - 1] / ev[0]) : INFINITY;
   Eigen::MatrixXd Cn = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-  res.covariance = res.sigma_m * res.sigma_m * scale.cwiseInverse().asDiagonal() * Cn * scale.cwiseInverse().asDiagonal();
+  res.covariance =
+      res.sigma_m * res.sigma_m * scale.cwiseInverse().asDiagonal() * Cn * scale.cwiseInverse().asDiagonal();
   res.stddev = Eigen::VectorXd::Zero(model.n_candidates());
   for (int i = 0; i < p; ++i) res.stddev[res.estimated[i]] = std::sqrt(std::max(0.0, res.covariance(i, i)));
   res.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -364,9 +364,8 @@ ErrorStats noise_floor(double sigma_m) {
   return s;
 }
 
-Reliability assess_reliability(const CalibrationModel& model, const IdentificationResult& r,
-                               const Verification* before, const Verification* after, double predicted_rms_m,
-                               const ReliabilityOptions& o) {
+Reliability assess_reliability(const CalibrationModel& model, const IdentificationResult& r, const Verification* before,
+                               const Verification* after, double predicted_rms_m, const ReliabilityOptions& o) {
   Reliability out;
   auto issue = [&](std::string s) {
     out.reliable = false;
@@ -377,39 +376,45 @@ Reliability assess_reliability(const CalibrationModel& model, const Identificati
     for (size_t i = 0; i < r.unidentifiable.size() && i < 4; ++i)
       names += (i ? ", " : "") + model.parameters()[r.unidentifiable[i].index].name;
     if (r.unidentifiable.size() > 4) names += ", ...";
-    issue(fmt::format("{} of {} parameters cannot be identified from these data and were held at nominal ({}): the "
-                      "model is only corrected where the data reach",
-                      r.unidentifiable.size(), model.n_free(), names));
+    issue(
+        fmt::format("{} of {} parameters cannot be identified from these data and were held at nominal ({}): the "
+                    "model is only corrected where the data reach",
+                    r.unidentifiable.size(), model.n_free(), names));
   }
   if (!(r.condition <= o.max_condition))
-    issue(fmt::format("the identification is ill-conditioned (condition number {:.3g} of the column-scaled Jacobian, "
-                      "limit {:.0e}): the weakest parameter combination is {:.3g} times less determined than the "
-                      "best one, so tracker noise decides it and the predicted uncertainty means nothing; measure "
-                      "more varied configurations (calibrate select, --sampler random)",
-                      r.condition, o.max_condition, r.condition));
+    issue(
+        fmt::format("the identification is ill-conditioned (condition number {:.3g} of the column-scaled Jacobian, "
+                    "limit {:.0e}): the weakest parameter combination is {:.3g} times less determined than the "
+                    "best one, so tracker noise decides it and the predicted uncertainty means nothing; measure "
+                    "more varied configurations (calibrate select, --sampler random)",
+                    r.condition, o.max_condition, r.condition));
   if (o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
-    issue(fmt::format("the residual (sigma {:.4f} mm per coordinate) is {:.1f} times the stated tracker noise "
-                      "({:.4f} mm): the model does not fit the data (wrong robot, tool link or markers, outliers, "
-                      "or errors the kinematic model does not describe)",
-                      1e3 * r.sigma_m, r.sigma_m / o.noise_m, 1e3 * o.noise_m));
+    issue(
+        fmt::format("the residual (sigma {:.4f} mm per coordinate) is {:.1f} times the stated tracker noise "
+                    "({:.4f} mm): the model does not fit the data (wrong robot, tool link or markers, outliers, "
+                    "or errors the kinematic model does not describe)",
+                    1e3 * r.sigma_m, r.sigma_m / o.noise_m, 1e3 * o.noise_m));
   if (before && after && before->overall.count > 0) {
     if (!(after->overall.rms_mm < before->overall.rms_mm))
-      issue(fmt::format("on the validation data the calibrated model is worse than the nominal one (RMS {:.4f} mm "
-                        "vs {:.4f} mm)",
-                        after->overall.rms_mm, before->overall.rms_mm));
+      issue(
+          fmt::format("on the validation data the calibrated model is worse than the nominal one (RMS {:.4f} mm "
+                      "vs {:.4f} mm)",
+                      after->overall.rms_mm, before->overall.rms_mm));
     // Noise floor and parameter uncertainty are independent: together they
     // predict the validation RMS. Far beyond it, the model misses something.
     const double floor_mm = noise_floor(o.noise_m > 0 ? o.noise_m : r.sigma_m).rms_mm;
     const double expected_mm = std::hypot(floor_mm, 1e3 * predicted_rms_m);
     if (after->overall.rms_mm > o.max_validation_ratio * expected_mm)
-      issue(fmt::format("the validation error ({:.4f} mm RMS) is {:.1f} times what tracker noise and parameter "
-                        "uncertainty predict ({:.4f} mm): the model misses errors there (parameters held at nominal, "
-                        "configurations unlike the measured ones, outliers or unmodelled effects)",
-                        after->overall.rms_mm, after->overall.rms_mm / expected_mm, expected_mm));
+      issue(
+          fmt::format("the validation error ({:.4f} mm RMS) is {:.1f} times what tracker noise and parameter "
+                      "uncertainty predict ({:.4f} mm): the model misses errors there (parameters held at nominal, "
+                      "configurations unlike the measured ones, outliers or unmodelled effects)",
+                      after->overall.rms_mm, after->overall.rms_mm / expected_mm, expected_mm));
     if (!(1e3 * predicted_rms_m < before->overall.rms_mm))
-      issue(fmt::format("the error predicted from the parameter uncertainty alone ({:.4f} mm RMS) is as large as the "
-                        "nominal model's validation error ({:.4f} mm): the calibration cannot be told from none",
-                        1e3 * predicted_rms_m, before->overall.rms_mm));
+      issue(
+          fmt::format("the error predicted from the parameter uncertainty alone ({:.4f} mm RMS) is as large as the "
+                      "nominal model's validation error ({:.4f} mm): the calibration cannot be told from none",
+                      1e3 * predicted_rms_m, before->overall.rms_mm));
   }
   return out;
 }

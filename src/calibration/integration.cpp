@@ -148,9 +148,10 @@ std::vector<CompensationResult> compensate(const KinematicChain& chain, const st
     } else if (seeded && !(c.max_joint_change_rad <= options.max_joint_change_rad)) {
       int k = 0;
       (c.q - seeds[i]).cwiseAbs().maxCoeff(&k);
-      c.reason = fmt::format("needs a joint change of {:.3f} rad on q{} (limit {:.3g} rad, --max-joint-change): the "
-                             "arm would reconfigure (another IK branch); refused",
-                             c.max_joint_change_rad, k + 1, options.max_joint_change_rad);
+      c.reason = fmt::format(
+          "needs a joint change of {:.3f} rad on q{} (limit {:.3g} rad, --max-joint-change): the "
+          "arm would reconfigure (another IK branch); refused",
+          c.max_joint_change_rad, k + 1, options.max_joint_change_rad);
     } else if (seeded && chain.dof() == 6) {
       // On a 6-joint arm the IK branches are separated by singularities
       // (det J = 0): a solution with the other determinant sign is another
@@ -158,8 +159,9 @@ std::vector<CompensationResult> compensate(const KinematicChain& chain, const st
       const double d0 = Eigen::MatrixXd(geometric_jacobian(chain, seeds[i])).determinant();
       const double d1 = Eigen::MatrixXd(geometric_jacobian(chain, c.q)).determinant();
       if (d0 * d1 < 0)
-        c.reason = "the solution lies beyond a singularity (Jacobian determinant changes sign: another "
-                   "elbow/wrist/shoulder branch than the seed command); refused";
+        c.reason =
+            "the solution lies beyond a singularity (Jacobian determinant changes sign: another "
+            "elbow/wrist/shoulder branch than the seed command); refused";
     }
     c.ok = c.reason.empty();
     out.push_back(c);

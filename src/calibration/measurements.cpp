@@ -38,8 +38,8 @@ void check_columns(const CsvTable& t, const std::vector<std::string>& expected, 
     if (!exp.count(h)) {
       // Count markers/joints in the file to give a useful hint.
       throw InputError(t.path, 1, h,
-                       fmt::format("unexpected column: expected exactly {} columns {} ({}...)", expected.size(),
-                                   what, expected.front()));
+                       fmt::format("unexpected column: expected exactly {} columns {} ({}...)", expected.size(), what,
+                                   expected.front()));
     }
   for (const auto& e : expected) t.require_column(e);
 }
@@ -73,9 +73,10 @@ std::vector<Observation> read_measurements(const std::string& path, const Kinema
     if (h.size() > 3 && h[0] == 'm' && h.substr(h.size() - 2) == "_x") ++file_markers;
   if (file_markers != n_markers && file_markers > 0)
     throw InputError(path, 1, "header",
-                     fmt::format("the file has {} markers (m1_x..m{}_z) but the markers file defines {}",
-                                 file_markers, file_markers, n_markers));
-  check_columns(t, measurement_header(chain.dof(), n_markers), fmt::format("q1..q{}, m1_x..m{}_z", chain.dof(), n_markers));
+                     fmt::format("the file has {} markers (m1_x..m{}_z) but the markers file defines {}", file_markers,
+                                 file_markers, n_markers));
+  check_columns(t, measurement_header(chain.dof(), n_markers),
+                fmt::format("q1..q{}, m1_x..m{}_z", chain.dof(), n_markers));
   std::vector<int> qc, mc;
   for (int i = 0; i < chain.dof(); ++i) qc.push_back(t.require_column(fmt::format("q{}", i + 1)));
   for (int m = 0; m < n_markers; ++m)

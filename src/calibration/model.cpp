@@ -2,9 +2,9 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
 #include <Eigen/QR>
 #include <Eigen/SVD>
-#include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/robot/kinematics.hpp"
@@ -81,8 +81,8 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
   int last_offset_param = -1;
   int qi = 0;
   m.joint_first_factor_.assign(chain.joints.size(), -1);
-  auto add_param = [&](const std::string& owner, const std::string& kind_s, const std::string& unit,
-                       int joint_q, double nominal = 0.0) {
+  auto add_param = [&](const std::string& owner, const std::string& kind_s, const std::string& unit, int joint_q,
+                       double nominal = 0.0) {
     Parameter p;
     p.owner = owner;
     p.kind = kind_s;
@@ -122,8 +122,8 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
       // orthogonal to the common normal |c_perp| (per metre of reach). Pick
       // the better conditioned one, so that nearly parallel axes (a UR's
       // calibrated joints 2-4) do not leave a near-null direction.
-      const bool nearly_parallel = b_perp.norm() <= options.parallel_tolerance ||
-                                   (b_perp.norm() < 1e-2 && c_perp.norm() > b_perp.norm());
+      const bool nearly_parallel =
+          b_perp.norm() <= options.parallel_tolerance || (b_perp.norm() < 1e-2 && c_perp.norm() > b_perp.norm());
       if (!nearly_parallel) {
         rel = Oblique;
         u = b_perp.normalized();
@@ -177,12 +177,14 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
         case First:
           break;  // base simplification: this joint's axis line and offset carry the base
         case Oblique:
-          drop(p_ru, "axis not parallel to the previous one: rotation about the previous axis direction "
-                     "duplicates the previous joint offset");
+          drop(p_ru,
+               "axis not parallel to the previous one: rotation about the previous axis direction "
+               "duplicates the previous joint offset");
           break;
         case Parallel:
-          drop(p_tv, "axis parallel to the previous one: translation orthogonal to the common axis and "
-                     "to the common normal duplicates the previous joint offset");
+          drop(p_tv,
+               "axis parallel to the previous one: translation orthogonal to the common axis and "
+               "to the common normal duplicates the previous joint offset");
           break;
         case Coincident:
           drop(p_off, "axis coincident with the previous one: its offset duplicates the previous offset");
@@ -197,8 +199,9 @@ CalibrationModel CalibrationModel::build(const KinematicChain& chain, const std:
     ++qi;
   }
   if (rules_apply && last_offset_param >= 0 && m.params_[last_offset_param].free)
-    drop(last_offset_param, "tool simplification: a rotation of the last link is absorbed by the "
-                            "tool / marker parameters");
+    drop(last_offset_param,
+         "tool simplification: a rotation of the last link is absorbed by the "
+         "tool / marker parameters");
 
   if (kind == MeasurementKind::Points) {
     m.marker_param0_ = static_cast<int>(m.params_.size());
@@ -424,7 +427,9 @@ Iso3 CalibrationModel::corrected_origin(int k, const Eigen::VectorXd& values) co
     const Factor& f = factors_[fi];
     const bool first = k == first_movable_;
     switch (f.type) {
-      case Factor::Type::Fixed: T = T * f.fixed; break;
+      case Factor::Type::Fixed:
+        T = T * f.fixed;
+        break;
       case Factor::Type::Trans:
         if (!first) T.translation() += T.linear() * (f.dir * values[f.param]);
         break;
@@ -459,11 +464,10 @@ Iso3 CalibrationModel::base_correction(const Eigen::VectorXd& values) const {
 }
 
 std::string CalibrationModel::describe() const {
-  std::string s = fmt::format("{} candidate parameters, {} in the minimal set (expected {}: 4R + 2P + {}), {}\n",
-                              n_candidates(), n_free(), expected_minimal_count(),
-                              kind_ == MeasurementKind::Points ? "3M" : "6",
-                              rules_verified_ ? "redundancy rules verified numerically"
-                                              : "chosen by greedy rank elimination");
+  std::string s =
+      fmt::format("{} candidate parameters, {} in the minimal set (expected {}: 4R + 2P + {}), {}\n", n_candidates(),
+                  n_free(), expected_minimal_count(), kind_ == MeasurementKind::Points ? "3M" : "6",
+                  rules_verified_ ? "redundancy rules verified numerically" : "chosen by greedy rank elimination");
   for (const auto& p : params_)
     if (!p.free) s += fmt::format("  dropped {:<28} {}\n", p.name, p.reason);
   return s;

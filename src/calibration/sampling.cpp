@@ -17,7 +17,8 @@ void SamplingOptions::validate() const {
   auto num = [](double v) { return fmt::format("{:g}", v); };
   if (sampler != "random" && sampler != "scan")
     throw InputError("", 0, "--sampler", "must be 'random' or 'scan'", sampler);
-  if (!(std::abs(table_height_m) < 5)) throw InputError("", 0, "--table-height", "must be within 5 m of the base (metres)", num(table_height_m));
+  if (!(std::abs(table_height_m) < 5))
+    throw InputError("", 0, "--table-height", "must be within 5 m of the base (metres)", num(table_height_m));
   if (!(clearance_m >= 0 && clearance_m < 1))
     throw InputError("", 0, "--clearance", "must be in [0, 1) m", num(clearance_m));
   if (!scan_center_m.allFinite() || scan_center_m.norm() > 5)
@@ -31,9 +32,10 @@ void SamplingOptions::validate() const {
 }
 
 std::string SamplingResult::summary() const {
-  return fmt::format("{} configurations from {} attempts (rejected: {} below the table clearance, {} in "
-                     "self-collision, {} without IK solution)",
-                     configurations.size(), attempts, rejected_table, rejected_collision, rejected_ik);
+  return fmt::format(
+      "{} configurations from {} attempts (rejected: {} below the table clearance, {} in "
+      "self-collision, {} without IK solution)",
+      configurations.size(), attempts, rejected_table, rejected_collision, rejected_ik);
 }
 
 SamplingResult sample_configurations(const RobotModel& robot, const KinematicChain& chain,
@@ -102,9 +104,9 @@ SamplingResult sample_configurations(const RobotModel& robot, const KinematicCha
   }
   progress.finish();
   if (static_cast<int>(res.configurations.size()) < n)
-    throw InputError("", 0, field,
-                     fmt::format("only {} of {} valid configurations found: {}", res.configurations.size(), n,
-                                 res.summary()));
+    throw InputError(
+        "", 0, field,
+        fmt::format("only {} of {} valid configurations found: {}", res.configurations.size(), n, res.summary()));
   return res;
 }
 

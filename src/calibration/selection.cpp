@@ -2,9 +2,9 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
@@ -16,7 +16,8 @@ void SelectionOptions::validate() const {
     throw InputError("", 0, "exchange_passes", "must be in [0, 50]", std::to_string(exchange_passes));
 }
 
-std::vector<Eigen::MatrixXd> candidate_jacobians(const CalibrationModel& model, const std::vector<Eigen::VectorXd>& qs) {
+std::vector<Eigen::MatrixXd> candidate_jacobians(const CalibrationModel& model,
+                                                 const std::vector<Eigen::VectorXd>& qs) {
   std::vector<Eigen::MatrixXd> out;
   out.reserve(qs.size());
   const auto free = model.free_indices();

@@ -99,10 +99,11 @@ std::string true_robot_json(const TrueRobot& r, const KinematicChain& nominal, u
   j["joints"] = nlohmann::json::array();
   for (size_t k = 0; k < r.chain.joints.size(); ++k) {
     const Iso3 E = nominal.joints[k].origin.inverse() * r.chain.joints[k].origin;
-    j["joints"].push_back({{"name", r.chain.joints[k].name},
-                           {"origin_error_xyz_m", {E.translation().x(), E.translation().y(), E.translation().z()}},
-                           {"origin_error_rotvec_rad", {rotation_log(E.linear()).x(), rotation_log(E.linear()).y(),
-                                                        rotation_log(E.linear()).z()}}});
+    j["joints"].push_back(
+        {{"name", r.chain.joints[k].name},
+         {"origin_error_xyz_m", {E.translation().x(), E.translation().y(), E.translation().z()}},
+         {"origin_error_rotvec_rad",
+          {rotation_log(E.linear()).x(), rotation_log(E.linear()).y(), rotation_log(E.linear()).z()}}});
   }
   j["joint_offsets_rad"] = std::vector<double>(r.joint_offsets.data(), r.joint_offsets.data() + r.joint_offsets.size());
   j["options"] = {{"origin_translation_sigma_m", o.origin_translation_sigma_m},

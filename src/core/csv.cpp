@@ -76,8 +76,7 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
     }
     if (cells.size() != t.header.size())
       throw InputError(source, lineno, "row",
-                       fmt::format("expected {} columns as in the header, found {}",
-                                   t.header.size(), cells.size()));
+                       fmt::format("expected {} columns as in the header, found {}", t.header.size(), cells.size()));
     std::vector<double> row(cells.size());
     for (size_t i = 0; i < cells.size(); ++i) {
       const std::string& c = cells[i];
@@ -103,8 +102,7 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
 
 CsvTable read_csv(const std::string& path) { return parse_csv(read_text_file(path), path); }
 
-std::string format_csv(const std::vector<std::string>& header,
-                       const std::vector<std::vector<double>>& rows) {
+std::string format_csv(const std::vector<std::string>& header, const std::vector<std::vector<double>>& rows) {
   std::string out;
   for (size_t i = 0; i < header.size(); ++i) out += (i ? "," : "") + header[i];
   out += "\n";

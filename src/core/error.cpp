@@ -5,8 +5,8 @@
 
 namespace metrobot {
 namespace {
-std::string compose(const std::string& file, int line, const std::string& field,
-                    const std::string& message, const std::string& value) {
+std::string compose(const std::string& file, int line, const std::string& field, const std::string& message,
+                    const std::string& value) {
   std::string out;
   if (!file.empty()) {
     out += file;
@@ -20,8 +20,7 @@ std::string compose(const std::string& file, int line, const std::string& field,
 }
 }  // namespace
 
-InputError::InputError(std::string file, int line, std::string field, std::string message,
-                       std::string value)
+InputError::InputError(std::string file, int line, std::string field, std::string message, std::string value)
     : std::runtime_error(compose(file, line, field, message, value)),
       file_(std::move(file)),
       field_(std::move(field)),
@@ -37,8 +36,7 @@ void expect_failed(const char* expr, const char* file, int line, const std::stri
 }
 
 void demand_failed(const char* expr, const char* file, int line, const std::string& msg) {
-  std::fprintf(stderr, "metrobot: internal invariant violated at %s:%d: %s (%s)\n", file, line,
-               msg.c_str(), expr);
+  std::fprintf(stderr, "metrobot: internal invariant violated at %s:%d: %s (%s)\n", file, line, msg.c_str(), expr);
   std::abort();
 }
 

@@ -59,8 +59,7 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   if (dir.empty()) dir = ".";
   fs::create_directories(dir);
   std::random_device rd;
-  std::string tmp = (dir / fmt::format(".{}.tmp.{}.{:x}", target.filename().string(), ::getpid(), rd()))
-                        .string();
+  std::string tmp = (dir / fmt::format(".{}.tmp.{}.{:x}", target.filename().string(), ::getpid(), rd())).string();
   int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error(fmt::format("cannot create {}: {}", tmp, std::strerror(errno)));
   try {

@@ -50,9 +50,7 @@ Mat3 rotation_exp(const Vec3& w) {
   return Eigen::AngleAxisd(th, w / th).toRotationMatrix();
 }
 
-double rotation_angle(const Mat3& A, const Mat3& B) {
-  return Eigen::AngleAxisd(A.transpose() * B).angle();
-}
+double rotation_angle(const Mat3& A, const Mat3& B) { return Eigen::AngleAxisd(A.transpose() * B).angle(); }
 
 Vec3 any_orthogonal(const Vec3& a) {
   Vec3 n = a.normalized();
@@ -73,9 +71,7 @@ Vec3 random_normal3(Rng& rng, double sigma) {
   return {x, y, z};
 }
 
-Mat3 random_small_rotation(Rng& rng, double sigma_rad) {
-  return rotation_exp(random_normal3(rng, sigma_rad));
-}
+Mat3 random_small_rotation(Rng& rng, double sigma_rad) { return rotation_exp(random_normal3(rng, sigma_rad)); }
 
 bool fit_rigid(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, Iso3& T) {
   const size_t n = src.size();

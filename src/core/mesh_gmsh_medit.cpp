@@ -31,7 +31,8 @@ struct Lines {
   bool done() const { return pos >= lines.size(); }
   int line() const { return static_cast<int>(pos); }  // 1-based number of the line last returned
   std::string next(const std::string& what) {
-    if (done()) throw InputError(source, static_cast<int>(lines.size()), what, "unexpected end of file, expected " + what);
+    if (done())
+      throw InputError(source, static_cast<int>(lines.size()), what, "unexpected end of file, expected " + what);
     return lines[pos++];
   }
 };
@@ -66,7 +67,8 @@ std::string format_gmsh(const TriMesh& m, const MeshWriteOptions& o) {
     s += fmt::format("{} {} {} {}\n", i + 1, m.vertices_m[i].x(), m.vertices_m[i].y(), m.vertices_m[i].z());
   s += fmt::format("$EndNodes\n$Elements\n{}\n", m.triangles.size());
   for (size_t t = 0; t < m.triangles.size(); ++t)
-    s += fmt::format("{} 2 2 1 1 {} {} {}\n", t + 1, m.triangles[t][0] + 1, m.triangles[t][1] + 1, m.triangles[t][2] + 1);
+    s += fmt::format("{} 2 2 1 1 {} {} {}\n", t + 1, m.triangles[t][0] + 1, m.triangles[t][1] + 1,
+                     m.triangles[t][2] + 1);
   s += "$EndElements\n";
   return s;
 }
@@ -144,7 +146,6 @@ std::string format_medit(const TriMesh& m, const MeshWriteOptions& o) {
   return s;
 }
 
-
 MeshData parse_medit(const std::string& text, const std::string& source) {
   // Token stream with line numbers; '#' starts a comment to the end of the line.
   struct Tok {
@@ -201,10 +202,10 @@ MeshData parse_medit(const std::string& text, const std::string& source) {
     return n;
   };
   // Sections skipped with their number of integers / reals per entry.
-  const std::map<std::string, int> skip = {{"Edges", 3},           {"Corners", 1},        {"Ridges", 1},
-                                           {"RequiredVertices", 1}, {"RequiredEdges", 1},  {"Tetrahedra", 5},
-                                           {"Normals", 3},         {"NormalAtVertices", 2}, {"Tangents", 3},
-                                           {"TangentAtVertices", 2}, {"Prisms", 7},         {"Hexahedra", 9}};
+  const std::map<std::string, int> skip = {
+      {"Edges", 3},         {"Corners", 1},           {"Ridges", 1},  {"RequiredVertices", 1},
+      {"RequiredEdges", 1}, {"Tetrahedra", 5},        {"Normals", 3}, {"NormalAtVertices", 2},
+      {"Tangents", 3},      {"TangentAtVertices", 2}, {"Prisms", 7},  {"Hexahedra", 9}};
   MeshData out;
   TriMesh& m = out.mesh;
   bool have_version = false, have_vertices = false, have_triangles = false;
@@ -234,9 +235,9 @@ MeshData parse_medit(const std::string& text, const std::string& source) {
           line = pos < toks.size() ? toks[pos].line : last_line;
           const long id = integer(kw.s);
           if (id < 1 || id > static_cast<long>(m.vertices_m.size()))
-            throw InputError(source, line, kw.s,
-                             fmt::format("vertex {} out of range 1..{} (Vertices must come first)", id,
-                                         m.vertices_m.size()));
+            throw InputError(
+                source, line, kw.s,
+                fmt::format("vertex {} out of range 1..{} (Vertices must come first)", id, m.vertices_m.size()));
           v[q] = static_cast<int>(id - 1);
         }
         (void)integer(kw.s + " reference");

@@ -30,11 +30,16 @@ namespace metrobot {
 
 const char* to_string(MeshFormat f) {
   switch (f) {
-    case MeshFormat::Ply: return "PLY";
-    case MeshFormat::Stl: return "STL";
-    case MeshFormat::Obj: return "OBJ";
-    case MeshFormat::Gmsh: return "Gmsh";
-    case MeshFormat::Medit: return "Medit";
+    case MeshFormat::Ply:
+      return "PLY";
+    case MeshFormat::Stl:
+      return "STL";
+    case MeshFormat::Obj:
+      return "OBJ";
+    case MeshFormat::Gmsh:
+      return "Gmsh";
+    case MeshFormat::Medit:
+      return "Medit";
   }
   return "?";
 }
@@ -51,11 +56,16 @@ MeshFormat mesh_format_from_path(const std::string& path, const std::string& fie
 
 MeshData parse_mesh(const std::string& data, const std::string& source, MeshFormat f) {
   switch (f) {
-    case MeshFormat::Ply: return mesh_formats::parse_ply(data, source);
-    case MeshFormat::Stl: return mesh_formats::parse_stl(data, source);
-    case MeshFormat::Obj: return mesh_formats::parse_obj(data, source);
-    case MeshFormat::Gmsh: return mesh_formats::parse_gmsh(data, source);
-    case MeshFormat::Medit: return mesh_formats::parse_medit(data, source);
+    case MeshFormat::Ply:
+      return mesh_formats::parse_ply(data, source);
+    case MeshFormat::Stl:
+      return mesh_formats::parse_stl(data, source);
+    case MeshFormat::Obj:
+      return mesh_formats::parse_obj(data, source);
+    case MeshFormat::Gmsh:
+      return mesh_formats::parse_gmsh(data, source);
+    case MeshFormat::Medit:
+      return mesh_formats::parse_medit(data, source);
   }
   MB_DEMAND(false, "unknown MeshFormat");
   return {};
@@ -71,11 +81,16 @@ MeshData read_mesh_file(const std::string& path, const std::string& field) {
 
 std::string format_mesh(const TriMesh& mesh, MeshFormat f, const MeshWriteOptions& o) {
   switch (f) {
-    case MeshFormat::Ply: return mesh_formats::format_ply(mesh, o);
-    case MeshFormat::Stl: return mesh_formats::format_stl(mesh, o);
-    case MeshFormat::Obj: return mesh_formats::format_obj(mesh, o);
-    case MeshFormat::Gmsh: return mesh_formats::format_gmsh(mesh, o);
-    case MeshFormat::Medit: return mesh_formats::format_medit(mesh, o);
+    case MeshFormat::Ply:
+      return mesh_formats::format_ply(mesh, o);
+    case MeshFormat::Stl:
+      return mesh_formats::format_stl(mesh, o);
+    case MeshFormat::Obj:
+      return mesh_formats::format_obj(mesh, o);
+    case MeshFormat::Gmsh:
+      return mesh_formats::format_gmsh(mesh, o);
+    case MeshFormat::Medit:
+      return mesh_formats::format_medit(mesh, o);
   }
   MB_DEMAND(false, "unknown MeshFormat");
   return {};
@@ -201,9 +216,10 @@ std::string format_stl(const TriMesh& m, const MeshWriteOptions& o) {
 
 namespace {
 const std::set<std::string> kObjRecords = {
-    "vt",  "vn",   "vp",   "l",    "p",    "g",     "o",        "s",        "mg",       "usemtl",     "mtllib",    "cstype",
-    "deg", "bmat", "step", "curv", "curv2", "surf", "parm",     "trim",     "hole",     "scrv",       "sp",        "end",
-    "con", "bevel", "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech", "maplib", "usemap"};
+    "vt",       "vn",     "vp",         "l",         "p",     "g",     "o",      "s",     "mg",
+    "usemtl",   "mtllib", "cstype",     "deg",       "bmat",  "step",  "curv",   "curv2", "surf",
+    "parm",     "trim",   "hole",       "scrv",      "sp",    "end",   "con",    "bevel", "c_interp",
+    "d_interp", "lod",    "shadow_obj", "trace_obj", "ctech", "stech", "maplib", "usemap"};
 
 int obj_index(const std::string& tok, size_t nv, const std::string& source, int line) {
   const std::string first = tok.substr(0, tok.find('/'));

@@ -21,10 +21,10 @@ enum class PType { I8, U8, I16, U16, I32, U32, F32, F64 };
 
 bool parse_ptype(const std::string& s, PType& t) {
   static const std::map<std::string, PType> m = {
-      {"char", PType::I8},    {"int8", PType::I8},     {"uchar", PType::U8},   {"uint8", PType::U8},
-      {"short", PType::I16},  {"int16", PType::I16},   {"ushort", PType::U16}, {"uint16", PType::U16},
-      {"int", PType::I32},    {"int32", PType::I32},   {"uint", PType::U32},   {"uint32", PType::U32},
-      {"float", PType::F32},  {"float32", PType::F32}, {"double", PType::F64}, {"float64", PType::F64}};
+      {"char", PType::I8},   {"int8", PType::I8},     {"uchar", PType::U8},   {"uint8", PType::U8},
+      {"short", PType::I16}, {"int16", PType::I16},   {"ushort", PType::U16}, {"uint16", PType::U16},
+      {"int", PType::I32},   {"int32", PType::I32},   {"uint", PType::U32},   {"uint32", PType::U32},
+      {"float", PType::F32}, {"float32", PType::F32}, {"double", PType::F64}, {"float64", PType::F64}};
   auto it = m.find(s);
   if (it == m.end()) return false;
   t = it->second;
@@ -33,10 +33,18 @@ bool parse_ptype(const std::string& s, PType& t) {
 
 size_t ptype_size(PType t) {
   switch (t) {
-    case PType::I8: case PType::U8: return 1;
-    case PType::I16: case PType::U16: return 2;
-    case PType::I32: case PType::U32: case PType::F32: return 4;
-    case PType::F64: return 8;
+    case PType::I8:
+    case PType::U8:
+      return 1;
+    case PType::I16:
+    case PType::U16:
+      return 2;
+    case PType::I32:
+    case PType::U32:
+    case PType::F32:
+      return 4;
+    case PType::F64:
+      return 8;
   }
   return 0;
 }
@@ -85,14 +93,46 @@ struct BinReader {
     pos += n;
     if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + n);
     switch (t) {
-      case PType::I8: { int8_t v; std::memcpy(&v, b, 1); return v; }
-      case PType::U8: { uint8_t v; std::memcpy(&v, b, 1); return v; }
-      case PType::I16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-      case PType::U16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case PType::I32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-      case PType::U32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case PType::F32: { float v; std::memcpy(&v, b, 4); return v; }
-      case PType::F64: { double v; std::memcpy(&v, b, 8); return v; }
+      case PType::I8: {
+        int8_t v;
+        std::memcpy(&v, b, 1);
+        return v;
+      }
+      case PType::U8: {
+        uint8_t v;
+        std::memcpy(&v, b, 1);
+        return v;
+      }
+      case PType::I16: {
+        int16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PType::U16: {
+        uint16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case PType::I32: {
+        int32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PType::U32: {
+        uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PType::F32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case PType::F64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        return v;
+      }
     }
     return 0;
   }
@@ -184,7 +224,8 @@ Row read_ascii_row(Cursor& c, const Element& e, long long r, int list_index) {
     if (!(in >> tok)) throw InputError(c.source, row.line, e.name + "." + prop, "missing value", l);
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0') throw InputError(c.source, row.line, e.name + "." + prop, "not a number", tok);
+    if (end == tok.c_str() || *end != '\0')
+      throw InputError(c.source, row.line, e.name + "." + prop, "not a number", tok);
     return v;
   };
   for (size_t k = 0; k < e.props.size(); ++k) {
@@ -237,7 +278,8 @@ void add_face(TriMesh& m, const Row& row, const std::string& source, const std::
   if (row.list.size() < 3) throw InputError(source, row.line, field, "a face needs at least 3 vertex indices");
   for (double v : row.list)
     if (v < 0 || v != std::floor(v) || v >= static_cast<double>(m.vertices_m.size()) + 0.5)
-      throw InputError(source, row.line, field, fmt::format("vertex index out of range ({} vertices)", m.vertices_m.size()),
+      throw InputError(source, row.line, field,
+                       fmt::format("vertex index out of range ({} vertices)", m.vertices_m.size()),
                        fmt::format("{}", v));
   for (size_t q = 1; q + 1 < row.list.size(); ++q)
     m.triangles.push_back({int(row.list[0]), int(row.list[q]), int(row.list[q + 1])});
@@ -305,7 +347,8 @@ std::string format_ply(const TriMesh& m, const MeshWriteOptions& o) {
     const char* t = o.float_normals ? "float" : "double";
     s += fmt::format("property {0} nx\nproperty {0} ny\nproperty {0} nz\n", t);
   }
-  if (!m.triangles.empty()) s += fmt::format("element face {}\nproperty list uchar int vertex_indices\n", m.triangles.size());
+  if (!m.triangles.empty())
+    s += fmt::format("element face {}\nproperty list uchar int vertex_indices\n", m.triangles.size());
   s += "end_header\n";
   if (!o.binary) {
     for (size_t i = 0; i < m.vertices_m.size(); ++i) {
@@ -324,7 +367,8 @@ std::string format_ply(const TriMesh& m, const MeshWriteOptions& o) {
   for (size_t i = 0; i < m.vertices_m.size(); ++i) {
     for (int a = 0; a < 3; ++a) put<double>(s, m.vertices_m[i][a]);
     if (with_n)
-      for (int a = 0; a < 3; ++a) o.float_normals ? put<float>(s, float(o.normals[i][a])) : put<double>(s, o.normals[i][a]);
+      for (int a = 0; a < 3; ++a)
+        o.float_normals ? put<float>(s, float(o.normals[i][a])) : put<double>(s, o.normals[i][a]);
   }
   for (const auto& t : m.triangles) {
     put<unsigned char>(s, 3);

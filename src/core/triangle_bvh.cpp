@@ -47,8 +47,8 @@ double box_distance2(const Vec3& lo, const Vec3& hi, const Vec3& p) {
 
 // Moller-Trumbore; returns t or +inf, with barycentrics. `scale` = |b-a| |c-a| |d|:
 // rays (nearly) parallel to the plane, relative to it, miss.
-double ray_triangle(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c, double scale,
-                           double& u, double& v) {
+double ray_triangle(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c, double scale, double& u,
+                    double& v) {
   const Vec3 e1 = b - a, e2 = c - a;
   const Vec3 pv = d.cross(e2);
   const double det = e1.dot(pv);

@@ -119,8 +119,7 @@ std::vector<Vec3> read_point_list_yaml(const std::string& path, const std::strin
       }
       if (!std::isfinite(v[j])) throw InputError(path, p[j].Mark().line + 1, field, "not finite");
       if (std::abs(v[j]) > 10.0)
-        throw InputError(path, p[j].Mark().line + 1, field,
-                         "larger than 10 m: units must be metres", p[j].Scalar());
+        throw InputError(path, p[j].Mark().line + 1, field, "larger than 10 m: units must be metres", p[j].Scalar());
     }
     pts.push_back(v);
   }

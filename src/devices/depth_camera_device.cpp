@@ -5,12 +5,12 @@
 #include <filesystem>
 #include <thread>
 
+#include "json_section.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/hash.hpp"
 #include "metrobot/scan/frame_io.hpp"
 #include "metrobot/scan/objects.hpp"
 #include "metrobot/scan/raycast.hpp"
-#include "json_section.hpp"
 
 namespace metrobot::dev {
 
@@ -95,8 +95,10 @@ DepthCameraDeviceOptions DepthCameraDeviceOptions::from_json(const json& section
     if (fs::exists(near)) o.object = near.lexically_normal().string();
   }
   for (const auto& [v, key] : {std::pair{o.sigma_translation_m, "sigma_translation_m"},
-                               {o.sigma_rotation_rad, "sigma_rotation_rad"}, {o.settle_time_s, "settle_time_s"},
-                               {o.measure_time_s, "measure_time_s"}, {o.object_size_m, "object_size_m"}})
+                               {o.sigma_rotation_rad, "sigma_rotation_rad"},
+                               {o.settle_time_s, "settle_time_s"},
+                               {o.measure_time_s, "measure_time_s"},
+                               {o.object_size_m, "object_size_m"}})
     if (v < 0) throw InputError(config_path, 0, std::string("device.") + key, "must be >= 0", std::to_string(v));
   return o;
 }

@@ -67,15 +67,19 @@ void JsonSection::get(const std::string& key, bool& out) {
 void JsonSection::get(const std::string& key, std::string& out) {
   const json* v = find(key);
   if (!v) return;
-  if (v->is_string()) out = v->get<std::string>();
-  else if (v->is_number()) out = v->dump();
-  else throw InputError(source_, 0, field(key), "wrong type (expected a string)", v->dump());
+  if (v->is_string())
+    out = v->get<std::string>();
+  else if (v->is_number())
+    out = v->dump();
+  else
+    throw InputError(source_, 0, field(key), "wrong type (expected a string)", v->dump());
 }
 
 void JsonSection::get_pose(const std::string& key, Eigen::Isometry3d& out) {
   const json* v = find(key);
   if (!v) return;
-  if (!v->is_array() || v->size() != 6 || !std::all_of(v->begin(), v->end(), [](const json& x) { return x.is_number(); }))
+  if (!v->is_array() || v->size() != 6 ||
+      !std::all_of(v->begin(), v->end(), [](const json& x) { return x.is_number(); }))
     throw InputError(source_, 0, field(key), "expected [x, y, z, roll, pitch, yaw] (m, rad)", v->dump());
   double a[6];
   for (int i = 0; i < 6; ++i) a[i] = (*v)[i].get<double>();

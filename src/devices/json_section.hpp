@@ -19,7 +19,7 @@ class JsonSection {
   void get(const std::string& key, unsigned long& out);  ///< non-negative integer
   void get(const std::string& key, int& out);
   void get(const std::string& key, bool& out);
-  void get(const std::string& key, std::string& out);    ///< a number is taken as its text (`frequencies: 1000`)
+  void get(const std::string& key, std::string& out);  ///< a number is taken as its text (`frequencies: 1000`)
   /// [x, y, z, roll, pitch, yaw] (m, rad) -> transform.
   void get_pose(const std::string& key, Eigen::Isometry3d& out);
   bool has(const std::string& key) const { return j_.contains(key); }

@@ -36,7 +36,8 @@ std::string get_string(const json& v, const std::string& key, const std::string&
 
 class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public UsesArmTruth {
  public:
-  explicit SimulatedMicrophoneDevice(MicrophoneDeviceOptions o) : o_(std::move(o)), sources_(parse_source_spec(o_.source, "device.source")) {}
+  explicit SimulatedMicrophoneDevice(MicrophoneDeviceOptions o)
+      : o_(std::move(o)), sources_(parse_source_spec(o_.source, "device.source")) {}
   std::string name() const override { return "simulated-microphone"; }
   double settle_time_s() const override { return o_.settle_time_s * o_.time_scale; }
 
@@ -47,7 +48,8 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     // measures the same (the journal then holds exactly one reading).
     Rng rng(o_.seed * 1000003ULL + static_cast<unsigned long>(req.waypoint_id) * 7919ULL + 17ULL);
     const Vec3 commanded = req.T_base_tool.translation();
-    const Vec3 placed = o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).translation()) : commanded;
+    const Vec3 placed =
+        o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).translation()) : commanded;
     const Vec3 actual = perturb_positions({placed}, o_.microphone.sigma_position_m, rng)[0];
     std::vector<PressureSample> rows;
     for (double f : o_.frequencies_hz) {
@@ -131,10 +133,14 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
     o.medium.validate();
   } catch (const InputError& e) {
     std::string f = e.field();
-    if (f == "sigma_position_m") f = "device.sigma_position";
-    else if (f == "sigma_measure") f = "device.sigma_measure";
-    else if (f == "sound_speed_m_s") f = "device.sound_speed";
-    else if (f == "density_kg_m3") f = "device.density";
+    if (f == "sigma_position_m")
+      f = "device.sigma_position";
+    else if (f == "sigma_measure")
+      f = "device.sigma_measure";
+    else if (f == "sound_speed_m_s")
+      f = "device.sound_speed";
+    else if (f == "density_kg_m3")
+      f = "device.density";
     throw InputError(src, 0, f, e.message(), e.value());
   }
   if (o.settle_time_s < 0) throw InputError(src, 0, "device.settle_time_s", "must be >= 0");

@@ -37,8 +37,9 @@ auto from_string(const Table& t, const std::string& name, const std::string& fie
   const auto names = names_of(t);
   std::string list;
   for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-  throw InputError("", 0, field, std::string("unknown ") + what + " type (registered: " + list + ")" +
-                                     did_you_mean(name, names), name);
+  throw InputError("", 0, field,
+                   std::string("unknown ") + what + " type (registered: " + list + ")" + did_you_mean(name, names),
+                   name);
 }
 
 SimulatedDeviceOptions simulated_device_options(const DeviceConfig& c) {
@@ -94,19 +95,31 @@ DriverType driver_type_from_string(const std::string& name, const std::string& f
 
 void check_device_config(DeviceType type, const DeviceConfig& c) {
   switch (type) {
-    case DeviceType::Simulated: (void)simulated_device_options(c); return;
-    case DeviceType::Service: ServiceDeviceOptions::from_json(c.section, c.source).validate(); return;
-    case DeviceType::Microphone: (void)microphone_options(c); return;
-    case DeviceType::DepthCamera: (void)depth_camera_options(c).camera_model(); return;
+    case DeviceType::Simulated:
+      (void)simulated_device_options(c);
+      return;
+    case DeviceType::Service:
+      ServiceDeviceOptions::from_json(c.section, c.source).validate();
+      return;
+    case DeviceType::Microphone:
+      (void)microphone_options(c);
+      return;
+    case DeviceType::DepthCamera:
+      (void)depth_camera_options(c).camera_model();
+      return;
   }
 }
 
 std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const DeviceConfig& c) {
   switch (type) {
-    case DeviceType::Simulated: return std::make_unique<SimulatedFileDevice>(simulated_device_options(c));
-    case DeviceType::Service: return make_service_device(ServiceDeviceOptions::from_json(c.section, c.source));
-    case DeviceType::Microphone: return make_microphone_device(microphone_options(c));
-    case DeviceType::DepthCamera: return make_depth_camera_device(depth_camera_options(c));
+    case DeviceType::Simulated:
+      return std::make_unique<SimulatedFileDevice>(simulated_device_options(c));
+    case DeviceType::Service:
+      return make_service_device(ServiceDeviceOptions::from_json(c.section, c.source));
+    case DeviceType::Microphone:
+      return make_microphone_device(microphone_options(c));
+    case DeviceType::DepthCamera:
+      return make_depth_camera_device(depth_camera_options(c));
   }
   MB_DEMAND(false, "unhandled device type");
   return nullptr;
@@ -144,7 +157,9 @@ std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& 
 
 void check_driver_config(DriverType type, const DriverConfig& c) {
   switch (type) {
-    case DriverType::Simulated: (void)simulated_driver_options(c); return;
+    case DriverType::Simulated:
+      (void)simulated_driver_options(c);
+      return;
   }
 }
 
@@ -167,7 +182,8 @@ std::unique_ptr<exec::RobotDriver> make_driver(const std::string& type, const Dr
 
 json driver_record(DriverType type, const DriverConfig& c) {
   switch (type) {
-    case DriverType::Simulated: return simulated_driver_options(c).to_json();
+    case DriverType::Simulated:
+      return simulated_driver_options(c).to_json();
   }
   return json::object();
 }

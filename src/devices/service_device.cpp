@@ -22,9 +22,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "metrobot/core/strings.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/hash.hpp"
+#include "metrobot/core/strings.hpp"
 #include "metrobot/devices/service_device.hpp"
 #include "service_process.hpp"
 #include "service_socket.hpp"
@@ -53,7 +53,6 @@ bool is_hex64(const std::string& s) {
   return true;
 }
 
-
 struct TryOutcome {
   exec::MeasureStatus status = exec::MeasureStatus::Failed;
   std::string message;
@@ -69,10 +68,10 @@ class ServiceDevice final : public exec::MeasurementDevice {
     if (!o.launch_command.empty()) {
       launched_ = std::make_unique<LaunchedDevice>(o.launch_command, o.connect_timeout_s);
       if (port_ != 0 && port_ != launched_->port())
-        throw InputError("", 0, "device.port",
-                         fmt::format("the launched device announced port {} but the options say {}",
-                                     launched_->port(), port_),
-                         std::to_string(port_));
+        throw InputError(
+            "", 0, "device.port",
+            fmt::format("the launched device announced port {} but the options say {}", launched_->port(), port_),
+            std::to_string(port_));
       port_ = launched_->port();
     }
     name_ = fmt::format("service {}:{}", host_ == "::1" ? "[::1]" : host_, port_);
@@ -242,15 +241,16 @@ class ServiceDevice final : public exec::MeasurementDevice {
       return false;
     }
     if (ver == j.end() || !ver->is_number_integer() || ver->get<int>() != kVersion) {
-      err = fmt::format("handshake: protocol version mismatch: the device speaks version {}, metrobot speaks version {}",
-                        ver == j.end() ? "(none)" : ver->dump(), kVersion);
+      err =
+          fmt::format("handshake: protocol version mismatch: the device speaks version {}, metrobot speaks version {}",
+                      ver == j.end() ? "(none)" : ver->dump(), kVersion);
       permanent = true;
       return false;
     }
     if (auto d = j.find("device"); d != j.end() && d->is_string() && !d->get<std::string>().empty())
       name_ = d->get<std::string>();
-    if (auto st_s = j.find("settle_time_s"); st_s != j.end() && st_s->is_number() &&
-                                             std::isfinite(st_s->get<double>()) && st_s->get<double>() >= 0.0)
+    if (auto st_s = j.find("settle_time_s");
+        st_s != j.end() && st_s->is_number() && std::isfinite(st_s->get<double>()) && st_s->get<double>() >= 0.0)
       device_settle_s_ = st_s->get<double>();
     sock_ = std::move(s);
     return true;
@@ -258,11 +258,16 @@ class ServiceDevice final : public exec::MeasurementDevice {
 
   static std::string describe_read(ReadStatus st, const std::string& err, double timeout_s, const char* what) {
     switch (st) {
-      case ReadStatus::Timeout: return fmt::format("no {} within {} s", what, timeout_s);
-      case ReadStatus::Closed: return fmt::format("the device closed the connection before sending {}", what);
-      case ReadStatus::TooLong: return fmt::format("garbage: {} is longer than 1 MiB", what);
-      case ReadStatus::Error: return err;
-      case ReadStatus::Line: break;
+      case ReadStatus::Timeout:
+        return fmt::format("no {} within {} s", what, timeout_s);
+      case ReadStatus::Closed:
+        return fmt::format("the device closed the connection before sending {}", what);
+      case ReadStatus::TooLong:
+        return fmt::format("garbage: {} is longer than 1 MiB", what);
+      case ReadStatus::Error:
+        return err;
+      case ReadStatus::Line:
+        break;
     }
     return "?";
   }
@@ -380,8 +385,8 @@ class ServiceDevice final : public exec::MeasurementDevice {
       }
       const std::string claimed = lower(h->get<std::string>());
       if (actual != claimed) {
-        o.message = fmt::format("file '{}': sha256 mismatch: the device reported {}, the file has {}", rel, claimed,
-                                actual);
+        o.message =
+            fmt::format("file '{}': sha256 mismatch: the device reported {}, the file has {}", rel, claimed, actual);
         return o;
       }
       o.reply.files.push_back({rel, actual});

@@ -24,8 +24,8 @@ void validate_impl(const ServiceDeviceOptions& o, const std::string& source) {
   if (o.port < 0 || o.port > 65535)
     throw InputError(source, 0, "device.port", "must be between 0 and 65535", std::to_string(o.port));
   if (o.port == 0 && o.launch_command.empty())
-    throw InputError(source, 0, "device.port",
-                     "port 0 (read the port the device prints) needs device.launch_command", "0");
+    throw InputError(source, 0, "device.port", "port 0 (read the port the device prints) needs device.launch_command",
+                     "0");
   if (!o.launch_command.empty() && o.launch_command.front().empty())
     throw InputError(source, 0, "device.launch_command", "the program name (first element) is empty");
   check_seconds(o.connect_timeout_s, "connect_timeout_s", false, source);
@@ -37,8 +37,7 @@ void validate_impl(const ServiceDeviceOptions& o, const std::string& source) {
 }
 
 double get_number(const nlohmann::json& v, const std::string& key, const std::string& source) {
-  if (!v.is_number())
-    throw InputError(source, 0, "device." + key, "must be a number (seconds)", v.dump());
+  if (!v.is_number()) throw InputError(source, 0, "device." + key, "must be a number (seconds)", v.dump());
   return v.get<double>();
 }
 

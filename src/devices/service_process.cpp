@@ -88,8 +88,7 @@ LaunchedDevice::LaunchedDevice(const std::vector<std::string>& argv, double time
                                                          "'LISTENING <port>'"
                                                        : "could not read its stdout: " + err;
     stop();
-    throw InputError("", 0, "device.launch_command", "the device program did not announce its port: " + why,
-                     shown);
+    throw InputError("", 0, "device.launch_command", "the device program did not announce its port: " + why, shown);
   }
   drain_ = std::thread([this, rest = buffer] { drain(rest); });
 }

@@ -94,8 +94,7 @@ bool send_all(int fd, const std::string& data, Clock::time_point deadline, std::
   return true;
 }
 
-Fd connect_loopback(const std::string& host, int port, Clock::time_point deadline, std::string& err,
-                    bool& timed_out) {
+Fd connect_loopback(const std::string& host, int port, Clock::time_point deadline, std::string& err, bool& timed_out) {
   timed_out = false;
   const bool v6 = host == "::1";
   Fd s(::socket(v6 ? AF_INET6 : AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));

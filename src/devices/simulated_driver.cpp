@@ -8,9 +8,9 @@
 
 #include <fmt/format.h>
 
+#include "json_section.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/timing.hpp"
-#include "json_section.hpp"
 
 namespace metrobot::dev {
 
@@ -147,8 +147,10 @@ MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const
   std::uniform_real_distribution<double> U(0.0, 1.0);
   const double u_stop = U(rng_), u_timeout = U(rng_), frac = U(rng_);
   MoveStatus fault = MoveStatus::Reached;
-  if (u_stop < opt_.protective_stop_probability) fault = MoveStatus::ProtectiveStop;
-  else if (u_timeout < opt_.timeout_probability) fault = MoveStatus::Timeout;
+  if (u_stop < opt_.protective_stop_probability)
+    fault = MoveStatus::ProtectiveStop;
+  else if (u_timeout < opt_.timeout_probability)
+    fault = MoveStatus::Timeout;
 
   std::vector<double> seg(pts.size() - 1);
   double total = 0;
@@ -173,9 +175,12 @@ MoveResult SimulatedDriver::move(const std::vector<Eigen::VectorXd>& path, const
     double s;
     if (D >= v * v / acc) {
       const double tb = v / acc;
-      if (t < tb) s = 0.5 * acc * t * t;
-      else if (t < T - tb) s = 0.5 * acc * tb * tb + v * (t - tb);
-      else s = D - 0.5 * acc * (T - t) * (T - t);
+      if (t < tb)
+        s = 0.5 * acc * t * t;
+      else if (t < T - tb)
+        s = 0.5 * acc * tb * tb + v * (t - tb);
+      else
+        s = D - 0.5 * acc * (T - t) * (T - t);
     } else {
       const double th = T / 2;
       s = t < th ? 0.5 * acc * t * t : D - 0.5 * acc * (T - t) * (T - t);

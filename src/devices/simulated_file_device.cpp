@@ -8,10 +8,10 @@
 
 #include <fmt/format.h>
 
+#include "json_section.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/hash.hpp"
-#include "json_section.hpp"
 
 namespace fs = std::filesystem;
 
@@ -44,8 +44,12 @@ SimulatedDeviceOptions SimulatedDeviceOptions::from_json(const nlohmann::json& s
 }
 
 nlohmann::json SimulatedDeviceOptions::to_json() const {
-  return {{"type", "simulated"},         {"settle_time_s", settle_time_s}, {"measure_time_s", measure_time_s},
-          {"failure_probability", failure_probability}, {"time_scale", time_scale}, {"seed", seed}};
+  return {{"type", "simulated"},
+          {"settle_time_s", settle_time_s},
+          {"measure_time_s", measure_time_s},
+          {"failure_probability", failure_probability},
+          {"time_scale", time_scale},
+          {"seed", seed}};
 }
 
 SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {

@@ -103,8 +103,9 @@ std::vector<InputChange> input_changes(const std::vector<InputFile>& recorded, c
         const auto keys = changed_keys(yaml_data(*x[i]->text, path), yaml_data(*y[i]->text, path));
         std::vector<std::string> named;
         for (const auto& k : keys) named.push_back(k + " changed");
-        out.push_back({path, keys.empty() ? role : keys.front(),
-                       fmt::format("{} file {} changed{}", role, path, named.empty() ? "" : " (" + join(named, ", ") + ")")});
+        out.push_back(
+            {path, keys.empty() ? role : keys.front(),
+             fmt::format("{} file {} changed{}", role, path, named.empty() ? "" : " (" + join(named, ", ") + ")")});
       } else {
         out.push_back({path, role,
                        fmt::format("{} file {} changed (sha256 {} recorded, {} now)", role, path,

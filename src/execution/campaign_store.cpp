@@ -89,7 +89,8 @@ namespace {
 [[noreturn]] void refuse(const std::string& file, const std::string& field, const std::string& what,
                          const StoreOptions& options) {
   throw InputError(file, 0, field,
-                   "the campaign definition changed (" + (what.empty() ? std::string("definition hash differs") : what) +
+                   "the campaign definition changed (" +
+                       (what.empty() ? std::string("definition hash differs") : what) +
                        "): restore it, or start a new campaign in another " + options.flag + " directory");
 }
 
@@ -99,7 +100,8 @@ void refuse_orphan_journal(const std::string& dir, const StoreOptions& options) 
   if (journal_has_events(dir))
     throw InputError((fs::path(dir) / "journal.jsonl").string(), 0, "campaign.json",
                      "the journal has events but there is no campaign.json (written by an older metrobot, or "
-                     "damaged); use another " + options.flag + " directory");
+                     "damaged); use another " +
+                         options.flag + " directory");
 }
 
 void start_new(const std::string& dir, OpenedCampaign& o, json record, const json& definition,

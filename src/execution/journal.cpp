@@ -89,8 +89,8 @@ Parsed parse(const std::string& text, const std::string& path) {
       err = fmt::format("sequence number {} where {} was expected", e.seq, p.events.size() + 1);
     if (!err.empty()) {
       if (nl + 1 >= text.size()) break;  // bad last line: a crash mid-append, dropped
-      throw InputError(path, line_no, "journal", "corrupt journal event (" + err +
-                                                     "); it is not the last line, so it is not a torn append");
+      throw InputError(path, line_no, "journal",
+                       "corrupt journal event (" + err + "); it is not the last line, so it is not a torn append");
     }
     p.events.push_back(std::move(e));
     start = nl + 1;
@@ -229,10 +229,14 @@ CampaignState replay(const std::vector<JournalEvent>& events, const std::vector<
     }
   }
   for (int id : ids) {
-    if (auto it = measured.find(id); it != measured.end()) s.measured.push_back(it->second);
-    else if (auto sk = skipped.find(id); sk != skipped.end()) s.skipped.emplace_back(id, sk->second);
-    else if (auto f = failed.find(id); f != failed.end()) s.failed.emplace_back(id, f->second);
-    else s.pending.push_back(id);
+    if (auto it = measured.find(id); it != measured.end())
+      s.measured.push_back(it->second);
+    else if (auto sk = skipped.find(id); sk != skipped.end())
+      s.skipped.emplace_back(id, sk->second);
+    else if (auto f = failed.find(id); f != failed.end())
+      s.failed.emplace_back(id, f->second);
+    else
+      s.pending.push_back(id);
   }
   return s;
 }

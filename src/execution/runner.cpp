@@ -1,8 +1,8 @@
 #include "metrobot/execution/runner.hpp"
 
-#include <csignal>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <thread>
 
@@ -30,8 +30,11 @@ void ExecutionOptions::validate() const {
 }
 
 json ExecutionOptions::to_json() const {
-  return {{"velocity_scaling", velocity_scaling}, {"acceleration_scaling", acceleration_scaling},
-          {"move_retries", move_retries}, {"measure_retries", measure_retries}, {"stop_on_failure", stop_on_failure}};
+  return {{"velocity_scaling", velocity_scaling},
+          {"acceleration_scaling", acceleration_scaling},
+          {"move_retries", move_retries},
+          {"measure_retries", measure_retries},
+          {"stop_on_failure", stop_on_failure}};
 }
 
 int remove_stale_temp_files(const std::string& dir) {
@@ -113,9 +116,8 @@ const std::atomic<bool>* install_stop_signal_handlers() {
   return &g_stop;
 }
 
-RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDriver& driver,
-                         MeasurementDevice& device, Journal& journal, const ExecutionOptions& opt,
-                         const RunnerContext& ctx) {
+RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDriver& driver, MeasurementDevice& device,
+                         Journal& journal, const ExecutionOptions& opt, const RunnerContext& ctx) {
   opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const std::string data_dir = fs::absolute(fs::path(ctx.journal_dir) / "data").lexically_normal().string();
@@ -189,7 +191,8 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
       break;
     }
     if (mr.status != MoveStatus::Reached) {
-      journal.append("failed", w.id, {{"reason", "move: " + move_error}, {"attempts", attempt + (attempt <= opt.move_retries)}});
+      journal.append("failed", w.id,
+                     {{"reason", "move: " + move_error}, {"attempts", attempt + (attempt <= opt.move_retries)}});
       ++sum.failed;
       progress();
       if (opt.stop_on_failure) {
@@ -198,7 +201,8 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
       }
       continue;
     }
-    journal.append("reached", w.id, {{"q_rad", vec_json(mr.q_final)}, {"move_s", mr.duration_s}, {"attempts", attempt + 1}});
+    journal.append("reached", w.id,
+                   {{"q_rad", vec_json(mr.q_final)}, {"move_s", mr.duration_s}, {"attempts", attempt + 1}});
 
     // Settle, then measure (retrying); the current measurement always
     // completes even if a stop is requested meanwhile.
@@ -230,7 +234,8 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
     if (ok) {
       json files = json::array();
       for (const auto& f : reply.files)
-        files.push_back({{"path", (fs::path("data") / f.path).lexically_normal().generic_string()}, {"sha256", f.sha256}});
+        files.push_back(
+            {{"path", (fs::path("data") / f.path).lexically_normal().generic_string()}, {"sha256", f.sha256}});
       journal.append("measured", w.id, {{"files", files}, {"attempt", req.attempt}, {"metadata", reply.metadata}});
       ++sum.measured, ++done;
     } else {
@@ -247,8 +252,9 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
   state = replay(journal.events(), ids);
   sum.remaining = int(state.pending.size() + state.failed.size());
   if (!sum.paused)
-    journal.append("finished", -1,
-                   {{"measured", state.measured.size()}, {"skipped", state.skipped.size()}, {"failed", state.failed.size()}});
+    journal.append(
+        "finished", -1,
+        {{"measured", state.measured.size()}, {"skipped", state.skipped.size()}, {"failed", state.failed.size()}});
   sum.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;
 }

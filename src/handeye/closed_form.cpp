@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
-#include <fmt/format.h>
 
 #include "metrobot/handeye/handeye.hpp"
 
@@ -231,7 +231,7 @@ ClosedFormResult solve_shah(const std::vector<Iso3>& P, const std::vector<Iso3>&
     const Mat3 RP = P[i].linear(), RQ = Q[i].linear();
     Eigen::Matrix<double, 9, 18> Ki = Eigen::Matrix<double, 9, 18>::Zero();
     for (int c = 0; c < 3; ++c) {
-      Ki.block<3, 3>(3 * c, 3 * c) = RP;  // I kron R_P
+      Ki.block<3, 3>(3 * c, 3 * c) = RP;                                                            // I kron R_P
       for (int r = 0; r < 3; ++r) Ki.block<3, 3>(3 * c, 9 + 3 * r) = -RQ(r, c) * Mat3::Identity();  // R_Q^T kron I
     }
     K.middleRows<9>(9 * i) = Ki;
@@ -287,8 +287,8 @@ Conditioning check_conditioning(const std::vector<Iso3>& P, const std::vector<Is
   }
   if (P.size() < 3) {
     c.field = "rows";
-    c.reason = fmt::format("{} poses given: hand-eye calibration needs at least 3 (two independent rotations)",
-                           P.size());
+    c.reason =
+        fmt::format("{} poses given: hand-eye calibration needs at least 3 (two independent rotations)", P.size());
     return c;
   }
   // Rotation axes of every relative robot motion that rotates noticeably.
@@ -346,7 +346,6 @@ Conditioning check_conditioning(const std::vector<Iso3>& P, const std::vector<Is
   c.ok = true;
   return c;
 }
-
 
 namespace {
 /// RMS and max of rotation (rad) and translation (m) residuals, reported in mrad / mm.

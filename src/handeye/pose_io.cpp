@@ -45,7 +45,8 @@ PoseFile parse_pose_csv(const std::string& text, const std::string& source) {
     t = parse_csv(text, source);
   } else {
     t.header = head;
-    if (head.empty()) throw InputError(source, 0, "header", fmt::format("file is empty: expected the header {}", kHeaderText));
+    if (head.empty())
+      throw InputError(source, 0, "header", fmt::format("file is empty: expected the header {}", kHeaderText));
   }
   if (t.header != kHeader) {
     // Name the first offending or missing column.
@@ -59,7 +60,8 @@ PoseFile parse_pose_csv(const std::string& text, const std::string& source) {
     if (field.empty()) field = "header";
     std::string got;
     for (size_t k = 0; k < t.header.size(); ++k) got += (k ? "," : "") + t.header[k];
-    throw InputError(source, header_line, field, fmt::format("pose files need the header exactly {}", kHeaderText), got);
+    throw InputError(source, header_line, field, fmt::format("pose files need the header exactly {}", kHeaderText),
+                     got);
   }
   PoseFile f;
   for (size_t r = 0; r < t.rows.size(); ++r) {
@@ -71,10 +73,10 @@ PoseFile parse_pose_csv(const std::string& text, const std::string& source) {
     Eigen::Quaterniond q(row[6], row[3], row[4], row[5]);
     const double nq = q.norm();
     if (!(std::abs(nq - 1.0) <= kQuaternionNormTolerance))
-      throw InputError(source, line, "qx,qy,qz,qw",
-                       fmt::format("quaternion is not unit (|q| - 1 = {:.3g}, tolerance {:g})", nq - 1.0,
-                                   kQuaternionNormTolerance),
-                       fmt::format("|q| = {:.9g}", nq));
+      throw InputError(
+          source, line, "qx,qy,qz,qw",
+          fmt::format("quaternion is not unit (|q| - 1 = {:.3g}, tolerance {:g})", nq - 1.0, kQuaternionNormTolerance),
+          fmt::format("|q| = {:.9g}", nq));
     q.normalize();
     Iso3 T = Iso3::Identity();
     T.linear() = q.toRotationMatrix();

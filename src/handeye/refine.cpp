@@ -35,8 +35,7 @@ Iso3 perturbed(const Iso3& T, const Vec6& d) {
 // Whitened residual of one pose. Parameters: 6-vectors d = [w; v] applied to
 // the reference transforms as (Exp(w) R0, t0 + v).
 struct PoseResidual {
-  PoseResidual(const Iso3& P, const Iso3& C, const Iso3& X0, const Iso3& Z0, const Mat6& W)
-      : W_(W) {
+  PoseResidual(const Iso3& P, const Iso3& C, const Iso3& X0, const Iso3& Z0, const Mat6& W) : W_(W) {
     const Iso3 Pi = P.inverse();
     RPi_ = Pi.linear();
     tPi_ = Pi.translation();
@@ -151,9 +150,9 @@ void refine(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& 
       ceres::LossFunction* loss = nullptr;
       if (o.loss == RobustLoss::Huber) loss = new ceres::HuberLoss(o.loss_scale);
       if (o.loss == RobustLoss::Cauchy) loss = new ceres::CauchyLoss(o.loss_scale);
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PoseResidual, 6, 6, 6>(
-                                   new PoseResidual(P[i], C[i], X, Z, W[i])),
-                               loss, dx, dz);
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<PoseResidual, 6, 6, 6>(new PoseResidual(P[i], C[i], X, Z, W[i])), loss, dx,
+          dz);
     }
     ceres::Solver::Options sopt;
     sopt.linear_solver_type = ceres::DENSE_QR;

@@ -16,9 +16,11 @@ void SimulationOptions::validate() const {
   if (azimuths < 1) throw InputError("", 0, "azimuths", "must be >= 1", std::to_string(azimuths));
   if (rolls_rad.empty()) throw InputError("", 0, "rolls_rad", "needs at least one roll (0: none)");
   for (double r : rolls_rad)
-    if (!(std::abs(r) <= M_PI)) throw InputError("", 0, "rolls_rad", "rolls must be in [-pi, pi] rad", fmt::format("{}", r));
+    if (!(std::abs(r) <= M_PI))
+      throw InputError("", 0, "rolls_rad", "rolls must be in [-pi, pi] rad", fmt::format("{}", r));
   if (!(tilt_rad >= 0 && tilt_rad < 0.7))
-    throw InputError("", 0, "tilt_rad", "must be in [0, 0.7) rad (the target must stay in view)", fmt::format("{}", tilt_rad));
+    throw InputError("", 0, "tilt_rad", "must be in [0, 0.7) rad (the target must stay in view)",
+                     fmt::format("{}", tilt_rad));
   if (!(radius_m > 0 && std::isfinite(radius_m)))
     throw InputError("", 0, "radius_m", "must be > 0 m", fmt::format("{}", radius_m));
   for (auto [v, f] : {std::pair{noise.camera_rotation_rad, "camera_rotation_rad"},
@@ -55,7 +57,9 @@ std::vector<Iso3> half_sphere_stations(const SimulationOptions& o) {
         T_target_camera.linear().col(1) = y;
         T_target_camera.linear().col(2) = z;
         T_target_camera.translation() = p;
-        if (roll != 0.0) T_target_camera.linear() = T_target_camera.linear() * Eigen::AngleAxisd(roll, Vec3::UnitZ()).toRotationMatrix();
+        if (roll != 0.0)
+          T_target_camera.linear() =
+              T_target_camera.linear() * Eigen::AngleAxisd(roll, Vec3::UnitZ()).toRotationMatrix();
         if (o.tilt_rad > 0) {
           const double t = (n % 2 ? -1.0 : 1.0) * o.tilt_rad;
           T_target_camera.linear() = T_target_camera.linear() * Eigen::AngleAxisd(t, Vec3::UnitX()).toRotationMatrix();

@@ -47,10 +47,10 @@ std::vector<std::string> method_names() {
 Method method_from_string(const std::string& name, const std::string& field) {
   for (const auto& [v, n] : kMethods)
     if (name == n) return v;
-  throw InputError("", 0, field,
-                   "unknown hand-eye method (expected park, daniilidis, shah or refined)" +
-                       did_you_mean(name, method_names()),
-                   name);
+  throw InputError(
+      "", 0, field,
+      "unknown hand-eye method (expected park, daniilidis, shah or refined)" + did_you_mean(name, method_names()),
+      name);
 }
 
 void SolveOptions::validate() const {
@@ -65,7 +65,8 @@ void SolveOptions::validate() const {
     throw InputError("", 0, "max_pair_angle_rad", "must be in (min_rotation_rad, pi]",
                      fmt::format("{}", max_pair_angle_rad));
   if (!(max_rotation_mismatch_rad > 0))
-    throw InputError("", 0, "max_rotation_mismatch_rad", "must be > 0 rad", fmt::format("{}", max_rotation_mismatch_rad));
+    throw InputError("", 0, "max_rotation_mismatch_rad", "must be > 0 rad",
+                     fmt::format("{}", max_rotation_mismatch_rad));
   if (!(max_sigma0 == 0 || (max_sigma0 >= 1 && std::isfinite(max_sigma0))))
     throw InputError("", 0, "max_sigma0", "must be >= 1 (times the noise model) or 0 (no check)",
                      fmt::format("{}", max_sigma0));
@@ -123,7 +124,9 @@ Iso3 scalar_first_reread(const Iso3& T) {
                                           : "drop --eye-to-hand (camera on the flange, target fixed in the cell)";
         if (v.robot_wxyz || v.camera_wxyz)
           fix += std::string(fix.empty() ? "" : " and ") + "write the quaternions of " +
-                 (v.robot_wxyz && v.camera_wxyz ? "both files" : v.robot_wxyz ? data.robot_source : data.camera_source) +
+                 (v.robot_wxyz && v.camera_wxyz ? "both files"
+                  : v.robot_wxyz                ? data.robot_source
+                                                : data.camera_source) +
                  " scalar last (x,y,z,qx,qy,qz,qw)";
         fits = fmt::format("with {} the residuals are {:.1f}x the noise model. Likely fix: {}", v.what, r.sigma0, fix);
       }
@@ -148,7 +151,6 @@ Iso3 scalar_first_reread(const Iso3& T) {
   throw InputError(data.robot_source, 0, "poses", msg);
 }
 
-
 // Whitened cost of a candidate on the absolute poses (to rank the closed forms).
 double candidate_cost(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const ClosedFormResult& c,
                       const NoiseModel& n) {
@@ -171,8 +173,8 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
                        "non-finite pose");
   for (size_t i = 0; i < data.T_camera_target.size(); ++i)
     if (!data.T_camera_target[i].matrix().allFinite())
-      throw InputError(data.camera_source, i < data.camera_lines.size() ? data.camera_lines[i] : 0,
-                       "x,y,z,qx,qy,qz,qw", "non-finite pose");
+      throw InputError(data.camera_source, i < data.camera_lines.size() ? data.camera_lines[i] : 0, "x,y,z,qx,qy,qz,qw",
+                       "non-finite pose");
   const std::vector<Iso3> P = robot_side(data.T_base_flange, o.mode);
   const std::vector<Iso3>& C = data.T_camera_target;
 
@@ -188,8 +190,7 @@ HandEyeResult solve_hand_eye(const PoseData& data, const SolveOptions& o) {
     const bool count_problem = res.conditioning.n_poses < 3 || mismatch;
     const int line = count_problem && !lines.empty() ? lines.back() : 0;
     std::string where;
-    if (!count_problem && lines.size() >= 2)
-      where = fmt::format(" [rows at lines {}-{}]", lines.front(), lines.back());
+    if (!count_problem && lines.size() >= 2) where = fmt::format(" [rows at lines {}-{}]", lines.front(), lines.back());
     throw InputError(file, line, res.conditioning.field, res.conditioning.reason + where);
   }
 
@@ -238,26 +239,29 @@ std::string HandEyeResult::brief_report() const {
   s += fmt::format("  {} translation [{:.3f}, {:.3f}, {:.3f}] mm, rotation {:.4f} rad\n", x_name(mode), tX.x(), tX.y(),
                    tX.z(), Eigen::AngleAxisd(X.linear()).angle());
   if (has_covariance)
-    s += fmt::format("    std{}: rotation [{:.3f}, {:.3f}, {:.3f}] mrad, translation [{:.3f}, {:.3f}, {:.3f}] mm\n",
-                     variance_factor > 1 ? fmt::format(" (scaled by the fitted noise, x{:.2f})", std::sqrt(variance_factor)) : "",
-                     1e3 * std_X[0], 1e3 * std_X[1], 1e3 * std_X[2], 1e3 * std_X[3], 1e3 * std_X[4], 1e3 * std_X[5]);
+    s += fmt::format(
+        "    std{}: rotation [{:.3f}, {:.3f}, {:.3f}] mrad, translation [{:.3f}, {:.3f}, {:.3f}] mm\n",
+        variance_factor > 1 ? fmt::format(" (scaled by the fitted noise, x{:.2f})", std::sqrt(variance_factor)) : "",
+        1e3 * std_X[0], 1e3 * std_X[1], 1e3 * std_X[2], 1e3 * std_X[3], 1e3 * std_X[4], 1e3 * std_X[5]);
   s += fmt::format("  {} translation [{:.3f}, {:.3f}, {:.3f}] mm\n", z_name(mode), tZ.x(), tZ.y(), tZ.z());
   if (has_covariance)
     s += fmt::format("    std: rotation [{:.3f}, {:.3f}, {:.3f}] mrad, translation [{:.3f}, {:.3f}, {:.3f}] mm\n",
                      1e3 * std_Z[0], 1e3 * std_Z[1], 1e3 * std_Z[2], 1e3 * std_Z[3], 1e3 * std_Z[4], 1e3 * std_Z[5]);
-  s += fmt::format("  pose residuals (camera frame): rotation RMS {:.3f} mrad (max {:.3f}), translation RMS {:.3f} mm "
-                   "(max {:.3f})\n",
-                   pose_residuals.rotation_rms_mrad, pose_residuals.rotation_max_mrad,
-                   pose_residuals.translation_rms_mm, pose_residuals.translation_max_mm);
-  if (dof > 0)
-    s += fmt::format("  noise-model fit: chi2 {:.2f} on {} dof, sigma0 {:.3f}\n", chi2, dof, sigma0);
-  s += fmt::format("  motion-consistency residual (AX vs XB over pairs; NOT the calibration error): rotation RMS "
-                   "{:.3f} mrad, translation RMS {:.3f} mm\n",
-                   motion_consistency.rotation_rms_mrad, motion_consistency.translation_rms_mm);
+  s += fmt::format(
+      "  pose residuals (camera frame): rotation RMS {:.3f} mrad (max {:.3f}), translation RMS {:.3f} mm "
+      "(max {:.3f})\n",
+      pose_residuals.rotation_rms_mrad, pose_residuals.rotation_max_mrad, pose_residuals.translation_rms_mm,
+      pose_residuals.translation_max_mm);
+  if (dof > 0) s += fmt::format("  noise-model fit: chi2 {:.2f} on {} dof, sigma0 {:.3f}\n", chi2, dof, sigma0);
+  s += fmt::format(
+      "  motion-consistency residual (AX vs XB over pairs; NOT the calibration error): rotation RMS "
+      "{:.3f} mrad, translation RMS {:.3f} mm\n",
+      motion_consistency.rotation_rms_mrad, motion_consistency.translation_rms_mm);
   if (dof > 0 && sigma0 > 3)
-    s += fmt::format("  WARNING: residuals are {:.1f}x the noise model: check the sigmas, the pose conventions "
-                     "(T_base_flange, T_camera_target) and eye-in-hand vs --eye-to-hand\n",
-                     sigma0);
+    s += fmt::format(
+        "  WARNING: residuals are {:.1f}x the noise model: check the sigmas, the pose conventions "
+        "(T_base_flange, T_camera_target) and eye-in-hand vs --eye-to-hand\n",
+        sigma0);
   s += fmt::format("  {} ({} iterations{}), {:.2f} ms\n", termination, iterations, converged ? "" : ", NOT converged",
                    1e3 * time_s);
   return s;

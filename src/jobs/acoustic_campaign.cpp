@@ -36,7 +36,8 @@ AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& p
   } catch (const InputError& e) {
     throw InputError(path, at("elements"), e.field(), e.message(), e.value());
   }
-  if (t["center"] && c.center.size() != 3) throw InputError(path, at("center"), "trajectory.center", "expected [x, y, z] (m)");
+  if (t["center"] && c.center.size() != 3)
+    throw InputError(path, at("center"), "trajectory.center", "expected [x, y, z] (m)");
   if (!c.mesh.empty()) {
     if (t["diameter"] || t["resolution"])
       throw InputError(path, at("mesh"), "trajectory.mesh", "give either mesh or diameter/resolution, not both");
@@ -45,7 +46,8 @@ AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& p
     return pipelines::acoustic_mesh_trajectory(read_mesh(mp.string()), mp.string(), elements);
   }
   if (c.center.empty() && !env.studied.defined)
-    throw InputError(path, line_of(t), "trajectory.center", "no centre: give trajectory.center or a cell with a studied_object");
+    throw InputError(path, line_of(t), "trajectory.center",
+                     "no centre: give trajectory.center or a cell with a studied_object");
   const Vec3 center = c.center.empty() ? env.studied.center() : Vec3(c.center[0], c.center[1], c.center[2]);
   try {
     return pipelines::acoustic_sphere_trajectory(c.diameter, c.resolution, center, elements);
@@ -77,7 +79,8 @@ CollectedMeasurements collect_acoustic_campaign(const std::string& dir) {
       if (!fs::exists(p)) throw InputError(p, 0, "", fmt::format("data file of waypoint {} is missing", m.waypoint));
       const std::string text = read_text_file(p);
       if (sha256_hex(text) != sha)
-        throw InputError(p, 0, "sha256", fmt::format("data file of waypoint {} does not match its journal checksum", m.waypoint));
+        throw InputError(p, 0, "sha256",
+                         fmt::format("data file of waypoint {} does not match its journal checksum", m.waypoint));
       for (auto& s : parse_measurements_csv(text, p)) c.samples.push_back(s);
     }
   }

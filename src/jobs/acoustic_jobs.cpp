@@ -15,8 +15,8 @@
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/common.hpp"
-#include "metrobot/planning/environment.hpp"
 #include "metrobot/pipelines/acoustic_predict.hpp"
+#include "metrobot/planning/environment.hpp"
 
 namespace metrobot::jobs {
 

@@ -89,8 +89,10 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
   s.journal = (out / "journal").string();
   const auto t0 = std::chrono::steady_clock::now();
   const bool resuming = fs::exists(out / "journal" / "campaign.json");
-  if (resuming) spdlog::info("acoustic campaign: resuming {}", s.journal);
-  else spdlog::info("acoustic campaign: {} points on the measurement mesh", setup.points.size());
+  if (resuming)
+    spdlog::info("acoustic campaign: resuming {}", s.journal);
+  else
+    spdlog::info("acoustic campaign: {} points on the measurement mesh", setup.points.size());
   const CampaignRunResult cr =
       resuming ? campaign_resume(s.journal, job.stop_flag) : campaign_run(job.config, s.journal, job.stop_flag);
   s.campaign_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -131,9 +133,9 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
     for (size_t i = 0; i < setup.circle_m.size(); ++i)
       predicted_rows.push_back({setup.circle_m[i], fits[k].frequency_hz, fits[k].predicted[i]});
   }
-  pipelines::AcousticCampaignFacts facts{s.measured, s.skipped, s.failed, s.campaign_time_s,
-                                         traj.summary.contains("sphere"), dev.source, dev.microphone,
-                                         job.circle_radius_m};
+  pipelines::AcousticCampaignFacts facts{
+      s.measured, s.skipped,      s.failed,           s.campaign_time_s, traj.summary.contains("sphere"),
+      dev.source, dev.microphone, job.circle_radius_m};
   r.html = pipelines::acoustic_campaign_section(traj.mesh, traj.elements, setup, col.samples, fits, scores, facts);
   OutputSet os(out.string());
   os.add("measurements.csv", format_measurements_csv(col.samples));

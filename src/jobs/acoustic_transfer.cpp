@@ -61,7 +61,6 @@ Config read_config(const std::string& path) {
   return c;
 }
 
-
 /// The command line and recordings.yaml merged: what the run uses.
 struct TransferSetup {
   TransferRun run;
@@ -76,8 +75,7 @@ TransferSetup read_setup(const AcousticTransferJob& job) {
   const bool farina = t.farina = job.method == "farina";
   if (!farina && job.method != "welch") throw InputError("", 0, "--method", "expected farina or welch", job.method);
   std::error_code ec;
-  if (!fs::is_directory(job.recordings, ec))
-    throw InputError(job.recordings, 0, "--recordings", "not a directory");
+  if (!fs::is_directory(job.recordings, ec)) throw InputError(job.recordings, 0, "--recordings", "not a directory");
   const std::string manifest = t.manifest = (fs::path(job.recordings) / kManifest).string();
   const std::string config_path = t.config_path = (fs::path(job.recordings) / kConfig).string();
 
@@ -97,10 +95,12 @@ TransferSetup read_setup(const AcousticTransferJob& job) {
       throw InputError("", 0, "--align-delay", "expected true or false", job.align_delay);
     cfg.welch.align_delay = job.align_delay == "true";
   }
-  const std::string freq_text = !job.frequencies.empty() ? job.frequencies
+  const std::string freq_text = !job.frequencies.empty()   ? job.frequencies
                                 : !cfg.frequencies.empty() ? cfg.frequencies
                                                            : std::string(kDefaultFrequencies);
-  const std::string freq_field = t.frequency_field = !job.frequencies.empty() ? "--frequencies" : !cfg.frequencies.empty() ? "frequencies" : "default frequencies";
+  const std::string freq_field = t.frequency_field = !job.frequencies.empty()   ? "--frequencies"
+                                                     : !cfg.frequencies.empty() ? "frequencies"
+                                                                                : "default frequencies";
   const std::vector<double>& freqs = t.frequencies_hz = acoustics::parse_frequency_list(freq_text, freq_field);
   if (freqs.empty()) throw InputError("", 0, "--frequencies", "no frequencies", freq_text);
 

@@ -2,8 +2,8 @@
 #include "metrobot/acoustics/measurement_io.hpp"
 
 #include <cmath>
-#include <optional>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -88,10 +88,9 @@ SimulateSummary run_simulate(const SimulateJob& job) {
   if ((job.configs > 0) == !job.configs_file.empty())
     throw InputError("", 0, "--configs", "give exactly one of --configs N or --configs-file CSV");
   if (job.validation_configs < 0) throw InputError("", 0, "--validation-configs", "must be >= 0");
-  with_flag_names([&] { job.simulation.validate(); },
-                  {{"tracker_noise_m", "--noise-mm"},
-                   {"occlusion_probability", "--occlusion"},
-                   {"outlier_probability", "--outliers"}});
+  with_flag_names([&] { job.simulation.validate(); }, {{"tracker_noise_m", "--noise-mm"},
+                                                       {"occlusion_probability", "--occlusion"},
+                                                       {"outlier_probability", "--outliers"}});
   job.sampling.validate();
   Rng rng(job.seed);
   std::vector<Eigen::VectorXd> qcal;
@@ -109,11 +108,13 @@ SimulateSummary run_simulate(const SimulateJob& job) {
   s.seed = job.seed;
   s.output = job.output;
   const int M = static_cast<int>(in.markers.size());
-  const std::string c = fmt::format("{}: simulated tracker measurements of {} (tool link {}), seed {}, noise {} mm/axis",
-                                    version_string(), in.robot.name(), in.tool_link, job.seed,
-                                    1e3 * job.simulation.tracker_noise_m);
-  for (auto [name, obs] : {std::pair{"calibration.csv", &s.calibration}, {"validation.csv", &s.validation},
-                           {"calibration_truth.csv", &s.calibration_truth}, {"validation_truth.csv", &s.validation_truth}})
+  const std::string c =
+      fmt::format("{}: simulated tracker measurements of {} (tool link {}), seed {}, noise {} mm/axis",
+                  version_string(), in.robot.name(), in.tool_link, job.seed, 1e3 * job.simulation.tracker_noise_m);
+  for (auto [name, obs] : {std::pair{"calibration.csv", &s.calibration},
+                           {"validation.csv", &s.validation},
+                           {"calibration_truth.csv", &s.calibration_truth},
+                           {"validation_truth.csv", &s.validation_truth}})
     out.add(name, calib::format_measurements(*obs, in.chain.dof(), M));
   json t = json::parse(calib::true_robot_json(s.truth, in.chain, job.seed, job.simulation));
   t["metrobot"] = version_string();
@@ -161,9 +162,10 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   s.files = {job.robot, job.markers, job.measurements, job.validation, job.validation_truth};
   s.seed = job.seed;
 
-  const std::string note = fmt::format("calibrated by {} from {} ({} configurations); joint origins corrected, "
-                                       "joint offsets folded in; base_in_tracker in calibration.json",
-                                       version_string(), job.measurements, ii.data.size());
+  const std::string note = fmt::format(
+      "calibrated by {} from {} ({} configurations); joint origins corrected, "
+      "joint offsets folded in; base_in_tracker in calibration.json",
+      version_string(), job.measurements, ii.data.size());
   out.add("calibrated.urdf", calib::calibrated_urdf(in.robot, s.model, s.result.values, note));
   out.add("calibration.json", s.to_json().dump(2) + "\n");
   out.add("report.md", pipelines::calibration_markdown(s));

@@ -63,8 +63,10 @@ std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const C
   std::vector<exec::InputFile> out;
   using K = exec::InputKind;
   for (const auto& f : campaign_input_files(config_path))
-    out.push_back(exec::hash_input(f.role, f.path, f.role == "campaign" || f.role == "cell" ? K::Yaml
-                                                   : f.role == "mesh" ? K::Binary : K::Text));
+    out.push_back(exec::hash_input(f.role, f.path,
+                                   f.role == "campaign" || f.role == "cell" ? K::Yaml
+                                   : f.role == "mesh"                       ? K::Binary
+                                                                            : K::Text));
   for (const auto& f : dev::device_input_files(cfg.device_type, cfg.device))
     out.push_back(exec::hash_input(f.role, f.path, exec::InputKind::Binary));
   return out;
@@ -73,7 +75,7 @@ std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const C
 /// The device, checked before anything else happens (dev::make_ready_device),
 /// its errors at the `device:` section's line.
 std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfig& cfg, const std::string& path,
-                                                            int device_line) {
+                                                             int device_line) {
   try {
     return dev::make_ready_device(cfg.device_type, cfg.device);
   } catch (const InputError& e) {
@@ -96,14 +98,16 @@ pipelines::Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan&
   if (plan.true_robot_urdf.empty()) return h;
   const ModelError me{plan.model_error_m, plan.model_error_rad, plan.model_error_source};
   MB_DEMAND(me.translation_m >= 0, "true robot without a recorded model error");
-  const auto arm = load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me, kRobotRepeatabilityTranslation_m,
-                                 kRobotRepeatabilityRotation_rad, cfg.seed, config_path, "robot.true_urdf", true_urdf_text);
+  const auto arm =
+      load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me, kRobotRepeatabilityTranslation_m,
+                    kRobotRepeatabilityRotation_rad, cfg.seed, config_path, "robot.true_urdf", true_urdf_text);
   dev::ArmTruth truth;
   truth.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
   if (!dev::attach_arm_truth(*h.device, std::move(truth)))
     throw InputError(config_path, 0, "robot.true_urdf",
                      std::string("a simulation setting for the simulated sensors on the arm (device types "
-                                 "microphone, depth_camera); this device is ") + dev::to_string(cfg.device_type));
+                                 "microphone, depth_camera); this device is ") +
+                         dev::to_string(cfg.device_type));
   return h;
 }
 
@@ -117,13 +121,14 @@ CampaignRunResult resume_recorded(exec::OpenedCampaign& opened, const std::strin
   const CampaignConfig cfg = read_campaign_config_text(rec.config_text, rec.config_path, &device_line);
   const exec::InputFile* robot = rec.input("robot");
   if (!robot || !robot->text)
-    throw InputError(exec::campaign_record_path(dir), 0, "inputs", "the robot's URDF is not stored in campaign.json (corrupt)");
-  pipelines::Hardware hw = make_hardware(cfg, rec.plan, *robot->text, rec.config_path,
-                                         make_checked_device(cfg, rec.config_path, device_line),
-                                         text_of(rec.input("true_robot")));
-  return pipelines::execute_campaign(cfg, rec.plan, hw, *opened.journal, dir, "resumed",
-                                     {{"definition_hash", opened.definition_hash},
-                                      {"inputs_hash", opened.record.at("inputs_hash")}}, stop);
+    throw InputError(exec::campaign_record_path(dir), 0, "inputs",
+                     "the robot's URDF is not stored in campaign.json (corrupt)");
+  pipelines::Hardware hw =
+      make_hardware(cfg, rec.plan, *robot->text, rec.config_path,
+                    make_checked_device(cfg, rec.config_path, device_line), text_of(rec.input("true_robot")));
+  return pipelines::execute_campaign(
+      cfg, rec.plan, hw, *opened.journal, dir, "resumed",
+      {{"definition_hash", opened.definition_hash}, {"inputs_hash", opened.record.at("inputs_hash")}}, stop);
 }
 
 }  // namespace
@@ -142,7 +147,8 @@ CampaignConfig read_campaign_config_text(const std::string& text, const std::str
     c.resolve_hardware(path, camera ? find_data_file("objects/bunny.ply") : std::string());
   } catch (const InputError& e) {
     const int l = r.line_of(e.field());
-    throw InputError(path, l ? l : r.line_of(e.field().substr(0, e.field().find('.'))), e.field(), e.message(), e.value());
+    throw InputError(path, l ? l : r.line_of(e.field().substr(0, e.field().find('.'))), e.field(), e.message(),
+                     e.value());
   }
   if (device_line) *device_line = r.line_of("device");
   return std::move(c);
@@ -175,14 +181,17 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
       // calibration.json, else a nominal model's), once, for the survey.
       double lever = 0;
       for (const auto& w : plan.waypoints) lever += w.T_base_tool.translation().norm();
-      const ModelError me = model_error_of(plan.robot_urdf, plan.waypoints.empty() ? 0.5 : lever / plan.waypoints.size());
-      plan.model_error_m = me.translation_m, plan.model_error_rad = me.rotation_rad, plan.model_error_source = me.source;
+      const ModelError me =
+          model_error_of(plan.robot_urdf, plan.waypoints.empty() ? 0.5 : lever / plan.waypoints.size());
+      plan.model_error_m = me.translation_m, plan.model_error_rad = me.rotation_rad,
+      plan.model_error_source = me.source;
     }
     const exec::InputFile* config = &inputs.front();
     const auto robot = std::find_if(inputs.begin(), inputs.end(), [](const auto& f) { return f.role == "robot"; });
     if (!config->text || robot == inputs.end() || !robot->text)
       throw InputError(config_path, 0, "", "the campaign file or the robot's URDF is not valid UTF-8 text");
-    const auto true_robot = std::find_if(inputs.begin(), inputs.end(), [](const auto& f) { return f.role == "true_robot"; });
+    const auto true_robot =
+        std::find_if(inputs.begin(), inputs.end(), [](const auto& f) { return f.role == "true_robot"; });
     hw = make_hardware(cfg, plan, *robot->text, config_path, std::move(device),
                        text_of(true_robot == inputs.end() ? nullptr : &*true_robot));
     return exec::NewCampaign{pipelines::campaign_definition(cfg, plan, kFormat),

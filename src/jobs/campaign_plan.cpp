@@ -73,10 +73,12 @@ void read_robot(const CampaignSections& cs, const std::string& path, pipelines::
   r.home = default_home(r.chain);
   if (robot.home.empty()) return;
   if (int(robot.home.size()) != r.chain.dof())
-    throw InputError(path, line("robot.home"), "robot.home", fmt::format("expected {} joint values (rad)", r.chain.dof()));
+    throw InputError(path, line("robot.home"), "robot.home",
+                     fmt::format("expected {} joint values (rad)", r.chain.dof()));
   r.home = Eigen::Map<const Eigen::VectorXd>(robot.home.data(), r.chain.dof());
   at_line(path, line("robot.home"), [&] { pipelines::check_joint_units(r.chain, r.home, "robot.home"); });
-  if (!r.chain.within_limits(r.home)) throw InputError(path, line("robot.home"), "robot.home", "outside the joint limits");
+  if (!r.chain.within_limits(r.home))
+    throw InputError(path, line("robot.home"), "robot.home", "outside the joint limits");
 }
 
 void read_trajectory(const YAML::Node& traj, const std::string& path, pipelines::PlanRequest& r) {
@@ -91,7 +93,8 @@ void read_trajectory(const YAML::Node& traj, const std::string& path, pipelines:
     r.poses = std::move(a.poses);
     r.trajectory_summary = a.summary;
   } else {
-    const auto spec = plan::TrajectorySpec::from_yaml_string(read_text_file(path), path, fs::path(path).parent_path().string());
+    const auto spec =
+        plan::TrajectorySpec::from_yaml_string(read_text_file(path), path, fs::path(path).parent_path().string());
     r.poses = plan::generate_trajectory(spec, r.cell);
   }
 }
@@ -126,7 +129,9 @@ pipelines::PlanRequest read_plan_request(const std::string& path, bool plan_path
   return read_yaml_checked(root, path, [&] { return read_request(root, path, plan_paths).first; });
 }
 
-CampaignPlan plan_campaign(const std::string& path, PlanCheckpoint* checkpoint) { return plan_file(path, true, checkpoint); }
+CampaignPlan plan_campaign(const std::string& path, PlanCheckpoint* checkpoint) {
+  return plan_file(path, true, checkpoint);
+}
 CampaignPlan read_campaign_plan_inputs(const std::string& path) { return plan_file(path, false, nullptr); }
 
 CampaignSections read_campaign_sections(const YAML::Node& root, const std::string& path) {

@@ -55,8 +55,8 @@ std::string resolve_robot(const std::string& arg) {
       std::string list;
       for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
       throw InputError("", 0, "robot",
-                       fmt::format("unknown robot '{}'{} (shipped: {}) and no such file", arg,
-                                   did_you_mean(arg, names), list.empty() ? "none found" : list),
+                       fmt::format("unknown robot '{}'{} (shipped: {}) and no such file", arg, did_you_mean(arg, names),
+                                   list.empty() ? "none found" : list),
                        arg);
     }
     return find_data_file("robots/" + arg + ".urdf");
@@ -84,7 +84,8 @@ Iso3 parse_pose_arg(const std::string& text, const std::string& flag) {
   if (std::abs(q.norm() - 1.0) > 1e-3)
     throw InputError("", 0, flag,
                      fmt::format("the quaternion is not unit (norm {:.4f}); written scalar first? the order is "
-                                 "qx,qy,qz,qw", q.norm()),
+                                 "qx,qy,qz,qw",
+                                 q.norm()),
                      text);
   Iso3 T = Iso3::Identity();
   T.translation() = Vec3(v[0], v[1], v[2]);
@@ -142,6 +143,5 @@ void OutputSet::commit() const {
 }
 
 std::string version_string() { return "metrobot 0.1.0"; }
-
 
 }  // namespace metrobot::jobs

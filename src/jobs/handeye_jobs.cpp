@@ -34,7 +34,8 @@ const FlagNames kFlags = {{"latitudes_rad", "--latitudes"},
 pipelines::HandeyeSolveSummary run_handeye_solve(const HandeyeSolveJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output JSON path is required");
   std::error_code ec;
-  if (fs::is_directory(job.output, ec)) throw InputError("", 0, "--output", "is a directory; give a JSON file", job.output);
+  if (fs::is_directory(job.output, ec))
+    throw InputError("", 0, "--output", "is a directory; give a JSON file", job.output);
   with_flag_names([&] { job.solve.validate(); }, kFlags);
   handeye::PoseData data = handeye::read_pose_data(job.robot_poses, job.camera_poses);
   pipelines::HandeyeSolveSummary s;

@@ -39,7 +39,8 @@ std::vector<double> parse_numbers(const std::string& s, const std::string& flag,
     } catch (const std::exception&) {
       throw InputError("", 0, flag, "expected " + expected, s);
     }
-    if (!std::isfinite(v.back())) throw InputError("", 0, flag, "values must be finite (no nan/inf): expected " + expected, s);
+    if (!std::isfinite(v.back()))
+      throw InputError("", 0, flag, "values must be finite (no nan/inf): expected " + expected, s);
   }
   return v;
 }
@@ -52,8 +53,9 @@ Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
   if (!chain.within_limits(q)) {
     // Degrees typed for radians: outside the limits, but inside them once read as degrees (or beyond 2 pi).
     const bool degrees = q.cwiseAbs().maxCoeff() > 2 * M_PI || chain.within_limits(q * (M_PI / 180.0));
-    throw InputError("", 0, "--home",
-                     degrees ? "outside the joint limits (joints are in rad; degrees given?)" : "outside the joint limits (rad)", s);
+    throw InputError(
+        "", 0, "--home",
+        degrees ? "outside the joint limits (joints are in rad; degrees given?)" : "outside the joint limits (rad)", s);
   }
   return q;
 }
@@ -67,7 +69,10 @@ ToolSummary run_tool_create(const ToolCreateJob& job) {
   // The library names its parameters; the user gave them as flags.
   const auto as_flag = [](const InputError& e) {
     static const std::map<std::string, std::string> flags = {{"safety_distance_m", "--safety-distance"},
-        {"mass_kg", "--mass"}, {"scale", "--scale"}, {"mesh_path", "--mesh"}, {"flange_link", "--flange-link"}};
+                                                             {"mass_kg", "--mass"},
+                                                             {"scale", "--scale"},
+                                                             {"mesh_path", "--mesh"},
+                                                             {"flange_link", "--flange-link"}};
     const auto f = flags.find(e.field());
     return f == flags.end() ? e : InputError(e.file(), e.line(), f->second, e.message(), e.value());
   };
@@ -105,9 +110,10 @@ json ToolSummary::to_json() const {
 }
 
 std::string ToolSummary::brief_report() const {
-  return fmt::format("tool '{}': {} triangles, collision mesh grown by {:.4f} m; wrote {}/{{tool.yaml, visual.stl, "
-                     "collision.stl{}}}\n",
-                     name, triangles, safety_distance_m, output, urdf.empty() ? "" : ", " + urdf);
+  return fmt::format(
+      "tool '{}': {} triangles, collision mesh grown by {:.4f} m; wrote {}/{{tool.yaml, visual.stl, "
+      "collision.stl{}}}\n",
+      name, triangles, safety_distance_m, output, urdf.empty() ? "" : ", " + urdf);
 }
 
 PlanSummary run_plan(const PlanJob& job) {

@@ -30,7 +30,8 @@ std::string shown_path(const fs::path& p, const fs::path& report_dir) {
   const fs::path a = fs::weakly_canonical(p, ec), r = fs::weakly_canonical(report_dir, ec);
   const fs::path rel = a.lexically_relative(r);
   if (!rel.empty() && *rel.begin() != "..") return rel.string();
-  const fs::path data = fs::weakly_canonical(fs::path(find_data_file("robots/panda.urdf")).parent_path().parent_path(), ec);
+  const fs::path data =
+      fs::weakly_canonical(fs::path(find_data_file("robots/panda.urdf")).parent_path().parent_path(), ec);
   const fs::path drel = a.lexically_relative(data);
   if (!drel.empty() && *drel.begin() != "..") return (fs::path("data") / drel).string();
   return p.filename().string();
@@ -67,8 +68,8 @@ CalibrationStage run_calibration_stage(RunContext& ctx) {
   auto sel = calib::select_configurations(model, pool.configurations, cfg.select);
   std::vector<Eigen::VectorXd> qsel;
   for (int i : sel.selected) qsel.push_back(pool.configurations[i]);
-  auto qval = calib::sample_configurations(in.robot, in.chain, in.markers, cfg.validation, cfg.sampling, rng)
-                  .configurations;
+  auto qval =
+      calib::sample_configurations(in.robot, in.chain, in.markers, cfg.validation, cfg.sampling, rng).configurations;
 
   // 2. Simulated hardware: the true robot and the tracker.
   calib::TrueRobot truth = calib::make_true_robot(in.chain, in.markers, cfg.simulation, rng);
@@ -84,11 +85,12 @@ CalibrationStage run_calibration_stage(RunContext& ctx) {
   sim.add("validation.csv", calib::format_measurements(val, n, M));
   sim.add("validation_truth.csv", calib::format_measurements(val_truth, n, M));
   sim.add("truth.json", calib::true_robot_json(truth, in.chain, cfg.seed, cfg.simulation));
-  sim.add("true.urdf", calib::urdf_with_chain_origins(
-                           in.robot, truth.chain,
-                           fmt::format("metrobot run, seed {}: the simulated TRUE robot (the scan and acoustic steps move it)",
-                                       cfg.seed),
-                           true));
+  sim.add("true.urdf",
+          calib::urdf_with_chain_origins(
+              in.robot, truth.chain,
+              fmt::format("metrobot run, seed {}: the simulated TRUE robot (the scan and acoustic steps move it)",
+                          cfg.seed),
+              true));
   sim.commit();
 
   // 3. Identification through the same path as `metrobot calibrate identify`.
@@ -148,7 +150,8 @@ CalibrationStage run_calibration_stage(RunContext& ctx) {
     curve.selected_mm.push_back(es);
     curve.random_mm.push_back(mean);
     curve.random_std_mm.push_back(sd);
-    curve_json.push_back({{"configurations", b}, {"selected_rms_mm", es}, {"random_rms_mm", mean}, {"random_std_mm", sd}});
+    curve_json.push_back(
+        {{"configurations", b}, {"selected_rms_mm", es}, {"random_rms_mm", mean}, {"random_std_mm", sd}});
   }
   std::vector<int> ridx(pool.configurations.size());
   for (size_t i = 0; i < ridx.size(); ++i) ridx[i] = static_cast<int>(i);
@@ -179,19 +182,21 @@ void report_calibration_stage(RunContext& ctx, const CalibrationStage& r) {
   html.paragraph(fmt::format("{} — simulated hardware (embedded default), seed {}; calibration took {:.1f} s in total.",
                              version_string(), cfg.seed, elapsed));
   html.heading("1. Kinematic calibration");
-  html.raw(fmt::format("<p><b>Accuracy on {} fresh configurations: mean marker error {:.3f} mm before, {:.4f} mm "
-                       "after calibration</b> (RMS {:.3f} → {:.4f} mm, max {:.3f} → {:.4f} mm, against the "
-                       "simulator's noise-free truth; tracker noise {:.2f} mm per axis).</p>\n",
-                       cfg.validation, vb.mean_mm, va.mean_mm, vb.rms_mm, va.rms_mm, vb.max_mm, va.max_mm,
-                       1e3 * cfg.simulation.tracker_noise_m));
+  html.raw(
+      fmt::format("<p><b>Accuracy on {} fresh configurations: mean marker error {:.3f} mm before, {:.4f} mm "
+                  "after calibration</b> (RMS {:.3f} → {:.4f} mm, max {:.3f} → {:.4f} mm, against the "
+                  "simulator's noise-free truth; tracker noise {:.2f} mm per axis).</p>\n",
+                  cfg.validation, vb.mean_mm, va.mean_mm, vb.rms_mm, va.rms_mm, vb.max_mm, va.max_mm,
+                  1e3 * cfg.simulation.tracker_noise_m));
   html.raw(r.identification_html);
-  html.raw(fmt::format("<p>Details: <a href=\"calibration/report.html\">calibration report</a>, "
-                       "<a href=\"calibration/calibration.json\">calibration.json</a>, "
-                       "<a href=\"calibration/calibrated.urdf\">calibrated.urdf</a>.</p>\n"));
+  html.raw(
+      fmt::format("<p>Details: <a href=\"calibration/report.html\">calibration report</a>, "
+                  "<a href=\"calibration/calibration.json\">calibration.json</a>, "
+                  "<a href=\"calibration/calibrated.urdf\">calibrated.urdf</a>.</p>\n"));
   html.figure(pipelines::budget_curve_svg(r.curve),
               "Validation RMS error (vs truth) after calibration with K configurations: chosen by maximising the "
               "identifiability index O1 from the candidate pool, or drawn at random from it (mean ± std over " +
-              std::to_string(cfg.random_draws) + " draws).");
+                  std::to_string(cfg.random_draws) + " draws).");
   html.table({"index (scaled Jacobian)", "O1", "O2", "O3", "O4", "O5", "condition"},
              {{"selected " + std::to_string(cfg.select), fmt::format("{:.4g}", r.selected_index.O1),
                fmt::format("{:.3g}", r.selected_index.O2), fmt::format("{:.3g}", r.selected_index.O3),
@@ -220,15 +225,19 @@ CellStage run_cell_stage(RunContext& ctx) {
     pj.seed = cfg.seed;
     spdlog::info("cell: planning the measurement campaign with the calibrated robot");
     const PlanSummary pr = run_plan(pj);
-    cell_summary = {{"total", pr.total()}, {"reachable", pr.reachable}, {"counts", pr.counts},
-                    {"median_ik_time_s", pr.median_ik_time_s}, {"median_planning_time_s", pr.median_planning_time_s}};
+    cell_summary = {{"total", pr.total()},
+                    {"reachable", pr.reachable},
+                    {"counts", pr.counts},
+                    {"median_ik_time_s", pr.median_ik_time_s},
+                    {"median_planning_time_s", pr.median_planning_time_s}};
     html.heading("2. Robot cell: reachability of a measurement campaign");
     std::string counts;
     for (const auto& [k, v] : pr.counts) counts += fmt::format("{} {}, ", k, v);
-    html.paragraph(fmt::format("{} trajectory ({} poses) around the studied object of {}, planned with the calibrated "
-                               "URDF: {}median IK {:.1f} ms per pose, median planning {:.1f} ms per waypoint.",
-                               pr.trajectory, pr.total(), shown_path(pj.cell, out), counts, 1e3 * pr.median_ik_time_s,
-                               1e3 * pr.median_planning_time_s));
+    html.paragraph(
+        fmt::format("{} trajectory ({} poses) around the studied object of {}, planned with the calibrated "
+                    "URDF: {}median IK {:.1f} ms per pose, median planning {:.1f} ms per waypoint.",
+                    pr.trajectory, pr.total(), shown_path(pj.cell, out), counts, 1e3 * pr.median_ik_time_s,
+                    1e3 * pr.median_planning_time_s));
     html.figure(read_text_file((out / "cell" / "reachability.svg").string()),
                 "Waypoints reachable (green) and not (by reason) in the cell, top and side views (base frame). "
                 "Details per waypoint: cell/plan.json.");
@@ -252,12 +261,9 @@ CellStage run_cell_stage(RunContext& ctx) {
     spdlog::info("campaign: running a short simulated campaign (rings) with the durable journal");
     CampaignRunResult cr = campaign_run((cdir / "campaign.yaml").string(), (cdir / "journal").string());
     const auto& st = cr.status;
-    campaign_summary = {{"total", st.total},
-                        {"measured", st.measured.size()},
-                        {"skipped", st.skipped.size()},
-                        {"failed", st.failed.size()},
-                        {"exit_status", cr.exit_status},
-                        {"journal", (cdir / "journal").string()}};
+    campaign_summary = {
+        {"total", st.total},          {"measured", st.measured.size()}, {"skipped", st.skipped.size()},
+        {"failed", st.failed.size()}, {"exit_status", cr.exit_status},  {"journal", (cdir / "journal").string()}};
     html.heading("Durable measurement campaign (simulated)", 3);
     html.paragraph(fmt::format(
         "24 poses on half-sphere rings (latitudes π/3, π/4, π/6, radius 0.2 m) around the studied object, "
@@ -271,7 +277,8 @@ CellStage run_cell_stage(RunContext& ctx) {
 
 json run_scan_stage(RunContext& ctx) {
   auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
-  html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)" : "2. Geometric characterisation (3D scan)");
+  html.heading(cfg.cell_enabled ? "3. Geometric characterisation (3D scan)"
+                                : "2. Geometric characterisation (3D scan)");
   json scan_summary = nullptr;
   if (cfg.scan_enabled) {
     ScanRunConfig sc = cfg.scan_config.empty() ? ScanRunConfig{} : ScanRunConfig::from_yaml(cfg.scan_config);
@@ -279,7 +286,7 @@ json run_scan_stage(RunContext& ctx) {
       sc.id = "run-scan";
       sc.seed = cfg.seed;
       sc.robot = (caldir / "calibrated.urdf").string();  // the calibrated arm carries the camera
-      sc.true_robot = (caldir / "true.urdf").string();    // ... and the simulated true robot really moves
+      sc.true_robot = (caldir / "true.urdf").string();   // ... and the simulated true robot really moves
     }
     spdlog::info("scan: hand-eye calibration, then a {}-view {} scan of the {} on the campaign runner", sc.count,
                  pipelines::to_string(sc.trajectory), sc.object);
@@ -287,10 +294,11 @@ json run_scan_stage(RunContext& ctx) {
     const ScanRunSummary sr = run_scan(sc, (out / "scan").string());
     // With a true robot under the model the estimate also absorbs the constant
     // tool error: compare with the model-equivalent truth when there is one.
-    const handeye::PoseError& he_before = sr.has_model_equivalent ? sr.initial_error_vs_model_equivalent : sr.initial_error;
+    const handeye::PoseError& he_before =
+        sr.has_model_equivalent ? sr.initial_error_vs_model_equivalent : sr.initial_error;
     const handeye::PoseError& he_after = sr.has_model_equivalent ? sr.used_error_vs_model_equivalent : sr.used_error;
-    scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count, pipelines::to_string(sc.trajectory),
-                                         1e3 * sc.object_size_m, sc.object)},
+    scan_summary = {{"what", fmt::format("{}-view {} of the {:.0f} mm {}", sc.count,
+                                         pipelines::to_string(sc.trajectory), 1e3 * sc.object_size_m, sc.object)},
                     {"handeye_before_m", he_before.translation_m},
                     {"handeye_before_rad", he_before.rotation_rad},
                     {"handeye_after_m", he_after.translation_m},
@@ -333,10 +341,11 @@ json run_scan_stage(RunContext& ctx) {
     html.table({"mesh vs reference, observed part", "Chamfer (mm)", "accuracy (mm)", "completeness (mm)",
                 "Hausdorff 95 % (mm)"},
                rows);
-    html.paragraph(fmt::format("F-score in the robot frame: {:.3f} at 0.5 mm, {:.3f} at 1 mm.",
-                               sr.fscore_0_5mm(), sr.fscore_1mm()));
-    html.raw("<p>Details: <a href=\"scan/report.html\">scan report</a>, mesh scan/mesh.ply, poses, hand-eye and "
-             "frames in scan/.</p>\n");
+    html.paragraph(fmt::format("F-score in the robot frame: {:.3f} at 0.5 mm, {:.3f} at 1 mm.", sr.fscore_0_5mm(),
+                               sr.fscore_1mm()));
+    html.raw(
+        "<p>Details: <a href=\"scan/report.html\">scan report</a>, mesh scan/mesh.ply, poses, hand-eye and "
+        "frames in scan/.</p>\n");
     if (!sc.true_robot.empty()) {
       // The seed's open question: what does the kinematic calibration change
       // downstream? The same scan (same seed, same true robot) with the
@@ -351,12 +360,15 @@ json run_scan_stage(RunContext& ctx) {
         const auto& obj = r.evaluation.object_pose;
         return std::vector<std::string>{
             name,
-            fmt::format("{:.3f}", 1e3 * (r.kinematics && r.kinematics->has_view_error ? r.kinematics->view_error_rms_m : NAN)),
-            fmt::format("{:.3f} / {:.3f}", 1e3 * (r.has_model_equivalent ? r.used_error_vs_model_equivalent.translation_m : NAN),
+            fmt::format("{:.3f}",
+                        1e3 * (r.kinematics && r.kinematics->has_view_error ? r.kinematics->view_error_rms_m : NAN)),
+            fmt::format("{:.3f} / {:.3f}",
+                        1e3 * (r.has_model_equivalent ? r.used_error_vs_model_equivalent.translation_m : NAN),
                         1e3 * (r.has_model_equivalent ? r.used_error_vs_model_equivalent.rotation_rad : NAN)),
             fmt::format("{:.3f}", 1e3 * r.evaluation.camera_rms_kinematic_m),
             fmt::format("{:.3f}", 1e3 * (obj.ok ? obj.error.translation_m : NAN)),
-            fmt::format("{:.3f}", 1e3 * r.chamfer_m()), fmt::format("{:.3f}", r.fscore_0_5mm()),
+            fmt::format("{:.3f}", 1e3 * r.chamfer_m()),
+            fmt::format("{:.3f}", r.fscore_0_5mm()),
             fmt::format("{:.3f}", r.fscore_1mm())};
       };
       html.heading("What the kinematic calibration changes", 3);
@@ -366,9 +378,10 @@ json run_scan_stage(RunContext& ctx) {
           "calibration runs with the believed model, so it absorbs part of the kinematic error near the object; "
           "what remains shows in the robot frame. Model error: camera position from the believed FK vs the true one "
           "after the constant base and tool frames (B, E) that no calibration sees are registered out.");
-      html.table({"believed model", "model error at the views, RMS (mm)", "hand-eye error (mm / mrad) vs E X, the truth the model can hold",
-                  "camera position error, kinematic (mm RMS)", "object position error (mm)", "Chamfer (mm)",
-                  "F@0.5mm", "F@1mm"},
+      html.table({"believed model", "model error at the views, RMS (mm)",
+                  "hand-eye error (mm / mrad) vs E X, the truth the model can hold",
+                  "camera position error, kinematic (mm RMS)", "object position error (mm)", "Chamfer (mm)", "F@0.5mm",
+                  "F@1mm"},
                  {row("calibrated URDF", sr), row("nominal URDF", rn)});
       scan_summary["nominal"] = rn.summary_json();
       scan_summary["calibrated"] = sr.summary_json();
@@ -391,22 +404,24 @@ json run_acoustics_stage(RunContext& ctx) {
     // the arm that moves is the calibration's simulated true robot.
     const auto embedded = [&](const fs::path& dir, const std::string& believed, const std::string& id) {
       const std::string path = (dir / "campaign.yaml").string();
-      write_file_atomic(path,
-                        fmt::format("# metrobot run: simulated acoustic campaign; the software believes {4}, the "
-                                    "simulated true robot moves\n"
-                                    "campaign: {{id: {5}, seed: {0}}}\n"
-                                    "robot: {{urdf: \"{1}\", true_urdf: \"{6}\", tool_link: {2}}}\n"
-                                    "cell: \"{3}\"\n"
-                                    "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.05, elements: P1}}\n"
-                                    "execution: {{velocity_scaling: 0.5, acceleration_scaling: 0.5, move_retries: 2, measure_retries: 2}}\n"
-                                    "driver: {{type: simulated, time_scale: 0.005, seed: {0}}}\n"
-                                    "device: {{type: microphone, source: \"monopole:0.53,0.02,0.47+pointdipole:0.48,-0.01,0.45,1,0.5,0.2,0.05\", "
-                                    "frequencies: \"250,500,1000,1500\", sigma_position: 0.0002, sigma_measure: 0.01, "
-                                    "settle_time_s: 0.3, measure_time_s: 1.0, seed: {0}}}\n",
-                                    cfg.seed, fs::absolute(believed).string(), in.tool_link,
-                                    fs::absolute(find_data_file("cells/acoustic-stand.yaml")).string(),
-                                    fs::path(believed).filename().string(), id,
-                                    fs::absolute(caldir / "true.urdf").string()));
+      write_file_atomic(
+          path,
+          fmt::format(
+              "# metrobot run: simulated acoustic campaign; the software believes {4}, the "
+              "simulated true robot moves\n"
+              "campaign: {{id: {5}, seed: {0}}}\n"
+              "robot: {{urdf: \"{1}\", true_urdf: \"{6}\", tool_link: {2}}}\n"
+              "cell: \"{3}\"\n"
+              "trajectory: {{type: acoustic_mesh, diameter: 0.5, resolution: 0.05, elements: P1}}\n"
+              "execution: {{velocity_scaling: 0.5, acceleration_scaling: 0.5, move_retries: 2, measure_retries: 2}}\n"
+              "driver: {{type: simulated, time_scale: 0.005, seed: {0}}}\n"
+              "device: {{type: microphone, source: "
+              "\"monopole:0.53,0.02,0.47+pointdipole:0.48,-0.01,0.45,1,0.5,0.2,0.05\", "
+              "frequencies: \"250,500,1000,1500\", sigma_position: 0.0002, sigma_measure: 0.01, "
+              "settle_time_s: 0.3, measure_time_s: 1.0, seed: {0}}}\n",
+              cfg.seed, fs::absolute(believed).string(), in.tool_link,
+              fs::absolute(find_data_file("cells/acoustic-stand.yaml")).string(),
+              fs::path(believed).filename().string(), id, fs::absolute(caldir / "true.urdf").string()));
       return path;
     };
     if (acfg.empty()) acfg = embedded(adir, (caldir / "calibrated.urdf").string(), "run-acoustic");
@@ -451,8 +466,9 @@ json run_acoustics_stage(RunContext& ctx) {
                         fmt::format("{:.1f}", fn[i].relative_l2_error / std::max(1e-12, fc[i].relative_l2_error))});
       html.table({"frequency (Hz)", "error, calibrated URDF", "error, nominal URDF", "nominal / calibrated"}, rows);
     }
-    html.raw("<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "
-             "acoustics/measurements.csv, predictions in acoustics/prediction.csv.</p>\n");
+    html.raw(
+        "<p>Details: <a href=\"acoustics/report.html\">acoustic report</a>, measurements in "
+        "acoustics/measurements.csv, predictions in acoustics/prediction.csv.</p>\n");
     if (cfg.noise_study) {
       spdlog::info("acoustics: noise study (unbiased vs the reference setup's biased model)");
       NoiseStudyOptions no;
@@ -460,9 +476,12 @@ json run_acoustics_stage(RunContext& ctx) {
       NoiseStudyResult nr = run_noise_study(no);
       html.heading("Measurement noise: unbiased model vs the reference setup's", 3);
       html.raw(nr.html);
-      acoustic_summary["noise_study"] = {{"points", nr.points}, {"error_unbiased", nr.error_unbiased},
-                                         {"error_biased", nr.error_biased}, {"gain_unbiased", nr.gain_unbiased},
-                                         {"gain_biased", nr.gain_biased}, {"expected_biased_gain", nr.expected_biased_gain}};
+      acoustic_summary["noise_study"] = {{"points", nr.points},
+                                         {"error_unbiased", nr.error_unbiased},
+                                         {"error_biased", nr.error_biased},
+                                         {"gain_unbiased", nr.gain_unbiased},
+                                         {"gain_biased", nr.gain_biased},
+                                         {"expected_biased_gain", nr.expected_biased_gain}};
     }
   } else {
     html.note("Acoustics disabled in the configuration (acoustics.enabled: false).");

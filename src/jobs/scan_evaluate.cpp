@@ -45,7 +45,8 @@ pipelines::ScanEvaluateSummary run_scan_evaluate(const ScanEvaluateJob& job) {
   in.size_m = job.size_m;
   in.reconstruction = scan::read_ply(job.reconstruction).mesh;
   in.reconstruction_file = job.reconstruction;
-  if (in.reconstruction.vertices_m.empty()) throw InputError(job.reconstruction, 0, "vertex", "the reconstruction has no points");
+  if (in.reconstruction.vertices_m.empty())
+    throw InputError(job.reconstruction, 0, "vertex", "the reconstruction has no points");
   if (!in.reconstruction.triangles.empty()) scan::check_mesh(in.reconstruction, job.reconstruction, "--reconstruction");
   in.views_file = job.views;
   in.camera = job.camera;
@@ -57,7 +58,9 @@ pipelines::ScanEvaluateSummary run_scan_evaluate(const ScanEvaluateJob& job) {
   try {
     s = pipelines::evaluate_scan_files(std::move(in));
   } catch (const InputError& e) {
-    const std::string file = e.field() == "reconstruction" ? job.reconstruction : e.field() == "--views" ? job.views : "";
+    const std::string file = e.field() == "reconstruction" ? job.reconstruction
+                             : e.field() == "--views"      ? job.views
+                                                           : "";
     throw InputError(file, e.line(), e.field(), e.message(), e.value());
   }
   s.version = version_string();

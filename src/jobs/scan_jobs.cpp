@@ -87,16 +87,17 @@ ScanReconstructSummary reconstruct_frames(const ScanReconstructJob& job, const s
                                                      ref && !job.reference_pose.empty() ? &T_init : nullptr);
   ScanReconstructSummary s;
   s.brief_report = rec.brief_report();
-  s.record = {{"metrobot", version_string()},
-              {"frames_dir", job.frames},
-              {"frames", frames.size()},
-              {"handeye", identity ? std::string("identity (--handeye identity)") : he_path},
-              {"T_flange_camera", to_rows(he.T_flange_camera)},
-              {"options", o.to_json()},
-              {"seed", o.seed},
-              {"frames_note", "robot base frame; T_a_b maps b to a; metres; poses.csv rows are T_base_camera per frame"},
-              {"reconstruction", pipelines::reconstruction_json(rec)},
-              {"brief_report", s.brief_report}};
+  s.record = {
+      {"metrobot", version_string()},
+      {"frames_dir", job.frames},
+      {"frames", frames.size()},
+      {"handeye", identity ? std::string("identity (--handeye identity)") : he_path},
+      {"T_flange_camera", to_rows(he.T_flange_camera)},
+      {"options", o.to_json()},
+      {"seed", o.seed},
+      {"frames_note", "robot base frame; T_a_b maps b to a; metres; poses.csv rows are T_base_camera per frame"},
+      {"reconstruction", pipelines::reconstruction_json(rec)},
+      {"brief_report", s.brief_report}};
   OutputSet out(job.output);
   add_outputs(out, rec);
   out.add("reconstruction.json", s.record.dump(1) + "\n");
@@ -145,8 +146,8 @@ std::unique_ptr<ScanRobot> load_scan_robot(const pipelines::ScanRunConfig& cfg, 
   const std::string tip = default_tool_link(*r->model);
   r->chain = std::make_unique<KinematicChain>(r->model->chain(tip, "", "robot.urdf"));
   r->world = std::make_unique<plan::CollisionWorld>(*r->model, *r->chain, r->free_space);
-  r->arm = {r->chain.get(), nullptr, r->world.get(), Iso3::Identity(), Iso3::Identity(), believed_path,
-            default_home(*r->chain)};
+  r->arm = {r->chain.get(),   nullptr,       r->world.get(),         Iso3::Identity(),
+            Iso3::Identity(), believed_path, default_home(*r->chain)};
   r->kin.believed_urdf = believed_path;
   r->kin.tool_link = tip;
   r->kin.model_error_translation_m = model_error.translation_m;

@@ -18,7 +18,8 @@ namespace metrobot::jobs {
 ModelError model_error_of(const std::string& believed_urdf, double lever_m) {
   ModelError m;
   {
-    const fs::path cal = believed_urdf.empty() ? fs::path() : fs::path(believed_urdf).parent_path() / "calibration.json";
+    const fs::path cal =
+        believed_urdf.empty() ? fs::path() : fs::path(believed_urdf).parent_path() / "calibration.json";
     json j;
     bool found = false;
     if (!cal.empty() && fs::is_regular_file(cal)) {
@@ -48,8 +49,9 @@ ModelError model_error_of(const std::string& believed_urdf, double lever_m) {
       m.source = fmt::format("{} of {} (tracker noise included)", what, cal.string());
     } else {
       m.translation_m = kUncalibratedModelError_m;
-      m.source = fmt::format("no calibration.json next to {}: a nominal model, {:g} mm assumed (robot.model_error_m sets it)",
-                             believed_urdf, 1e3 * kUncalibratedModelError_m);
+      m.source =
+          fmt::format("no calibration.json next to {}: a nominal model, {:g} mm assumed (robot.model_error_m sets it)",
+                      believed_urdf, 1e3 * kUncalibratedModelError_m);
     }
   }
   m.rotation_rad = m.translation_m / std::max(lever_m, 0.3);

@@ -105,31 +105,33 @@ std::string noise_study_section(const NoiseStudyResult& r, const NoiseStudyOptio
   c.x_label = "measurement points (P1 sphere, D = 0.5 m)";
   c.y_label = "relative L2 error on the circle";
   c.log_y = true;
-  const std::string e_svg = report::line_chart(
-      {report::Series{"unbiased (complex circular) noise", n, r.error_unbiased},
-       report::Series{"the reference setup's biased model", n, r.error_biased}},
-      c);
+  const std::string e_svg =
+      report::line_chart({report::Series{"unbiased (complex circular) noise", n, r.error_unbiased},
+                          report::Series{"the reference setup's biased model", n, r.error_biased}},
+                         c);
   report::ChartOptions g;
   g.title = "Mean amplitude of the prediction relative to the truth";
   g.x_label = c.x_label;
   g.y_label = "Re <p, q> / |q|^2";
   g.y_from_zero = false;
   const std::string g_svg = report::line_chart(
-      {report::Series{"unbiased noise", n, r.gain_unbiased},
-       report::Series{"biased model", n, r.gain_biased},
+      {report::Series{"unbiased noise", n, r.gain_unbiased}, report::Series{"biased model", n, r.gain_biased},
        report::Series{fmt::format("exp(-σφ²/2) = {:.4f}", r.expected_biased_gain), n,
                       std::vector<double>(n.size(), r.expected_biased_gain), "#888", false, true}},
       g);
   report::HtmlReport frag("");
   frag.paragraph(fmt::format(
-      "Off-centre monopole + point dipole, spherical-wave expansion by least squares, {} noise draws per mesh. With unbiased noise "
+      "Off-centre monopole + point dipole, spherical-wave expansion by least squares, {} noise draws per mesh. With "
+      "unbiased noise "
       "the error falls from {:.3g} ({} points) to {:.3g} ({} points) and the predicted amplitude stays unbiased "
-      "({:.4f}); the reference setup's model P(1+e_a)e^(i e_φ), σφ = 2π σ, shrinks every amplitude by exp(-σφ²/2) = {:.4f} on average "
+      "({:.4f}); the reference setup's model P(1+e_a)e^(i e_φ), σφ = 2π σ, shrinks every amplitude by exp(-σφ²/2) = "
+      "{:.4f} on average "
       "(measured {:.4f} at {} points), a bias that no number of points removes.",
       o.trials, r.error_unbiased.front(), r.points.front(), r.error_unbiased.back(), r.points.back(),
       r.gain_unbiased.back(), r.expected_biased_gain, r.gain_biased.back(), r.points.back()));
   frag.figure(e_svg, "Error of the prediction on the r = 0.5 m circle against the number of measurement points.");
-  frag.figure(g_svg, "Amplitude gain of the prediction: the biased model's shrinkage is independent of the number of points.");
+  frag.figure(g_svg,
+              "Amplitude gain of the prediction: the biased model's shrinkage is independent of the number of points.");
   return frag.body();
 }
 

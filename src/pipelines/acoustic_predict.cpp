@@ -53,8 +53,9 @@ ValidityVerdict validity_verdict(const std::vector<Vec3>& targets, const std::ve
     if (valid[t]) continue;
     const int line = t < target_lines.size() ? target_lines[t] : 0;
     v.invalid_targets.push_back({t, line, targets[t]});
-    if (++count <= 5) names += fmt::format("{}{}:{} ({:.4f}, {:.4f}, {:.4f}) m", names.empty() ? "" : ", ", targets_file,
-                                           line, targets[t].x(), targets[t].y(), targets[t].z());
+    if (++count <= 5)
+      names += fmt::format("{}{}:{} ({:.4f}, {:.4f}, {:.4f}) m", names.empty() ? "" : ", ", targets_file, line,
+                           targets[t].x(), targets[t].y(), targets[t].z());
   }
   if (count > 0) {
     if (count > 5) names += fmt::format(" and {} more", count - 5);

@@ -73,11 +73,12 @@ std::pair<std::string, std::string> measured_maps(const TriMesh& mesh, ElementKi
     amp[it->second] = 20 * std::log10(std::abs(r.pressure_pa) / pmax);
     phase[it->second] = std::arg(r.pressure_pa) * 180 / M_PI;
   }
-  const size_t measured = static_cast<size_t>(std::count_if(amp.begin(), amp.end(), [](double v) { return std::isfinite(v); }));
+  const size_t measured =
+      static_cast<size_t>(std::count_if(amp.begin(), amp.end(), [](double v) { return std::isfinite(v); }));
   report::SurfaceMapOptions so;
   so.center = p3(setup.center_m);
-  so.title = fmt::format("Measured amplitude at {:g} Hz ({} of {} points; grey: not reachable)", fm, measured,
-                         mpts.size());
+  so.title =
+      fmt::format("Measured amplitude at {:g} Hz ({} of {} points; grey: not reachable)", fm, measured, mpts.size());
   so.value_label = "dB re max";
   const std::string amp_svg = report::surface_map(mesh_facets(mesh, elements, mpts, amp), so);
   so.title = fmt::format("Measured phase at {:g} Hz", fm);
@@ -127,8 +128,8 @@ std::string directivity_balloon(const FieldReconstructor& model, const Vec3& cen
   const double far_r = 50.0;
   std::vector<Vec3> far_pts;
   for (const auto& t : unit.triangles)
-    far_pts.push_back(center + far_r * ((unit.vertices_m[t[0]] + unit.vertices_m[t[1]] + unit.vertices_m[t[2]]) / 3.0)
-                                           .normalized());
+    far_pts.push_back(
+        center + far_r * ((unit.vertices_m[t[0]] + unit.vertices_m[t[1]] + unit.vertices_m[t[2]]) / 3.0).normalized());
   const std::vector<cd> far_p = model.predict(far_pts);
   std::vector<report::Facet> bal;
   for (size_t t = 0; t < unit.triangles.size(); ++t) {
@@ -196,14 +197,16 @@ std::string acoustic_campaign_section(const TriMesh& mesh, ElementKind elements,
         "the expansion needs more terms. Measuring the far side too (a second set-up with the source turned, or a "
         "turntable) closes the gap.",
         facts.skipped, setup.points.size()));
-  frag.figure(amp_svg, "Measured pressure amplitude on the measurement mesh (azimuth/elevation about its centre); "
-                       "grey elements were not reachable by the robot in this cell.");
+  frag.figure(amp_svg,
+              "Measured pressure amplitude on the measurement mesh (azimuth/elevation about its centre); "
+              "grey elements were not reachable by the robot in this cell.");
   frag.figure(phase_svg, "Measured phase on the mesh (cyclic colour map).");
   frag.figure(circle_svg, "Predicted pressure level over the circle against the analytic field.");
   frag.figure(circle_phase_svg, "Predicted phase over the circle against the analytic field.");
   frag.figure(err_svg, "Relative L2 error of the prediction on the circle, every frequency of the campaign.");
-  frag.figure(balloon_svg, "Directivity balloon: radius and colour are the far-field magnitude of the reconstructed "
-                           "field.");
+  frag.figure(balloon_svg,
+              "Directivity balloon: radius and colour are the far-field magnitude of the reconstructed "
+              "field.");
   return frag.body();
 }
 

@@ -24,29 +24,50 @@ const json kUnits = {{"position", "m"}, {"frequency", "Hz"}, {"pressure", "Pa"}}
 }  // namespace
 
 json SphereMeshSummary::to_json() const {
-  return {{"mesh", mesh}, {"points_file", points_file}, {"elements", elements}, {"diameter_m", diameter_m},
-          {"center_m", xyz(center_m)}, {"frequency", frequency}, {"vertices", vertices}, {"triangles", triangles},
-          {"points", points}, {"edge_mean_m", edges.mean_m}, {"edge_min_m", edges.min_m},
-          {"edge_max_m", edges.max_m}, {"frame", "robot base frame, metres"}};
+  return {{"mesh", mesh},
+          {"points_file", points_file},
+          {"elements", elements},
+          {"diameter_m", diameter_m},
+          {"center_m", xyz(center_m)},
+          {"frequency", frequency},
+          {"vertices", vertices},
+          {"triangles", triangles},
+          {"points", points},
+          {"edge_mean_m", edges.mean_m},
+          {"edge_min_m", edges.min_m},
+          {"edge_max_m", edges.max_m},
+          {"frame", "robot base frame, metres"}};
 }
 std::string SphereMeshSummary::brief_report() const {
-  return fmt::format("geodesic sphere D = {:g} m, frequency {}: {} vertices, {} triangles, edge mean {:.4f} m (min "
-                     "{:.4f}, max {:.4f}); {} {} measurement points\nwrote {}, {}\n",
-                     diameter_m, frequency, vertices, triangles, edges.mean_m, edges.min_m, edges.max_m, points,
-                     elements, mesh, points_file);
+  return fmt::format(
+      "geodesic sphere D = {:g} m, frequency {}: {} vertices, {} triangles, edge mean {:.4f} m (min "
+      "{:.4f}, max {:.4f}); {} {} measurement points\nwrote {}, {}\n",
+      diameter_m, frequency, vertices, triangles, edges.mean_m, edges.min_m, edges.max_m, points, elements, mesh,
+      points_file);
 }
 
 json OffsetMeshSummary::to_json() const {
-  return {{"mesh", mesh}, {"points_file", points_file}, {"object", object}, {"distance_m", distance_m},
-          {"elements", elements}, {"vertices", vertices}, {"triangles", triangles}, {"points", points},
-          {"edge_mean_m", edges.mean_m}, {"edge_min_m", edges.min_m}, {"edge_max_m", edges.max_m},
-          {"min_angle_deg", min_angle_deg}, {"max_level_error_m", max_level_error_m}, {"center_m", xyz(center_m)}};
+  return {{"mesh", mesh},
+          {"points_file", points_file},
+          {"object", object},
+          {"distance_m", distance_m},
+          {"elements", elements},
+          {"vertices", vertices},
+          {"triangles", triangles},
+          {"points", points},
+          {"edge_mean_m", edges.mean_m},
+          {"edge_min_m", edges.min_m},
+          {"edge_max_m", edges.max_m},
+          {"min_angle_deg", min_angle_deg},
+          {"max_level_error_m", max_level_error_m},
+          {"center_m", xyz(center_m)}};
 }
 std::string OffsetMeshSummary::brief_report() const {
-  return fmt::format("offset mesh at {:g} m: {} vertices, {} triangles, edge mean {:.4f} m, smallest angle {:.1f} deg, "
-                     "level-set error {:.2g} m; {} {} points\nwrote {}, {}\n",
-                     distance_m, vertices, triangles, edges.mean_m, min_angle_deg, max_level_error_m, points, elements,
-                     mesh, points_file);
+  return fmt::format(
+      "offset mesh at {:g} m: {} vertices, {} triangles, edge mean {:.4f} m, smallest angle {:.1f} deg, "
+      "level-set error {:.2g} m; {} {} points\nwrote {}, {}\n",
+      distance_m, vertices, triangles, edges.mean_m, min_angle_deg, max_level_error_m, points, elements, mesh,
+      points_file);
 }
 
 json AcousticSimulateSummary::to_json() const {
@@ -84,10 +105,11 @@ json AcousticSimulateSummary::to_json() const {
   return j;
 }
 std::string AcousticSimulateSummary::brief_report() const {
-  return fmt::format("simulated {} points x {} frequencies = {} rows ({}, seed {}, {} noise, mean factor {:.6f}); "
-                     "wrote {} and its .json\n",
-                     points, frequencies_hz.size(), rows, mesh.empty() ? std::string("points file") : elements, seed,
-                     microphone.biased ? "biased" : "unbiased", microphone.mean_factor(), csv);
+  return fmt::format(
+      "simulated {} points x {} frequencies = {} rows ({}, seed {}, {} noise, mean factor {:.6f}); "
+      "wrote {} and its .json\n",
+      points, frequencies_hz.size(), rows, mesh.empty() ? std::string("points file") : elements, seed,
+      microphone.biased ? "biased" : "unbiased", microphone.mean_factor(), csv);
 }
 
 json PredictSummary::to_json() const {
@@ -120,18 +142,19 @@ std::string PredictSummary::brief_report() const {
   for (const auto& e : frequencies) {
     const double cond = e["condition_number"].is_number() ? e["condition_number"].get<double>() : INFINITY;
     if (e.contains("solver"))
-      s += fmt::format("{:10.2f} Hz: {} unknowns, {}, {} iterations, residual {:.3e}, cond ~{:.3e}, assembly {:.2f} s, "
-                       "solve {:.2f} s\n",
-                       e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["solver"].get<std::string>(),
-                       e["iterations"].get<int>(), e["residual_relative"].get<double>(), cond,
-                       e["assembly_s"].get<double>(), e["solve_s"].get<double>());
+      s += fmt::format(
+          "{:10.2f} Hz: {} unknowns, {}, {} iterations, residual {:.3e}, cond ~{:.3e}, assembly {:.2f} s, "
+          "solve {:.2f} s\n",
+          e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["solver"].get<std::string>(),
+          e["iterations"].get<int>(), e["residual_relative"].get<double>(), cond, e["assembly_s"].get<double>(),
+          e["solve_s"].get<double>());
     else
-      s += fmt::format("{:10.2f} Hz: {} unknowns, source radius {:.3f} m ({}), lambda {:.3e}, dof {:.1f}, residual "
-                       "{:.3e}, cond {:.3e}\n",
-                       e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
-                       e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
-                       e["lambda"].get<double>(), e["effective_dof"].get<double>(),
-                       e["residual_relative"].get<double>(), cond);
+      s += fmt::format(
+          "{:10.2f} Hz: {} unknowns, source radius {:.3f} m ({}), lambda {:.3e}, dof {:.1f}, residual "
+          "{:.3e}, cond {:.3e}\n",
+          e["frequency_hz"].get<double>(), e["unknowns"].get<size_t>(), e["source_radius_m"].get<double>(),
+          e["source_radius_rule"].get<std::string>().rfind("given", 0) == 0 ? "given" : "estimated",
+          e["lambda"].get<double>(), e["effective_dof"].get<double>(), e["residual_relative"].get<double>(), cond);
   }
   return s + fmt::format("{}: wrote {} rows to {} and its .json\n", method, rows, csv);
 }
@@ -139,9 +162,15 @@ std::string PredictSummary::brief_report() const {
 json EvaluateSummary::to_json() const {
   json per = json::array();
   for (const auto& f : error.frequencies)
-    per.push_back({{"frequency_hz", f.frequency_hz}, {"points", f.points}, {"relative_l2_error", f.relative_l2_error},
-                   {"max_error_pa", f.max_error_pa}, {"max_error_relative", f.max_error_relative}});
-  return {{"predicted", predicted}, {"reference", reference}, {"tolerance_m", tolerance_m}, {"frequencies", per},
+    per.push_back({{"frequency_hz", f.frequency_hz},
+                   {"points", f.points},
+                   {"relative_l2_error", f.relative_l2_error},
+                   {"max_error_pa", f.max_error_pa},
+                   {"max_error_relative", f.max_error_relative}});
+  return {{"predicted", predicted},
+          {"reference", reference},
+          {"tolerance_m", tolerance_m},
+          {"frequencies", per},
           {"relative_l2_error", error.relative_l2_error},
           {"definition", "relative L2 = sqrt(sum |p - q|^2 / sum |q|^2); max_error_relative = max |p - q| / max |q|"}};
 }
@@ -157,9 +186,9 @@ std::string EvaluateSummary::brief_report() const {
 json CollectSummary::to_json() const {
   json sk = json::array();
   for (const auto& [w, why] : skipped) sk.push_back({{"waypoint", w}, {"reason", why}});
-  return {{"convention", kConvention}, {"journal", journal}, {"measured", measured}, {"samples", samples},
-          {"skipped", sk}, {"failed", failed}, {"pending", pending}, {"device", device},
-          {"campaign_id", campaign_id}};
+  return {{"convention", kConvention}, {"journal", journal}, {"measured", measured},
+          {"samples", samples},        {"skipped", sk},      {"failed", failed},
+          {"pending", pending},        {"device", device},   {"campaign_id", campaign_id}};
 }
 std::string CollectSummary::brief_report() const {
   return fmt::format("collected {} samples from {} measured points ({} skipped, {} failed, {} pending) -> {}\n",
@@ -184,24 +213,38 @@ json TransferSummary::to_json() const {
   j["latency_samples"] = settings.latency_samples;
   if (farina) {
     const auto& s = settings.sweep;
-    j["sweep"] = {{"f1_hz", s.f1_hz}, {"f2_hz", s.f2_hz}, {"duration_requested_s", s.duration_s},
-                  {"duration_s", s.actual_duration_s()}, {"rate_L_s", s.rate_s()}, {"samples", s.samples()},
-                  {"fade_in_s", s.fade_in_s}, {"fade_out_s", s.fade_out_s}, {"amplitude_fs", s.amplitude},
-                  {"synchronized", s.synchronized},
-                  {"definition", "x(t) = A w(t) sin(2 pi f1 L (exp(t/L) - 1)), Farina 2000; synchronized: f1 L integer (Novak 2010)"}};
+    j["sweep"] = {
+        {"f1_hz", s.f1_hz},
+        {"f2_hz", s.f2_hz},
+        {"duration_requested_s", s.duration_s},
+        {"duration_s", s.actual_duration_s()},
+        {"rate_L_s", s.rate_s()},
+        {"samples", s.samples()},
+        {"fade_in_s", s.fade_in_s},
+        {"fade_out_s", s.fade_out_s},
+        {"amplitude_fs", s.amplitude},
+        {"synchronized", s.synchronized},
+        {"definition",
+         "x(t) = A w(t) sin(2 pi f1 L (exp(t/L) - 1)), Farina 2000; synchronized: f1 L integer (Novak 2010)"}};
     const auto& o = settings.farina;
-    j["farina"] = {{"ir_pre_s", o.ir_pre_s}, {"ir_length_s", o.ir_length_s}, {"ir_fade_out_s", o.ir_fade_out_s},
-                   {"regularisation", o.regularisation}, {"out_of_band", o.out_of_band},
-                   {"band_margin_oct", o.band_margin_oct}, {"harmonics", o.harmonics},
+    j["farina"] = {{"ir_pre_s", o.ir_pre_s},
+                   {"ir_length_s", o.ir_length_s},
+                   {"ir_fade_out_s", o.ir_fade_out_s},
+                   {"regularisation", o.regularisation},
+                   {"out_of_band", o.out_of_band},
+                   {"band_margin_oct", o.band_margin_oct},
+                   {"harmonics", o.harmonics},
                    {"reference", "with a reference channel H = H_mic / H_ref (both deconvolved), else H = H_mic"}};
     j["coherence_definition"] =
-        "gamma^2 = |H|^2 / (|H|^2 + N^2), N^2 the power spectrum of a noise-only window of the deconvolution (third-octave "
-        "average); with a reference, the product of both channels'; null if the recording has no room for the noise window";
+        "gamma^2 = |H|^2 / (|H|^2 + N^2), N^2 the power spectrum of a noise-only window of the deconvolution "
+        "(third-octave "
+        "average); with a reference, the product of both channels'; null if the recording has no room for the noise "
+        "window";
   } else {
     const auto& o = settings.welch;
-    j["welch"] = {{"segment", o.segment_length}, {"overlap", o.overlap}, {"window", "Hann (periodic)"},
-                  {"align_delay", o.align_delay}, {"max_delay_s", o.max_delay_s},
-                  {"estimator", "H1 = S_xy / S_xx against the reference channel"}};
+    j["welch"] = {{"segment", o.segment_length},  {"overlap", o.overlap},
+                  {"window", "Hann (periodic)"},  {"align_delay", o.align_delay},
+                  {"max_delay_s", o.max_delay_s}, {"estimator", "H1 = S_xy / S_xx against the reference channel"}};
     j["coherence_definition"] = "gamma^2 = |S_xy|^2 / (S_xx S_yy), Welch averages, linear interpolation between bins";
   }
   json pts = json::array();
@@ -222,7 +265,9 @@ json TransferSummary::to_json() const {
       pj["peak_time_s"] = p.transfer.peak_time_s;
       json harm = json::array();
       for (const auto& hk : p.transfer.harmonics)
-        harm.push_back({{"order", hk.order}, {"advance_s", hk.advance_s}, {"frequency_hz", hk.frequency_hz},
+        harm.push_back({{"order", hk.order},
+                        {"advance_s", hk.advance_s},
+                        {"frequency_hz", hk.frequency_hz},
                         {"level_db_re_linear", hk.level_db_re_linear}});
       pj["harmonics"] = harm;
     } else {
@@ -257,14 +302,30 @@ json AcousticCampaignSummary::to_json() const {
   if (!finished) return {{"exit_status", exit_status}, {"journal", journal}, {"status", status}};
   json per = json::array();
   for (const auto& f : frequencies)
-    per.push_back({{"frequency_hz", f.frequency_hz}, {"points", f.points}, {"relative_l2_error", f.relative_l2_error},
-                   {"lambda", f.lambda}, {"condition", f.condition}, {"residual_rel", f.residual_rel},
+    per.push_back({{"frequency_hz", f.frequency_hz},
+                   {"points", f.points},
+                   {"relative_l2_error", f.relative_l2_error},
+                   {"lambda", f.lambda},
+                   {"condition", f.condition},
+                   {"residual_rel", f.residual_rel},
                    {"order", f.order}});
-  return {{"config", config}, {"journal", journal}, {"points", points}, {"measured", measured},
-          {"skipped", skipped}, {"failed", failed}, {"campaign_time_s", campaign_time_s}, {"method", method},
-          {"regularisation", regularisation}, {"source_radius_m", source_radius_m}, {"center_m", xyz(center_m)},
-          {"circle_radius_m", circle_radius_m}, {"frequencies", per}, {"device", device}, {"reliable", reliable()},
-          {"reliability_issues", reliability_issues}, {"convention", kConvention}};
+  return {{"config", config},
+          {"journal", journal},
+          {"points", points},
+          {"measured", measured},
+          {"skipped", skipped},
+          {"failed", failed},
+          {"campaign_time_s", campaign_time_s},
+          {"method", method},
+          {"regularisation", regularisation},
+          {"source_radius_m", source_radius_m},
+          {"center_m", xyz(center_m)},
+          {"circle_radius_m", circle_radius_m},
+          {"frequencies", per},
+          {"device", device},
+          {"reliable", reliable()},
+          {"reliability_issues", reliability_issues},
+          {"convention", kConvention}};
 }
 std::string AcousticCampaignSummary::brief_report() const {
   if (!finished)

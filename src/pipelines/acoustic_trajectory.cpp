@@ -32,7 +32,9 @@ AcousticTrajectory acoustic_sphere_trajectory(double diameter_m, double resoluti
   a.elements = elements;
   int nu = 0;
   a.mesh = geodesic_sphere(so, &nu);
-  a.summary["sphere"] = {{"diameter_m", so.diameter_m}, {"target_edge_m", so.target_edge_m}, {"frequency", nu},
+  a.summary["sphere"] = {{"diameter_m", so.diameter_m},
+                         {"target_edge_m", so.target_edge_m},
+                         {"frequency", nu},
                          {"center_m", {center.x(), center.y(), center.z()}}};
   add_poses(a);
   return a;

@@ -69,8 +69,8 @@ bool compensation_pose_mode(const CsvTable& t, const std::string& path, int dof)
   return pose_mode;
 }
 
-CompensationTargets read_compensation_targets(const CsvTable& t, const std::string& path,
-                                              const KinematicChain& cal, const KinematicChain* nominal) {
+CompensationTargets read_compensation_targets(const CsvTable& t, const std::string& path, const KinematicChain& cal,
+                                              const KinematicChain* nominal) {
   CompensationTargets out;
   out.pose_mode = compensation_pose_mode(t, path, cal.dof());
   const std::vector<int> qc = joint_columns(t, cal.dof());
@@ -138,9 +138,10 @@ json CompensateSummary::to_json() const {
           {"calibration", calibration},
           {"targets_file", targets_file},
           {"mode", pose_mode ? "poses" : "nominal joint commands"},
-          {"note", "ok = 1 when FK(calibrated, q) reaches the target within the joint limits and, for "
-                   "seeded targets, on the seed command's IK branch (max |q - seed| <= max_joint_change_rad); "
-                   "refused rows have NaN joints and their reason under 'failed'"},
+          {"note",
+           "ok = 1 when FK(calibrated, q) reaches the target within the joint limits and, for "
+           "seeded targets, on the seed command's IK branch (max |q - seed| <= max_joint_change_rad); "
+           "refused rows have NaN joints and their reason under 'failed'"},
           {"targets", commands.size()},
           {"reached", reached},
           {"worst_position_error_mm", 1e3 * worst_position_error_m},
@@ -151,9 +152,10 @@ json CompensateSummary::to_json() const {
 }
 
 std::string CompensateSummary::brief_report() const {
-  return fmt::format("compensated {} targets: {} reached (worst position error {:.2e} mm, largest joint change {:.4f} "
-                     "rad)",
-                     targets(), reached, 1e3 * worst_position_error_m, worst_joint_change_rad);
+  return fmt::format(
+      "compensated {} targets: {} reached (worst position error {:.2e} mm, largest joint change {:.4f} "
+      "rad)",
+      targets(), reached, 1e3 * worst_position_error_m, worst_joint_change_rad);
 }
 
 }  // namespace metrobot::pipelines

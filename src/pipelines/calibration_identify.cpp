@@ -10,7 +10,12 @@ namespace metrobot::pipelines {
 using nlohmann::json;
 
 json identifiability_json(const calib::Identifiability& i) {
-  return {{"O1", i.O1}, {"O2", i.O2}, {"O3", i.O3}, {"O4", i.O4}, {"O5", i.O5}, {"condition", i.condition},
+  return {{"O1", i.O1},
+          {"O2", i.O2},
+          {"O3", i.O3},
+          {"O4", i.O4},
+          {"O5", i.O5},
+          {"condition", i.condition},
           {"configurations", i.configurations}};
 }
 
@@ -18,8 +23,11 @@ json verification_json(const calib::Verification& v) {
   json per = json::array();
   for (const auto& s : v.per_marker)
     per.push_back({{"mean_mm", s.mean_mm}, {"rms_mm", s.rms_mm}, {"max_mm", s.max_mm}, {"count", s.count}});
-  return {{"mean_mm", v.overall.mean_mm}, {"rms_mm", v.overall.rms_mm}, {"max_mm", v.overall.max_mm},
-          {"count", v.overall.count},     {"per_marker", per}};
+  return {{"mean_mm", v.overall.mean_mm},
+          {"rms_mm", v.overall.rms_mm},
+          {"max_mm", v.overall.max_mm},
+          {"count", v.overall.count},
+          {"per_marker", per}};
 }
 
 IdentifySummary identify_calibration(const KinematicChain& chain, const std::vector<Vec3>& markers,
@@ -79,8 +87,12 @@ json parameters_json(const calib::CalibrationModel& model, const calib::Identifi
   json out = json::array();
   for (int i : model.free_indices()) {
     const auto& p = model.parameters()[i];
-    out.push_back({{"name", p.name}, {"value", res.values[i]}, {"nominal", p.nominal},
-                   {"std", res.stddev[i]}, {"unit", p.unit}, {"status", held[i] ? "held" : "estimated"}});
+    out.push_back({{"name", p.name},
+                   {"value", res.values[i]},
+                   {"nominal", p.nominal},
+                   {"std", res.stddev[i]},
+                   {"unit", p.unit},
+                   {"status", held[i] ? "held" : "estimated"}});
   }
   return out;
 }
@@ -90,11 +102,12 @@ json validation_json(const IdentifySummary& s) {
             {"after", verification_json(s.after)},
             {"predicted_rms_mm", s.predicted_rms_mm},
             {"n_configurations", s.n_validation},
-            {"note", "before/after are against the validation measurements and include their tracker "
-                     "noise (noise_floor); truth_* (simulation only) do not"}};
+            {"note",
+             "before/after are against the validation measurements and include their tracker "
+             "noise (noise_floor); truth_* (simulation only) do not"}};
   const calib::ErrorStats nf = s.noise_floor();
-  v["noise_floor"] = {{"sigma_mm", s.noise_sigma_mm}, {"source", s.noise_source}, {"mean_mm", nf.mean_mm},
-                      {"rms_mm", nf.rms_mm}};
+  v["noise_floor"] = {
+      {"sigma_mm", s.noise_sigma_mm}, {"source", s.noise_source}, {"mean_mm", nf.mean_mm}, {"rms_mm", nf.rms_mm}};
   v["model_error_rms_mm"] = s.model_error_rms_mm();
   if (s.has_truth) {
     v["truth_before"] = verification_json(s.truth_before);
@@ -129,10 +142,14 @@ json IdentifySummary::to_json() const {
   j["dropped_by_rules"] = json::array();
   for (const auto& p : model.parameters())
     if (!p.free) j["dropped_by_rules"].push_back({{"name", p.name}, {"reason", p.reason}});
-  j["identification"] = {{"iterations", res.iterations},       {"converged", res.converged},
-                         {"termination", res.termination},     {"time_s", res.time_s},
-                         {"sigma_mm", 1e3 * res.sigma_m},      {"n_observations", res.n_observations},
-                         {"n_configurations", n_configurations}, {"calibration_rms_before_mm", res.initial_rms_mm},
+  j["identification"] = {{"iterations", res.iterations},
+                         {"converged", res.converged},
+                         {"termination", res.termination},
+                         {"time_s", res.time_s},
+                         {"sigma_mm", 1e3 * res.sigma_m},
+                         {"n_observations", res.n_observations},
+                         {"n_configurations", n_configurations},
+                         {"calibration_rms_before_mm", res.initial_rms_mm},
                          {"calibration_rms_after_mm", res.final_rms_mm},
                          {"condition", std::isfinite(res.condition) ? json(res.condition) : json("inf")},
                          {"max_condition", max_condition},
@@ -157,9 +174,9 @@ json IdentifySummary::to_json() const {
 
 std::string IdentifySummary::brief_report() const {
   const calib::IdentificationResult& r = result;
-  std::string o = fmt::format("identified {} of {} parameters from {} configurations in {:.3f} s ({} LM iterations, {})\n",
-                              r.estimated.size(), model.n_free(), n_configurations, r.time_s, r.iterations,
-                              r.converged ? "converged" : "NOT converged");
+  std::string o = fmt::format(
+      "identified {} of {} parameters from {} configurations in {:.3f} s ({} LM iterations, {})\n", r.estimated.size(),
+      model.n_free(), n_configurations, r.time_s, r.iterations, r.converged ? "converged" : "NOT converged");
   for (const auto& u : r.unidentifiable)
     o += fmt::format("  held at nominal: {} ({})\n", model.parameters()[u.index].name, u.reason);
   o += fmt::format("  condition number of the scaled identification Jacobian: {:.3g}\n", r.condition);
@@ -173,9 +190,10 @@ std::string IdentifySummary::brief_report() const {
   const calib::ErrorStats nf = noise_floor();
   o += fmt::format("  {:<36} {:8.4f} / {:8.4f} mm   (sigma {:.4f} mm per axis, {})\n", "tracker noise alone (floor)",
                    nf.mean_mm, nf.rms_mm, noise_sigma_mm, noise_source);
-  o += fmt::format("  'vs measurements' includes the tracker noise; the calibrated model's own error is about {:.4f} mm "
-                   "RMS (after with the floor removed)\n",
-                   model_error_rms_mm());
+  o += fmt::format(
+      "  'vs measurements' includes the tracker noise; the calibrated model's own error is about {:.4f} mm "
+      "RMS (after with the floor removed)\n",
+      model_error_rms_mm());
   if (has_truth) {
     line("before, vs noise-free truth", truth_before.overall);
     line("after, vs noise-free truth", truth_after.overall);

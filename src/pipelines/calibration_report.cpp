@@ -30,16 +30,16 @@ std::string format_value(const calib::Parameter& p, double v, double sd) {
 std::string calibration_markdown(const IdentifySummary& s) {
   const auto& m = s.model;
   const auto& r = s.result;
-  std::string o = fmt::format("# Kinematic calibration report\n\nRobot `{}`, tool link `{}`, seed {}.\n\n", s.robot_name,
-                              s.tool_link, s.seed);
+  std::string o = fmt::format("# Kinematic calibration report\n\nRobot `{}`, tool link `{}`, seed {}.\n\n",
+                              s.robot_name, s.tool_link, s.seed);
   if (!s.reliable()) {
     o += "## NOT RELIABLE: do not use this calibration\n\n";
     for (const auto& i : s.reliability.issues) o += "- " + i + "\n";
     o += "\n";
   }
   o += fmt::format("- Model: {} parameters in the minimal set (expected 4R+2P+3M = {}), {}.\n", m.n_free(),
-                   m.expected_minimal_count(), m.rules_verified() ? "redundancy rules verified numerically"
-                                                                    : "chosen by greedy rank elimination");
+                   m.expected_minimal_count(),
+                   m.rules_verified() ? "redundancy rules verified numerically" : "chosen by greedy rank elimination");
   o += fmt::format("- Data: {} configurations, {} marker observations.\n", s.n_configurations, r.n_observations);
   o += fmt::format("- Identification: {} iterations, {}, {:.3f} s; residual sigma {:.4f} mm per coordinate.\n",
                    r.iterations, r.converged ? "converged" : "NOT converged", r.time_s, 1e3 * r.sigma_m);
@@ -51,7 +51,8 @@ std::string calibration_markdown(const IdentifySummary& s) {
     o += "\n";
   }
   if (s.has_validation) {
-    o += "## Validation (fresh configurations), marker position error in mm\n\n| | mean | RMS | max | n |\n|---|---|---|---|---|\n";
+    o += "## Validation (fresh configurations), marker position error in mm\n\n| | mean | RMS | max | n "
+         "|\n|---|---|---|---|---|\n";
     o += stats_row("before (nominal model), vs measurements", s.before.overall);
     o += stats_row("after (calibrated), vs measurements", s.after.overall);
     if (s.has_truth) {
@@ -59,11 +60,13 @@ std::string calibration_markdown(const IdentifySummary& s) {
       o += stats_row("after, vs noise-free truth", s.truth_after.overall);
     }
     const calib::ErrorStats nf = s.noise_floor();
-    o += fmt::format("\nErrors vs measurements include the tracker noise: noise alone (sigma {:.4f} mm per axis, {}) "
-                     "gives mean {:.4f} / RMS {:.4f} mm.\n",
-                     s.noise_sigma_mm, s.noise_source, nf.mean_mm, nf.rms_mm);
-    o += fmt::format("\nPredicted RMS error of the calibrated model (from the covariance, noise excluded): {:.4f} mm.\n\n",
-                     s.predicted_rms_mm);
+    o += fmt::format(
+        "\nErrors vs measurements include the tracker noise: noise alone (sigma {:.4f} mm per axis, {}) "
+        "gives mean {:.4f} / RMS {:.4f} mm.\n",
+        s.noise_sigma_mm, s.noise_source, nf.mean_mm, nf.rms_mm);
+    o += fmt::format(
+        "\nPredicted RMS error of the calibrated model (from the covariance, noise excluded): {:.4f} mm.\n\n",
+        s.predicted_rms_mm);
     o += "Per marker (after): \n\n| marker | mean | RMS | max | n |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < s.after.per_marker.size(); ++i)
       o += stats_row(fmt::format("m{}", i + 1).c_str(), s.after.per_marker[i]);
@@ -73,8 +76,8 @@ std::string calibration_markdown(const IdentifySummary& s) {
   std::vector<bool> held(m.n_candidates(), false);
   for (const auto& h : r.unidentifiable) held[h.index] = true;
   for (int i : m.free_indices())
-    o += fmt::format("| {} | {} | {} |\n", m.parameters()[i].name, format_value(m.parameters()[i], r.values[i], r.stddev[i]),
-                     held[i] ? "held" : "estimated");
+    o += fmt::format("| {} | {} | {} |\n", m.parameters()[i].name,
+                     format_value(m.parameters()[i], r.values[i], r.stddev[i]), held[i] ? "held" : "estimated");
   o += "\n## Parameters removed by the redundancy rules\n\n";
   for (const auto& p : m.parameters())
     if (!p.free) o += fmt::format("- `{}`: {}\n", p.name, p.reason);
@@ -86,11 +89,12 @@ std::string calibration_html_section(const IdentifySummary& s) {
   const auto& r = s.result;
   report::HtmlReport h("");
   std::string out;
-  out += fmt::format("<p>Robot <b>{}</b>, tool link <b>{}</b>: {} parameters (minimal set; expected {}), {} "
-                     "configurations, {} marker observations. Identification: {} LM iterations in {:.3f} s, "
-                     "residual σ = {:.4f} mm per coordinate.</p>\n",
-                     report::escape(s.robot_name), report::escape(s.tool_link), m.n_free(), m.expected_minimal_count(),
-                     s.n_configurations, r.n_observations, r.iterations, r.time_s, 1e3 * r.sigma_m);
+  out += fmt::format(
+      "<p>Robot <b>{}</b>, tool link <b>{}</b>: {} parameters (minimal set; expected {}), {} "
+      "configurations, {} marker observations. Identification: {} LM iterations in {:.3f} s, "
+      "residual σ = {:.4f} mm per coordinate.</p>\n",
+      report::escape(s.robot_name), report::escape(s.tool_link), m.n_free(), m.expected_minimal_count(),
+      s.n_configurations, r.n_observations, r.iterations, r.time_s, 1e3 * r.sigma_m);
   if (!s.reliable()) {
     out += "<div class=\"note\"><b>NOT RELIABLE: do not use this calibration.</b><ul>";
     for (const auto& i : s.reliability.issues) out += "<li>" + report::escape(i) + "</li>";
@@ -121,9 +125,10 @@ std::string calibration_html_section(const IdentifySummary& s) {
     std::string tab = t.str();
     auto b = tab.find("<table>"), e = tab.find("</table>");
     out += tab.substr(b, e + 8 - b);
-    out += fmt::format("<p>Predicted RMS error of the calibrated model from the parameter covariance: {:.4f} mm "
-                       "(noise excluded).</p>\n",
-                       s.predicted_rms_mm);
+    out += fmt::format(
+        "<p>Predicted RMS error of the calibrated model from the parameter covariance: {:.4f} mm "
+        "(noise excluded).</p>\n",
+        s.predicted_rms_mm);
     const calib::Verification& vb = s.has_truth ? s.truth_before : s.before;
     const calib::Verification& va = s.has_truth ? s.truth_after : s.after;
     std::vector<double> mb, ma;
@@ -134,8 +139,8 @@ std::string calibration_html_section(const IdentifySummary& s) {
     co.y_label = "mean error (mm)";
     co.log_y = true;
     out += "<figure>" +
-           report::bar_chart(marker_names(m.n_markers()),
-                             {{"before", {}, mb, "#d62728"}, {"after", {}, ma, "#1f77b4"}}, co) +
+           report::bar_chart(marker_names(m.n_markers()), {{"before", {}, mb, "#d62728"}, {"after", {}, ma, "#1f77b4"}},
+                             co) +
            "<figcaption>Average positioning error of each marker, nominal vs calibrated model" +
            std::string(s.has_truth ? " (against the simulator's noise-free truth)" : "") + ".</figcaption></figure>\n";
     // Error distribution (sorted errors = empirical CDF).

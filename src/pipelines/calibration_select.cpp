@@ -13,8 +13,7 @@ using nlohmann::json;
 
 SelectSummary select_calibration_configurations(const calib::CalibrationModel& model, const RobotModel& robot,
                                                 const KinematicChain& chain, const std::vector<Vec3>& markers,
-                                                int candidates, int select,
-                                                const calib::SamplingOptions& sampling,
+                                                int candidates, int select, const calib::SamplingOptions& sampling,
                                                 const calib::SelectionOptions& selection, Rng& rng) {
   SelectSummary s;
   s.candidates = candidates;
@@ -72,7 +71,8 @@ json SelectSummary::to_json() const {
 std::string SelectSummary::brief_report() const {
   std::string o = fmt::format("selected {} of {} candidates ({} sampler, seed {}), {} parameters\n", selected,
                               candidates, sampling_options.sampler, seed, n_parameters);
-  o += fmt::format("  {:<16} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "", "O1", "O2", "O3", "O4", "O5", "condition");
+  o += fmt::format("  {:<16} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "", "O1", "O2", "O3", "O4", "O5",
+                   "condition");
   for (auto [name, x] : {std::pair{"selected", &selected_index}, std::pair{"random subset", &random_subset_index}})
     o += fmt::format("  {:<16} {:12.5g} {:12.5g} {:12.5g} {:12.5g} {:12.5g} {:12.5g}\n", name, x->O1, x->O2, x->O3,
                      x->O4, x->O5, x->condition);

@@ -15,14 +15,17 @@ SimulateSummary simulate_tracker(const KinematicChain& chain, const std::vector<
 }
 
 nlohmann::json SimulateSummary::to_json() const {
-  return {{"seed", seed}, {"calibration_configs", calibration.size()}, {"validation_configs", validation.size()},
+  return {{"seed", seed},
+          {"calibration_configs", calibration.size()},
+          {"validation_configs", validation.size()},
           {"output", output}};
 }
 
 std::string SimulateSummary::brief_report() const {
-  return fmt::format("simulated {} calibration and {} validation configurations (seed {}); wrote {}/{{calibration.csv, "
-                     "validation.csv, calibration_truth.csv, validation_truth.csv, truth.json}}\n",
-                     calibration.size(), validation.size(), seed, output);
+  return fmt::format(
+      "simulated {} calibration and {} validation configurations (seed {}); wrote {}/{{calibration.csv, "
+      "validation.csv, calibration_truth.csv, validation_truth.csv, truth.json}}\n",
+      calibration.size(), validation.size(), seed, output);
 }
 
 }  // namespace metrobot::pipelines

@@ -70,11 +70,14 @@ json campaign_definition(const CampaignConfig& cfg, const CampaignPlan& plan, co
     urdf_hash = sha256_file(plan.robot_urdf);
   } catch (const std::exception&) {
   }
-  json robot = {{"urdf", fs::path(plan.robot_urdf).filename().string()}, {"urdf_sha256", urdf_hash},
-                {"tool_link", plan.tool_link}, {"dof", plan.dof}};
+  json robot = {{"urdf", fs::path(plan.robot_urdf).filename().string()},
+                {"urdf_sha256", urdf_hash},
+                {"tool_link", plan.tool_link},
+                {"dof", plan.dof}};
   if (!plan.true_robot_urdf.empty())  // simulation truth: a changed true robot is another campaign
     robot["true_urdf_sha256"] = sha256_file(plan.true_robot_urdf);
-  return {{"format", format}, {"campaign_id", cfg.id}, {"robot", robot}, {"waypoints", wps}, {"options", cfg.to_json()}};
+  return {
+      {"format", format}, {"campaign_id", cfg.id}, {"robot", robot}, {"waypoints", wps}, {"options", cfg.to_json()}};
 }
 
 const exec::InputFile* CampaignRecord::input(const std::string& role) const {

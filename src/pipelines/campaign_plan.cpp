@@ -27,8 +27,8 @@ Eigen::VectorXd vec_of(const json& j) {
 }
 
 json summary_of(const PlanRequest& r, const CampaignPlan& plan, int reachable) {
-  json s = {{"trajectory", r.trajectory}, {"waypoints", plan.waypoints.size()}, {"reachable", reachable},
-            {"seed", r.seed}};
+  json s = {
+      {"trajectory", r.trajectory}, {"waypoints", plan.waypoints.size()}, {"reachable", reachable}, {"seed", r.seed}};
   if (!r.trajectory_summary.empty()) s["acoustic_mesh"] = r.trajectory_summary;
   return s;
 }
@@ -139,8 +139,10 @@ CampaignPlan plan_campaign(const PlanRequest& r, PlanCheckpoint* checkpoint) {
   plan::Contact contact;
   if (world.in_collision(r.home, &contact))
     throw InputError("", 0, "robot.home", "the start configuration collides: " + contact.describe());
-  if (r.trajectory == "joints") plan_targets(r, world, plan);
-  else plan_poses(r, world, checkpoint, plan);
+  if (r.trajectory == "joints")
+    plan_targets(r, world, plan);
+  else
+    plan_poses(r, world, checkpoint, plan);
   return plan;
 }
 
@@ -177,8 +179,8 @@ json waypoint_to_json(const PlannedWaypoint& w) {
   std::vector<double> t(16);
   for (int r = 0; r < 4; ++r)
     for (int k = 0; k < 4; ++k) t[4 * r + k] = T(r, k);
-  return {{"id", w.id}, {"reachable", w.reachable}, {"reason", w.reason}, {"q", vec_json(w.q)},
-          {"T_base_tool", t}, {"path", path}};
+  return {{"id", w.id},         {"reachable", w.reachable}, {"reason", w.reason},
+          {"q", vec_json(w.q)}, {"T_base_tool", t},         {"path", path}};
 }
 
 PlannedWaypoint waypoint_from_json(const json& w) {
@@ -201,11 +203,11 @@ json plan_to_json(const CampaignPlan& p) {
   json wps = json::array();
   for (const auto& w : p.waypoints) wps.push_back(waypoint_to_json(w));
   json j = {{"robot_urdf", p.robot_urdf}, {"tool_link", p.tool_link}, {"dof", p.dof},
-            {"home", vec_json(p.home)},   {"waypoints", wps},          {"summary", p.summary}};
+            {"home", vec_json(p.home)},   {"waypoints", wps},         {"summary", p.summary}};
   if (!p.true_robot_urdf.empty()) {
     j["true_robot_urdf"] = p.true_robot_urdf;
-    j["model_error"] = {{"translation_m", p.model_error_m}, {"rotation_rad", p.model_error_rad},
-                        {"source", p.model_error_source}};
+    j["model_error"] = {
+        {"translation_m", p.model_error_m}, {"rotation_rad", p.model_error_rad}, {"source", p.model_error_source}};
   }
   return j;
 }

@@ -1,8 +1,8 @@
 #include "metrobot/pipelines/campaign_run.hpp"
 
+#include <unistd.h>
 #include <chrono>
 #include <filesystem>
-#include <unistd.h>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -71,9 +71,12 @@ std::string CampaignStatus::brief_report() const {
   out += fmt::format("  measured {}, skipped {}, failed {}, pending {} ({:.0f}% done)\n", s.measured.size(),
                      s.skipped.size(), s.failed.size(), s.pending.size(), s.total ? 100.0 * done / s.total : 100.0);
   std::string st = "not started";
-  if (s.finished) st = s.failed.empty() ? "finished" : "finished with failed waypoints (resume retries them)";
-  else if (s.paused) st = "paused (run `metrobot campaign resume`)";
-  else if (s.runs > 0) st = "running, or interrupted by a crash or kill (then run `metrobot campaign resume`)";
+  if (s.finished)
+    st = s.failed.empty() ? "finished" : "finished with failed waypoints (resume retries them)";
+  else if (s.paused)
+    st = "paused (run `metrobot campaign resume`)";
+  else if (s.runs > 0)
+    st = "running, or interrupted by a crash or kill (then run `metrobot campaign resume`)";
   out += fmt::format("  state: {}; {} run(s), {} journal events\n", st, s.runs, events);
   for (const auto& [w, r] : s.skipped) out += fmt::format("  skipped {}: {}\n", w, r);
   for (const auto& [w, r] : s.failed) out += fmt::format("  failed {}: {}\n", w, r);
@@ -115,8 +118,11 @@ CampaignRunSummary execute_campaign(const CampaignConfig& cfg, const CampaignPla
   if (stale > 0) spdlog::warn("removed {} partial data file(s) left by a crash", stale);
   const auto waypoints = runner_waypoints(plan);
   json payload = run_info;
-  payload.update({{"pid", long(::getpid())}, {"driver", hw.driver->name()}, {"device", hw.device->name()},
-                  {"recovered_bytes", journal.recovered_bytes()}, {"removed_temp_files", stale}});
+  payload.update({{"pid", long(::getpid())},
+                  {"driver", hw.driver->name()},
+                  {"device", hw.device->name()},
+                  {"recovered_bytes", journal.recovered_bytes()},
+                  {"removed_temp_files", stale}});
   journal.append(first_event, -1, payload);
   std::vector<int> ids;
   for (const auto& w : waypoints) ids.push_back(w.id);
@@ -135,15 +141,18 @@ CampaignRunSummary execute_campaign(const CampaignConfig& cfg, const CampaignPla
   r.journal_dir = dir;
   r.run = exec::run_waypoints(waypoints, *hw.driver, *hw.device, journal, cfg.execution, ctx);
   r.status = exec::replay(journal.events(), ids);
-  if (r.run.paused) r.exit_status = kCampaignPaused;
-  else if (!r.status.failed.empty()) r.exit_status = kCampaignFinishedFailed;
-  else r.exit_status = kCampaignFinished;
+  if (r.run.paused)
+    r.exit_status = kCampaignPaused;
+  else if (!r.status.failed.empty())
+    r.exit_status = kCampaignFinishedFailed;
+  else
+    r.exit_status = kCampaignFinished;
   if (r.run.paused)
     spdlog::info("campaign {}: paused after {:.1f} s, {} pending; resume with: metrobot campaign resume --journal {}",
                  cfg.id, progress.elapsed_s(), r.status.pending.size() + r.status.failed.size(), dir);
   else
-    spdlog::info("campaign {}: run done in {:.1f} s ({} measured in this run, {} failed)", cfg.id,
-                 progress.elapsed_s(), r.run.measured, r.run.failed);
+    spdlog::info("campaign {}: run done in {:.1f} s ({} measured in this run, {} failed)", cfg.id, progress.elapsed_s(),
+                 r.run.measured, r.run.failed);
   return r;
 }
 

@@ -176,8 +176,10 @@ HandeyeSimulateSummary simulate_handeye_trials(const handeye::SimulationOptions&
         sv.Z = handeye::pose_error(sv.result.Z, t.data.Z);
         auto& es = errors[sv.method];
         for (int i = 0; i < 4; ++i)
-          es[i].push_back(i == 0 ? sv.X.translation_m : i == 1 ? sv.X.rotation_rad : i == 2 ? sv.Z.translation_m
-                                                                                            : sv.Z.rotation_rad);
+          es[i].push_back(i == 0   ? sv.X.translation_m
+                          : i == 1 ? sv.X.rotation_rad
+                          : i == 2 ? sv.Z.translation_m
+                                   : sv.Z.rotation_rad);
         t.solves.push_back(sv);
       }
     }
@@ -193,8 +195,9 @@ json HandeyeSimulateSummary::truth_json(int k) const {
   const handeye::SimulationOptions& o = simulation;
   json j;
   j["metrobot"] = metrobot;
-  j["comment"] = "simulated half-sphere hand-eye data: robot_poses.csv holds T_base_flange, camera_poses.csv "
-                 "T_camera_target (x,y,z m, quaternion qx,qy,qz,qw Hamilton, scalar last)";
+  j["comment"] =
+      "simulated half-sphere hand-eye data: robot_poses.csv holds T_base_flange, camera_poses.csv "
+      "T_camera_target (x,y,z m, quaternion qx,qy,qz,qw Hamilton, scalar last)";
   j["seed"] = t.seed;
   j["mode"] = handeye::mode_name(o.mode);
   j[handeye::x_name(o.mode)] = to_rows(t.data.X);
@@ -213,9 +216,13 @@ json HandeyeSimulateSummary::truth_json(int k) const {
 
 namespace {
 json header_json(const HandeyeSimulateSummary& s) {
-  return {{"metrobot", s.metrobot}, {"seed", s.seed},     {"trials", s.trials},
-          {"mode", handeye::mode_name(s.simulation.mode)},  {"output", s.output},
-          {"x_name", handeye::x_name(s.simulation.mode)},   {"z_name", handeye::z_name(s.simulation.mode)}};
+  return {{"metrobot", s.metrobot},
+          {"seed", s.seed},
+          {"trials", s.trials},
+          {"mode", handeye::mode_name(s.simulation.mode)},
+          {"output", s.output},
+          {"x_name", handeye::x_name(s.simulation.mode)},
+          {"z_name", handeye::z_name(s.simulation.mode)}};
 }
 json error_summary_json(const HandeyeSimulateSummary& s) {
   json dist = json::object();

@@ -46,9 +46,17 @@ PlanSummary summarize_plan(const std::vector<plan::MeasurementPose>& poses, cons
 
 json PlanSummary::to_json() const {
   auto vec = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  json j = {{"robot", robot}, {"tool_link", tool_link}, {"cell", cell}, {"trajectory", trajectory}, {"seed", seed},
-            {"home", vec(home)}, {"total", waypoints.size()}, {"reachable", reachable}, {"counts", counts},
-            {"median_ik_time_s", median_ik_time_s}, {"median_planning_time_s", median_planning_time_s}};
+  json j = {{"robot", robot},
+            {"tool_link", tool_link},
+            {"cell", cell},
+            {"trajectory", trajectory},
+            {"seed", seed},
+            {"home", vec(home)},
+            {"total", waypoints.size()},
+            {"reachable", reachable},
+            {"counts", counts},
+            {"median_ik_time_s", median_ik_time_s},
+            {"median_planning_time_s", median_planning_time_s}};
   j["waypoints"] = json::array();
   for (const auto& w : waypoints) {
     json e = {{"id", w.id},
@@ -72,7 +80,8 @@ json PlanSummary::to_json() const {
 }
 
 std::string PlanSummary::brief_report() const {
-  std::string o = fmt::format("{} trajectory, {} waypoints: {} reachable (seed {})\n", trajectory, total(), reachable, seed);
+  std::string o =
+      fmt::format("{} trajectory, {} waypoints: {} reachable (seed {})\n", trajectory, total(), reachable, seed);
   for (const auto& [k, v] : counts) o += fmt::format("  {:<12} {}\n", k, v);
   o += fmt::format("  median IK time per pose {:.2f} ms, median planning time per waypoint {:.2f} ms\n",
                    1e3 * median_ik_time_s, 1e3 * median_planning_time_s);
@@ -92,13 +101,21 @@ std::vector<std::pair<std::vector<double>, std::vector<double>>> outline(const p
       pts.push_back(o.pose * Vec3(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z()));
   };
   switch (o.type) {
-    case plan::CellObject::Type::Box: box(-o.size / 2, o.size / 2); break;
-    case plan::CellObject::Type::Sphere: box(Vec3::Constant(-o.size.x()), Vec3::Constant(o.size.x())); break;
+    case plan::CellObject::Type::Box:
+      box(-o.size / 2, o.size / 2);
+      break;
+    case plan::CellObject::Type::Sphere:
+      box(Vec3::Constant(-o.size.x()), Vec3::Constant(o.size.x()));
+      break;
     case plan::CellObject::Type::Cylinder:
       box(Vec3(-o.size.x(), -o.size.x(), -o.size.y() / 2), Vec3(o.size.x(), o.size.x(), o.size.y() / 2));
       break;
-    case plan::CellObject::Type::Mesh: box(mesh_min(o.mesh), mesh_max(o.mesh)); break;
-    case plan::CellObject::Type::Border: box(Vec3(-1.5, -1.5, 0), Vec3(1.5, 1.5, 0)); break;
+    case plan::CellObject::Type::Mesh:
+      box(mesh_min(o.mesh), mesh_max(o.mesh));
+      break;
+    case plan::CellObject::Type::Border:
+      box(Vec3(-1.5, -1.5, 0), Vec3(1.5, 1.5, 0));
+      break;
   }
   double a0 = INFINITY, a1 = -INFINITY, b0 = INFINITY, b1 = -INFINITY;
   for (const auto& p : pts) {
@@ -158,8 +175,8 @@ std::string reachability_svg(const plan::Environment& env, const plan::Trajector
     return s.substr(b + 1, s.rfind("</svg>") - b - 1);
   };
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1120\" height=\"460\" viewBox=\"0 0 1120 460\">\n"
-         "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" + strip(top) +
-         "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
+         "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" +
+         strip(top) + "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
 }
 
 }  // namespace metrobot::pipelines

@@ -34,10 +34,12 @@ dev::DeviceConfig depth_camera_config(const ScanRunConfig& cfg, const ScanWorld&
                {"noise", cfg.camera_noise},
                {"object", cfg.object},
                {"object_size_m", cfg.object_size_m},
-               {"object_pose", {cfg.object_xyz.x(), cfg.object_xyz.y(), cfg.object_xyz.z(), cfg.object_rpy.x(),
-                                cfg.object_rpy.y(), cfg.object_rpy.z()}},
-               {"T_tool_camera", {cfg.handeye_xyz.x(), cfg.handeye_xyz.y(), cfg.handeye_xyz.z(), cfg.handeye_rpy.x(),
-                                  cfg.handeye_rpy.y(), cfg.handeye_rpy.z()}},
+               {"object_pose",
+                {cfg.object_xyz.x(), cfg.object_xyz.y(), cfg.object_xyz.z(), cfg.object_rpy.x(), cfg.object_rpy.y(),
+                 cfg.object_rpy.z()}},
+               {"T_tool_camera",
+                {cfg.handeye_xyz.x(), cfg.handeye_xyz.y(), cfg.handeye_xyz.z(), cfg.handeye_rpy.x(),
+                 cfg.handeye_rpy.y(), cfg.handeye_rpy.z()}},
                {"sigma_translation_m", cfg.robot_sigma_translation_m},
                {"sigma_rotation_rad", cfg.robot_sigma_rotation_rad},
                {"seed", cfg.seed}};
@@ -116,9 +118,13 @@ void run_on_runner(const ScanRunConfig& cfg, const ScanWorld& world, const ScanA
     spdlog::info("scan {}: resuming the campaign in {} ({} partial file(s) removed)", cfg.id, c.dir, stale);
   }
   journal.append(resuming ? "resumed" : "started", -1,
-                 {{"kind", "scan"}, {"driver", driver->name()}, {"device", device->name()}, {"seed", cfg.seed},
+                 {{"kind", "scan"},
+                  {"driver", driver->name()},
+                  {"device", device->name()},
+                  {"seed", cfg.seed},
                   {"config_hash", exec::definition_hash(in.frames_definition)},
-                  {"recovered_bytes", journal.recovered_bytes()}, {"removed_temp_files", stale}});
+                  {"recovered_bytes", journal.recovered_bytes()},
+                  {"removed_temp_files", stale}});
   std::vector<int> ids;
   for (const auto& w : waypoints) ids.push_back(w.id);
   const auto before = exec::replay(journal.events(), ids);

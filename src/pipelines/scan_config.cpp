@@ -10,8 +10,8 @@
 #include <fmt/ranges.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/handeye/handeye.hpp"
 #include "metrobot/core/suggest.hpp"
+#include "metrobot/handeye/handeye.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -87,8 +87,10 @@ ScanRunConfig ScanRunConfig::from_yaml_node(const YAML::Node& root, const std::s
     for (std::string* p : {&c.robot, &c.true_robot})
       if (!p->empty() && (p->find('/') != std::string::npos || p->find('.') != std::string::npos)) {
         const fs::path by_config = fs::path(path).parent_path() / *p;
-        if (fs::path(*p).is_relative() && fs::exists(by_config)) *p = fs::weakly_canonical(by_config).string();
-        else if (fs::exists(*p)) *p = fs::weakly_canonical(*p).string();
+        if (fs::path(*p).is_relative() && fs::exists(by_config))
+          *p = fs::weakly_canonical(by_config).string();
+        else if (fs::exists(*p))
+          *p = fs::weakly_canonical(*p).string();
       }
     c.validate();
   } catch (const InputError& e) {
@@ -116,14 +118,16 @@ void ScanRunConfig::validate() const {
     throw InputError("", 0, "handeye.calibration_latitudes", "needs at least one latitude (rad)");
   for (double l : calibration_latitudes_rad)
     if (!(l > 0 && l <= M_PI / 2)) bad("handeye.calibration_latitudes", "latitudes must be in (0, pi/2] rad", l);
-  if (calibration_rolls_rad.empty()) throw InputError("", 0, "handeye.calibration_rolls", "needs at least one roll (0: none)");
+  if (calibration_rolls_rad.empty())
+    throw InputError("", 0, "handeye.calibration_rolls", "needs at least one roll (0: none)");
   for (double v : calibration_rolls_rad)
     if (!(std::abs(v) <= M_PI)) bad("handeye.calibration_rolls", "rolls must be in [-pi, pi] rad", v);
   if (!(calibration_tilt_rad >= 0 && calibration_tilt_rad < 0.7))
     bad("handeye.calibration_tilt", "must be in [0, 0.7) rad (the target must stay in view)", calibration_tilt_rad);
   if (!(calibration_radius_m > 0)) bad("handeye.calibration_radius_m", "must be > 0", calibration_radius_m);
   if (!true_robot.empty() && placement != ScanPlacement::Runner)
-    throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)", true_robot);
+    throw InputError("", 0, "robot.true_urdf", "needs placement: runner (direct placement has no kinematics)",
+                     true_robot);
   if (time_scale <= 0) bad("robot.time_scale", "must be > 0", time_scale);
   if (!(robot_sigma_translation_m >= 0 && std::isfinite(robot_sigma_translation_m)))
     bad("robot.sigma_translation_m", "must be >= 0 m (per axis at the flange)", robot_sigma_translation_m);
@@ -140,23 +144,33 @@ json ScanRunConfig::to_json() const {
   return {{"id", id},
           {"seed", seed},
           {"object", {{"mesh", object}, {"size_m", object_size_m}, {"pose", pose_list(object_xyz, object_rpy)}}},
-          {"camera", {{"model", camera}, {"min_range_m", min_range_m}, {"max_range_m", max_range_m},
-                      {"noise", camera_noise}}},
-          {"trajectory", {{"type", to_string(trajectory)}, {"latitude", latitude_rad}, {"latitudes", latitudes_rad},
-                          {"radius", radius_m}, {"count", count}}},
-          {"handeye", {{"truth", pose_list(handeye_xyz, handeye_rpy)},
-                       {"error_translation_m", handeye_error_translation_m},
-                       {"error_rotation_rad", handeye_error_rotation_rad},
-                       {"calibrate", calibrate},
-                       {"method", handeye_method},
-                       {"calibration_azimuths", calibration_azimuths},
-                       {"calibration_latitudes", calibration_latitudes_rad},
-                       {"calibration_rolls", calibration_rolls_rad},
-                       {"calibration_tilt", calibration_tilt_rad},
-                       {"calibration_radius_m", calibration_radius_m}}},
-          {"robot", {{"urdf", robot}, {"true_urdf", true_robot}, {"placement", to_string(placement)},
-                     {"sigma_translation_m", robot_sigma_translation_m}, {"sigma_rotation_rad", robot_sigma_rotation_rad},
-                     {"model_error_m", model_error_m}, {"time_scale", time_scale}}},
+          {"camera",
+           {{"model", camera}, {"min_range_m", min_range_m}, {"max_range_m", max_range_m}, {"noise", camera_noise}}},
+          {"trajectory",
+           {{"type", to_string(trajectory)},
+            {"latitude", latitude_rad},
+            {"latitudes", latitudes_rad},
+            {"radius", radius_m},
+            {"count", count}}},
+          {"handeye",
+           {{"truth", pose_list(handeye_xyz, handeye_rpy)},
+            {"error_translation_m", handeye_error_translation_m},
+            {"error_rotation_rad", handeye_error_rotation_rad},
+            {"calibrate", calibrate},
+            {"method", handeye_method},
+            {"calibration_azimuths", calibration_azimuths},
+            {"calibration_latitudes", calibration_latitudes_rad},
+            {"calibration_rolls", calibration_rolls_rad},
+            {"calibration_tilt", calibration_tilt_rad},
+            {"calibration_radius_m", calibration_radius_m}}},
+          {"robot",
+           {{"urdf", robot},
+            {"true_urdf", true_robot},
+            {"placement", to_string(placement)},
+            {"sigma_translation_m", robot_sigma_translation_m},
+            {"sigma_rotation_rad", robot_sigma_rotation_rad},
+            {"model_error_m", model_error_m},
+            {"time_scale", time_scale}}},
           {"reconstruction", reconstruction.to_json()},
           {"noise_floor", noise_floor},
           {"evaluation", {{"samples", evaluation_samples}}}};

@@ -16,7 +16,8 @@ json metrics_json(const scan::QualityMetrics& q) {
   };
   json f = json::array();
   for (const auto& x : q.fscores)
-    f.push_back({{"threshold_m", x.threshold_m}, {"precision", x.precision}, {"recall", x.recall}, {"fscore", x.fscore}});
+    f.push_back(
+        {{"threshold_m", x.threshold_m}, {"precision", x.precision}, {"recall", x.recall}, {"fscore", x.fscore}});
   return {{"accuracy", stats(q.accuracy)},
           {"completeness", stats(q.completeness)},
           {"chamfer_m", q.chamfer_m},
@@ -56,8 +57,11 @@ json ScanEvaluateSummary::to_json() const {
   const bool masked = !in.views.empty();
   const scan::MeshStats rs = scan::mesh_stats(in.reference);
   json j;
-  j["reconstruction"] = {{"file", in.reconstruction_file}, {"kind", kind}, {"points", points},
-                         {"vertices", reconstruction_vertices}, {"triangles", reconstruction_triangles}};
+  j["reconstruction"] = {{"file", in.reconstruction_file},
+                         {"kind", kind},
+                         {"points", points},
+                         {"vertices", reconstruction_vertices},
+                         {"triangles", reconstruction_triangles}};
   j["reference"] = {{"spec", in.reference_spec},
                     {"T_base_object", to_rows(in.T_base_object)},
                     {"scale", in.scale > 0 ? in.scale : 1.0},
@@ -75,17 +79,19 @@ json ScanEvaluateSummary::to_json() const {
                {"observed_samples", r.observed_samples},
                {"observed_fraction", double(r.observed_samples) / std::max<size_t>(1, r.reference_samples)},
                {"max_incidence_rad", in.options.max_incidence_rad},
-               {"rule", "a sample counts when some view sees it: inside the image, within range, incidence below the "
-                        "limit, not occluded (ray cast)"}};
+               {"rule",
+                "a sample counts when some view sees it: inside the image, within range, incidence below the "
+                "limit, not occluded (ray cast)"}};
   j["absolute"] = metrics_json(r.absolute);
   if (r.has_aligned) {
     j["aligned"] = metrics_json(r.aligned);
-    j["alignment"] = {{"T_reference_reconstruction", to_rows(r.T_reference_reconstruction)},
-                      {"translation_m", r.T_reference_reconstruction.translation().norm()},
-                      {"rotation_rad", Eigen::AngleAxisd(r.T_reference_reconstruction.linear()).angle()},
-                      {"iterations", r.alignment_iterations},
-                      {"rmse_m", r.alignment_rmse_m},
-                      {"method", "point-to-plane ICP onto the reference surface (exact closest points), from the given pose"}};
+    j["alignment"] = {
+        {"T_reference_reconstruction", to_rows(r.T_reference_reconstruction)},
+        {"translation_m", r.T_reference_reconstruction.translation().norm()},
+        {"rotation_rad", Eigen::AngleAxisd(r.T_reference_reconstruction.linear()).angle()},
+        {"iterations", r.alignment_iterations},
+        {"rmse_m", r.alignment_rmse_m},
+        {"method", "point-to-plane ICP onto the reference surface (exact closest points), from the given pose"}};
   }
   j["definitions"] = {
       {"accuracy", "distance of each reconstruction point to the reference surface"},

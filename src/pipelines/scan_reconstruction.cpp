@@ -36,8 +36,8 @@ std::string registration_key(const std::vector<scan::DepthFrame>& frames, const 
 }  // namespace
 
 ScanReconstruction reconstruct_scan(const ScanRunConfig& cfg, const ScanWorld& world, const ScanArm* arm,
-                                    const Iso3& X_used, const RegistrationPriors& priors, const std::string& campaign_dir,
-                                    const std::atomic<bool>* stop) {
+                                    const Iso3& X_used, const RegistrationPriors& priors,
+                                    const std::string& campaign_dir, const std::atomic<bool>* stop) {
   const auto t0 = std::chrono::steady_clock::now();
   ScanReconstruction r;
   if (stop && stop->load()) {  // Ctrl-C after the last frame: the campaign is complete, a rerun reconstructs
@@ -48,11 +48,12 @@ ScanReconstruction reconstruct_scan(const ScanRunConfig& cfg, const ScanWorld& w
   r.frames = scan::read_frames(data);
   for (const auto& f : r.frames)
     if (f.index < 0 || size_t(f.index) >= world.stations.size())
-      throw InputError(data, 0, "index",
-                       fmt::format("frame {} is not a station of this configuration ({} stations)", f.index,
-                                   world.stations.size()));
+      throw InputError(
+          data, 0, "index",
+          fmt::format("frame {} is not a station of this configuration ({} stations)", f.index, world.stations.size()));
   for (const auto& f : r.frames)
-    r.true_flange.push_back(arm ? arm->true_flange(joints(f)) : Iso3(world.stations[size_t(f.index)] * X_used.inverse()));
+    r.true_flange.push_back(arm ? arm->true_flange(joints(f))
+                                : Iso3(world.stations[size_t(f.index)] * X_used.inverse()));
   r.options = cfg.reconstruction;
   r.options.registration.prior_sigma_translation_m = priors.translation_m;
   r.options.registration.prior_sigma_rotation_rad = priors.rotation_rad;
@@ -66,7 +67,8 @@ ScanReconstruction reconstruct_scan(const ScanRunConfig& cfg, const ScanWorld& w
   if (fs::exists(reg_file)) {
     const json k = json::parse(read_text_file(reg_file.string()), nullptr, false);
     if (k.is_object() && k.value("key", std::string()) == reg_key && k.contains("T_base_camera")) {
-      for (const auto& t : k["T_base_camera"]) kept_poses.push_back(from_rows(t.get<std::vector<std::vector<double>>>()));
+      for (const auto& t : k["T_base_camera"])
+        kept_poses.push_back(from_rows(t.get<std::vector<std::vector<double>>>()));
       kept_report = k["report"];
       r.options.registered_T_base_camera = &kept_poses;
       spdlog::info("scan: registration of these {} frames kept from before the pause", kept_poses.size());
@@ -75,8 +77,9 @@ ScanReconstruction reconstruct_scan(const ScanRunConfig& cfg, const ScanWorld& w
   r.options.on_registered = [&](const scan::RegistrationResult& reg) {
     json rows = json::array();
     for (const Iso3& T : reg.T_base_camera) rows.push_back(to_rows(T));
-    write_file_atomic(reg_file.string(),
-                      json{{"key", reg_key}, {"T_base_camera", rows}, {"report", registration_json(reg)}}.dump() + "\n");
+    write_file_atomic(
+        reg_file.string(),
+        json{{"key", reg_key}, {"T_base_camera", rows}, {"report", registration_json(reg)}}.dump() + "\n");
   };
   try {
     // The object's pose is estimated as a user would (global registration of
@@ -137,8 +140,8 @@ ScanEvaluation evaluate_scan(const ScanRunConfig& cfg, const ScanWorld& world, c
                              const ScanReconstruction& r, const std::atomic<bool>* stop) {
   ScanEvaluation e;
   const auto& obj = r.rec.object;
-  e.object_pose = {obj.method, obj.failure, obj.ok, obj.T_base_object, world.T_base_object,
-                   handeye::pose_error(obj.T_base_object, world.T_base_object)};
+  e.object_pose = {obj.method,        obj.failure,         obj.ok,
+                   obj.T_base_object, world.T_base_object, handeye::pose_error(obj.T_base_object, world.T_base_object)};
   camera_errors(world, arm, r, e);
   if (stop && stop->load()) {  // Ctrl-C during the reconstruction: nothing written, a rerun redoes it
     e.paused = true;
@@ -157,7 +160,8 @@ ScanEvaluation evaluate_scan(const ScanRunConfig& cfg, const ScanWorld& world, c
   if (!cfg.noise_floor) return e;
   // The same frames with perfect camera poses, no registration: the noise floor.
   std::vector<scan::DepthFrame> perfect = r.frames;
-  for (size_t k = 0; k < perfect.size(); ++k) perfect[k].T_base_flange = views.T_base_camera[k] * world.X_true.inverse();
+  for (size_t k = 0; k < perfect.size(); ++k)
+    perfect[k].T_base_flange = views.T_base_camera[k] * world.X_true.inverse();
   scan::ReconstructOptions po = r.options;
   po.registration.method = scan::RegistrationMethod::None;
   po.stop = stop;

@@ -17,21 +17,29 @@ json pose_json(const Iso3& T) { return to_rows(T); }
 json edges_json(const scan::RegistrationResult& r) {
   json a = json::array();
   for (const auto& e : r.edges)
-    a.push_back({{"source", e.source}, {"target", e.target}, {"loop_closure", e.loop_closure}, {"used", e.used},
-                 {"fitness", e.fitness}, {"inlier_rmse_m", e.inlier_rmse_m},
+    a.push_back({{"source", e.source},
+                 {"target", e.target},
+                 {"loop_closure", e.loop_closure},
+                 {"used", e.used},
+                 {"fitness", e.fitness},
+                 {"inlier_rmse_m", e.inlier_rmse_m},
                  {"correction_translation_m", e.correction_translation_m},
-                 {"correction_rotation_rad", e.correction_rotation_rad}, {"note", e.note}});
+                 {"correction_rotation_rad", e.correction_rotation_rad},
+                 {"note", e.note}});
   return a;
 }
 
 json metrics_json(const scan::QualityMetrics& q) {
   json f = json::array();
   for (const auto& s : q.fscores)
-    f.push_back({{"threshold_m", s.threshold_m}, {"precision", s.precision}, {"recall", s.recall},
-                 {"fscore", s.fscore}});
-  return {{"accuracy_mean_m", q.accuracy.mean_m},   {"accuracy_p95_m", q.accuracy.p95_m},
-          {"completeness_mean_m", q.completeness.mean_m}, {"completeness_p95_m", q.completeness.p95_m},
-          {"chamfer_m", q.chamfer_m},               {"hausdorff95_m", q.hausdorff95_m},
+    f.push_back(
+        {{"threshold_m", s.threshold_m}, {"precision", s.precision}, {"recall", s.recall}, {"fscore", s.fscore}});
+  return {{"accuracy_mean_m", q.accuracy.mean_m},
+          {"accuracy_p95_m", q.accuracy.p95_m},
+          {"completeness_mean_m", q.completeness.mean_m},
+          {"completeness_p95_m", q.completeness.p95_m},
+          {"chamfer_m", q.chamfer_m},
+          {"hausdorff95_m", q.hausdorff95_m},
           {"fscores", f}};
 }
 
@@ -103,8 +111,9 @@ json ScanKinematics::to_json() const {
   if (!true_urdf.empty()) {
     kin["true_urdf"] = true_urdf;
     kin["base_registration"] = {
-        {"method", "cell survey: tracker poses of a flange marker body at random configurations, AX = ZB closed "
-                   "form then ML refinement (handeye module, eye-to-hand form)"},
+        {"method",
+         "cell survey: tracker poses of a flange marker body at random configurations, AX = ZB closed "
+         "form then ML refinement (handeye module, eye-to-hand form)"},
         {"configurations", configurations},
         {"tracker_noise_m", tracker_noise_m},
         {"T_believed_truebase", pose_json(T_believed_truebase)},
@@ -113,9 +122,10 @@ json ScanKinematics::to_json() const {
         {"rms_residual_rad", rms_residual_rad},
         {"sigma0", sigma0},
         {"brief_report", survey_brief},
-        {"note", "the believed base frame in the cell, from a simulated tracker survey with its noise (B: how the "
-                 "true robot sits in the frame the user works in; E: the constant tool part the hand-eye "
-                 "transform absorbs, used for scoring only)"}};
+        {"note",
+         "the believed base frame in the cell, from a simulated tracker survey with its noise (B: how the "
+         "true robot sits in the frame the user works in; E: the constant tool part the hand-eye "
+         "transform absorbs, used for scoring only)"}};
   }
   kin["model_error"] = {{"translation_m", model_error_translation_m},
                         {"rotation_rad", model_error_rotation_rad},
@@ -127,7 +137,10 @@ json ScanKinematics::to_json() const {
 json HandEyeCalibration::to_json() const {
   json j = json::object();
   if (on_robot)
-    j = {{"stations", stations}, {"reached", poses}, {"rerolled", rerolled}, {"unreachable", issues_json(unreachable, "station")},
+    j = {{"stations", stations},
+         {"reached", poses},
+         {"rerolled", rerolled},
+         {"unreachable", issues_json(unreachable, "station")},
          {"T_base_target_believed", pose_json(T_base_target_believed)}};
   j["poses"] = poses;
   j["method"] = method;
@@ -201,8 +214,8 @@ json ScanRunSummary::to_json() const {
     r["handeye"]["initial_error_vs_model_equivalent"] = pose_error_json(initial_error_vs_model_equivalent);
   }
   if (kinematics) r["kinematics"] = kinematics->to_json();
-  r["registration_priors"] = {{"translation_m", priors.translation_m}, {"rotation_rad", priors.rotation_rad},
-                              {"source", priors.source}};
+  r["registration_priors"] = {
+      {"translation_m", priors.translation_m}, {"rotation_rad", priors.rotation_rad}, {"source", priors.source}};
   r["campaign"] = campaign.to_json();
   r["reconstruction"] = reconstruction;
   r["object_pose"] = evaluation.object_pose.to_json();
@@ -227,9 +240,10 @@ json ScanRunSummary::handeye_json() const {
           {"prior_sigma_translation_m", priors.translation_m},
           {"prior_sigma_rotation_rad", priors.rotation_rad},
           {"prior_source", priors.source},
-          {"note", "estimate used by scan run; std: its uncertainty (RMS per axis); "
-                   "prior_sigma_*: the camera-pose priors of its pose graph (hand-eye, robot "
-                   "noise and model error), used by `scan reconstruct`"}};
+          {"note",
+           "estimate used by scan run; std: its uncertainty (RMS per axis); "
+           "prior_sigma_*: the camera-pose priors of its pose graph (hand-eye, robot "
+           "noise and model error), used by `scan reconstruct`"}};
 }
 
 RegistrationPriors registration_priors(const ScanRunConfig& cfg, double model_t, double model_r,
@@ -241,17 +255,18 @@ RegistrationPriors registration_priors(const ScanRunConfig& cfg, double model_t,
     p.source = "reconstruction.prior_sigma_translation_m / prior_sigma_rotation_rad";
     return p;
   }
-  p.translation_m = std::sqrt(he_t * he_t + cfg.robot_sigma_translation_m * cfg.robot_sigma_translation_m +
-                              model_t * model_t);
-  p.rotation_rad = std::sqrt(he_r * he_r + cfg.robot_sigma_rotation_rad * cfg.robot_sigma_rotation_rad +
-                             model_r * model_r);
+  p.translation_m =
+      std::sqrt(he_t * he_t + cfg.robot_sigma_translation_m * cfg.robot_sigma_translation_m + model_t * model_t);
+  p.rotation_rad =
+      std::sqrt(he_r * he_r + cfg.robot_sigma_rotation_rad * cfg.robot_sigma_rotation_rad + model_r * model_r);
   // Never exactly zero (the pose graph needs finite information).
   p.translation_m = std::max(p.translation_m, 1e-6);
   p.rotation_rad = std::max(p.rotation_rad, 1e-6);
-  p.source = fmt::format("hand-eye {:.3f} mm / {:.3f} mrad, robot noise {:.3f} mm / {:.3f} mrad, model error {:.3f} mm / "
-                         "{:.3f} mrad ({}), in quadrature",
-                         1e3 * he_t, 1e3 * he_r, 1e3 * cfg.robot_sigma_translation_m, 1e3 * cfg.robot_sigma_rotation_rad,
-                         1e3 * model_t, 1e3 * model_r, model_source);
+  p.source = fmt::format(
+      "hand-eye {:.3f} mm / {:.3f} mrad, robot noise {:.3f} mm / {:.3f} mrad, model error {:.3f} mm / "
+      "{:.3f} mrad ({}), in quadrature",
+      1e3 * he_t, 1e3 * he_r, 1e3 * cfg.robot_sigma_translation_m, 1e3 * cfg.robot_sigma_rotation_rad, 1e3 * model_t,
+      1e3 * model_r, model_source);
   return p;
 }
 
@@ -263,13 +278,14 @@ std::string ScanRunSummary::brief_report() const {
   s += fmt::format("hand-eye used: {:.3f} mm / {:.3f} mrad from the truth; seed {}\n", used_error.translation_m * 1e3,
                    used_error.rotation_rad * 1e3, seed);
   if (has_model_equivalent)
-    s += fmt::format("  ({:.3f} mm / {:.3f} mrad from the truth the believed model can hold; its own error at the views "
-                     "{:.3f} mm RMS)\n",
-                     used_error_vs_model_equivalent.translation_m * 1e3,
-                     used_error_vs_model_equivalent.rotation_rad * 1e3,
-                     (kinematics ? kinematics->view_error_rms_m : NAN) * 1e3);
-  s += fmt::format("robot frame, observed part: Chamfer {:.3f} mm, F@0.5mm {:.3f}, F@1mm {:.3f}, Hausdorff95 {:.3f} mm\n",
-                   chamfer_m() * 1e3, fscore_0_5mm(), fscore_1mm(), hausdorff95_m() * 1e3);
+    s += fmt::format(
+        "  ({:.3f} mm / {:.3f} mrad from the truth the believed model can hold; its own error at the views "
+        "{:.3f} mm RMS)\n",
+        used_error_vs_model_equivalent.translation_m * 1e3, used_error_vs_model_equivalent.rotation_rad * 1e3,
+        (kinematics ? kinematics->view_error_rms_m : NAN) * 1e3);
+  s += fmt::format(
+      "robot frame, observed part: Chamfer {:.3f} mm, F@0.5mm {:.3f}, F@1mm {:.3f}, Hausdorff95 {:.3f} mm\n",
+      chamfer_m() * 1e3, fscore_0_5mm(), fscore_1mm(), hausdorff95_m() * 1e3);
   return s;
 }
 

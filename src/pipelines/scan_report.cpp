@@ -36,9 +36,13 @@ std::vector<std::string> he_row(const std::string& name, const handeye::PoseErro
 }
 
 std::vector<std::string> quality_row(const std::string& name, const scan::QualityMetrics& q) {
-  return {name, fmt::format("{:.3f}", q.accuracy.mean_m * 1e3), fmt::format("{:.3f}", q.completeness.mean_m * 1e3),
-          fmt::format("{:.3f}", q.chamfer_m * 1e3), fmt::format("{:.3f}", fscore_at(q, 0.5e-3)),
-          fmt::format("{:.3f}", fscore_at(q, 1e-3)), fmt::format("{:.3f}", q.hausdorff95_m * 1e3)};
+  return {name,
+          fmt::format("{:.3f}", q.accuracy.mean_m * 1e3),
+          fmt::format("{:.3f}", q.completeness.mean_m * 1e3),
+          fmt::format("{:.3f}", q.chamfer_m * 1e3),
+          fmt::format("{:.3f}", fscore_at(q, 0.5e-3)),
+          fmt::format("{:.3f}", fscore_at(q, 1e-3)),
+          fmt::format("{:.3f}", q.hausdorff95_m * 1e3)};
 }
 
 }  // namespace
@@ -48,11 +52,10 @@ std::string scan_report_html(const ScanRunSummary& s, const ScanWorld& world, co
   const ScanRunConfig& cfg = s.config;
   report::HtmlReport html("metrobot scan: " + cfg.id);
   const std::string error_svg = error_picture(world, rec.fusion.mesh);
-  html.paragraph(fmt::format("Simulated {} scan of {} ({:.0f} mm) with a {} camera, {} views ({}), seed {}.",
-                             to_string(cfg.trajectory), cfg.object, cfg.object_size_m * 1e3, world.camera.name, frames,
-                             cfg.placement == ScanPlacement::Runner ? "Panda on the campaign runner"
-                                                                    : "direct flange placement",
-                             cfg.seed));
+  html.paragraph(fmt::format(
+      "Simulated {} scan of {} ({:.0f} mm) with a {} camera, {} views ({}), seed {}.", to_string(cfg.trajectory),
+      cfg.object, cfg.object_size_m * 1e3, world.camera.name, frames,
+      cfg.placement == ScanPlacement::Runner ? "Panda on the campaign runner" : "direct flange placement", cfg.seed));
   html.heading("Hand-eye");
   std::vector<std::vector<std::string>> he_rows = {he_row("initial (vs truth)", s.initial_error),
                                                    he_row("used (vs truth)", s.used_error)};
@@ -60,9 +63,10 @@ std::string scan_report_html(const ScanRunSummary& s, const ScanWorld& world, co
     he_rows.push_back(he_row("used (vs E X, the truth the believed model can hold)", s.used_error_vs_model_equivalent));
   html.table({"hand-eye transform", "translation error (mm)", "rotation error (mrad)"}, he_rows);
   if (!error_svg.empty())
-    html.figure(error_svg, "Each facet of the fused mesh coloured by its distance to the reference surface in the "
-                           "robot base frame (absolute accuracy: hand-eye and kinematic errors show as a colour "
-                           "shift, noise as speckle); scale 0-1 mm.");
+    html.figure(error_svg,
+                "Each facet of the fused mesh coloured by its distance to the reference surface in the "
+                "robot base frame (absolute accuracy: hand-eye and kinematic errors show as a colour "
+                "shift, noise as speckle); scale 0-1 mm.");
   if (s.kinematics && !s.kinematics->true_urdf.empty()) {
     const ScanKinematics& k = *s.kinematics;
     html.paragraph(fmt::format(

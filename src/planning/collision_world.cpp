@@ -42,7 +42,6 @@ struct Obj {
   bool base_ok;
 };
 
-
 }  // namespace
 
 struct CollisionWorld::Impl {
@@ -81,10 +80,18 @@ CollisionWorld::CollisionWorld(const RobotModel& robot, const KinematicChain& ch
     if (!c.collision) continue;
     Obj ob{c.name, c.pose, nullptr, c.allowed_base_contact};
     switch (c.type) {
-      case CellObject::Type::Box: ob.geom = std::make_shared<fcl::Boxd>(c.size.x(), c.size.y(), c.size.z()); break;
-      case CellObject::Type::Sphere: ob.geom = std::make_shared<fcl::Sphered>(c.size.x()); break;
-      case CellObject::Type::Cylinder: ob.geom = std::make_shared<fcl::Cylinderd>(c.size.x(), c.size.y()); break;
-      case CellObject::Type::Mesh: ob.geom = mesh_geometry(c.mesh); break;
+      case CellObject::Type::Box:
+        ob.geom = std::make_shared<fcl::Boxd>(c.size.x(), c.size.y(), c.size.z());
+        break;
+      case CellObject::Type::Sphere:
+        ob.geom = std::make_shared<fcl::Sphered>(c.size.x());
+        break;
+      case CellObject::Type::Cylinder:
+        ob.geom = std::make_shared<fcl::Cylinderd>(c.size.x(), c.size.y());
+        break;
+      case CellObject::Type::Mesh:
+        ob.geom = mesh_geometry(c.mesh);
+        break;
       case CellObject::Type::Border:
         // Forbidden side: z < 0 in the border frame. FCL's halfspace n.x <= d is solid.
         ob.geom = std::make_shared<fcl::Halfspaced>(fcl::Vector3d(0, 0, 1), 0.0);

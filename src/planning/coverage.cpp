@@ -15,8 +15,7 @@ Iso3 Turntable::rotation(double angle_rad) const {
 }
 
 void Turntable::validate() const {
-  if (!axis_point_m.allFinite())
-    throw InputError("", 0, "axis_point_m", "must be finite (m)");
+  if (!axis_point_m.allFinite()) throw InputError("", 0, "axis_point_m", "must be finite (m)");
   if (!axis.allFinite() || std::abs(axis.norm() - 1) > 1e-6)
     throw InputError("", 0, "axis", "must be a unit vector", fmt::format("{}", axis.norm()));
 }

@@ -2,16 +2,16 @@
 
 #include <array>
 #include <cmath>
-#include <map>
 #include <filesystem>
+#include <map>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/mesh_io.hpp"
+#include "metrobot/core/yaml_node.hpp"
 
 namespace fs = std::filesystem;
 
@@ -19,11 +19,16 @@ namespace metrobot::plan {
 
 const char* to_string(CellObject::Type t) {
   switch (t) {
-    case CellObject::Type::Box: return "box";
-    case CellObject::Type::Sphere: return "sphere";
-    case CellObject::Type::Cylinder: return "cylinder";
-    case CellObject::Type::Mesh: return "mesh";
-    case CellObject::Type::Border: return "border";
+    case CellObject::Type::Box:
+      return "box";
+    case CellObject::Type::Sphere:
+      return "sphere";
+    case CellObject::Type::Cylinder:
+      return "cylinder";
+    case CellObject::Type::Mesh:
+      return "mesh";
+    case CellObject::Type::Border:
+      return "border";
   }
   return "?";
 }
@@ -75,7 +80,8 @@ Environment Environment::from_yaml_file(const std::string& path) {
   return from_yaml_string(read_text_file(path), path, fs::path(path).parent_path().string());
 }
 
-Environment Environment::from_yaml_string(const std::string& text, const std::string& src, const std::string& base_dir) {
+Environment Environment::from_yaml_string(const std::string& text, const std::string& src,
+                                          const std::string& base_dir) {
   YAML::Node root = parse_yaml(text, src);
   // yaml-cpp exceptions (a scalar where a mapping is expected...) -> InputError with file:line:key
   return read_yaml_checked(root, src, [&]() -> Environment {
@@ -105,23 +111,33 @@ Environment Environment::from_yaml_string(const std::string& text, const std::st
         c.name = o["name"] ? o["name"].as<std::string>() : fmt::format("object{}", i);
         if (!o["type"]) throw InputError(src, line_of(o), f + ".type", "missing (box, sphere, cylinder, mesh, border)");
         const std::string t = o["type"].as<std::string>();
-        if (t == "box") c.type = CellObject::Type::Box;
-        else if (t == "sphere") c.type = CellObject::Type::Sphere;
-        else if (t == "cylinder") c.type = CellObject::Type::Cylinder;
-        else if (t == "mesh") c.type = CellObject::Type::Mesh;
-        else if (t == "border") c.type = CellObject::Type::Border;
-        else throw InputError(src, line_of(o["type"]), f + ".type", "unknown object type (box, sphere, cylinder, mesh, border)", t);
+        if (t == "box")
+          c.type = CellObject::Type::Box;
+        else if (t == "sphere")
+          c.type = CellObject::Type::Sphere;
+        else if (t == "cylinder")
+          c.type = CellObject::Type::Cylinder;
+        else if (t == "mesh")
+          c.type = CellObject::Type::Mesh;
+        else if (t == "border")
+          c.type = CellObject::Type::Border;
+        else
+          throw InputError(src, line_of(o["type"]), f + ".type",
+                           "unknown object type (box, sphere, cylinder, mesh, border)", t);
         if (!o["pose"]) throw InputError(src, line_of(o), f + ".pose", "missing [x, y, z, roll, pitch, yaw]");
         c.pose = pose_of(o["pose"], src, f + ".pose");
         std::vector<double> sz;
         if (o["size"]) sz = numbers(o["size"], src, f + ".size");
-        const int need = c.type == CellObject::Type::Box ? 3 : c.type == CellObject::Type::Sphere ? 1
-                       : c.type == CellObject::Type::Cylinder ? 2 : 0;
+        const int need = c.type == CellObject::Type::Box        ? 3
+                         : c.type == CellObject::Type::Sphere   ? 1
+                         : c.type == CellObject::Type::Cylinder ? 2
+                                                                : 0;
         if (need > 0 && int(sz.size()) != need)
           throw InputError(src, o["size"] ? line_of(o["size"]) : line_of(o), f + ".size",
                            fmt::format("a {} needs {} size value(s)", t, need));
         for (double s : sz)
-          if (!(s > 0)) throw InputError(src, line_of(o["size"]), f + ".size", "sizes must be positive (m)", fmt::format("{}", s));
+          if (!(s > 0))
+            throw InputError(src, line_of(o["size"]), f + ".size", "sizes must be positive (m)", fmt::format("{}", s));
         for (size_t k = 0; k < sz.size() && k < 3; ++k) c.size[k] = sz[k];
         if (c.type == CellObject::Type::Mesh) {
           if (!o["file"]) throw InputError(src, line_of(o), f + ".file", "a mesh object needs a file");
@@ -134,9 +150,12 @@ Environment Environment::from_yaml_string(const std::string& text, const std::st
             throw InputError(src, line_of(o["file"]), f + ".file", e.message(), c.file);
           }
           Vec3 scale = Vec3::Ones();
-          if (sz.size() == 1) scale.setConstant(sz[0]);
-          else if (sz.size() == 3) scale = Vec3(sz[0], sz[1], sz[2]);
-          else if (!sz.empty()) throw InputError(src, line_of(o["size"]), f + ".size", "mesh scale is [s] or [sx, sy, sz]");
+          if (sz.size() == 1)
+            scale.setConstant(sz[0]);
+          else if (sz.size() == 3)
+            scale = Vec3(sz[0], sz[1], sz[2]);
+          else if (!sz.empty())
+            throw InputError(src, line_of(o["size"]), f + ".size", "mesh scale is [s] or [sx, sy, sz]");
           for (auto& v : c.mesh.vertices_m) v = v.cwiseProduct(scale);
           c.size = scale;
         }
@@ -151,7 +170,8 @@ Environment Environment::from_yaml_string(const std::string& text, const std::st
       if (s["size"]) {
         auto sz = numbers(s["size"], src, "studied_object.size");
         if (sz.size() == 1) sz = {sz[0], sz[0], sz[0]};
-        if (sz.size() != 3) throw InputError(src, line_of(s["size"]), "studied_object.size", "expected [sx, sy, sz] or [d]");
+        if (sz.size() != 3)
+          throw InputError(src, line_of(s["size"]), "studied_object.size", "expected [sx, sy, sz] or [d]");
         for (double v : sz)
           if (!(v > 0)) throw InputError(src, line_of(s["size"]), "studied_object.size", "sizes must be positive");
         env.studied.size = Vec3(sz[0], sz[1], sz[2]);

@@ -2,8 +2,8 @@
 
 #include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 
 #include <fmt/format.h>
@@ -31,8 +31,10 @@ void PlannerOptions::validate() const {
   if (attempts < 1) throw InputError("", 0, "attempts", "must be >= 1");
   if (max_iterations < 1) throw InputError("", 0, "max_iterations", "must be >= 1");
   if (simplify_iterations < 0) throw InputError("", 0, "simplify_iterations", "must be >= 0");
-  if (!(resolution_rad > 1e-4 && resolution_rad < 0.5)) throw InputError("", 0, "resolution_rad", "must be in (1e-4, 0.5)");
-  if (!(velocity_scaling > 0 && velocity_scaling <= 1)) throw InputError("", 0, "velocity_scaling", "must be in (0, 1]");
+  if (!(resolution_rad > 1e-4 && resolution_rad < 0.5))
+    throw InputError("", 0, "resolution_rad", "must be in (1e-4, 0.5)");
+  if (!(velocity_scaling > 0 && velocity_scaling <= 1))
+    throw InputError("", 0, "velocity_scaling", "must be in (0, 1]");
   if (!(acceleration_scaling > 0 && acceleration_scaling <= 1))
     throw InputError("", 0, "acceleration_scaling", "must be in (0, 1]");
 }
@@ -155,9 +157,12 @@ PlannedPath MotionPlanner::plan(const Eigen::VectorXd& from, const Eigen::Vector
     goal[j] = to[j];
   }
   ss.setStartAndGoalStates(start, goal);
-  if (o_.planner == "RRT") ss.setPlanner(std::make_shared<og::RRT>(ss.getSpaceInformation()));
-  else if (o_.planner == "PRM") ss.setPlanner(std::make_shared<og::PRM>(ss.getSpaceInformation()));
-  else ss.setPlanner(std::make_shared<og::RRTConnect>(ss.getSpaceInformation()));
+  if (o_.planner == "RRT")
+    ss.setPlanner(std::make_shared<og::RRT>(ss.getSpaceInformation()));
+  else if (o_.planner == "PRM")
+    ss.setPlanner(std::make_shared<og::PRM>(ss.getSpaceInformation()));
+  else
+    ss.setPlanner(std::make_shared<og::RRTConnect>(ss.getSpaceInformation()));
   out.used_sampling_planner = true;
   for (int attempt = 0; attempt < o_.attempts; ++attempt) {
     ss.clear();
@@ -176,11 +181,12 @@ PlannedPath MotionPlanner::plan(const Eigen::VectorXd& from, const Eigen::Vector
     const ob::PlannerStatus st = ss.solve(ptc);
     out.planner_iterations += iterations;
     if (st != ob::PlannerStatus::EXACT_SOLUTION) {
-      out.reason = timed_out ? fmt::format("planning: no path found in {} attempt(s): the {:.1f} s safety cap was reached "
-                                           "before the {} iterations ({})",
-                                           attempt + 1, o_.time_limit_s, o_.max_iterations, st.asString())
-                             : fmt::format("planning: no path found in {} attempt(s) of {} iterations ({})", attempt + 1,
-                                           o_.max_iterations, st.asString());
+      out.reason = timed_out ? fmt::format(
+                                   "planning: no path found in {} attempt(s): the {:.1f} s safety cap was reached "
+                                   "before the {} iterations ({})",
+                                   attempt + 1, o_.time_limit_s, o_.max_iterations, st.asString())
+                             : fmt::format("planning: no path found in {} attempt(s) of {} iterations ({})",
+                                           attempt + 1, o_.max_iterations, st.asString());
       continue;
     }
     if (o_.simplify) {

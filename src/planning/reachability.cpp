@@ -11,17 +11,23 @@ namespace metrobot::plan {
 
 const char* to_string(Verdict v) {
   switch (v) {
-    case Verdict::Reachable: return "reachable";
-    case Verdict::OutOfReach: return "ik";
-    case Verdict::JointLimits: return "limits";
-    case Verdict::Collision: return "collision";
-    case Verdict::Singularity: return "singularity";
+    case Verdict::Reachable:
+      return "reachable";
+    case Verdict::OutOfReach:
+      return "ik";
+    case Verdict::JointLimits:
+      return "limits";
+    case Verdict::Collision:
+      return "collision";
+    case Verdict::Singularity:
+      return "singularity";
   }
   return "?";
 }
 
 void ReachabilityOptions::validate() const {
-  if (rotation_samples < 1 || rotation_samples > 360) throw InputError("", 0, "rotation_samples", "must be in [1, 360]");
+  if (rotation_samples < 1 || rotation_samples > 360)
+    throw InputError("", 0, "rotation_samples", "must be in [1, 360]");
   if (solutions_wanted < 1) throw InputError("", 0, "solutions_wanted", "must be >= 1");
   if (!(min_sigma_translation >= 0) || !(min_sigma_rotation >= 0))
     throw InputError("", 0, "min_sigma_translation", "singularity thresholds must be >= 0");
@@ -94,14 +100,16 @@ WaypointResult ReachabilityChecker::check(const MeasurementPose& pose, const Eig
     wide.restarts = 8;
     bool beyond = false;
     for (int s = 0; s < samples && !beyond; s += std::max(1, samples / 4)) {
-      const Iso3 target = pose.T_base_sensor * Iso3(Eigen::AngleAxisd(2 * M_PI * s / samples, Vec3::UnitZ())) * T_sensor_tip;
+      const Iso3 target =
+          pose.T_base_sensor * Iso3(Eigen::AngleAxisd(2 * M_PI * s / samples, Vec3::UnitZ())) * T_sensor_tip;
       IkResult wr = solve_ik(wide_, target, q_prev, rng, wide);
       beyond = wr.status == IkStatus::Converged && !chain_.within_limits(wr.q);
     }
     r.verdict = beyond ? Verdict::JointLimits : Verdict::OutOfReach;
-    r.reason = beyond ? "limits: the pose needs joint values outside the limits"
-                      : fmt::format("ik: no inverse-kinematics solution (pose out of the workspace, {:.3f} m from the base)",
-                                    pose.T_base_sensor.translation().norm());
+    r.reason =
+        beyond ? "limits: the pose needs joint values outside the limits"
+               : fmt::format("ik: no inverse-kinematics solution (pose out of the workspace, {:.3f} m from the base)",
+                             pose.T_base_sensor.translation().norm());
   }
   return r;
 }

@@ -7,9 +7,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/mesh_io.hpp"
+#include "metrobot/core/yaml_node.hpp"
 
 namespace fs = std::filesystem;
 
@@ -22,7 +22,8 @@ std::vector<Vec3> vertex_normals(const TriMesh& m) {
     const Vec3 fn = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]);
     if (fn.norm() < 1e-300) continue;
     for (int j = 0; j < 3; ++j) {
-      const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]], e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
+      const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]],
+                 e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
       n[t[j]] += std::atan2(e1.cross(e2).norm(), e1.dot(e2)) * fn.normalized();
     }
   }
@@ -35,7 +36,8 @@ std::vector<Vec3> vertex_normals(const TriMesh& m) {
 
 ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& tcp, double safety, double mass,
                                            const std::string& name, double scale) {
-  if (!(safety >= 0 && safety < 0.5)) throw InputError("", 0, "safety_distance_m", "must be in [0, 0.5) m", fmt::format("{}", safety));
+  if (!(safety >= 0 && safety < 0.5))
+    throw InputError("", 0, "safety_distance_m", "must be in [0, 0.5) m", fmt::format("{}", safety));
   if (!(mass >= 0 && mass < 100)) throw InputError("", 0, "mass_kg", "must be in [0, 100) kg", fmt::format("{}", mass));
   if (!(scale > 0)) throw InputError("", 0, "scale", "must be positive");
   ToolDescription t;
@@ -44,7 +46,8 @@ ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& 
   for (auto& v : t.visual.vertices_m) v *= scale;
   const double extent = (mesh_max(t.visual) - mesh_min(t.visual)).norm();
   if (extent > 3.0)
-    throw InputError(path, 0, "mesh_path", fmt::format("mesh is {:.1f} m across: units must be metres (scale 0.001 for mm)", extent));
+    throw InputError(path, 0, "mesh_path",
+                     fmt::format("mesh is {:.1f} m across: units must be metres (scale 0.001 for mm)", extent));
   t.T_flange_tcp = tcp;
   t.safety_distance_m = safety;
   t.mass_kg = mass;
@@ -62,7 +65,8 @@ ToolDescription ToolDescription::from_mesh(const std::string& path, const Iso3& 
   const double sign = out >= 0 ? 1.0 : -1.0;
   std::vector<double> min_cos(n.size(), 1.0);
   for (const auto& tr : t.visual.triangles) {
-    Vec3 fn = (t.visual.vertices_m[tr[1]] - t.visual.vertices_m[tr[0]]).cross(t.visual.vertices_m[tr[2]] - t.visual.vertices_m[tr[0]]);
+    Vec3 fn = (t.visual.vertices_m[tr[1]] - t.visual.vertices_m[tr[0]])
+                  .cross(t.visual.vertices_m[tr[2]] - t.visual.vertices_m[tr[0]]);
     if (fn.norm() < 1e-300) continue;
     fn.normalize();
     for (int j = 0; j < 3; ++j) min_cos[tr[j]] = std::min(min_cos[tr[j]], n[tr[j]].dot(fn));
@@ -93,7 +97,8 @@ ToolDescription ToolDescription::load(const std::string& dir) {
   YAML::Node y = load_yaml_file(path);
   ToolDescription t;
   t.dir = dir;
-  if (!y.IsMap()) throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");
+  if (!y.IsMap())
+    throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");
   auto need = [&](const char* k) {
     if (!y[k]) throw InputError(path, 1, k, "missing");
     return y[k];
@@ -106,7 +111,8 @@ ToolDescription ToolDescription::load(const std::string& dir) {
     } catch (const YAML::Exception&) {
       throw InputError(path, n.Mark().line + 1, k, "not a number", n.Scalar());
     }
-    if (!(v >= lo && v < hi)) throw InputError(path, n.Mark().line + 1, k, fmt::format("must be in [{}, {})", lo, hi), n.Scalar());
+    if (!(v >= lo && v < hi))
+      throw InputError(path, n.Mark().line + 1, k, fmt::format("must be in [{}, {})", lo, hi), n.Scalar());
     return v;
   };
   t.name = need("name").as<std::string>();

@@ -8,8 +8,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include "metrobot/core/error.hpp"
-#include "metrobot/core/yaml_node.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/yaml_node.hpp"
 
 namespace fs = std::filesystem;
 
@@ -47,8 +47,9 @@ TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const s
     TrajectorySpec s;
     s.source = src;
     s.source_line = line_of(t);
-    static const char* known[] = {"type", "center", "diameter", "resolution", "min_elevation", "latitude", "radius",
-                                  "count", "latitudes", "start", "end", "file", "pose", "offset"};
+    static const char* known[] = {"type",     "center", "diameter", "resolution", "min_elevation",
+                                  "latitude", "radius", "count",    "latitudes",  "start",
+                                  "end",      "file",   "pose",     "offset"};
     for (auto it = t.begin(); it != t.end(); ++it) {
       const std::string k = it->first.as<std::string>();
       if (std::find(std::begin(known), std::end(known), k) == std::end(known))
@@ -71,11 +72,13 @@ TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const s
     getd("offset", s.offset);
     if (t["count"]) {
       double c = num(t["count"], src, pre + "count");
-      if (c != std::floor(c) || c < 1) throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
+      if (c != std::floor(c) || c < 1)
+        throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
       s.count = static_cast<int>(c);
     }
     if (t["latitudes"]) {
-      if (!t["latitudes"].IsSequence()) throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
+      if (!t["latitudes"].IsSequence())
+        throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
       for (const auto& v : t["latitudes"]) s.latitudes.push_back(num(v, src, pre + "latitudes"));
     }
     if (t["start"]) s.start = vec3(t["start"], src, pre + "start");
@@ -87,7 +90,8 @@ TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const s
     }
     if (t["pose"]) {
       const YAML::Node p = t["pose"];
-      if (!p.IsSequence() || p.size() != 6) throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
+      if (!p.IsSequence() || p.size() != 6)
+        throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
       double v[6];
       for (int i = 0; i < 6; ++i) v[i] = num(p[i], src, pre + "pose");
       s.mesh_pose = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
@@ -106,17 +110,21 @@ void TrajectorySpec::validate() const {
   if (type != "sphere" && type != "circle" && type != "line" && type != "rings" && type != "mesh")
     throw InputError("", 0, "type", "unknown trajectory type (sphere, circle, line, rings, mesh)", type);
   if (type == "sphere") {
-    if (!(diameter > 0 && diameter < 10)) throw InputError("", 0, "diameter", "must be in (0, 10) m", fmt::format("{}", diameter));
+    if (!(diameter > 0 && diameter < 10))
+      throw InputError("", 0, "diameter", "must be in (0, 10) m", fmt::format("{}", diameter));
     if (!(resolution > 0 && resolution < diameter))
-      throw InputError("", 0, "resolution", "must be positive and below the diameter (m)", fmt::format("{}", resolution));
+      throw InputError("", 0, "resolution", "must be positive and below the diameter (m)",
+                       fmt::format("{}", resolution));
     if (diameter / resolution > 2000) throw InputError("", 0, "resolution", "too fine: more than ~10 million points");
   }
   if ((type == "circle" || type == "rings") && !(radius > 0 && radius < 10))
     throw InputError("", 0, "radius", "must be in (0, 10) m", fmt::format("{}", radius));
   if (type == "rings" && latitudes.empty()) throw InputError("", 0, "latitudes", "needs at least one latitude (rad)");
   for (double l : latitudes)
-    if (std::abs(l) > M_PI / 2 + 1e-9) throw InputError("", 0, "latitudes", "latitudes must be within +-pi/2 rad (not degrees)", fmt::format("{}", l));
-  if (std::abs(latitude) > M_PI / 2 + 1e-9) throw InputError("", 0, "latitude", "must be within +-pi/2 rad (not degrees)");
+    if (std::abs(l) > M_PI / 2 + 1e-9)
+      throw InputError("", 0, "latitudes", "latitudes must be within +-pi/2 rad (not degrees)", fmt::format("{}", l));
+  if (std::abs(latitude) > M_PI / 2 + 1e-9)
+    throw InputError("", 0, "latitude", "must be within +-pi/2 rad (not degrees)");
   if (type == "line" && (end - start).norm() < 1e-9) throw InputError("", 0, "end", "line start and end coincide");
   if (type == "mesh" && file.empty()) throw InputError("", 0, "file", "a mesh trajectory needs a file");
 }
@@ -124,7 +132,8 @@ void TrajectorySpec::validate() const {
 std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const Environment& env) {
   s.validate();
   if (!s.center_given && !env.studied.defined && s.type != "mesh")
-    throw InputError(s.source, s.source_line, "center", "no centre: give trajectory.center or a studied_object in the cell");
+    throw InputError(s.source, s.source_line, "center",
+                     "no centre: give trajectory.center or a studied_object in the cell");
   const Vec3 c = s.center_given ? s.center : env.studied.center();
   std::vector<MeasurementPose> out;
   auto add = [&](const Vec3& p, const Vec3& dir, const Vec3& xh) {
@@ -144,8 +153,9 @@ std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const 
     for (int i = 0; i <= rings; ++i) {
       const double elev = M_PI / 2 - M_PI * i / rings;  // top to bottom
       if (elev < s.min_elevation - 1e-12) continue;
-      const int n = (i == 0 || i == rings) ? 1
-                                           : std::max(1, static_cast<int>(std::lround(2 * M_PI * r * std::cos(elev) / s.resolution)));
+      const int n = (i == 0 || i == rings)
+                        ? 1
+                        : std::max(1, static_cast<int>(std::lround(2 * M_PI * r * std::cos(elev) / s.resolution)));
       for (int k = 0; k < n; ++k) {
         const int kk = (i % 2 == 0) ? k : n - 1 - k;  // serpentine
         const double az = 2 * M_PI * (kk + 0.5 * (i % 2)) / n;
@@ -175,7 +185,8 @@ std::vector<MeasurementPose> generate_trajectory(const TrajectorySpec& s, const 
       const Vec3 fn = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]);
       if (fn.norm() < 1e-300) continue;
       for (int j = 0; j < 3; ++j) {
-        const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]], e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
+        const Vec3 e1 = m.vertices_m[t[(j + 1) % 3]] - m.vertices_m[t[j]],
+                   e2 = m.vertices_m[t[(j + 2) % 3]] - m.vertices_m[t[j]];
         const double ang = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
         n[t[j]] += ang * fn.normalized();
       }

@@ -13,8 +13,10 @@ void HtmlReport::heading(const std::string& t, int level) {
   // can be linked to, and screenshotted by the render test.
   std::string slug;
   for (char c : t) {
-    if (std::isalnum(static_cast<unsigned char>(c))) slug += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    else if (!slug.empty() && slug.back() != '-') slug += '-';
+    if (std::isalnum(static_cast<unsigned char>(c)))
+      slug += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    else if (!slug.empty() && slug.back() != '-')
+      slug += '-';
   }
   while (!slug.empty() && slug.back() == '-') slug.pop_back();
   if (slug.empty() || std::isdigit(static_cast<unsigned char>(slug[0]))) slug = "s-" + slug;

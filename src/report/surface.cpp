@@ -14,8 +14,8 @@ namespace metrobot::report {
 namespace {
 
 // Viridis, 9 anchors (matplotlib's colormap, sampled).
-const double kViridis[9][3] = {{68, 1, 84},    {71, 44, 122},  {59, 81, 139},  {44, 113, 142}, {33, 144, 141},
-                               {39, 173, 129}, {92, 200, 99},  {170, 220, 50}, {253, 231, 37}};
+const double kViridis[9][3] = {{68, 1, 84},    {71, 44, 122}, {59, 81, 139},  {44, 113, 142}, {33, 144, 141},
+                               {39, 173, 129}, {92, 200, 99}, {170, 220, 50}, {253, 231, 37}};
 // Cyclic: blue -> white -> red -> black -> blue (phase wheel readable in print).
 const double kCyclic[5][3] = {{40, 80, 200}, {235, 235, 235}, {200, 40, 40}, {30, 30, 30}, {40, 80, 200}};
 
@@ -44,7 +44,8 @@ std::string tick(double v) {
 }
 
 /// Vertical colour bar at x, from y0 (top, vmax) to y1 (bottom, vmin).
-std::string color_bar(double x, double y0, double y1, double vmin, double vmax, ColorMap map, const std::string& label) {
+std::string color_bar(double x, double y0, double y1, double vmin, double vmax, ColorMap map,
+                      const std::string& label) {
   std::string s;
   const int n = 40;
   for (int i = 0; i < n; ++i) {
@@ -52,12 +53,12 @@ std::string color_bar(double x, double y0, double y1, double vmin, double vmax, 
     s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"14\" height=\"{:.2f}\" fill=\"{}\"/>\n", x,
                      y0 + i * (y1 - y0) / n, (y1 - y0) / n + 0.5, color_of(t, map));
   }
-  s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"14\" height=\"{:.1f}\" fill=\"none\" stroke=\"#333\"/>\n", x,
-                   y0, y1 - y0);
+  s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"14\" height=\"{:.1f}\" fill=\"none\" stroke=\"#333\"/>\n",
+                   x, y0, y1 - y0);
   for (int i = 0; i <= 4; ++i) {
     const double v = vmax - i * (vmax - vmin) / 4;
-    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\">{}</text>\n", x + 18,
-                     y0 + i * (y1 - y0) / 4 + 4, tick(v));
+    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\">{}</text>\n", x + 18, y0 + i * (y1 - y0) / 4 + 4,
+                     tick(v));
   }
   s += fmt::format(
       "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\" transform=\"rotate(-90 {:.1f} "
@@ -113,7 +114,8 @@ std::string surface_map(const std::vector<Facet>& facets, const SurfaceMapOption
   double vmin, vmax;
   value_range(facets, o.symmetric_range, o.vmin, o.vmax, vmin, vmax);
   std::string s = svg_open(o.width, o.height, o.title);
-  s += fmt::format("<clipPath id=\"mapclip\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n", L, T, W, H);
+  s += fmt::format("<clipPath id=\"mapclip\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>\n", L, T,
+                   W, H);
   s += "<g clip-path=\"url(#mapclip)\">\n";
   for (const auto& f : facets) {
     double az[3], el[3];
@@ -131,15 +133,17 @@ std::string surface_map(const std::vector<Facet>& facets, const SurfaceMapOption
     for (double shift : {-360.0, 0.0, 360.0}) {
       double amin = std::min({az[0], az[1], az[2]}) + shift, amax = std::max({az[0], az[1], az[2]}) + shift;
       if (amax < -180 || amin > 180) continue;
-      s += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"{}\" "
-                       "stroke-width=\"0.6\"/>\n",
-                       px(az[0] + shift), py(el[0]), px(az[1] + shift), py(el[1]), px(az[2] + shift), py(el[2]), c, c);
+      s += fmt::format(
+          "<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"{}\" "
+          "stroke-width=\"0.6\"/>\n",
+          px(az[0] + shift), py(el[0]), px(az[1] + shift), py(el[1]), px(az[2] + shift), py(el[2]), c, c);
     }
   }
   for (const auto& p : o.points) {
     double a, e;
     dir(p, a, e);
-    s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"1.3\" fill=\"#000\" fill-opacity=\"0.6\"/>\n", px(a), py(e));
+    s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"1.3\" fill=\"#000\" fill-opacity=\"0.6\"/>\n", px(a),
+                     py(e));
   }
   s += "</g>\n";
   s += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#333\"/>\n", L, T, W, H);
@@ -207,16 +211,18 @@ std::string balloon(const std::vector<Facet>& facets, const BalloonOptions& o) {
   for (int a = 0; a < 3; ++a) {
     P3 e{0, 0, 0};
     e[a] = 1.15;
-    s += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#999\" stroke-dasharray=\"3,3\"/>"
-                     "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#666\">{}</text>\n",
-                     cx, cy, cx + scale * dot(e, u), cy - scale * dot(e, v), cx + scale * dot(e, u) + 3,
-                     cy - scale * dot(e, v) - 3, names[a]);
+    s += fmt::format(
+        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#999\" stroke-dasharray=\"3,3\"/>"
+        "<text x=\"{:.1f}\" y=\"{:.1f}\" fill=\"#666\">{}</text>\n",
+        cx, cy, cx + scale * dot(e, u), cy - scale * dot(e, v), cx + scale * dot(e, u) + 3, cy - scale * dot(e, v) - 3,
+        names[a]);
   }
   for (const auto& dr : drawn) {
     const std::string c = color_of(dr.value, o.map);
-    s += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" fill-opacity=\"{:.2f}\" "
-                     "stroke=\"#222\" stroke-opacity=\"0.15\" stroke-width=\"0.4\"/>\n",
-                     dr.x[0], dr.y[0], dr.x[1], dr.y[1], dr.x[2], dr.y[2], c, 0.55 + 0.45 * dr.shade);
+    s += fmt::format(
+        "<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" fill-opacity=\"{:.2f}\" "
+        "stroke=\"#222\" stroke-opacity=\"0.15\" stroke-width=\"0.4\"/>\n",
+        dr.x[0], dr.y[0], dr.x[1], dr.y[1], dr.x[2], dr.y[2], c, 0.55 + 0.45 * dr.shade);
   }
   s += color_bar(o.width - 95, 50, o.height - 40, 0, vmax, o.map, o.value_label);
   s += "</svg>\n";
@@ -277,9 +283,10 @@ std::string mesh_view(const std::vector<Facet>& facets, const MeshViewOptions& o
     for (int k = 0; k < 3; ++k)
       rgb[k] = static_cast<int>(std::lround(std::stoi(base.substr(1 + 2 * k, 2), nullptr, 16) * light));
     const std::string c = fmt::format("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2]);
-    s += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"{}\" "
-                     "stroke-width=\"0.3\"/>\n",
-                     dr.x[0], dr.y[0], dr.x[1], dr.y[1], dr.x[2], dr.y[2], c, c);
+    s += fmt::format(
+        "<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"{}\" "
+        "stroke-width=\"0.3\"/>\n",
+        dr.x[0], dr.y[0], dr.x[1], dr.y[1], dr.x[2], dr.y[2], c, c);
   }
   s += color_bar(o.width - 95, 50, o.height - 40, vmin, vmax, o.map, o.value_label);
   s += "</svg>\n";

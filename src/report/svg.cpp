@@ -66,8 +66,8 @@ std::string axes(const Frame& f, const ChartOptions& o, bool draw_x_ticks) {
         const double v = m * std::pow(10.0, e), lv = std::log10(v);
         if (lv < f.y0 - 1e-9 || lv > f.y1 + 1e-9) continue;
         double y = f.py(v);
-        s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\"/>\n", f.L, f.W - f.R,
-                         y, y, m == 1.0 ? "#ccc" : "#eee");
+        s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\"/>\n", f.L, f.W - f.R, y,
+                         y, m == 1.0 ? "#ccc" : "#eee");
         s += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", f.L - 6, y + 4, fmt_tick(v));
       }
     }
@@ -75,7 +75,8 @@ std::string axes(const Frame& f, const ChartOptions& o, bool draw_x_ticks) {
     double st = nice_step(f.y1 - f.y0, 5);
     for (double v = std::ceil(f.y0 / st) * st; v <= f.y1 + 1e-12; v += st) {
       double y = f.py(v);
-      s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#ddd\"/>\n", f.L, f.W - f.R, y, y);
+      s += fmt::format("<line x1=\"{}\" x2=\"{}\" y1=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"#ddd\"/>\n", f.L, f.W - f.R, y,
+                       y);
       s += fmt::format("<text x=\"{}\" y=\"{:.1f}\" text-anchor=\"end\">{}</text>\n", f.L - 6, y + 4, fmt_tick(v));
     }
   }
@@ -85,7 +86,8 @@ std::string axes(const Frame& f, const ChartOptions& o, bool draw_x_ticks) {
       double x = f.px(v);
       s += fmt::format("<line x1=\"{:.1f}\" x2=\"{:.1f}\" y1=\"{}\" y2=\"{}\" stroke=\"#333\"/>\n", x, x, f.H - f.B,
                        f.H - f.B + 5);
-      s += fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", x, f.H - f.B + 18, fmt_tick(v));
+      s +=
+          fmt::format("<text x=\"{:.1f}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", x, f.H - f.B + 18, fmt_tick(v));
     }
   }
   s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", (f.L + f.W - f.R) / 2, f.H - 12,
@@ -158,11 +160,20 @@ std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '&': o += "&amp;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '&':
+        o += "&amp;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -203,7 +214,8 @@ std::string line_chart(const std::vector<Series>& series, const ChartOptions& o)
                            f.px(s.x[k]), f.py(lo), f.py(s.y[k] + s.y_err[k]), c);
       }
       if (s.markers)
-        svg += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", f.px(s.x[k]), f.py(s.y[k]), c);
+        svg +=
+            fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", f.px(s.x[k]), f.py(s.y[k]), c);
     }
     if (s.line && !pts.empty())
       svg += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"/>\n", pts, c);

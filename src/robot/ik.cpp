@@ -7,8 +7,7 @@
 namespace metrobot {
 namespace {
 
-IkResult solve_from(const KinematicChain& chain, const Iso3& target, Eigen::VectorXd q,
-                    const IkOptions& o) {
+IkResult solve_from(const KinematicChain& chain, const Iso3& target, Eigen::VectorXd q, const IkOptions& o) {
   const Eigen::VectorXd lo = chain.lower(), hi = chain.upper();
   const Eigen::VectorXd mid = 0.5 * (lo + hi), span = (hi - lo).cwiseMax(1e-6);
   const int n = chain.dof();
@@ -63,8 +62,7 @@ IkResult solve_from(const KinematicChain& chain, const Iso3& target, Eigen::Vect
   r.q = q;
   r.position_error_m = e.head<3>().norm();
   r.rotation_error_rad = e.tail<3>().norm() / o.rotation_weight_m;
-  r.status = (r.position_error_m < o.position_tolerance_m * 10 &&
-              r.rotation_error_rad < o.rotation_tolerance_rad * 10)
+  r.status = (r.position_error_m < o.position_tolerance_m * 10 && r.rotation_error_rad < o.rotation_tolerance_rad * 10)
                  ? IkStatus::Converged
                  : IkStatus::NotConverged;
   return r;

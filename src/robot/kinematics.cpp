@@ -69,8 +69,7 @@ Jacobian6 geometric_jacobian(const KinematicChain& chain, const Eigen::VectorXd&
   return J;
 }
 
-Jacobian6 numeric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q, const Vec3& p_tip,
-                           double h) {
+Jacobian6 numeric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q, const Vec3& p_tip, double h) {
   Jacobian6 J(6, chain.dof());
   for (int i = 0; i < chain.dof(); ++i) {
     Eigen::VectorXd qp = q, qm = q;

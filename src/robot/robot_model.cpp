@@ -44,17 +44,14 @@ bool RobotModel::has_link(const std::string& link) const {
   return false;
 }
 
-RobotModel RobotModel::from_urdf_file(const std::string& path) {
-  return from_urdf_string(read_text_file(path), path);
-}
+RobotModel RobotModel::from_urdf_file(const std::string& path) { return from_urdf_string(read_text_file(path), path); }
 
 namespace {
 Iso3 to_iso(const urdf::Pose& p) {
   Iso3 T = Iso3::Identity();
   T.translation() = Vec3(p.position.x, p.position.y, p.position.z);
-  T.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  T.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   return T;
 }
 }  // namespace
@@ -74,7 +71,8 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
     const char* name = j->Attribute("name");
     if (!name) throw InputError(source, j->Row(), "joint.name", "<joint> without a name");
     for (const char* req : {"type"})
-      if (!j->Attribute(req)) throw InputError(source, j->Row(), fmt::format("joint '{}'.{}", name, req), "missing attribute");
+      if (!j->Attribute(req))
+        throw InputError(source, j->Row(), fmt::format("joint '{}'.{}", name, req), "missing attribute");
     if (!j->FirstChildElement("parent") || !j->FirstChildElement("parent")->Attribute("link"))
       throw InputError(source, j->Row(), fmt::format("joint '{}'.parent", name), "missing <parent link=...>");
     if (!j->FirstChildElement("child") || !j->FirstChildElement("child")->Attribute("link"))
@@ -147,10 +145,18 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
     j.axis = Vec3(uj->axis.x, uj->axis.y, uj->axis.z);
     j.source_line = joint_line.count(name) ? joint_line[name] : 0;
     switch (uj->type) {
-      case urdf::Joint::REVOLUTE: j.type = JointType::Revolute; break;
-      case urdf::Joint::CONTINUOUS: j.type = JointType::Continuous; break;
-      case urdf::Joint::PRISMATIC: j.type = JointType::Prismatic; break;
-      case urdf::Joint::FIXED: j.type = JointType::Fixed; break;
+      case urdf::Joint::REVOLUTE:
+        j.type = JointType::Revolute;
+        break;
+      case urdf::Joint::CONTINUOUS:
+        j.type = JointType::Continuous;
+        break;
+      case urdf::Joint::PRISMATIC:
+        j.type = JointType::Prismatic;
+        break;
+      case urdf::Joint::FIXED:
+        j.type = JointType::Fixed;
+        break;
       default:
         throw InputError(source, j.source_line, fmt::format("joint '{}'.type", name),
                          "unsupported joint type (only revolute, continuous, prismatic, fixed)");
@@ -178,11 +184,9 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
   return r;
 }
 
-KinematicChain RobotModel::chain(const std::string& tip, const std::string& base_in,
-                                 const std::string& field) const {
+KinematicChain RobotModel::chain(const std::string& tip, const std::string& base_in, const std::string& field) const {
   const std::string base = base_in.empty() ? root_ : base_in;
-  if (!has_link(tip))
-    throw InputError(source_, 0, field, "no such link in the URDF", tip);
+  if (!has_link(tip)) throw InputError(source_, 0, field, "no such link in the URDF", tip);
   if (!has_link(base)) throw InputError(source_, 0, "base link", "no such link in the URDF", base);
   std::map<std::string, const Joint*> parent_joint;
   for (auto& j : joints_) parent_joint[j.child_link] = &j;
@@ -190,8 +194,7 @@ KinematicChain RobotModel::chain(const std::string& tip, const std::string& base
   std::string cur = tip;
   while (cur != base) {
     auto it = parent_joint.find(cur);
-    if (it == parent_joint.end())
-      throw InputError(source_, 0, field, fmt::format("link is not below '{}'", base), tip);
+    if (it == parent_joint.end()) throw InputError(source_, 0, field, fmt::format("link is not below '{}'", base), tip);
     rev.push_back(*it->second);
     cur = it->second->parent_link;
   }

@@ -4,11 +4,11 @@
 #include <map>
 #include <set>
 
-#include <fcl/narrowphase/collision.h>
-#include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
 
 #include "metrobot/robot/fcl_shapes.hpp"
 #include "metrobot/robot/kinematics.hpp"
@@ -68,7 +68,8 @@ bool fcl_collide(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::Co
   return res.isCollision();
 }
 
-double fcl_distance(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b, const Iso3& Tb) {
+double fcl_distance(const fcl::CollisionGeometryd& a, const Iso3& Ta, const fcl::CollisionGeometryd& b,
+                    const Iso3& Tb) {
   fcl::DistanceRequestd req;
   fcl::DistanceResultd res;
   fcl::distance(&a, fcl::Transform3d(Ta.matrix()), &b, fcl::Transform3d(Tb.matrix()), req, res);
@@ -106,8 +107,9 @@ SelfCollisionChecker::SelfCollisionChecker(const RobotModel& model, const Kinema
   const auto& S = impl_->shapes;
   for (size_t a = 0; a < S.size(); ++a)
     for (size_t b = a + 1; b < S.size(); ++b) {
-      if (std::abs(group_rank(S[a].rigid_group) - group_rank(S[b].rigid_group)) <= 1) continue;  // same body or adjacent
-      if (collide(S[a], shape_pose(frames, S[a]), S[b], shape_pose(frames, S[b]))) continue;      // touching by design
+      if (std::abs(group_rank(S[a].rigid_group) - group_rank(S[b].rigid_group)) <= 1)
+        continue;                                                                             // same body or adjacent
+      if (collide(S[a], shape_pose(frames, S[a]), S[b], shape_pose(frames, S[b]))) continue;  // touching by design
       impl_->pairs.emplace_back(int(a), int(b));
     }
 }
@@ -126,8 +128,7 @@ bool SelfCollisionChecker::in_collision(const Eigen::VectorXd& q) const {
   return false;
 }
 
-std::vector<std::pair<std::string, std::string>> SelfCollisionChecker::colliding_pairs(
-    const Eigen::VectorXd& q) const {
+std::vector<std::pair<std::string, std::string>> SelfCollisionChecker::colliding_pairs(const Eigen::VectorXd& q) const {
   std::vector<std::pair<std::string, std::string>> out;
   auto frames = link_frames(impl_->chain, q);
   for (auto [a, b] : impl_->pairs) {

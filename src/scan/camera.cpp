@@ -51,9 +51,7 @@ double DepthCameraModel::sigma_z(double z) const { return z * z * subpixel_px / 
 
 void DepthCameraModel::validate() const {
   const auto& K = intrinsics;
-  auto bad = [](const char* f, const std::string& m, double v) {
-    throw InputError("", 0, f, m, fmt::format("{}", v));
-  };
+  auto bad = [](const char* f, const std::string& m, double v) { throw InputError("", 0, f, m, fmt::format("{}", v)); };
   if (K.width < 1 || K.width > 20000) bad("intrinsics.width", "must be 1..20000 px", K.width);
   if (K.height < 1 || K.height > 20000) bad("intrinsics.height", "must be 1..20000 px", K.height);
   if (!(K.fx > 0 && std::isfinite(K.fx))) bad("intrinsics.fx", "must be positive", K.fx);
@@ -65,7 +63,8 @@ void DepthCameraModel::validate() const {
     bad("intrinsics.max_range_m", "must be finite and above min_range_m", K.max_range_m);
   if (!(baseline_m > 0)) bad("baseline_m", "must be positive", baseline_m);
   if (!(subpixel_px >= 0)) bad("subpixel_px", "must be >= 0", subpixel_px);
-  if (!(grazing_start_rad >= 0 && grazing_start_rad < M_PI / 2)) bad("grazing_start_rad", "must be in [0, pi/2)", grazing_start_rad);
+  if (!(grazing_start_rad >= 0 && grazing_start_rad < M_PI / 2))
+    bad("grazing_start_rad", "must be in [0, pi/2)", grazing_start_rad);
   if (!(grazing_exponent > 0)) bad("grazing_exponent", "must be positive", grazing_exponent);
   if (!(edge_jump_m > 0)) bad("edge_jump_m", "must be positive", edge_jump_m);
   if (!(flying_pixel_probability >= 0 && flying_pixel_probability <= 1))
@@ -89,7 +88,8 @@ Cloud back_project(const DepthFrame& f) {
   return c;
 }
 
-DepthFrame render(const DepthCameraModel& model, const MeshBvh& scene, const Iso3& T_base_camera, Rng& rng, int threads) {
+DepthFrame render(const DepthCameraModel& model, const MeshBvh& scene, const Iso3& T_base_camera, Rng& rng,
+                  int threads) {
   model.validate();
   const DepthIntrinsics& K = model.intrinsics;
   const int W = K.width, H = K.height;
@@ -148,7 +148,8 @@ DepthFrame render(const DepthCameraModel& model, const MeshBvh& scene, const Iso
         const int uu = u + du[k], vv = v + dv[k];
         if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
         const double zk = z[static_cast<size_t>(vv) * W + uu];
-        if (zk > 0 && std::abs(zk - zi) > model.edge_jump_m && (zn == 0 || std::abs(zk - zi) > std::abs(zn - zi))) zn = zk;
+        if (zk > 0 && std::abs(zk - zi) > model.edge_jump_m && (zn == 0 || std::abs(zk - zi) > std::abs(zn - zi)))
+          zn = zk;
       }
       if (zn > 0 && U(rng) < model.flying_pixel_probability) zi += U(rng) * (zn - zi);
       // 5. stereo noise

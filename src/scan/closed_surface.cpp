@@ -213,8 +213,7 @@ void ClosedSurfaceOptions::validate() const {
           "support_layer_m", "must be non-negative and below region_height_m (m)", support_layer_m);
   require(std::isfinite(edge_threshold_m) && edge_threshold_m >= 0, "edge_threshold_m", "must be non-negative (m)",
           edge_threshold_m);
-  require(std::isfinite(edge_relative) && edge_relative >= 0, "edge_relative", "must be non-negative",
-          edge_relative);
+  require(std::isfinite(edge_relative) && edge_relative >= 0, "edge_relative", "must be non-negative", edge_relative);
   require(max_voxels > 0, "max_voxels", "must be positive", double(max_voxels));
 }
 
@@ -228,9 +227,8 @@ ClosedSurfaceResult closed_surface(const std::vector<DepthFrame>& frames, const 
   ClosedSurfaceResult r;
   const Grid g = make_grid(o);
   r.grid_resolution = g.n;
-  open3d::pipelines::integration::UniformTSDFVolume volume(g.n * g.h, g.n, o.truncation_m,
-                                                           open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
-                                                           g.origin_local);
+  open3d::pipelines::integration::UniformTSDFVolume volume(
+      g.n * g.h, g.n, o.truncation_m, open3d::pipelines::integration::TSDFVolumeColorType::NoColor, g.origin_local);
   r.frames_integrated = integrate(volume, g, frames, T_base_camera, o, source);
   if (r.frames_integrated == 0) throw InputError(source, 0, "frames", "no frame has a valid depth pixel");
   int k_layer = 0;

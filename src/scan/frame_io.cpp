@@ -31,8 +31,9 @@ void check_rigid(const Iso3& T, const std::string& file, const std::string& fiel
   const Mat3 R = T.linear();
   const double orth = orthonormality_error(R);
   if (!is_rotation(R))
-    throw InputError(file, 0, field, fmt::format("rotation part is not a rotation (|R^T R - I| = {:.3g}, det = {:.6f})", orth,
-                                                 R.determinant()));
+    throw InputError(
+        file, 0, field,
+        fmt::format("rotation part is not a rotation (|R^T R - I| = {:.3g}, det = {:.6f})", orth, R.determinant()));
   if (M.row(3).cwiseAbs().maxCoeff() > 1e-12 && (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
     throw InputError(file, 0, field, "last row must be 0 0 0 1");
 }
@@ -49,7 +50,8 @@ void check_frame(const DepthFrame& f, const std::string& file) {
   if (!(K.fy > 0 && std::isfinite(K.fy))) bad("intrinsics.fy", "must be positive and finite", K.fy);
   if (!std::isfinite(K.cx)) bad("intrinsics.cx", "must be finite", K.cx);
   if (!std::isfinite(K.cy)) bad("intrinsics.cy", "must be finite", K.cy);
-  if (!(K.min_range_m >= 0 && std::isfinite(K.min_range_m))) bad("intrinsics.min_range_m", "must be >= 0", K.min_range_m);
+  if (!(K.min_range_m >= 0 && std::isfinite(K.min_range_m)))
+    bad("intrinsics.min_range_m", "must be >= 0", K.min_range_m);
   if (!(K.max_range_m > K.min_range_m && std::isfinite(K.max_range_m)))
     bad("intrinsics.max_range_m", "must be finite and above min_range_m", K.max_range_m);
   for (size_t i = 0; i < f.q_rad.size(); ++i)
@@ -57,12 +59,14 @@ void check_frame(const DepthFrame& f, const std::string& file) {
   check_rigid(f.T_base_flange, file, "T_base_flange");
   const size_t n = static_cast<size_t>(K.width) * K.height;
   if (f.depth_m.size() != n)
-    throw InputError(file, 0, "depth", fmt::format("{} depth values for a {}x{} image", f.depth_m.size(), K.width, K.height));
+    throw InputError(file, 0, "depth",
+                     fmt::format("{} depth values for a {}x{} image", f.depth_m.size(), K.width, K.height));
   for (size_t i = 0; i < n; ++i)
     if (!(f.depth_m[i] >= 0) || !std::isfinite(f.depth_m[i]))
-      throw InputError(file, 0, "depth",
-                       fmt::format("pixel ({}, {}): depth must be finite and >= 0 (0 = no return)", i % K.width, i / K.width),
-                       fmt::format("{}", f.depth_m[i]));
+      throw InputError(
+          file, 0, "depth",
+          fmt::format("pixel ({}, {}): depth must be finite and >= 0 (0 = no return)", i % K.width, i / K.width),
+          fmt::format("{}", f.depth_m[i]));
 }
 
 int line_of_byte(const std::string& text, size_t byte) {
@@ -76,7 +80,8 @@ const nlohmann::json& member(const nlohmann::json& j, const std::string& key, co
   return j[key];
 }
 
-double number(const nlohmann::json& j, const std::string& key, const std::string& file, const std::string& prefix = "") {
+double number(const nlohmann::json& j, const std::string& key, const std::string& file,
+              const std::string& prefix = "") {
   const auto& v = member(j, key, file, prefix);
   if (!v.is_number()) throw InputError(file, 0, prefix + key, "expected a number", v.dump());
   return v.get<double>();
@@ -104,9 +109,14 @@ void write_frame(const std::string& dir, const DepthFrame& f) {
   nlohmann::json j;
   j["format"] = kFormat;
   j["index"] = f.index;
-  j["intrinsics"] = {{"width", K.width}, {"height", K.height}, {"fx", K.fx},
-                     {"fy", K.fy},       {"cx", K.cx},         {"cy", K.cy},
-                     {"min_range_m", K.min_range_m}, {"max_range_m", K.max_range_m}};
+  j["intrinsics"] = {{"width", K.width},
+                     {"height", K.height},
+                     {"fx", K.fx},
+                     {"fy", K.fy},
+                     {"cx", K.cx},
+                     {"cy", K.cy},
+                     {"min_range_m", K.min_range_m},
+                     {"max_range_m", K.max_range_m}};
   j["q_rad"] = f.q_rad;
   j["T_base_flange"] = to_rows(f.T_base_flange);
   j["depth_file"] = frame_depth_name(f.index);
@@ -148,7 +158,8 @@ DepthFrame read_frame(const std::string& path) {
     f.q_rad.push_back(q[i].get<double>());
   }
   const auto& T = member(j, "T_base_flange", path);
-  if (!T.is_array() || T.size() != 4) throw InputError(path, 0, "T_base_flange", "expected 4 rows of 4 numbers (row-major)");
+  if (!T.is_array() || T.size() != 4)
+    throw InputError(path, 0, "T_base_flange", "expected 4 rows of 4 numbers (row-major)");
   std::vector<std::vector<double>> rows(4);
   for (int r = 0; r < 4; ++r) {
     if (!T[r].is_array() || T[r].size() != 4)
@@ -183,15 +194,17 @@ DepthFrame read_frame(const std::string& path) {
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const size_t n = static_cast<size_t>(K.width) * K.height;
   if (bytes.size() != n * sizeof(float))
-    throw InputError(dpath, 0, "depth_file",
-                     fmt::format("{} bytes, expected {} (float32 x {}x{})", bytes.size(), n * sizeof(float), K.width, K.height));
+    throw InputError(
+        dpath, 0, "depth_file",
+        fmt::format("{} bytes, expected {} (float32 x {}x{})", bytes.size(), n * sizeof(float), K.width, K.height));
   f.depth_m.resize(n);
   std::memcpy(f.depth_m.data(), bytes.data(), bytes.size());
   for (size_t i = 0; i < n; ++i)
     if (!(f.depth_m[i] >= 0) || !std::isfinite(f.depth_m[i]))
-      throw InputError(dpath, 0, "depth",
-                       fmt::format("pixel ({}, {}): depth must be finite and >= 0 (0 = no return)", i % K.width, i / K.width),
-                       fmt::format("{}", f.depth_m[i]));
+      throw InputError(
+          dpath, 0, "depth",
+          fmt::format("pixel ({}, {}): depth must be finite and >= 0 (0 = no return)", i % K.width, i / K.width),
+          fmt::format("{}", f.depth_m[i]));
   return f;
 }
 

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <memory>
 
-#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 #include <open3d/camera/PinholeCameraIntrinsic.h>
 #include <open3d/geometry/Image.h>
@@ -16,6 +15,7 @@
 #include <open3d/geometry/RGBDImage.h>
 #include <open3d/geometry/TriangleMesh.h>
 #include <open3d/pipelines/integration/ScalableTSDFVolume.h>
+#include <Eigen/Eigenvalues>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/mesh_io.hpp"
@@ -77,15 +77,16 @@ DepthFrame drop_depth_edges(const DepthFrame& frame, const FusionOptions& o, lon
   return out;
 }
 
-TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>& T_base_camera,
-                  const FusionOptions& o, FusionResult* stats) {
+TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>& T_base_camera, const FusionOptions& o,
+                  FusionResult* stats) {
   o.validate();
   quiet_open3d();
-  MB_EXPECT(frames.size() == T_base_camera.size(), fmt::format("{} frames but {} poses", frames.size(), T_base_camera.size()));
+  MB_EXPECT(frames.size() == T_base_camera.size(),
+            fmt::format("{} frames but {} poses", frames.size(), T_base_camera.size()));
   const auto t0 = std::chrono::steady_clock::now();
   open3d::pipelines::integration::ScalableTSDFVolume volume(
-      o.voxel_m, o.truncation_m, open3d::pipelines::integration::TSDFVolumeColorType::NoColor,
-      o.volume_unit_resolution, o.depth_sampling_stride);
+      o.voxel_m, o.truncation_m, open3d::pipelines::integration::TSDFVolumeColorType::NoColor, o.volume_unit_resolution,
+      o.depth_sampling_stride);
   int integrated = 0;
   long pixels = 0, dropped_total = 0;
   Progress progress("fusion: TSDF integration", long(frames.size()), true, 2.0);
@@ -136,7 +137,8 @@ TriMesh fuse_tsdf(const std::vector<DepthFrame>& frames, const std::vector<Iso3>
 Cloud fuse_clouds(const std::vector<Cloud>& camera_clouds, const std::vector<Iso3>& T_base_camera,
                   const FusionOptions& o) {
   quiet_open3d();
-  MB_EXPECT(camera_clouds.size() == T_base_camera.size(), fmt::format("{} clouds but {} poses", camera_clouds.size(), T_base_camera.size()));
+  MB_EXPECT(camera_clouds.size() == T_base_camera.size(),
+            fmt::format("{} clouds but {} poses", camera_clouds.size(), T_base_camera.size()));
   Cloud all;
   bool normals = true;
   for (size_t k = 0; k < camera_clouds.size(); ++k) {
@@ -235,7 +237,8 @@ Cloud sample_surface_points(const TriMesh& mesh, int count, Rng& rng) {
   double total = 0;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tr = mesh.triangles[t];
-    const Vec3 a = mesh.vertices_m[size_t(tr[0])], b = mesh.vertices_m[size_t(tr[1])], c = mesh.vertices_m[size_t(tr[2])];
+    const Vec3 a = mesh.vertices_m[size_t(tr[0])], b = mesh.vertices_m[size_t(tr[1])],
+               c = mesh.vertices_m[size_t(tr[2])];
     total += 0.5 * (b - a).cross(c - a).norm();
     cum[t] = total;
   }
@@ -247,7 +250,8 @@ Cloud sample_surface_points(const TriMesh& mesh, int count, Rng& rng) {
     const double r = U(rng) * total;
     const size_t t = size_t(std::lower_bound(cum.begin(), cum.end(), r) - cum.begin());
     const auto& tr = mesh.triangles[std::min(t, cum.size() - 1)];
-    const Vec3 a = mesh.vertices_m[size_t(tr[0])], b = mesh.vertices_m[size_t(tr[1])], c = mesh.vertices_m[size_t(tr[2])];
+    const Vec3 a = mesh.vertices_m[size_t(tr[0])], b = mesh.vertices_m[size_t(tr[1])],
+               c = mesh.vertices_m[size_t(tr[2])];
     double u = U(rng), v = U(rng);
     if (u + v > 1) {
       u = 1 - u;

@@ -5,10 +5,10 @@
 #include <numeric>
 #include <thread>
 
-#include <Eigen/Cholesky>
 #include <fmt/format.h>
 #include <open3d/geometry/KDTreeFlann.h>
 #include <open3d/geometry/PointCloud.h>
+#include <Eigen/Cholesky>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
@@ -66,7 +66,8 @@ class NearestPoints {
 void MetricsOptions::validate() const {
   if (thresholds_m.empty()) throw InputError("", 0, "thresholds_m", "at least one F-score threshold is needed");
   for (double t : thresholds_m)
-    if (!(t > 0 && std::isfinite(t))) throw InputError("", 0, "thresholds_m", "thresholds must be positive", fmt::format("{}", t));
+    if (!(t > 0 && std::isfinite(t)))
+      throw InputError("", 0, "thresholds_m", "thresholds must be positive", fmt::format("{}", t));
   if (reference_samples < 100 || reference_samples > 50000000)
     throw InputError("", 0, "reference_samples", "must be 100..5e7", std::to_string(reference_samples));
   if (!(align_max_distance_m > 0)) throw InputError("", 0, "align_max_distance_m", "must be positive");
@@ -131,7 +132,8 @@ SurfaceSamples sample_surface(const TriMesh& m, int n, Rng& rng) {
   s.triangle.reserve(n);
   for (int i = 0; i < n; ++i) {
     const double r = U(rng) * total;
-    const int t = static_cast<int>(std::min<size_t>(std::upper_bound(cum.begin(), cum.end(), r) - cum.begin(), cum.size() - 1));
+    const int t =
+        static_cast<int>(std::min<size_t>(std::upper_bound(cum.begin(), cum.end(), r) - cum.begin(), cum.size() - 1));
     const auto& tr = m.triangles[t];
     double a = U(rng), b = U(rng);
     if (a + b > 1) {
@@ -276,8 +278,8 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
     std::vector<Vec3> subset;
     const size_t stride = (pts.size() + opt.align_max_points - 1) / opt.align_max_points;
     for (size_t i = 0; i < pts.size(); i += std::max<size_t>(1, stride)) subset.push_back(pts[i]);
-    res.T_reference_reconstruction =
-        align_to_mesh(subset, bvh, opt.align_max_distance_m, opt.align_iterations, &res.alignment_rmse_m, &res.alignment_iterations);
+    res.T_reference_reconstruction = align_to_mesh(subset, bvh, opt.align_max_distance_m, opt.align_iterations,
+                                                   &res.alignment_rmse_m, &res.alignment_iterations);
     progress.update(3);
     res.aligned = metrics_for(res.T_reference_reconstruction);
     res.has_aligned = true;
@@ -287,13 +289,14 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
 }
 
 std::string EvaluationResult::brief_report() const {
-  std::string s = fmt::format("reconstruction {} points; reference {} samples, {} observable{} ({:.1f} of {:.1f} cm^2)\n",
-                              reconstruction_points, reference_samples, observed_samples,
-                              masked ? " (mask from the views)" : " (no mask)", observed_area_m2 * 1e4,
-                              reference_area_m2 * 1e4);
+  std::string s =
+      fmt::format("reconstruction {} points; reference {} samples, {} observable{} ({:.1f} of {:.1f} cm^2)\n",
+                  reconstruction_points, reference_samples, observed_samples,
+                  masked ? " (mask from the views)" : " (no mask)", observed_area_m2 * 1e4, reference_area_m2 * 1e4);
   s += fmt::format("{:<24} {:>12} {:>12}\n", "metric (mm)", "absolute", has_aligned ? "aligned" : "");
   auto row = [&](const std::string& name, double a, double b) {
-    s += has_aligned ? fmt::format("{:<24} {:>12.4f} {:>12.4f}\n", name, a, b) : fmt::format("{:<24} {:>12.4f}\n", name, a);
+    s += has_aligned ? fmt::format("{:<24} {:>12.4f} {:>12.4f}\n", name, a, b)
+                     : fmt::format("{:<24} {:>12.4f}\n", name, a);
   };
   const QualityMetrics& A = absolute;
   const QualityMetrics& B = has_aligned ? aligned : absolute;
@@ -307,8 +310,8 @@ std::string EvaluationResult::brief_report() const {
   row("Hausdorff 95%", 1e3 * A.hausdorff95_m, 1e3 * B.hausdorff95_m);
   for (size_t k = 0; k < A.fscores.size(); ++k) {
     const double t = A.fscores[k].threshold_m * 1e3;
-    s += has_aligned ? fmt::format("{:<24} {:>12.4f} {:>12.4f}\n", fmt::format("F-score @ {:g} mm", t), A.fscores[k].fscore,
-                                   B.fscores[k].fscore)
+    s += has_aligned ? fmt::format("{:<24} {:>12.4f} {:>12.4f}\n", fmt::format("F-score @ {:g} mm", t),
+                                   A.fscores[k].fscore, B.fscores[k].fscore)
                      : fmt::format("{:<24} {:>12.4f}\n", fmt::format("F-score @ {:g} mm", t), A.fscores[k].fscore);
     row("  precision", A.fscores[k].precision, B.fscores[k].precision);
     row("  recall", A.fscores[k].recall, B.fscores[k].recall);
@@ -316,10 +319,10 @@ std::string EvaluationResult::brief_report() const {
   if (has_aligned) {
     const Vec3 t = T_reference_reconstruction.translation();
     const double ang = Eigen::AngleAxisd(T_reference_reconstruction.linear()).angle();
-    s += fmt::format("alignment: translation ({:.4f}, {:.4f}, {:.4f}) mm, |t| {:.4f} mm, rotation {:.4f} mrad, "
-                     "{} iterations, point-to-plane RMS {:.4f} mm\n",
-                     1e3 * t.x(), 1e3 * t.y(), 1e3 * t.z(), 1e3 * t.norm(), 1e3 * ang, alignment_iterations,
-                     1e3 * alignment_rmse_m);
+    s += fmt::format(
+        "alignment: translation ({:.4f}, {:.4f}, {:.4f}) mm, |t| {:.4f} mm, rotation {:.4f} mrad, "
+        "{} iterations, point-to-plane RMS {:.4f} mm\n",
+        1e3 * t.x(), 1e3 * t.y(), 1e3 * t.z(), 1e3 * t.norm(), 1e3 * ang, alignment_iterations, 1e3 * alignment_rmse_m);
   }
   return s;
 }

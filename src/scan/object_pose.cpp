@@ -136,11 +136,11 @@ ObjectPose object_pose_global(const Cloud& reference, const Cloud& reconstructio
   icp.method = p.method;
   icp.ok = icp.fitness >= o.min_fitness && icp.inlier_rmse_m <= o.max_correspondence_m / 2;
   if (!icp.ok)
-    icp.failure = fmt::format("the reference does not fit the reconstruction: ICP fitness {:.3f} (need >= {:.2f}), "
-                              "inlier RMSE {:.3f} mm (need <= {:.3f}) after global registration ({} of {} feature "
-                              "matches consistent)",
-                              icp.fitness, o.min_fitness, 1e3 * icp.inlier_rmse_m, 1e3 * o.max_correspondence_m / 2,
-                              best_count, corr.size());
+    icp.failure = fmt::format(
+        "the reference does not fit the reconstruction: ICP fitness {:.3f} (need >= {:.2f}), "
+        "inlier RMSE {:.3f} mm (need <= {:.3f}) after global registration ({} of {} feature "
+        "matches consistent)",
+        icp.fitness, o.min_fitness, 1e3 * icp.inlier_rmse_m, 1e3 * o.max_correspondence_m / 2, best_count, corr.size());
   return icp;
 }
 

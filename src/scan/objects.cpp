@@ -62,12 +62,12 @@ TriMesh make_sphere(double r, int subdiv) {
   MB_DEMAND(r > 0 && subdiv >= 0 && subdiv <= 8, "sphere needs r > 0 and 0..8 subdivisions");
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   TriMesh m;
-  m.vertices_m = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                  {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.vertices_m = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                  {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& v : m.vertices_m) v.normalize();
-  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  m.triangles = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
   for (int s = 0; s < subdiv; ++s) {
     std::map<std::pair<int, int>, int> mid;
     auto midpoint = [&](int a, int b) {
@@ -216,7 +216,7 @@ TriMesh load_mesh(const std::string& path, const std::string& field) {
   if (!fs::exists(path, ec)) throw InputError(path, 0, field, "mesh file not found");
   const std::string ext = lower_extension(path);
   const TriMesh m = ext == ".off" || ext == ".gltf" || ext == ".glb" ? read_with_open3d(path, ext, field)
-                                                                      : read_mesh_file(path, field).mesh;
+                                                                     : read_mesh_file(path, field).mesh;
   check_mesh(m, path, field);
   return m;
 }

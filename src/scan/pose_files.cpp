@@ -58,8 +58,9 @@ HandEyeInput read_hand_eye_json(const std::string& path) {
       h.prior_sigma_translation_m = j.at("prior_sigma_translation_m").get<double>();
       h.prior_sigma_rotation_rad = j.at("prior_sigma_rotation_rad").get<double>();
     } catch (const json::exception&) {
-      throw InputError(path, 0, "prior_sigma_translation_m", "expected both prior_sigma_translation_m and "
-                                                             "prior_sigma_rotation_rad as numbers (m, rad)");
+      throw InputError(path, 0, "prior_sigma_translation_m",
+                       "expected both prior_sigma_translation_m and "
+                       "prior_sigma_rotation_rad as numbers (m, rad)");
     }
     if (!(h.prior_sigma_translation_m > 0 && h.prior_sigma_rotation_rad > 0 &&
           std::isfinite(h.prior_sigma_translation_m) && std::isfinite(h.prior_sigma_rotation_rad)))
@@ -76,7 +77,8 @@ Iso3 pose_from(const double* v, const std::string& file, int line, const std::st
     if (!std::isfinite(v[k])) throw InputError(file, line, field, "missing or not finite");
   const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
   if (std::abs(q.norm() - 1.0) > 1e-3)
-    throw InputError(file, line, field, "quaternion is not unit (Hamilton, scalar last)", fmt::format("norm {}", q.norm()));
+    throw InputError(file, line, field, "quaternion is not unit (Hamilton, scalar last)",
+                     fmt::format("norm {}", q.norm()));
   Iso3 T = Iso3::Identity();
   T.translation() = Vec3(v[0], v[1], v[2]);
   T.linear() = q.normalized().toRotationMatrix();
@@ -113,16 +115,18 @@ std::vector<Iso3> read_camera_poses(const std::string& path, const std::string& 
       j = json::parse(text);
     } catch (const json::parse_error& e) {
       const size_t b = std::min<size_t>(e.byte, text.size());
-      throw InputError(path, 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(b), '\n')), "",
-                       std::string("not valid JSON: ") + e.what());
+      throw InputError(path, 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(b), '\n')),
+                       "", std::string("not valid JSON: ") + e.what());
     }
     const json* list = &j;
     if (j.is_object()) {
-      if (!j.contains("T_base_camera")) throw InputError(path, 0, "T_base_camera", "missing (a list of 4x4 row-major matrices)");
+      if (!j.contains("T_base_camera"))
+        throw InputError(path, 0, "T_base_camera", "missing (a list of 4x4 row-major matrices)");
       list = &j["T_base_camera"];
     }
     if (!list->is_array()) throw InputError(path, 0, "T_base_camera", "expected a list of 4x4 row-major matrices");
-    for (size_t i = 0; i < list->size(); ++i) out.push_back(matrix_pose((*list)[i], path, fmt::format("T_base_camera[{}]", i)));
+    for (size_t i = 0; i < list->size(); ++i)
+      out.push_back(matrix_pose((*list)[i], path, fmt::format("T_base_camera[{}]", i)));
   } else {
     const CsvTable t = read_csv(path);
     std::vector<int> c;

@@ -100,10 +100,10 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
       GlobalPoseOptions g;
       r.object.ok = r.object.fitness >= g.min_fitness && r.object.inlier_rmse_m <= o.reference_icp_distance_m / 2;
       if (!r.object.ok)
-        r.object.failure = fmt::format("reference ICP from the given start: fitness {:.3f} (need >= {:.2f}), inlier "
-                                       "RMSE {:.3f} mm (need <= {:.3f})",
-                                       r.object.fitness, g.min_fitness, 1e3 * r.object.inlier_rmse_m,
-                                       0.5e3 * o.reference_icp_distance_m);
+        r.object.failure = fmt::format(
+            "reference ICP from the given start: fitness {:.3f} (need >= {:.2f}), inlier "
+            "RMSE {:.3f} mm (need <= {:.3f})",
+            r.object.fitness, g.min_fitness, 1e3 * r.object.inlier_rmse_m, 0.5e3 * o.reference_icp_distance_m);
     } else {
       GlobalPoseOptions g;
       g.max_correspondence_m = o.reference_icp_distance_m;
@@ -120,10 +120,11 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
 
 std::string Reconstruction::brief_report() const {
   std::string s = registration.brief_report() + "\n";
-  s += fmt::format("fusion: {} frames, TSDF mesh {} vertices / {} triangles, fused cloud {} points ({} edge pixels "
-                   "dropped), {:.2f} s\n",
-                   fusion.frames_integrated, fusion.mesh.vertices_m.size(), fusion.mesh.triangles.size(),
-                   fusion.cloud.points_m.size(), fusion.pixels_dropped_at_edges, fusion.time_s);
+  s += fmt::format(
+      "fusion: {} frames, TSDF mesh {} vertices / {} triangles, fused cloud {} points ({} edge pixels "
+      "dropped), {:.2f} s\n",
+      fusion.frames_integrated, fusion.mesh.vertices_m.size(), fusion.mesh.triangles.size(),
+      fusion.cloud.points_m.size(), fusion.pixels_dropped_at_edges, fusion.time_s);
   const Vec3 t = object.T_base_object.translation();
   s += fmt::format("object pose ({}): t = [{:.5f}, {:.5f}, {:.5f}] m", object.method, t.x(), t.y(), t.z());
   if (object.method != "principal-axes")
@@ -140,8 +141,7 @@ std::string poses_to_csv(const std::vector<Iso3>& poses) {
     q.normalize();
     if (q.w() < 0) q.coeffs() = -q.coeffs();
     const Vec3 t = T.translation();
-    s += fmt::format("{},{},{},{},{},{},{}\n", t.x(), t.y(), t.z(), q.x(), q.y(),
-                     q.z(), q.w());
+    s += fmt::format("{},{},{},{},{},{},{}\n", t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
   }
   return s;
 }

@@ -58,8 +58,8 @@ void RegistrationOptions::validate() const {
           prior_sigma_translation_m);
   require(prior_sigma_rotation_rad > 0, "registration.prior_sigma_rotation_rad", "must be > 0",
           prior_sigma_rotation_rad);
-  require(max_view_angle_rad > 0 && max_view_angle_rad <= M_PI, "registration.max_view_angle_rad",
-          "must be in (0, pi]", max_view_angle_rad);
+  require(max_view_angle_rad > 0 && max_view_angle_rad <= M_PI, "registration.max_view_angle_rad", "must be in (0, pi]",
+          max_view_angle_rad);
   require(min_fitness >= 0 && min_fitness <= 1, "registration.min_fitness", "must be in [0, 1]", min_fitness);
   require(max_correction_sigmas > 0, "registration.max_correction_sigmas", "must be > 0", max_correction_sigmas);
   require(icp_rmse_floor_m > 0, "registration.icp_rmse_floor_m", "must be > 0", icp_rmse_floor_m);
@@ -68,9 +68,12 @@ void RegistrationOptions::validate() const {
 
 const char* to_string(RegistrationMethod m) {
   switch (m) {
-    case RegistrationMethod::None: return "none";
-    case RegistrationMethod::Sequential: return "sequential";
-    case RegistrationMethod::PoseGraph: return "pose-graph";
+    case RegistrationMethod::None:
+      return "none";
+    case RegistrationMethod::Sequential:
+      return "sequential";
+    case RegistrationMethod::PoseGraph:
+      return "pose-graph";
   }
   return "?";
 }
@@ -124,10 +127,12 @@ IcpResult icp_point_to_plane(const Cloud& source, const Cloud& target, const Iso
     if (coarse.fitness_ > 0) T = coarse.transformation_;
   }
   std::shared_ptr<reg::RobustKernel> kernel;
-  if (o.tukey_k_m > 0) kernel = std::make_shared<reg::TukeyLoss>(o.tukey_k_m);
-  else kernel = std::make_shared<reg::L2Loss>();
-  auto fine = reg::RegistrationICP(*src, *tgt, o.max_correspondence_m, T, reg::TransformationEstimationPointToPlane(kernel),
-                                   crit);
+  if (o.tukey_k_m > 0)
+    kernel = std::make_shared<reg::TukeyLoss>(o.tukey_k_m);
+  else
+    kernel = std::make_shared<reg::L2Loss>();
+  auto fine = reg::RegistrationICP(*src, *tgt, o.max_correspondence_m, T,
+                                   reg::TransformationEstimationPointToPlane(kernel), crit);
   if (fine.fitness_ <= 0) return r;
   r.T_target_source.matrix() = fine.transformation_;
   r.fitness = fine.fitness_;
@@ -174,7 +179,8 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
                                    const RegistrationOptions& o) {
   o.validate();
   if (camera_clouds.empty()) throw InputError("", 0, "frames", "no frames to register");
-  MB_EXPECT(camera_clouds.size() == prior.size(), fmt::format("{} clouds but {} poses", camera_clouds.size(), prior.size()));
+  MB_EXPECT(camera_clouds.size() == prior.size(),
+            fmt::format("{} clouds but {} poses", camera_clouds.size(), prior.size()));
   quiet_open3d();
   const auto t0 = std::chrono::steady_clock::now();
   const int n = int(camera_clouds.size());
@@ -215,8 +221,7 @@ RegistrationResult register_frames(const std::vector<Cloud>& camera_clouds, cons
       prior_info(a, a) = 1.0 / (o.prior_sigma_rotation_rad * o.prior_sigma_rotation_rad);
       prior_info(a + 3, a + 3) = 1.0 / (o.prior_sigma_translation_m * o.prior_sigma_translation_m);
     }
-    for (int k = 0; k < n; ++k)
-      graph.edges_.emplace_back(k + 1, 0, prior[k].matrix(), prior_info, false, 1.0);
+    for (int k = 0; k < n; ++k) graph.edges_.emplace_back(k + 1, 0, prior[k].matrix(), prior_info, false, 1.0);
     const double cos_max = std::cos(o.max_view_angle_rad);
     std::vector<std::pair<int, int>> pairs;
     for (int i = 0; i < n; ++i)

@@ -17,14 +17,22 @@ namespace metrobot::signal {
 namespace {
 std::string format_name(int format) {
   switch (format & SF_FORMAT_SUBMASK) {
-    case SF_FORMAT_PCM_S8: return "PCM_S8";
-    case SF_FORMAT_PCM_U8: return "PCM_U8";
-    case SF_FORMAT_PCM_16: return "PCM_16";
-    case SF_FORMAT_PCM_24: return "PCM_24";
-    case SF_FORMAT_PCM_32: return "PCM_32";
-    case SF_FORMAT_FLOAT: return "FLOAT";
-    case SF_FORMAT_DOUBLE: return "DOUBLE";
-    default: return fmt::format("0x{:x}", format & SF_FORMAT_SUBMASK);
+    case SF_FORMAT_PCM_S8:
+      return "PCM_S8";
+    case SF_FORMAT_PCM_U8:
+      return "PCM_U8";
+    case SF_FORMAT_PCM_16:
+      return "PCM_16";
+    case SF_FORMAT_PCM_24:
+      return "PCM_24";
+    case SF_FORMAT_PCM_32:
+      return "PCM_32";
+    case SF_FORMAT_FLOAT:
+      return "FLOAT";
+    case SF_FORMAT_DOUBLE:
+      return "DOUBLE";
+    default:
+      return fmt::format("0x{:x}", format & SF_FORMAT_SUBMASK);
   }
 }
 
@@ -60,11 +68,16 @@ sf_count_t vio_tell(void* u) { return static_cast<MemoryFile*>(u)->pos; }
 
 const char* to_string(SampleFormat f) {
   switch (f) {
-    case SampleFormat::Pcm16: return "PCM_16";
-    case SampleFormat::Pcm24: return "PCM_24";
-    case SampleFormat::Pcm32: return "PCM_32";
-    case SampleFormat::Float: return "FLOAT";
-    case SampleFormat::Double: return "DOUBLE";
+    case SampleFormat::Pcm16:
+      return "PCM_16";
+    case SampleFormat::Pcm24:
+      return "PCM_24";
+    case SampleFormat::Pcm32:
+      return "PCM_32";
+    case SampleFormat::Float:
+      return "FLOAT";
+    case SampleFormat::Double:
+      return "DOUBLE";
   }
   return "?";
 }
@@ -104,7 +117,8 @@ AudioData read_audio(const std::string& path) {
   // memory follows the samples actually present, up to a hard cap.
   constexpr size_t kMaxSamples = size_t(1) << 28;  // 2 GiB of doubles: no recording of a campaign is that long
   const size_t nch = static_cast<size_t>(info.channels);
-  const sf_count_t kBlock = std::max<sf_count_t>(1, (1 << 16) / static_cast<sf_count_t>(nch));  // 512 KiB whatever the channel count
+  const sf_count_t kBlock =
+      std::max<sf_count_t>(1, (1 << 16) / static_cast<sf_count_t>(nch));  // 512 KiB whatever the channel count
   std::vector<double> inter;
   std::vector<double> block(static_cast<size_t>(kBlock) * nch);
   sf_count_t got = 0;
@@ -143,11 +157,21 @@ std::string encode_wav(const std::vector<std::vector<double>>& channels, double 
   info.channels = static_cast<int>(channels.size());
   int sub = SF_FORMAT_PCM_24;
   switch (format) {
-    case SampleFormat::Pcm16: sub = SF_FORMAT_PCM_16; break;
-    case SampleFormat::Pcm24: sub = SF_FORMAT_PCM_24; break;
-    case SampleFormat::Pcm32: sub = SF_FORMAT_PCM_32; break;
-    case SampleFormat::Float: sub = SF_FORMAT_FLOAT; break;
-    case SampleFormat::Double: sub = SF_FORMAT_DOUBLE; break;
+    case SampleFormat::Pcm16:
+      sub = SF_FORMAT_PCM_16;
+      break;
+    case SampleFormat::Pcm24:
+      sub = SF_FORMAT_PCM_24;
+      break;
+    case SampleFormat::Pcm32:
+      sub = SF_FORMAT_PCM_32;
+      break;
+    case SampleFormat::Float:
+      sub = SF_FORMAT_FLOAT;
+      break;
+    case SampleFormat::Double:
+      sub = SF_FORMAT_DOUBLE;
+      break;
   }
   const double bytes = static_cast<double>(frames) * static_cast<double>(channels.size()) * 8.0;
   info.format = (bytes > 4.0e9 ? SF_FORMAT_RF64 : SF_FORMAT_WAV) | sub;
@@ -183,7 +207,8 @@ std::string encode_wav(const std::vector<std::vector<double>>& channels, double 
   return mem.data;
 }
 
-void write_wav(const std::string& path, const std::vector<std::vector<double>>& channels, double fs, SampleFormat format) {
+void write_wav(const std::string& path, const std::vector<std::vector<double>>& channels, double fs,
+               SampleFormat format) {
   write_file_atomic(path, encode_wav(channels, fs, format));
 }
 
@@ -200,12 +225,14 @@ void check_recording(const std::vector<double>& x, const std::string& path, int 
     peak = std::max(peak, a);
     run = a >= c.clip_level ? run + 1 : 0;
     if (run >= c.clip_run)
-      throw InputError(path, 0, "samples",
-                       fmt::format("clipped: {} consecutive samples at or above {} full scale", c.clip_run, c.clip_level),
-                       fmt::format("frame {} of channel {}", i + 1 - static_cast<size_t>(c.clip_run), channel));
+      throw InputError(
+          path, 0, "samples",
+          fmt::format("clipped: {} consecutive samples at or above {} full scale", c.clip_run, c.clip_level),
+          fmt::format("frame {} of channel {}", i + 1 - static_cast<size_t>(c.clip_run), channel));
   }
   if (peak < c.silence_level)
-    throw InputError(path, 0, "samples", fmt::format("channel {} is silent (peak below {} full scale)", channel, c.silence_level),
+    throw InputError(path, 0, "samples",
+                     fmt::format("channel {} is silent (peak below {} full scale)", channel, c.silence_level),
                      fmt::format("{}", peak));
 }
 

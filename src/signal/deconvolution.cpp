@@ -9,13 +9,16 @@
 
 namespace metrobot::signal {
 
-void DeconvolutionOptions::validate(const SweepParams& sweep, const std::string& file, const std::string& prefix) const {
+void DeconvolutionOptions::validate(const SweepParams& sweep, const std::string& file,
+                                    const std::string& prefix) const {
   auto bad = [&](const char* field, const std::string& msg, double v) {
     throw InputError(file, 0, prefix + field, msg, fmt::format("{}", v));
   };
   if (!(regularisation > 0 && regularisation < 1)) bad("regularisation", "must be in (0, 1)", regularisation);
-  if (!(out_of_band >= regularisation && std::isfinite(out_of_band))) bad("out_of_band", "must be >= regularisation", out_of_band);
-  if (!(band_margin_oct > 0 && band_margin_oct <= 4)) bad("band_margin_oct", "must be in (0, 4] octaves", band_margin_oct);
+  if (!(out_of_band >= regularisation && std::isfinite(out_of_band)))
+    bad("out_of_band", "must be >= regularisation", out_of_band);
+  if (!(band_margin_oct > 0 && band_margin_oct <= 4))
+    bad("band_margin_oct", "must be in (0, 4] octaves", band_margin_oct);
   if (!(ir_pre_s >= 0) || !std::isfinite(ir_pre_s)) bad("ir_pre", "must be >= 0 s", ir_pre_s);
   if (!(ir_length_s > 0) || !std::isfinite(ir_length_s)) bad("ir_length", "must be positive, s", ir_length_s);
   if (!(ir_fade_out_s >= 0 && ir_fade_out_s <= ir_length_s))
@@ -29,7 +32,8 @@ void DeconvolutionOptions::validate(const SweepParams& sweep, const std::string&
                     gap2, 0.35 * gap2),
         ir_pre_s);
   if (ir_length_s > sweep.actual_duration_s())
-    bad("ir_length", fmt::format("must not exceed the sweep duration {:.4g} s", sweep.actual_duration_s()), ir_length_s);
+    bad("ir_length", fmt::format("must not exceed the sweep duration {:.4g} s", sweep.actual_duration_s()),
+        ir_length_s);
 }
 
 namespace {
@@ -173,8 +177,8 @@ DeconvolutionResult SweepDeconvolver::deconvolve(const std::vector<double>& reco
   for (int k = 2; k <= opt.harmonics; ++k) {
     if (k * sweep.f1_hz >= sweep.f2_hz) break;  // no band left for this order
     const double adv = sweep.harmonic_advance_s(k);
-    const double gap_after = adv - sweep.harmonic_advance_s(k - 1);       // to the (k-1)-th response
-    const double gap_before = sweep.harmonic_advance_s(k + 1) - adv;      // from the (k+1)-th response
+    const double gap_after = adv - sweep.harmonic_advance_s(k - 1);   // to the (k-1)-th response
+    const double gap_before = sweep.harmonic_advance_s(k + 1) - adv;  // from the (k+1)-th response
     const double len = std::min(opt.ir_length_s, 0.6 * gap_after);
     const double pre = std::min(opt.ir_pre_s, 0.3 * gap_before);
     res.harmonics.push_back(cut(res.full, k, -adv, pre, len, std::min(opt.ir_fade_out_s, 0.5 * len), fs));

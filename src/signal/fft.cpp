@@ -13,11 +13,16 @@ namespace metrobot::signal {
 
 const char* to_string(SignalStatus s) {
   switch (s) {
-    case SignalStatus::Ok: return "ok";
-    case SignalStatus::EmptyInput: return "empty input";
-    case SignalStatus::NonFinite: return "non-finite sample";
-    case SignalStatus::TooShort: return "too short";
-    case SignalStatus::InvalidParameter: return "invalid parameter";
+    case SignalStatus::Ok:
+      return "ok";
+    case SignalStatus::EmptyInput:
+      return "empty input";
+    case SignalStatus::NonFinite:
+      return "non-finite sample";
+    case SignalStatus::TooShort:
+      return "too short";
+    case SignalStatus::InvalidParameter:
+      return "invalid parameter";
   }
   return "?";
 }

@@ -41,7 +41,8 @@ double parse_number(const std::string& text, const std::string& path, int line, 
 int parse_channel(const std::string& text, const std::string& path, int line, const std::string& field) {
   if (text.empty()) return 1;
   const double v = parse_number(text, path, line, field);
-  if (v < 1 || v != std::floor(v) || v > 1024) throw InputError(path, line, field, "expected a channel number 1, 2, ...", text);
+  if (v < 1 || v != std::floor(v) || v > 1024)
+    throw InputError(path, line, field, "expected a channel number 1, 2, ...", text);
   return static_cast<int>(v);
 }
 
@@ -86,7 +87,8 @@ std::vector<RecordingPoint> parse_recordings_manifest(const std::string& text, c
   std::vector<std::string> header;
   std::map<std::string, size_t> col;
   std::vector<RecordingPoint> rows;
-  static const std::set<std::string> known = {"x", "y", "z", "file", "channel", "reference", "reference_channel", "calibration"};
+  static const std::set<std::string> known = {
+      "x", "y", "z", "file", "channel", "reference", "reference_channel", "calibration"};
   while (std::getline(in, raw)) {
     ++line;
     const std::string s = trim(raw);
@@ -96,7 +98,8 @@ std::vector<RecordingPoint> parse_recordings_manifest(const std::string& text, c
       header = cells;
       for (size_t i = 0; i < header.size(); ++i) {
         if (!known.count(header[i]))
-          throw InputError(path, line, header[i], "unknown column (known: x,y,z,file,channel,reference,reference_channel,calibration)");
+          throw InputError(path, line, header[i],
+                           "unknown column (known: x,y,z,file,channel,reference,reference_channel,calibration)");
         if (col.count(header[i])) throw InputError(path, line, header[i], "duplicate column");
         col[header[i]] = i;
       }
@@ -219,7 +222,8 @@ double check_recordings(const std::vector<RecordingPoint>& rows, TransferRun& t)
     if (!r.reference.empty())
       probe(r.reference_path, r.reference, r.line, "reference", r.reference_channel, "reference_channel");
     else if (!t.farina)
-      throw InputError(manifest, r.line, "reference", "method welch needs a loop-back reference channel for every point");
+      throw InputError(manifest, r.line, "reference",
+                       "method welch needs a loop-back reference channel for every point");
   }
   check_method(t, fs_hz);
   const RecordingsConfig& c = t.config;
@@ -228,11 +232,11 @@ double check_recordings(const std::vector<RecordingPoint>& rows, TransferRun& t)
   for (const auto& r : rows)
     for (const std::string* p : {&r.file_path, &r.reference_path})
       if (!p->empty() && infos[*p].frames < needed)
-        throw InputError(*p, 0, "frames",
-                         t.farina ? fmt::format("the recording is shorter than the sweep plus latency ({} samples)", needed)
-                                  : fmt::format("the recording is shorter than one Welch segment plus latency ({} samples)",
-                                                needed),
-                         fmt::format("{} frames", infos[*p].frames));
+        throw InputError(
+            *p, 0, "frames",
+            t.farina ? fmt::format("the recording is shorter than the sweep plus latency ({} samples)", needed)
+                     : fmt::format("the recording is shorter than one Welch segment plus latency ({} samples)", needed),
+            fmt::format("{} frames", infos[*p].frames));
   return fs_hz;
 }
 
@@ -265,7 +269,8 @@ std::vector<TransferredPoint> transfer_recordings(const std::vector<RecordingPoi
     if (t.farina) {
       const DeconvolutionResult d = deconvolve(y);
       DeconvolutionResult dref;
-      if (d.status == SignalStatus::Ok && !r.reference.empty()) dref = deconvolve(load(r.reference_path, r.reference_channel));
+      if (d.status == SignalStatus::Ok && !r.reference.empty())
+        dref = deconvolve(load(r.reference_path, r.reference_channel));
       tr = farina_transfer(d, r.reference.empty() ? nullptr : &dref, cfg.sweep, t.frequencies_hz);
       if (tr.status != SignalStatus::Ok)
         throw InputError(tr.reference_failed ? r.reference_path : r.file_path, 0, "samples",

@@ -18,7 +18,8 @@ void SweepParams::validate(const std::string& file, const std::string& prefix) c
   if (!(f2_hz > f1_hz) || !std::isfinite(f2_hz)) bad("f2", "must be above f1", f2_hz);
   if (!(f2_hz < 0.5 * sample_rate_hz))
     bad("f2", fmt::format("must be below the Nyquist frequency {} Hz", 0.5 * sample_rate_hz), f2_hz);
-  if (!(duration_s > 0) || !std::isfinite(duration_s) || duration_s > 600) bad("duration", "must be in (0, 600] s", duration_s);
+  if (!(duration_s > 0) || !std::isfinite(duration_s) || duration_s > 600)
+    bad("duration", "must be in (0, 600] s", duration_s);
   if (!(fade_in_s >= 0) || !std::isfinite(fade_in_s)) bad("fade_in", "must be >= 0 s", fade_in_s);
   if (!(fade_out_s >= 0) || !std::isfinite(fade_out_s)) bad("fade_out", "must be >= 0 s", fade_out_s);
   if (fade_in_s + fade_out_s > 0.5 * actual_duration_s())

@@ -76,13 +76,14 @@ WelchResult welch_h1(const std::vector<double>& x, const std::vector<double>& y,
   int d = 0;
   if (opt.align_delay) {
     const int nc = next_fft_size(static_cast<int>(2 * len));
-    std::vector<double> xs(x.begin(), x.begin() + static_cast<long>(len)), ys(y.begin(), y.begin() + static_cast<long>(len));
+    std::vector<double> xs(x.begin(), x.begin() + static_cast<long>(len)),
+        ys(y.begin(), y.begin() + static_cast<long>(len));
     const std::vector<cd> Xc = rfft(xs, nc), Yc = rfft(ys, nc);
     std::vector<cd> C(Xc.size());
     for (size_t k = 0; k < C.size(); ++k) C[k] = std::conj(Xc[k]) * Yc[k];
     const std::vector<double> r = irfft(C, nc);  // r[l] = sum x[n] y[n + l]
-    const long maxlag = std::min<long>(static_cast<long>(std::floor(opt.max_delay_s * fs)),
-                                       static_cast<long>(len) - seg);
+    const long maxlag =
+        std::min<long>(static_cast<long>(std::floor(opt.max_delay_s * fs)), static_cast<long>(len) - seg);
     double best = -1;
     for (long l = 0; l <= std::max(0L, maxlag); ++l)
       if (std::abs(r[static_cast<size_t>(l)]) > best) {
@@ -101,7 +102,8 @@ WelchResult welch_h1(const std::vector<double>& x, const std::vector<double>& y,
   const RealFft& fft = real_fft(seg);
   const size_t nb = static_cast<size_t>(fft.bins());
   std::vector<double> w(static_cast<size_t>(seg));
-  for (int i = 0; i < seg; ++i) w[static_cast<size_t>(i)] = 0.5 * (1.0 - std::cos(2.0 * M_PI * i / seg));  // periodic Hann
+  for (int i = 0; i < seg; ++i)
+    w[static_cast<size_t>(i)] = 0.5 * (1.0 - std::cos(2.0 * M_PI * i / seg));  // periodic Hann
   std::vector<double> sxx(nb, 0.0), syy(nb, 0.0), bx(static_cast<size_t>(seg)), by(static_cast<size_t>(seg));
   std::vector<cd> sxy(nb, 0.0), X(nb), Y(nb);
   for (size_t m = 0; m < count; ++m) {

@@ -94,11 +94,14 @@ TEST(BemProblem, SphereGeometryIsExact) {
   const auto mp = measurement_points(mesh, ElementKind::P0);
   ASSERT_EQ(mp.size(), P.collocation_m.size());
   for (const auto& m : mp) EXPECT_LT((P.collocation_m[m.element] - m.position_m).norm(), 1e-12);
-  const auto match = match_collocation_points(P, [&] {
-    std::vector<Vec3> x;
-    for (const auto& m : mp) x.push_back(m.position_m + Vec3(3e-5, 0, 0));
-    return x;
-  }(), 1e-4);
+  const auto match = match_collocation_points(
+      P,
+      [&] {
+        std::vector<Vec3> x;
+        for (const auto& m : mp) x.push_back(m.position_m + Vec3(3e-5, 0, 0));
+        return x;
+      }(),
+      1e-4);
   for (size_t i = 0; i < mp.size(); ++i) EXPECT_EQ(match[i], mp[i].element);
   // Normals at quadrature points are radial, points on the sphere.
   for (int e = 0; e < 50; ++e)
@@ -242,7 +245,8 @@ TEST(BemSphere, DipolesMixedSourcesAndP1) {
       {monopole(Vec3(0.03, -0.02, 0.05), cd(1.0, 0.5)), point_dipole(Vec3(-0.06, 0.02, 0.0), Vec3(0, 0, 1)), two, sph}};
   const char* names[] = {"point dipole", "two-monopole dipole", "mixed"};
   // Bounds a bit above the measured errors (printed).
-  // measured P0: 1.34e-3, 2.35e-3 | 1.54e-3, 2.76e-3 | 6.0e-4, 9.6e-4; P1: 4.07e-3, 6.66e-3 | 3.90e-3, 6.15e-3 | 1.66e-3, 2.57e-3
+  // measured P0: 1.34e-3, 2.35e-3 | 1.54e-3, 2.76e-3 | 6.0e-4, 9.6e-4; P1: 4.07e-3, 6.66e-3 | 3.90e-3, 6.15e-3
+  // | 1.66e-3, 2.57e-3
   const double bound_p0[3][2] = {{1.6e-3, 2.8e-3}, {1.8e-3, 3.2e-3}, {8e-4, 1.2e-3}};
   const double bound_p1[3][2] = {{4.8e-3, 8e-3}, {4.6e-3, 7.4e-3}, {2e-3, 3.1e-3}};
   for (int s = 0; s < 3; ++s)
@@ -263,9 +267,9 @@ TEST(BemSphere, ConvergesUnderRefinement) {
   int i = 0;
   for (double h : {0.1, 0.05}) {
     e0[i] = run_case(bem_problem(sphere_mesh(h), {}), src, 1000, BemFormulation::Combined).error;
-    e1[i] = run_case(bem_problem(sphere_mesh(h), {ElementKind::P1, BemGeometry::Auto}), src, 1000,
-                     BemFormulation::Combined)
-                .error;
+    e1[i] =
+        run_case(bem_problem(sphere_mesh(h), {ElementKind::P1, BemGeometry::Auto}), src, 1000, BemFormulation::Combined)
+            .error;
     std::printf("h=%.2f m: P0 %.3e, P1 %.3e\n", h, e0[i], e1[i]);
     ++i;
   }

@@ -82,10 +82,11 @@ TEST(FieldReconstructor, EveryMethodRecoversAMonopoleInsideTheSphere) {
     EXPECT_NO_THROW(rec->check_targets(targets, "targets"));
     const FitReport& r = rec->fit(meas, p, f);
     const double e = relative_l2_error(rec->predict(targets), truth);
-    std::printf("%-18s %d measurements, %d unknowns, criterion %s, lambda %.2e, residual %.2e, condition %.2e: error "
-                "%.3e\n",
-                to_string(m), r.measurements, r.unknowns, r.regularisation.criterion.c_str(), r.regularisation.lambda,
-                r.regularisation.residual_rel, r.regularisation.condition, e);
+    std::printf(
+        "%-18s %d measurements, %d unknowns, criterion %s, lambda %.2e, residual %.2e, condition %.2e: error "
+        "%.3e\n",
+        to_string(m), r.measurements, r.unknowns, r.regularisation.criterion.c_str(), r.regularisation.lambda,
+        r.regularisation.residual_rel, r.regularisation.condition, e);
     EXPECT_LT(e, 1e-3) << to_string(m);
     EXPECT_EQ(r.method, m);
     EXPECT_EQ(r.frequency_hz, f);
@@ -148,7 +149,8 @@ TEST(FieldReconstructor, MethodNamesFactoryAndBemData) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
   }
   EXPECT_EQ(reconstruction_method_names(), "expansion, equivalent-sources, bem-cl, bem-sl");
-  for (auto s : {BemSolver::Lu, BemSolver::Gmres, BemSolver::Tikhonov}) EXPECT_EQ(bem_solver_from_string(to_string(s)), s);
+  for (auto s : {BemSolver::Lu, BemSolver::Gmres, BemSolver::Tikhonov})
+    EXPECT_EQ(bem_solver_from_string(to_string(s)), s);
   EXPECT_THROW(bem_solver_from_string("cg"), InputError);
   for (auto g : {BemGeometry::Auto, BemGeometry::Sphere, BemGeometry::Curved, BemGeometry::Flat})
     EXPECT_EQ(bem_geometry_from_string(to_string(g)), g);

@@ -27,8 +27,7 @@ struct Errors {
 
 Errors run(double f, double noise, unsigned seed, const Vec3& stretch = Vec3::Ones()) {
   const Medium med;
-  const auto src =
-      parse_source_spec("monopole:0.02,0.01,-0.01,1+pointdipole:-0.02,0.02,0.03,0,0.6,0.8,0.02", "test");
+  const auto src = parse_source_spec("monopole:0.02,0.01,-0.01,1+pointdipole:-0.02,0.02,0.03,0,0.6,0.8,0.02", "test");
   GeodesicSphereOptions obj;
   obj.diameter_m = 0.2;
   obj.target_edge_m = 0.02;
@@ -109,8 +108,7 @@ TEST(Holography, RefusesAPointInsideTheObject) {
 // about half.
 TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
   const Medium med;
-  const auto src =
-      parse_source_spec("monopole:0.02,0.01,-0.01,1+pointdipole:-0.02,0.02,0.03,0,0.6,0.8,0.02", "test");
+  const auto src = parse_source_spec("monopole:0.02,0.01,-0.01,1+pointdipole:-0.02,0.02,0.03,0,0.6,0.8,0.02", "test");
   GeodesicSphereOptions obj;
   obj.diameter_m = 0.2;
   obj.target_edge_m = 0.03;
@@ -134,12 +132,12 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
     std::vector<cd> p;
     for (const Vec3& x : pts) {
       const Vec3 truly = x + noise.position_m * Vec3(N(rng), N(rng), N(rng));
-      p.push_back(pressure(src, truly, f, med) *
-                  (1.0 + noise.relative / std::sqrt(2.0) * cd(N(rng), N(rng))));
+      p.push_back(pressure(src, truly, f, med) * (1.0 + noise.relative / std::sqrt(2.0) * cd(N(rng), N(rng))));
     }
     const HolographyResult r = holography_solve(model, p, o);
     const HolographyUncertainty u = holography_uncertainty(r, far, noise, o, 200, rng);
-    const double ep = relative_l2_error(holography_predict(r, far, o), want_far), ev = relative_l2_error(r.normal_velocity, want_v);
+    const double ep = relative_l2_error(holography_predict(r, far, o), want_far),
+                 ev = relative_l2_error(r.normal_velocity, want_v);
     p_in90 += ep <= u.pressure_rel_p90;
     p_in50 += ep <= u.pressure_rel_median;
     v_in90 += ev <= u.velocity_rel_p90;

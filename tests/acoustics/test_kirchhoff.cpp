@@ -60,8 +60,7 @@ TEST(SourceGradient, MatchesCentralDifferencesForEveryKind) {
   const auto mono = parse_source_spec("monopole:0,0,0,1", "test");
   const Vec3 far(40.0, 0, 0);
   const Vec3c v = particle_velocity(mono, far, 1000, med);
-  EXPECT_NEAR(std::abs(v[0] * med.density_kg_m3 * med.sound_speed_m_s / pressure(mono, far, 1000, med) - 1.0), 0,
-              2e-3);
+  EXPECT_NEAR(std::abs(v[0] * med.density_kg_m3 * med.sound_speed_m_s / pressure(mono, far, 1000, med) - 1.0), 0, 2e-3);
 }
 
 // Exact P and V_n on a 0.4 m geodesic sphere around a monopole and a point

@@ -201,9 +201,10 @@ TEST(MeshIo, NonSphereMeshUsesCurvedCentroidsWhenClosedAndFlatOnesWhenOpen) {
     const auto& t = m.triangles[p.element];
     const Vec3 g = (m.vertices_m[t[0]] + m.vertices_m[t[1]] + m.vertices_m[t[2]]) / 3;
     EXPECT_NEAR((p.position_m - prob.collocation_m[p.element]).norm(), 0, 1e-15);
-    const Vec3 face_n = (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]).normalized();
+    const Vec3 face_n =
+        (m.vertices_m[t[1]] - m.vertices_m[t[0]]).cross(m.vertices_m[t[2]] - m.vertices_m[t[0]]).normalized();
     EXPECT_GT((p.position_m - g).dot(face_n), 1e-3);  // off the flat face, outwards
-    EXPECT_LT(p.inward_normal.dot(g), 0);            // points inside
+    EXPECT_LT(p.inward_normal.dot(g), 0);             // points inside
   }
   // Open (one face removed): flat centroids and face normals.
   TriMesh open = m;
@@ -247,9 +248,10 @@ TEST(MeshIo, MeditRoundTripAndFreeFemStyle) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("bad.mesh:5"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(parse_medit("MeshVersionFormatted 2\nDimension 3\nVertices 3\n0 0 0 1\n1 0 0 1\n0 1 0 1\nTriangles 1\n1 2 9 0\n",
-                           "bad.mesh"),
-               InputError);
+  EXPECT_THROW(
+      parse_medit("MeshVersionFormatted 2\nDimension 3\nVertices 3\n0 0 0 1\n1 0 0 1\n0 1 0 1\nTriangles 1\n1 2 9 0\n",
+                  "bad.mesh"),
+      InputError);
 }
 
 // Issue 17.13: the element kind a mesh was made for travels with the file.

@@ -5,9 +5,9 @@
 
 #include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/acoustics/offset_mesh.hpp"
 #include "metrobot/acoustics/reconstruction.hpp"
 #include "metrobot/acoustics/sources.hpp"
-#include "metrobot/acoustics/offset_mesh.hpp"
 #include "metrobot/core/error.hpp"
 
 using namespace metrobot;

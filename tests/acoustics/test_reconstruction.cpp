@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <gtest/gtest.h>
 #include <Eigen/LU>
 #include <Eigen/SVD>
-#include <gtest/gtest.h>
 
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
@@ -126,8 +126,8 @@ TEST(Reconstruction, NoiseFreeOffCentreSourcesBothMethods) {
         const double e = error_of(src, meas, field(src, meas, f), f, o, &m);
         std::printf("%-18s %-12s %6.0f Hz: order %2d, unknowns %3ld, lambda %.1e, dof %.1f, cond %.1e, error %.2e\n",
                     to_string(method), src[0].kind == SourceKind::Monopole ? "monopole" : "point dipole", f,
-                    method == ReconstructionMethod::Expansion ? m.order : -1,
-                    static_cast<long>(m.coefficients.size()), m.solve.lambda, m.solve.dof, m.solve.condition, e);
+                    method == ReconstructionMethod::Expansion ? m.order : -1, static_cast<long>(m.coefficients.size()),
+                    m.solve.lambda, m.solve.dof, m.solve.condition, e);
         EXPECT_LT(e, 1e-3);
       }
 }
@@ -163,10 +163,11 @@ TEST(Reconstruction, NoiseMorePointsAndGcvChoice) {
       o.regularisation = {RegularisationKind::LCurve, 0};
       FieldModel ml;
       const double e_l = error_of(src, meas, p, f, o, &ml);
-      std::printf("%-18s h %.2f (%3zu pts), 5%% noise: GCV lambda %.2e (G %.2e, dof %.1f) error %.3e; lambda=0 %.3e; "
-                  "100x lambda %.3e; L-curve lambda %.2e error %.3e\n",
-                  to_string(method), h, meas.size(), m.solve.lambda, m.solve.gcv, m.solve.dof, e_gcv, e_none, e_big,
-                  ml.solve.lambda, e_l);
+      std::printf(
+          "%-18s h %.2f (%3zu pts), 5%% noise: GCV lambda %.2e (G %.2e, dof %.1f) error %.3e; lambda=0 %.3e; "
+          "100x lambda %.3e; L-curve lambda %.2e error %.3e\n",
+          to_string(method), h, meas.size(), m.solve.lambda, m.solve.gcv, m.solve.dof, e_gcv, e_none, e_big,
+          ml.solve.lambda, e_l);
       if (method == ReconstructionMethod::EquivalentSources) {
         EXPECT_LT(e_gcv, 0.95 * e_none);
       } else {
@@ -195,7 +196,8 @@ TEST(Reconstruction, OptionsAndParsing) {
   EXPECT_EQ(reconstruction_method_from_string("equivalent-sources"), ReconstructionMethod::EquivalentSources);
   EXPECT_THROW(reconstruction_method_from_string("bem"), InputError);
   ReconstructionOptions o;
-  o.method = reconstruction_method_from_string("bem-cl");  // valid options; the BEM itself is bem_solve() (test_bem.cpp)
+  o.method =
+      reconstruction_method_from_string("bem-cl");  // valid options; the BEM itself is bem_solve() (test_bem.cpp)
   EXPECT_NO_THROW(o.validate());
   EXPECT_EQ(reconstruction_method_from_string("bem-sl"), ReconstructionMethod::BemSingle);
   o.method = ReconstructionMethod::EquivalentSources;
@@ -254,10 +256,11 @@ TEST(Reconstruction, SourceRegionOrderOnALargeMeasurementSphere) {
       o.method = method;
       const FieldModel m = reconstruct(meas, p, f, o);
       const double e = relative_l2_error(predict(m, targets), ref);
-      std::printf("%-18s %5.0f Hz default: order %2d, r_src %.3f m (estimated), unknowns %3ld, lambda %.1e, residual "
-                  "%.3f, reliable %d, error %.3e\n",
-                  to_string(method), f, m.order, m.source_radius_m, static_cast<long>(m.coefficients.size()),
-                  m.solve.lambda, m.solve.residual_rel, m.reliable, e);
+      std::printf(
+          "%-18s %5.0f Hz default: order %2d, r_src %.3f m (estimated), unknowns %3ld, lambda %.1e, residual "
+          "%.3f, reliable %d, error %.3e\n",
+          to_string(method), f, m.order, m.source_radius_m, static_cast<long>(m.coefficients.size()), m.solve.lambda,
+          m.solve.residual_rel, m.reliable, e);
       EXPECT_LT(e, 0.05) << to_string(method) << " " << f;
       EXPECT_LT(relative_l2_error(predict(m, far), field(src, far, f)), 0.05) << to_string(method) << " " << f;
       EXPECT_TRUE(m.reliable) << (m.reliability_issues.empty() ? "" : m.reliability_issues[0]);
@@ -273,11 +276,11 @@ TEST(Reconstruction, SourceRegionOrderOnALargeMeasurementSphere) {
       const FieldModel old = reconstruct(meas, p, f, o);
       const double e_old = relative_l2_error(predict(old, targets), ref);
       const double e_far = relative_l2_error(predict(old, far), field(src, far, f));
-      std::printf("%-18s %5.0f Hz old default: unknowns %4ld, lambda %.1e, dof %.0f, residual %.3f, reliable %d, "
-                  "%zu of %zu targets flagged, error %.3e (beyond the measurement sphere %.3e)\n",
-                  to_string(method), f, static_cast<long>(old.coefficients.size()), old.solve.lambda, old.solve.dof,
-                  old.solve.residual_rel, old.reliable, invalid_targets(old, targets).size(), targets.size(), e_old,
-                  e_far);
+      std::printf(
+          "%-18s %5.0f Hz old default: unknowns %4ld, lambda %.1e, dof %.0f, residual %.3f, reliable %d, "
+          "%zu of %zu targets flagged, error %.3e (beyond the measurement sphere %.3e)\n",
+          to_string(method), f, static_cast<long>(old.coefficients.size()), old.solve.lambda, old.solve.dof,
+          old.solve.residual_rel, old.reliable, invalid_targets(old, targets).size(), targets.size(), e_old, e_far);
       EXPECT_GT(e_old, 0.5);
       // And now the tool says so: the expansion fit itself, equivalent sources
       // by the targets inside their 0.84 m surface.

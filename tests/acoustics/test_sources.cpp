@@ -67,8 +67,8 @@ TEST(SourceField, PointDipoleIsTheDerivativeOfTheMonopole) {
   for (double f : {200.0, 1000.0, 3000.0})
     for (const Vec3& x : {Vec3(0.3, 0, 0), Vec3(-0.1, 0.2, 0.25), Vec3(0, 0, -0.4)}) {
       // Central difference in the source position: (g(s + eps n) - g(s - eps n)) / (2 eps).
-      const cd fd = 0.7 * (pressure(monopole(s + eps * n), x, f, air) - pressure(monopole(s - eps * n), x, f, air)) /
-                    (2 * eps);
+      const cd fd =
+          0.7 * (pressure(monopole(s + eps * n), x, f, air) - pressure(monopole(s - eps * n), x, f, air)) / (2 * eps);
       const cd p = pressure(d, x, f, air);
       EXPECT_LT(std::abs(p - fd), 1e-7 * std::abs(p)) << f;
     }
@@ -140,9 +140,9 @@ TEST(SourceSpec, ParsesAndRoundTrips) {
 }
 
 TEST(SourceSpec, BadTokensAreInputErrorsNamingTheToken) {
-  for (const std::string bad : {"monopole:0,0", "dipole:0,0,0,0,0,0,0.1", "dipole:0,0,0,0,0,1,0", "sphere:0,0,0,-1,1",
-                                "quadrupole:0,0,0", "monopole:0,0,x", "monopole 0,0,0", "monopole:0,0,0+",
-                                "pointdipole:0,0,0,0,0,0", "monopole:0,0,nan"}) {
+  for (const std::string bad :
+       {"monopole:0,0", "dipole:0,0,0,0,0,0,0.1", "dipole:0,0,0,0,0,1,0", "sphere:0,0,0,-1,1", "quadrupole:0,0,0",
+        "monopole:0,0,x", "monopole 0,0,0", "monopole:0,0,0+", "pointdipole:0,0,0,0,0,0", "monopole:0,0,nan"}) {
     try {
       parse_source_spec("monopole:1,1,1+" + bad, "--source");
       FAIL() << bad;

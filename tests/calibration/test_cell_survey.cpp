@@ -26,8 +26,8 @@ TEST(CellSurvey, PerfectModelPlacesTheTrueRobotWhereTheBelievedOneIs) {
   const KinematicChain chain = robot.chain("panda_link8");
   ModelError me;  // a perfect model: only the tracker and robot noise remain
   Rng rng(5);
-  const CellSurvey s = survey_cell(chain, chain, me, kRobotRepeatabilityTranslation_m,
-                                   kRobotRepeatabilityRotation_rad, "test", rng);
+  const CellSurvey s =
+      survey_cell(chain, chain, me, kRobotRepeatabilityTranslation_m, kRobotRepeatabilityRotation_rad, "test", rng);
   EXPECT_EQ(s.configurations, kSurveyConfigurations);
   // The survey's own noise: 0.1 mm robot repeatability, 0.2 mm tracker noise.
   EXPECT_LT(s.T_believed_truebase.translation().norm(), 1e-3);

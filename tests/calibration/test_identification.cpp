@@ -250,8 +250,8 @@ TEST(Integration, CompensationReachesTargetsOnTheCalibratedRobot) {
   auto out = compensate(cal, targets, qcmd, rng);
   const Iso3 T_tb = res.T_tracker_base(s.model);
   for (size_t i = 0; i < out.size(); ++i) {
-    ASSERT_TRUE(out[i].ok) << i << " pos " << out[i].position_error_m << " rot " << out[i].rotation_error_rad
-                           << " q " << out[i].q.transpose();
+    ASSERT_TRUE(out[i].ok) << i << " pos " << out[i].position_error_m << " rot " << out[i].rotation_error_rad << " q "
+                           << out[i].q.transpose();
     EXPECT_LT(out[i].position_error_m, 1e-6);
     // Independent check on the *true* robot: a marker lands where the
     // calibrated model says, and the uncompensated command misses by mm.
@@ -350,7 +350,8 @@ TEST(Reliability, WellConditionedCalibrationIsReliable) {
     ReliabilityOptions ro;
     ro.noise_m = 0.2e-3;  // the simulated noise
     Assessed a = assess(s, qcal, qval, SimulationOptions{}, rng, ro);
-    EXPECT_TRUE(a.reliability.reliable) << urdf << ": " << (a.reliability.issues.empty() ? "" : a.reliability.issues[0]);
+    EXPECT_TRUE(a.reliability.reliable) << urdf << ": "
+                                        << (a.reliability.issues.empty() ? "" : a.reliability.issues[0]);
     EXPECT_LT(a.result.condition, ro.max_condition) << urdf;
     EXPECT_LT(a.truth_after.overall.mean_mm, 0.1) << urdf;
   }
@@ -530,8 +531,8 @@ TEST(Integration, CompensationRefusesASolutionBeyondTheWristSingularity) {
   ASSERT_LT(det(seed) * det(flipped), 0);  // independent check of the premise
   ASSERT_GT(det(seed) * det(same), 0);
   Rng rng(920);
-  auto out = compensate(s.chain, {forward_kinematics(s.chain, flipped), forward_kinematics(s.chain, same)},
-                        {seed, seed}, rng);
+  auto out =
+      compensate(s.chain, {forward_kinematics(s.chain, flipped), forward_kinematics(s.chain, same)}, {seed, seed}, rng);
   ASSERT_EQ(out.size(), 2u);
   EXPECT_FALSE(out[0].ok);
   EXPECT_LT(out[0].max_joint_change_rad, 0.1) << "the bound alone would have accepted it";

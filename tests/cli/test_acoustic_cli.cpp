@@ -1,21 +1,21 @@
 // Mesh -> simulate -> CSV round trips through the jobs and through the CLI.
-#include <cstdio>
-#include <cstdlib>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -109,16 +109,18 @@ TEST(AcousticCli, MeshSimulateCsvAndExitStatus) {
   EXPECT_EQ(read_text_file((d / "s.mesh").string()).rfind("MeshVersionFormatted 2", 0), 0u);
 
   // Bad input: exit 2 with the offending token / file.
-  EXPECT_EQ(run("acoustic simulate --mesh " + mesh + " --source monopole:0,0 --frequencies 500 --output " + csv, &err), 2);
+  EXPECT_EQ(run("acoustic simulate --mesh " + mesh + " --source monopole:0,0 --frequencies 500 --output " + csv, &err),
+            2);
   EXPECT_NE(err.find("monopole:0,0"), std::string::npos) << err;
-  EXPECT_EQ(run("acoustic simulate --mesh " + mesh + " --source monopole:0,0,0 --frequencies 0 --output " + csv, &err), 2);
+  EXPECT_EQ(run("acoustic simulate --mesh " + mesh + " --source monopole:0,0,0 --frequencies 0 --output " + csv, &err),
+            2);
   EXPECT_NE(err.find("--frequencies"), std::string::npos) << err;
   TriMesh hole = m;
   hole.triangles.pop_back();
   const std::string holed = (d / "hole.msh").string();
   write_file_atomic(holed, format_gmsh(hole));
-  EXPECT_EQ(run("acoustic simulate --mesh " + holed + " --source monopole:0,0,0 --frequencies 500 --output " + csv, &err),
-            2);
+  EXPECT_EQ(
+      run("acoustic simulate --mesh " + holed + " --source monopole:0,0,0 --frequencies 500 --output " + csv, &err), 2);
   EXPECT_NE(err.find("hole.msh"), std::string::npos) << err;
   EXPECT_NE(err.find("watertight"), std::string::npos) << err;
   EXPECT_EQ(run("acoustic mesh sphere --diameter 0.5 --resolution 0.1 --elements P2 --output " + mesh, &err), 2);
@@ -142,8 +144,8 @@ TEST(AcousticCli, SimulateTakesElementsFromTheMeshAndReadsPointsAndMedit) {
     EXPECT_EQ(side["elements_rule"], "from the mesh file") << ext;
     check_noise_free(csv, spec, m.vertices_m.size(), 1);  // one row per vertex, not per triangle
     // An explicit --elements still wins.
-    ASSERT_EQ(run("acoustic simulate --mesh " + mesh + " --elements P0 --source " + spec + " --frequencies 500 --output " +
-                  csv),
+    ASSERT_EQ(run("acoustic simulate --mesh " + mesh + " --elements P0 --source " + spec +
+                  " --frequencies 500 --output " + csv),
               0);
     check_noise_free(csv, spec, m.triangles.size(), 1);
   }
@@ -160,7 +162,8 @@ TEST(AcousticCli, SimulateTakesElementsFromTheMeshAndReadsPointsAndMedit) {
   const std::string pts = (d / "t.csv").string();
   const std::vector<Vec3> targets = {Vec3(0.5, 0, 0), Vec3(0, 0.3, 0.1), Vec3(-0.2, -0.2, 0.4)};
   write_file_atomic(pts, format_targets_csv(targets));
-  ASSERT_EQ(run("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 500,700 --output " + csv), 0);
+  ASSERT_EQ(run("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 500,700 --output " + csv),
+            0);
   const auto rows = read_measurements_csv(csv);
   ASSERT_EQ(rows.size(), 6u);
   const auto src = parse_source_spec(spec);

@@ -1,14 +1,15 @@
 // `acoustic predict` and `acoustic evaluate`: jobs and the real binary.
-#include <cstdio>
-#include <cstdlib>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/mesh.hpp"
@@ -17,7 +18,6 @@
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -108,7 +108,8 @@ TEST(AcousticCli, SimulatePredictEvaluateRoundTrip) {
                     " --frequencies 500,800 --output " + meas),
             0);
   // Reference: the same sources simulated on a larger sphere (its points are the targets).
-  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 1.0 --resolution 0.3 --elements P1 --output " + reference_mesh), 0);
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 1.0 --resolution 0.3 --elements P1 --output " + reference_mesh),
+            0);
   ASSERT_EQ(run_cli("acoustic simulate --mesh " + reference_mesh + " --elements P1 --source " + spec +
                     " --frequencies 500,800 --output " + refcsv),
             0);
@@ -150,10 +151,10 @@ TEST(AcousticCli, SimulatePredictEvaluateRoundTrip) {
                     nullptr, &err),
             2);
   EXPECT_NE(err.find("holography"), std::string::npos) << err;
-  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --method bem-cl --output " +
-                        pred,
-                    nullptr, &err),
-            2);
+  EXPECT_EQ(
+      run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --method bem-cl --output " + pred,
+              nullptr, &err),
+      2);
   EXPECT_NE(err.find("--mesh"), std::string::npos) << err;  // bem-* need the mesh
   EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets +
                         " --regularisation fixed:abc --output " + pred,
@@ -294,7 +295,8 @@ TEST(AcousticCli, TargetsInsideTheSourceRegionAreMarked) {
                     inside = (d / "in.csv").string(), outside = (d / "out.csv").string();
   const std::string spec = "monopole:0.04,0.02,-0.03+pointdipole:-0.03,0.03,0.02,0,0,1,0.02";
   ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 0.5 --resolution 0.05 --elements P1 --output " + mesh), 0);
-  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --source " + spec + " --frequencies 1000 --output " + meas), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --source " + spec + " --frequencies 1000 --output " + meas),
+            0);
   write_file_atomic(inside, "x,y,z\n0.5,0,0\n0.028,0,0\n0,0.3,0\n0,0,-0.02\n");
   write_file_atomic(outside, "x,y,z\n0.5,0,0\n0,0.3,0\n");
   std::string out, err;
@@ -336,13 +338,15 @@ TEST(AcousticCli, LambdaAtTheSearchBorderIsUnreliable) {
   const std::string mesh = (d / "s.msh").string(), meas = (d / "m.csv").string(), pred = (d / "p.csv").string(),
                     targets = (d / "t.csv").string();
   ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 2.8 --resolution 0.4 --elements P1 --output " + mesh), 0);
-  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --source monopole:0.05,0,0+monopole:-0.05,0.03,0 "
-                    "--sigma-measure 0.02 --frequencies 2000 --output " + meas),
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh +
+                    " --source monopole:0.05,0,0+monopole:-0.05,0.03,0 "
+                    "--sigma-measure 0.02 --frequencies 2000 --output " +
+                    meas),
             0);
   write_file_atomic(targets, "x,y,z\n0.5,0,0\n0,0.5,0\n");
   std::string out, err;
-  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --source-radius 1.4 --output " +
-                        pred,
+  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets +
+                        " --source-radius 1.4 --output " + pred,
                     &out, &err),
             5)
       << err;
@@ -351,8 +355,8 @@ TEST(AcousticCli, LambdaAtTheSearchBorderIsUnreliable) {
   EXPECT_TRUE(side["frequencies"][0]["lambda_at_search_border"].get<bool>());
   EXPECT_NE(err.find("top of its search range"), std::string::npos) << err;
   // The default (source region estimated) is fine on the same data.
-  EXPECT_EQ(run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --output " + pred, &out, &err),
-            0)
+  EXPECT_EQ(
+      run_cli("acoustic predict --measurements " + meas + " --targets " + targets + " --output " + pred, &out, &err), 0)
       << err;
   fs::remove_all(d);
 }
@@ -372,7 +376,8 @@ TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
   for (const auto& t : m.triangles)
     centroids.push_back((m.vertices_m[t[0]] + m.vertices_m[t[1]] + m.vertices_m[t[2]]) / 3.0);
   write_file_atomic(pts, format_targets_csv(centroids));
-  ASSERT_EQ(run_cli("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 800 --output " + meas), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --points " + pts + " --source " + spec + " --frequencies 800 --output " + meas),
+            0);
   std::vector<Vec3> circle;
   std::vector<PressureSample> ref;
   const auto src = parse_source_spec(spec);
@@ -399,7 +404,8 @@ TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
             0)
       << err;
   const double e = nlohmann::json::parse(read_text_file((d / "e.json").string()))["relative_l2_error"].get<double>();
-  std::printf("bem-cl on flat centroids of a PLY sphere (%zu triangles): relative L2 error %.3e\n", m.triangles.size(), e);
+  std::printf("bem-cl on flat centroids of a PLY sphere (%zu triangles): relative L2 error %.3e\n", m.triangles.size(),
+              e);
   EXPECT_LT(e, 0.03);
   // A target inside the (flat) mesh: the winding-number test marks it, exit 5.
   write_file_atomic((d / "in.csv").string(), "x,y,z\n0.5,0,0.1\n0.2,0.1,0\n");
@@ -412,10 +418,11 @@ TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
             nlohmann::json({true, false}));
   EXPECT_NE(err.find("in.csv:3"), std::string::npos) << err;
   // Forcing the exact sphere: refused, and the message names the option that fixes it.
-  EXPECT_EQ(run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --elements P0 --geometry sphere --measurements " +
-                        meas + " --targets " + targets + " --output " + pred,
-                    &out, &err),
-            2);
+  EXPECT_EQ(
+      run_cli("acoustic predict --method bem-cl --mesh " + mesh + " --elements P0 --geometry sphere --measurements " +
+                  meas + " --targets " + targets + " --output " + pred,
+              &out, &err),
+      2);
   EXPECT_NE(err.find("--geometry flat"), std::string::npos) << err;
   fs::remove_all(d);
 }

@@ -15,12 +15,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_util.hpp"
 #include "metrobot/robot/kinematics.hpp"
-#include "cli_runner.hpp"
 
 namespace fs = std::filesystem;
 using namespace metrobot;
@@ -56,7 +56,7 @@ const fs::path& dataset() {
   static fs::path d = [] {
     fs::path dir = scratch("data");
     CliResult r = run("calibrate simulate --robot " + kPanda + " --markers " + kMarkers +
-                " --configs 40 --validation-configs 15 --seed 3 --output " + (dir / "sim").string());
+                      " --configs 40 --validation-configs 15 --seed 3 --output " + (dir / "sim").string());
     EXPECT_EQ(r.status, 0) << r.out;
     return dir / "sim";
   }();
@@ -65,13 +65,14 @@ const fs::path& dataset() {
 
 std::string identify_args(const std::string& meas, const std::string& out, const std::string& robot = kPanda,
                           const std::string& tool = "panda_link8", const std::string& markers = kMarkers) {
-  return "calibrate identify --robot " + robot + " --tool-link " + tool + " --markers " + markers +
-         " --measurements " + meas + " --output " + out;
+  return "calibrate identify --robot " + robot + " --tool-link " + tool + " --markers " + markers + " --measurements " +
+         meas + " --output " + out;
 }
 
 void expect_bad_input(const CliResult& r, const fs::path& out, const std::vector<std::string>& must_contain) {
   EXPECT_EQ(r.status, 2) << r.out;
-  for (const auto& s : must_contain) EXPECT_NE(r.out.find(s), std::string::npos) << "missing '" << s << "' in: " << r.out;
+  for (const auto& s : must_contain)
+    EXPECT_NE(r.out.find(s), std::string::npos) << "missing '" << s << "' in: " << r.out;
   EXPECT_FALSE(fs::exists(out)) << "output written despite bad input";
 }
 
@@ -82,7 +83,7 @@ TEST(CalibrateCli, SimulateIdentifyCompensateRoundTrip) {
   const fs::path d = dataset();
   const fs::path out = scratch("ident") / "cal";
   CliResult r = run(identify_args((d / "calibration.csv").string(), out.string()) + " --validation " +
-              (d / "validation.csv").string() + " --validation-truth " + (d / "validation_truth.csv").string());
+                    (d / "validation.csv").string() + " --validation-truth " + (d / "validation_truth.csv").string());
   ASSERT_EQ(r.status, 0) << r.out;
   for (const char* f : {"calibrated.urdf", "calibration.json", "report.md", "report.html"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
@@ -158,7 +159,7 @@ TEST(CalibrateCli, SimulateIdentifyCompensateRoundTrip) {
 TEST(CalibrateCli, SelectWritesTheRequestedConfigurations) {
   const fs::path out = scratch("select") / "sel.csv";
   CliResult r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
-              " --candidates 120 --select 30 --seed 5 --output " + out.string());
+                    " --candidates 120 --select 30 --seed 5 --output " + out.string());
   ASSERT_EQ(r.status, 0) << r.out;
   auto t = parse_csv(read_lines(out), out.string());
   EXPECT_EQ(t.header.size(), 7u);
@@ -179,7 +180,8 @@ TEST(CalibrateCli, SelectWritesTheRequestedConfigurations) {
   auto js = nlohmann::json::parse(read_lines(out.parent_path() / "scan.json"));
   EXPECT_EQ(js["reliable"], false);
   EXPECT_GT(js["condition_own_scaling"].get<double>(), 1e4);
-  EXPECT_EQ(nlohmann::json::parse(read_lines(out.parent_path() / "sel.json"))["reliable"], true);  // OUTPUT.json beside OUTPUT.csv
+  EXPECT_EQ(nlohmann::json::parse(read_lines(out.parent_path() / "sel.json"))["reliable"],
+            true);  // OUTPUT.json beside OUTPUT.csv
 }
 
 TEST(CalibrateCli, BadMeasurementFilesNameFileLineAndField) {
@@ -239,9 +241,9 @@ TEST(CalibrateCli, BadRobotInputsAreReported) {
                    dir / "o1", {"--tool-link", "panda_hand", "no such link"});
   // Non-URDF file given as the robot (an HTML page, then a YAML file).
   write(dir / "page.urdf", "<?xml version=\"1.0\"?>\n<html>\n<body/></html>\n");
-  expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o2").string(),
-                                     (dir / "page.urdf").string())),
-                   dir / "o2", {"page.urdf:2", "not a URDF"});
+  expect_bad_input(
+      run(identify_args((d / "calibration.csv").string(), (dir / "o2").string(), (dir / "page.urdf").string())),
+      dir / "o2", {"page.urdf:2", "not a URDF"});
   expect_bad_input(run(identify_args((d / "calibration.csv").string(), (dir / "o3").string(), kMarkers)), dir / "o3",
                    {"markers7.yaml:", "URDF"});
   // Malformed markers YAML.
@@ -254,7 +256,7 @@ TEST(CalibrateCli, BadRobotInputsAreReported) {
                    {"nope.csv", "cannot open"});
   // Unknown flag value.
   CliResult r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
-              " --sampler grid --output " + (dir / "s.csv").string());
+                    " --sampler grid --output " + (dir / "s.csv").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("--sampler"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "s.csv"));
@@ -264,7 +266,8 @@ TEST(RunCli, MainJobRunsTheWholeChainOnASmallConfigurationAndIsRepeatable) {
   const fs::path dir = scratch("run");
   write(dir / "small.yaml",
         "seed: 5\ncalibration:\n  candidates: 80\n  select: 30\n  validation: 20\n  budgets: [15, 30]\n"
-        "  random_draws: 2\ncell:\n  trajectory: " + kData + "/trajectories/rings.yaml\n");
+        "  random_draws: 2\ncell:\n  trajectory: " +
+            kData + "/trajectories/rings.yaml\n");
   for (int pass = 0; pass < 1; ++pass) {  // a second run into the same folder: MainJob.DefaultRun... checks it
     CliResult r = run("run " + (dir / "small.yaml").string() + " --output " + (dir / "out").string());
     ASSERT_EQ(r.status, 0) << r.out;
@@ -408,7 +411,8 @@ TEST(CalibrateCli, SamplingClearanceAndScanOptionsAreHonoured) {
   EXPECT_EQ(j["sampling_options"]["clearance_m"], 0.35);
   r = run("calibrate select --robot " + kPanda + " --tool-link panda_link8 --markers " + kMarkers +
           " --candidates 20 --select 10 --sampler scan --scan-center 0.4,0.1,0.3 --scan-radius 0.25 --seed 5 "
-          "--output " + (dir / "scan.csv").string());
+          "--output " +
+          (dir / "scan.csv").string());
   ASSERT_TRUE(r.status == 0 || r.status == 5) << r.out;
   for (const auto& q : calib::read_configurations((dir / "scan.csv").string(), chain))
     EXPECT_NEAR((forward_kinematics(chain, q).translation() - Vec3(0.4, 0.1, 0.3)).norm(), 0.25, 1e-5);
@@ -443,8 +447,8 @@ TEST(CalibrateCli, ErrorsNameTheFlagTheUserTyped) {
   const fs::path cal = dir / "cal";
   ASSERT_EQ(run(identify_args((d / "calibration.csv").string(), cal.string())).status, 0);
   write(dir / "deg.csv", "q1,q2,q3,q4,q5,q6,q7\n10,-30,20,-120,15,90,45\n");
-  expect_bad_input(run("calibrate compensate --calibration " + cal.string() + " --targets " + (dir / "deg.csv").string() +
-                       " --output " + (dir / "c.csv").string()),
+  expect_bad_input(run("calibrate compensate --calibration " + cal.string() + " --targets " +
+                       (dir / "deg.csv").string() + " --output " + (dir / "c.csv").string()),
                    dir / "c.csv", {"deg.csv:2", "q1", "degrees given?"});
 }
 

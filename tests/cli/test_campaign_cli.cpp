@@ -24,9 +24,7 @@ using testutil::run_cli;
 
 namespace {
 
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 /// Independent reading of journal.jsonl: every line a JSON object with
 /// consecutive seq numbers.
@@ -105,13 +103,14 @@ TEST(CampaignCrash, SigkillAtRandomMomentsLosesAndDuplicatesNothing) {
     ++campaigns;
     const auto base = testutil::temp_dir("crash");
     const std::string cfg = base + "/campaign.yaml", dir = base + "/journal";
-    testutil::spit(cfg, testutil::campaign_yaml(n, 0.02, ", protective_stop_probability: 0.15",
-                                                ", failure_probability: 0.15", 1));
+    testutil::spit(
+        cfg, testutil::campaign_yaml(n, 0.02, ", protective_stop_probability: 0.15", ", failure_probability: 0.15", 1));
     int kills_here = 0;
     while (true) {
       const bool started = fs::exists(dir + "/campaign.json");
-      std::vector<std::string> args = started ? std::vector<std::string>{"-q", "campaign", "resume", "--journal", dir}
-                                              : std::vector<std::string>{"-q", "campaign", "run", cfg, "--journal", dir};
+      std::vector<std::string> args = started
+                                          ? std::vector<std::string>{"-q", "campaign", "resume", "--journal", dir}
+                                          : std::vector<std::string>{"-q", "campaign", "run", cfg, "--journal", dir};
       const pid_t pid = testutil::spawn_cli(args, base + "/out", base + "/err");
       ++processes;
       int status = -1;
@@ -156,11 +155,12 @@ TEST(CampaignCrash, SigkillAtRandomMomentsLosesAndDuplicatesNothing) {
     fs::remove_all(base);
   }
   const double elapsed = now_s() - t_start;
-  std::printf("crash test: %d SIGKILLs over %d campaigns of %d waypoints, %d processes, %d torn journal tails "
-              "truncated, %d partial data files removed, %d waypoints re-measured after a kill, %.1f s\n",
-              kills, campaigns, n + 1, processes, torn, temp_removed, remeasured, elapsed);
+  std::printf(
+      "crash test: %d SIGKILLs over %d campaigns of %d waypoints, %d processes, %d torn journal tails "
+      "truncated, %d partial data files removed, %d waypoints re-measured after a kill, %.1f s\n",
+      kills, campaigns, n + 1, processes, torn, temp_removed, remeasured, elapsed);
   EXPECT_GE(kills, 50);
-  EXPECT_GT(torn, 0);          // the recovery paths ran in the real binary
+  EXPECT_GT(torn, 0);  // the recovery paths ran in the real binary
   EXPECT_GT(temp_removed, 0);
 }
 
@@ -178,16 +178,18 @@ TEST(CampaignCrash, CampaignRunKilledEvery0_1To2sCompletes) {
     ++campaigns;
     const auto base = testutil::temp_dir("crash2");
     const std::string cfg = base + "/campaign.yaml", dir = base + "/journal";
-    testutil::spit(cfg, testutil::campaign_yaml(n, 0.1, ", protective_stop_probability: 0.1",
-                                                ", failure_probability: 0.1", 1));
+    testutil::spit(
+        cfg, testutil::campaign_yaml(n, 0.1, ", protective_stop_probability: 0.1", ", failure_probability: 0.1", 1));
     while (true) {
-      const pid_t pid = testutil::spawn_cli({"-q", "campaign", "run", cfg, "--journal", dir}, base + "/out",
-                                            base + "/err");
+      const pid_t pid =
+          testutil::spawn_cli({"-q", "campaign", "run", cfg, "--journal", dir}, base + "/out", base + "/err");
       const double deadline = now_s() + delay_s(rng);
       int status = -1, st = 0;
       while (now_s() < deadline && status < 0) {
-        if (::waitpid(pid, &st, WNOHANG) == pid) status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-        else std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        if (::waitpid(pid, &st, WNOHANG) == pid)
+          status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        else
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
       }
       if (status < 0) {
         ::kill(pid, SIGKILL);
@@ -203,8 +205,10 @@ TEST(CampaignCrash, CampaignRunKilledEvery0_1To2sCompletes) {
     if (HasFatalFailure()) return;
     fs::remove_all(base);
   }
-  std::printf("crash test (campaign run every time, kills 0.1-2 s apart): %d SIGKILLs over %d campaigns, %d resumed "
-              "runs\n", kills, campaigns, resumed_runs);
+  std::printf(
+      "crash test (campaign run every time, kills 0.1-2 s apart): %d SIGKILLs over %d campaigns, %d resumed "
+      "runs\n",
+      kills, campaigns, resumed_runs);
   EXPECT_GE(kills, 20);
   EXPECT_GT(resumed_runs, 0);  // `campaign run` did resume
 }
@@ -304,12 +308,13 @@ TEST(CampaignCli, ResumeIsSelfContainedAndNamesAChangedCell) {
   ::kill(pid, SIGINT);
   ASSERT_EQ(testutil::wait_status(pid), 3) << testutil::slurp(base + "/err");
   const std::string paused_out = testutil::slurp(base + "/err");
-  EXPECT_NE(paused_out.find("paused after"), std::string::npos) << paused_out;   // 17.11: not "done in"
+  EXPECT_NE(paused_out.find("paused after"), std::string::npos) << paused_out;  // 17.11: not "done in"
   EXPECT_EQ(paused_out.find("done in"), std::string::npos) << paused_out;
   const json stored = json::parse(testutil::slurp(dir + "/campaign.json"));
   ASSERT_EQ(stored["plan"]["waypoints"].size(), 6u);
   // edit only the cell: refused, naming the cell file (not the campaign file)
-  testutil::spit(cell, "objects:\n  - {name: post, type: box, pose: [-0.8, 0.8, 0.3, 0, 0, 0], size: [0.1, 0.1, 0.7]}\n");
+  testutil::spit(cell,
+                 "objects:\n  - {name: post, type: box, pose: [-0.8, 0.8, 0.3, 0, 0, 0], size: [0.1, 0.1, 0.7]}\n");
   auto r = run_cli({"campaign", "resume", "--journal", dir});
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("cell file " + fs::absolute(cell).lexically_normal().string() + " changed"), std::string::npos)
@@ -366,11 +371,11 @@ TEST(CampaignCli, BadConfigurationIsExit2WithFileLineAndKey) {
     std::string from, to, key;
   };
   const std::vector<Case> cases = {
-      {"move_retries: 3", "move_retrys: 3", "execution.move_retrys"},                        // unknown key
-      {"move_retries: 3", "move_retries: three", "execution.move_retries"},                  // wrong type
-      {"settle_time_s: 0.2", "settle_time_s: -0.2", "device.settle_time_s"},                 // negative time
-      {"seed: 4", "seed: 4, failure_probability: 1.0", "device.failure_probability"},       // probability
-      {"time_scale: 0.01", "time_scale: 0", "driver.time_scale"},                            // not positive
+      {"move_retries: 3", "move_retrys: 3", "execution.move_retrys"},                  // unknown key
+      {"move_retries: 3", "move_retries: three", "execution.move_retries"},            // wrong type
+      {"settle_time_s: 0.2", "settle_time_s: -0.2", "device.settle_time_s"},           // negative time
+      {"seed: 4", "seed: 4, failure_probability: 1.0", "device.failure_probability"},  // probability
+      {"time_scale: 0.01", "time_scale: 0", "driver.time_scale"},                      // not positive
       {"seed: 3", "seed: 3, protective_stop_probability: -0.1", "driver.protective_stop_probability"},
       {"type: simulated, time", "type: robotiq, time", "driver.type"},
       {"campaign: {id: test-campaign}", "campaign: {id: test-campaign}\nexecutoin: {}", "executoin"},

@@ -12,10 +12,10 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "test_util.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/scan/frame_io.hpp"
+#include "test_util.hpp"
 
 using nlohmann::json;
 namespace fs = std::filesystem;
@@ -49,7 +49,7 @@ TEST(CampaignDevicesCli, DepthCameraCampaignWritesOneSaneFramePerReachableView) 
   const json status = json::parse(run_cli({"campaign", "status", "--journal", dir, "--json"}).out);
   const auto planned = planned_poses(dir);
   const int measured = int(status["measured"].size());
-  EXPECT_EQ(measured, int(planned.size()));          // every reachable view measured, once
+  EXPECT_EQ(measured, int(planned.size()));                // every reachable view measured, once
   EXPECT_GE(measured, 6) << "of the 8 views of the ring";  // the ring is within the Panda's reach
   EXPECT_TRUE(status["failed"].empty());
 
@@ -63,7 +63,8 @@ TEST(CampaignDevicesCli, DepthCameraCampaignWritesOneSaneFramePerReachableView) 
   for (const auto& f : frames) {
     ASSERT_TRUE(planned.count(f.index)) << f.index;
     const Eigen::Isometry3d& T = planned.at(f.index);  // camera = tool link (T_tool_camera identity)
-    EXPECT_LT((f.T_base_flange.matrix() - T.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "recorded pose, frame " << f.index;
+    EXPECT_LT((f.T_base_flange.matrix() - T.matrix()).cwiseAbs().maxCoeff(), 1e-9)
+        << "recorded pose, frame " << f.index;
     const double along_axis = (object - T.translation()).dot(T.linear().col(2));
     EXPECT_NEAR(along_axis, 0.25, 1e-3) << "the view looks at the object from the ring's radius";
     long valid = 0;

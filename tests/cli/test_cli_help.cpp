@@ -42,7 +42,9 @@ std::vector<std::pair<std::string, CLI::App*>> all_commands(CLI::App& root) {
   return out;
 }
 
-bool is_leaf(CLI::App* app) { return app->get_subcommands([](CLI::App*) { return true; }).empty(); }
+bool is_leaf(CLI::App* app) {
+  return app->get_subcommands([](CLI::App*) { return true; }).empty();
+}
 
 /// The words of an option's long name: "--scan-radius" -> {scan, radius}.
 std::set<std::string> words(const CLI::Option* o) {
@@ -65,12 +67,12 @@ bool any_of_words(const std::set<std::string>& w, std::initializer_list<const ch
 // Options whose value is a length, an angle, a frequency or a time (by the
 // words of the name; other quantities named here too: speed, density, eta).
 bool takes_physical_quantity(const CLI::Option* o) {
-  return any_of_words(words(o), {"radius",   "distance",  "diameter", "resolution", "height",     "clearance",
-                                 "safety",   "sigma",     "noise",    "center",     "centre",     "translation",
-                                 "rotation", "latitudes", "rolls",    "tilt",       "spread",     "change",
-                                 "home",     "frequencies", "pre",    "length",     "fade",       "speed",
-                                 "density",  "eta",       "tolerance", "offset",    "mm",         "rad",
-                                 "m",        "s",         "hz",       "tcp",        "pose",       "targets"});
+  return any_of_words(
+      words(o),
+      {"radius", "distance",    "diameter",    "resolution", "height",    "clearance", "safety",  "sigma",  "noise",
+       "center", "centre",      "translation", "rotation",   "latitudes", "rolls",     "tilt",    "spread", "change",
+       "home",   "frequencies", "pre",         "length",     "fade",      "speed",     "density", "eta",    "tolerance",
+       "offset", "mm",          "rad",         "m",          "s",         "hz",        "tcp",     "pose",   "targets"});
 }
 
 // Options whose value is a pose or points (or a file of them; not a count).
@@ -80,7 +82,8 @@ bool takes_pose_or_points(const CLI::Option* o) {
   return any_of_words(words(o), {"pose", "poses", "center", "centre", "tcp", "targets", "points", "views", "markers"});
 }
 
-const std::regex kUnit(R"((^|[^A-Za-z0-9_])(m|mm|rad|mrad|deg|s|ms|Hz|m/s|kg/m\^3|1/m|metres|fraction|relative|sigmas)([^A-Za-z0-9_]|$))");
+const std::regex kUnit(
+    R"((^|[^A-Za-z0-9_])(m|mm|rad|mrad|deg|s|ms|Hz|m/s|kg/m\^3|1/m|metres|fraction|relative|sigmas)([^A-Za-z0-9_]|$))");
 const std::regex kFrame(R"(frame|T_[A-Za-z]+_[A-Za-z]+)");
 
 }  // namespace
@@ -126,8 +129,7 @@ TEST(CliHelp, EverySubcommandNamesUnitsFramesAndDefaults) {
       if (!o->get_required() && o->get_default_str().empty() &&
           o->get_description().find("default") == std::string::npos) {
         o->capture_default_str();  // the value the option is bound to before the parse
-        if (!o->get_default_str().empty())
-          problems.push_back(what + " hides its default " + o->get_default_str());
+        if (!o->get_default_str().empty()) problems.push_back(what + " hides its default " + o->get_default_str());
       }
     }
     // What the user reads: the help text shows every default kept.
@@ -145,9 +147,9 @@ TEST(CliHelp, EverySubcommandNamesUnitsFramesAndDefaults) {
 }
 
 TEST(CliHelp, TopLevelHelpListsTheExitStatusesOfTheEnumAsTheReadmeDoes) {
-  const std::vector<int> codes = {metrobot::exit_code::kOk,     metrobot::exit_code::kInternal,
+  const std::vector<int> codes = {metrobot::exit_code::kOk,       metrobot::exit_code::kInternal,
                                   metrobot::exit_code::kBadInput, metrobot::exit_code::kPaused,
-                                  metrobot::exit_code::kPartial, metrobot::exit_code::kUnreliable};
+                                  metrobot::exit_code::kPartial,  metrobot::exit_code::kUnreliable};
   // The table the CLI prints from is the enum, code for code.
   ASSERT_EQ(exit_status_docs().size(), codes.size());
   for (size_t i = 0; i < codes.size(); ++i) EXPECT_EQ(exit_status_docs()[i].code, codes[i]);

@@ -20,8 +20,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "test_util.hpp"
 #include "metrobot/core/files.hpp"
+#include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using namespace metrobot;
@@ -72,8 +72,10 @@ void expect_same_line(const std::string& readme_line, const std::string& printed
   auto skeleton = [&](const std::string& s) { return std::regex_replace(s, num, "#"); };
   ASSERT_EQ(skeleton(readme), skeleton(printed)) << "README: " << readme << "\nprinted: " << printed;
   std::vector<std::smatch> a, b;
-  for (auto it = std::sregex_iterator(readme.begin(), readme.end(), num); it != std::sregex_iterator(); ++it) a.push_back(*it);
-  for (auto it = std::sregex_iterator(printed.begin(), printed.end(), num); it != std::sregex_iterator(); ++it) b.push_back(*it);
+  for (auto it = std::sregex_iterator(readme.begin(), readme.end(), num); it != std::sregex_iterator(); ++it)
+    a.push_back(*it);
+  for (auto it = std::sregex_iterator(printed.begin(), printed.end(), num); it != std::sregex_iterator(); ++it)
+    b.push_back(*it);
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) {
     static const std::regex time_unit(R"(^ ?m?s\b)");  // "0.017 s", "15.2 ms": machine-dependent
@@ -82,8 +84,8 @@ void expect_same_line(const std::string& readme_line, const std::string& printed
     if (x.find('.') == std::string::npos && x.find('e') == std::string::npos) {
       // Counts: exact, except the reachable waypoints of time-limited planning (within 2 %).
       const long u = std::stol(x), v = std::stol(y);
-      EXPECT_LE(std::abs(u - v), u < 100 ? 0L : std::max(1L, u / 50)) << "integer " << i << " of: " << readme
-                                                                         << "\nprinted: " << printed;
+      EXPECT_LE(std::abs(u - v), u < 100 ? 0L : std::max(1L, u / 50))
+          << "integer " << i << " of: " << readme << "\nprinted: " << printed;
       continue;
     }
     const double u = std::stod(x), v = std::stod(y);
@@ -153,7 +155,8 @@ TEST(MainJob, DefaultRunPrintsTheReadmeFiguresRendersAndRepeats) {
   EXPECT_EQ(html.find(out.string()), std::string::npos);
   EXPECT_EQ(html.find(kSrc + "/"), std::string::npos);
   // The nominal-vs-calibrated comparisons are there and go the right way.
-  EXPECT_LT(first["scan"]["calibrated"]["chamfer_m"].get<double>(), first["scan"]["nominal"]["chamfer_m"].get<double>() / 3);
+  EXPECT_LT(first["scan"]["calibrated"]["chamfer_m"].get<double>(),
+            first["scan"]["nominal"]["chamfer_m"].get<double>() / 3);
   const auto& fc = first["acoustics"]["frequencies"];
   const auto& fn = first["acoustics"]["nominal"]["frequencies"];
   ASSERT_EQ(fc.size(), fn.size());
@@ -168,9 +171,10 @@ TEST(MainJob, DefaultRunPrintsTheReadmeFiguresRendersAndRepeats) {
 
   // The report as a person sees it.
   const fs::path shots = out.parent_path() / "render";
-  const int rc = std::system(("/usr/bin/python3 " + kSrc + "/tests/report/check_report.py " + (out / "report.html").string() +
-                              " " + shots.string() + " > " + (out.parent_path() / "render.log").string() + " 2>&1")
-                                 .c_str());
+  const int rc =
+      std::system(("/usr/bin/python3 " + kSrc + "/tests/report/check_report.py " + (out / "report.html").string() +
+                   " " + shots.string() + " > " + (out.parent_path() / "render.log").string() + " 2>&1")
+                      .c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 0) << read_text_file((out.parent_path() / "render.log").string());
   const auto render = nlohmann::json::parse(read_text_file((shots / "render.json").string()));
   EXPECT_GE(render["pictures"].get<int>(), 10);

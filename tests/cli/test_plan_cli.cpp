@@ -7,11 +7,11 @@
 #include <filesystem>
 #include <fstream>
 
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
-#include "metrobot/core/files.hpp"
 #include "cli_runner.hpp"
+#include "metrobot/core/files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -62,7 +62,8 @@ TEST(PlanCli, BadCellsAndTrajectoriesAreExit2WithFileLineField) {
   };
   const std::string good_traj = kSrc + "/data/trajectories/rings.yaml";
   std::ofstream(d / "type.yaml") << "objects:\n  - name: cone\n    type: cone\n    pose: [0, 0, 0, 0, 0, 0]\n";
-  std::ofstream(d / "neg.yaml") << "objects:\n  - type: box\n    pose: [1, 0, 0, 0, 0, 0]\n    size: [0.1, -0.1, 0.1]\n";
+  std::ofstream(d / "neg.yaml")
+      << "objects:\n  - type: box\n    pose: [1, 0, 0, 0, 0, 0]\n    size: [0.1, -0.1, 0.1]\n";
   std::ofstream(d / "mesh.yaml") << "objects:\n  - type: mesh\n    pose: [1, 0, 0, 0, 0, 0]\n    file: missing.stl\n";
   std::ofstream(d / "broken.yaml") << "objects:\n  - type: box\n    pose: [1, 0, 0\n";
   std::ofstream(d / "deg.yaml") << "trajectory:\n  type: rings\n  radius: 0.2\n  count: 8\n  latitudes: [60, 45, 30]\n";
@@ -75,7 +76,8 @@ TEST(PlanCli, BadCellsAndTrajectoriesAreExit2WithFileLineField) {
   };
   for (const auto& c : cases) {
     const fs::path out = d / "out";
-    auto [st, text] = run("plan --robot panda --cell " + c.cell + " --trajectory " + c.traj + " --output " + out.string());
+    auto [st, text] =
+        run("plan --robot panda --cell " + c.cell + " --trajectory " + c.traj + " --output " + out.string());
     EXPECT_EQ(st, 2) << text;
     EXPECT_NE(text.find(c.must1), std::string::npos) << text;
     EXPECT_NE(text.find(c.must2), std::string::npos) << text;
@@ -97,14 +99,14 @@ TEST(ToolCli, CreateWritesToolAndRobotUrdfAndRejectsBadTcp) {
     }
     f << "endsolid p\n";
   }
-  auto [st, text] = run("tool create --mesh " + (d / "probe.stl").string() +
-                        " --tcp 0,0,0.08,0,0,0 --safety-distance 0.005 --mass 0.2 --robot panda --output " +
-                        (d / "tool").string());
+  auto [st, text] =
+      run("tool create --mesh " + (d / "probe.stl").string() +
+          " --tcp 0,0,0.08,0,0,0 --safety-distance 0.005 --mass 0.2 --robot panda --output " + (d / "tool").string());
   ASSERT_EQ(st, 0) << text;
   for (const char* f : {"tool.yaml", "visual.stl", "collision.stl", "panda_with_tool.urdf"})
     EXPECT_TRUE(fs::exists(d / "tool" / f)) << f;
-  auto [st2, text2] = run("tool create --mesh " + (d / "probe.stl").string() + " --tcp 0,0,0.08 --output " +
-                          (d / "tool2").string());
+  auto [st2, text2] =
+      run("tool create --mesh " + (d / "probe.stl").string() + " --tcp 0,0,0.08 --output " + (d / "tool2").string());
   EXPECT_EQ(st2, 2);
   EXPECT_NE(text2.find("--tcp"), std::string::npos) << text2;
   EXPECT_FALSE(fs::exists(d / "tool2"));

@@ -1,12 +1,12 @@
 // Pose CSV round trips and errors, and `metrobot handeye` through the CLI
 // (exit status 2 with file, line and field for bad input).
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 
@@ -14,12 +14,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/handeye/pose_io.hpp"
 #include "metrobot/handeye/simulation.hpp"
 #include "metrobot/jobs/handeye_jobs.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::handeye;
@@ -92,8 +92,8 @@ TEST(HandEyeCli, SimulateThenSolveWritesTheTransformAndItsStd) {
   const fs::path d = scratch("cli");
   ASSERT_EQ(run("handeye simulate --seed 4 --output " + (d / "sim").string()), 0);
   const std::string rp = (d / "sim" / "robot_poses.csv").string(), cp = (d / "sim" / "camera_poses.csv").string();
-  ASSERT_EQ(run("handeye solve --robot-poses " + rp + " --camera-poses " + cp + " --output " + (d / "he.json").string()),
-            0);
+  ASSERT_EQ(
+      run("handeye solve --robot-poses " + rp + " --camera-poses " + cp + " --output " + (d / "he.json").string()), 0);
   const auto j = nlohmann::json::parse(read_text_file((d / "he.json").string()));
   const auto t = nlohmann::json::parse(read_text_file((d / "sim" / "truth.json").string()));
   const Iso3 X = from_rows(j["T_flange_camera"].get<std::vector<std::vector<double>>>());
@@ -107,10 +107,10 @@ TEST(HandEyeCli, SimulateThenSolveWritesTheTransformAndItsStd) {
   EXPECT_EQ(t["seed"].get<unsigned long>(), 4u);
   // Eye-to-hand round trip through the CLI.
   ASSERT_EQ(run("handeye simulate --eye-to-hand --seed 4 --output " + (d / "e2h").string()), 0);
-  ASSERT_EQ(run("handeye solve --eye-to-hand --method shah --robot-poses " + (d / "e2h" / "robot_poses.csv").string() +
-                " --camera-poses " + (d / "e2h" / "camera_poses.csv").string() + " --output " +
-                (d / "e2h.json").string()),
-            0);
+  ASSERT_EQ(
+      run("handeye solve --eye-to-hand --method shah --robot-poses " + (d / "e2h" / "robot_poses.csv").string() +
+          " --camera-poses " + (d / "e2h" / "camera_poses.csv").string() + " --output " + (d / "e2h.json").string()),
+      0);
   const auto k = nlohmann::json::parse(read_text_file((d / "e2h.json").string()));
   EXPECT_TRUE(k.contains("T_base_camera"));
   EXPECT_TRUE(k.contains("T_flange_target"));
@@ -134,7 +134,8 @@ TEST(HandEyeCli, BadInputExitsTwoNamingFileLineField) {
     for (auto& x : lines) s += x + "\n";
     write(d / "nonunit.csv", s);
   }
-  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "nonunit.csv").string() + " --camera-poses " + cp + out, &err), 2);
+  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "nonunit.csv").string() + " --camera-poses " + cp + out, &err),
+            2);
   EXPECT_NE(err.find("nonunit.csv:5"), std::string::npos) << err;
   EXPECT_NE(err.find("qx,qy,qz,qw"), std::string::npos) << err;
   // Wrong columns.
@@ -145,10 +146,10 @@ TEST(HandEyeCli, BadInputExitsTwoNamingFileLineField) {
   // Fewer than 3 poses.
   write(d / "r2.csv", "x,y,z,qx,qy,qz,qw\n0,0,0,0,0,0,1\n0.1,0,0,0,0,0.2,0.9797958971\n");
   write(d / "c2.csv", "x,y,z,qx,qy,qz,qw\n0,0,0.2,0,0,0,1\n0,0,0.2,0,0,0.2,0.9797958971\n");
-  EXPECT_EQ(run("handeye solve --robot-poses " + (d / "r2.csv").string() + " --camera-poses " +
-                    (d / "c2.csv").string() + out,
-                &err),
-            2);
+  EXPECT_EQ(
+      run("handeye solve --robot-poses " + (d / "r2.csv").string() + " --camera-poses " + (d / "c2.csv").string() + out,
+          &err),
+      2);
   EXPECT_NE(err.find("r2.csv:3"), std::string::npos) << err;
   EXPECT_NE(err.find("'rows'"), std::string::npos) << err;
   EXPECT_NE(err.find("at least 3"), std::string::npos) << err;

@@ -12,10 +12,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/scan/camera.hpp"
 #include "metrobot/scan/objects.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::scan;
@@ -74,8 +74,8 @@ const Fixture& fixture() {
     nlohmann::json js = nlohmann::json::array();
     for (int k = 0; k < 4; ++k) {  // ring at latitude pi/4, radius 0.2 m around the object centre
       const double az = 2 * M_PI * k / 4;
-      const Vec3 c = x.T_base_object.translation() +
-                     0.2 * Vec3(std::cos(M_PI / 4) * std::cos(az), std::cos(M_PI / 4) * std::sin(az), std::sin(M_PI / 4));
+      const Vec3 c = x.T_base_object.translation() + 0.2 * Vec3(std::cos(M_PI / 4) * std::cos(az),
+                                                                std::cos(M_PI / 4) * std::sin(az), std::sin(M_PI / 4));
       const Iso3 T = look_at(c, x.T_base_object.translation());
       Rng rng(k);
       for (const auto& p : back_project(render(cam, bvh, T, rng)).points_m) cloud.vertices_m.push_back(T * p);
@@ -106,8 +106,8 @@ nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(read_
 TEST(ScanCli, EvaluatesRenderedBunnyViewsWithTheMask) {
   const Fixture& f = fixture();
   const fs::path out = f.dir / "eval.json";
-  const CliResult r = run("scan evaluate --reconstruction " + f.cloud + " --reference bunny --reference-pose " + f.pose +
-                          " --views " + f.views_csv + " --samples 20000 --output " + out.string());
+  const CliResult r = run("scan evaluate --reconstruction " + f.cloud + " --reference bunny --reference-pose " +
+                          f.pose + " --views " + f.views_csv + " --samples 20000 --output " + out.string());
   ASSERT_EQ(r.status, 0) << r.out;
   std::printf("%s", r.out.c_str());
   EXPECT_NE(r.out.find("Chamfer"), std::string::npos);
@@ -126,8 +126,8 @@ TEST(ScanCli, EvaluatesRenderedBunnyViewsWithTheMask) {
   EXPECT_EQ(j["seed"].get<int>(), 1);
   // The same views as JSON give the same mask.
   const fs::path out2 = f.dir / "eval2.json";
-  const CliResult r2 = run("scan evaluate --reconstruction " + f.cloud + " --reference bunny --reference-pose " + f.pose +
-                           " --views " + f.views_json + " --samples 20000 --output " + out2.string());
+  const CliResult r2 = run("scan evaluate --reconstruction " + f.cloud + " --reference bunny --reference-pose " +
+                           f.pose + " --views " + f.views_json + " --samples 20000 --output " + out2.string());
   ASSERT_EQ(r2.status, 0) << r2.out;
   EXPECT_EQ(read_json(out2)["mask"]["observed_samples"], j["mask"]["observed_samples"]);
   // Without the mask, completeness counts the unseen underside.
@@ -138,7 +138,8 @@ TEST(ScanCli, EvaluatesRenderedBunnyViewsWithTheMask) {
             0);
   const auto j3 = read_json(out3);
   EXPECT_FALSE(j3.contains("aligned"));
-  EXPECT_LT(j3["absolute"]["fscore"][2]["recall"].get<double>(), j["absolute"]["fscore"][2]["recall"].get<double>() - 0.05);
+  EXPECT_LT(j3["absolute"]["fscore"][2]["recall"].get<double>(),
+            j["absolute"]["fscore"][2]["recall"].get<double>() - 0.05);
 }
 
 TEST(ScanCli, ShiftedReferencePoseShowsInAbsoluteNotInAligned) {
@@ -181,15 +182,19 @@ TEST(ScanCli, BadInputExitsWithStatus2AndNamesTheProblem) {
   struct Case {
     std::string args, needle;
   };
-  const std::string empty = write("empty.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
-                                               "property float z\nend_header\n");
-  const std::string bad = write("bad.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                                           "property float z\nend_header\n0 0 0\n0 oops 0\n");
-  const std::string nan = write("nan.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-                                           "property float z\nend_header\n0 0 0\nnan 0 0\n");
-  const std::string flat = write("flat.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                             "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-                                             "end_header\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
+  const std::string empty = write("empty.ply",
+                                  "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                                  "property float z\nend_header\n");
+  const std::string bad = write("bad.ply",
+                                "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                "property float z\nend_header\n0 0 0\n0 oops 0\n");
+  const std::string nan = write("nan.ply",
+                                "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                "property float z\nend_header\n0 0 0\nnan 0 0\n");
+  const std::string flat = write("flat.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                 "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                 "end_header\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
   const std::string badviews = write("badviews.csv", "x,y,z,qx,qy,qz,qw\n0,0,0.5,0,0,0,2\n");
   const std::vector<Case> cases = {
       {"--reconstruction " + empty + base, "no points"},

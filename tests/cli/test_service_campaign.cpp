@@ -17,14 +17,14 @@
 
 #include <gtest/gtest.h>
 
-#include "test_util.hpp"
 #include <nlohmann/json.hpp>
+#include "test_util.hpp"
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/devices/service_device.hpp"
+#include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/execution/journal.hpp"
 #include "metrobot/execution/runner.hpp"
-#include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/robot/robot_model.hpp"
 
 using namespace metrobot;

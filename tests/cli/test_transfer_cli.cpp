@@ -1,24 +1,24 @@
 // `metrobot acoustic transfer` end to end: a recordings directory written
 // here (WAV + manifest) -> CSV of complex pressures; bad input -> exit 2.
+#include <sys/wait.h>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_transfer.hpp"
 #include "metrobot/signal/audio_io.hpp"
 #include "metrobot/signal/sweep.hpp"
 #include "metrobot/signal/synthetic.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::signal;
@@ -135,10 +135,13 @@ TEST(TransferCli, BadInputExitsTwoNamingFileAndFieldAndWritesNothing) {
   const fs::path d = make_recordings("bad");
   const std::string man = read_text_file((d / "recordings.csv").string());
   const fs::path out = d / "out.csv";
-  auto expect_bad = [&](const std::string& what, const std::vector<std::string>& needles, const std::string& extra = "") {
+  auto expect_bad = [&](const std::string& what, const std::vector<std::string>& needles,
+                        const std::string& extra = "") {
     std::string err;
-    EXPECT_EQ(run("acoustic transfer --recordings " + d.string() + " --output " + out.string() + extra, &err), 2) << what;
-    for (const auto& n : needles) EXPECT_NE(err.find(n), std::string::npos) << what << ": '" << n << "' not in: " << err;
+    EXPECT_EQ(run("acoustic transfer --recordings " + d.string() + " --output " + out.string() + extra, &err), 2)
+        << what;
+    for (const auto& n : needles)
+      EXPECT_NE(err.find(n), std::string::npos) << what << ": '" << n << "' not in: " << err;
     EXPECT_FALSE(fs::exists(out)) << what;
     EXPECT_FALSE(fs::exists(d / "out.json")) << what;
   };
@@ -238,8 +241,8 @@ TEST(TransferJob, SyntheticCampaignDirectoryRoundTrip) {
     max_db = std::max(max_db, std::abs(20 * std::log10(std::abs(r))));
     max_deg = std::max(max_deg, std::abs(std::arg(r)) * 180 / M_PI);
   }
-  std::printf("synthetic campaign -> transfer job (40 dB SNR, nonlinearity, 2 s sweep): max %.4f dB, %.4f deg\n", max_db,
-              max_deg);
+  std::printf("synthetic campaign -> transfer job (40 dB SNR, nonlinearity, 2 s sweep): max %.4f dB, %.4f deg\n",
+              max_db, max_deg);
   EXPECT_LT(max_db, 0.1);
   EXPECT_LT(max_deg, 1.0);
   fs::remove_all(d);

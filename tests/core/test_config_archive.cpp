@@ -66,10 +66,10 @@ TEST(ConfigArchive, ReadsDeclaredKeysAndKeepsDefaultsForAbsentOnes) {
   EXPECT_EQ(s.count, 12);
   EXPECT_EQ(s.inner.loss, Loss::Cauchy);
   EXPECT_EQ(s.budgets, (std::vector<int>{1, 2, 3}));
-  EXPECT_EQ(s.robot, "panda");     // absent key: default
-  EXPECT_TRUE(s.enabled);          // absent section: defaults
+  EXPECT_EQ(s.robot, "panda");  // absent key: default
+  EXPECT_TRUE(s.enabled);       // absent section: defaults
   EXPECT_DOUBLE_EQ(s.fraction, 0.15);
-  Sample e = read("");             // empty document: all defaults
+  Sample e = read("");  // empty document: all defaults
   EXPECT_EQ(e.count, 600);
 }
 
@@ -166,8 +166,11 @@ TEST(ConfigArchive, JsonSectionsKeepTheirDataAndLinesAndRequiredKeysAreRequired)
   w.serialize(r);
   r.finish();
   EXPECT_EQ(w.urdf, "panda");
-  EXPECT_EQ(w.device, (nlohmann::json{{"type", "depth_camera"}, {"object_pose", {0.45, 0, 0.1, 0, 0, 0}},
-                                     {"seed", 3}, {"label", "12"}, {"noise", true}}));
+  EXPECT_EQ(w.device, (nlohmann::json{{"type", "depth_camera"},
+                                      {"object_pose", {0.45, 0, 0.1, 0, 0, 0}},
+                                      {"seed", 3},
+                                      {"label", "12"},
+                                      {"noise", true}}));
   EXPECT_TRUE(w.device["seed"].is_number_integer());
   EXPECT_EQ(r.line_of("device"), 5);  // a section's line: where its mapping starts
   EXPECT_EQ(r.line_of("device.seed"), 7);

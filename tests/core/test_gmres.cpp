@@ -3,8 +3,8 @@
 #include <complex>
 #include <random>
 
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include "metrobot/core/gmres.hpp"
 
@@ -52,7 +52,8 @@ TEST(Gmres, RecoversTheKnownSolutionAndMatchesLu) {
     const GmresResult r = gmres(apply, b, x, 1e-12, restart, 2000);
     EXPECT_TRUE(r.converged) << restart;
     EXPECT_LE(r.residual_rel, 1e-12) << restart;
-    EXPECT_NEAR((A * x - b).norm() / b.norm(), r.residual_rel, 1e-14) << restart;  // the reported residual is the true one
+    EXPECT_NEAR((A * x - b).norm() / b.norm(), r.residual_rel, 1e-14)
+        << restart;  // the reported residual is the true one
     EXPECT_LT((x - x_true).norm() / x_true.norm(), 1e-10) << restart;
     EXPECT_LT((x - x_lu).norm() / x_lu.norm(), 1e-10) << restart;
     EXPECT_GT(r.iterations, 5) << restart;  // not solved by accident in a step or two

@@ -125,7 +125,8 @@ TEST(MeshIo, ObjRecordsIndicesAndPolygons) {
   ASSERT_EQ(r.mesh.vertices_m.size(), 5u);
   EXPECT_EQ(r.mesh.triangles, (std::vector<std::array<int, 3>>{{0, 1, 2}, {0, 2, 3}, {4, 0, 1}}));
   EXPECT_EQ(r.mesh.vertices_m[2], Vec3(1, 1, 0));
-  const InputError e = input_error([] { parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "bad.obj", MeshFormat::Obj); });
+  const InputError e =
+      input_error([] { parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n", "bad.obj", MeshFormat::Obj); });
   EXPECT_EQ(e.file(), "bad.obj");
   EXPECT_EQ(e.line(), 4);
   EXPECT_EQ(e.field(), "f");
@@ -136,21 +137,24 @@ TEST(MeshIo, ObjRecordsIndicesAndPolygons) {
 TEST(MeshIo, ReaderErrorsNameFileLineAndField) {
   // ASCII STL: a vertex with two coordinates on line 4.
   const InputError stl = input_error([] {
-    parse_mesh("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n", "s.stl",
-               MeshFormat::Stl);
+    parse_mesh("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n",
+               "s.stl", MeshFormat::Stl);
   });
   EXPECT_EQ(stl.file(), "s.stl");
   EXPECT_EQ(stl.line(), 4);
   EXPECT_EQ(stl.field(), "vertex");
   // PLY: a bad number on body line 11, field element.property.
-  const std::string hdr = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                          "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
-  const InputError ply = input_error([&] { parse_mesh(hdr + "0 0 0\n1 zz 0\n0 1 0\n3 0 1 2\n", "p.ply", MeshFormat::Ply); });
+  const std::string hdr =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const InputError ply =
+      input_error([&] { parse_mesh(hdr + "0 0 0\n1 zz 0\n0 1 0\n3 0 1 2\n", "p.ply", MeshFormat::Ply); });
   EXPECT_EQ(ply.line(), 11);
   EXPECT_EQ(ply.field(), "vertex.y");
   // Big-endian binary PLY reads (bytes reversed by hand) and a truncated one is refused.
-  std::string be = "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
-                   "end_header\n";
+  std::string be =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+      "end_header\n";
   for (float v : {1.5f, -2.0f, 0.25f}) {
     char b[4];
     std::memcpy(b, &v, 4);
@@ -161,7 +165,8 @@ TEST(MeshIo, ReaderErrorsNameFileLineAndField) {
                 .find("ends early"),
             std::string::npos);
   // Gmsh and Medit keep their line numbers.
-  EXPECT_EQ(input_error([] { parse_mesh("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "v4.msh", MeshFormat::Gmsh); }).line(), 2);
+  EXPECT_EQ(
+      input_error([] { parse_mesh("$MeshFormat\n4.1 0 8\n$EndMeshFormat\n", "v4.msh", MeshFormat::Gmsh); }).line(), 2);
   EXPECT_EQ(input_error([] {
               parse_mesh("MeshVersionFormatted 2\nDimension 3\nVertices 1\n0 0 x 1\n", "m.mesh", MeshFormat::Medit);
             }).line(),
@@ -208,8 +213,8 @@ TEST(Mesh, WeldingMergesCopiesInFirstUseOrderAndDropsCollapsedTriangles) {
   // them), one copy off by 1e-12 (below 1e-9 of the 1.41 m diagonal), and a
   // triangle with two equal corners.
   TriMesh m;
-  m.vertices_m = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 0}, {1, 1 + 1e-12, 1e-12}, {0, 1, 0}, {1, 0, 0}, {1, 0, 0},
-                  {0, 0, 0}, {7, 7, 7}};  // the last one is used by no triangle
+  m.vertices_m = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 0}, {1, 1 + 1e-12, 1e-12},
+                  {0, 1, 0}, {1, 0, 0}, {1, 0, 0}, {0, 0, 0}, {7, 7, 7}};  // the last one is used by no triangle
   m.triangles = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
   const TriMesh w = welded(m);
   EXPECT_EQ(w.vertices_m, (std::vector<Vec3>{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}));

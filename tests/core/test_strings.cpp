@@ -16,7 +16,7 @@ TEST(Strings, TrimRemovesSpacesTabsAndCarriageReturnsAtTheEndsOnly) {
   EXPECT_EQ(trim("x"), "x");
   EXPECT_EQ(trim("  a b\t c \r"), "a b\t c");
   EXPECT_EQ(trim("\tvalue\r"), "value");
-  EXPECT_EQ(trim("\nkept\n"), "\nkept\n");  // line breaks are the caller's
+  EXPECT_EQ(trim("\nkept\n"), "\nkept\n");                        // line breaks are the caller's
   EXPECT_EQ(trim(std::string_view("  ab  ").substr(1, 2)), "a");  // a view, not a whole string
 }
 
@@ -44,7 +44,7 @@ TEST(Geometry, IsRotationAcceptsProperRotationsOnly) {
   EXPECT_FALSE(is_rotation(-R));  // det -1: a reflection
   EXPECT_FALSE(is_rotation(1.001 * R));
   EXPECT_NEAR(orthonormality_error(1.001 * R), 0.002001 * std::sqrt(3.0), 1e-9);  // |(k^2 - 1) I|_F
-  EXPECT_TRUE(is_rotation(1.0000001 * R));  // within the default 1e-6
+  EXPECT_TRUE(is_rotation(1.0000001 * R));                                        // within the default 1e-6
   R(0, 0) = NAN;
   EXPECT_FALSE(is_rotation(R));
 }

@@ -13,7 +13,7 @@ TEST(Suggest, EditDistanceMatchesHandCounts) {
   EXPECT_EQ(edit_distance("--robott", "--robot"), 1);
   EXPECT_EQ(edit_distance("flaw", "lawn"), 2);
   EXPECT_EQ(edit_distance("cuont", "count"), 1);  // an adjacent swap is one edit
-  EXPECT_EQ(edit_distance("ca", "abc"), 3);      // optimal string alignment, not full Damerau
+  EXPECT_EQ(edit_distance("ca", "abc"), 3);       // optimal string alignment, not full Damerau
 }
 
 TEST(Suggest, ClosestMatchesArePrefixesOrNearAndNothingFar) {

@@ -67,9 +67,9 @@ double ray_plane_hit(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b,
 
 TEST(TriangleBvh, ClosestPointOnTriangleRegions) {
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
-  EXPECT_EQ(closest_point_on_triangle(Vec3(-1, -1, 2), a, b, c), a);          // vertex region a
-  EXPECT_EQ(closest_point_on_triangle(Vec3(3, -0.5, 1), a, b, c), b);         // vertex region b
-  EXPECT_EQ(closest_point_on_triangle(Vec3(-0.2, 4, -1), a, b, c), c);        // vertex region c
+  EXPECT_EQ(closest_point_on_triangle(Vec3(-1, -1, 2), a, b, c), a);                                  // vertex region a
+  EXPECT_EQ(closest_point_on_triangle(Vec3(3, -0.5, 1), a, b, c), b);                                 // vertex region b
+  EXPECT_EQ(closest_point_on_triangle(Vec3(-0.2, 4, -1), a, b, c), c);                                // vertex region c
   EXPECT_LT((closest_point_on_triangle(Vec3(0.3, -2, 1), a, b, c) - Vec3(0.3, 0, 0)).norm(), 1e-15);  // edge ab
   EXPECT_LT((closest_point_on_triangle(Vec3(-2, 0.6, 1), a, b, c) - Vec3(0, 0.6, 0)).norm(), 1e-15);  // edge ac
   EXPECT_LT((closest_point_on_triangle(Vec3(1, 1, 3), a, b, c) - Vec3(0.5, 0.5, 0)).norm(), 1e-15);   // edge bc
@@ -98,7 +98,7 @@ TEST(TriangleBvh, ClosestPointOnCubeMatchesAnalyticDistance) {
     EXPECT_NEAR(c.distance_m, cube_distance(p, h), 1e-14) << p.transpose();
     EXPECT_NEAR((c.point - p).norm(), c.distance_m, 1e-14);
     EXPECT_NEAR(c.point.cwiseAbs().maxCoeff(), h, 1e-15);  // on the surface
-    const auto& f = F[c.triangle];  // the point lies on the triangle reported
+    const auto& f = F[c.triangle];                         // the point lies on the triangle reported
     EXPECT_LT((closest_point_on_triangle(c.point, V[f[0]], V[f[1]], V[f[2]]) - c.point).norm(), 1e-15);
   }
   // Search radius: nothing within 0.1 of a point 1 m off the face.

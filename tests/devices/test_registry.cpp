@@ -8,11 +8,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "test_util.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/devices/arm_truth.hpp"
 #include "metrobot/devices/registry.hpp"
 #include "metrobot/scan/frame_io.hpp"
+#include "test_util.hpp"
 
 using namespace metrobot;
 using nlohmann::json;
@@ -80,8 +80,9 @@ TEST(DeviceRegistry, EveryTypeIsMadeFromItsSectionAndBadKeysAreNamed) {
   EXPECT_NE(m.find("[field device.object_pose]"), std::string::npos) << m;
   bad = cam;
   bad.section["camera"] = "kinect";
-  EXPECT_NE(error_of([&] { dev::check_device_config(dev::DeviceType::DepthCamera, bad); }).find("[field device.camera]"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { dev::check_device_config(dev::DeviceType::DepthCamera, bad); }).find("[field device.camera]"),
+      std::string::npos);
   bad = cam;
   bad.section["noise"] = "yes";
   EXPECT_NE(error_of([&] { dev::check_device_config(dev::DeviceType::DepthCamera, bad); }).find("[field device.noise]"),
@@ -96,8 +97,9 @@ TEST(DeviceRegistry, EveryTypeIsMadeFromItsSectionAndBadKeysAreNamed) {
   EXPECT_LT((r->joint_state() - testutil::home()).norm(), 1e-15);
   EXPECT_EQ(dev::driver_record(dev::DriverType::Simulated, drv)["acceleration_limit_rad_s2"], 10.0);
   drv.section["timeout_probability"] = 1.5;
-  EXPECT_NE(error_of([&] { dev::check_driver_config(dev::DriverType::Simulated, drv); })
-                .find("[field driver.timeout_probability]"),
+  EXPECT_NE(error_of([&] {
+              dev::check_driver_config(dev::DriverType::Simulated, drv);
+            }).find("[field driver.timeout_probability]"),
             std::string::npos);
   drv.section.erase("timeout_probability");
   drv.q_start = Eigen::VectorXd::Zero(6);
@@ -110,8 +112,11 @@ TEST(DeviceRegistry, DepthCameraSeesItsObjectAtTheGeometricDepthAndFollowsTheTru
   // An ideal camera 0.30 m in front of a 5 cm sphere along its optical axis
   // (z): the centre pixel sees the sphere's near pole at 0.25 m.
   dev::DeviceConfig cfg;
-  cfg.section = {{"object", "sphere:0.05"}, {"object_size_m", 0}, {"object_pose", {0.5, 0.0, 0.3, 0, 0, 0}},
-                 {"noise", false}, {"seed", 3}};
+  cfg.section = {{"object", "sphere:0.05"},
+                 {"object_size_m", 0},
+                 {"object_pose", {0.5, 0.0, 0.3, 0, 0, 0}},
+                 {"noise", false},
+                 {"seed", 3}};
   auto cam = dev::make_device(dev::DeviceType::DepthCamera, cfg);
   exec::MeasurementRequest req;
   req.waypoint_id = 2;
@@ -157,8 +162,9 @@ TEST(DeviceRegistry, DeviceInputFilesNameTheDepthCamerasObjectMesh) {
     return out;
   };
   EXPECT_EQ(files(json::object()), (std::vector<std::string>{"object /shipped/bunny.ply"}));  // default object: bunny
-  EXPECT_EQ(files({{"object", "part.stl"}}), (std::vector<std::string>{"object " + dir + "/part.stl"}));  // beside the YAML
-  EXPECT_TRUE(files({{"object", "box:0.1,0.2,0.3"}}).empty());  // made, not read
+  EXPECT_EQ(files({{"object", "part.stl"}}),
+            (std::vector<std::string>{"object " + dir + "/part.stl"}));  // beside the YAML
+  EXPECT_TRUE(files({{"object", "box:0.1,0.2,0.3"}}).empty());           // made, not read
   EXPECT_TRUE(files({{"object", "sphere:0.05"}}).empty());
   c.section = {{"settle_time_s", 0.1}};
   EXPECT_TRUE(dev::device_input_files(dev::DeviceType::Simulated, c).empty());

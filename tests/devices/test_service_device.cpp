@@ -9,9 +9,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -41,9 +41,12 @@ const std::string kDevice = std::string(METROBOT_SOURCE_DIR) + "/examples/device
 
 std::string status_name(MeasureStatus s) {
   switch (s) {
-    case MeasureStatus::Ok: return "Ok";
-    case MeasureStatus::Failed: return "Failed";
-    case MeasureStatus::Timeout: return "Timeout";
+    case MeasureStatus::Ok:
+      return "Ok";
+    case MeasureStatus::Failed:
+      return "Failed";
+    case MeasureStatus::Timeout:
+      return "Timeout";
   }
   return "?";
 }
@@ -263,8 +266,8 @@ TEST(ServiceDevice, RoundTripWritesAVerifiedFileAndPassesMetadataThrough) {
   int device_pid = 0;
   {
     auto dev = make_service_device(opt);
-    EXPECT_EQ(dev->name(), "probe-7");                 // from the device's hello
-    EXPECT_DOUBLE_EQ(dev->settle_time_s(), 0.25);      // max(options, device)
+    EXPECT_EQ(dev->name(), "probe-7");             // from the device's hello
+    EXPECT_DOUBLE_EQ(dev->settle_time_s(), 0.25);  // max(options, device)
     const fs::path data = tmp.path / "data";
     const MeasurementReply r = dev->measure(request(data, 12, 2));
     ASSERT_EQ(r.status, MeasureStatus::Ok) << status_name(r.status) << ": " << r.message;
@@ -326,9 +329,10 @@ TEST(ServiceDevice, HundredRoundTripsOnOneConnection) {
   }
   std::sort(ms.begin(), ms.end());
   const double mean = std::accumulate(ms.begin(), ms.end(), 0.0) / n;
-  std::printf("[ measure ] %d round trips (file write + fsync + sha256 both sides): median %.2f ms, mean %.2f ms, "
-              "max %.2f ms\n",
-              n, ms[n / 2], mean, ms.back());
+  std::printf(
+      "[ measure ] %d round trips (file write + fsync + sha256 both sides): median %.2f ms, mean %.2f ms, "
+      "max %.2f ms\n",
+      n, ms[n / 2], mean, ms.back());
   EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path), fs::directory_iterator{}), n);
 }
 
@@ -452,7 +456,7 @@ TEST(ServiceDevice, GarbageRepliesAreFailedWithAMessageNamingTheProblem) {
     EXPECT_NE(bad.message.find("garbage reply from the device"), std::string::npos) << bad.message;
     EXPECT_NE(bad.message.find(expected), std::string::npos) << bad.message;
     EXPECT_NE(bad.message.find("try 2/2"), std::string::npos) << bad.message;
-    EXPECT_EQ(read_log(log).size(), 3u);  // 1 good + (retries + 1) garbage
+    EXPECT_EQ(read_log(log).size(), 3u);           // 1 good + (retries + 1) garbage
     EXPECT_EQ(read_log(log, "hello").size(), 2u);  // the connection was dropped after the garbage
     EXPECT_EQ(sha256sum(tmp.path / "data" / good.files[0].path), good.files[0].sha256);
   }

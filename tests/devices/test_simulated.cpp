@@ -24,9 +24,7 @@ namespace fs = std::filesystem;
 namespace {
 using testutil::home;
 using testutil::panda;
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 // Independent formula: rest-to-rest, peak velocity v, acceleration a.
 double trapezoid(double d, double v, double a) {
   const double t_acc = v / a, d_acc = v * t_acc;  // accelerate + decelerate distance
@@ -36,7 +34,7 @@ double trapezoid(double d, double v, double a) {
 }  // namespace
 
 TEST(SimulatedDriver, TrapezoidDurationMatchesTheFormula) {
-  EXPECT_NEAR(trapezoid_duration(1.0, 0.5, 1.0), 2.5, 1e-12);           // cruise: 1/0.5 + 0.5/1
+  EXPECT_NEAR(trapezoid_duration(1.0, 0.5, 1.0), 2.5, 1e-12);                 // cruise: 1/0.5 + 0.5/1
   EXPECT_NEAR(trapezoid_duration(0.1, 1.0, 1.0), 2 * std::sqrt(0.1), 1e-12);  // triangle
   EXPECT_NEAR(trapezoid_duration(-0.1, 1.0, 1.0), 2 * std::sqrt(0.1), 1e-12);
   EXPECT_EQ(trapezoid_duration(0.0, 1.0, 1.0), 0.0);
@@ -100,7 +98,7 @@ TEST(SimulatedDriver, JointStateFollowsTheMotionAndStopInterrupts) {
   const double wall = now_s() - t0;
   t.join();
   EXPECT_EQ(r.status, MoveStatus::Stopped);
-  EXPECT_LT(wall, 1.0);  // stopped at ~0.4 s, not after the full move (> 1.5 s)
+  EXPECT_LT(wall, 1.0);                      // stopped at ~0.4 s, not after the full move (> 1.5 s)
   EXPECT_GT(seen_mid[0], home()[0] + 0.01);  // it was moving
   EXPECT_LT(seen_mid[0], goal[0] - 0.5);
   EXPECT_GE(d.joint_state()[0], seen_mid[0]);

@@ -177,8 +177,8 @@ TEST(CampaignStore, InputsAreRecordedHashedByContentWithTheTextsKept) {
   EXPECT_EQ(stored["inputs"][1]["sha256"], testutil::sha256sum(f.mesh));
   EXPECT_FALSE(stored["inputs"][1].contains("text"));
   // the YAML by its data, its text kept
-  testutil::spit(f.base + "/data.json", json{{"campaign", {{"id", "in"}}},
-                                             {"trajectory", {{"radius", 0.2}, {"type", "ring"}}}}.dump());
+  testutil::spit(f.base + "/data.json",
+                 json{{"campaign", {{"id", "in"}}}, {"trajectory", {{"radius", 0.2}, {"type", "ring"}}}}.dump());
   EXPECT_EQ(stored["inputs"][0]["sha256"], testutil::sha256sum(f.base + "/data.json"));
   EXPECT_EQ(stored["inputs"][0]["text"], testutil::slurp(f.yaml));
   EXPECT_EQ(stored["inputs_hash"], inputs_hash(f.inputs()));
@@ -228,7 +228,9 @@ TEST(CampaignStore, UnchangedInputsResumeWithoutStartingAndChangedOnesAreRefused
 
 TEST(CampaignStore, ReopenRehashesTheRecordedFilesAndAGoneFileIsFine) {
   InputsFixture f("store_inputs_reopen");
-  { open_campaign(f.dir, f.inputs(), [] { return NewCampaign{definition(), {}}; }); }
+  {
+    open_campaign(f.dir, f.inputs(), [] { return NewCampaign{definition(), {}}; });
+  }
   {
     const OpenedCampaign c = reopen_campaign(f.dir);
     EXPECT_TRUE(c.resuming);

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <gtest/gtest.h>
 
 #include "metrobot/handeye/handeye.hpp"
 #include "metrobot/handeye/simulation.hpp"
@@ -132,11 +132,12 @@ TrialStats run_trials(const SimulationOptions& so, int trials) {
   st.max_r = *std::max_element(er.begin(), er.end());
   st.ratio_t = std::sqrt(se_t / sp_t);
   st.ratio_r = std::sqrt(se_r / sp_r);
-  std::printf("refined: median %.4f mm / %.4f mrad, max %.4f mm / %.4f mrad; CRB median %.4f mm / %.4f mrad "
-              "(RMS %.4f mm / %.4f mrad, 99.99%% %.4f mm); observed RMS / predicted std: %.3f (t), %.3f (r)\n",
-              1e3 * st.med_t, 1e3 * st.med_r, 1e3 * st.max_t, 1e3 * st.max_r, 1e3 * st.crb.median_translation_m,
-              1e3 * st.crb.median_rotation_rad, 1e3 * st.crb.rms_translation_m, 1e3 * st.crb.rms_rotation_rad,
-              1e3 * st.crb.q9999_translation_m, st.ratio_t, st.ratio_r);
+  std::printf(
+      "refined: median %.4f mm / %.4f mrad, max %.4f mm / %.4f mrad; CRB median %.4f mm / %.4f mrad "
+      "(RMS %.4f mm / %.4f mrad, 99.99%% %.4f mm); observed RMS / predicted std: %.3f (t), %.3f (r)\n",
+      1e3 * st.med_t, 1e3 * st.med_r, 1e3 * st.max_t, 1e3 * st.max_r, 1e3 * st.crb.median_translation_m,
+      1e3 * st.crb.median_rotation_rad, 1e3 * st.crb.rms_translation_m, 1e3 * st.crb.rms_rotation_rad,
+      1e3 * st.crb.q9999_translation_m, st.ratio_t, st.ratio_r);
   return st;
 }
 
@@ -217,10 +218,11 @@ TEST(HandEyeAccuracy, EyeToHandStdsMatchObservedErrors) {
       sp[i] += p[i];
     }
   }
-  std::printf("eye-to-hand: median X translation error %.4f mm; observed RMS / predicted std: X t %.3f, X R %.3f, "
-              "Z t %.3f, Z R %.3f\n",
-              1e3 * median(et), std::sqrt(se[0] / sp[0]), std::sqrt(se[1] / sp[1]), std::sqrt(se[2] / sp[2]),
-              std::sqrt(se[3] / sp[3]));
+  std::printf(
+      "eye-to-hand: median X translation error %.4f mm; observed RMS / predicted std: X t %.3f, X R %.3f, "
+      "Z t %.3f, Z R %.3f\n",
+      1e3 * median(et), std::sqrt(se[0] / sp[0]), std::sqrt(se[1] / sp[1]), std::sqrt(se[2] / sp[2]),
+      std::sqrt(se[3] / sp[3]));
   for (int i = 0; i < 4; ++i) {
     EXPECT_GT(std::sqrt(se[i] / sp[i]), 0.7) << i;
     EXPECT_LT(std::sqrt(se[i] / sp[i]), 1.5) << i;

@@ -3,16 +3,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <atomic>
-#include <chrono>
 #include <map>
 #include <set>
-#include <tuple>
 #include <thread>
+#include <tuple>
 
 #include <signal.h>
 
@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_runner.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/core/error.hpp"
@@ -30,7 +31,6 @@
 #include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/report/surface.hpp"
 #include "metrobot/robot/kinematics.hpp"
-#include "cli_runner.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -92,8 +92,13 @@ TEST(AcousticCampaign, MeasuresReachablePointsAndReconstructsTheField) {
 
 TEST(AcousticCampaign, DeviceDrawsDependOnlyOnTheWaypoint) {
   const fs::path d = scratch("device");
-  nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000"}, {"sigma_measure", 0.05},
-                        {"sigma_position", 0.001}, {"measure_time_s", 0.0}, {"settle_time_s", 0.0}, {"seed", 9}};
+  nlohmann::json sec = {{"source", kSource},
+                        {"frequencies", "1000"},
+                        {"sigma_measure", 0.05},
+                        {"sigma_position", 0.001},
+                        {"measure_time_s", 0.0},
+                        {"settle_time_s", 0.0},
+                        {"seed", 9}};
   auto dev = dev::make_microphone_device(dev::MicrophoneDeviceOptions::from_json(sec, "test"));
   exec::MeasurementRequest q;
   q.waypoint_id = 3;
@@ -218,7 +223,8 @@ TEST(SurfacePictures, MeshViewCullsBackFacesAndColoursByValue) {
   auto shaded = [&](double t) {
     const std::string c = color_of(t, ColorMap::Viridis);
     int v[3];
-    for (int k = 0; k < 3; ++k) v[k] = static_cast<int>(std::lround(std::stoi(c.substr(1 + 2 * k, 2), nullptr, 16) * light));
+    for (int k = 0; k < 3; ++k)
+      v[k] = static_cast<int>(std::lround(std::stoi(c.substr(1 + 2 * k, 2), nullptr, 16) * light));
     return fmt::format("#{:02x}{:02x}{:02x}", v[0], v[1], v[2]);
   };
   for (int i = 0; i < 3; ++i) EXPECT_NE(s.find("fill=\"" + shaded(i / 3.0) + "\""), std::string::npos) << i;
@@ -287,12 +293,13 @@ TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
   jobs::ModelError me;
   me.translation_m = jobs::kUncalibratedModelError_m;
   me.rotation_rad = me.translation_m / 0.5;
-  auto arm = jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", me,
-                                 jobs::kRobotRepeatabilityTranslation_m, jobs::kRobotRepeatabilityRotation_rad, 5, "test");
+  auto arm =
+      jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", me,
+                          jobs::kRobotRepeatabilityTranslation_m, jobs::kRobotRepeatabilityRotation_rad, 5, "test");
   EXPECT_LT(arm->survey.sigma0, 5);
   EXPECT_EQ(arm->survey.configurations, jobs::kSurveyConfigurations);
-  nlohmann::json sec = {{"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0},
-                        {"settle_time_s", 0.0}, {"seed", 9}};
+  nlohmann::json sec = {
+      {"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0}, {"settle_time_s", 0.0}, {"seed", 9}};
   auto opt = dev::MicrophoneDeviceOptions::from_json(sec, "test");
   opt.arm.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
   auto dev = dev::make_microphone_device(opt);

@@ -18,10 +18,13 @@ struct Killed {};
 
 std::string rings_campaign(const std::string& dir) {
   const std::string cfg = dir + "/c.yaml";
-  testutil::spit(cfg, "campaign: {id: rings, seed: 1}\n"
-                      "robot: {urdf: panda, tool_link: panda_link8, home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n"
-                      "cell: " + std::string(METROBOT_DATA_DIR) + "/cells/table-wall.yaml\n"
-                      "trajectory: {type: rings, radius: 0.2, count: 8, latitudes: [1.047, 0.785, 0.524]}\n");
+  testutil::spit(cfg,
+                 "campaign: {id: rings, seed: 1}\n"
+                 "robot: {urdf: panda, tool_link: panda_link8, home: [0, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n"
+                 "cell: " +
+                     std::string(METROBOT_DATA_DIR) +
+                     "/cells/table-wall.yaml\n"
+                     "trajectory: {type: rings, radius: 0.2, count: 8, latitudes: [1.047, 0.785, 0.524]}\n");
   return cfg;
 }
 }  // namespace

@@ -27,8 +27,8 @@ TEST(PoseArg, SixAndSevenNumbersGiveTheSamePose) {
 }
 
 TEST(PoseArg, BadPosesNameTheFlag) {
-  for (const char* bad : {"1,2,3", "1,2,3,4,5", "0,0,0,0,0,0,0,0", "0,0,nan,0,0,0", "0,0,0,inf,0,0",
-                          "0,0,0,1,0,0,1", "a,b,c,d,e,f", "0,0,0,0,0,", "1,0,0,0,0,0,0"}) {
+  for (const char* bad : {"1,2,3", "1,2,3,4,5", "0,0,0,0,0,0,0,0", "0,0,nan,0,0,0", "0,0,0,inf,0,0", "0,0,0,1,0,0,1",
+                          "a,b,c,d,e,f", "0,0,0,0,0,", "1,0,0,0,0,0,0"}) {
     try {
       (void)jobs::parse_pose_arg(bad, "--reference-pose");
       ADD_FAILURE() << "accepted " << bad;

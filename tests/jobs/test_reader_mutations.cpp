@@ -38,15 +38,16 @@ std::string mutate(const std::string& text, std::mt19937& rng) {
   std::string s = text;
   std::uniform_int_distribution<int> kind(0, 6);
   auto pos = [&](size_t n) { return n == 0 ? size_t(0) : std::uniform_int_distribution<size_t>(0, n - 1)(rng); };
-  static const std::vector<std::string> hostile = {"nan", "inf", "-inf", "1e999", "-1e308", "", "abc", "0x1p3",
-                                                   "99999999999999999999999", "-0", ",", "\"", "4294967297"};
+  static const std::vector<std::string> hostile = {
+      "nan", "inf", "-inf", "1e999",     "-1e308", "", "abc", "0x1p3", "99999999999999999999999",
+      "-0",  ",",   "\"",   "4294967297"};
   switch (kind(rng)) {
     case 0: {  // replace a number-like token
       size_t at = pos(s.size());
       while (at < s.size() && !(std::isdigit(static_cast<unsigned char>(s[at])) || s[at] == '-')) ++at;
       size_t end = at;
-      while (end < s.size() && (std::isalnum(static_cast<unsigned char>(s[end])) || s[end] == '.' || s[end] == '-' ||
-                                s[end] == '+'))
+      while (end < s.size() &&
+             (std::isalnum(static_cast<unsigned char>(s[end])) || s[end] == '.' || s[end] == '-' || s[end] == '+'))
         ++end;
       s.replace(at, end - at, hostile[pos(hostile.size())]);
       break;
@@ -54,7 +55,8 @@ std::string mutate(const std::string& text, std::mt19937& rng) {
     case 1: {  // delete a line
       const size_t a = s.rfind('\n', pos(s.size()));
       const size_t b = s.find('\n', a == std::string::npos ? 0 : a + 1);
-      s.erase(a == std::string::npos ? 0 : a, b == std::string::npos ? std::string::npos : b - (a == std::string::npos ? 0 : a));
+      s.erase(a == std::string::npos ? 0 : a,
+              b == std::string::npos ? std::string::npos : b - (a == std::string::npos ? 0 : a));
       break;
     }
     case 2: {  // duplicate a line
@@ -65,21 +67,27 @@ std::string mutate(const std::string& text, std::mt19937& rng) {
       }
       break;
     }
-    case 3: s.resize(pos(s.size() + 1)); break;  // truncate
-    case 4: s.insert(pos(s.size() + 1), std::string(1, static_cast<char>(pos(256)))); break;  // a random byte
+    case 3:
+      s.resize(pos(s.size() + 1));
+      break;  // truncate
+    case 4:
+      s.insert(pos(s.size() + 1), std::string(1, static_cast<char>(pos(256))));
+      break;   // a random byte
     case 5: {  // drop a field separator
       const size_t at = s.find_first_of(", ", pos(s.size()));
       if (at != std::string::npos) s.erase(at, 1);
       break;
     }
-    default: s = std::string(pos(64), 'x') + "\n" + s; break;  // garbage before the header
+    default:
+      s = std::string(pos(64), 'x') + "\n" + s;
+      break;  // garbage before the header
   }
   return s;
 }
 
 struct Case {
-  std::string name;                                  ///< for messages
-  std::string valid;                                 ///< a file the reader accepts
+  std::string name;   ///< for messages
+  std::string valid;  ///< a file the reader accepts
   std::function<void(const std::string& path)> read;
 };
 
@@ -125,16 +133,19 @@ TEST(ReaderMutations, EveryNonYamlReaderGivesSuccessOrInputErrorNeverAnotherExce
   const RobotModel panda = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
   const KinematicChain chain = panda.chain("panda_link8");
   std::string calib_csv = "q1,q2,q3,q4,q5,q6,q7,m1_x,m1_y,m1_z,m2_x,m2_y,m2_z\n";
-  for (int i = 0; i < 4; ++i) calib_csv += fmt::format("0.1,-0.{},0.2,-2.0,0.3,1.6,0.5,1.{},0.2,0.3,1.1,0.25,0.3{}\n", i + 1, i, i);
+  for (int i = 0; i < 4; ++i)
+    calib_csv += fmt::format("0.1,-0.{},0.2,-2.0,0.3,1.6,0.5,1.{},0.2,0.3,1.1,0.25,0.3{}\n", i + 1, i, i);
   std::string wav;
   {
     const std::string p = (fs::temp_directory_path() / ("mb_mut_" + std::to_string(::getpid()) + ".wav")).string();
-    signal::write_wav(p, {std::vector<double>(400, 0.25), std::vector<double>(400, -0.25)}, 8000, signal::SampleFormat::Pcm16);
+    signal::write_wav(p, {std::vector<double>(400, 0.25), std::vector<double>(400, -0.25)}, 8000,
+                      signal::SampleFormat::Pcm16);
     wav = read_text_file(p);
     std::remove(p.c_str());
   }
   const std::vector<Case> cases = {
-      {"table.csv", "a,b,c\n1,2,3\n4.5,nan,-6e-3\n", [](const std::string& p) { (void)parse_csv(read_text_file(p), p); }},
+      {"table.csv", "a,b,c\n1,2,3\n4.5,nan,-6e-3\n",
+       [](const std::string& p) { (void)parse_csv(read_text_file(p), p); }},
       {"measurements.csv", acoustics::format_measurements_csv(rows),
        [](const std::string& p) { (void)acoustics::read_measurements_csv(p); }},
       {"calibration.csv", calib_csv, [&](const std::string& p) { (void)calib::read_measurements(p, chain, 2); }},

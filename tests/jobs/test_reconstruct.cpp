@@ -143,9 +143,8 @@ TEST(ScanReconstruct, FindsTheHandEyeFileScanRunWroteElseRefuses) {
     f.index = int(k);
     write_frame(frames, f);
   }
-  nlohmann::json he = {{"T_flange_camera", to_rows(X)},
-                       {"prior_sigma_translation_m", 0.0007},
-                       {"prior_sigma_rotation_rad", 0.003}};
+  nlohmann::json he = {
+      {"T_flange_camera", to_rows(X)}, {"prior_sigma_translation_m", 0.0007}, {"prior_sigma_rotation_rad", 0.003}};
   write_file_atomic(run_out + "/handeye.json", he.dump());
   jobs::ScanReconstructJob job;
   job.frames = frames;
@@ -173,8 +172,10 @@ TEST(ScanReconstruct, FindsTheHandEyeFileScanRunWroteElseRefuses) {
   // On purpose: --handeye identity.
   job.handeye = "identity";
   const auto k = jobs::run_scan_reconstruct(job);
-  EXPECT_LT((from_rows(k["T_flange_camera"].get<std::vector<std::vector<double>>>()).matrix() -
-             Eigen::Matrix4d::Identity()).norm(), 1e-15);
+  EXPECT_LT(
+      (from_rows(k["T_flange_camera"].get<std::vector<std::vector<double>>>()).matrix() - Eigen::Matrix4d::Identity())
+          .norm(),
+      1e-15);
   fs::remove_all(run_out);
   fs::remove_all(copy);
 }

@@ -69,9 +69,9 @@ TEST(RunStages, CellStagePlansAndRunsACampaignWithTheCalibratedRobot) {
   // The ring campaign: every waypoint accounted for, measured ones on disk.
   const int n = cell.campaign["total"].get<int>();
   EXPECT_EQ(n, 24);
-  EXPECT_EQ(cell.campaign["measured"].get<int>() + cell.campaign["skipped"].get<int>() +
-                cell.campaign["failed"].get<int>(),
-            n);
+  EXPECT_EQ(
+      cell.campaign["measured"].get<int>() + cell.campaign["skipped"].get<int>() + cell.campaign["failed"].get<int>(),
+      n);
   EXPECT_GT(cell.campaign["measured"].get<int>(), 0);
   EXPECT_TRUE(fs::exists(out / "campaign" / "journal"));
   EXPECT_TRUE(fs::exists(out / "cell" / "reachability.svg"));

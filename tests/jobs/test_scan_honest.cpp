@@ -20,8 +20,8 @@
 #include "metrobot/jobs/scan_jobs.hpp"
 #include "metrobot/robot/kinematics.hpp"
 #include "metrobot/robot/robot_model.hpp"
-#include "metrobot/scan/fusion.hpp"
 #include "metrobot/scan/frame_io.hpp"
+#include "metrobot/scan/fusion.hpp"
 #include "metrobot/scan/objects.hpp"
 
 namespace fs = std::filesystem;
@@ -60,8 +60,9 @@ TEST(ScanPriors, FollowFromTheConfiguration) {
   const fs::path d = temp_dir("cal");
   fs::create_directories(d);
   fs::copy_file(panda, d / "calibrated.urdf");
-  write_file_atomic((d / "calibration.json").string(),
-                    R"({"validation": {"after": {"rms_mm": 0.3}}, "identification": {"calibration_rms_after_mm": 0.2}})");
+  write_file_atomic(
+      (d / "calibration.json").string(),
+      R"({"validation": {"after": {"rms_mm": 0.3}}, "identification": {"calibration_rms_after_mm": 0.2}})");
   const jobs::ModelError cal = jobs::believed_model_error(cfg, (d / "calibrated.urdf").string(), 0.5);
   EXPECT_DOUBLE_EQ(cal.translation_m, 0.3e-3);
   const jobs::RegistrationPriors tight = jobs::registration_priors(cfg, cal, 0.2e-3, 0.4e-3);
@@ -97,7 +98,8 @@ TEST(ScanRun, RobotNoiseIsOnByDefaultInTheRecordedPoses) {
   const KinematicChain chain = model.chain(jobs::default_tool_link(model), "", "panda");
   double s2 = 0, r2 = 0;
   for (const auto& f : frames) {
-    const Iso3 fk = forward_kinematics(chain, Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())));
+    const Iso3 fk =
+        forward_kinematics(chain, Eigen::Map<const Eigen::VectorXd>(f.q_rad.data(), Eigen::Index(f.q_rad.size())));
     s2 += (f.T_base_flange.translation() - fk.translation()).squaredNorm();
     r2 += rotation_log(f.T_base_flange.linear() * fk.linear().transpose()).squaredNorm();
   }
@@ -145,8 +147,8 @@ TEST(ScanRun, AllViewsUnreachableSaysWhichAndWhy) {
 // finds a partial, displaced view of the bunny without a start; a cloud of
 // another object is reported as a failure, not as a pose.
 TEST(ScanObjectPose, GlobalRegistrationWithoutAStart) {
-  const scan::TriMesh bunny =
-      scan::scaled_to_size(scan::reference_object("bunny", "object.mesh", jobs::find_data_file("objects/bunny.ply")), 0.1);
+  const scan::TriMesh bunny = scan::scaled_to_size(
+      scan::reference_object("bunny", "object.mesh", jobs::find_data_file("objects/bunny.ply")), 0.1);
   Rng rng(3);
   const scan::Cloud ref = scan::sample_surface_points(bunny, 20000, rng);
   const Iso3 T_true = make_transform(Vec3(0.45, -0.05, 0.12), Vec3(0.1, -0.2, 1.9));

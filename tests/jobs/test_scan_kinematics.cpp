@@ -30,7 +30,8 @@ struct Outcome {
 };
 
 Outcome scan_with(const std::string& believed, const std::string& truth, const fs::path& dir) {
-  jobs::ScanRunConfig cfg = jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
+  jobs::ScanRunConfig cfg =
+      jobs::ScanRunConfig::from_yaml(std::string(METROBOT_SOURCE_DIR) + "/examples/scan-bunny.yaml");
   cfg.robot = believed;
   cfg.true_robot = truth;
   cfg.evaluation_samples = 30000;
@@ -44,9 +45,14 @@ Outcome scan_with(const std::string& believed, const std::string& truth, const f
     used += e["used"].get<bool>();
   }
   EXPECT_TRUE(j["object_pose"]["ok"].get<bool>()) << believed;
-  return {s["kinematic_model_error_rms_m"].get<double>(), s["handeye_error_model_equivalent_translation_m"].get<double>(),
-          s["camera_position_rms_error_kinematic_m"].get<double>(), s["object_pose_error_m"].get<double>(),
-          s["chamfer_m"].get<double>(), s["fscore_0_5mm"].get<double>(), used, edges,
+  return {s["kinematic_model_error_rms_m"].get<double>(),
+          s["handeye_error_model_equivalent_translation_m"].get<double>(),
+          s["camera_position_rms_error_kinematic_m"].get<double>(),
+          s["object_pose_error_m"].get<double>(),
+          s["chamfer_m"].get<double>(),
+          s["fscore_0_5mm"].get<double>(),
+          used,
+          edges,
           j["registration_priors"]["translation_m"].get<double>()};
 }
 }  // namespace
@@ -79,10 +85,11 @@ TEST(ScanKinematics, CalibratedModelRemovesTheKinematicErrorFromTheScan) {
   const Outcome cal = scan_with((dir / "cal" / "calibrated.urdf").string(), truth, dir / "calibrated");
   const Outcome ideal = scan_with(truth, truth, dir / "ideal");
   for (auto [name, o] : {std::pair{"nominal", nom}, std::pair{"calibrated", cal}, std::pair{"truth", ideal}})
-    std::printf("%-10s model error %.3f mm RMS, hand-eye %.3f mm, camera (kinematic) %.3f mm RMS, object %.3f mm, "
-                "Chamfer %.3f mm, F@0.5mm %.3f, prior %.3f mm, ICP edges %d of %d\n",
-                name, 1e3 * o.model_error_m, 1e3 * o.handeye_m, 1e3 * o.camera_m, 1e3 * o.object_m, 1e3 * o.chamfer_m,
-                o.f05, 1e3 * o.prior_m, o.edges_used, o.edges);
+    std::printf(
+        "%-10s model error %.3f mm RMS, hand-eye %.3f mm, camera (kinematic) %.3f mm RMS, object %.3f mm, "
+        "Chamfer %.3f mm, F@0.5mm %.3f, prior %.3f mm, ICP edges %d of %d\n",
+        name, 1e3 * o.model_error_m, 1e3 * o.handeye_m, 1e3 * o.camera_m, 1e3 * o.object_m, 1e3 * o.chamfer_m, o.f05,
+        1e3 * o.prior_m, o.edges_used, o.edges);
   // The nominal model is millimetres off at the views; the calibrated one is
   // at the level of the cell survey that places the base (tracker noise
   // 0.2 mm per marker, 16 configurations): believing the truth itself leaves

@@ -4,8 +4,8 @@
 // campaign runner, then reconstruction and metrics in the robot frame.
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -65,13 +65,14 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   EXPECT_GT(floor, 0.15e-3);
   EXPECT_LT(floor, 0.30e-3);
   EXPECT_LT(chamfer - floor, 0.06e-3);
-  std::printf("bunny ring: Chamfer %.4f mm, F@0.5mm %.3f, F@1mm %.3f, hand-eye used %.3f mm / %.3f mrad, "
-              "camera RMS error kinematic %.3f mm -> registered %.3f mm, object pose error %.3f mm; %.1f s\n",
-              chamfer * 1e3, f05, s["fscore_1mm"].get<double>(), s["handeye_error_used_translation_m"].get<double>() * 1e3,
-              s["handeye_error_used_rotation_rad"].get<double>() * 1e3,
-              j["camera_position_rms_error_m"]["kinematic"].get<double>() * 1e3,
-              j["camera_position_rms_error_m"]["registered"].get<double>() * 1e3,
-              j["object_pose"]["error_translation_m"].get<double>() * 1e3, j["time_s"].get<double>());
+  std::printf(
+      "bunny ring: Chamfer %.4f mm, F@0.5mm %.3f, F@1mm %.3f, hand-eye used %.3f mm / %.3f mrad, "
+      "camera RMS error kinematic %.3f mm -> registered %.3f mm, object pose error %.3f mm; %.1f s\n",
+      chamfer * 1e3, f05, s["fscore_1mm"].get<double>(), s["handeye_error_used_translation_m"].get<double>() * 1e3,
+      s["handeye_error_used_rotation_rad"].get<double>() * 1e3,
+      j["camera_position_rms_error_m"]["kinematic"].get<double>() * 1e3,
+      j["camera_position_rms_error_m"]["registered"].get<double>() * 1e3,
+      j["object_pose"]["error_translation_m"].get<double>() * 1e3, j["time_s"].get<double>());
   std::printf("timing: %s\n", j["timing"].dump().c_str());
   EXPECT_EQ(j["campaign"]["measured"].get<int>(), 10);
   // Issue 10.3: the calibration target stands where the user believes it is
@@ -79,7 +80,8 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   // the calibration finds where it really stood.
   const auto& cal = j["handeye"]["calibration"];
   std::printf("calibration target: %.2f mm from where it was believed, estimate %.3f mm from the truth\n",
-              1e3 * cal["target_offset_from_believed_m"].get<double>(), 1e3 * cal["target_error_vs_truth_m"].get<double>());
+              1e3 * cal["target_offset_from_believed_m"].get<double>(),
+              1e3 * cal["target_error_vs_truth_m"].get<double>());
   EXPECT_GT(cal["target_offset_from_believed_m"].get<double>(), 1e-3);
   EXPECT_LT(cal["target_offset_from_believed_m"].get<double>(), 15e-3);
   EXPECT_LT(cal["target_error_vs_truth_m"].get<double>(), 1e-3);
@@ -89,8 +91,10 @@ TEST(ScanRun, BunnyRingAfterHandEyeCalibration) {
   for (const char* f : {"mesh.ply", "cloud.ply", "poses.csv", "report.json", "report.html", "config.json"})
     EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
   EXPECT_TRUE(fs::exists(fs::path(dir) / "campaign" / "journal.jsonl"));
-  if (std::getenv("METROBOT_KEEP_SCAN_RUN")) std::printf("kept %s\n", dir.c_str());
-  else fs::remove_all(dir);
+  if (std::getenv("METROBOT_KEEP_SCAN_RUN"))
+    std::printf("kept %s\n", dir.c_str());
+  else
+    fs::remove_all(dir);
   // The same scan without the hand-eye calibration (2 mm / 4.5 mrad off):
   // registration keeps the shape but not the position, so the target is missed.
   const std::string dir2 = temp_dir("bunny_uncal");
@@ -152,7 +156,8 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
   const auto full = jobs::run_scan_campaign(cfg, dir);
   const fs::path cdir = fs::path(dir) / "campaign";
   std::map<std::string, std::string> hashes;
-  for (const auto& f : fs::directory_iterator(cdir / "data")) hashes[f.path().filename().string()] = sha256_file(f.path().string());
+  for (const auto& f : fs::directory_iterator(cdir / "data"))
+    hashes[f.path().filename().string()] = sha256_file(f.path().string());
   ASSERT_EQ(hashes.size(), 20u);
   // The kill: the journal up to the 4th "measured" event, then a torn line;
   // the frames of later waypoints gone, one partial temp file left.
@@ -181,7 +186,8 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
   { std::ofstream(cdir / "data" / ".frame_000009.json.tmp.1234.abc") << "{\"half"; }
   std::map<std::string, fs::file_time_type> kept_mtime;  // frames that must not be rendered again
   for (const auto& f : fs::directory_iterator(cdir / "data"))
-    if (f.path().filename().string()[0] != '.') kept_mtime[f.path().filename().string()] = fs::last_write_time(f.path());
+    if (f.path().filename().string()[0] != '.')
+      kept_mtime[f.path().filename().string()] = fs::last_write_time(f.path());
   ASSERT_EQ(kept_mtime.size(), 8u);
 
   const auto resumed = jobs::run_scan_campaign(cfg, dir);
@@ -196,7 +202,8 @@ TEST(ScanRun, ResumeAfterAKillGivesTheUninterruptedResult) {
     EXPECT_EQ(sha256_file(f.path().string()), hashes[name]) << name;
   }
   EXPECT_EQ(files, 20);
-  for (const auto& [name, t] : kept_mtime) EXPECT_EQ(fs::last_write_time(cdir / "data" / name), t) << name << " re-rendered";
+  for (const auto& [name, t] : kept_mtime)
+    EXPECT_EQ(fs::last_write_time(cdir / "data" / name), t) << name << " re-rendered";
   expect_same_summary(resumed["summary"], full["summary"]);
   // One measured event per waypoint in the whole journal.
   std::map<int, int> per_waypoint;

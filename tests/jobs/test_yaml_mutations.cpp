@@ -67,8 +67,10 @@ bool is_number(const YAML::Node& n) {
 }
 
 void replace(Slot& s, const YAML::Node& with) {
-  if (s.key.empty()) s.parent[s.index] = with;
-  else s.parent[s.key] = with;
+  if (s.key.empty())
+    s.parent[s.index] = with;
+  else
+    s.parent[s.key] = with;
 }
 
 /// One seeded mutation of `text`; `what` describes it.
@@ -88,7 +90,7 @@ std::string mutate(const std::string& text, std::mt19937& rng, std::string& what
     what = "unchanged (no node)";
     return text;
   }
-  static const std::vector<std::string> bad_numbers = {".nan", ".inf", "-.inf", "1e308", "-1e308", "1e-308",
+  static const std::vector<std::string> bad_numbers = {".nan", ".inf", "-.inf", "1e308",      "-1e308", "1e-308",
                                                        "text", "0",    "-1",    "2147483648", "1e9"};
   // pick a slot of the right kind when there is one
   for (int attempt = 0; attempt < 50; ++attempt) {

@@ -101,8 +101,8 @@ TEST(CalibrationSummaries, CompensationOfTheNominalRobotReachesItsOwnPoses) {
   Eigen::VectorXd q1(7), q2(7);
   q1 << 0, -0.785, 0, -2.356, 0, 1.571, 0.785;
   q2 << 0.1, -0.5, 0.2, -2.0, 0.1, 1.4, 0.5;
-  const CsvTable t = table({"q1", "q2", "q3", "q4", "q5", "q6", "q7"},
-                           {std::vector<double>(q1.data(), q1.data() + 7), std::vector<double>(q2.data(), q2.data() + 7)});
+  const CsvTable t = table({"q1", "q2", "q3", "q4", "q5", "q6", "q7"}, {std::vector<double>(q1.data(), q1.data() + 7),
+                                                                        std::vector<double>(q2.data(), q2.data() + 7)});
   EXPECT_FALSE(compensation_pose_mode(t, "t.csv", 7));
   const CompensationTargets targets = read_compensation_targets(t, "t.csv", p.chain, &p.chain);
   ASSERT_EQ(targets.targets.size(), 2u);
@@ -116,8 +116,10 @@ TEST(CalibrationSummaries, CompensationOfTheNominalRobotReachesItsOwnPoses) {
   EXPECT_EQ(s.to_json()["targets"].get<int>(), 2);
 
   // A pose 4 m away is refused with its row and line; a bad quaternion names its line.
-  const CsvTable far = table({"x", "y", "z", "qx", "qy", "qz", "qw"}, {{0.4, 0.1, 0.5, 1, 0, 0, 0}, {3, 3, 3, 1, 0, 0, 0}});
-  const CompensateSummary f = compensate_targets(p.chain, read_compensation_targets(far, "p.csv", p.chain, nullptr), {}, rng);
+  const CsvTable far =
+      table({"x", "y", "z", "qx", "qy", "qz", "qw"}, {{0.4, 0.1, 0.5, 1, 0, 0, 0}, {3, 3, 3, 1, 0, 0, 0}});
+  const CompensateSummary f =
+      compensate_targets(p.chain, read_compensation_targets(far, "p.csv", p.chain, nullptr), {}, rng);
   EXPECT_EQ(f.reached, 1);
   ASSERT_EQ(f.failed.size(), 1u);
   EXPECT_EQ(f.failed[0].row, 2);

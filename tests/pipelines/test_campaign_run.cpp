@@ -139,7 +139,8 @@ TEST(CampaignRunStage, RunsEveryReachableWaypointOnTheSimulatedHardware) {
   }
   dev::DriverConfig driver = cfg.driver;
   driver.q_start = plan.home;
-  Hardware hw{dev::make_driver(cfg.driver_type, driver, testutil::panda()), dev::make_device(cfg.device_type, cfg.device)};
+  Hardware hw{dev::make_driver(cfg.driver_type, driver, testutil::panda()),
+              dev::make_device(cfg.device_type, cfg.device)};
   exec::Journal journal(dir);
   const CampaignRunSummary s = execute_campaign(cfg, plan, hw, journal, dir, "started", {{"note", 1}}, nullptr);
   EXPECT_EQ(s.exit_status, kCampaignFinished);
@@ -167,7 +168,8 @@ TEST(CampaignRunStage, EveryCampaignExampleRoundTripsThroughTheEffectiveConfig) 
     first.id = e.path().stem().string();
     first = config::read_config(parse_yaml(testutil::slurp(path), path), path, first);
     const std::string written = config::write_config(first);
-    const CampaignConfig second = config::read_config(parse_yaml(written, "effective.yaml"), "effective.yaml", CampaignConfig{});
+    const CampaignConfig second =
+        config::read_config(parse_yaml(written, "effective.yaml"), "effective.yaml", CampaignConfig{});
     EXPECT_EQ(config::write_config(second), written) << name;
     EXPECT_EQ(second.id, first.id) << name;
     EXPECT_EQ(second.seed, first.seed) << name;

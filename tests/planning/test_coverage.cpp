@@ -75,7 +75,8 @@ TEST(Coverage, TheChoiceCoversTheRingWithFourSetups) {
   for (int i = 0; i < 360; ++i) {
     const double theta = p.candidate_angles_rad[size_t(p.setups[size_t(p.setup_of_point[size_t(i)])])];
     double best = 1e9;
-    for (int s : p.setups) best = std::min(best, std::abs(std::remainder(deg(i) + p.candidate_angles_rad[size_t(s)], 2 * M_PI)));
+    for (int s : p.setups)
+      best = std::min(best, std::abs(std::remainder(deg(i) + p.candidate_angles_rad[size_t(s)], 2 * M_PI)));
     EXPECT_NEAR(std::abs(std::remainder(deg(i) + theta, 2 * M_PI)), best, 1e-12) << i;
   }
   o.max_setups = 3;

@@ -87,8 +87,8 @@ TEST(Environment, BadInputNamesLineAndField) {
 TEST(Environment, LoadsMeshesWithAssimp) {
   fs::path dir = fs::temp_directory_path() / "metrobot_plan_mesh";
   write_cube_stl(dir, 0.2);
-  auto env = Environment::from_yaml_string("objects:\n  - type: mesh\n    file: cube.stl\n    pose: [0.5, 0, 0, 0, 0, 0]\n",
-                                           "cell.yaml", dir.string());
+  auto env = Environment::from_yaml_string(
+      "objects:\n  - type: mesh\n    file: cube.stl\n    pose: [0.5, 0, 0, 0, 0, 0]\n", "cell.yaml", dir.string());
   ASSERT_EQ(env.objects.size(), 1u);
   EXPECT_EQ(env.objects[0].mesh.triangles.size(), 12u);
   EXPECT_NEAR((mesh_max(env.objects[0].mesh) - Vec3(0.2, 0.2, 0.2)).norm(), 0.0, 1e-6);
@@ -102,8 +102,9 @@ TEST(CollisionWorld, ObstaclesTableContactAndBorders) {
   EXPECT_FALSE(CollisionWorld(p.robot, p.chain, Environment{}).in_collision(q));
   // A small box exactly at the wrist collides, and the contact names the parties.
   Environment env = Environment::from_yaml_string(
-      fmt::format("objects:\n  - name: probe\n    type: box\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.05, 0.05, 0.05]\n",
-                  wrist.x(), wrist.y(), wrist.z()),
+      fmt::format(
+          "objects:\n  - name: probe\n    type: box\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.05, 0.05, 0.05]\n",
+          wrist.x(), wrist.y(), wrist.z()),
       "cell.yaml");
   CollisionWorld w(p.robot, p.chain, env);
   Contact c;
@@ -111,22 +112,26 @@ TEST(CollisionWorld, ObstaclesTableContactAndBorders) {
   EXPECT_NE(c.describe().find("object probe"), std::string::npos);
   // Moved 0.4 m away it is free, and the reported distance is consistent.
   Environment far = Environment::from_yaml_string(
-      fmt::format("objects:\n  - name: probe\n    type: box\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.05, 0.05, 0.05]\n",
-                  wrist.x(), wrist.y() + 0.4, wrist.z()),
+      fmt::format(
+          "objects:\n  - name: probe\n    type: box\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.05, 0.05, 0.05]\n",
+          wrist.x(), wrist.y() + 0.4, wrist.z()),
       "cell.yaml");
   CollisionWorld wf(p.robot, p.chain, far);
   EXPECT_FALSE(wf.in_collision(q));
   EXPECT_GT(wf.environment_distance(q), 0.1);
   EXPECT_LT(wf.environment_distance(q), 0.4);
   // The table under the base: allowed contact for the base only.
-  const char* table = "objects:\n  - name: table\n    type: box\n    pose: [0, 0, -0.02, 0, 0, 0]\n    size: [1, 1, 0.05]\n";
+  const char* table =
+      "objects:\n  - name: table\n    type: box\n    pose: [0, 0, -0.02, 0, 0, 0]\n    size: [1, 1, 0.05]\n";
   EXPECT_TRUE(CollisionWorld(p.robot, p.chain, Environment::from_yaml_string(table, "t.yaml")).in_collision(q));
-  EXPECT_FALSE(CollisionWorld(p.robot, p.chain,
-                              Environment::from_yaml_string(std::string(table) + "    allowed_base_contact: true\n", "t.yaml"))
-                   .in_collision(q));
+  EXPECT_FALSE(
+      CollisionWorld(p.robot, p.chain,
+                     Environment::from_yaml_string(std::string(table) + "    allowed_base_contact: true\n", "t.yaml"))
+          .in_collision(q));
   // A border (half-space) through the wrist height forbids everything below it.
   Environment border = Environment::from_yaml_string(
-      fmt::format("objects:\n  - name: ceiling\n    type: border\n    pose: [0, 0, {}, 3.14159265358979, 0, 0]\n", wrist.z()),
+      fmt::format("objects:\n  - name: ceiling\n    type: border\n    pose: [0, 0, {}, 3.14159265358979, 0, 0]\n",
+                  wrist.z()),
       "b.yaml");  // normal pointing down: the space above the plane is forbidden
   EXPECT_TRUE(CollisionWorld(p.robot, p.chain, border).in_collision(q));
 }
@@ -190,7 +195,7 @@ TEST(Trajectories, RingsCircleLineAndMesh) {
   for (const auto& p : mesh) {
     const Vec3 x = p.T_base_sensor.translation();
     const Vec3 c(0.1, 0.1, 0.1);
-    EXPECT_NEAR((x - c).norm(), std::sqrt(3.0) * 0.1 + 0.05, 1e-6);            // offset outward
+    EXPECT_NEAR((x - c).norm(), std::sqrt(3.0) * 0.1 + 0.05, 1e-6);                     // offset outward
     EXPECT_NEAR(p.T_base_sensor.linear().col(2).dot((c - x).normalized()), 1.0, 1e-6);  // inward normal
   }
 }
@@ -237,8 +242,9 @@ TEST(MotionPlanner, AvoidsAnObstacleAndTheResultIsDenselyValid) {
   // A post in front of the robot blocks the straight joint-space swing.
   const Vec3 mid = forward_kinematics(p.chain, p.home()).translation();
   Environment env = Environment::from_yaml_string(
-      fmt::format("objects:\n  - name: post\n    type: cylinder\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.06, 0.5]\n",
-                  mid.x(), mid.y(), mid.z()),
+      fmt::format(
+          "objects:\n  - name: post\n    type: cylinder\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.06, 0.5]\n",
+          mid.x(), mid.y(), mid.z()),
       "cell.yaml");
   CollisionWorld world(p.robot, p.chain, env);
   ASSERT_FALSE(world.in_collision(a));

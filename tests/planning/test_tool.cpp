@@ -21,7 +21,8 @@ const std::string kData = METROBOT_DATA_DIR;
 // Closed cube [-s/2, s/2]^2 x [0, s] (outward normals), ASCII STL.
 std::string cube_stl(double s) {
   TriMesh m;
-  for (int i = 0; i < 8; ++i) m.vertices_m.emplace_back(i & 1 ? s / 2 : -s / 2, i & 2 ? s / 2 : -s / 2, i & 4 ? s : 0.0);
+  for (int i = 0; i < 8; ++i)
+    m.vertices_m.emplace_back(i & 1 ? s / 2 : -s / 2, i & 2 ? s / 2 : -s / 2, i & 4 ? s : 0.0);
   const int t[12][3] = {{0, 3, 1}, {0, 2, 3}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
                         {1, 3, 7}, {1, 7, 5}, {3, 2, 6}, {3, 6, 7}, {2, 0, 4}, {2, 4, 6}};
   for (auto& tri : t) m.triangles.push_back({tri[0], tri[1], tri[2]});
@@ -75,8 +76,9 @@ TEST(Tool, RobotWithToolUrdfPlacesTheTcpAndTheToolCollides) {
   const Iso3 F = forward_kinematics(c_flange, q);
   const Vec3 p = F * Vec3(0, 0, 0.068);
   Environment env = Environment::from_yaml_string(
-      fmt::format("objects:\n  - name: probe_target\n    type: sphere\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.01]\n",
-                  p.x(), p.y(), p.z()),
+      fmt::format(
+          "objects:\n  - name: probe_target\n    type: sphere\n    pose: [{}, {}, {}, 0, 0, 0]\n    size: [0.01]\n",
+          p.x(), p.y(), p.z()),
       "cell.yaml");
   EXPECT_FALSE(CollisionWorld(robot, c_flange, env).in_collision(q));
   Contact c;

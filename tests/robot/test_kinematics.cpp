@@ -162,6 +162,6 @@ TEST(SelfCollision, HomeIsFreeAndFoldedArmCollides) {
       EXPECT_GT(checker.min_distance(q), 0.0);
     }
   }
-  EXPECT_GT(colliding, 5);   // random configurations do fold the arm onto itself
+  EXPECT_GT(colliding, 5);  // random configurations do fold the arm onto itself
   EXPECT_LT(colliding, 250);
 }

@@ -3,9 +3,9 @@
 
 #include <chrono>
 #include <cmath>
-#include <tuple>
 #include <cstdio>
 #include <numeric>
+#include <tuple>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/scan/camera.hpp"
@@ -39,7 +39,9 @@ TEST(Raycast, HitsMatchAnalyticSphereAndClosestPointIsExact) {
   MeshBvh bvh(make_sphere(R, 5));
   double sag = 0;  // largest depth of a facet below the sphere (at its centroid)
   for (const auto& t : bvh.mesh().triangles)
-    sag = std::max(sag, R - ((bvh.mesh().vertices_m[t[0]] + bvh.mesh().vertices_m[t[1]] + bvh.mesh().vertices_m[t[2]]) / 3).norm());
+    sag = std::max(
+        sag,
+        R - ((bvh.mesh().vertices_m[t[0]] + bvh.mesh().vertices_m[t[1]] + bvh.mesh().vertices_m[t[2]]) / 3).norm());
   EXPECT_LT(sag, 2e-5);
   Rng rng(3);
   std::normal_distribution<double> g;
@@ -69,7 +71,8 @@ TEST(Raycast, HitsMatchAnalyticSphereAndClosestPointIsExact) {
     double best = 1e9;
     const auto& m = bvh.mesh();
     for (const auto& t : m.triangles)
-      best = std::min(best, (closest_point_on_triangle(p, m.vertices_m[t[0]], m.vertices_m[t[1]], m.vertices_m[t[2]]) - p).norm());
+      best = std::min(
+          best, (closest_point_on_triangle(p, m.vertices_m[t[0]], m.vertices_m[t[1]], m.vertices_m[t[2]]) - p).norm());
     EXPECT_NEAR(c.distance_m, best, 1e-12);
     EXPECT_NEAR(c.distance_m, std::abs(p.norm() - R), sag + 1e-12);
   }
@@ -220,8 +223,8 @@ TEST(DepthCamera, SphereDepthMatchesAnalyticIntersectionAndSilhouette) {
         ++inside;
       }
     }
-  std::printf("sphere R = %.3f m at %.3f m: %d interior pixels, max depth error %.2e m; silhouette agreement %d/%d\n", R,
-              D, inside, max_err, agree, total);
+  std::printf("sphere R = %.3f m at %.3f m: %d interior pixels, max depth error %.2e m; silhouette agreement %d/%d\n",
+              R, D, inside, max_err, agree, total);
   EXPECT_GT(inside, 1000);
   EXPECT_LT(max_err, 1e-5);
   EXPECT_GE(agree, total - 40);  // only pixels straddling the limb may differ
@@ -324,5 +327,6 @@ TEST(DepthCamera, SameSeedSameFrameAndBackProjectionInvertsProjection) {
   const DepthFrame f = render(ideal, bvh, Iso3::Identity(), c);
   const Cloud cloud = back_project(f);
   ASSERT_GT(cloud.points_m.size(), 100u);
-  for (const auto& p : cloud.points_m) EXPECT_NEAR((p - Vec3(0.01, -0.02, 0.3)).norm(), 0.05, 1.5e-5);  // facet sagitta (s = 5) ~1.2e-5
+  for (const auto& p : cloud.points_m)
+    EXPECT_NEAR((p - Vec3(0.01, -0.02, 0.3)).norm(), 0.05, 1.5e-5);  // facet sagitta (s = 5) ~1.2e-5
 }

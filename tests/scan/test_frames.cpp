@@ -61,7 +61,8 @@ TEST(FrameIo, RoundTripIsLosslessAndSortedByIndex) {
   ASSERT_EQ(back.size(), 3u);
   for (int i = 0; i < 3; ++i) {
     const DepthFrame& b = back[i];
-    const DepthFrame& a = *std::find_if(frames.begin(), frames.end(), [&](const DepthFrame& f) { return f.index == i; });
+    const DepthFrame& a =
+        *std::find_if(frames.begin(), frames.end(), [&](const DepthFrame& f) { return f.index == i; });
     EXPECT_EQ(b.index, i);
     EXPECT_EQ(b.depth_m, a.depth_m);  // bit-exact
     EXPECT_EQ(b.q_rad, a.q_rad);

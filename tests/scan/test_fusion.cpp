@@ -82,9 +82,10 @@ TEST(Fusion, TsdfOfSphereHasVerticesAtRadius) {
   }
   const double nv = double(res.mesh.vertices_m.size());
   const double bias = sum / nv, rms = std::sqrt(sum2 / nv);
-  std::printf("TSDF sphere: %zu vertices, %zu triangles, radial error mean %.4f mm, RMS %.4f mm, max %.4f mm, "
-              "%.2f s\n",
-              res.mesh.vertices_m.size(), res.mesh.triangles.size(), bias * 1e3, rms * 1e3, worst * 1e3, res.time_s);
+  std::printf(
+      "TSDF sphere: %zu vertices, %zu triangles, radial error mean %.4f mm, RMS %.4f mm, max %.4f mm, "
+      "%.2f s\n",
+      res.mesh.vertices_m.size(), res.mesh.triangles.size(), bias * 1e3, rms * 1e3, worst * 1e3, res.time_s);
   EXPECT_LT(std::abs(bias), 5e-5);
   EXPECT_LT(rms, sigma);
   EXPECT_LT(worst, 1e-3);

@@ -41,10 +41,11 @@ TEST(Metrics, SphereWithKnownRadialOffsetGivesThatAccuracyAndChamfer) {
   o.align = false;
   const EvaluationResult r = evaluate_reconstruction(pts, ref, o);
   const QualityMetrics& q = r.absolute;
-  std::printf("offset %.3f mm: accuracy mean %.5f median %.5f p95 %.5f mm; completeness mean %.5f p95 %.5f mm; "
-              "Chamfer %.5f mm; Hausdorff95 %.5f mm\n",
-              1e3 * d, 1e3 * q.accuracy.mean_m, 1e3 * q.accuracy.median_m, 1e3 * q.accuracy.p95_m,
-              1e3 * q.completeness.mean_m, 1e3 * q.completeness.p95_m, 1e3 * q.chamfer_m, 1e3 * q.hausdorff95_m);
+  std::printf(
+      "offset %.3f mm: accuracy mean %.5f median %.5f p95 %.5f mm; completeness mean %.5f p95 %.5f mm; "
+      "Chamfer %.5f mm; Hausdorff95 %.5f mm\n",
+      1e3 * d, 1e3 * q.accuracy.mean_m, 1e3 * q.accuracy.median_m, 1e3 * q.accuracy.p95_m, 1e3 * q.completeness.mean_m,
+      1e3 * q.completeness.p95_m, 1e3 * q.chamfer_m, 1e3 * q.hausdorff95_m);
   EXPECT_NEAR(q.accuracy.mean_m, d, 1e-12);
   EXPECT_NEAR(q.accuracy.median_m, d, 1e-12);
   EXPECT_NEAR(q.accuracy.p95_m, d, 1e-12);
@@ -80,12 +81,13 @@ TEST(Metrics, TranslatedCopyShowsTheTranslationAbsolutelyAndNothingAfterAlignmen
   o.reference_samples = 60000;
   const EvaluationResult r = evaluate_reconstruction(moved, ref, o);
   const EvaluationResult r0 = evaluate_reconstruction(s.points_m, ref, o);
-  std::printf("translated by %.3f mm: absolute accuracy %.4f mm (expected mean |t.n| %.4f), Chamfer %.4f mm; aligned "
-              "accuracy %.2e mm, Chamfer %.4f mm (untranslated %.4f); recovered t = (%.5f, %.5f, %.5f) mm\n",
-              1e3 * t.norm(), 1e3 * r.absolute.accuracy.mean_m, 1e3 * expected, 1e3 * r.absolute.chamfer_m,
-              1e3 * r.aligned.accuracy.mean_m, 1e3 * r.aligned.chamfer_m, 1e3 * r0.absolute.chamfer_m,
-              -1e3 * r.T_reference_reconstruction.translation().x(), -1e3 * r.T_reference_reconstruction.translation().y(),
-              -1e3 * r.T_reference_reconstruction.translation().z());
+  std::printf(
+      "translated by %.3f mm: absolute accuracy %.4f mm (expected mean |t.n| %.4f), Chamfer %.4f mm; aligned "
+      "accuracy %.2e mm, Chamfer %.4f mm (untranslated %.4f); recovered t = (%.5f, %.5f, %.5f) mm\n",
+      1e3 * t.norm(), 1e3 * r.absolute.accuracy.mean_m, 1e3 * expected, 1e3 * r.absolute.chamfer_m,
+      1e3 * r.aligned.accuracy.mean_m, 1e3 * r.aligned.chamfer_m, 1e3 * r0.absolute.chamfer_m,
+      -1e3 * r.T_reference_reconstruction.translation().x(), -1e3 * r.T_reference_reconstruction.translation().y(),
+      -1e3 * r.T_reference_reconstruction.translation().z());
   ASSERT_TRUE(r.has_aligned);
   EXPECT_NEAR(r.absolute.accuracy.mean_m, expected, 0.05 * expected);
   EXPECT_GT(r.absolute.accuracy.p95_m, 0.9e-3);
@@ -128,10 +130,11 @@ TEST(Metrics, HalfVisibleObjectIsCompleteOnlyOverTheObservedPart) {
   }
   const double frac = (1 - std::cos(lo)) / 2;
   const double seen = double(masked.observed_samples) / masked.reference_samples;
-  std::printf("half-visible sphere: observed fraction %.4f (analytic %.4f); recall@1mm masked %.4f, unmasked %.4f; "
-              "completeness mean masked %.4f mm, unmasked %.4f mm\n",
-              seen, frac, masked.absolute.fscores[1].recall, full.absolute.fscores[1].recall,
-              1e3 * masked.absolute.completeness.mean_m, 1e3 * full.absolute.completeness.mean_m);
+  std::printf(
+      "half-visible sphere: observed fraction %.4f (analytic %.4f); recall@1mm masked %.4f, unmasked %.4f; "
+      "completeness mean masked %.4f mm, unmasked %.4f mm\n",
+      seen, frac, masked.absolute.fscores[1].recall, full.absolute.fscores[1].recall,
+      1e3 * masked.absolute.completeness.mean_m, 1e3 * full.absolute.completeness.mean_m);
   EXPECT_TRUE(masked.masked);
   EXPECT_NEAR(seen, frac, 0.01);
   EXPECT_GT(masked.absolute.fscores[1].recall, 0.999);
@@ -168,10 +171,11 @@ TEST(Metrics, RenderedViewAgreesWithTheMask) {
   o.align = false;
   o.reference_samples = 40000;
   const EvaluationResult r = evaluate_reconstruction(pts, ref, o, &views);
-  std::printf("one rendered view of the composite: %zu points, observed %zu of %zu samples, accuracy max %.2e mm, "
-              "recall@1mm %.4f, precision@0.5mm %.4f\n",
-              pts.size(), r.observed_samples, r.reference_samples, 1e3 * r.absolute.accuracy.max_m,
-              r.absolute.fscores[1].recall, r.absolute.fscores[0].precision);
+  std::printf(
+      "one rendered view of the composite: %zu points, observed %zu of %zu samples, accuracy max %.2e mm, "
+      "recall@1mm %.4f, precision@0.5mm %.4f\n",
+      pts.size(), r.observed_samples, r.reference_samples, 1e3 * r.absolute.accuracy.max_m,
+      r.absolute.fscores[1].recall, r.absolute.fscores[0].precision);
   EXPECT_LT(r.absolute.accuracy.max_m, 1e-6);
   EXPECT_GT(r.absolute.fscores[1].recall, 0.98);
   EXPECT_LT(r.observed_samples, r.reference_samples * 6 / 10);

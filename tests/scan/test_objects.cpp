@@ -97,9 +97,10 @@ TEST(Objects, PlyRoundTripAndStlThroughOpen3d) {
   EXPECT_EQ(back.normals.size(), box.vertices_m.size());
   // ASCII with a quad (fanned into two triangles) and an extra element.
   const std::string a = tmp("quad.ply");
-  write_file_atomic(a, "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-                       "element face 1\nproperty list uchar int vertex_indices\nelement edge 1\nproperty int v1\n"
-                       "property int v2\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n0 1\n");
+  write_file_atomic(a,
+                    "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                    "element face 1\nproperty list uchar int vertex_indices\nelement edge 1\nproperty int v1\n"
+                    "property int v2\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n0 1\n");
   const PlyData q = read_ply(a);
   ASSERT_EQ(q.mesh.triangles.size(), 2u);
   EXPECT_NEAR(mesh_stats(q.mesh).area_m2, 1.0, 1e-12);
@@ -122,8 +123,9 @@ TEST(Objects, PlyRoundTripAndStlThroughOpen3d) {
 }
 
 TEST(Objects, MalformedFilesGiveFileLineErrors) {
-  const std::string hdr = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                          "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string hdr =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
   auto write = [&](const std::string& name, const std::string& text) {
     const std::string p = tmp(name);
     write_file_atomic(p, text);
@@ -151,8 +153,9 @@ TEST(Objects, MalformedFilesGiveFileLineErrors) {
   const std::string flat = write("flat.ply", hdr + "0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n");
   expect_input_error([&] { load_mesh(flat); }, "zero area");
   // A cloud (no faces) is not a reference mesh.
-  const std::string cloud = write("cloud.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                                               "property float z\nend_header\n0 0 0\n");
+  const std::string cloud = write("cloud.ply",
+                                  "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                  "property float z\nend_header\n0 0 0\n");
   expect_input_error([&] { load_mesh(cloud); }, "no triangles");
   expect_input_error([&] { load_mesh(tmp("x.xyz")); }, "not found");
   write("x.xyz", "1 2 3\n");

@@ -177,6 +177,6 @@ TEST(Registration, PoseGraphPriorsKeepAbsolutePosition) {
     used += e.used;
     loops += e.used && e.loop_closure;
   }
-  EXPECT_GE(used, n);      // every ring neighbour pair
-  EXPECT_GE(loops, 1);     // and loop closures beyond neighbours
+  EXPECT_GE(used, n);   // every ring neighbour pair
+  EXPECT_GE(loops, 1);  // and loop closures beyond neighbours
 }

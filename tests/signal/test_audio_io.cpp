@@ -1,10 +1,10 @@
 // WAV input through libsndfile: round trips and input errors.
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
-#include <vector>
-#include <type_traits>
 #include <filesystem>
-#include <unistd.h>
+#include <type_traits>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <sndfile.h>
@@ -36,9 +36,12 @@ void sf_write(const fs::path& p, int format, int rate, int channels, const std::
   ASSERT_NE(f, nullptr) << sf_strerror(nullptr);
   const sf_count_t frames = static_cast<sf_count_t>(inter.size() / static_cast<size_t>(channels));
   sf_count_t put = 0;
-  if constexpr (std::is_same_v<T, short>) put = sf_writef_short(f, inter.data(), frames);
-  else if constexpr (std::is_same_v<T, int>) put = sf_writef_int(f, inter.data(), frames);
-  else put = sf_writef_float(f, inter.data(), frames);
+  if constexpr (std::is_same_v<T, short>)
+    put = sf_writef_short(f, inter.data(), frames);
+  else if constexpr (std::is_same_v<T, int>)
+    put = sf_writef_int(f, inter.data(), frames);
+  else
+    put = sf_writef_float(f, inter.data(), frames);
   ASSERT_EQ(put, frames);
   sf_close(f);
 }
@@ -55,7 +58,8 @@ TEST(AudioIo, RoundTripInt16Int24FloatMultiChannel) {
     if (n == "PCM_16") {
       std::vector<short> q(want.size());
       for (size_t k = 0; k < q.size(); ++k) {
-        q[k] = static_cast<short>(std::lround(value(static_cast<int>(k) / channels, static_cast<int>(k) % channels) * 32767));
+        q[k] = static_cast<short>(
+            std::lround(value(static_cast<int>(k) / channels, static_cast<int>(k) % channels) * 32767));
         want[k] = q[k] / 32768.0;
       }
       sf_write(p, SF_FORMAT_PCM_16, rate, channels, q);
@@ -137,7 +141,7 @@ TEST(AudioIo, InputErrorsNameFileAndField) {
     EXPECT_NE(e.value().find("frame 700"), std::string::npos) << e.what();
   }
   EXPECT_THROW(check_recording(std::vector<double>(100, 0.0), "s.wav", 1), InputError);  // silent
-  EXPECT_THROW(check_recording({}, "e.wav", 1), InputError);                           // empty
+  EXPECT_THROW(check_recording({}, "e.wav", 1), InputError);                             // empty
   x[700] = x[701] = x[702] = 0.1;
   EXPECT_NO_THROW(check_recording(x, "a.wav", 1));
   fs::remove_all(d);

@@ -42,7 +42,8 @@ TEST(Farina, MatchesKnownResponseAt40dBSnrWithWeakNonlinearity) {
   ASSERT_EQ(d.status, SignalStatus::Ok);
   const auto freqs = log_frequencies(100, 10000, 301);
   auto truth = [&](double f) { return so.system.response(f, sp.sample_rate_hz); };
-  const auto e = band_error(freqs, [&](double f) { return d.linear.response(f); }, truth);
+  const auto e = band_error(
+      freqs, [&](double f) { return d.linear.response(f); }, truth);
   std::printf("farina, 40 dB SNR, a2 = 0.01, a3 = 0.005: max %.4f dB (at %.0f Hz), %.4f deg (at %.0f Hz)\n", e.max_db,
               e.worst_db_f, e.max_deg, e.worst_deg_f);
   EXPECT_LT(e.max_db, 0.1);
@@ -67,8 +68,10 @@ TEST(Farina, HarmonicSeparationRemovesDistortionFromTheLinearResponse) {
   ASSERT_EQ(d.status, SignalStatus::Ok);
   const auto freqs = log_frequencies(100, 10000, 301);
   auto truth = [&](double f) { return so.system.response(f, sp.sample_rate_hz); };
-  const auto sep = band_error(freqs, [&](double f) { return d.linear.response(f); }, truth);
-  const auto raw = band_error(freqs, [&](double f) { return d.unwindowed_response(f); }, truth);
+  const auto sep = band_error(
+      freqs, [&](double f) { return d.linear.response(f); }, truth);
+  const auto raw = band_error(
+      freqs, [&](double f) { return d.unwindowed_response(f); }, truth);
   std::printf("a2 = 0.1, noise-free: separated max %.5f dB / %.4f deg, not separated max %.4f dB / %.3f deg\n",
               sep.max_db, sep.max_deg, raw.max_db, raw.max_deg);
   EXPECT_LT(sep.max_db, 0.01);
@@ -117,9 +120,10 @@ TEST(Farina, HarmonicResponsesAtPredictedTimesWithPredictedAmplitudes) {
     p3 = std::max(p3, std::abs(std::arg(r3 / want3)) * 180 / M_PI);
     l4 = std::max(l4, std::abs(d.harmonics[2].response(f)));
   }
-  std::printf("harmonics: |H1| rel err %.2e, |H2| %.2e (phase %.3f deg), |H3| %.2e (phase %.3f deg), |H4| %.2e "
-              "(want 0); H2 peak at %+.1f samples, H3 at %+.1f samples of the prediction\n",
-              e1, e2, p2, e3, p3, l4, (h2.peak_time_s() - tau) * fs, (h3.peak_time_s() - tau) * fs);
+  std::printf(
+      "harmonics: |H1| rel err %.2e, |H2| %.2e (phase %.3f deg), |H3| %.2e (phase %.3f deg), |H4| %.2e "
+      "(want 0); H2 peak at %+.1f samples, H3 at %+.1f samples of the prediction\n",
+      e1, e2, p2, e3, p3, l4, (h2.peak_time_s() - tau) * fs, (h3.peak_time_s() - tau) * fs);
   EXPECT_LT(e1, 1e-3);
   EXPECT_LT(e2, 1e-2);
   EXPECT_LT(e3, 1e-2);

@@ -58,7 +58,8 @@ TEST(RecordingsConfigArchive, EveryKeyIsDocumentedWithTheCodesDefault) {
 
 TEST(RecordingsConfigArchive, ReadsValuesAndRefusesUnknownKeysWithTheirLine) {
   const auto c = config::read_config<RecordingsConfig>(
-      YAML::Load("calibration: 2.5\nsweep:\n  f1: 50\n  f2: 8000\n  duration: 1.5\nwelch: {segment: 2048}\n"), "r.yaml");
+      YAML::Load("calibration: 2.5\nsweep:\n  f1: 50\n  f2: 8000\n  duration: 1.5\nwelch: {segment: 2048}\n"),
+      "r.yaml");
   EXPECT_EQ(c.calibration, 2.5);
   EXPECT_EQ(c.sweep.f1_hz, 50);
   EXPECT_EQ(c.sweep.duration_s, 1.5);
@@ -79,7 +80,8 @@ TEST(RecordingsConfigArchive, ReadsValuesAndRefusesUnknownKeysWithTheirLine) {
 
 TEST(RecordingsManifest, ParsesRowsAndNamesTheLineAndColumn) {
   const auto rows = parse_recordings_manifest(
-      "# positions in m\nx,y,z,file,channel,reference,reference_channel\n0.5,0,0.25,a.wav,1,a.wav,2\n\n0,0.7,0,/abs/b.wav,2,,\n",
+      "# positions in "
+      "m\nx,y,z,file,channel,reference,reference_channel\n0.5,0,0.25,a.wav,1,a.wav,2\n\n0,0.7,0,/abs/b.wav,2,,\n",
       "/data", "m.csv");
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0].line, 3);
@@ -92,9 +94,9 @@ TEST(RecordingsManifest, ParsesRowsAndNamesTheLineAndColumn) {
   EXPECT_EQ(rows[1].channel, 2);
   EXPECT_TRUE(rows[1].reference.empty());
   const std::vector<std::pair<std::string, std::pair<int, std::string>>> bad = {
-      {"x,y,file\n", {1, "z"}},                             // missing column
-      {"x,y,z,file,gain\n", {1, "gain"}},                   // unknown column
-      {"x,y,z,file\n1,2,nope,a.wav\n", {2, "z"}},           // not a number
+      {"x,y,file\n", {1, "z"}},                    // missing column
+      {"x,y,z,file,gain\n", {1, "gain"}},          // unknown column
+      {"x,y,z,file\n1,2,nope,a.wav\n", {2, "z"}},  // not a number
       {"x,y,z,file,channel\n1,2,3,a.wav,0\n", {2, "channel"}},
       {"x,y,z,file,reference\n1,2,3,a.wav,a.wav\n", {2, "reference_channel"}},  // the reference is the channel itself
   };

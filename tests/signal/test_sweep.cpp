@@ -27,8 +27,8 @@ TEST(Sweep, MatchesFarinaDefinitionAndIsSynchronized) {
     const double t = n / p.sample_rate_hz;
     EXPECT_NEAR(x[static_cast<size_t>(n)], p.amplitude * std::sin(2 * M_PI * p.f1_hz * L * std::expm1(t / L)), 1e-9);
   }
-  EXPECT_NEAR(x[0], 0.0, 1e-12);                 // fade-in starts at 0
-  EXPECT_LT(std::abs(x.back()), 1e-3);           // and fade-out ends at ~0
+  EXPECT_NEAR(x[0], 0.0, 1e-12);        // fade-in starts at 0
+  EXPECT_LT(std::abs(x.back()), 1e-3);  // and fade-out ends at ~0
   // Harmonic property: sin(k phi(t)) = sin(phi(t + L ln k)) for integer f1 L.
   for (int k : {2, 3, 5}) {
     const double t = 0.3, dt = p.harmonic_advance_s(k);

@@ -25,7 +25,7 @@ cd steady_amplitude(const std::vector<double>& y, double f, double fs, size_t n0
   }
   const double det = cc * ss - cs * cs;
   const double a = (yc * ss - ys * cs) / det, b = (ys * cc - yc * cs) / det;  // y = a cos + b sin
-  return cd(a, -b);                                                            // Re{(a - i b) e^{iwt}}
+  return cd(a, -b);                                                           // Re{(a - i b) e^{iwt}}
 }
 }  // namespace
 

@@ -30,13 +30,14 @@ TEST(Welch, H1MatchesKnownResponseAt40dBSnrWithCoherenceNearOne) {
   // The loudspeaker nonlinearity's odd term scales the best linear fit by
   // 1 + 3 a3 sigma^2 (Bussgang) for Gaussian excitation: 0.06 % here.
   const double bussgang = 1.0 + 3 * 0.005 * 0.2 * 0.2;
-  const auto err = band_error(freqs, [&](double f) { return w.response(f); },
-                              [&](double f) { return bussgang * so.system.response(f, fs); });
+  const auto err = band_error(
+      freqs, [&](double f) { return w.response(f); }, [&](double f) { return bussgang * so.system.response(f, fs); });
   double cmin = 1;
   for (double f : freqs) cmin = std::min(cmin, w.coherence(f));
-  std::printf("welch H1, 40 dB SNR: max %.4f dB (at %.0f Hz), %.4f deg (at %.0f Hz), coherence >= %.5f, %d segments, "
-              "delay %d samples\n",
-              err.max_db, err.worst_db_f, err.max_deg, err.worst_deg_f, cmin, w.segments, w.delay_samples);
+  std::printf(
+      "welch H1, 40 dB SNR: max %.4f dB (at %.0f Hz), %.4f deg (at %.0f Hz), coherence >= %.5f, %d segments, "
+      "delay %d samples\n",
+      err.max_db, err.worst_db_f, err.max_deg, err.worst_deg_f, cmin, w.segments, w.delay_samples);
   EXPECT_LT(err.max_db, 0.1);
   EXPECT_LT(err.max_deg, 1.0);
   EXPECT_GT(cmin, 0.99);
@@ -64,7 +65,8 @@ TEST(Welch, CoherenceFollowsTheSignalToNoiseRatio) {
     double c = 0, want = 0;
     int count = 0;
     const double df = fs / o.segment_length;
-    for (double g = std::ceil(f * std::pow(2.0, -1.0 / 6) / df) * df; g <= f * std::pow(2.0, 1.0 / 6); g += df, ++count) {
+    for (double g = std::ceil(f * std::pow(2.0, -1.0 / 6) / df) * df; g <= f * std::pow(2.0, 1.0 / 6);
+         g += df, ++count) {
       const double s = std::norm(so.system.response(g, fs)) * 0.04;
       c += w.coherence(g);
       want += s / (s + n);
@@ -89,12 +91,15 @@ TEST(Welch, H1WithSweepExcitation) {
   const auto rec = synthesize_recording(x, sp.sample_rate_hz, so);
   const auto w = welch_h1(rec.reference, rec.recording, sp.sample_rate_hz);
   ASSERT_EQ(w.status, SignalStatus::Ok);
-  const auto err = band_error(log_frequencies(100, 10000, 201), [&](double f) { return w.response(f); },
-                              [&](double f) { return so.system.response(f, sp.sample_rate_hz); });
-  std::printf("welch H1 with a sweep, 40 dB SNR: max %.4f dB (at %.0f Hz), %.4f deg (at %.0f Hz), delay %d\n", err.max_db, err.worst_db_f, err.max_deg, err.worst_deg_f, w.delay_samples);
+  const auto err = band_error(
+      log_frequencies(100, 10000, 201), [&](double f) { return w.response(f); },
+      [&](double f) { return so.system.response(f, sp.sample_rate_hz); });
+  std::printf("welch H1 with a sweep, 40 dB SNR: max %.4f dB (at %.0f Hz), %.4f deg (at %.0f Hz), delay %d\n",
+              err.max_db, err.worst_db_f, err.max_deg, err.worst_deg_f, w.delay_samples);
   for (double f : {100.0, 300.0, 1000.0, 3000.0, 10000.0}) {
     const cd r = w.response(f) / so.system.response(f, sp.sample_rate_hz);
-    std::printf("  %g Hz: ratio %.5f %+.3f deg, coherence %.5f\n", f, std::abs(r), std::arg(r) * 180 / M_PI, w.coherence(f));
+    std::printf("  %g Hz: ratio %.5f %+.3f deg, coherence %.5f\n", f, std::abs(r), std::arg(r) * 180 / M_PI,
+                w.coherence(f));
   }
   EXPECT_LT(err.max_db, 0.1);
   EXPECT_LT(err.max_deg, 1.0);

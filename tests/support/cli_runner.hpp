@@ -107,8 +107,8 @@ inline CliResult run_cli_merged(const std::string& args) {
 
 /// A fresh, empty scratch folder for one test: metrobot_PREFIX_NAME_PID.
 inline std::filesystem::path scratch_dir(const std::string& prefix, const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() /
-                 ("metrobot_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
+  const auto d =
+      std::filesystem::temp_directory_path() / ("metrobot_" + prefix + "_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -10,8 +10,7 @@ namespace testutil {
 
 /// n points on the sphere of radius r about c: z = 1 - (2 i + 1) / n, azimuth
 /// i times the golden angle.
-inline std::vector<metrobot::Vec3> fibonacci_sphere(int n, double r,
-                                                    const metrobot::Vec3& c = metrobot::Vec3::Zero()) {
+inline std::vector<metrobot::Vec3> fibonacci_sphere(int n, double r, const metrobot::Vec3& c = metrobot::Vec3::Zero()) {
   std::vector<metrobot::Vec3> p;
   const double golden = M_PI * (3 - std::sqrt(5.0));
   for (int i = 0; i < n; ++i) {

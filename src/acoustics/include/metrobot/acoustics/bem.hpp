@@ -102,9 +102,9 @@ struct BemProblemOptions {
 
 /// One quadrature point of an element (far-field rules are stored per element).
 struct BemQuadPoint {
-  Vec3 y;             ///< position (m)
-  Vec3 n;             ///< unit outward normal
-  double w = 0;       ///< weight * Jacobian (m^2)
+  Vec3 y;                     ///< position (m)
+  Vec3 n;                     ///< unit outward normal
+  double w = 0;               ///< weight * Jacobian (m^2)
   double phi[3] = {1, 0, 0};  ///< hat functions of the element's vertices (P1)
 };
 
@@ -116,12 +116,13 @@ struct BemProblem {
   BemGeometry geometry = BemGeometry::Sphere;  ///< resolved (never Auto)
   Vec3 sphere_center_m = Vec3::Zero();
   double sphere_radius_m = 0;
-  std::vector<Vec3> vertex_normals;     ///< unit (PN control data)
-  std::vector<Vec3> collocation_m;      ///< one per unknown (P0: per triangle, P1: per vertex)
-  std::vector<Vec3> collocation_normal; ///< unit outward
+  std::vector<Vec3> vertex_normals;        ///< unit (PN control data)
+  std::vector<Vec3> collocation_m;         ///< one per unknown (P0: per triangle, P1: per vertex)
+  std::vector<Vec3> collocation_normal;    ///< unit outward
   std::vector<double> element_diameter_m;  ///< max vertex distance
   std::vector<Vec3> element_center_m;      ///< image of the parametric centroid
-  std::vector<std::array<Vec3, 10>> pn_control;  ///< Curved: cubic Bezier control points b300, b030, b003, b210, b120, b021, b012, b102, b201, b111
+  std::vector<std::array<Vec3, 10>>
+      pn_control;  ///< Curved: cubic Bezier control points b300, b030, b003, b210, b120, b021, b012, b102, b201, b111
   /// Far rules per element: degree 1 (1 point), 2 (3 points), 5 (7 points).
   std::vector<std::vector<BemQuadPoint>> rule1, rule2, rule5;
   std::vector<std::vector<int>> vertex_elements;  ///< triangles around each vertex
@@ -145,16 +146,17 @@ void bem_element_point(const BemProblem& problem, int e, double u, double v, Vec
 
 struct BemSolveOptions {
   BemFormulation formulation = BemFormulation::Combined;
-  double eta = -1;                  ///< coupling (1/m); < 0: eta = k
+  double eta = -1;                     ///< coupling (1/m); < 0: eta = k
   double quadrature_tolerance = 1e-3;  ///< target relative error of each element integral (far / near rules)
-  int singular_order = 10;          ///< Gauss points per direction in each Duffy sub-triangle
+  int singular_order = 10;             ///< Gauss points per direction in each Duffy sub-triangle
   int threads = 2;
-  int lu_max_unknowns = -1;  ///< dense LU up to here, GMRES above; < 0: 300 (combined), 1500 (single: first kind, GMRES is slow)
-  double gmres_tolerance = 1e-8;    ///< relative residual
+  int lu_max_unknowns =
+      -1;  ///< dense LU up to here, GMRES above; < 0: 300 (combined), 1500 (single: first kind, GMRES is slow)
+  double gmres_tolerance = 1e-8;  ///< relative residual
   int gmres_restart = 200;
   int gmres_max_iterations = 2000;
-  double tikhonov_lambda = 0;       ///< > 0: Tikhonov (SVD, relative to s_1) instead of a plain solve; small n only
-  bool progress = true;             ///< progress lines for large problems (n > 4000)
+  double tikhonov_lambda = 0;  ///< > 0: Tikhonov (SVD, relative to s_1) instead of a plain solve; small n only
+  bool progress = true;        ///< progress lines for large problems (n > 4000)
   Medium medium;
   /// InputError naming the field (quadrature_tolerance, singular_order, threads, gmres_tolerance,
   /// gmres_restart, gmres_max_iterations, tikhonov_lambda, eta, medium).
@@ -165,15 +167,15 @@ struct BemSolveOptions {
 struct BemSolution {
   BemFormulation formulation = BemFormulation::Combined;
   double frequency_hz = 0, wavenumber = 0, eta = 0;
-  Eigen::VectorXcd density;    ///< sigma at the unknowns
+  Eigen::VectorXcd density;  ///< sigma at the unknowns
   BemSolver solver = BemSolver::Lu;
-  int iterations = 0;          ///< GMRES iterations (0 for LU)
+  int iterations = 0;  ///< GMRES iterations (0 for LU)
   bool converged = true;
-  double residual_rel = 0;     ///< |A sigma - p| / |p|
+  double residual_rel = 0;        ///< |A sigma - p| / |p|
   double condition_estimate = 0;  ///< LU: 1 / rcond (L1); GMRES: from the Hessenberg matrix; Tikhonov: s_1/s_min
   double assembly_s = 0, solve_s = 0;
   double matrix_bytes = 0;
-  long kernel_evaluations = 0; ///< quadrature points evaluated during assembly
+  long kernel_evaluations = 0;  ///< quadrature points evaluated during assembly
 };
 
 /// Collocation matrix A (rows: collocation points, columns: unknowns) of the

@@ -30,14 +30,15 @@ bool needs_complete_surface(ReconstructionMethod m);
 
 /// What a fit reports about its regularisation: the figures the results carry.
 struct RegularisationReport {
-  std::string criterion;     ///< to_string(Regularisation) (expansion, equivalent sources); BEM: the solver "lu" | "gmres" | "tikhonov"
-  double lambda = 0;         ///< chosen lambda, relative to the largest singular value (BEM: the Tikhonov lambda, else 0)
-  double gcv = 0;            ///< GCV at lambda (infinite when undefined; BEM: NaN, not computed)
+  std::string criterion;  ///< to_string(Regularisation) (expansion, equivalent sources); BEM: the solver "lu" | "gmres"
+                          ///< | "tikhonov"
+  double lambda = 0;      ///< chosen lambda, relative to the largest singular value (BEM: the Tikhonov lambda, else 0)
+  double gcv = 0;         ///< GCV at lambda (infinite when undefined; BEM: NaN, not computed)
   double effective_dof = 0;  ///< sum of the filter factors (BEM: NaN)
   double residual_rel = 0;   ///< |A x - b| / |b|
   double condition = 0;      ///< s_1 / s_min (column-scaled); BEM: the solver's estimate (LU 1/rcond, GMRES Hessenberg)
   bool at_upper_border = false;  ///< lambda chosen at the top of its search range (a failure)
-  int iterations = 0;        ///< iterative solver (GMRES) iterations
+  int iterations = 0;            ///< iterative solver (GMRES) iterations
   bool converged = true;
 };
 
@@ -45,10 +46,10 @@ struct RegularisationReport {
 struct FitReport {
   ReconstructionMethod method = ReconstructionMethod::Expansion;
   double frequency_hz = 0;
-  double wavenumber = 0;     ///< rad/m
+  double wavenumber = 0;  ///< rad/m
   int measurements = 0;
   int unknowns = 0;
-  int order = 0;             ///< expansion order (0 for the other methods)
+  int order = 0;                 ///< expansion order (0 for the other methods)
   double validity_radius_m = 0;  ///< expansion and equivalent sources: validity_radius(); BEM: 0 (the surface decides)
   RegularisationReport regularisation;
   bool reliable = true;
@@ -67,7 +68,8 @@ class FieldReconstructor {
   virtual ReconstructionMethod method() const = 0;
   /// Once, with every measurement row (all frequencies, file order). Returns
   /// notes for the user (e.g. a geometry chosen from where the data lie).
-  virtual std::vector<std::string> prepare(const std::vector<Vec3>& positions_m, const std::vector<double>& frequencies_hz,
+  virtual std::vector<std::string> prepare(const std::vector<Vec3>& positions_m,
+                                           const std::vector<double>& frequencies_hz,
                                            const MeasurementOrigin& origin) = 0;
   /// InputError (naming `file`) for targets the method cannot evaluate at all.
   virtual void check_targets(const std::vector<Vec3>& targets_m, const std::string& file) const = 0;
@@ -92,19 +94,19 @@ class FieldReconstructor {
 
 /// The BEM's own options (bem-cl, bem-sl).
 struct BemReconstructionOptions {
-  std::string mesh_path;                  ///< measurement mesh = BEM surface (.msh, .ply; read by the factory); required
-  std::optional<TriMesh> mesh;            ///< or the mesh itself (then mesh_path only names it)
-  std::optional<ElementKind> elements;    ///< empty: what the mesh file declares, else P0
+  std::string mesh_path;                ///< measurement mesh = BEM surface (.msh, .ply; read by the factory); required
+  std::optional<TriMesh> mesh;          ///< or the mesh itself (then mesh_path only names it)
+  std::optional<ElementKind> elements;  ///< empty: what the mesh file declares, else P0
   BemGeometry geometry = BemGeometry::Auto;
-  double match_tolerance_m = 1e-4;        ///< measurement position to collocation point
-  BemSolveOptions solve;                  ///< formulation and medium are set from the method and ReconstructionOptions
+  double match_tolerance_m = 1e-4;  ///< measurement position to collocation point
+  BemSolveOptions solve;            ///< formulation and medium are set from the method and ReconstructionOptions
   /// InputError naming the field (mesh_path, match_tolerance_m, the BemSolveOptions fields).
   void validate() const;
 };
 
 struct FieldReconstructorOptions {
-  ReconstructionOptions reconstruction;   ///< method, centre, order, source radius, retraction, regularisation, medium
-  bool estimate_center = false;           ///< expansion / equivalent sources: centre from the data in prepare()
+  ReconstructionOptions reconstruction;  ///< method, centre, order, source radius, retraction, regularisation, medium
+  bool estimate_center = false;          ///< expansion / equivalent sources: centre from the data in prepare()
   BemReconstructionOptions bem;
 };
 

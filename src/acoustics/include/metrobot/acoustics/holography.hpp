@@ -33,41 +33,40 @@
 namespace metrobot::acoustics {
 
 struct HolographyOptions {
-  BemProblemOptions surface;        ///< elements (P0/P1) and geometry (Auto: exact sphere or curved PN)
-  Regularisation regularisation;    ///< default GCV
+  BemProblemOptions surface;      ///< elements (P0/P1) and geometry (Auto: exact sphere or curved PN)
+  Regularisation regularisation;  ///< default GCV
   double quadrature_tolerance = 1e-3;
   int threads = 2;
   Medium medium;
-  void validate() const;            ///< InputError naming the field
+  void validate() const;  ///< InputError naming the field
 };
 
 /// What does not depend on the pressures: the surface model, the transfer
 /// matrix to the measurement points and the operator from the density to the
 /// normal velocity (build once per frequency, solve for many data sets).
 struct HolographyModel {
-  BemProblem problem;               ///< the object's surface model
+  BemProblem problem;  ///< the object's surface model
   double frequency_hz = 0, wavenumber = 0;
-  std::vector<Vec3> points_m;       ///< measurement points
-  Eigen::MatrixXcd transfer;        ///< T: pressures at the points from the density
-  Eigen::MatrixXcd velocity;        ///< W: outward normal velocity at the collocation points from the density
+  std::vector<Vec3> points_m;  ///< measurement points
+  Eigen::MatrixXcd transfer;   ///< T: pressures at the points from the density
+  Eigen::MatrixXcd velocity;   ///< W: outward normal velocity at the collocation points from the density
   double time_s = 0;
 };
 
 struct HolographyResult {
   std::shared_ptr<const HolographyModel> model;  ///< the model solved
-  Eigen::VectorXcd density;         ///< single-layer sigma at the unknowns
-  TikhonovResult fit;               ///< lambda, GCV, residual, condition
-  std::vector<cd> normal_velocity;  ///< m/s at problem.collocation_m, outward normal
-  std::vector<cd> fitted_pa;        ///< the model's pressures at the measurement points
-  std::vector<cd> measured_pa;      ///< the data fitted
+  Eigen::VectorXcd density;                      ///< single-layer sigma at the unknowns
+  TikhonovResult fit;                            ///< lambda, GCV, residual, condition
+  std::vector<cd> normal_velocity;               ///< m/s at problem.collocation_m, outward normal
+  std::vector<cd> fitted_pa;                     ///< the model's pressures at the measurement points
+  std::vector<cd> measured_pa;                   ///< the data fitted
 };
 
 /// The model of `object_surface` (closed, outward) for data at `points_m`
 /// (outside the object). InputError (naming `source`) for a bad mesh, a
 /// measurement point inside the object or a bad frequency.
-HolographyModel holography_model(const TriMesh& object_surface, const std::vector<Vec3>& points_m,
-                                 double frequency_hz, const HolographyOptions& options,
-                                 const std::string& source = "object surface");
+HolographyModel holography_model(const TriMesh& object_surface, const std::vector<Vec3>& points_m, double frequency_hz,
+                                 const HolographyOptions& options, const std::string& source = "object surface");
 
 /// Fits the density to `pressures_pa` (one per measurement point).
 HolographyResult holography_solve(std::shared_ptr<const HolographyModel> model, const std::vector<cd>& pressures_pa,
@@ -91,15 +90,15 @@ struct MeasurementNoise {
 /// error (the velocity band is optimistic by about that, 2e-2 at 3 cm
 /// elements and 2 kHz) and the geometry's error.
 struct HolographyUncertainty {
-  std::vector<double> pressure_std_pa;   ///< per target, |delta p| RMS
+  std::vector<double> pressure_std_pa;                   ///< per target, |delta p| RMS
   double pressure_rel_median = 0, pressure_rel_p90 = 0;  ///< relative L2 deviation over the targets
-  std::vector<double> velocity_std_m_s;  ///< per collocation point
+  std::vector<double> velocity_std_m_s;                  ///< per collocation point
   double velocity_rel_median = 0, velocity_rel_p90 = 0;
   double noise_scale = 1;
 };
 HolographyUncertainty holography_uncertainty(const HolographyResult& result, const std::vector<Vec3>& targets_m,
-                                             const MeasurementNoise& noise, const HolographyOptions& options,
-                                             int draws, Rng& rng);
+                                             const MeasurementNoise& noise, const HolographyOptions& options, int draws,
+                                             Rng& rng);
 
 /// Model and solve in one call.
 HolographyResult holography_fit(const TriMesh& object_surface, const std::vector<Vec3>& points_m,

@@ -25,8 +25,8 @@ namespace metrobot::acoustics {
 
 struct SurfaceField {
   ElementKind kind = ElementKind::P0;
-  std::vector<cd> pressure;           ///< Pa, one per triangle (P0) or vertex (P1)
-  std::vector<cd> normal_velocity;    ///< m/s along the outward normal, same layout
+  std::vector<cd> pressure;         ///< Pa, one per triangle (P0) or vertex (P1)
+  std::vector<cd> normal_velocity;  ///< m/s along the outward normal, same layout
 };
 
 /// P at `targets_m` from the surface data at `frequency_hz`. InputError

@@ -57,10 +57,10 @@ void check_mesh(const TriMesh& mesh, const std::string& source, double duplicate
 
 /// A point where the robot places the microphone.
 struct MeasurementPoint {
-  Vec3 position_m;      ///< base frame
-  Vec3 inward_normal;   ///< unit; the probe axis points along it
-  Iso3 T_base_probe;    ///< probe pose: z axis = inward normal, x axis tangent (deterministic)
-  int element = -1;     ///< triangle (P0) or vertex (P1) index in the mesh
+  Vec3 position_m;     ///< base frame
+  Vec3 inward_normal;  ///< unit; the probe axis points along it
+  Iso3 T_base_probe;   ///< probe pose: z axis = inward normal, x axis tangent (deterministic)
+  int element = -1;    ///< triangle (P0) or vertex (P1) index in the mesh
 };
 
 /// Least-squares sphere through the vertices; true (and centre, radius) when

@@ -19,9 +19,9 @@
 namespace metrobot::acoustics {
 
 struct MicrophoneOptions {
-  double sigma_position_m = 0.0;  ///< per-axis standard deviation of the microphone position, m
-  double sigma_measure = 0.0;     ///< relative standard deviation of the pressure (0.05 = 5 %)
-  bool biased = false;            ///< use the seed's amplitude/phase model instead of the circular one
+  double sigma_position_m = 0.0;         ///< per-axis standard deviation of the microphone position, m
+  double sigma_measure = 0.0;            ///< relative standard deviation of the pressure (0.05 = 5 %)
+  bool biased = false;                   ///< use the seed's amplitude/phase model instead of the circular one
   double biased_phase_sigma_rad = -1.0;  ///< phase sigma of the biased model; < 0: equal to sigma_measure
   void validate() const;  ///< InputError naming sigma_position_m / sigma_measure / biased_phase_sigma_rad
   double phase_sigma() const { return biased_phase_sigma_rad >= 0 ? biased_phase_sigma_rad : sigma_measure; }

@@ -34,9 +34,9 @@ struct OffsetMeshOptions {
 
 struct OffsetMeshResult {
   TriMesh mesh;
-  Vec3 center_m = Vec3::Zero();   ///< projection centre (object bounding-box centre)
-  double max_level_error_m = 0;   ///< max |dist(v) - d| over the vertices
-  double min_angle_deg = 0;       ///< smallest triangle angle (element quality)
+  Vec3 center_m = Vec3::Zero();  ///< projection centre (object bounding-box centre)
+  double max_level_error_m = 0;  ///< max |dist(v) - d| over the vertices
+  double min_angle_deg = 0;      ///< smallest triangle angle (element quality)
   EdgeStats edges;
 };
 

@@ -78,13 +78,13 @@ std::string to_string(const Regularisation& r);
 
 /// Outcome of a regularised solve (a numeric kernel: never throws).
 struct TikhonovResult {
-  Eigen::VectorXcd x;          ///< solution in the physical (unscaled) unknowns
-  double lambda = 0;           ///< chosen lambda (relative to s_1)
-  double gcv = 0;              ///< GCV function at the chosen lambda (its minimum for Gcv)
-  double dof = 0;              ///< effective degrees of freedom sum f_i
-  double residual_rel = 0;     ///< |A x - b| / |b|
-  double condition = 0;        ///< s_1 / s_min of the column-scaled matrix
-  double solution_norm = 0;    ///< |y| of the scaled unknowns
+  Eigen::VectorXcd x;                           ///< solution in the physical (unscaled) unknowns
+  double lambda = 0;                            ///< chosen lambda (relative to s_1)
+  double gcv = 0;                               ///< GCV function at the chosen lambda (its minimum for Gcv)
+  double dof = 0;                               ///< effective degrees of freedom sum f_i
+  double residual_rel = 0;                      ///< |A x - b| / |b|
+  double condition = 0;                         ///< s_1 / s_min of the column-scaled matrix
+  double solution_norm = 0;                     ///< |y| of the scaled unknowns
   std::vector<double> curve_lambda, curve_gcv;  ///< GCV curve over the search grid (Gcv, LCurve)
   bool at_upper_border = false;  ///< Gcv / LCurve: the choice is at the top of the search range (a failure)
   bool underdetermined = false;  ///< more unknowns than data
@@ -106,10 +106,12 @@ std::string reconstruction_method_names();
 
 struct ReconstructionOptions {
   ReconstructionMethod method = ReconstructionMethod::Expansion;
-  Vec3 center_m = Vec3::Zero();   ///< expansion centre / retraction centre
-  int order = -1;                 ///< expansion order N; < 0: ceil(k r_src) + 3, r_src given or estimated
-  double source_radius_m = -1;    ///< radius of the source region about the centre (m); < 0: estimated (select_expansion_order)
-  double retraction = -1;         ///< equivalent sources: y = c + retraction (x - c), in (0, 1); <= 0: two shells at N/k, 0.8 N/k
+  Vec3 center_m = Vec3::Zero();  ///< expansion centre / retraction centre
+  int order = -1;                ///< expansion order N; < 0: ceil(k r_src) + 3, r_src given or estimated
+  double source_radius_m =
+      -1;  ///< radius of the source region about the centre (m); < 0: estimated (select_expansion_order)
+  double retraction =
+      -1;  ///< equivalent sources: y = c + retraction (x - c), in (0, 1); <= 0: two shells at N/k, 0.8 N/k
   Regularisation regularisation;
   Medium medium;
   /// InputError naming the field (order, retraction, source_radius_m, center_m, medium). bem-* are
@@ -122,16 +124,16 @@ struct ReconstructionOptions {
 /// Fitted model at one frequency.
 struct FieldModel {
   ReconstructionMethod method = ReconstructionMethod::Expansion;
-  double wavenumber = 0;          ///< rad/m
+  double wavenumber = 0;  ///< rad/m
   Vec3 center_m = Vec3::Zero();
   int order = 0;                  ///< expansion
   std::vector<Vec3> sources_m;    ///< equivalent sources
   Eigen::VectorXcd coefficients;  ///< c_nm at index n^2 + n + m, or source strengths (Pa m)
   TikhonovResult solve;
-  double source_radius_m = 0;     ///< source region radius used (given or estimated)
+  double source_radius_m = 0;  ///< source region radius used (given or estimated)
   bool source_radius_estimated = false;
-  std::vector<int> order_candidates;         ///< select_expansion_order(): orders tried
-  std::vector<double> order_gcv;             ///< and their least-squares GCV
+  std::vector<int> order_candidates;  ///< select_expansion_order(): orders tried
+  std::vector<double> order_gcv;      ///< and their least-squares GCV
   bool reliable = true;
   std::vector<std::string> reliability_issues;
 };

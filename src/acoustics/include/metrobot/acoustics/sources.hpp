@@ -62,12 +62,10 @@ using Vec3c = Eigen::Matrix<cd, 3, 1>;
 /// Gradient of the complex pressure (Pa/m) at x, analytic for every kind
 /// (NaN where pressure() is NaN).
 Vec3c pressure_gradient(const Source& s, const Vec3& x_m, double frequency_hz, const Medium& medium);
-Vec3c pressure_gradient(const std::vector<Source>& sources, const Vec3& x_m, double frequency_hz,
-                        const Medium& medium);
+Vec3c pressure_gradient(const std::vector<Source>& sources, const Vec3& x_m, double frequency_hz, const Medium& medium);
 /// Particle velocity (m/s) from the linearised Euler equation
 /// i w rho V = -grad P:  V = i grad P / (w rho).
-Vec3c particle_velocity(const std::vector<Source>& sources, const Vec3& x_m, double frequency_hz,
-                        const Medium& medium);
+Vec3c particle_velocity(const std::vector<Source>& sources, const Vec3& x_m, double frequency_hz, const Medium& medium);
 
 /// Distance from x to where the source is singular or undefined (r for a
 /// monopole or point dipole, the nearer pole of a dipole, r - a for a sphere).

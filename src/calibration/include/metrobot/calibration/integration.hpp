@@ -38,12 +38,12 @@ struct CompensationOptions {
 };
 
 struct CompensationResult {
-  Eigen::VectorXd q;                 ///< joint command
-  bool ok = false;                   ///< reached, within the joint limits and on the seed's branch
+  Eigen::VectorXd q;                                    ///< joint command
+  bool ok = false;                                      ///< reached, within the joint limits and on the seed's branch
   double position_error_m = 0, rotation_error_rad = 0;  ///< FK(calibrated, q) vs target
   /// max_i |q_i - seed_i| (NaN without a seed).
   double max_joint_change_rad = 0;
-  std::string reason;                ///< why ok is false (empty when ok)
+  std::string reason;  ///< why ok is false (empty when ok)
 };
 
 /// Joint commands for target tool poses (T_base_tool, calibrated base frame).

@@ -12,9 +12,9 @@
 namespace metrobot::calib {
 
 struct Observation {
-  Eigen::VectorXd q;             ///< joint positions
-  std::vector<Vec3> markers;     ///< tracker frame, NaN components = not seen
-  int source_line = 0;           ///< line in the CSV (0 if synthetic)
+  Eigen::VectorXd q;          ///< joint positions
+  std::vector<Vec3> markers;  ///< tracker frame, NaN components = not seen
+  int source_line = 0;        ///< line in the CSV (0 if synthetic)
   int observed_count() const;
 };
 

@@ -34,14 +34,14 @@ namespace metrobot::calib {
 enum class MeasurementKind { Points, FullPose };
 
 struct Parameter {
-  std::string name;     ///< "<joint>.tu", "<joint>.offset", "marker3.x", "tool.rz", ...
-  std::string owner;    ///< joint name, "markerN" or "tool"
-  std::string kind;     ///< tu tv ta ru rv ra offset | x y z | tx ty tz rx ry rz
-  std::string unit;     ///< "m" or "rad"
-  double nominal = 0;   ///< nominal value (markers: nominal coordinate)
-  bool free = false;    ///< member of the minimal set
-  std::string reason;   ///< why it is not free (empty if free)
-  int joint_q = -1;     ///< q index of the joint it belongs to (-1: tool/markers)
+  std::string name;    ///< "<joint>.tu", "<joint>.offset", "marker3.x", "tool.rz", ...
+  std::string owner;   ///< joint name, "markerN" or "tool"
+  std::string kind;    ///< tu tv ta ru rv ra offset | x y z | tx ty tz rx ry rz
+  std::string unit;    ///< "m" or "rad"
+  double nominal = 0;  ///< nominal value (markers: nominal coordinate)
+  bool free = false;   ///< member of the minimal set
+  std::string reason;  ///< why it is not free (empty if free)
+  int joint_q = -1;    ///< q index of the joint it belongs to (-1: tool/markers)
 };
 
 struct ModelOptions {
@@ -59,8 +59,8 @@ class CalibrationModel {
  public:
   /// Builds the model for `chain` with M = markers.size() position markers
   /// (kind Points) or a full-pose tool (kind FullPose, markers ignored).
-  static CalibrationModel build(const KinematicChain& chain, const std::vector<Vec3>& markers,
-                                MeasurementKind kind, const ModelOptions& options = {});
+  static CalibrationModel build(const KinematicChain& chain, const std::vector<Vec3>& markers, MeasurementKind kind,
+                                const ModelOptions& options = {});
 
   const KinematicChain& chain() const { return chain_; }
   MeasurementKind kind() const { return kind_; }
@@ -114,12 +114,11 @@ class CalibrationModel {
     enum class Type { Fixed, Trans, Rot, RevoluteJoint, PrismaticJoint } type = Type::Fixed;
     Iso3 fixed = Iso3::Identity();
     Vec3 dir = Vec3::UnitZ();
-    int param = -1;   // candidate index (Trans/Rot/joint offset)
-    int q_index = -1; // joints
+    int param = -1;    // candidate index (Trans/Rot/joint offset)
+    int q_index = -1;  // joints
   };
   template <class Visitor>
-  Iso3 walk(const Iso3& T_tracker_base, const Eigen::VectorXd& values, const Eigen::VectorXd& q,
-            Visitor&& visit) const;
+  Iso3 walk(const Iso3& T_tracker_base, const Eigen::VectorXd& values, const Eigen::VectorXd& q, Visitor&& visit) const;
   void numeric_check(const ModelOptions& options);
 
   KinematicChain chain_;

@@ -21,7 +21,7 @@ struct SamplingOptions {
   int max_attempts_per_sample = 400;
   Vec3 scan_center_m = Vec3(0.5, 0.0, 0.15);  ///< base frame, m (--scan-center)
   double scan_radius_m = 0.35;                ///< m (--scan-radius)
-  double scan_min_elevation_rad = 0.25;  ///< lowest viewing direction above horizontal
+  double scan_min_elevation_rad = 0.25;       ///< lowest viewing direction above horizontal
   void validate() const;
 };
 
@@ -36,8 +36,7 @@ struct SamplingResult {
 /// found within the attempt budget (the workspace cannot host them).
 /// `field` names the option that asked for n (for the message).
 SamplingResult sample_configurations(const RobotModel& robot, const KinematicChain& chain,
-                                     const std::vector<Vec3>& markers, int n, const SamplingOptions& options,
-                                     Rng& rng, const std::string& field = "--candidates");
-
+                                     const std::vector<Vec3>& markers, int n, const SamplingOptions& options, Rng& rng,
+                                     const std::string& field = "--candidates");
 
 }  // namespace metrobot::calib

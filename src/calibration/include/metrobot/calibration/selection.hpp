@@ -25,8 +25,7 @@ struct Identifiability {
 };
 
 /// Stacked nominal identification Jacobians of the model's free parameters.
-std::vector<Eigen::MatrixXd> candidate_jacobians(const CalibrationModel& model,
-                                                 const std::vector<Eigen::VectorXd>& qs);
+std::vector<Eigen::MatrixXd> candidate_jacobians(const CalibrationModel& model, const std::vector<Eigen::VectorXd>& qs);
 /// Column norms of the stacked Jacobians (the scaling used by the indices).
 Eigen::VectorXd column_scale(const std::vector<Eigen::MatrixXd>& jacobians);
 

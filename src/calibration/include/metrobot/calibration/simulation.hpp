@@ -25,9 +25,9 @@ struct SimulationOptions {
 };
 
 struct TrueRobot {
-  KinematicChain chain;          ///< true origins, offsets folded into them
-  Eigen::VectorXd joint_offsets; ///< rad (also folded into chain)
-  std::vector<Vec3> markers;     ///< true marker positions, tool-link frame
+  KinematicChain chain;           ///< true origins, offsets folded into them
+  Eigen::VectorXd joint_offsets;  ///< rad (also folded into chain)
+  std::vector<Vec3> markers;      ///< true marker positions, tool-link frame
   Iso3 T_tracker_base = Iso3::Identity();
 };
 

@@ -40,8 +40,8 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include "metrobot/core/error.hpp"
 
@@ -162,8 +162,10 @@ class YamlReader {
     YAML::Node n;
     if (f.node && f.node[key]) {
       n = f.node[key];
-      if (n.IsNull()) n = YAML::Node();
-      else if (!n.IsMap()) throw InputError(path_, n.Mark().line + 1, qualified(key), "expected a mapping");
+      if (n.IsNull())
+        n = YAML::Node();
+      else if (!n.IsMap())
+        throw InputError(path_, n.Mark().line + 1, qualified(key), "expected a mapping");
     }
     const int line = n ? n.Mark().line + 1 : frames_.back().line;
     if (n) lines_[qualified(key)] = line;
@@ -181,10 +183,10 @@ class YamlReader {
 
  private:
   struct Frame {
-    YAML::Node node;      // null when absent
-    std::string prefix;   // "calibration" ("" at the top)
+    YAML::Node node;     // null when absent
+    std::string prefix;  // "calibration" ("" at the top)
     std::set<std::string> declared;
-    int line = 1;         // of the section (absent: its parent's)
+    int line = 1;  // of the section (absent: its parent's)
   };
   std::string qualified(const char* key) const;
   void check_unknown(const Frame& f) const;
@@ -213,12 +215,15 @@ class YamlReader {
       try {
         out = n.as<T>();
       } catch (const YAML::Exception&) {
-        wrong_type(n, field, std::is_same_v<T, bool> ? "true or false" : std::is_integral_v<T> ? "whole number"
-                                                                       : std::is_floating_point_v<T> ? "number"
-                                                                                                     : "text");
+        wrong_type(n, field,
+                   std::is_same_v<T, bool>       ? "true or false"
+                   : std::is_integral_v<T>       ? "whole number"
+                   : std::is_floating_point_v<T> ? "number"
+                                                 : "text");
       }
       if constexpr (std::is_floating_point_v<T>) {
-        if (!std::isfinite(out)) throw InputError(path_, n.Mark().line + 1, field, "must be a finite number", n.Scalar());
+        if (!std::isfinite(out))
+          throw InputError(path_, n.Mark().line + 1, field, "must be a finite number", n.Scalar());
       }
       if constexpr (std::is_unsigned_v<T> && !std::is_same_v<T, bool>) {
         if (!n.Scalar().empty() && n.Scalar()[0] == '-')

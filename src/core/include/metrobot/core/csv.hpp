@@ -8,10 +8,10 @@
 namespace metrobot {
 
 struct CsvTable {
-  std::string path;                      ///< source file (for messages)
-  std::vector<std::string> header;       ///< column names
-  std::vector<std::vector<double>> rows; ///< rows.size() x header.size()
-  std::vector<int> line_of_row;          ///< 1-based source line of each row
+  std::string path;                       ///< source file (for messages)
+  std::vector<std::string> header;        ///< column names
+  std::vector<std::vector<double>> rows;  ///< rows.size() x header.size()
+  std::vector<int> line_of_row;           ///< 1-based source line of each row
 
   int column(const std::string& name) const;  ///< -1 if absent
   /// Index of `name`, or InputError naming the file and the missing column.
@@ -28,7 +28,6 @@ CsvTable parse_csv(const std::string& text, const std::string& source);
 /// back to the same double: 0.15, not 0.14999999999999999; NaN as "nan").
 /// The reader accepts '#' comment lines, but result files carry none:
 /// provenance goes into a JSON file beside them.
-std::string format_csv(const std::vector<std::string>& header,
-                       const std::vector<std::vector<double>>& rows);
+std::string format_csv(const std::vector<std::string>& header, const std::vector<std::vector<double>>& rows);
 
 }  // namespace metrobot

@@ -19,8 +19,7 @@ namespace metrobot {
 /// or flag, `value` is the offending text.
 class InputError : public std::runtime_error {
  public:
-  InputError(std::string file, int line, std::string field, std::string message,
-             std::string value = {});
+  InputError(std::string file, int line, std::string field, std::string message, std::string value = {});
   const std::string& file() const { return file_; }
   int line() const { return line_; }
   const std::string& field() const { return field_; }

@@ -19,9 +19,9 @@
 namespace metrobot {
 
 struct GmresResult {
-  int iterations = 0;      ///< matvecs in the Arnoldi steps (not counting the residual matvecs)
+  int iterations = 0;  ///< matvecs in the Arnoldi steps (not counting the residual matvecs)
   bool converged = false;
-  double residual_rel = 1; ///< true relative residual at the last restart
+  double residual_rel = 1;  ///< true relative residual at the last restart
   double condition_estimate = 0;
 };
 

@@ -42,10 +42,10 @@ MeshData read_mesh_file(const std::string& path, const std::string& field = "fil
 struct MeshWriteOptions {
   bool binary = false;                ///< PLY: binary little-endian; ASCII otherwise (other formats: ASCII)
   std::vector<std::string> comments;  ///< PLY "comment" lines, OBJ and Medit "#" lines (after the first line)
-  std::string name = "mesh";          ///< STL solid name; Gmsh: physical name of the triangles when `gmsh_physical_name`
+  std::string name = "mesh";  ///< STL solid name; Gmsh: physical name of the triangles when `gmsh_physical_name`
   bool gmsh_physical_name = false;
-  std::vector<Vec3> normals;          ///< PLY: per-vertex nx ny nz (empty or one per vertex)
-  bool float_normals = false;         ///< PLY: normals as float (coordinates are always double)
+  std::vector<Vec3> normals;   ///< PLY: per-vertex nx ny nz (empty or one per vertex)
+  bool float_normals = false;  ///< PLY: normals as float (coordinates are always double)
 };
 
 /// File contents in `format`. Coordinates are written in the shortest form

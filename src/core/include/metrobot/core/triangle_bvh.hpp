@@ -86,8 +86,8 @@ class TriangleBvh {
 
   std::vector<Node> nodes_;
   std::vector<Tri> tris_;
-  std::vector<Vec3> normal_;   ///< by original triangle index
-  std::vector<double> area_;   ///< by original triangle index
+  std::vector<Vec3> normal_;  ///< by original triangle index
+  std::vector<double> area_;  ///< by original triangle index
   int depth_ = 0;
 };
 

@@ -21,8 +21,7 @@ std::string yaml_key_at(const YAML::Node& root, const YAML::Mark& mark);
 /// mapping is expected: BadSubscript; a list or mapping where a value is
 /// expected: BadConversion; InvalidNode) into an InputError naming `source`,
 /// the line and the key at the error's position, and what was found there.
-[[noreturn]] void throw_yaml_input_error(const YAML::Node& root, const std::string& source,
-                                         const YAML::Exception& e);
+[[noreturn]] void throw_yaml_input_error(const YAML::Node& root, const std::string& source, const YAML::Exception& e);
 
 /// Runs `read()`, a reader walking `root`; any YAML::Exception escaping it
 /// becomes an InputError (file:line:key, exit 2) instead of an internal error.

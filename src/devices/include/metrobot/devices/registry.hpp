@@ -75,7 +75,8 @@ struct DriverConfig {
   Eigen::VectorXd q_start;  ///< rad, chain.dof() values (the simulated robot starts there)
 };
 void check_driver_config(DriverType type, const DriverConfig& config);
-std::unique_ptr<exec::RobotDriver> make_driver(DriverType type, const DriverConfig& config, const KinematicChain& chain);
+std::unique_ptr<exec::RobotDriver> make_driver(DriverType type, const DriverConfig& config,
+                                               const KinematicChain& chain);
 std::unique_ptr<exec::RobotDriver> make_driver(const std::string& type, const DriverConfig& config,
                                                const KinematicChain& chain);
 /// Every option of the driver as recorded in a campaign's definition (with type).

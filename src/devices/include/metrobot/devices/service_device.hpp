@@ -14,15 +14,15 @@
 namespace metrobot::dev {
 
 struct ServiceDeviceOptions {
-  std::string host = "127.0.0.1";         ///< loopback only
-  int port = 0;                           ///< 0: read the port the launched device prints
-  std::vector<std::string> launch_command;///< optional: program started (and stopped) by metrobot
+  std::string host = "127.0.0.1";           ///< loopback only
+  int port = 0;                             ///< 0: read the port the launched device prints
+  std::vector<std::string> launch_command;  ///< optional: program started (and stopped) by metrobot
   double connect_timeout_s = 5.0;
   double reply_timeout_s = 10.0;
-  int retries = 2;                        ///< extra attempts after a failed/timed-out request
+  int retries = 2;  ///< extra attempts after a failed/timed-out request
   double retry_backoff_s = 0.5;
   double settle_time_s = 0.0;
-  void validate() const;                  ///< InputError naming the field
+  void validate() const;  ///< InputError naming the field
   /// From a YAML/JSON `device:` section (keys as the fields above).
   static ServiceDeviceOptions from_json(const nlohmann::json& j, const std::string& source);
 };

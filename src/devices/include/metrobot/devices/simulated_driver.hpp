@@ -21,11 +21,11 @@ namespace metrobot::dev {
 double trapezoid_duration(double d, double v, double a);
 
 struct SimulatedDriverOptions {
-  double time_scale = 1.0;                   ///< wall time / simulated time (1 real time, 0.02 = 50x faster), > 0
-  double acceleration_limit_rad_s2 = 10.0;   ///< nominal joint acceleration limit (URDF has none), > 0
-  double default_velocity_limit_rad_s = 1.0; ///< used for joints whose URDF velocity limit is 0
-  double protective_stop_probability = 0.0;  ///< per move, [0, 1)
-  double timeout_probability = 0.0;          ///< per move, [0, 1)
+  double time_scale = 1.0;                    ///< wall time / simulated time (1 real time, 0.02 = 50x faster), > 0
+  double acceleration_limit_rad_s2 = 10.0;    ///< nominal joint acceleration limit (URDF has none), > 0
+  double default_velocity_limit_rad_s = 1.0;  ///< used for joints whose URDF velocity limit is 0
+  double protective_stop_probability = 0.0;   ///< per move, [0, 1)
+  double timeout_probability = 0.0;           ///< per move, [0, 1)
   unsigned long seed = 1;
   void validate() const;  ///< InputError naming the field (driver.*)
   /// From a `driver:` section (keys as the fields above, without `type`);

@@ -43,10 +43,10 @@ enum class InputKind {
 /// One file a campaign is made from, as hashed when the campaign started
 /// (recorded) or now.
 struct InputFile {
-  std::string role;    ///< what it is: "campaign", "cell", "robot", "true_robot", "mesh", "object", ...
-  std::string path;    ///< absolute, normalised
+  std::string role;  ///< what it is: "campaign", "cell", "robot", "true_robot", "mesh", "object", ...
+  std::string path;  ///< absolute, normalised
   InputKind kind = InputKind::Binary;
-  std::string sha256;  ///< content hash (see InputKind)
+  std::string sha256;               ///< content hash (see InputKind)
   std::optional<std::string> text;  ///< the copy campaign.json keeps (Yaml, Text)
   nlohmann::json to_json() const;   ///< {role, path, kind, sha256[, text]}
   /// json::exception on a missing key or wrong type; an entry without "kind"
@@ -62,15 +62,16 @@ std::string inputs_hash(const std::vector<InputFile>& files);
 struct InputChange {
   std::string file;   ///< the file's path
   std::string field;  ///< a YAML's first changed key, else the role
-  std::string what;   ///< "cell file P changed (sha256 ...)", "campaign file P changed (a.b changed, c changed)", "mesh file P added"
+  std::string what;   ///< "cell file P changed (sha256 ...)", "campaign file P changed (a.b changed, c changed)", "mesh
+                      ///< file P added"
 };
 /// The differences, pairing files by role in order; a YAML with both texts
 /// names its changed keys (changed_keys of the canonical data).
 std::vector<InputChange> input_changes(const std::vector<InputFile>& recorded, const std::vector<InputFile>& now);
 
 struct StoreOptions {
-  std::string format = "metrobot-campaign/2";  ///< campaign.json "format" of a new campaign (accepted on open)
-  std::vector<std::string> accepted_formats;   ///< other formats open() and read accept (older versions)
+  std::string format = "metrobot-campaign/2";        ///< campaign.json "format" of a new campaign (accepted on open)
+  std::vector<std::string> accepted_formats;         ///< other formats open() and read accept (older versions)
   nlohmann::json record = nlohmann::json::object();  ///< other fields of a new campaign.json (ignored on resume)
   std::string flag = "--journal";                    ///< how the user named DIR (messages)
   /// InputError field of a refusal (default "definition"), e.g. a command's
@@ -81,10 +82,10 @@ struct StoreOptions {
 };
 
 struct OpenedCampaign {
-  std::unique_ptr<Journal> journal;       ///< locked (one process per campaign), torn last line recovered
-  bool resuming = false;                  ///< DIR already held this definition
-  std::vector<std::string> gone;          ///< reopen: recorded input files no longer there ("cell file P")
-  nlohmann::json record;                  ///< campaign.json as stored (new or recorded)
+  std::unique_ptr<Journal> journal;  ///< locked (one process per campaign), torn last line recovered
+  bool resuming = false;             ///< DIR already held this definition
+  std::vector<std::string> gone;     ///< reopen: recorded input files no longer there ("cell file P")
+  nlohmann::json record;             ///< campaign.json as stored (new or recorded)
   std::string definition_hash;
 };
 

@@ -15,9 +15,9 @@ struct MeasurementRequest {
   std::string campaign_id;
   int waypoint_id = -1;
   Eigen::Isometry3d T_base_tool = Eigen::Isometry3d::Identity();  ///< pose reached (m, base frame)
-  Eigen::VectorXd q;      ///< joint state reached (rad)
-  std::string data_dir;   ///< absolute directory where the device writes its files
-  int attempt = 1;        ///< 1 for the first try, 2.. for retries
+  Eigen::VectorXd q;                                              ///< joint state reached (rad)
+  std::string data_dir;  ///< absolute directory where the device writes its files
+  int attempt = 1;       ///< 1 for the first try, 2.. for retries
 };
 
 enum class MeasureStatus { Ok, Failed, Timeout };
@@ -32,7 +32,7 @@ struct MeasurementReply {
   MeasureStatus status = MeasureStatus::Failed;
   std::vector<DataFile> files;  ///< complete, durable files (written to a temp name, fsynced, renamed)
   nlohmann::json metadata = nlohmann::json::object();
-  std::string message;          ///< detail for non-Ok outcomes
+  std::string message;  ///< detail for non-Ok outcomes
 };
 
 class MeasurementDevice {

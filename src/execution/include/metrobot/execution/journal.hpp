@@ -21,9 +21,9 @@ namespace metrobot::exec {
 
 struct JournalEvent {
   long seq = 0;
-  std::string time;  ///< UTC, ISO 8601 with milliseconds
-  std::string type;  ///< started, resumed, planned, reached, measured, skipped, failed, paused, finished
-  int waypoint = -1; ///< -1 for campaign-level events
+  std::string time;   ///< UTC, ISO 8601 with milliseconds
+  std::string type;   ///< started, resumed, planned, reached, measured, skipped, failed, paused, finished
+  int waypoint = -1;  ///< -1 for campaign-level events
   nlohmann::json payload = nlohmann::json::object();
 };
 
@@ -65,9 +65,9 @@ struct CampaignState {
     std::vector<std::pair<std::string, std::string>> files;  ///< path relative to the journal dir, sha256
   };
   int total = 0;
-  std::vector<Measured> measured;                      ///< by waypoint id
-  std::vector<std::pair<int, std::string>> skipped;    ///< waypoint, reason
-  std::vector<std::pair<int, std::string>> failed;     ///< waypoint, last reason
+  std::vector<Measured> measured;                    ///< by waypoint id
+  std::vector<std::pair<int, std::string>> skipped;  ///< waypoint, reason
+  std::vector<std::pair<int, std::string>> failed;   ///< waypoint, last reason
   std::vector<int> pending;
   bool finished = false;  ///< last run event is `finished`
   bool paused = false;    ///< last run event is `paused`

@@ -31,8 +31,8 @@ struct ExecutionOptions {
 struct CampaignWaypoint {
   int id = 0;
   bool reachable = false;
-  std::string reason;                 ///< why not reachable
-  Eigen::VectorXd q;                  ///< joint target (rad)
+  std::string reason;  ///< why not reachable
+  Eigen::VectorXd q;   ///< joint target (rad)
   Eigen::Isometry3d T_base_tool = Eigen::Isometry3d::Identity();
   std::vector<Eigen::VectorXd> path;  ///< planned joint path ending at q
 };
@@ -46,8 +46,8 @@ struct RunSummary {
 
 struct RunnerContext {
   std::string campaign_id;
-  std::string journal_dir;                      ///< data files go to journal_dir/data
-  const std::atomic<bool>* stop_flag = nullptr; ///< checked between steps; interrupts moves
+  std::string journal_dir;                       ///< data files go to journal_dir/data
+  const std::atomic<bool>* stop_flag = nullptr;  ///< checked between steps; interrupts moves
   std::function<void(int done, int total)> on_progress;
 };
 
@@ -55,9 +55,8 @@ struct RunnerContext {
 /// order. The caller has already appended started/resumed. Appends paused or
 /// finished at the end. Never loses or duplicates a measurement: `measured`
 /// is appended once per waypoint, after its files are verified.
-RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDriver& driver,
-                         MeasurementDevice& device, Journal& journal, const ExecutionOptions& options,
-                         const RunnerContext& context);
+RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDriver& driver, MeasurementDevice& device,
+                         Journal& journal, const ExecutionOptions& options, const RunnerContext& context);
 
 /// Removes temp files (see is_temp_file_name) left in dir by a crash; returns how many.
 int remove_stale_temp_files(const std::string& dir);

@@ -71,21 +71,21 @@ std::string z_name(Mode m);
 
 /// Per-axis standard deviations of the pose measurements (see the file comment).
 struct NoiseModel {
-  double camera_rotation_rad = 2e-3;     ///< camera (target-in-camera) rotation noise, rad per axis
-  double camera_translation_m = 1e-3;    ///< camera translation noise, m per axis
-  double robot_rotation_rad = 0.5e-3;    ///< robot (flange-in-base) rotation noise, rad per axis
-  double robot_translation_m = 0.1e-3;   ///< robot translation noise, m per axis
+  double camera_rotation_rad = 2e-3;    ///< camera (target-in-camera) rotation noise, rad per axis
+  double camera_translation_m = 1e-3;   ///< camera translation noise, m per axis
+  double robot_rotation_rad = 0.5e-3;   ///< robot (flange-in-base) rotation noise, rad per axis
+  double robot_translation_m = 0.1e-3;  ///< robot translation noise, m per axis
   /// Camera sigmas must be > 0 (they set the weights), robot sigmas >= 0.
   void validate() const;
 };
 
 /// The user's poses: one robot pose and one camera pose per station.
 struct PoseData {
-  std::vector<Iso3> T_base_flange;    ///< flange in base (robot forward kinematics)
-  std::vector<Iso3> T_camera_target;  ///< target in camera (e.g. from a calibration board)
-  std::string robot_source = "robot poses";   ///< names used in messages (file paths)
+  std::vector<Iso3> T_base_flange;           ///< flange in base (robot forward kinematics)
+  std::vector<Iso3> T_camera_target;         ///< target in camera (e.g. from a calibration board)
+  std::string robot_source = "robot poses";  ///< names used in messages (file paths)
   std::string camera_source = "camera poses";
-  std::vector<int> robot_lines, camera_lines; ///< 1-based source lines (optional)
+  std::vector<int> robot_lines, camera_lines;  ///< 1-based source lines (optional)
 };
 
 struct SolveOptions {
@@ -94,8 +94,8 @@ struct SolveOptions {
   NoiseModel noise;
   /// Robust loss of the refinement on whitened pose residuals.
   RobustLoss loss = RobustLoss::None;
-  double loss_scale = 3.0;            ///< robust loss scale, in units of the pose's own sigma
-  int max_iterations = 100;           ///< Levenberg-Marquardt iterations per pass
+  double loss_scale = 3.0;   ///< robust loss scale, in units of the pose's own sigma
+  int max_iterations = 100;  ///< Levenberg-Marquardt iterations per pass
   /// Degeneracy tests on the relative robot motions of all pose pairs:
   double min_rotation_rad = 0.05;     ///< the largest relative rotation must exceed this
   double min_axis_spread_rad = 0.03;  ///< RMS angle of the rotation axes off their main direction
@@ -146,12 +146,12 @@ std::vector<Iso3> robot_side(const std::vector<Iso3>& T_base_flange, Mode m);
 /// Result of the degeneracy tests.
 struct Conditioning {
   bool ok = false;
-  std::string reason;             ///< human-readable, set when !ok
-  std::string field;              ///< the data field at fault (for InputError)
+  std::string reason;  ///< human-readable, set when !ok
+  std::string field;   ///< the data field at fault (for InputError)
   int n_poses = 0;
-  int n_pairs = 0;                ///< pairs used by the AX = XB closed forms
-  double max_rotation_rad = 0;    ///< largest relative robot rotation
-  double axis_spread_rad = 0;     ///< RMS angle of the axes off their main direction
+  int n_pairs = 0;                   ///< pairs used by the AX = XB closed forms
+  double max_rotation_rad = 0;       ///< largest relative robot rotation
+  double axis_spread_rad = 0;        ///< RMS angle of the axes off their main direction
   double rotation_mismatch_rad = 0;  ///< median |angle(A) - angle(B)| over pairs (data consistency)
 };
 Conditioning check_conditioning(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const SolveOptions& o);
@@ -177,9 +177,9 @@ struct HandEyeResult {
   /// Camera-frame residuals of every absolute pose: measured T_camera_target_i
   /// against X^-1 P_i^-1 Z.
   ResidualStats pose_residuals;
-  double chi2 = 0;             ///< sum of whitened squared pose residuals
-  int dof = 0;                 ///< 6 N - 12
-  double sigma0 = 0;           ///< sqrt(chi2 / dof): about 1 when the noise model fits
+  double chi2 = 0;    ///< sum of whitened squared pose residuals
+  int dof = 0;        ///< 6 N - 12
+  double sigma0 = 0;  ///< sqrt(chi2 / dof): about 1 when the noise model fits
   /// The classic "reprojection" figure of other tools: inconsistency of A X
   /// against X B over the motion pairs. It is NOT the error of X (it mixes the
   /// noise of two poses per pair and overstates the true error several-fold).
@@ -214,8 +214,7 @@ Eigen::Matrix<double, 6, 6> effective_covariance(const Iso3& P, const Iso3& X, c
                                                  const NoiseModel& n);
 
 /// Camera-frame pose residuals and A X vs X B consistency at (X, Z).
-ResidualStats pose_residual_stats(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X,
-                                  const Iso3& Z);
+ResidualStats pose_residual_stats(const std::vector<Iso3>& P, const std::vector<Iso3>& C, const Iso3& X, const Iso3& Z);
 ResidualStats motion_consistency_stats(const MotionPairs& pairs, const Iso3& X);
 
 /// Error of an estimate against the truth: rotation angle (rad) and

@@ -27,27 +27,27 @@ namespace metrobot::handeye {
 struct SimulationOptions {
   Mode mode = Mode::EyeInHand;
   std::vector<double> latitudes_rad = {1.0471975511965976, 0.7853981633974483, 0.5235987755982988};
-  int azimuths = 8;                  ///< stations per latitude over the full circle
-  double azimuth_offset_rad = 0.0;   ///< a0
-  double radius_m = 0.2;             ///< camera to target-centre distance
+  int azimuths = 8;                 ///< stations per latitude over the full circle
+  double azimuth_offset_rad = 0.0;  ///< a0
+  double radius_m = 0.2;            ///< camera to target-centre distance
   /// Roll of the camera about its optical axis. Default: station n takes
   /// 0, +2.1, -2.1 rad in turn (cycle_rolls), so the 24 stations see the
   /// target at three rolls 120 deg apart; {0} is the plain look-at set, whose
   /// error has a long tail (build/bench/handeye_design).
   std::vector<double> rolls_rad = {0.0, 2.1, -2.1};
-  bool cycle_rolls = true;           ///< station n takes rolls_rad[n % size]; false: every station once per roll
-  double tilt_rad = 0.0;             ///< optical axis off the target by +-tilt (0: looks at the centre)
+  bool cycle_rolls = true;  ///< station n takes rolls_rad[n % size]; false: every station once per roll
+  double tilt_rad = 0.0;    ///< optical axis off the target by +-tilt (0: looks at the centre)
   /// Ground truth X and Z (see the file comment for their frames).
   Iso3 X = make_transform(Vec3(0.035, -0.02, 0.06), Vec3(0.05, -0.08, 1.6));
   Iso3 Z = make_transform(Vec3(0.5, 0.1, 0.02), Vec3(0.0, 0.0, 0.3));
-  NoiseModel noise;                  ///< noise added to the measured poses (zero sigmas allowed)
-  void validate() const;             ///< InputError naming the bad field
+  NoiseModel noise;       ///< noise added to the measured poses (zero sigmas allowed)
+  void validate() const;  ///< InputError naming the bad field
 };
 
 struct SimulatedData {
-  PoseData measured;   ///< noisy robot and camera poses
-  PoseData truth;      ///< the same stations without noise
-  Iso3 X, Z;           ///< ground truth
+  PoseData measured;  ///< noisy robot and camera poses
+  PoseData truth;     ///< the same stations without noise
+  Iso3 X, Z;          ///< ground truth
 };
 
 /// T_target_camera of every station, in the order latitudes x azimuths x rolls

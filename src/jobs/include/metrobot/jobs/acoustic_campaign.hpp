@@ -26,9 +26,9 @@
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/microphone.hpp"
 #include "metrobot/execution/device.hpp"
-#include "metrobot/planning/environment.hpp"
 #include "metrobot/pipelines/acoustic_summaries.hpp"
 #include "metrobot/pipelines/acoustic_trajectory.hpp"
+#include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectories.hpp"
 
 namespace YAML {

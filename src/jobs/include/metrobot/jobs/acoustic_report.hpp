@@ -23,9 +23,9 @@
 namespace metrobot::jobs {
 
 struct AcousticCampaignJob {
-  std::string config;                 ///< campaign YAML
-  std::string output;                 ///< DIR: journal/, measurements.csv, prediction.csv, report.html, summary.json
-  std::string method = "expansion";   ///< acoustics::reconstruction_method_from_string (expansion | equivalent-sources)
+  std::string config;                ///< campaign YAML
+  std::string output;                ///< DIR: journal/, measurements.csv, prediction.csv, report.html, summary.json
+  std::string method = "expansion";  ///< acoustics::reconstruction_method_from_string (expansion | equivalent-sources)
   std::string regularisation = "gcv";
   /// Radius (m) about the mesh centre that holds the source, for the
   /// expansion order ceil(k r) + 3; < 0: the half-diagonal of the cell's
@@ -33,7 +33,7 @@ struct AcousticCampaignJob {
   /// the robot cannot reach) needs this physical bound: an order chosen from
   /// the measurement radius leaves the gaps unconstrained.
   double source_radius_m = -1;
-  double circle_radius_m = 0.5;       ///< prediction circle about the mesh centre (horizontal plane)
+  double circle_radius_m = 0.5;  ///< prediction circle about the mesh centre (horizontal plane)
   int circle_points = 100;
   /// SIGINT/SIGTERM flag (exec::install_stop_signal_handlers): the campaign
   /// pauses after the current measurement (summary exit_status 3, nothing but

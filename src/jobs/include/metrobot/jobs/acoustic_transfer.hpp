@@ -18,16 +18,16 @@
 namespace metrobot::jobs {
 
 struct AcousticTransferJob {
-  std::string recordings;          ///< DIR holding recordings.csv and recordings.yaml
-  std::string output;              ///< CSV x,y,z,frequency,re,im; JSON sidecar beside it
-  std::string method = "farina";   ///< farina | welch
-  std::string frequencies;         ///< Hz list; empty: recordings.yaml `frequencies`, else 100:100:10000
+  std::string recordings;         ///< DIR holding recordings.csv and recordings.yaml
+  std::string output;             ///< CSV x,y,z,frequency,re,im; JSON sidecar beside it
+  std::string method = "farina";  ///< farina | welch
+  std::string frequencies;        ///< Hz list; empty: recordings.yaml `frequencies`, else 100:100:10000
   // Overrides of recordings.yaml (negative / empty: the file's value, else the library default).
   double ir_pre_s = -1, ir_length_s = -1, ir_fade_out_s = -1, regularisation = -1;
   int harmonics = -1;
   int segment = -1;
   double overlap = -1;
-  std::string align_delay;         ///< "", "true" or "false"
+  std::string align_delay;  ///< "", "true" or "false"
 };
 
 /// Validates the manifest, the configuration and every audio header before

@@ -29,8 +29,8 @@ pipelines::SelectSummary run_select(const SelectJob& job);
 
 struct SimulateJob {
   std::string robot, tool_link, markers, output;  ///< output: directory
-  int configs = 0;                                 ///< random reachable configurations, or
-  std::string configs_file;                        ///< configurations to measure (CSV q1..qN)
+  int configs = 0;                                ///< random reachable configurations, or
+  std::string configs_file;                       ///< configurations to measure (CSV q1..qN)
   int validation_configs = 50;
   unsigned long seed = 1;
   calib::SimulationOptions simulation;

@@ -20,10 +20,10 @@ pipelines::HandeyeSolveSummary run_handeye_solve(const HandeyeSolveJob& job);
 struct HandeyeSimulateJob {
   handeye::SimulationOptions simulation;
   unsigned long seed = 1;
-  int trials = 1;           ///< > 1: trial_000/, trial_001/, ... (trial k uses seed + k)
-  bool evaluate = false;    ///< also solve every trial with every method: evaluation.json
+  int trials = 1;               ///< > 1: trial_000/, trial_001/, ... (trial k uses seed + k)
+  bool evaluate = false;        ///< also solve every trial with every method: evaluation.json
   handeye::SolveOptions solve;  ///< options of the evaluation solves (noise model: the simulation's)
-  std::string output;       ///< directory
+  std::string output;           ///< directory
 };
 /// Writes robot_poses.csv, camera_poses.csv and truth.json (per trial), and
 /// with `evaluate` evaluation.json (HandeyeSimulateSummary::evaluation_json).

@@ -10,8 +10,8 @@ namespace metrobot::jobs {
 
 struct PlanJob {
   std::string robot, tool_link, cell, trajectory, output;  ///< output: directory (optional)
-  std::string tool;          ///< tool directory (metrobot tool create): collision mesh + TCP on the tip link
-  std::string home;          ///< "q1,q2,..." (rad); default: robot.home of the shipped robots or zeros
+  std::string tool;  ///< tool directory (metrobot tool create): collision mesh + TCP on the tip link
+  std::string home;  ///< "q1,q2,..." (rad); default: robot.home of the shipped robots or zeros
   bool plan_paths = true;
   unsigned long seed = 1;
   plan::TrajectoryPlanOptions options;

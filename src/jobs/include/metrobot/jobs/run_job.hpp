@@ -17,14 +17,14 @@ namespace metrobot::jobs {
 struct RunConfig {
   unsigned long seed = 42;
   // calibration:
-  std::string robot = "panda";   ///< shipped name or URDF path
-  std::string tool_link;         ///< default: the longest chain's leaf
-  std::string markers;           ///< default: shipped tools/markers7.yaml
-  int candidates = 600;          ///< reachable candidate pool
-  int select = 98;               ///< configurations measured (seed: Panda 98)
-  int validation = 60;           ///< fresh validation configurations
+  std::string robot = "panda";                      ///< shipped name or URDF path
+  std::string tool_link;                            ///< default: the longest chain's leaf
+  std::string markers;                              ///< default: shipped tools/markers7.yaml
+  int candidates = 600;                             ///< reachable candidate pool
+  int select = 98;                                  ///< configurations measured (seed: Panda 98)
+  int validation = 60;                              ///< fresh validation configurations
   std::vector<int> budgets = {15, 25, 40, 60, 98};  ///< error-vs-budget curve
-  int random_draws = 5;          ///< random subsets per budget
+  int random_draws = 5;                             ///< random subsets per budget
   calib::SimulationOptions simulation;
   calib::SamplingOptions sampling;
   calib::IdentifyOptions identify;

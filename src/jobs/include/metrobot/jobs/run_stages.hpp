@@ -15,9 +15,9 @@
 
 #include "metrobot/calibration/selection.hpp"
 #include "metrobot/core/geometry.hpp"
-#include "metrobot/pipelines/calibration_report.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/run_job.hpp"
+#include "metrobot/pipelines/calibration_report.hpp"
 #include "metrobot/report/html.hpp"
 
 namespace metrobot::jobs {
@@ -58,7 +58,7 @@ struct CalibrationStage {
   double identification_time_s = 0;
   calib::Identifiability selected_index, random_index;
   pipelines::BudgetCurve curve;
-  nlohmann::json curve_json;      ///< per budget: configurations, selected/random RMS (mm)
+  nlohmann::json curve_json;                  ///< per budget: configurations, selected/random RMS (mm)
   pipelines::IdentifySummary identification;  ///< run_identify's summary
   std::string identification_html;
   std::string calibrated_urdf, true_urdf;  ///< paths

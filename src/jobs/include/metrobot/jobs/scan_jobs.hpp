@@ -31,9 +31,9 @@ using scan::HandEyeInput;
 using scan::read_hand_eye_json;
 
 struct ScanReconstructJob {
-  std::string frames;   ///< directory of frames
-  std::string output;   ///< directory (created)
-  std::string handeye;  ///< hand-eye JSON, "identity", or "" (found next to the frames, else InputError)
+  std::string frames;                 ///< directory of frames
+  std::string output;                 ///< directory (created)
+  std::string handeye;                ///< hand-eye JSON, "identity", or "" (found next to the frames, else InputError)
   std::string method = "pose-graph";  ///< none | sequential | pose-graph
   std::string reference;              ///< optional reference object for the object pose (spec or mesh file)
   std::string reference_pose;         ///< "x,y,z,roll,pitch,yaw" initial object pose for the reference ICP

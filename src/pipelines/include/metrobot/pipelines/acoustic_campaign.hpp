@@ -6,8 +6,8 @@
 //   acoustic_setup()             measurement mesh -> points, expansion centre, source radius, prediction circle
 //   (the campaign on the runner and the collection of its journal: jobs/acoustic_*)
 //   reconstruct_per_frequency()  measured pressures -> one FieldReconstructor fit per frequency, predictions at targets
-//   score_against_sources()      predictions -> relative L2 error against the analytic field (the only stage given truth)
-//   acoustic_campaign_section()  (acoustic_report.hpp) the report section from these results
+//   score_against_sources()      predictions -> relative L2 error against the analytic field (the only stage given
+//   truth) acoustic_campaign_section()  (acoustic_report.hpp) the report section from these results
 //
 // Units m, Hz, Pa; coordinates in the robot base frame; p(t) = Re{P e^{+i w t}},
 // an outgoing monopole is e^{-ikr}/(4 pi r) (acoustics/sources.hpp).
@@ -48,7 +48,7 @@ struct AcousticSetup {
   /// method, regularisation, centre and source radius; the medium is the
   /// default until the campaign's device says otherwise.
   acoustics::ReconstructionOptions reconstruction;
-  std::vector<Vec3> circle_m;    ///< prediction targets: circle_points at angle 2 pi i / n
+  std::vector<Vec3> circle_m;  ///< prediction targets: circle_points at angle 2 pi i / n
 };
 /// Validates the options and fixes what the mesh decides.
 AcousticSetup acoustic_setup(const acoustics::TriMesh& mesh, acoustics::ElementKind elements,
@@ -60,10 +60,10 @@ std::vector<Vec3> circle_points(const Vec3& c, double r, int n);
 /// One fit at one frequency and its prediction at the targets.
 struct FrequencyFit {
   double frequency_hz = 0;
-  size_t points = 0;                  ///< measured points at this frequency
+  size_t points = 0;  ///< measured points at this frequency
   acoustics::FitReport fit;
-  std::vector<cd> predicted;          ///< Pa at the targets
-  size_t invalid_targets = 0;         ///< targets where the method is not valid (valid_targets() = 0)
+  std::vector<cd> predicted;   ///< Pa at the targets
+  size_t invalid_targets = 0;  ///< targets where the method is not valid (valid_targets() = 0)
   std::shared_ptr<acoustics::FieldReconstructor> model;  ///< the fitted model (predicts elsewhere)
 };
 /// Groups the samples by frequency (ascending) and fits a fresh
@@ -75,8 +75,8 @@ std::vector<FrequencyFit> reconstruct_per_frequency(const std::vector<acoustics:
 /// The analytic field at the targets and the prediction's relative L2 error.
 struct FrequencyScore {
   double frequency_hz = 0;
-  std::vector<cd> reference;          ///< Pa at the targets
-  double relative_l2_error = 0;       ///< sqrt(sum |p - q|^2 / sum |q|^2)
+  std::vector<cd> reference;     ///< Pa at the targets
+  double relative_l2_error = 0;  ///< sqrt(sum |p - q|^2 / sum |q|^2)
 };
 std::vector<FrequencyScore> score_against_sources(const std::vector<FrequencyFit>& fits,
                                                   const std::vector<acoustics::Source>& sources,

@@ -15,17 +15,18 @@ namespace metrobot::pipelines {
 struct NoiseStudyOptions {
   double diameter_m = 0.5;
   std::vector<double> edges_m = {0.1, 0.07, 0.05, 0.035};  ///< mesh resolutions (number of points grows)
-  double sigma = 0.05;                ///< relative noise
-  int trials = 10;                    ///< noise draws per mesh
+  double sigma = 0.05;                                     ///< relative noise
+  int trials = 10;                                         ///< noise draws per mesh
   double frequency_hz = 1000;
   unsigned long seed = 7;
 };
 struct NoiseStudyResult {
   std::vector<int> points;
   std::vector<double> error_unbiased, error_biased;  ///< mean relative L2 error on the r = 0.5 m circle
-  std::vector<double> gain_unbiased, gain_biased;    ///< mean Re(sum p conj(q)) / sum |q|^2: amplitude scale of the prediction
-  double expected_biased_gain = 1;    ///< exp(-sigma_phi^2 / 2)
-  std::string html;                   ///< noise_study_section()
+  std::vector<double> gain_unbiased,
+      gain_biased;                  ///< mean Re(sum p conj(q)) / sum |q|^2: amplitude scale of the prediction
+  double expected_biased_gain = 1;  ///< exp(-sigma_phi^2 / 2)
+  std::string html;                 ///< noise_study_section()
 };
 /// The figures, then `html` = noise_study_section(result, options).
 NoiseStudyResult run_noise_study(const NoiseStudyOptions& options);

@@ -16,8 +16,8 @@ namespace metrobot::pipelines {
 struct AcousticCampaignFacts {
   size_t measured = 0, skipped = 0, failed = 0;
   double campaign_time_s = 0;
-  bool geodesic_sphere = true;           ///< the mesh is the trajectory's sphere (else a mesh file)
-  std::string source;                    ///< the device's source spec
+  bool geodesic_sphere = true;  ///< the mesh is the trajectory's sphere (else a mesh file)
+  std::string source;           ///< the device's source spec
   acoustics::MicrophoneOptions microphone;
   double circle_radius_m = 0.5;
 };

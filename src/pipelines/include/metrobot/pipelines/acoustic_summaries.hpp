@@ -18,8 +18,8 @@ namespace metrobot::pipelines {
 
 /// Mesh figures both mesh commands report.
 struct MeshFigures {
-  std::string mesh, points_file;      ///< files written
-  std::string elements;               ///< P0 | P1
+  std::string mesh, points_file;  ///< files written
+  std::string elements;           ///< P0 | P1
   size_t vertices = 0, triangles = 0, points = 0;
   acoustics::EdgeStats edges;
 };
@@ -28,7 +28,7 @@ struct MeshFigures {
 struct SphereMeshSummary : MeshFigures {
   double diameter_m = 0;
   Vec3 center_m = Vec3::Zero();
-  int frequency = 0;                  ///< geodesic subdivision frequency
+  int frequency = 0;  ///< geodesic subdivision frequency
   nlohmann::json to_json() const;
   std::string brief_report() const;
 };
@@ -44,8 +44,8 @@ struct OffsetMeshSummary : MeshFigures {
 
 /// `acoustic simulate` (the sidecar).
 struct AcousticSimulateSummary {
-  std::string csv, mesh, points_file;  ///< mesh or points_file (the other empty)
-  std::string elements, elements_rule; ///< with a mesh
+  std::string csv, mesh, points_file;   ///< mesh or points_file (the other empty)
+  std::string elements, elements_rule;  ///< with a mesh
   std::string source, source_canonical;
   std::vector<double> frequencies_hz;
   size_t points = 0, rows = 0;
@@ -60,9 +60,9 @@ struct AcousticSimulateSummary {
 /// `acoustic predict` (the sidecar).
 struct PredictSummary {
   std::string csv, measurements, targets, method;
-  nlohmann::json setup;               ///< FieldReconstructor::setup_json (method's own fields, merged at the top)
+  nlohmann::json setup;                     ///< FieldReconstructor::setup_json (method's own fields, merged at the top)
   std::vector<nlohmann::json> frequencies;  ///< FieldReconstructor::fit_json per frequency (the method's record)
-  ValidityVerdict validity;           ///< targets outside the method's validity, reliability issues
+  ValidityVerdict validity;                 ///< targets outside the method's validity, reliability issues
   acoustics::Medium medium;
   size_t rows = 0;
   std::string version;
@@ -85,7 +85,7 @@ struct CollectSummary {
   std::string journal, output;
   size_t measured = 0, samples = 0, failed = 0, pending = 0;
   std::vector<std::pair<int, std::string>> skipped;  ///< waypoint, reason
-  nlohmann::json device;              ///< the campaign's device section
+  nlohmann::json device;                             ///< the campaign's device section
   std::string campaign_id;
   nlohmann::json to_json() const;
   std::string brief_report() const;
@@ -109,9 +109,9 @@ struct TransferSummary {
 
 /// `acoustic campaign` (summary.json).
 struct AcousticCampaignSummary {
-  bool finished = false;              ///< false: paused or stopped (to_json: exit_status, journal, status only)
-  int exit_status = 0;                ///< of the campaign run (0 finished, 3 paused, 4 finished with failures, ...)
-  nlohmann::json status;              ///< the campaign's status when not finished
+  bool finished = false;                ///< false: paused or stopped (to_json: exit_status, journal, status only)
+  int exit_status = 0;                  ///< of the campaign run (0 finished, 3 paused, 4 finished with failures, ...)
+  nlohmann::json status;                ///< the campaign's status when not finished
   std::string config, journal, output;  ///< output: the command's DIR (brief_report, not in to_json)
   size_t points = 0, measured = 0, skipped = 0, failed = 0;
   double campaign_time_s = 0;
@@ -125,7 +125,7 @@ struct AcousticCampaignSummary {
     int order = 0;
   };
   std::vector<Frequency> frequencies;
-  nlohmann::json device;              ///< the microphone's options (MicrophoneDeviceOptions::to_json)
+  nlohmann::json device;  ///< the microphone's options (MicrophoneDeviceOptions::to_json)
   std::vector<std::string> reliability_issues;
   bool reliable() const { return reliability_issues.empty(); }
   nlohmann::json to_json() const;

@@ -19,10 +19,10 @@ namespace metrobot::pipelines {
 /// docs/CONFIG.md lists them).
 struct AcousticMeshTrajectoryConfig {
   std::string type = "acoustic_mesh";
-  std::vector<double> center;                                        ///< [x, y, z] m; empty: the cell's studied object
-  double diameter = acoustics::GeodesicSphereOptions{}.diameter_m;   ///< m
+  std::vector<double> center;                                       ///< [x, y, z] m; empty: the cell's studied object
+  double diameter = acoustics::GeodesicSphereOptions{}.diameter_m;  ///< m
   double resolution = acoustics::GeodesicSphereOptions{}.target_edge_m;  ///< mean edge, m
-  std::string mesh;                                                  ///< a mesh file instead of the sphere
+  std::string mesh;                                                      ///< a mesh file instead of the sphere
   std::string elements = "P0";
   template <class A>
   void serialize(A& a) {

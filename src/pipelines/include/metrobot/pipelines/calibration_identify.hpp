@@ -37,8 +37,8 @@ struct IdentifyFiles {
 
 struct IdentifySummary {
   // Set by the caller (who read the files):
-  std::string metrobot;     ///< version
-  std::string robot_path;   ///< absolute URDF path
+  std::string metrobot;    ///< version
+  std::string robot_path;  ///< absolute URDF path
   std::string robot_name, tool_link;
   IdentifyFiles files;
   unsigned long seed = 1;
@@ -52,14 +52,14 @@ struct IdentifySummary {
   int n_validation = 0;
   int max_independent_equations = 0;
   bool has_validation = false;
-  calib::Verification before, after;              ///< validation vs measurements
+  calib::Verification before, after;  ///< validation vs measurements
   bool has_truth = false;
   calib::Verification truth_before, truth_after;  ///< validation vs noise-free truth (simulation)
   double predicted_rms_mm = 0;
-  double noise_m = 0;             ///< as stated (0: unknown)
-  double noise_sigma_mm = 0;      ///< tracker noise per axis behind the noise floor
-  std::string noise_source;       ///< IdentifyInputs::noise_source or "fitted residual sigma"
-  double max_condition = 0;       ///< calib::ReliabilityOptions used
+  double noise_m = 0;         ///< as stated (0: unknown)
+  double noise_sigma_mm = 0;  ///< tracker noise per axis behind the noise floor
+  std::string noise_source;   ///< IdentifyInputs::noise_source or "fitted residual sigma"
+  double max_condition = 0;   ///< calib::ReliabilityOptions used
   calib::Reliability reliability;
 
   bool reliable() const { return reliability.reliable; }

@@ -44,8 +44,7 @@ struct SelectSummary {
 /// and draws the random reference subset, all from `rng` in that order.
 SelectSummary select_calibration_configurations(const calib::CalibrationModel& model, const RobotModel& robot,
                                                 const KinematicChain& chain, const std::vector<Vec3>& markers,
-                                                int candidates, int select,
-                                                const calib::SamplingOptions& sampling,
+                                                int candidates, int select, const calib::SamplingOptions& sampling,
                                                 const calib::SelectionOptions& selection, Rng& rng);
 
 }  // namespace metrobot::pipelines

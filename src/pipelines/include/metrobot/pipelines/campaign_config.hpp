@@ -17,9 +17,9 @@ namespace metrobot::pipelines {
 
 /// The campaign YAML's `robot:` section.
 struct CampaignRobot {
-  std::string urdf;       ///< shipped name or URDF path (relative to the campaign file)
-  std::string true_urdf;  ///< the simulated robot that really moves ("" = the model)
-  std::string tool_link;  ///< "" = the robot's default
+  std::string urdf;          ///< shipped name or URDF path (relative to the campaign file)
+  std::string true_urdf;     ///< the simulated robot that really moves ("" = the model)
+  std::string tool_link;     ///< "" = the robot's default
   std::vector<double> home;  ///< start configuration (rad); empty = the default
 };
 
@@ -29,8 +29,8 @@ struct CampaignRobot {
 /// `device` are the registry's sections (devices/registry.hpp), kept as JSON
 /// and checked by resolve_hardware().
 struct CampaignConfig {
-  std::string id;                              ///< default: the file's stem (set before reading)
-  unsigned long seed = 1;                      ///< planning (IK restarts, OMPL); in the definition
+  std::string id;          ///< default: the file's stem (set before reading)
+  unsigned long seed = 1;  ///< planning (IK restarts, OMPL); in the definition
   exec::ExecutionOptions execution;
   CampaignRobot robot;
   nlohmann::json trajectory = nlohmann::json::object();

@@ -19,21 +19,21 @@ namespace metrobot::pipelines {
 struct PlannedWaypoint {
   int id = 0;
   bool reachable = false;
-  std::string reason;                       ///< why not reachable (IK, limits, collision, singularity)
-  Eigen::VectorXd q;                        ///< joint target (rad), when reachable
+  std::string reason;  ///< why not reachable (IK, limits, collision, singularity)
+  Eigen::VectorXd q;   ///< joint target (rad), when reachable
   Eigen::Isometry3d T_base_tool = Eigen::Isometry3d::Identity();  ///< sensor pose (base frame)
-  std::vector<Eigen::VectorXd> path;        ///< joint path from the previous reachable waypoint (or home)
+  std::vector<Eigen::VectorXd> path;  ///< joint path from the previous reachable waypoint (or home)
 };
 
 struct CampaignPlan {
   std::string robot_urdf, tool_link;
-  std::string true_robot_urdf;              ///< the simulated robot that really moves ("" = the model)
+  std::string true_robot_urdf;  ///< the simulated robot that really moves ("" = the model)
   /// With a true robot: the believed model's stated error for the cell survey
   /// that places it, stored with the plan so that a resume places the arm identically.
   double model_error_m = -1, model_error_rad = -1;
   std::string model_error_source;
   int dof = 0;
-  Eigen::VectorXd home;                     ///< start configuration (rad)
+  Eigen::VectorXd home;  ///< start configuration (rad)
   std::vector<PlannedWaypoint> waypoints;
   nlohmann::json summary = nlohmann::json::object();  ///< {trajectory, waypoints, reachable, seed[, acoustic_mesh]}
 };
@@ -52,16 +52,16 @@ struct PlanCheckpoint {
 /// What a campaign's plan is made from.
 struct PlanRequest {
   std::string robot_urdf, tool_link, true_robot_urdf;
-  RobotModel model;                ///< robot_urdf's model
-  KinematicChain chain;            ///< base to tool_link
-  Eigen::VectorXd home;            ///< start configuration (rad), within the limits
-  plan::Environment cell;          ///< the cell (empty: free space)
-  unsigned long seed = 1;          ///< IK restarts and OMPL
-  std::string trajectory;          ///< its type, for the summary ("joints", "rings", "acoustic_mesh", ...)
-  std::vector<plan::MeasurementPose> poses;     ///< a measurement trajectory's sensor poses, or
-  std::vector<Eigen::VectorXd> joint_targets;   ///< explicit joint targets (trajectory "joints")
+  RobotModel model;                            ///< robot_urdf's model
+  KinematicChain chain;                        ///< base to tool_link
+  Eigen::VectorXd home;                        ///< start configuration (rad), within the limits
+  plan::Environment cell;                      ///< the cell (empty: free space)
+  unsigned long seed = 1;                      ///< IK restarts and OMPL
+  std::string trajectory;                      ///< its type, for the summary ("joints", "rings", "acoustic_mesh", ...)
+  std::vector<plan::MeasurementPose> poses;    ///< a measurement trajectory's sensor poses, or
+  std::vector<Eigen::VectorXd> joint_targets;  ///< explicit joint targets (trajectory "joints")
   nlohmann::json trajectory_summary = nlohmann::json::object();  ///< summary["acoustic_mesh"] when not empty
-  bool plan_paths = true;          ///< false: no IK nor paths, every waypoint unplanned (checking a file)
+  bool plan_paths = true;  ///< false: no IK nor paths, every waypoint unplanned (checking a file)
 };
 
 /// Plans every waypoint: measurement poses by reachability and paths

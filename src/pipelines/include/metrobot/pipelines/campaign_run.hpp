@@ -17,9 +17,10 @@
 namespace metrobot::pipelines {
 
 /// Exit statuses of a campaign run (besides 2 = bad input, 1 = internal error).
-inline constexpr int kCampaignFinished = exit_code::kOk;            ///< every waypoint measured or skipped
-inline constexpr int kCampaignPaused = exit_code::kPaused;          ///< SIGINT/SIGTERM (or stop_on_failure): resume
-inline constexpr int kCampaignFinishedFailed = exit_code::kPartial; ///< finished, some waypoints failed (resume retries them)
+inline constexpr int kCampaignFinished = exit_code::kOk;    ///< every waypoint measured or skipped
+inline constexpr int kCampaignPaused = exit_code::kPaused;  ///< SIGINT/SIGTERM (or stop_on_failure): resume
+inline constexpr int kCampaignFinishedFailed =
+    exit_code::kPartial;  ///< finished, some waypoints failed (resume retries them)
 
 /// Driver and device, created before anything is written.
 struct Hardware {
@@ -30,8 +31,8 @@ struct Hardware {
 /// What one run of a campaign did and where the campaign stands.
 struct CampaignRunSummary {
   int exit_status = kCampaignFinished;
-  exec::RunSummary run;       ///< this run's outcomes
-  exec::CampaignState status; ///< the whole campaign at the end
+  exec::RunSummary run;        ///< this run's outcomes
+  exec::CampaignState status;  ///< the whole campaign at the end
   std::string journal_dir;
   /// `campaign status --json`: {"total", "measured", "skipped", "failed", "pending"}.
   nlohmann::ordered_json to_json() const { return status.to_json(); }

@@ -44,5 +44,4 @@ PlanSummary summarize_plan(const std::vector<plan::MeasurementPose>& poses, cons
 /// (by reason) waypoints, as one SVG document.
 std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& plan);
 
-
 }  // namespace metrobot::pipelines

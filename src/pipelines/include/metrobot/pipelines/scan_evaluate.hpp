@@ -16,7 +16,7 @@ namespace metrobot::pipelines {
 struct ScanEvaluateInput {
   scan::TriMesh reconstruction;  ///< triangles empty: a point cloud (the vertices)
   std::string reconstruction_file;
-  scan::TriMesh reference;       ///< base frame (placed and scaled)
+  scan::TriMesh reference;  ///< base frame (placed and scaled)
   std::string reference_spec;
   Iso3 T_base_object = Iso3::Identity();
   double scale = 0, size_m = 0;  ///< as asked (0: none)

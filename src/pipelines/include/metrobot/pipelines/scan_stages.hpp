@@ -50,9 +50,9 @@ double fscore_at(const scan::QualityMetrics& q, double tau_m);
 
 // ------------------------------------------------------------------ world
 struct ScanWorld {
-  scan::TriMesh object;       ///< object frame, scaled to its size
+  scan::TriMesh object;  ///< object frame, scaled to its size
   Iso3 T_base_object = Iso3::Identity();
-  scan::TriMesh object_base;  ///< the object in the base frame
+  scan::TriMesh object_base;                   ///< the object in the base frame
   std::shared_ptr<const scan::MeshBvh> scene;  ///< over object_base
   scan::DepthCameraModel camera;
   Iso3 X_true = Iso3::Identity();     ///< T_flange_camera, truth
@@ -71,7 +71,7 @@ ScanWorld make_scan_world(const ScanRunConfig& cfg, const std::string& bunny_pat
 /// registration). Without a true robot both are the believed model.
 struct ScanArm {
   const KinematicChain* believed = nullptr;
-  const KinematicChain* truth = nullptr;  ///< nullptr: the believed model is exact
+  const KinematicChain* truth = nullptr;        ///< nullptr: the believed model is exact
   const plan::CollisionWorld* world = nullptr;  ///< free space around the object
   Iso3 T_world_truebase = Iso3::Identity();
   Iso3 T_tool = Iso3::Identity();  ///< believed flange -> true flange (constant part of the tool error)
@@ -112,9 +112,9 @@ struct HandEyeCalibration {
   nlohmann::json to_json() const;
 };
 struct HandEyeStage {
-  Iso3 X_used = Iso3::Identity();  ///< what the rest of the scan believes
+  Iso3 X_used = Iso3::Identity();                      ///< what the rest of the scan believes
   double std_translation_m = 0, std_rotation_rad = 0;  ///< its uncertainty (RMS per axis)
-  std::optional<HandEyeCalibration> calibration;      ///< when cfg.calibrate
+  std::optional<HandEyeCalibration> calibration;       ///< when cfg.calibrate
 };
 /// With `arm` (placement runner) the robot carries the camera to stations
 /// around a target placed where the object will be (IK on the believed
@@ -133,12 +133,13 @@ struct RegistrationPriors {
   std::string source;
 };
 RegistrationPriors registration_priors(const ScanRunConfig& cfg, double model_translation_m, double model_rotation_rad,
-                                       const std::string& model_source, double he_translation_m, double he_rotation_rad);
+                                       const std::string& model_source, double he_translation_m,
+                                       double he_rotation_rad);
 
 // ------------------------------------------------------------------ campaign
 struct ScanCampaignInput {
-  nlohmann::json frames_definition;  ///< what the frames depend on (the store's definition)
-  std::string output;                ///< the run's folder; the campaign is output/campaign
+  nlohmann::json frames_definition;     ///< what the frames depend on (the store's definition)
+  std::string output;                   ///< the run's folder; the campaign is output/campaign
   std::string output_field = "output";  ///< how the user named `output` (messages)
   const std::atomic<bool>* stop = nullptr;
 };
@@ -148,7 +149,7 @@ struct ScanCampaign {
   ScanPlacement placement = ScanPlacement::Runner;
   int measured = 0, remaining = 0;  ///< remaining: when paused
   int reachable = 0, skipped = 0, failed = 0, measured_this_run = 0;
-  int resumed_with_measured = -1;   ///< -1: a fresh start
+  int resumed_with_measured = -1;                        ///< -1: a fresh start
   std::vector<std::pair<int, std::string>> unreachable;  ///< waypoint, reason
   double time_s = 0;
   nlohmann::json to_json() const;  ///< report.json "campaign"
@@ -167,15 +168,15 @@ struct ScanReconstruction {
   std::vector<Iso3> true_flange;  ///< where each frame's flange really was (scoring only)
   scan::ReconstructOptions options;
   scan::Reconstruction rec;
-  nlohmann::json record;  ///< report.json "reconstruction"
+  nlohmann::json record;           ///< report.json "reconstruction"
   std::string registration_brief;  ///< of the registration (as reported before a pause when kept)
   double time_s = 0;
 };
 /// Reconstructs the campaign's frames with the hand-eye the robot believes and
 /// the priors; the object pose by global registration of the reference.
 ScanReconstruction reconstruct_scan(const ScanRunConfig& cfg, const ScanWorld& world, const ScanArm* arm,
-                                    const Iso3& X_used, const RegistrationPriors& priors, const std::string& campaign_dir,
-                                    const std::atomic<bool>* stop);
+                                    const Iso3& X_used, const RegistrationPriors& priors,
+                                    const std::string& campaign_dir, const std::atomic<bool>* stop);
 
 // ------------------------------------------------------------------ evaluation
 struct ObjectPoseCheck {

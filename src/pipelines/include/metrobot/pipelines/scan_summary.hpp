@@ -16,8 +16,8 @@ struct ScanRunSummary {
   /// (dir, measured, remaining) are set; nothing else was written.
   bool paused = false;
   unsigned long seed = 0;
-  std::string version;    ///< metrobot's version
-  ScanRunConfig config;   ///< echoed as report.json "config"
+  std::string version;   ///< metrobot's version
+  ScanRunConfig config;  ///< echoed as report.json "config"
   ScanCampaign campaign;
   // hand-eye
   Iso3 X_true = Iso3::Identity(), X_initial = Iso3::Identity(), X_used = Iso3::Identity();

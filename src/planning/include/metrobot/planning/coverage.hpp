@@ -45,7 +45,7 @@ struct CoveragePlan {
   std::vector<std::vector<WaypointResult>> reach;
   std::vector<int> points_per_setup;
   int covered = 0;
-  double coverage = 0;              ///< covered / points (0-1)
+  double coverage = 0;  ///< covered / points (0-1)
   /// For a point no chosen set-up reaches: the reasons at every candidate
   /// angle, "angle 120 deg: collision: ...; ..." (empty for covered points).
   std::vector<std::string> reason_unreachable;

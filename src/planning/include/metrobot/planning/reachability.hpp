@@ -34,8 +34,8 @@ const char* to_string(Verdict v);
 struct WaypointResult {
   int id = 0;
   Verdict verdict = Verdict::OutOfReach;
-  std::string reason;    ///< "" when reachable, else the code and a detail ("collision: link panda_link4 / object wall")
-  Eigen::VectorXd q;     ///< chosen configuration (reachable only)
+  std::string reason;  ///< "" when reachable, else the code and a detail ("collision: link panda_link4 / object wall")
+  Eigen::VectorXd q;   ///< chosen configuration (reachable only)
   double sigma_translation = 0, sigma_rotation = 0;  ///< at q
   double clearance_m = 0;                            ///< robot-cell distance at q
 };

@@ -11,12 +11,12 @@ namespace metrobot::plan {
 
 struct ToolDescription {
   std::string name = "tool";
-  TriMesh visual;                            ///< flange frame, m
-  TriMesh collision;                         ///< visual grown by safety_distance_m along vertex normals
-  Iso3 T_flange_tcp = Iso3::Identity();      ///< TCP (sensor) frame in the flange frame
+  TriMesh visual;                        ///< flange frame, m
+  TriMesh collision;                     ///< visual grown by safety_distance_m along vertex normals
+  Iso3 T_flange_tcp = Iso3::Identity();  ///< TCP (sensor) frame in the flange frame
   double safety_distance_m = 0.0;
   double mass_kg = 0.0;
-  std::string dir;                           ///< where it was loaded from
+  std::string dir;  ///< where it was loaded from
 
   /// Builds a tool from a mesh file (units: m; use `scale` for mm files).
   /// InputError naming the parameter (safety_distance_m in [0, 0.5),

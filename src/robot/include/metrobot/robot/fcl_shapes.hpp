@@ -13,11 +13,11 @@
 namespace metrobot {
 
 struct LinkShape {
-  int body = -1;          ///< -1: chain base link, else index into chain.joints (its child link)
+  int body = -1;  ///< -1: chain base link, else index into chain.joints (its child link)
   std::string link;
   Iso3 origin = Iso3::Identity();  ///< T_link_shape
   std::shared_ptr<fcl::CollisionGeometryd> geometry;
-  int rigid_group = -1;   ///< index of the last movable joint at or before the body (-1: base)
+  int rigid_group = -1;  ///< index of the last movable joint at or before the body (-1: base)
 };
 
 /// FCL geometry of a primitive, grown by `padding_m` (box: each half-extent;

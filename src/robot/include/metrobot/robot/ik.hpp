@@ -12,9 +12,9 @@ struct IkOptions {
   double position_tolerance_m = 1e-7;
   double rotation_tolerance_rad = 1e-7;
   int max_iterations = 150;
-  int restarts = 30;             ///< random restarts after the given seed
-  double damping = 1e-3;         ///< lambda^2 floor
-  double rotation_weight_m = 0.2;///< metres per radian when mixing errors
+  int restarts = 30;               ///< random restarts after the given seed
+  double damping = 1e-3;           ///< lambda^2 floor
+  double rotation_weight_m = 0.2;  ///< metres per radian when mixing errors
   /// Weight of the pull towards the middle of the joint ranges in the null
   /// space (redundant arms), 0 to disable.
   double centering_gain = 0.05;
@@ -32,7 +32,7 @@ struct IkResult {
 /// Solves T_base_tip(q) = target within the joint limits, starting from
 /// `q_seed` and then from random seeds (rng). Among converged solutions it
 /// returns the closest to q_seed.
-IkResult solve_ik(const KinematicChain& chain, const Iso3& T_base_target, const Eigen::VectorXd& q_seed,
-                  Rng& rng, const IkOptions& options = {});
+IkResult solve_ik(const KinematicChain& chain, const Iso3& T_base_target, const Eigen::VectorXd& q_seed, Rng& rng,
+                  const IkOptions& options = {});
 
 }  // namespace metrobot

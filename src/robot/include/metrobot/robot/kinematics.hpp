@@ -21,12 +21,11 @@ std::vector<Iso3> link_frames(const KinematicChain& chain, const Eigen::VectorXd
 /// Geometric Jacobian of the point `p_tip` (given in the tip frame) and of the
 /// tip orientation: rows 0-2 linear velocity of the point, rows 3-5 angular
 /// velocity, both in the base frame; column i is joint q[i].
-Jacobian6 geometric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q,
-                             const Vec3& p_tip = Vec3::Zero());
+Jacobian6 geometric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q, const Vec3& p_tip = Vec3::Zero());
 
 /// Central-difference version of geometric_jacobian (for tests and checks).
-Jacobian6 numeric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q,
-                           const Vec3& p_tip = Vec3::Zero(), double h = 1e-6);
+Jacobian6 numeric_jacobian(const KinematicChain& chain, const Eigen::VectorXd& q, const Vec3& p_tip = Vec3::Zero(),
+                           double h = 1e-6);
 
 /// Singularity measures of the Jacobian at q: smallest singular values and
 /// Yoshikawa manipulability of the translation and rotation blocks.

@@ -16,11 +16,11 @@ enum class JointType { Fixed, Revolute, Continuous, Prismatic };
 struct Joint {
   std::string name, parent_link, child_link;
   JointType type = JointType::Fixed;
-  Iso3 origin = Iso3::Identity();  ///< T_parent_joint at q = 0
-  Vec3 axis = Vec3::UnitZ();       ///< unit axis in the joint frame
-  double lower = 0, upper = 0;     ///< position limits (rad or m); continuous: [-pi, pi]
-  double velocity = 0, effort = 0; ///< limits as in the URDF (0 if absent)
-  int source_line = 0;             ///< line of the <joint> element in the URDF
+  Iso3 origin = Iso3::Identity();   ///< T_parent_joint at q = 0
+  Vec3 axis = Vec3::UnitZ();        ///< unit axis in the joint frame
+  double lower = 0, upper = 0;      ///< position limits (rad or m); continuous: [-pi, pi]
+  double velocity = 0, effort = 0;  ///< limits as in the URDF (0 if absent)
+  int source_line = 0;              ///< line of the <joint> element in the URDF
   bool movable() const { return type != JointType::Fixed; }
 };
 

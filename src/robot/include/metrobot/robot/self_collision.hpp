@@ -16,8 +16,7 @@ class SelfCollisionChecker {
  public:
   /// `q_reference` (default: zeros clamped to the limits) defines the pairs
   /// allowed because they touch there.
-  SelfCollisionChecker(const RobotModel& model, const KinematicChain& chain,
-                       const Eigen::VectorXd& q_reference = {});
+  SelfCollisionChecker(const RobotModel& model, const KinematicChain& chain, const Eigen::VectorXd& q_reference = {});
   ~SelfCollisionChecker();
   SelfCollisionChecker(SelfCollisionChecker&&) noexcept;
   SelfCollisionChecker& operator=(SelfCollisionChecker&&) noexcept;

@@ -34,13 +34,13 @@ struct DepthCameraModel {
   std::string name = "d435";
   DepthIntrinsics intrinsics;  ///< resolution, pinhole, range limits
   double baseline_m = 0.050;
-  double subpixel_px = 0.08;                 ///< s: RMS disparity error, px
+  double subpixel_px = 0.08;  ///< s: RMS disparity error, px
   double grazing_start_rad = 75.0 * M_PI / 180.0;
   double grazing_exponent = 1.0;
-  double edge_jump_m = 0.005;                ///< depth step that marks a discontinuity
+  double edge_jump_m = 0.005;  ///< depth step that marks a discontinuity
   double flying_pixel_probability = 0.5;
   double random_dropout = 0.0;
-  bool noise = true;                         ///< false: steps 3-6 off (ideal depth)
+  bool noise = true;  ///< false: steps 3-6 off (ideal depth)
 
   /// Intel RealSense D435 at 848x480: HFOV 87 deg (fx = 424 / tan(43.5 deg)
   /// = 446.8 px), B = 50 mm, s = 0.08 px, range 0.11-3.0 m. Intel gives Min-Z

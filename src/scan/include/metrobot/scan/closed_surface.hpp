@@ -48,24 +48,24 @@ struct ClosedSurfaceOptions {
   Vec3 region_center_m = Vec3::Zero();
   double region_radius_m = 0.2;
   double region_height_m = 0.4;
-  double voxel_m = 0.0025;          ///< grid spacing
-  double truncation_m = 0.0075;     ///< TSDF truncation (a few voxels, > the depth noise)
-  double seal_m = 0.0025;           ///< wall dilation: holes narrower than ~2 seal_m are closed
-  double support_layer_m = 0.005;   ///< layer over the plane where the support's own returns are ignored
+  double voxel_m = 0.0025;         ///< grid spacing
+  double truncation_m = 0.0075;    ///< TSDF truncation (a few voxels, > the depth noise)
+  double seal_m = 0.0025;          ///< wall dilation: holes narrower than ~2 seal_m are closed
+  double support_layer_m = 0.005;  ///< layer over the plane where the support's own returns are ignored
   /// Pixels at depth discontinuities are dropped before integration (as
   /// FusionOptions: threshold + relative * depth; 0 and 0: off).
   double edge_threshold_m = 0.002, edge_relative = 0.01;
-  long max_voxels = 40'000'000;     ///< refuses a grid larger than this (memory: ~50 bytes per voxel)
-  void validate() const;            ///< InputError naming the field
+  long max_voxels = 40'000'000;  ///< refuses a grid larger than this (memory: ~50 bytes per voxel)
+  void validate() const;         ///< InputError naming the field
 };
 
 struct ClosedSurfaceResult {
-  TriMesh mesh;                     ///< closed, oriented outwards, base frame
+  TriMesh mesh;  ///< closed, oriented outwards, base frame
   int frames_integrated = 0;
-  int grid_resolution = 0;          ///< voxels per edge of the cubic grid
-  long voxels_inside = 0;           ///< voxels labelled inside (above the layer)
+  int grid_resolution = 0;            ///< voxels per edge of the cubic grid
+  long voxels_inside = 0;             ///< voxels labelled inside (above the layer)
   long voxels_inside_unobserved = 0;  ///< of which no camera saw (filled by the flood)
-  int pieces_removed = 0;           ///< disconnected pieces dropped (only the largest is kept)
+  int pieces_removed = 0;             ///< disconnected pieces dropped (only the largest is kept)
   double volume_m3 = 0, area_m2 = 0;
   double time_s = 0;
 };

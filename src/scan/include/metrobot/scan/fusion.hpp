@@ -26,26 +26,26 @@
 namespace metrobot::scan {
 
 struct FusionOptions {
-  double voxel_m = 0.0005;          ///< TSDF voxel edge
-  double truncation_m = 0.002;      ///< TSDF truncation distance (a few voxels, > the depth noise)
-  int volume_unit_resolution = 8;   ///< voxels per block edge (Open3D ScalableTSDFVolume)
-  int depth_sampling_stride = 4;    ///< stride used to find touched blocks
+  double voxel_m = 0.0005;         ///< TSDF voxel edge
+  double truncation_m = 0.002;     ///< TSDF truncation distance (a few voxels, > the depth noise)
+  int volume_unit_resolution = 8;  ///< voxels per block edge (Open3D ScalableTSDFVolume)
+  int depth_sampling_stride = 4;   ///< stride used to find touched blocks
   /// A pixel whose depth differs from a 4-neighbour by more than
   /// edge_threshold_m + edge_relative * depth is dropped (0 and 0: off).
   double edge_threshold_m = 0.002, edge_relative = 0.01;
   /// Mesh pieces with fewer triangles than this fraction of the largest piece are removed (0: keep all).
   double min_component_fraction = 0.05;
-  double cloud_voxel_m = 0.0005;    ///< fused cloud downsampling (0: none)
+  double cloud_voxel_m = 0.0005;  ///< fused cloud downsampling (0: none)
   int cloud_outlier_neighbours = 20;
   double cloud_outlier_std_ratio = 2.0;
   const std::atomic<bool>* stop = nullptr;  ///< checked between frames (StopRequested); not an option
-  void validate() const;  ///< InputError naming fusion.<field>
+  void validate() const;                    ///< InputError naming fusion.<field>
 };
 
 struct FusionResult {
-  TriMesh mesh;      ///< base frame
+  TriMesh mesh;                    ///< base frame
   std::vector<Vec3> mesh_normals;  ///< unit vertex normals (outward: towards the cameras)
-  Cloud cloud;       ///< base frame, with normals
+  Cloud cloud;                     ///< base frame, with normals
   int frames_integrated = 0;
   long pixels_integrated = 0, pixels_dropped_at_edges = 0;
   double time_s = 0;
@@ -77,7 +77,7 @@ struct ObjectPose {
   /// False when the registration could not run or does not fit (fitness or
   /// RMSE below the thresholds): T_base_object is then not an estimate.
   bool ok = true;
-  std::string failure;         ///< why, when !ok
+  std::string failure;                    ///< why, when !ok
   double fitness = 0, inlier_rmse_m = 0;  ///< reference-icp only
   Vec3 centroid_m = Vec3::Zero();         ///< of the reconstruction
   Vec3 extent_m = Vec3::Zero();           ///< principal-axes only: spread (2 sigma) along the axes, descending
@@ -98,7 +98,7 @@ ObjectPose object_pose_from_reference(const Cloud& reference_object, const Cloud
 struct GlobalPoseOptions {
   double voxel_m = 0.004;
   int ransac_iterations = 20000;
-  double min_fitness = 0.3;           ///< ICP inliers / reference points (partial views see a part)
+  double min_fitness = 0.3;  ///< ICP inliers / reference points (partial views see a part)
   double max_correspondence_m = 0.003;
   unsigned long seed = 1;
   const std::atomic<bool>* stop = nullptr;  ///< checked every 1000 RANSAC rounds (StopRequested)

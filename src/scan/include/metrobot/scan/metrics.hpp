@@ -52,15 +52,15 @@ struct QualityMetrics {
 
 struct MetricsOptions {
   std::vector<double> thresholds_m = {0.5e-3, 1e-3, 2e-3};  ///< F-score thresholds
-  int reference_samples = 100000;  ///< uniform samples of the reference surface
-  std::uint64_t seed = 1;          ///< sampling seed (echoed in outputs)
-  bool align = true;               ///< also compute the aligned (shape-only) metrics
-  double align_max_distance_m = 0.005;  ///< ICP correspondence rejection
+  int reference_samples = 100000;                           ///< uniform samples of the reference surface
+  std::uint64_t seed = 1;                                   ///< sampling seed (echoed in outputs)
+  bool align = true;                                        ///< also compute the aligned (shape-only) metrics
+  double align_max_distance_m = 0.005;                      ///< ICP correspondence rejection
   int align_iterations = 60;
-  int align_max_points = 50000;         ///< ICP uses an even subset of at most this many points
+  int align_max_points = 50000;                    ///< ICP uses an even subset of at most this many points
   double max_incidence_rad = 85.0 * M_PI / 180.0;  ///< observability: grazing limit
-  double visibility_tolerance_m = 2e-4;  ///< observability: hit within this of the sample counts as visible
-  void validate() const;  ///< InputError naming the field
+  double visibility_tolerance_m = 2e-4;            ///< observability: hit within this of the sample counts as visible
+  void validate() const;                           ///< InputError naming the field
 };
 
 /// Camera poses and intrinsics that define the observability mask.
@@ -84,17 +84,17 @@ std::vector<bool> observability_mask(const SurfaceSamples& samples, const MeshBv
 
 struct EvaluationResult {
   QualityMetrics absolute;
-  QualityMetrics aligned;             ///< valid when `has_aligned`
+  QualityMetrics aligned;  ///< valid when `has_aligned`
   bool has_aligned = false;
   Iso3 T_reference_reconstruction = Iso3::Identity();  ///< alignment applied to the reconstruction
-  double alignment_rmse_m = 0;        ///< point-to-plane RMS over inlier correspondences at the end
+  double alignment_rmse_m = 0;                         ///< point-to-plane RMS over inlier correspondences at the end
   int alignment_iterations = 0;
   size_t reconstruction_points = 0;
   size_t reference_samples = 0;
-  size_t observed_samples = 0;        ///< samples in the mask (all when no views)
+  size_t observed_samples = 0;  ///< samples in the mask (all when no views)
   bool masked = false;
   double reference_area_m2 = 0;
-  double observed_area_m2 = 0;        ///< reference area times the observed fraction
+  double observed_area_m2 = 0;  ///< reference area times the observed fraction
   std::string brief_report() const;
 };
 

@@ -62,8 +62,8 @@ void check_mesh(const TriMesh& mesh, const std::string& source, const std::strin
 struct MeshStats {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  ///< axis-aligned bounds
   double area_m2 = 0;
-  double volume_m3 = 0;        ///< signed (divergence theorem), positive for outward triangles
-  bool closed = false;         ///< every edge shared by exactly two triangles, in opposite directions
+  double volume_m3 = 0;  ///< signed (divergence theorem), positive for outward triangles
+  bool closed = false;   ///< every edge shared by exactly two triangles, in opposite directions
   int boundary_edges = 0;
 };
 MeshStats mesh_stats(const TriMesh& mesh);

@@ -25,9 +25,9 @@ namespace metrobot::scan {
 struct ReconstructOptions {
   RegistrationOptions registration;
   FusionOptions fusion;
-  int reference_samples = 20000;          ///< points sampled on the reference for its ICP
+  int reference_samples = 20000;  ///< points sampled on the reference for its ICP
   double reference_icp_distance_m = 0.003;
-  unsigned long seed = 1;                 ///< reference sampling
+  unsigned long seed = 1;  ///< reference sampling
   /// SIGINT/SIGTERM flag, checked between the steps' units of work (frames,
   /// ICP edges, RANSAC rounds): reconstruct() then throws StopRequested. Not an option.
   const std::atomic<bool>* stop = nullptr;
@@ -37,7 +37,7 @@ struct ReconstructOptions {
   const std::vector<Iso3>* registered_T_base_camera = nullptr;
   /// Told the registration as soon as it is done (to keep it across a pause).
   std::function<void(const RegistrationResult&)> on_registered;
-  void validate() const;                  ///< InputError naming the field
+  void validate() const;  ///< InputError naming the field
   nlohmann::json to_json() const;
 };
 

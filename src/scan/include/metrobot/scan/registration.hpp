@@ -57,7 +57,7 @@ Cloud preprocess_cloud(const Cloud& camera_cloud, const PreprocessOptions& optio
 
 struct IcpOptions {
   double max_correspondence_m = 0.002;  ///< correspondence distance of the fine stage
-  double coarse_factor = 3.0;           ///< coarse stage: distance * factor on a 2x coarser cloud (<= 1: no coarse stage)
+  double coarse_factor = 3.0;  ///< coarse stage: distance * factor on a 2x coarser cloud (<= 1: no coarse stage)
   /// Tukey biweight scale of the point-to-plane residual (0: plain least
   /// squares). Partial views make ICP pair points across occlusion
   /// boundaries and sharp edges; their plane distances are large and the
@@ -75,7 +75,7 @@ struct IcpOptions {
 /// coordinates onto the target cloud's frame.
 struct IcpResult {
   Iso3 T_target_source = Iso3::Identity();
-  double fitness = 0;        ///< inlier correspondences / source points
+  double fitness = 0;  ///< inlier correspondences / source points
   double inlier_rmse_m = 0;
   int correspondences = 0;
   /// Open3D's 6x6 information (order: rotation x,y,z then translation), unscaled (sum of J^T J, m^-2 units)
@@ -106,23 +106,23 @@ struct RegistrationOptions {
   double prior_sigma_rotation_rad = 0.0045;
   /// ICP edges: pairs whose viewing directions differ by at most this angle are tried.
   double max_view_angle_rad = 1.0;
-  double min_fitness = 0.3;         ///< an ICP edge with lower fitness is dropped
+  double min_fitness = 0.3;  ///< an ICP edge with lower fitness is dropped
   /// An ICP edge whose correction to the prior relative pose exceeds this many
   /// prior sigmas (either translation or rotation) is dropped as a false match.
   double max_correction_sigmas = 6.0;
-  double icp_rmse_floor_m = 1e-4;   ///< floor of the RMSE that scales ICP information
-  int max_iterations = 100;         ///< pose graph LM iterations
+  double icp_rmse_floor_m = 1e-4;           ///< floor of the RMSE that scales ICP information
+  int max_iterations = 100;                 ///< pose graph LM iterations
   const std::atomic<bool>* stop = nullptr;  ///< checked between ICP edges (StopRequested); not an option
-  void validate() const;            ///< InputError naming registration.<field>
+  void validate() const;                    ///< InputError naming registration.<field>
 };
 
 struct EdgeReport {
-  int source = 0, target = 0;   ///< frame indices (0-based)
-  bool loop_closure = false;    ///< not between ring neighbours
-  bool used = false;            ///< kept in the pose graph / chain
+  int source = 0, target = 0;  ///< frame indices (0-based)
+  bool loop_closure = false;   ///< not between ring neighbours
+  bool used = false;           ///< kept in the pose graph / chain
   double fitness = 0, inlier_rmse_m = 0;
   double correction_translation_m = 0, correction_rotation_rad = 0;  ///< ICP vs prior relative pose
-  std::string note;             ///< why dropped
+  std::string note;                                                  ///< why dropped
 };
 
 struct RegistrationResult {
@@ -133,7 +133,7 @@ struct RegistrationResult {
   std::vector<EdgeReport> edges;
   int iterations = 0;
   double time_s = 0;
-  bool reused = false;                    ///< poses kept from before a pause (edges not recomputed)
+  bool reused = false;  ///< poses kept from before a pause (edges not recomputed)
   /// Per frame: change from the prior (translation m, rotation rad).
   std::vector<double> correction_translation_m, correction_rotation_rad;
   std::string brief_report() const;

@@ -24,10 +24,10 @@ struct DepthIntrinsics {
 /// One depth frame as captured at a waypoint, with what the robot reported.
 struct DepthFrame {
   DepthIntrinsics intrinsics;
-  std::vector<float> depth_m;      ///< row-major width x height, 0 = no return
-  std::vector<double> q_rad;       ///< joint state when the frame was taken
+  std::vector<float> depth_m;             ///< row-major width x height, 0 = no return
+  std::vector<double> q_rad;              ///< joint state when the frame was taken
   Iso3 T_base_flange = Iso3::Identity();  ///< flange pose from the (nominal or calibrated) kinematics
-  int index = 0;                   ///< waypoint index
+  int index = 0;                          ///< waypoint index
 };
 
 /// Points with optional normals (same length as points or empty), in one frame.

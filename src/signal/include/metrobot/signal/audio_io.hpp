@@ -12,7 +12,7 @@ struct AudioData {
   std::string path;
   double sample_rate_hz = 0.0;
   std::vector<std::vector<double>> channels;  ///< channels[c][frame]
-  std::string format;                          ///< "PCM_16", "PCM_24", "PCM_32", "FLOAT", "DOUBLE", ...
+  std::string format;                         ///< "PCM_16", "PCM_24", "PCM_32", "FLOAT", "DOUBLE", ...
   size_t frames() const { return channels.empty() ? 0 : channels.front().size(); }
 };
 
@@ -44,9 +44,9 @@ void write_wav(const std::string& path, const std::vector<std::vector<double>>& 
                SampleFormat format = SampleFormat::Pcm24);
 
 struct RecordingChecks {
-  double clip_level = 0.999;  ///< |x| at or above this is at full scale
-  int clip_run = 3;           ///< this many consecutive full-scale samples = clipped
-  double silence_level = 1e-9;///< peak |x| below this = silent (empty)
+  double clip_level = 0.999;    ///< |x| at or above this is at full scale
+  int clip_run = 3;             ///< this many consecutive full-scale samples = clipped
+  double silence_level = 1e-9;  ///< peak |x| below this = silent (empty)
 };
 
 /// Input validation of one channel of a recording (user input, so it

@@ -39,13 +39,13 @@
 namespace metrobot::signal {
 
 struct DeconvolutionOptions {
-  double regularisation = 1e-8;   ///< in-band eps relative to max |X|^2
-  double out_of_band = 1.0;       ///< eps relative to max |X|^2 far outside [f1, f2]
-  double band_margin_oct = 1.0;   ///< width of the eps transition outside the band, octaves
-  double ir_pre_s = 0.05;         ///< window before t = 0 (half-Hann rise over all of it), s
-  double ir_length_s = 0.15;      ///< window after t = 0, s (at most the sweep duration)
-  double ir_fade_out_s = 0.05;    ///< half-Hann fall at the end of the window, s
-  int harmonics = 5;              ///< highest harmonic order separated (1..20; orders with k f1 >= f2 are skipped)
+  double regularisation = 1e-8;  ///< in-band eps relative to max |X|^2
+  double out_of_band = 1.0;      ///< eps relative to max |X|^2 far outside [f1, f2]
+  double band_margin_oct = 1.0;  ///< width of the eps transition outside the band, octaves
+  double ir_pre_s = 0.05;        ///< window before t = 0 (half-Hann rise over all of it), s
+  double ir_length_s = 0.15;     ///< window after t = 0, s (at most the sweep duration)
+  double ir_fade_out_s = 0.05;   ///< half-Hann fall at the end of the window, s
+  int harmonics = 5;             ///< highest harmonic order separated (1..20; orders with k f1 >= f2 are skipped)
 
   /// InputError(file, 0, prefix + field, ...) naming the first bad field,
   /// including windows that do not fit between the harmonic responses of `sweep`.
@@ -56,8 +56,8 @@ struct DeconvolutionOptions {
 /// response's own origin; that origin is at origin_s in the deconvolved
 /// signal (0 for the linear response, -L ln k for the k-th harmonic).
 struct ImpulseResponse {
-  int order = 1;              ///< 1: linear, k: k-th harmonic
-  std::vector<double> h;      ///< windowed samples
+  int order = 1;          ///< 1: linear, k: k-th harmonic
+  std::vector<double> h;  ///< windowed samples
   double start_s = 0.0;
   double origin_s = 0.0;
   double sample_rate_hz = 0.0;

@@ -18,13 +18,13 @@ namespace metrobot::signal {
 
 /// One row of recordings.csv.
 struct RecordingPoint {
-  int line = 0;                    ///< in the manifest
-  double x = 0, y = 0, z = 0;      ///< microphone position, m, robot base frame
-  std::string file, file_path;     ///< as written; resolved against the directory
-  int channel = 1;                 ///< 1-based
+  int line = 0;                           ///< in the manifest
+  double x = 0, y = 0, z = 0;             ///< microphone position, m, robot base frame
+  std::string file, file_path;            ///< as written; resolved against the directory
+  int channel = 1;                        ///< 1-based
   std::string reference, reference_path;  ///< loop-back reference (may be empty)
   int reference_channel = 1;
-  double calibration = NAN;        ///< Pa per FS; NaN: recordings.yaml's
+  double calibration = NAN;  ///< Pa per FS; NaN: recordings.yaml's
 };
 /// Parses the manifest text (header x,y,z,file[,channel][,reference][,reference_channel][,calibration];
 /// `#` and blank lines ignored); relative file names resolve against `dir`.
@@ -35,12 +35,12 @@ std::vector<RecordingPoint> parse_recordings_manifest(const std::string& text, c
 /// recordings.yaml. Every key optional (the defaults are the libraries');
 /// `sweep` (f1, f2, duration required inside it) for the Farina method.
 struct RecordingsConfig {
-  double sample_rate_hz = 0;         ///< 0: the first file's
-  double calibration = 1.0;          ///< Pa per FS of the microphone channel
-  double reference_calibration = 1.0;///< FS of the reference per FS of the drive signal
-  long latency_samples = 0;          ///< dropped from the start of every recording
-  std::string frequencies;           ///< Hz list ("100,1000" or "100:100:10000"; a YAML list is joined with commas)
-  bool has_sweep = false;            ///< the file has a sweep section
+  double sample_rate_hz = 0;           ///< 0: the first file's
+  double calibration = 1.0;            ///< Pa per FS of the microphone channel
+  double reference_calibration = 1.0;  ///< FS of the reference per FS of the drive signal
+  long latency_samples = 0;            ///< dropped from the start of every recording
+  std::string frequencies;             ///< Hz list ("100,1000" or "100:100:10000"; a YAML list is joined with commas)
+  bool has_sweep = false;              ///< the file has a sweep section
   SweepParams sweep;
   DeconvolutionOptions farina;
   WelchOptions welch;
@@ -80,16 +80,17 @@ struct RecordingsConfig {
 /// One point's transfer function at the requested frequencies.
 struct PointTransfer {
   SignalStatus status = SignalStatus::Ok;
-  bool reference_failed = false;        ///< the status is the reference channel's
-  std::vector<cd> response;             ///< H (FS / FS), calibration not applied
-  std::vector<double> coherence;        ///< gamma^2; NaN where not defined
+  bool reference_failed = false;  ///< the status is the reference channel's
+  std::vector<cd> response;       ///< H (FS / FS), calibration not applied
+  std::vector<double> coherence;  ///< gamma^2; NaN where not defined
   // farina
   double peak_time_s = NAN, reference_peak_time_s = NAN;
   struct Harmonic {
     int order = 0;
     double advance_s = 0, frequency_hz = 0, level_db_re_linear = 0;
   };
-  std::vector<Harmonic> harmonics;      ///< each harmonic's level at min(k sqrt(f1 f2), f2) re the linear response at sqrt(f1 f2)
+  std::vector<Harmonic>
+      harmonics;  ///< each harmonic's level at min(k sqrt(f1 f2), f2) re the linear response at sqrt(f1 f2)
   // welch
   int delay_samples = 0, segments = 0;
 };
@@ -103,8 +104,8 @@ PointTransfer welch_transfer(const WelchResult& w, const std::vector<double>& fr
 /// What one run of the transfer processing uses (recordings.yaml merged with
 /// the command line by the caller).
 struct TransferRun {
-  bool farina = true;                 ///< else Welch H1
-  RecordingsConfig config;            ///< sweep.sample_rate_hz is set from the files by check_recordings()
+  bool farina = true;       ///< else Welch H1
+  RecordingsConfig config;  ///< sweep.sample_rate_hz is set from the files by check_recordings()
   std::vector<double> frequencies_hz;
   std::string manifest, config_path;  ///< names in errors
   bool config_present = false;        ///< recordings.yaml exists (messages)
@@ -122,7 +123,7 @@ double check_recordings(const std::vector<RecordingPoint>& points, TransferRun& 
 /// pressure P = calibration * H at every frequency (Pa).
 struct TransferredPoint {
   RecordingPoint row;
-  double calibration_pa_per_fs = 1;   ///< the row's or recordings.yaml's, over reference_calibration with a reference
+  double calibration_pa_per_fs = 1;  ///< the row's or recordings.yaml's, over reference_calibration with a reference
   PointTransfer transfer;
   std::vector<cd> pressure_pa;
 };

@@ -21,14 +21,14 @@
 namespace metrobot::signal {
 
 struct SweepParams {
-  double f1_hz = 20.0;             ///< start frequency, Hz (> 0)
-  double f2_hz = 20000.0;          ///< end frequency, Hz (f1 < f2 < fs / 2)
-  double duration_s = 3.0;         ///< requested duration T, s (see synchronized)
-  double sample_rate_hz = 48000.0; ///< fs, Hz
-  double fade_in_s = 0.05;         ///< half-Hann fade-in, s
-  double fade_out_s = 0.01;        ///< half-Hann fade-out, s
-  double amplitude = 0.5;          ///< peak amplitude A, full scale (0 < A <= 1)
-  bool synchronized = true;        ///< round L so that f1 L is an integer (Novak 2010)
+  double f1_hz = 20.0;              ///< start frequency, Hz (> 0)
+  double f2_hz = 20000.0;           ///< end frequency, Hz (f1 < f2 < fs / 2)
+  double duration_s = 3.0;          ///< requested duration T, s (see synchronized)
+  double sample_rate_hz = 48000.0;  ///< fs, Hz
+  double fade_in_s = 0.05;          ///< half-Hann fade-in, s
+  double fade_out_s = 0.01;         ///< half-Hann fade-out, s
+  double amplitude = 0.5;           ///< peak amplitude A, full scale (0 < A <= 1)
+  bool synchronized = true;         ///< round L so that f1 L is an integer (Novak 2010)
 
   /// InputError(file, 0, prefix + field, ...) naming the first bad field.
   void validate(const std::string& file = {}, const std::string& prefix = "sweep.") const;

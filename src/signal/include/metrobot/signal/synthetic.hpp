@@ -47,18 +47,18 @@ struct LinearSystem {
 
 struct SyntheticOptions {
   LinearSystem system;
-  std::vector<double> polynomial;      ///< a2, a3, ...: u = e + a2 e^2 + a3 e^3 + ... (empty: linear)
-  bool nonlinearity_at_output = false; ///< Wiener instead of Hammerstein
-  double snr_db = 1e9;                 ///< >= 1e9: no noise
-  double reference_snr_db = 1e9;       ///< noise on the loop-back reference (same definition)
-  double tail_s = 0.5;                 ///< recording continues this long after the excitation
-  unsigned long seed = 1;              ///< noise seed (echo it in outputs)
+  std::vector<double> polynomial;       ///< a2, a3, ...: u = e + a2 e^2 + a3 e^3 + ... (empty: linear)
+  bool nonlinearity_at_output = false;  ///< Wiener instead of Hammerstein
+  double snr_db = 1e9;                  ///< >= 1e9: no noise
+  double reference_snr_db = 1e9;        ///< noise on the loop-back reference (same definition)
+  double tail_s = 0.5;                  ///< recording continues this long after the excitation
+  unsigned long seed = 1;               ///< noise seed (echo it in outputs)
 };
 
 struct SyntheticRecording {
-  std::vector<double> recording;   ///< r, length len(e) + tail
-  std::vector<double> reference;   ///< loop-back: e (+ its noise), same length
-  double signal_rms = 0.0;         ///< RMS of y over the excitation
+  std::vector<double> recording;  ///< r, length len(e) + tail
+  std::vector<double> reference;  ///< loop-back: e (+ its noise), same length
+  double signal_rms = 0.0;        ///< RMS of y over the excitation
   double noise_rms = 0.0;
   unsigned long seed = 0;
 };
@@ -79,10 +79,10 @@ struct SyntheticPoint {
 };
 
 struct SyntheticCampaignOptions {
-  SweepParams sweep;                 ///< played at every point (sweep.sample_rate_hz is the files' rate)
-  SyntheticOptions recording;        ///< nonlinearity, SNR, tail; `system` is ignored; point i uses seed + i
+  SweepParams sweep;           ///< played at every point (sweep.sample_rate_hz is the files' rate)
+  SyntheticOptions recording;  ///< nonlinearity, SNR, tail; `system` is ignored; point i uses seed + i
   SampleFormat format = SampleFormat::Pcm24;
-  double calibration_pa_per_fs = 1.0;///< microphone sensitivity: the WAVs hold pressure / calibration
+  double calibration_pa_per_fs = 1.0;  ///< microphone sensitivity: the WAVs hold pressure / calibration
 };
 
 /// Writes a recordings directory in the format of docs/RECORDINGS.md, ready

@@ -37,8 +37,8 @@ struct WelchOptions {
   /// first-order bias of H1 for a swept excitation (the response lags the
   /// reference by its group delay inside a segment).
   double overlap = 0.75;
-  bool align_delay = true;     ///< remove the bulk delay before averaging (see above)
-  double max_delay_s = 0.1;    ///< largest delay searched by align_delay, s
+  bool align_delay = true;   ///< remove the bulk delay before averaging (see above)
+  double max_delay_s = 0.1;  ///< largest delay searched by align_delay, s
 
   /// InputError(file, 0, prefix + field, ...) naming the first bad field.
   void validate(const std::string& file = {}, const std::string& prefix = "") const;
@@ -49,10 +49,10 @@ struct WelchResult {
   double sample_rate_hz = 0.0;
   int segment_length = 0;
   int segments = 0;
-  int delay_samples = 0;            ///< removed bulk delay d
-  std::vector<cd> h1;               ///< H1 of the aligned signals per bin k (f = k fs / N)
+  int delay_samples = 0;  ///< removed bulk delay d
+  std::vector<cd> h1;     ///< H1 of the aligned signals per bin k (f = k fs / N)
   std::vector<double> coherence_bins;
-  std::vector<double> impulse;      ///< inverse FFT of h1 (circular, aligned): an impulse-response estimate
+  std::vector<double> impulse;  ///< inverse FFT of h1 (circular, aligned): an impulse-response estimate
   /// H(f) with the delay restored (interpolated between bins, see above).
   cd response(double f_hz) const;
   /// gamma^2(f), linear interpolation between bins.
