@@ -167,16 +167,7 @@ std::string view(const plan::Environment& env, const plan::TrajectoryPlan& tp, i
 }  // namespace
 
 std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& tp) {
-  std::string top = view(env, tp, 0, 1, "Top view");
-  std::string side = view(env, tp, 0, 2, "Side view");
-  // Two charts side by side in one document.
-  auto strip = [](std::string s) {
-    auto b = s.find('>');
-    return s.substr(b + 1, s.rfind("</svg>") - b - 1);
-  };
-  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1120\" height=\"460\" viewBox=\"0 0 1120 460\">\n"
-         "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" +
-         strip(top) + "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
+  return report::side_by_side(view(env, tp, 0, 1, "Top view"), view(env, tp, 0, 2, "Side view"), 560, 460);
 }
 
 }  // namespace metrobot::pipelines

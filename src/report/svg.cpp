@@ -251,4 +251,16 @@ std::string bar_chart(const std::vector<std::string>& cats, const std::vector<Se
   return svg;
 }
 
+std::string side_by_side(const std::string& left, const std::string& right, int width, int height) {
+  auto inner = [](const std::string& s) {
+    const auto b = s.find('>');
+    return s.substr(b + 1, s.rfind("</svg>") - b - 1);
+  };
+  return fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" viewBox=\"0 0 {0} {1}\">\n"
+      "<svg x=\"0\" y=\"0\" width=\"{2}\" height=\"{1}\">{3}</svg>\n"
+      "<svg x=\"{2}\" y=\"0\" width=\"{2}\" height=\"{1}\">{4}</svg>\n</svg>\n",
+      2 * width, height, width, inner(left), inner(right));
+}
+
 }  // namespace metrobot::report

@@ -30,6 +30,9 @@ std::string line_chart(const std::vector<Series>& series, const ChartOptions& op
 std::string bar_chart(const std::vector<std::string>& categories, const std::vector<Series>& series,
                       const ChartOptions& options);
 
+/// Two standalone <svg> documents of `width` x `height` each, side by side in one.
+std::string side_by_side(const std::string& left, const std::string& right, int width, int height);
+
 /// Escapes text for XML/HTML.
 std::string escape(const std::string& s);
 
