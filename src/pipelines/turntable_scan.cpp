@@ -119,9 +119,9 @@ TurntableScanConfig turntable_example_config(const std::string& object_path) {
   s.radius_m = 0.40;
   s.count = 4;
   auto& reg = s.reconstruction.registration;
-  reg.preprocess.voxel_m = 0.0015;
-  reg.preprocess.normal_radius_m = 0.005;
-  reg.icp.max_correspondence_m = 0.003;
+  reg.preprocess.voxel_m = 0.003;
+  reg.preprocess.normal_radius_m = 0.009;
+  reg.icp.max_correspondence_m = 0.004;
   return c;
 }
 

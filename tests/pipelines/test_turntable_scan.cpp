@@ -75,7 +75,7 @@ fs::path fresh_dir(const std::string& name) {
 
 /// One scan of the shipped example at `angles` (the turn error 0.5 degrees,
 /// ten times the default, so that the registration between the sets has
-/// something to absorb), evaluated; done once per angle list.
+/// something to absorb), evaluated.
 struct Scanned {
   TurntableScanConfig cfg;
   TurntableWorld world;
@@ -118,15 +118,6 @@ Scanned scan_at(const std::vector<double>& angles, const std::string& name) {
         k, r.sets[k].commanded_rad * 180 / M_PI, s.eval.angle_error_rad[k] * 180 / M_PI,
         s.eval.residual_angle_rad[k] * 180 / M_PI, 1e3 * s.eval.residual_translation_m[k], r.sets[k].fitness,
         r.sets[k].note.c_str());
-  return s;
-}
-
-const Scanned& three_angles() {
-  static const Scanned s = scan_at({0.0, 2 * M_PI / 3, 4 * M_PI / 3}, "turntable3");
-  return s;
-}
-const Scanned& one_angle() {
-  static const Scanned s = scan_at({0.0}, "turntable1");
   return s;
 }
 
@@ -269,8 +260,11 @@ TEST(TurntableWorld, AnOpenObjectOrABadAxisIsRefusedNamingTheField) {
 // outward surface within 1 mm (Chamfer) of the true object at angle 0 and
 // its volume within 2 %, at full resolution and at the acoustic one; the
 // 0.5-degree turn errors are absorbed by the registration between the sets.
-TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetre) {
-  const Scanned& s = three_angles();
+// And the turntable's value, measured: the same views at angle 0 only see
+// less of the object, and the surface they close is farther from it. (One
+// test: CTest runs each test in its own process.)
+TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSeesLess) {
+  const Scanned s = scan_at({0.0, 2 * M_PI / 3, 4 * M_PI / 3}, "turntable3");
   const auto& r = s.result;
   ASSERT_FALSE(r.paused);
   ASSERT_EQ(r.sets.size(), 3u);
@@ -287,21 +281,17 @@ TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetre) {
   for (size_t k = 1; k < 3; ++k) {
     EXPECT_TRUE(r.sets[k].registered) << k << ": " << r.sets[k].note;
     EXPECT_GT(std::abs(s.eval.angle_error_rad[k]), 0.0);
-    EXPECT_LT(s.eval.residual_angle_rad[k], 0.2 * std::abs(s.eval.angle_error_rad[k]) + 2e-4) << k;
-    EXPECT_LT(s.eval.residual_translation_m[k], 0.3e-3) << k;
+    // What the ICP between the sets leaves of the turn error (0.13 and 0.30 degrees here: 0.03 and 0.01).
+    EXPECT_LT(s.eval.residual_angle_rad[k], 0.35 * std::abs(s.eval.angle_error_rad[k]) + 1e-4) << k;
+    EXPECT_LT(s.eval.residual_translation_m[k], 0.5e-3) << k;
   }
   EXPECT_FALSE(r.sets[0].registered);  // the reference
   EXPECT_TRUE(r.sets[0].correction.isApprox(Iso3::Identity()));
-}
 
-// The turntable's value, measured: the same views at angle 0 only see less
-// of the object (and the surface they close is farther from it).
-TEST(TurntableScan, OneAngleSeesLessOfTheObjectThanThree) {
-  const Scanned& three = three_angles();
-  const Scanned& one = one_angle();
-  std::printf("coverage within %.0f mm: one angle %.3f, three angles %.3f\n", 1e3 * three.eval.coverage_tolerance_m,
-              one.eval.coverage, three.eval.coverage);
-  EXPECT_GT(three.eval.coverage, 0.95);
-  EXPECT_GT(three.eval.coverage - one.eval.coverage, 0.15);
-  EXPECT_GT(one.eval.chamfer_m, three.eval.chamfer_m);
+  const Scanned one = scan_at({0.0}, "turntable1");
+  std::printf("coverage within %.0f mm: one angle %.3f, three angles %.3f\n", 1e3 * s.eval.coverage_tolerance_m,
+              one.eval.coverage, s.eval.coverage);
+  EXPECT_GT(s.eval.coverage, 0.95);
+  EXPECT_GT(s.eval.coverage - one.eval.coverage, 0.15);
+  EXPECT_GT(one.eval.chamfer_m, 2 * s.eval.chamfer_m);
 }

@@ -96,7 +96,7 @@ struct TurntableScanConfig {
 /// a table whose top is at (0.55, 0, 0.10) m, axis z, turned 0.3 rad; D435
 /// views on rings at 20 and 50 degrees, 0.40 m from a point 0.125 m above
 /// the top, 4 per ring over the 120-degree sector facing the robot, direct
-/// placement; registration clouds at 1.5 mm; closed surface at 2.5 mm;
+/// placement; registration clouds at 3 mm; closed surface at 2.5 mm;
 /// decimated to 1 cm.
 TurntableScanConfig turntable_example_config(const std::string& object_path);
 
