@@ -95,4 +95,18 @@ TurntableEvaluation evaluate_turntable_scan(const TurntableScanConfig& cfg, cons
   return e;
 }
 
+nlohmann::json TurntableEvaluation::to_json() const {
+  return {{"chamfer_m", chamfer_m},
+          {"accuracy_m", accuracy_m},
+          {"completeness_m", completeness_m},
+          {"chamfer_decimated_m", chamfer_decimated_m},
+          {"volume_ratio", volume_ratio},
+          {"volume_ratio_decimated", volume_ratio_decimated},
+          {"coverage", coverage},
+          {"coverage_tolerance_m", coverage_tolerance_m},
+          {"angle_error_rad", angle_error_rad},
+          {"residual_angle_rad", residual_angle_rad},
+          {"residual_translation_m", residual_translation_m}};
+}
+
 }  // namespace metrobot::pipelines

@@ -308,4 +308,52 @@ TurntableScanResult run_turntable_scan(const TurntableScanConfig& cfg, const Tur
   return r;
 }
 
+nlohmann::json TurntableScanResult::to_json() const {
+  nlohmann::json sets_j = nlohmann::json::array();
+  for (const auto& s : sets) {
+    const handeye::PoseError c = handeye::pose_error(s.correction, Iso3::Identity());
+    sets_j.push_back({{"commanded_rad", s.commanded_rad},
+                      {"campaign", s.campaign.to_json()},
+                      {"frames", s.frames},
+                      {"registration", s.registration_brief},
+                      {"registered", s.registered},
+                      {"correction", pose_error_json(c)},
+                      {"fitness", s.fitness},
+                      {"inlier_rmse_m", s.inlier_rmse_m},
+                      {"note", s.note}});
+  }
+  nlohmann::json he = {{"X_used", to_rows(hand_eye.X_used)},
+                       {"std_translation_m", hand_eye.std_translation_m},
+                       {"std_rotation_rad", hand_eye.std_rotation_rad}};
+  if (hand_eye.calibration) he["calibration"] = hand_eye.calibration->to_json();
+  return {{"paused", paused},
+          {"hand_eye", he},
+          {"priors",
+           {{"translation_m", priors.translation_m}, {"rotation_rad", priors.rotation_rad}, {"source", priors.source}}},
+          {"sets", sets_j},
+          {"surface",
+           {{"triangles", surface.mesh.triangles.size()},
+            {"frames_integrated", surface.frames_integrated},
+            {"grid_resolution", surface.grid_resolution},
+            {"voxels_inside", surface.voxels_inside},
+            {"voxels_inside_unobserved", surface.voxels_inside_unobserved},
+            {"pieces_removed", surface.pieces_removed},
+            {"volume_m3", surface.volume_m3},
+            {"area_m2", surface.area_m2}}},
+          {"decimated",
+           {{"triangles", decimated.mesh.triangles.size()},
+            {"vertices", decimated.mesh.vertices_m.size()},
+            {"collapses", decimated.collapses},
+            {"flips", decimated.flips},
+            {"mean_edge_m", decimated.mean_edge_m},
+            {"max_edge_m", decimated.max_edge_m},
+            {"min_quality", decimated.min_quality},
+            {"volume_m3", decimated.mesh.triangles.empty() ? 0.0 : enclosed_volume(decimated.mesh)}}},
+          {"time_s",
+           {{"campaign", time_campaign_s},
+            {"registration", time_registration_s},
+            {"surface", time_surface_s},
+            {"decimation", time_decimation_s}}}};
+}
+
 }  // namespace metrobot::pipelines

@@ -75,7 +75,7 @@ fs::path fresh_dir(const std::string& name) {
 
 /// One scan of the shipped example at `angles` (the turn error 0.5 degrees,
 /// ten times the default, so that the registration between the sets has
-/// something to absorb), evaluated.
+/// something to absorb), evaluated against the truth the run is not given.
 struct Scanned {
   TurntableScanConfig cfg;
   TurntableWorld world;
@@ -92,7 +92,16 @@ Scanned scan_at(const std::vector<double>& angles, const std::string& name) {
   s.cfg.angle_sigma_rad = 0.5 * M_PI / 180;
   s.world = make_turntable_world(s.cfg);
   const fs::path dir = fresh_dir(name);
-  s.result = run_turntable_scan(s.cfg, s.world, nullptr, dir.string());
+  // The estimator's world without the truth it must not read: the true angles
+  // and the object (the simulated camera renders from the per-angle configuration).
+  TurntableWorld blind = s.world;
+  blind.true_angles_rad.assign(angles.size(), std::nan(""));
+  blind.object_base = {};
+  for (ScanWorld& w : blind.at_angle) {
+    w.object = w.object_base = {};
+    w.scene = nullptr;
+  }
+  s.result = run_turntable_scan(s.cfg, blind, nullptr, dir.string());
   s.eval = evaluate_turntable_scan(s.cfg, s.world, s.result);
   s.time_s = seconds(t0);
   fs::remove_all(dir);
@@ -285,6 +294,11 @@ TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSee
     EXPECT_LT(s.eval.residual_angle_rad[k], 0.35 * std::abs(s.eval.angle_error_rad[k]) + 1e-4) << k;
     EXPECT_LT(s.eval.residual_translation_m[k], 0.5e-3) << k;
   }
+  const nlohmann::json j = r.to_json(), je = s.eval.to_json();
+  ASSERT_EQ(j["sets"].size(), 3u);
+  EXPECT_EQ(j["sets"][1]["registered"], true);
+  EXPECT_EQ(j["decimated"]["triangles"], r.decimated.mesh.triangles.size());
+  EXPECT_DOUBLE_EQ(je["chamfer_m"].get<double>(), s.eval.chamfer_m);
   EXPECT_FALSE(r.sets[0].registered);  // the reference
   EXPECT_TRUE(r.sets[0].correction.isApprox(Iso3::Identity()));
 

@@ -136,6 +136,9 @@ struct TurntableScanResult {
   scan::ClosedSurfaceResult surface;  ///< full resolution, base frame at angle 0
   DecimationResult decimated;         ///< the acoustic mesh: closed, outward, base frame at angle 0
   double time_campaign_s = 0, time_registration_s = 0, time_surface_s = 0, time_decimation_s = 0;
+  /// {"hand_eye", "priors", "sets": [{commanded_rad, frames, registered, correction_*, fitness, ...}],
+  /// "surface", "decimated", "time_s"}: what summary.json reports of the geometry.
+  nlohmann::json to_json() const;
 };
 
 /// Runs the stage. `output` holds one campaign per angle (output/angle_K/
@@ -160,6 +163,7 @@ struct TurntableEvaluation {
   /// Per set: the true angle error, and the angle the cross-set correction
   /// left (rad) and its translation at the aim point (m).
   std::vector<double> angle_error_rad, residual_angle_rad, residual_translation_m;
+  nlohmann::json to_json() const;  ///< the fields above, metres and radians
 };
 TurntableEvaluation evaluate_turntable_scan(const TurntableScanConfig& cfg, const TurntableWorld& world,
                                             const TurntableScanResult& result, int samples = 40000);
