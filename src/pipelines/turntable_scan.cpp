@@ -97,7 +97,7 @@ void TurntableScanConfig::validate() const {
   require(std::isfinite(aim_height_m), src, "aim_height_m", "must be finite (m)");
   require(std::isfinite(view_sector_rad) && view_sector_rad > 0 && view_sector_rad <= 2 * M_PI + 1e-9, src,
           "view_sector_rad", "must be in (0, 2 pi] (rad)", fmt::format("{}", view_sector_rad));
-  require(scan.count >= 1, src, "trajectory.count", "must be at least 1", fmt::format("{}", scan.count));
+  validate_under(src, "", [&] { scan.validate(); });  // the scan's own keys (trajectory.count, camera.*, ...)
   validate_under(src, "", [&] { registration.validate(); });
   validate_under(src, "surface.", [&] { surface_options(*this).validate(); });
   validate_under(src, "decimate.", [&] { decimate.validate(); });

@@ -73,9 +73,10 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
-/// One scan of the shipped example at `angles` (the turn error 0.5 degrees,
-/// ten times the default, so that the registration between the sets has
-/// something to absorb), evaluated against the truth the run is not given.
+/// One scan of the shipped example at `angles` (the turn error 2 degrees,
+/// forty times the default, so that the registration between the sets has
+/// something to absorb: without it, the Chamfer distance below is 0.23 mm
+/// instead of 0.09), evaluated against the truth the run is not given.
 struct Scanned {
   TurntableScanConfig cfg;
   TurntableWorld world;
@@ -89,7 +90,7 @@ Scanned scan_at(const std::vector<double>& angles, const std::string& name) {
   const auto t0 = std::chrono::steady_clock::now();
   s.cfg = turntable_example_config(kCabinet);
   s.cfg.angles_rad = angles;
-  s.cfg.angle_sigma_rad = 0.5 * M_PI / 180;
+  s.cfg.angle_sigma_rad = 2 * M_PI / 180;
   s.world = make_turntable_world(s.cfg);
   const fs::path dir = fresh_dir(name);
   // The estimator's world without the truth it must not read: the true angles
@@ -260,6 +261,9 @@ TEST(TurntableWorld, AnOpenObjectOrABadAxisIsRefusedNamingTheField) {
   cfg.angles_rad = {0.0, 1.0, 1.0};
   EXPECT_EQ(input_error_field([&] { make_turntable_world(cfg); }), "angles_rad");
   cfg = turntable_example_config(kCabinet);
+  cfg.scan.count = 0;
+  EXPECT_EQ(input_error_field([&] { make_turntable_world(cfg); }), "trajectory.count");
+  cfg = turntable_example_config(kCabinet);
   cfg.surface.voxel_m = -1;
   EXPECT_EQ(input_error_field([&] { make_turntable_world(cfg); }), "surface.voxel_m");
   fs::remove_all(dir);
@@ -268,7 +272,7 @@ TEST(TurntableWorld, AnOpenObjectOrABadAxisIsRefusedNamingTheField) {
 // The done-when for the geometry: three angles give a closed,
 // outward surface within 1 mm (Chamfer) of the true object at angle 0 and
 // its volume within 2 %, at full resolution and at the acoustic one; the
-// 0.5-degree turn errors are absorbed by the registration between the sets.
+// turn errors (0.5 and 1.2 degrees) are absorbed by the registration between the sets.
 // And the turntable's value, measured: the same views at angle 0 only see
 // less of the object, and the surface they close is farther from it. (One
 // test: CTest runs each test in its own process.)
@@ -290,7 +294,7 @@ TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSee
   for (size_t k = 1; k < 3; ++k) {
     EXPECT_TRUE(r.sets[k].registered) << k << ": " << r.sets[k].note;
     EXPECT_GT(std::abs(s.eval.angle_error_rad[k]), 0.0);
-    // What the ICP between the sets leaves of the turn error (0.13 and 0.30 degrees here: 0.03 and 0.01).
+    // What the ICP between the sets leaves of the turn error (0.52 and -1.21 degrees here: 0.04 and 0.02).
     EXPECT_LT(s.eval.residual_angle_rad[k], 0.35 * std::abs(s.eval.angle_error_rad[k]) + 1e-4) << k;
     EXPECT_LT(s.eval.residual_translation_m[k], 0.5e-3) << k;
   }
