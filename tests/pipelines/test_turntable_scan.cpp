@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/mesh_io.hpp"
@@ -183,6 +184,7 @@ TEST(TurntableDecimate, AFineCabinetComesToTheTargetEdgeAndStaysClosed) {
       fine.triangles.size(), d.mesh.triangles.size(), d.collapses, d.flips, 1e3 * d.mean_edge_m, 1e3 * d.max_edge_m,
       d.min_quality, d.time_s);
   EXPECT_TRUE(is_closed_oriented(d.mesh));
+  EXPECT_NO_THROW(acoustics::check_mesh(d.mesh, "decimated"));  // what the BEM reads: no duplicate node either
   EXPECT_GT(d.mean_edge_m, 0.7 * o.target_edge_m);
   EXPECT_LT(d.mean_edge_m, 1.2 * o.target_edge_m);
   EXPECT_LE(d.max_edge_m, o.max_edge_factor * o.target_edge_m + 1e-12);
@@ -284,6 +286,7 @@ TEST(TurntableScan, ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSee
   EXPECT_EQ(r.surface.frames_integrated, 24);
   EXPECT_TRUE(is_closed_oriented(r.surface.mesh));
   EXPECT_TRUE(is_closed_oriented(r.decimated.mesh));
+  EXPECT_NO_THROW(acoustics::check_mesh(r.decimated.mesh, "decimated"));
   EXPECT_LE(s.eval.chamfer_m, 1e-3);
   EXPECT_LE(s.eval.chamfer_decimated_m, 1e-3);
   EXPECT_NEAR(s.eval.volume_ratio, 1.0, 0.02);
