@@ -142,9 +142,13 @@ struct TurntableScanResult {
 };
 
 /// Runs the stage. `output` holds one campaign per angle (output/angle_K/
-/// campaign); with `arm` the runner (durable), without direct placement.
-/// `priors`: those of each set's pose graph (registration_priors()); when
-/// null, the hand-eye's std and the robot noise in quadrature.
+/// campaign); with `arm` the runner (durable: a stop pauses after the
+/// current frame, `paused` is set, the same call resumes), without it direct
+/// placement (a folder that already holds frames is refused). One arm for
+/// every angle: its collision world is the cell with the table (the software
+/// does not know the object). `priors`: those of each set's pose graph
+/// (registration_priors()); when null, the hand-eye's std and the robot
+/// noise in quadrature (no model error).
 TurntableScanResult run_turntable_scan(const TurntableScanConfig& cfg, const TurntableWorld& world, const ScanArm* arm,
                                        const std::string& output, const RegistrationPriors* priors = nullptr,
                                        const std::atomic<bool>* stop = nullptr);
