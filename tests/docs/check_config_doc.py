@@ -19,6 +19,7 @@ READERS = [
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
     "src/pipelines/include/metrobot/pipelines/acoustic_trajectory.hpp",  # trajectory acoustic_mesh (config archive)
     "src/pipelines/include/metrobot/pipelines/scan_config.hpp",  # scan run CONFIG (config archive: serialize())
+    "src/pipelines/include/metrobot/pipelines/characterize_config.hpp",  # characterize CONFIG (config archive)
     "src/devices/service_options.cpp", # device service
     "src/devices/simulated_driver.cpp",       # driver simulated
     "src/devices/simulated_file_device.cpp",  # device simulated
