@@ -167,14 +167,10 @@ void parallel_matvec(const BemMatrix& A, const Eigen::VectorXcd& x, Eigen::Vecto
     y.noalias() = A * x;
     return;
   }
-  std::vector<std::thread> pool;
-  auto work = [&](int t) {
+  parallel_for(threads, threads, [&](int t, int) {
     const Eigen::Index r0 = n * t / threads, r1 = n * (t + 1) / threads;
     y.segment(r0, r1 - r0).noalias() = A.middleRows(r0, r1 - r0) * x;
-  };
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (auto& th : pool) th.join();
+  });
 }
 
 }  // namespace metrobot::acoustics

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/parallel.hpp"
 
 namespace metrobot::scan {
 
@@ -109,14 +110,7 @@ DepthFrame render(const DepthCameraModel& model, const MeshBvh& scene, const Iso
         cos_inc[i] = std::abs(scene.triangle_normal(h.triangle).dot(db)) / db.norm();
       }
   };
-  threads = std::max(1, std::min(threads, H));
-  if (threads == 1) {
-    rows(0, H);
-  } else {
-    std::vector<std::thread> pool;
-    for (int k = 0; k < threads; ++k) pool.emplace_back(rows, H * k / threads, H * (k + 1) / threads);
-    for (auto& t : pool) t.join();
-  }
+  parallel_for(H, std::max(1, threads), [&](int v, int) { rows(v, v + 1); });
   for (size_t i = 0; i < N; ++i)
     if (z[i] < K.min_range_m || z[i] > K.max_range_m) z[i] = 0;
 

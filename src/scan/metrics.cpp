@@ -11,6 +11,7 @@
 #include <Eigen/Cholesky>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/parallel.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/scan/objects.hpp"
 
@@ -18,19 +19,10 @@ namespace metrobot::scan {
 
 namespace {
 
-// Runs f(i) for i in [0, n) on two threads (contiguous halves).
+// Runs f(i) for i in [0, n) on two threads (one below 2000 items).
 template <typename F>
 void parallel_for(size_t n, F&& f) {
-  if (n < 2000) {
-    for (size_t i = 0; i < n; ++i) f(i);
-    return;
-  }
-  const size_t h = n / 2;
-  std::thread t([&] {
-    for (size_t i = h; i < n; ++i) f(i);
-  });
-  for (size_t i = 0; i < h; ++i) f(i);
-  t.join();
+  metrobot::parallel_for(int(n), n < 2000 ? 1 : 2, [&](int i, int) { f(size_t(i)); });
 }
 
 double percentile_sorted(const std::vector<double>& s, double q) {
