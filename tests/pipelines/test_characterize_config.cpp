@@ -12,6 +12,7 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/pipelines/characterize_config.hpp"
+#include "metrobot/planning/environment.hpp"
 
 namespace metrobot::pipelines {
 namespace {
@@ -120,6 +121,21 @@ TEST(CharacterizeConfig, UnknownKeysAndBadValuesNameTheLineAndKey) {
   EXPECT_EQ(e.field(), "turntable.axis");
   EXPECT_EQ(e.line(), 15);
   EXPECT_EQ(e.file(), "/tmp/demo.yaml");
+}
+
+TEST(CharacterizeConfig, TheDefaultObjectSitsOnTheShippedCellsPost) {
+  const plan::Environment env =
+      plan::Environment::from_yaml_file(std::string(METROBOT_DATA_DIR) + "/cells/turntable.yaml");
+  const CharacterizeConfig c;
+  const Vec3 seat = c.T_base_object().translation();
+  bool found = false;
+  for (const auto& o : env.objects)
+    if (o.name == "post") {
+      found = true;
+      const Vec3 top = o.pose * Vec3(0, 0, o.size.y() / 2);  // cylinder (r, length along z) about its centre
+      EXPECT_LT((top - seat).norm(), 1e-9) << "post top " << top.transpose() << ", object seat " << seat.transpose();
+    }
+  EXPECT_TRUE(found);
 }
 
 TEST(CharacterizeConfig, EveryKeyIsDocumentedWithTheCodesDefault) {

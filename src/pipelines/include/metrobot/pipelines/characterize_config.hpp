@@ -55,7 +55,7 @@ struct CharacterizeConfig {
   std::string cell;         ///< the cell without the object ("" = the shipped turntable cell)
   // object (simulation only: what the camera and the acoustic field see)
   std::string object_mesh;  ///< closed triangle mesh, object frame ("" = the shipped cabinet)
-  std::vector<double> object_pose = {0.55, 0.0, 0.10, 0.0, 0.0, 0.3};  ///< T_base_object at angle 0
+  std::vector<double> object_pose = {0.55, 0.0, 0.30, 0.0, 0.0, 0.3};  ///< T_base_object at angle 0
   std::string sources;  ///< object frame, `acoustic simulate`'s grammar ("" = the cabinet's drivers)
   // turntable
   std::vector<double> angles_deg;  ///< set-ups; empty: chosen among candidates_deg
