@@ -1,4 +1,5 @@
 # The pipelines module's own tests: they link metrobot::pipelines only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 metrobot_test(test_pipelines MODULE metrobot::pipelines LABEL unit SOURCES ${TEST_SOURCES}
-  SLOW TurntableScan.ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSeesLess)
+  SLOW TurntableScan.ThreeAnglesGiveAClosedSurfaceWithinAMillimetreAndOneAngleSeesLess
+       TurntableRunner.TheArmScansTheCabinetOnThePostWithinAMillimetre)
