@@ -205,11 +205,11 @@ void add_campaign(CLI::App& parent, Commands& commands) {
                 "radius holding the source, m (expansion order); default: from the cell's studied object");
   commands.on(c, [job]() {
     job->stop_flag = exec::install_stop_signal_handlers();
-    const jobs::AcousticCampaignSummary s = jobs::run_acoustic_campaign(*job).summary;
+    const pipelines::AcousticCampaignSummary s = jobs::run_acoustic_campaign(*job).summary;
     std::fputs(s.brief_report().c_str(), stdout);
     if (!s.finished) return s.exit_status;
     if (!s.reliable()) return exit_code::kUnreliable;
-    return s.failed > 0 ? jobs::kCampaignFinishedFailed : 0;
+    return s.failed > 0 ? pipelines::kCampaignFinishedFailed : 0;
   });
 }
 

@@ -17,8 +17,8 @@ namespace {
 
 /// Sampling of reachable configurations (select, simulate): a table plane
 /// below the robot and, for --sampler scan, the sphere the tool looks from.
-void add_sampling(CLI::App* c, calib::SamplingOptions& so, std::string& center) {
-  c->add_option("--sampler", so.sampler,
+void add_sampling(CLI::App* c, calib::SamplingOptions& so, std::string& center, std::string& sampler) {
+  c->add_option("--sampler", sampler,
                 "random: uniform in the joint limits; scan: tool pointing at --scan-center from a half-sphere of "
                 "radius --scan-radius, as a 3D scan would")
       ->capture_default_str();
@@ -33,7 +33,8 @@ void add_sampling(CLI::App* c, calib::SamplingOptions& so, std::string& center) 
       ->capture_default_str();
 }
 
-void parse_center(const std::string& s, calib::SamplingOptions& so) {
+void parse_sampling(const std::string& s, const std::string& sampler, calib::SamplingOptions& so) {
+  so.sampler = calib::sampler_from_string(sampler, "--sampler");
   if (s.empty()) return;
   std::vector<double> v;
   std::stringstream ss(s);
@@ -52,12 +53,12 @@ void parse_center(const std::string& s, calib::SamplingOptions& so) {
 
 struct SelectArgs {
   jobs::SelectJob job;
-  std::string center;
+  std::string center, sampler = "random";
 };
 struct SimulateArgs {
   jobs::SimulateJob job;
   double noise_mm = 0.2;
-  std::string center;
+  std::string center, sampler = "random";
 };
 struct IdentifyArgs {
   jobs::IdentifyJob job;
@@ -80,12 +81,12 @@ void add_select(CLI::App& cal, Commands& commands) {
                   "number of configurations to keep (at least the minimum the parameters need: Panda 6, UR10e 5 with 7 "
                   "markers; refused below)")
       ->capture_default_str();
-  add_sampling(sel, a->job.sampling, a->center);
+  add_sampling(sel, a->job.sampling, a->center, a->sampler);
   sel->add_option("--seed", a->job.seed, "random seed (sampling), echoed in OUTPUT.json")->capture_default_str();
   sel->add_option("--output", a->job.output, "output CSV (q1..qN, rad); the summary goes to OUTPUT.json")->required();
 
   commands.on(sel, [a]() {
-    parse_center(a->center, a->job.sampling);
+    parse_sampling(a->center, a->sampler, a->job.sampling);
     const auto s = jobs::run_select(a->job);
     std::printf("%s", s.brief_report().c_str());
     std::printf("wrote %s\n", a->job.output.c_str());
@@ -119,13 +120,13 @@ void add_simulate(CLI::App& cal, Commands& commands) {
   sim->add_option("--outliers", a->job.simulation.outlier_probability,
                   "probability of an outlier measurement (5 mm off), per marker and configuration, in [0, 1)")
       ->capture_default_str();
-  add_sampling(sim, a->job.sampling, a->center);
+  add_sampling(sim, a->job.sampling, a->center, a->sampler);
   sim->add_option("--seed", a->job.seed, "random seed (configurations, true robot, noise), echoed in truth.json")
       ->capture_default_str();
   sim->add_option("--output", a->job.output, "output directory")->required();
 
   commands.on(sim, [a]() {
-    parse_center(a->center, a->job.sampling);
+    parse_sampling(a->center, a->sampler, a->job.sampling);
     a->job.simulation.tracker_noise_m = a->noise_mm * 1e-3;
     std::printf("%s", jobs::run_simulate(a->job).brief_report().c_str());
     return exit_code::kOk;

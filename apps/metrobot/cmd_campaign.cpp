@@ -20,7 +20,7 @@ struct CampaignArgs {
   bool json = false;
 };
 
-int report(const jobs::CampaignRunResult& r) {
+int report(const pipelines::CampaignRunSummary& r) {
   std::fputs(r.brief_report().c_str(), stdout);
   return r.exit_status;
 }

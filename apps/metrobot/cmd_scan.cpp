@@ -92,7 +92,7 @@ void add_scan_run(CLI::App& parent, Commands& commands) {
     const auto cfg = jobs::ScanRunConfig::from_yaml(*config);
     const auto s = jobs::run_scan(cfg, *output, exec::install_stop_signal_handlers());
     std::fputs(s.brief_report().c_str(), stdout);
-    if (s.paused) return jobs::kCampaignPaused;
+    if (s.paused) return pipelines::kCampaignPaused;
     std::printf("wrote %s/{mesh.ply, cloud.ply, poses.csv, report.json, report.html, config.json, campaign/}\n",
                 output->c_str());
     if (!s.reliable()) {

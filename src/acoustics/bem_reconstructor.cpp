@@ -44,7 +44,7 @@ class BemReconstructor final : public FieldReconstructor {
     po.elements = options_.elements.value_or(declared.value_or(ElementKind::P0));  // what the mesh was made for
     po.geometry = options_.geometry;
     problem_ = bem_problem(*options_.mesh, po, options_.mesh_path);
-    geometry_rule_ = po.geometry == BemGeometry::Auto ? "auto" : "given (--geometry)";
+    geometry_rule_ = po.geometry == BemGeometry::Auto ? "auto" : "given (geometry)";
     report_.method = method_;
   }
 
@@ -237,8 +237,8 @@ std::vector<std::string> BemReconstructor::prepare(const std::vector<Vec3>& pos,
     auto mf = match_collocation_points(pf, pos, options_.match_tolerance_m);
     if (all_matched(mf)) {
       notes.push_back(
-          fmt::format("--geometry auto: the measurements lie at the centroids of the flat triangles of {}, "
-                      "not on the {} surface: using the flat geometry (--geometry flat says so explicitly)",
+          fmt::format("`geometry` auto: the measurements lie at the centroids of the flat triangles of {}, "
+                      "not on the {} surface: using the flat geometry (`geometry` flat says so explicitly)",
                       options_.mesh_path, to_string(problem_.geometry)));
       geometry_rule_ = fmt::format("auto: measurements at flat centroids (the {} surface's do not match)",
                                    to_string(problem_.geometry));
@@ -251,8 +251,8 @@ std::vector<std::string> BemReconstructor::prepare(const std::vector<Vec3>& pos,
       const Vec3& x = pos[i];
       throw InputError(origin.file, i < origin.lines.size() ? origin.lines[i] : 0, "x,y,z",
                        fmt::format("measurement point ({}, {}, {}) m is off the mesh {}: no {} collocation point ({}) "
-                                   "within --match-tolerance {} m (--geometry flat|sphere|curved chooses the surface "
-                                   "whose centroids are the collocation points, --elements P0|P1 centroids or "
+                                   "within `match_tolerance_m` {} m (`geometry` flat|sphere|curved chooses the surface "
+                                   "whose centroids are the collocation points, `elements` P0|P1 centroids or "
                                    "vertices)",
                                    x.x(), x.y(), x.z(), options_.mesh_path, to_string(problem_.elements), where(),
                                    options_.match_tolerance_m));

@@ -106,10 +106,10 @@ class ModelReconstructor : public FieldReconstructor {
     e["source_radius_m"] = model_.source_radius_m;
     e["source_radius_rule"] = model_.source_radius_estimated
                                   ? (options_.method == ReconstructionMethod::Expansion && options_.order >= 0
-                                         ? "(order - 3) / k from the given --order"
+                                         ? "(order - 3) / k from the given order"
                                          : "estimated: smallest order ceil(k r) + 3 within 5 % of the least-squares "
                                            "GCV minimum, r = (order - 3) / k")
-                                  : "given (--source-radius)";
+                                  : "given (source_radius_m)";
     if (!model_.order_candidates.empty()) {
       e["order_candidates"] = model_.order_candidates;
       e["order_gcv"] = model_.order_gcv;
@@ -137,7 +137,7 @@ class ModelReconstructor : public FieldReconstructor {
 
   std::string validity_region() const override {
     return fmt::format(
-        "{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give --source-radius if "
+        "{} only outside {}, radius {:.4f} m about ({:.4f}, {:.4f}, {:.4f}); give source_radius_m if "
         "the region is known",
         valid_words(), region_words(), region_radius_, options_.center_m.x(), options_.center_m.y(),
         options_.center_m.z());

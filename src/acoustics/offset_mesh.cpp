@@ -190,7 +190,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
     throw InputError(
         source, 0, "distance_m",
         fmt::format("the offset surface could not be meshed within {} m of the level set (worst {:.3g} m); "
-                    "try a finer --resolution or a larger --distance",
+                    "try a finer `target_edge_m` or a larger `distance_m`",
                     o.tolerance_m, r.max_level_error_m));
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     const auto& T = m.triangles[t];
@@ -199,7 +199,7 @@ OffsetMeshResult offset_mesh(const TriMesh& object, const OffsetMeshOptions& o, 
     if (n.dot((a + b + e) / 3.0 - c) <= 0)
       throw InputError(source, 0, "distance_m",
                        fmt::format("the offset surface at {} m is not star-shaped about the object's centre "
-                                   "(triangle {} folds over); use a larger --distance",
+                                   "(triangle {} folds over); use a larger `distance_m`",
                                    d, t));
   }
   check_mesh(m, source + " (offset)");

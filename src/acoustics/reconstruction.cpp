@@ -408,7 +408,7 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
         "{:g} Hz: {} chose lambda = {:.3g} at the top of its search range (residual {:.3f}): the model "
         "does not explain the data ({} unknowns for {} measurements{})",
         f, to_string(options.regularisation), model.solve.lambda, model.solve.residual_rel, A.cols(), A.rows(),
-        options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+        options.method == ReconstructionMethod::Expansion ? "; a smaller order or source_radius_m" : ""));
   else if (model.solve.residual_rel > 0.5)
     issue(fmt::format("{:g} Hz: residual {:.3f} of the data: the model does not explain the measurements", f,
                       model.solve.residual_rel));
@@ -422,7 +422,7 @@ FieldModel reconstruct(const std::vector<Vec3>& points_m, const std::vector<cd>&
         fmt::format("{:g} Hz: {} unknowns for {} measurements and {:.0f} effective degrees of freedom: the fit "
                     "interpolates the data (residual {:.3g}) instead of modelling the field{}",
                     f, A.cols(), A.rows(), model.solve.dof, model.solve.residual_rel,
-                    options.method == ReconstructionMethod::Expansion ? "; a smaller --order or --source-radius" : ""));
+                    options.method == ReconstructionMethod::Expansion ? "; a smaller order or source_radius_m" : ""));
   if (at_data_cap && model.solve.residual_rel > 0.1)
     issue(
         fmt::format("{:g} Hz: the estimated order {} is the largest {} measurements resolve and the residual is "

@@ -139,12 +139,12 @@ IdentificationResult identify(const CalibrationModel& model, const std::vector<O
   res.values = model.nominal_values();
   for (const auto& ob : data) res.n_observations += ob.observed_count();
   if (res.n_observations < 3 || !fit_base(model, res.values, data, res.T_tracker_base_fit))
-    throw InputError("", 0, "--measurements",
+    throw InputError("", 0, "measurements",
                      "cannot fit the base: need at least 3 observed, non-colinear marker positions");
   // Fewer equations than parameters: whatever LM returns is one of infinitely
   // many exact fits, so refuse instead of writing a model that only looks fitted.
   if (const int eq = max_independent_equations(model, data); eq < model.n_free())
-    throw InputError("", 0, "--measurements",
+    throw InputError("", 0, "measurements",
                      fmt::format("{} configurations give at most {} independent equations (6 per configuration: the "
                                  "pose of the marker body, plus {} for its shape) for {} parameters: at least {} "
                                  "configurations with every marker seen are needed, several times more for a useful "
@@ -386,7 +386,7 @@ Reliability assess_reliability(const CalibrationModel& model, const Identificati
         fmt::format("the identification is ill-conditioned (condition number {:.3g} of the column-scaled Jacobian, "
                     "limit {:.0e}): the weakest parameter combination is {:.3g} times less determined than the "
                     "best one, so tracker noise decides it and the predicted uncertainty means nothing; measure "
-                    "more varied configurations (calibrate select, --sampler random)",
+                    "more varied configurations (calibrate select with the random sampler)",
                     r.condition, o.max_condition, r.condition));
   if (o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
     issue(

@@ -52,7 +52,7 @@ std::string urdf_with_chain_origins(const RobotModel& nominal, const KinematicCh
 
 void CompensationOptions::validate() const {
   if (!(max_joint_change_rad > 0 && max_joint_change_rad <= M_PI))
-    throw InputError("", 0, "--max-joint-change", "must be in (0, pi] rad", std::to_string(max_joint_change_rad));
+    throw InputError("", 0, "max_joint_change_rad", "must be in (0, pi] rad", std::to_string(max_joint_change_rad));
 }
 
 namespace {
@@ -149,7 +149,7 @@ std::vector<CompensationResult> compensate(const KinematicChain& chain, const st
       int k = 0;
       (c.q - seeds[i]).cwiseAbs().maxCoeff(&k);
       c.reason = fmt::format(
-          "needs a joint change of {:.3f} rad on q{} (limit {:.3g} rad, --max-joint-change): the "
+          "needs a joint change of {:.3f} rad on q{} (limit {:.3g} rad, max_joint_change_rad): the "
           "arm would reconfigure (another IK branch); refused",
           c.max_joint_change_rad, k + 1, options.max_joint_change_rad);
     } else if (seeded && chain.dof() == 6) {

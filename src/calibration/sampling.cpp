@@ -7,25 +7,37 @@
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/progress.hpp"
+#include "metrobot/core/suggest.hpp"
 #include "metrobot/robot/ik.hpp"
 #include "metrobot/robot/kinematics.hpp"
 #include "metrobot/robot/self_collision.hpp"
 
 namespace metrobot::calib {
 
+const char* to_string(Sampler s) { return s == Sampler::Scan ? "scan" : "random"; }
+
+Sampler sampler_from_string(const std::string& name, const std::string& field) {
+  std::vector<std::string> names;
+  for (const auto& [v, n] : config::EnumNames<Sampler>::names) {
+    if (name == n) return v;
+    names.push_back(n);
+  }
+  throw InputError("", 0, field,
+                   "unknown sampler (expected " + config::enum_name_list<Sampler>() + ")" + did_you_mean(name, names),
+                   name);
+}
+
 void SamplingOptions::validate() const {
   auto num = [](double v) { return fmt::format("{:g}", v); };
-  if (sampler != "random" && sampler != "scan")
-    throw InputError("", 0, "--sampler", "must be 'random' or 'scan'", sampler);
   if (!(std::abs(table_height_m) < 5))
-    throw InputError("", 0, "--table-height", "must be within 5 m of the base (metres)", num(table_height_m));
+    throw InputError("", 0, "table_height_m", "must be within 5 m of the base (metres)", num(table_height_m));
   if (!(clearance_m >= 0 && clearance_m < 1))
-    throw InputError("", 0, "--clearance", "must be in [0, 1) m", num(clearance_m));
+    throw InputError("", 0, "clearance_m", "must be in [0, 1) m", num(clearance_m));
   if (!scan_center_m.allFinite() || scan_center_m.norm() > 5)
-    throw InputError("", 0, "--scan-center", "must be finite and within 5 m of the base (metres)",
+    throw InputError("", 0, "scan_center_m", "must be finite and within 5 m of the base (metres)",
                      fmt::format("{:g},{:g},{:g}", scan_center_m.x(), scan_center_m.y(), scan_center_m.z()));
   if (!(scan_radius_m > 0.05 && scan_radius_m < 3))
-    throw InputError("", 0, "--scan-radius", "must be in (0.05, 3) m", num(scan_radius_m));
+    throw InputError("", 0, "scan_radius_m", "must be in (0.05, 3) m", num(scan_radius_m));
   if (!(scan_min_elevation_rad >= 0 && scan_min_elevation_rad < M_PI / 2))
     throw InputError("", 0, "scan_min_elevation_rad", "must be in [0, pi/2) rad", num(scan_min_elevation_rad));
   if (max_attempts_per_sample < 1) throw InputError("", 0, "max_attempts_per_sample", "must be >= 1");
@@ -68,7 +80,7 @@ SamplingResult sample_configurations(const RobotModel& robot, const KinematicCha
     ++res.attempts;
     Eigen::VectorXd q(chain.dof());
     for (int i = 0; i < chain.dof(); ++i) q[i] = lo[i] + U(rng) * (hi[i] - lo[i]);
-    if (o.sampler == "scan") {
+    if (o.sampler == Sampler::Scan) {
       const double az = 2 * M_PI * U(rng);
       // Uniform on the spherical cap above the minimum elevation.
       const double zmin = std::sin(o.scan_min_elevation_rad);

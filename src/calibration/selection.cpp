@@ -80,7 +80,7 @@ SelectionResult select_configurations(const CalibrationModel& model, const std::
   o.validate();
   const int N = static_cast<int>(cands.size());
   if (K < 1 || K > N)
-    throw InputError("", 0, "--select", fmt::format("must be between 1 and the number of candidates ({})", N),
+    throw InputError("", 0, "K", fmt::format("must be between 1 and the number of candidates ({})", N),
                      std::to_string(K));
   auto js = candidate_jacobians(model, cands);
   Eigen::VectorXd scale = column_scale(js);

@@ -25,7 +25,8 @@ namespace {
 int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
 }  // namespace
 
-AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& path, const plan::Environment& env) {
+pipelines::AcousticTrajectory acoustic_trajectory(const YAML::Node& t, const std::string& path,
+                                                  const plan::Environment& env) {
   YAML::Node doc;
   doc["trajectory"] = t;  // the keys as the user wrote them: trajectory.KEY
   const auto c = config::read_config<pipelines::AcousticMeshTrajectoryConfig>(doc, path);

@@ -32,7 +32,7 @@ std::string points_csv(const std::vector<MeasurementPoint>& pts) {
   return format_targets_csv(xyz);
 }
 
-SphereMeshSummary mesh_sphere(const AcousticMeshSphereJob& job) {
+pipelines::SphereMeshSummary mesh_sphere(const AcousticMeshSphereJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output mesh path is required");
   GeodesicSphereOptions o;
   o.diameter_m = job.diameter_m;
@@ -40,7 +40,7 @@ SphereMeshSummary mesh_sphere(const AcousticMeshSphereJob& job) {
   o.center_m = parse_point(job.center, "--center");
   const ElementKind kind = parse_element_kind(job.elements);
   (void)format_mesh_for_path(TriMesh{}, job.output);  // InputError on an unknown extension, before any work
-  SphereMeshSummary s;
+  pipelines::SphereMeshSummary s;
   const TriMesh mesh = geodesic_sphere(o, &s.frequency);
   check_mesh(mesh, "geodesic sphere");
   const auto pts = measurement_points(mesh, kind);
@@ -58,7 +58,7 @@ SphereMeshSummary mesh_sphere(const AcousticMeshSphereJob& job) {
   return s;
 }
 
-OffsetMeshSummary mesh_offset(const AcousticMeshOffsetJob& job) {
+pipelines::OffsetMeshSummary mesh_offset(const AcousticMeshOffsetJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output mesh path is required");
   if (job.object.empty()) throw InputError("", 0, "--object", "an object mesh is required");
   OffsetMeshOptions o;
@@ -73,7 +73,7 @@ OffsetMeshSummary mesh_offset(const AcousticMeshOffsetJob& job) {
   const TriMesh object = plan::load_mesh(job.object, "--object");
   const OffsetMeshResult r = offset_mesh(object, o, job.object);
   const auto pts = measurement_points(r.mesh, kind);
-  OffsetMeshSummary s;
+  pipelines::OffsetMeshSummary s;
   s.mesh = job.output;
   s.points_file = job.output + ".points.csv";
   s.elements = to_string(kind);
@@ -91,13 +91,13 @@ OffsetMeshSummary mesh_offset(const AcousticMeshOffsetJob& job) {
   return s;
 }
 
-AcousticSimulateSummary simulate(const AcousticSimulateJob& job) {
+pipelines::AcousticSimulateSummary simulate(const AcousticSimulateJob& job) {
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   if (job.mesh.empty() && job.points.empty())
     throw InputError("", 0, "--mesh", "a mesh file (or --points CSV x,y,z) is required");
   if (!job.mesh.empty() && !job.points.empty())
     throw InputError("", 0, "--points", "give either --mesh or --points, not both", job.points);
-  AcousticSimulateSummary s;
+  pipelines::AcousticSimulateSummary s;
   s.medium = Medium{job.sound_speed_m_s, job.density_kg_m3};
   s.medium.validate();
   MicrophoneOptions& mic = s.microphone;
@@ -173,7 +173,7 @@ std::unique_ptr<FieldReconstructor> predict_reconstructor(const AcousticPredictJ
   return make_field_reconstructor(fo);
 }
 
-PredictSummary predict(const AcousticPredictJob& job) {
+pipelines::PredictSummary predict(const AcousticPredictJob& job) {
   ReconstructionOptions opt;
   opt.method = reconstruction_method_from_string(job.method, "--method");
   opt.order = job.order;
@@ -202,12 +202,12 @@ PredictSummary predict(const AcousticPredictJob& job) {
     freqs.push_back(r.frequency_hz);
   }
   for (const auto& note : rec->prepare(pos, freqs, MeasurementOrigin{job.measurements, meas_table.line_of_row}))
-    spdlog::warn("{}", note);
+    spdlog::warn("{}", acoustic_flags::words(note));
   rec->check_targets(targets, job.targets);
   const FieldPrediction fp = predict_field(*rec, rows, targets);
   const ValidityVerdict v =
       validity_verdict(targets, target_table.line_of_row, job.targets, fp.valid, rec->validity_region(), fp.issues);
-  PredictSummary s;
+  pipelines::PredictSummary s;
   s.csv = job.output;
   s.measurements = job.measurements;
   s.targets = job.targets;
@@ -223,7 +223,7 @@ PredictSummary predict(const AcousticPredictJob& job) {
   return s;
 }
 
-EvaluateSummary evaluate(const AcousticEvaluateJob& job) {
+pipelines::EvaluateSummary evaluate(const AcousticEvaluateJob& job) {
   if (job.predicted.empty()) throw InputError("", 0, "--predicted", "a predicted CSV is required");
   if (job.reference.empty()) throw InputError("", 0, "--reference", "a reference CSV is required");
   if (!(job.tolerance_m > 0 && std::isfinite(job.tolerance_m)))
@@ -232,7 +232,8 @@ EvaluateSummary evaluate(const AcousticEvaluateJob& job) {
   const auto pred = read_measurements_csv(job.predicted);
   const auto ref = parse_measurements_csv(ref_text, job.reference);
   const CsvTable ref_table = parse_csv(ref_text, job.reference);  // line numbers of the rows
-  EvaluateSummary s{job.predicted, job.reference, job.tolerance_m, evaluate_prediction(pred, ref, job.tolerance_m)};
+  pipelines::EvaluateSummary s{job.predicted, job.reference, job.tolerance_m,
+                               evaluate_prediction(pred, ref, job.tolerance_m)};
   if (s.error.unmatched_reference >= 0) {
     const auto r = static_cast<size_t>(s.error.unmatched_reference);
     const auto& q = ref[r];
@@ -248,19 +249,19 @@ EvaluateSummary evaluate(const AcousticEvaluateJob& job) {
 }  // namespace
 
 // The libraries name their fields; the user sees the flags.
-SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job) {
+pipelines::SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job) {
   return acoustic_flags::run([&] { return mesh_sphere(job); });
 }
-OffsetMeshSummary run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job) {
+pipelines::OffsetMeshSummary run_acoustic_mesh_offset(const AcousticMeshOffsetJob& job) {
   return acoustic_flags::run([&] { return mesh_offset(job); });
 }
-AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job) {
+pipelines::AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job) {
   return acoustic_flags::run([&] { return simulate(job); });
 }
-PredictSummary run_acoustic_predict(const AcousticPredictJob& job) {
+pipelines::PredictSummary run_acoustic_predict(const AcousticPredictJob& job) {
   return acoustic_flags::run([&] { return predict(job); });
 }
-EvaluateSummary run_acoustic_evaluate(const AcousticEvaluateJob& job) {
+pipelines::EvaluateSummary run_acoustic_evaluate(const AcousticEvaluateJob& job) {
   return acoustic_flags::run([&] { return evaluate(job); });
 }
 

@@ -16,6 +16,7 @@
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/common.hpp"
+#include "metrobot/pipelines/acoustic_campaign_results.hpp"
 #include "metrobot/pipelines/acoustic_report.hpp"
 
 namespace metrobot::jobs {
@@ -27,7 +28,7 @@ using namespace metrobot::acoustics;
 namespace {
 
 /// The cell and the acoustic_mesh trajectory of the campaign YAML.
-AcousticTrajectory read_trajectory(const std::string& config, plan::Environment& env) {
+pipelines::AcousticTrajectory read_trajectory(const std::string& config, plan::Environment& env) {
   YAML::Node root = load_yaml_file(config);
   if (YAML::Node c = root["cell"]) {
     fs::path cp = c.as<std::string>();
@@ -38,28 +39,6 @@ AcousticTrajectory read_trajectory(const std::string& config, plan::Environment&
     throw InputError(config, root["trajectory"] ? root["trajectory"].Mark().line + 1 : 1, "trajectory.type",
                      "an acoustic campaign needs trajectory type acoustic_mesh");
   return acoustic_trajectory(root["trajectory"], config, env);
-}
-
-/// What the fits say is wrong, and targets inside the region where the method
-/// is not valid (issue 17.4), in the words of the command line.
-std::vector<std::string> reliability_issues(const std::vector<pipelines::FrequencyFit>& fits, size_t targets,
-                                            const std::string& method) {
-  std::vector<std::string> out;
-  for (const auto& ff : fits) {
-    if (ff.invalid_targets > 0) {
-      const std::string why = fmt::format(
-          "{:g} Hz: {} of {} prediction points lie within {:.3f} m of the centre, inside the region where the {} is "
-          "not valid (the field there is not the radiated field); use a larger --circle-radius",
-          ff.frequency_hz, ff.invalid_targets, targets, ff.fit.validity_radius_m, method);
-      spdlog::warn("acoustic campaign: {}", why);
-      out.push_back(why);
-    }
-    for (const auto& why : ff.fit.reliability_issues) {
-      spdlog::warn("acoustic campaign: {:g} Hz: {}", ff.frequency_hz, why);
-      out.push_back(fmt::format("{:g} Hz: {}", ff.frequency_hz, why));
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -77,12 +56,12 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
     so.validate();
   });
   plan::Environment env;  // everything the report needs from the config, read before the campaign runs
-  const AcousticTrajectory traj = read_trajectory(job.config, env);
+  const pipelines::AcousticTrajectory traj = read_trajectory(job.config, env);
   if (env.studied.defined) so.studied_size_m = env.studied.size;
   const pipelines::AcousticSetup setup = acoustic_setup(traj.mesh, traj.elements, so);
 
   AcousticCampaignResult r;
-  AcousticCampaignSummary& s = r.summary;
+  pipelines::AcousticCampaignSummary& s = r.summary;
   s.config = job.config;
   s.output = job.output;
   const fs::path out = job.output;
@@ -93,11 +72,11 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
     spdlog::info("acoustic campaign: resuming {}", s.journal);
   else
     spdlog::info("acoustic campaign: {} points on the measurement mesh", setup.points.size());
-  const CampaignRunResult cr =
+  const pipelines::CampaignRunSummary cr =
       resuming ? campaign_resume(s.journal, job.stop_flag) : campaign_run(job.config, s.journal, job.stop_flag);
   s.campaign_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.exit_status = cr.exit_status;
-  if (cr.exit_status != kCampaignFinished && cr.exit_status != kCampaignFinishedFailed) {
+  if (cr.exit_status != pipelines::kCampaignFinished && cr.exit_status != pipelines::kCampaignFinishedFailed) {
     s.status = cr.status;
     return r;
   }
@@ -113,33 +92,19 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
 
   const auto fits = pipelines::reconstruct_per_frequency(col.samples, fopt, setup.circle_m);
   const auto scores = pipelines::score_against_sources(fits, sources, dev.medium, setup.circle_m);
-  s.finished = true;
-  s.points = setup.points.size();
   s.measured = col.measured_waypoints.size();
   s.skipped = col.skipped.size();
   s.failed = col.failed.size();
-  s.method = to_string(setup.reconstruction.method);
-  s.regularisation = to_string(setup.reconstruction.regularisation);
-  s.source_radius_m = setup.reconstruction.source_radius_m;
-  s.center_m = setup.center_m;
   s.circle_radius_m = job.circle_radius_m;
   s.device = dev.to_json();
-  s.reliability_issues = reliability_issues(fits, setup.circle_m.size(), job.method);
-  std::vector<PressureSample> predicted_rows;
-  for (size_t k = 0; k < fits.size(); ++k) {
-    const RegularisationReport& reg = fits[k].fit.regularisation;
-    s.frequencies.push_back({fits[k].frequency_hz, fits[k].points, scores[k].relative_l2_error, reg.lambda,
-                             reg.condition, reg.residual_rel, fits[k].fit.order});
-    for (size_t i = 0; i < setup.circle_m.size(); ++i)
-      predicted_rows.push_back({setup.circle_m[i], fits[k].frequency_hz, fits[k].predicted[i]});
-  }
+  pipelines::add_fit_results(s, setup, fits, scores, job.method, "--circle-radius");
   pipelines::AcousticCampaignFacts facts{
       s.measured, s.skipped,      s.failed,           s.campaign_time_s, traj.summary.contains("sphere"),
       dev.source, dev.microphone, job.circle_radius_m};
   r.html = pipelines::acoustic_campaign_section(traj.mesh, traj.elements, setup, col.samples, fits, scores, facts);
   OutputSet os(out.string());
   os.add("measurements.csv", format_measurements_csv(col.samples));
-  os.add("prediction.csv", format_measurements_csv(predicted_rows));
+  os.add("prediction.csv", format_measurements_csv(pipelines::prediction_rows(setup, fits)));
   os.add("report.html", pipelines::acoustic_campaign_page(r.html, s.reliability_issues));
   os.add("summary.json", s.to_json().dump(2) + "\n");
   os.commit();

@@ -23,6 +23,15 @@ using nlohmann::json;
 namespace metrobot::jobs {
 namespace {
 
+// The calibration library names its fields; the user typed these flags.
+const FlagNames kFlags = {{"candidates", "--candidates"},         {"K", "--select"},
+                          {"table_height_m", "--table-height"},   {"clearance_m", "--clearance"},
+                          {"scan_center_m", "--scan-center"},     {"scan_radius_m", "--scan-radius"},
+                          {"measurements", "--measurements"},     {"max_joint_change_rad", "--max-joint-change"},
+                          {"tracker_noise_m", "--noise-mm"},      {"occlusion_probability", "--occlusion"},
+                          {"outlier_probability", "--outliers"},  {"robust_loss", "--robust-loss"},
+                          {"robust_scale_m", "--robust-scale-mm"}};
+
 void require_markers(const RobotInputs& in) {
   if (in.markers.empty()) throw InputError("", 0, "--markers", "a markers YAML file is required");
 }
@@ -37,7 +46,7 @@ pipelines::SelectSummary run_select(const SelectJob& job) {
   if (job.select < 1 || job.select > job.candidates)
     throw InputError("", 0, "--select", fmt::format("must be between 1 and --candidates ({})", job.candidates),
                      std::to_string(job.select));
-  job.sampling.validate();
+  with_flag_names([&] { job.sampling.validate(); }, kFlags);
   job.selection.validate();
   Rng rng(job.seed);
   auto model = calib::CalibrationModel::build(in.chain, in.markers, calib::MeasurementKind::Points);
@@ -52,8 +61,12 @@ pipelines::SelectSummary run_select(const SelectJob& job) {
                                  "main job)",
                                  job.select, model.n_free(), in.robot.name(), in.markers.size(), kmin),
                      std::to_string(job.select));
-  pipelines::SelectSummary s = pipelines::select_calibration_configurations(
-      model, in.robot, in.chain, in.markers, job.candidates, job.select, job.sampling, job.selection, rng);
+  pipelines::SelectSummary s = with_flag_names(
+      [&] {
+        return pipelines::select_calibration_configurations(model, in.robot, in.chain, in.markers, job.candidates,
+                                                            job.select, job.sampling, job.selection, rng);
+      },
+      kFlags);
   spdlog::info("{}", s.sampling);
   if (!std::isfinite(s.selected_index.condition))
     throw InputError("", 0, "--select",
@@ -74,24 +87,27 @@ pipelines::SelectSummary run_select(const SelectJob& job) {
   s.comment = fmt::format(
       "{}: {} of {} {} candidates selected by O1 for {} (tool link {}), seed {}\nO1 {:.6g} (random subset {:.6g}), "
       "condition {:.4g} (random {:.4g})",
-      version_string(), job.select, job.candidates, job.sampling.sampler, in.robot.name(), in.tool_link, job.seed,
-      s.selected_index.O1, s.random_subset_index.O1, s.selected_index.condition, s.random_subset_index.condition);
+      version_string(), job.select, job.candidates, calib::to_string(job.sampling.sampler), in.robot.name(),
+      in.tool_link, job.seed, s.selected_index.O1, s.random_subset_index.O1, s.selected_index.condition,
+      s.random_subset_index.condition);
   write_file_atomic(job.output, calib::format_configurations(s.configurations));
   write_file_atomic(acoustics::sidecar_path(job.output), s.to_json().dump(2) + "\n");  // OUTPUT.json beside OUTPUT.csv
   return s;
 }
 
-SimulateSummary run_simulate(const SimulateJob& job) {
+pipelines::SimulateSummary run_simulate(const SimulateJob& job) {
   RobotInputs in = load_robot(job.robot, job.tool_link, job.markers);
   require_markers(in);
   OutputSet out(job.output);
   if ((job.configs > 0) == !job.configs_file.empty())
     throw InputError("", 0, "--configs", "give exactly one of --configs N or --configs-file CSV");
   if (job.validation_configs < 0) throw InputError("", 0, "--validation-configs", "must be >= 0");
-  with_flag_names([&] { job.simulation.validate(); }, {{"tracker_noise_m", "--noise-mm"},
-                                                       {"occlusion_probability", "--occlusion"},
-                                                       {"outlier_probability", "--outliers"}});
-  job.sampling.validate();
+  with_flag_names(
+      [&] {
+        job.simulation.validate();
+        job.sampling.validate();
+      },
+      kFlags);
   Rng rng(job.seed);
   std::vector<Eigen::VectorXd> qcal;
   if (!job.configs_file.empty())
@@ -104,7 +120,7 @@ SimulateSummary run_simulate(const SimulateJob& job) {
     qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng,
                                         "--validation-configs")
                .configurations;
-  SimulateSummary s = pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng);
+  pipelines::SimulateSummary s = pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng);
   s.seed = job.seed;
   s.output = job.output;
   const int M = static_cast<int>(in.markers.size());
@@ -133,8 +149,7 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   require_markers(in);
   OutputSet out(job.output);
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
-  with_flag_names([&] { job.identify.validate(); },
-                  {{"robust_loss", "--robust-loss"}, {"robust_scale_m", "--robust-scale-mm"}});
+  with_flag_names([&] { job.identify.validate(); }, kFlags);
   if (!(job.noise_m >= 0 && job.noise_m <= 0.01))
     throw InputError("", 0, "--noise-mm", "must be in [0, 10] mm per axis", fmt::format("{:g}", 1e3 * job.noise_m));
   const int M = static_cast<int>(in.markers.size());
@@ -152,7 +167,8 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   ii.model.check_seed = static_cast<unsigned>(job.seed);
   ii.noise_m = job.noise_m;
   ii.noise_source = "--noise-mm";
-  pipelines::IdentifySummary s = pipelines::identify_calibration(in.chain, in.markers, ii);
+  pipelines::IdentifySummary s =
+      with_flag_names([&] { return pipelines::identify_calibration(in.chain, in.markers, ii); }, kFlags);
   spdlog::info("identified {} parameters in {:.3f} s", s.result.estimated.size(), s.result.time_s);
   for (const auto& i : s.reliability.issues) spdlog::warn("calibration NOT reliable: {}", i);
   s.metrobot = version_string();
@@ -200,7 +216,7 @@ pipelines::CompensateSummary run_compensate(const CompensateJob& job) {
       pipelines::read_compensation_targets(t, job.targets, cal, nominal ? &*nominal : nullptr);
   calib::CompensationOptions co;
   co.max_joint_change_rad = job.max_joint_change_rad;
-  co.validate();
+  with_flag_names([&] { co.validate(); }, kFlags);
   Rng rng(job.seed);
   pipelines::CompensateSummary s = pipelines::compensate_targets(cal, targets, co, rng);
   s.metrobot = version_string();

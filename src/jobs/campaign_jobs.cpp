@@ -12,11 +12,10 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/hash.hpp"
 #include "metrobot/core/yaml_node.hpp"
-#include "metrobot/devices/arm_truth.hpp"
 #include "metrobot/execution/campaign_store.hpp"
 #include "metrobot/jobs/campaign_plan.hpp"
 #include "metrobot/jobs/common.hpp"
-#include "metrobot/jobs/sim_arm.hpp"
+#include "metrobot/pipelines/campaign_hardware.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -49,7 +48,7 @@ pipelines::CampaignRecord read_record(const std::string& dir, const char* refusa
 std::string partial_plan_file(const std::string& dir) { return (fs::path(dir) / "plan.partial.json").string(); }
 
 /// The waypoints an interrupted `campaign run` planned for these inputs.
-std::vector<PlannedWaypoint> read_partial_plan(const std::string& dir, const std::string& inputs_hash) {
+std::vector<pipelines::PlannedWaypoint> read_partial_plan(const std::string& dir, const std::string& inputs_hash) {
   const std::string p = partial_plan_file(dir);
   if (!fs::exists(p)) return {};
   std::string why;
@@ -59,7 +58,7 @@ std::vector<PlannedWaypoint> read_partial_plan(const std::string& dir, const std
 }
 
 /// Every file the campaign is made from, hashed: the plan's and the device's.
-std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const CampaignConfig& cfg) {
+std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const pipelines::CampaignConfig& cfg) {
   std::vector<exec::InputFile> out;
   using K = exec::InputKind;
   for (const auto& f : campaign_input_files(config_path))
@@ -74,8 +73,8 @@ std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const C
 
 /// The device, checked before anything else happens (dev::make_ready_device),
 /// its errors at the `device:` section's line.
-std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfig& cfg, const std::string& path,
-                                                             int device_line) {
+std::unique_ptr<exec::MeasurementDevice> make_checked_device(const pipelines::CampaignConfig& cfg,
+                                                             const std::string& path, int device_line) {
   try {
     return dev::make_ready_device(cfg.device_type, cfg.device);
   } catch (const InputError& e) {
@@ -84,48 +83,22 @@ std::unique_ptr<exec::MeasurementDevice> make_checked_device(const CampaignConfi
   }
 }
 
-/// `urdf_text`: the robot's URDF (the copy kept in campaign.json on resume).
-/// With a true robot, the simulated sensor measures where the true arm puts
-/// it, placed by the cell survey with the model error recorded in the plan.
-pipelines::Hardware make_hardware(const CampaignConfig& cfg, const CampaignPlan& plan, const std::string& urdf_text,
-                                  const std::string& config_path, std::unique_ptr<exec::MeasurementDevice> device,
-                                  const std::string& true_urdf_text) {
-  const RobotModel model = RobotModel::from_urdf_string(urdf_text, plan.robot_urdf);
-  const KinematicChain chain = model.chain(plan.tool_link, "", "robot.tool_link");
-  dev::DriverConfig driver = cfg.driver;
-  driver.q_start = plan.home;
-  pipelines::Hardware h{dev::make_driver(cfg.driver_type, driver, chain), std::move(device)};
-  if (plan.true_robot_urdf.empty()) return h;
-  const ModelError me{plan.model_error_m, plan.model_error_rad, plan.model_error_source};
-  MB_DEMAND(me.translation_m >= 0, "true robot without a recorded model error");
-  const auto arm =
-      load_true_arm(chain, plan.true_robot_urdf, plan.tool_link, me, kRobotRepeatabilityTranslation_m,
-                    kRobotRepeatabilityRotation_rad, cfg.seed, config_path, "robot.true_urdf", true_urdf_text);
-  dev::ArmTruth truth;
-  truth.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
-  if (!dev::attach_arm_truth(*h.device, std::move(truth)))
-    throw InputError(config_path, 0, "robot.true_urdf",
-                     std::string("a simulation setting for the simulated sensors on the arm (device types "
-                                 "microphone, depth_camera); this device is ") +
-                         dev::to_string(cfg.device_type));
-  return h;
-}
-
 std::string text_of(const exec::InputFile* f) { return f && f->text ? *f->text : std::string(); }
 
 /// Continues the recorded campaign from its stored configuration text, plan
 /// and URDF: nothing is planned again and no original file is needed.
-CampaignRunResult resume_recorded(exec::OpenedCampaign& opened, const std::string& dir, const std::atomic<bool>* stop) {
+pipelines::CampaignRunSummary resume_recorded(exec::OpenedCampaign& opened, const std::string& dir,
+                                              const std::atomic<bool>* stop) {
   const pipelines::CampaignRecord rec = read_record(dir);
   int device_line = 0;
-  const CampaignConfig cfg = read_campaign_config_text(rec.config_text, rec.config_path, &device_line);
+  const pipelines::CampaignConfig cfg = read_campaign_config_text(rec.config_text, rec.config_path, &device_line);
   const exec::InputFile* robot = rec.input("robot");
   if (!robot || !robot->text)
     throw InputError(exec::campaign_record_path(dir), 0, "inputs",
                      "the robot's URDF is not stored in campaign.json (corrupt)");
-  pipelines::Hardware hw =
-      make_hardware(cfg, rec.plan, *robot->text, rec.config_path,
-                    make_checked_device(cfg, rec.config_path, device_line), text_of(rec.input("true_robot")));
+  pipelines::Hardware hw = pipelines::make_campaign_hardware(cfg, rec.plan, *robot->text, rec.config_path,
+                                                             make_checked_device(cfg, rec.config_path, device_line),
+                                                             text_of(rec.input("true_robot")));
   return pipelines::execute_campaign(
       cfg, rec.plan, hw, *opened.journal, dir, "resumed",
       {{"definition_hash", opened.definition_hash}, {"inputs_hash", opened.record.at("inputs_hash")}}, stop);
@@ -133,13 +106,14 @@ CampaignRunResult resume_recorded(exec::OpenedCampaign& opened, const std::strin
 
 }  // namespace
 
-CampaignConfig read_campaign_config(const std::string& path, int* device_line) {
+pipelines::CampaignConfig read_campaign_config(const std::string& path, int* device_line) {
   return read_campaign_config_text(read_text_file(path), path, device_line);
 }
 
-CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path, int* device_line) {
+pipelines::CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path,
+                                                    int* device_line) {
   CampaignSections cs = read_campaign_sections(parse_yaml(text, path), path);
-  CampaignConfig& c = cs.config;
+  pipelines::CampaignConfig& c = cs.config;
   const config::YamlReader& r = cs.reader;
   const bool camera = c.device_section.value("type", json()) == "depth_camera";
   try {  // the checks name the field: its line, else its section's
@@ -154,15 +128,16 @@ CampaignConfig read_campaign_config_text(const std::string& text, const std::str
   return std::move(c);
 }
 
-CampaignRunResult campaign_run(const std::string& config_path, const std::string& dir, const std::atomic<bool>* stop) {
+pipelines::CampaignRunSummary campaign_run(const std::string& config_path, const std::string& dir,
+                                           const std::atomic<bool>* stop) {
   if (exec::holds_campaign(dir) && read_record(dir).format != kFormat)
     throw InputError(dir, 0, "--journal",
                      "holds a campaign written by an older metrobot (no stored plan); use another --journal");
   int device_line = 0;
-  const CampaignConfig cfg = read_campaign_config(config_path, &device_line);
+  const pipelines::CampaignConfig cfg = read_campaign_config(config_path, &device_line);
   const std::vector<exec::InputFile> inputs = hash_inputs(config_path, cfg);
   const std::string inputs_hash = exec::inputs_hash(inputs);
-  CampaignPlan plan;
+  pipelines::CampaignPlan plan;
   std::optional<pipelines::Hardware> hw;
   // A new campaign: the device checked first, then the plan (durable by
   // chunks: a run killed while planning goes on from there), the hardware,
@@ -170,30 +145,21 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
   const auto start = [&] {
     auto device = make_checked_device(cfg, config_path, device_line);
     ensure_directory(dir, "--journal");
-    PlanCheckpoint checkpoint;
+    pipelines::PlanCheckpoint checkpoint;
     checkpoint.done = read_partial_plan(dir, inputs_hash);
-    checkpoint.save = [&](const std::vector<PlannedWaypoint>& done) {
+    checkpoint.save = [&](const std::vector<pipelines::PlannedWaypoint>& done) {
       write_file_atomic(partial_plan_file(dir), pipelines::partial_plan_to_json(inputs_hash, done).dump() + "\n");
     };
     plan = plan_campaign(config_path, &checkpoint);
-    if (!plan.true_robot_urdf.empty()) {
-      // The believed model's stated error at the work's distance (its
-      // calibration.json, else a nominal model's), once, for the survey.
-      double lever = 0;
-      for (const auto& w : plan.waypoints) lever += w.T_base_tool.translation().norm();
-      const ModelError me =
-          model_error_of(plan.robot_urdf, plan.waypoints.empty() ? 0.5 : lever / plan.waypoints.size());
-      plan.model_error_m = me.translation_m, plan.model_error_rad = me.rotation_rad,
-      plan.model_error_source = me.source;
-    }
+    pipelines::record_model_error(plan);
     const exec::InputFile* config = &inputs.front();
     const auto robot = std::find_if(inputs.begin(), inputs.end(), [](const auto& f) { return f.role == "robot"; });
     if (!config->text || robot == inputs.end() || !robot->text)
       throw InputError(config_path, 0, "", "the campaign file or the robot's URDF is not valid UTF-8 text");
     const auto true_robot =
         std::find_if(inputs.begin(), inputs.end(), [](const auto& f) { return f.role == "true_robot"; });
-    hw = make_hardware(cfg, plan, *robot->text, config_path, std::move(device),
-                       text_of(true_robot == inputs.end() ? nullptr : &*true_robot));
+    hw = pipelines::make_campaign_hardware(cfg, plan, *robot->text, config_path, std::move(device),
+                                           text_of(true_robot == inputs.end() ? nullptr : &*true_robot));
     return exec::NewCampaign{pipelines::campaign_definition(cfg, plan, kFormat),
                              pipelines::campaign_record_fields(plan, config_path, *config->text)};
   };
@@ -216,7 +182,7 @@ CampaignRunResult campaign_run(const std::string& config_path, const std::string
                                      {{"definition_hash", opened.definition_hash}, {"inputs_hash", inputs_hash}}, stop);
 }
 
-CampaignRunResult campaign_resume(const std::string& dir, const std::atomic<bool>* stop) {
+pipelines::CampaignRunSummary campaign_resume(const std::string& dir, const std::atomic<bool>* stop) {
   (void)read_record(dir, "format");
   // The journal folder is self-contained: a file that is gone is fine (its
   // copy or hash is in campaign.json); a file that was edited is refused.

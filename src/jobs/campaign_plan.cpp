@@ -68,9 +68,9 @@ void read_robot(const CampaignSections& cs, const std::string& path, pipelines::
       throw InputError(path, line("robot.true_urdf"), "robot.true_urdf", "no such file", robot.true_urdf);
   }
   r.model = RobotModel::from_urdf_file(r.robot_urdf);
-  r.tool_link = robot.tool_link.empty() ? default_tool_link(r.model) : robot.tool_link;
+  r.tool_link = robot.tool_link.empty() ? pipelines::default_tool_link(r.model) : robot.tool_link;
   r.chain = at_line(path, line("robot.tool_link"), [&] { return r.model.chain(r.tool_link, "", "robot.tool_link"); });
-  r.home = default_home(r.chain);
+  r.home = pipelines::default_home(r.chain);
   if (robot.home.empty()) return;
   if (int(robot.home.size()) != r.chain.dof())
     throw InputError(path, line("robot.home"), "robot.home",
@@ -89,7 +89,7 @@ void read_trajectory(const YAML::Node& traj, const std::string& path, pipelines:
     for (size_t i = 0; i < wps.size(); ++i)
       r.joint_targets.push_back(joints(wps[i], r.chain, path, fmt::format("trajectory.waypoints[{}]", i)));
   } else if (r.trajectory == "acoustic_mesh") {  // P0/P1 points, probe along the inward normal
-    AcousticTrajectory a = acoustic_trajectory(traj, path, r.cell);
+    pipelines::AcousticTrajectory a = acoustic_trajectory(traj, path, r.cell);
     r.poses = std::move(a.poses);
     r.trajectory_summary = a.summary;
   } else {
@@ -114,7 +114,7 @@ std::pair<pipelines::PlanRequest, int> read_request(const YAML::Node& root, cons
   return {std::move(r), cs.reader.line_of("robot")};
 }
 
-CampaignPlan plan_file(const std::string& path, bool plan_paths, PlanCheckpoint* checkpoint) {
+pipelines::CampaignPlan plan_file(const std::string& path, bool plan_paths, pipelines::PlanCheckpoint* checkpoint) {
   const YAML::Node root = load_yaml_file(path);
   return read_yaml_checked(root, path, [&] {
     const auto [request, line] = read_request(root, path, plan_paths);
@@ -129,10 +129,10 @@ pipelines::PlanRequest read_plan_request(const std::string& path, bool plan_path
   return read_yaml_checked(root, path, [&] { return read_request(root, path, plan_paths).first; });
 }
 
-CampaignPlan plan_campaign(const std::string& path, PlanCheckpoint* checkpoint) {
+pipelines::CampaignPlan plan_campaign(const std::string& path, pipelines::PlanCheckpoint* checkpoint) {
   return plan_file(path, true, checkpoint);
 }
-CampaignPlan read_campaign_plan_inputs(const std::string& path) { return plan_file(path, false, nullptr); }
+pipelines::CampaignPlan read_campaign_plan_inputs(const std::string& path) { return plan_file(path, false, nullptr); }
 
 CampaignSections read_campaign_sections(const YAML::Node& root, const std::string& path) {
   if (!root.IsMap()) throw InputError(path, 1, "", "expected a mapping at the top level");

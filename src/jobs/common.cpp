@@ -12,6 +12,7 @@
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/suggest.hpp"
 #include "metrobot/core/yaml_util.hpp"
+#include "metrobot/pipelines/plan_summary.hpp"
 
 namespace fs = std::filesystem;
 
@@ -93,33 +94,12 @@ Iso3 parse_pose_arg(const std::string& text, const std::string& flag) {
   return T;
 }
 
-std::string default_tool_link(const RobotModel& robot) {
-  std::string best;
-  int best_dof = -1;
-  for (const auto& link : robot.links()) {
-    bool leaf = true;
-    for (const auto& j : robot.joints())
-      if (j.parent_link == link) leaf = false;
-    if (!leaf || link == robot.root_link()) continue;
-    int dof = 0;
-    try {
-      dof = robot.chain(link).dof();
-    } catch (const InputError&) {
-      continue;
-    }
-    if (dof > best_dof || (dof == best_dof && link < best)) {
-      best = link;
-      best_dof = dof;
-    }
-  }
-  if (best.empty()) throw InputError(robot.source(), 0, "--tool-link", "the URDF has no movable chain");
-  return best;
-}
-
 RobotInputs load_robot(const std::string& urdf, const std::string& tool_link, const std::string& markers_yaml) {
   const std::string path = resolve_robot(urdf);
   RobotModel robot = RobotModel::from_urdf_file(path);
-  const std::string tip = tool_link.empty() ? default_tool_link(robot) : tool_link;
+  const std::string tip = tool_link.empty() ? with_flag_names([&] { return pipelines::default_tool_link(robot); },
+                                                              {{"tool_link", "--tool-link"}})
+                                            : tool_link;
   KinematicChain chain = robot.chain(tip);
   std::vector<Vec3> markers;
   if (!markers_yaml.empty()) markers = read_point_list_yaml(markers_yaml, "markers");

@@ -16,14 +16,6 @@ using nlohmann::json;
 
 namespace metrobot::jobs {
 
-Eigen::VectorXd default_home(const KinematicChain& chain) {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(chain.dof());
-  const auto names = chain.active_joint_names();
-  if (chain.dof() == 7 && names[0] == "panda_joint1") q << 0, -0.785, 0, -2.356, 0, 1.571, 0.785;
-  if (chain.dof() == 6 && names[0] == "shoulder_pan_joint") q << 0, -1.571, 1.571, -1.571, -1.571, 0;
-  return q.cwiseMax(chain.lower()).cwiseMin(chain.upper());
-}
-
 namespace {
 
 // "a,b,c" -> numbers; InputError naming `flag` on anything else.
@@ -62,67 +54,45 @@ Eigen::VectorXd parse_home(const std::string& s, const KinematicChain& chain) {
 
 }  // namespace
 
-ToolSummary run_tool_create(const ToolCreateJob& job) {
+pipelines::ToolSummary run_tool_create(const ToolCreateJob& job) {
   if (job.mesh.empty()) throw InputError("", 0, "--mesh", "a mesh file (STL/OBJ) is required");
   OutputSet out(job.output);
   const Iso3 tcp = parse_pose_arg(job.tcp, "--tcp");
   // The library names its parameters; the user gave them as flags.
-  const auto as_flag = [](const InputError& e) {
-    static const std::map<std::string, std::string> flags = {{"safety_distance_m", "--safety-distance"},
-                                                             {"mass_kg", "--mass"},
-                                                             {"scale", "--scale"},
-                                                             {"mesh_path", "--mesh"},
-                                                             {"flange_link", "--flange-link"}};
-    const auto f = flags.find(e.field());
-    return f == flags.end() ? e : InputError(e.file(), e.line(), f->second, e.message(), e.value());
-  };
-  plan::ToolDescription tool;
-  try {
-    tool = plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
-  } catch (const InputError& e) {
-    throw as_flag(e);
-  }
+  const FlagNames flags = {{"safety_distance_m", "--safety-distance"},
+                           {"mass_kg", "--mass"},
+                           {"scale", "--scale"},
+                           {"mesh_path", "--mesh"},
+                           {"flange_link", "--flange-link"}};
+  const plan::ToolDescription tool = with_flag_names(
+      [&] {
+        return plan::ToolDescription::from_mesh(job.mesh, tcp, job.safety_distance_m, job.mass_kg, job.name, job.scale);
+      },
+      flags);
   out.add("tool.yaml", tool.yaml());
   out.add("visual.stl", plan::stl_text(tool.visual, job.name));
   out.add("collision.stl", plan::stl_text(tool.collision, job.name + "_collision"));
-  ToolSummary s{job.name, job.output, tool.visual.triangles.size(), job.safety_distance_m, "", ""};
+  pipelines::ToolSummary s{job.name, job.output, tool.visual.triangles.size(), job.safety_distance_m, "", ""};
   if (!job.robot.empty()) {
     RobotInputs in = load_robot(job.robot, job.flange_link, "");
     s.urdf = fmt::format("{}_with_{}.urdf", in.robot.name(), job.name);
-    try {
-      out.add(s.urdf, plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"));
-    } catch (const InputError& e) {
-      throw as_flag(e);
-    }
+    out.add(s.urdf,
+            with_flag_names(
+                [&] { return plan::robot_with_tool_urdf(in.robot, in.tool_link, tool, "visual.stl", "collision.stl"); },
+                flags));
     s.flange_link = in.tool_link;
   }
   out.commit();
   return s;
 }
 
-json ToolSummary::to_json() const {
-  json j = {{"name", name}, {"triangles", triangles}, {"safety_distance_m", safety_distance_m}, {"output", output}};
-  if (!urdf.empty()) {
-    j["urdf"] = urdf;
-    j["flange_link"] = flange_link;
-  }
-  return j;
-}
-
-std::string ToolSummary::brief_report() const {
-  return fmt::format(
-      "tool '{}': {} triangles, collision mesh grown by {:.4f} m; wrote {}/{{tool.yaml, visual.stl, "
-      "collision.stl{}}}\n",
-      name, triangles, safety_distance_m, output, urdf.empty() ? "" : ", " + urdf);
-}
-
-PlanSummary run_plan(const PlanJob& job) {
+pipelines::PlanSummary run_plan(const PlanJob& job) {
   RobotInputs in = load_robot(job.robot, job.tool_link, "");
   plan::Environment env = job.cell.empty() ? plan::Environment{} : plan::Environment::from_yaml_file(job.cell);
   if (job.trajectory.empty()) throw InputError("", 0, "--trajectory", "a trajectory YAML is required");
   plan::TrajectorySpec spec = plan::TrajectorySpec::from_yaml_file(job.trajectory);
   auto poses = plan::generate_trajectory(spec, env);
-  Eigen::VectorXd home = job.home.empty() ? default_home(in.chain) : parse_home(job.home, in.chain);
+  Eigen::VectorXd home = job.home.empty() ? pipelines::default_home(in.chain) : parse_home(job.home, in.chain);
   std::optional<OutputSet> out;
   if (!job.output.empty()) out.emplace(job.output);
   plan::ToolGeometry tool_geom;
@@ -142,7 +112,7 @@ PlanSummary run_plan(const PlanJob& job) {
   o.seed = job.seed;
   spdlog::info("planning {} waypoints of a {} trajectory", poses.size(), spec.type);
   auto tp = plan::plan_trajectory(in.chain, world, poses, home, o);
-  PlanSummary s = pipelines::summarize_plan(poses, tp);
+  pipelines::PlanSummary s = pipelines::summarize_plan(poses, tp);
   s.robot = in.robot.name();
   s.tool_link = in.tool_link;
   s.cell = job.cell;

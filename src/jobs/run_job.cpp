@@ -17,20 +17,6 @@ using nlohmann::json;
 
 namespace metrobot::jobs {
 
-void RunConfig::validate() const {
-  if (candidates < 10) throw InputError("", 0, "calibration.candidates", "must be at least 10");
-  if (select < 1 || select > candidates)
-    throw InputError("", 0, "calibration.select", "must be between 1 and calibration.candidates");
-  if (validation < 1) throw InputError("", 0, "calibration.validation", "must be at least 1");
-  for (int b : budgets)
-    if (b < 1 || b > candidates)
-      throw InputError("", 0, "calibration.budgets", "each budget must be in [1, candidates]");
-  if (random_draws < 1) throw InputError("", 0, "calibration.random_draws", "must be at least 1");
-  simulation.validate();
-  sampling.validate();
-  identify.validate();
-}
-
 RunConfig RunConfig::from_yaml(const std::string& path) {
   RunConfig c = config::read_config<RunConfig>(load_yaml_file(path), path);
   try {
@@ -54,23 +40,14 @@ json run_main(const RunConfig& config, const std::string& output) {
   const RobotInputs& in = ctx.in;
   const std::vector<std::string>& reliability_issues = ctx.reliability_issues;
 
-  const CalibrationStage cal = run_calibration_stage(ctx);
+  const pipelines::RunCalibrationSummary cal = run_calibration_stage(ctx);
   report_calibration_stage(ctx, cal);
   const CellStage cell = cfg.cell_enabled ? run_cell_stage(ctx) : CellStage{};
   const json scan_summary = run_scan_stage(ctx);
   const json acoustic_summary = run_acoustics_stage(ctx);
 
   OutputSet rep(output);
-  if (reliability_issues.empty()) {
-    rep.add("report.html", html.str());
-  } else {  // said first, where nobody can miss it
-    report::HtmlReport page("metrobot run report");
-    std::string all;
-    for (const auto& why : reliability_issues) all += (all.empty() ? "" : "; ") + why;
-    page.note("Some results are not to be trusted as they stand: " + all);
-    page.raw(html.body());
-    rep.add("report.html", page.str());
-  }
+  rep.add("report.html", pipelines::run_report_page(html.body(), reliability_issues));
   // The values used, not the empty defaults: a second run from this file is the same run.
   RunConfig effective = cfg;
   effective.tool_link = in.tool_link;
@@ -85,12 +62,12 @@ json run_main(const RunConfig& config, const std::string& output) {
                   {"n_parameters", cal.n_parameters},
                   {"configurations", cfg.select},
                   {"validation_configurations", cfg.validation},
-                  {"before_mean_mm", cal.before_mean_mm},
-                  {"after_mean_mm", cal.after_mean_mm},
-                  {"before_rms_mm", cal.before_rms_mm},
-                  {"after_rms_mm", cal.after_rms_mm},
-                  {"identification_time_s", cal.identification_time_s},
-                  {"curve", cal.curve_json},
+                  {"before_mean_mm", cal.before_mean_mm()},
+                  {"after_mean_mm", cal.after_mean_mm()},
+                  {"before_rms_mm", cal.before_rms_mm()},
+                  {"after_rms_mm", cal.after_rms_mm()},
+                  {"identification_time_s", cal.identification_time_s()},
+                  {"curve", cal.curve.to_json()},
                   {"elapsed_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.t0).count()},
                   {"cell", cell.plan},
                   {"campaign", cell.campaign},

@@ -26,11 +26,7 @@ pipelines::ScanEvaluateSummary run_scan_evaluate(const ScanEvaluateJob& job) {
   in.options.seed = job.seed;
   in.options.align = job.align;
   in.options.align_max_distance_m = job.align_max_distance_m;
-  try {
-    in.options.validate();
-  } catch (const InputError& e) {
-    throw InputError("", 0, e.field() == "reference_samples" ? "--samples" : e.field(), e.message(), e.value());
-  }
+  with_flag_names([&] { in.options.validate(); }, {{"reference_samples", "--samples"}});
   const scan::DepthCameraModel cam = scan::DepthCameraModel::preset(job.camera, "--camera");
   if (!job.reference_pose.empty()) in.T_base_object = parse_pose_arg(job.reference_pose, "--reference-pose");
   // Reference, in the base frame.
@@ -58,10 +54,9 @@ pipelines::ScanEvaluateSummary run_scan_evaluate(const ScanEvaluateJob& job) {
   try {
     s = pipelines::evaluate_scan_files(std::move(in));
   } catch (const InputError& e) {
-    const std::string file = e.field() == "reconstruction" ? job.reconstruction
-                             : e.field() == "--views"      ? job.views
-                                                           : "";
-    throw InputError(file, e.line(), e.field(), e.message(), e.value());
+    // The metrics name the views (the --views file) or the reconstruction's points.
+    const std::string file = e.field() == "reconstruction" ? job.reconstruction : e.field() == "views" ? job.views : "";
+    throw InputError(file, e.line(), e.field() == "views" ? "--views" : e.field(), e.message(), e.value());
   }
   s.version = version_string();
   if (!job.output.empty()) write_file_atomic(job.output, s.to_json().dump(2) + "\n");

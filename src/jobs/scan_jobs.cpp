@@ -13,11 +13,12 @@
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
-#include "metrobot/planning/collision_world.hpp"
+#include "metrobot/pipelines/run_scan_arm.hpp"
 #include "metrobot/scan/frame_io.hpp"
 #include "metrobot/scan/objects.hpp"
 
 namespace fs = std::filesystem;
+using metrobot::pipelines::ScanRunSummary;
 using nlohmann::json;
 
 namespace metrobot::jobs {
@@ -57,10 +58,11 @@ std::string hand_eye_file(const ScanReconstructJob& job) {
 ScanReconstructSummary reconstruct_frames(const ScanReconstructJob& job, const std::atomic<bool>* stop) {
   if (job.frames.empty()) throw InputError("", 0, "--frames", "missing");
   if (job.output.empty()) throw InputError("", 0, "--output", "missing");
-  const auto frames = scan::read_frames(job.frames);
+  const FlagNames flags = {{"frames", "--frames"}};  // the library names the directory and the frames "frames"
+  const auto frames = with_flag_names([&] { return scan::read_frames(job.frames); }, flags);
   const std::string he_path = hand_eye_file(job);
   const bool identity = he_path == "identity";
-  const HandEyeInput he = identity ? HandEyeInput{} : read_hand_eye_json(he_path);
+  const scan::HandEyeInput he = identity ? scan::HandEyeInput{} : scan::read_hand_eye_json(he_path);
   scan::ReconstructOptions o;
   o.stop = stop;
   o.registration.method = scan::registration_method_from_string(job.method, "--method");
@@ -70,8 +72,9 @@ ScanReconstructSummary reconstruct_frames(const ScanReconstructJob& job, const s
     o.registration.prior_sigma_rotation_rad = he.prior_sigma_rotation_rad;
   } else if (he.has_std) {
     // Priors: hand-eye std combined with the arm's repeatability (the model's own error is not known here).
-    o.registration.prior_sigma_translation_m = std::hypot(he.std_translation_m, kRobotRepeatabilityTranslation_m);
-    o.registration.prior_sigma_rotation_rad = std::hypot(he.std_rotation_rad, kRobotRepeatabilityRotation_rad);
+    o.registration.prior_sigma_translation_m =
+        std::hypot(he.std_translation_m, calib::kRobotRepeatabilityTranslation_m);
+    o.registration.prior_sigma_rotation_rad = std::hypot(he.std_rotation_rad, calib::kRobotRepeatabilityRotation_rad);
   }
   std::unique_ptr<scan::TriMesh> ref;
   Iso3 T_init = Iso3::Identity();
@@ -83,8 +86,12 @@ ScanReconstructSummary reconstruct_frames(const ScanReconstructJob& job, const s
     throw InputError("", 0, "--reference-pose", "needs --reference (the object whose start pose it is)");
   }
   // Without --reference-pose the object is found by global registration.
-  const scan::Reconstruction rec = scan::reconstruct(frames, he.T_flange_camera, o, ref.get(),
-                                                     ref && !job.reference_pose.empty() ? &T_init : nullptr);
+  const scan::Reconstruction rec = with_flag_names(
+      [&] {
+        return scan::reconstruct(frames, he.T_flange_camera, o, ref.get(),
+                                 ref && !job.reference_pose.empty() ? &T_init : nullptr);
+      },
+      flags);
   ScanReconstructSummary s;
   s.brief_report = rec.brief_report();
   s.record = {
@@ -111,71 +118,7 @@ ScanRunConfig ScanRunConfig::from_yaml(const std::string& path) {
   return pipelines::ScanRunConfig::from_yaml_node(load_yaml_file(path), path);
 }
 
-ModelError believed_model_error(const pipelines::ScanRunConfig& cfg, const std::string& believed_urdf, double lever_m) {
-  ModelError m;
-  const double lever = std::max(lever_m, 0.3);
-  if (cfg.model_error_m >= 0) {
-    m.translation_m = cfg.model_error_m;
-    m.source = "robot.model_error_m";
-  } else if (cfg.placement == pipelines::ScanPlacement::Direct) {
-    m.source = "direct placement (no kinematic model)";
-  } else {
-    m = model_error_of(believed_urdf, lever_m);
-  }
-  m.rotation_rad = m.translation_m / lever;
-  return m;
-}
-
 namespace {
-
-// The arm of a runner scan: the believed model and, if given, the true robot
-// under it, placed by a simulated cell survey (sim_arm.hpp).
-struct ScanRobot {
-  std::unique_ptr<RobotModel> model, true_model;
-  std::unique_ptr<KinematicChain> chain, true_chain;
-  plan::Environment free_space;  // the scan has no cell: free space around the object
-  std::unique_ptr<plan::CollisionWorld> world;
-  pipelines::ScanArm arm;
-  pipelines::ScanKinematics kin;
-};
-
-std::unique_ptr<ScanRobot> load_scan_robot(const pipelines::ScanRunConfig& cfg, const std::string& believed_path,
-                                           const std::string& true_path, const ModelError& model_error) {
-  auto r = std::make_unique<ScanRobot>();
-  r->model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(believed_path));
-  const std::string tip = default_tool_link(*r->model);
-  r->chain = std::make_unique<KinematicChain>(r->model->chain(tip, "", "robot.urdf"));
-  r->world = std::make_unique<plan::CollisionWorld>(*r->model, *r->chain, r->free_space);
-  r->arm = {r->chain.get(),   nullptr,       r->world.get(),         Iso3::Identity(),
-            Iso3::Identity(), believed_path, default_home(*r->chain)};
-  r->kin.believed_urdf = believed_path;
-  r->kin.tool_link = tip;
-  r->kin.model_error_translation_m = model_error.translation_m;
-  r->kin.model_error_rotation_rad = model_error.rotation_rad;
-  r->kin.model_error_source = model_error.source;
-  if (true_path.empty()) return r;
-  r->true_model = std::make_unique<RobotModel>(RobotModel::from_urdf_file(true_path));
-  r->true_chain = std::make_unique<KinematicChain>(r->true_model->chain(tip, "", "robot.true_urdf"));
-  if (r->true_chain->active_joint_names() != r->chain->active_joint_names())
-    throw InputError(true_path, 0, "robot.true_urdf", "its joints differ from robot.urdf's (not the same arm)");
-  Rng rng_base(cfg.seed * 7 + 3);
-  const CellSurvey s = survey_cell(*r->chain, *r->true_chain, model_error, cfg.robot_sigma_translation_m,
-                                   cfg.robot_sigma_rotation_rad, cfg.source, rng_base);
-  r->arm.truth = r->true_chain.get();
-  r->arm.T_world_truebase = s.T_believed_truebase;
-  r->arm.T_tool = s.T_believedflange_trueflange;
-  auto& k = r->kin;
-  k.true_urdf = true_path;
-  k.T_believed_truebase = s.T_believed_truebase;
-  k.T_believedflange_trueflange = s.T_believedflange_trueflange;
-  k.configurations = s.configurations;
-  k.tracker_noise_m = kTrackerNoise_m;
-  k.rms_residual_m = s.residual_translation_rms_m;
-  k.rms_residual_rad = s.residual_rotation_rms_rad;
-  k.sigma0 = s.sigma0;
-  k.survey_brief = s.brief;
-  return r;
-}
 
 // What the frames depend on: the configuration without the processing
 // sections (a resume may reconstruct differently) and the contents of the
@@ -218,32 +161,25 @@ ScanRunSummary run_scan(const pipelines::ScanRunConfig& cfg, const std::string& 
   s.config = cfg;
   s.seed = cfg.seed;
   const pipelines::ScanWorld world = pipelines::make_scan_world(cfg, find_data_file("objects/bunny.ply"));
-  s.X_true = world.X_true;
-  s.X_initial = world.X_initial;
-  s.initial_error = handeye::pose_error(world.X_initial, world.X_true);
   const bool runner = cfg.placement == pipelines::ScanPlacement::Runner;
   const std::string believed_path = runner ? resolve_robot(cfg.robot) : "";
   const std::string true_path = cfg.true_robot.empty() ? "" : resolve_robot(cfg.true_robot);
-  const ModelError model_error = believed_model_error(cfg, believed_path, world.centre.norm());
-  std::unique_ptr<ScanRobot> robot;
-  if (runner) robot = load_scan_robot(cfg, believed_path, true_path, model_error);
+  const calib::ModelError model_error = pipelines::believed_model_error(cfg, believed_path, world.centre.norm());
+  std::unique_ptr<pipelines::ScanRobot> robot;
+  if (runner) {
+    RobotModel believed = RobotModel::from_urdf_file(believed_path);
+    const std::string tip = pipelines::default_tool_link(believed);
+    auto truth = true_path.empty() ? nullptr : std::make_unique<RobotModel>(RobotModel::from_urdf_file(true_path));
+    robot = pipelines::make_scan_robot(cfg, std::move(believed), believed_path, tip, std::move(truth), true_path,
+                                       model_error);
+  }
   const pipelines::ScanArm* arm = robot ? &robot->arm : nullptr;
   if (robot) s.kinematics = robot->kin;
 
   const pipelines::HandEyeStage he = pipelines::calibrate_hand_eye(cfg, world, arm);
-  s.X_used = he.X_used;
-  s.calibration = he.calibration;
-  if (he.calibration) s.handeye_s = he.calibration->time_s;
-  s.handeye_std_translation_m = he.std_translation_m;
-  s.handeye_std_rotation_rad = he.std_rotation_rad;
-  s.used_error = handeye::pose_error(he.X_used, world.X_true);
-  if (arm && arm->truth) {  // the estimate also absorbs the constant tool error E
-    s.has_model_equivalent = true;
-    s.used_error_vs_model_equivalent = handeye::pose_error(he.X_used, arm->T_tool * world.X_true);
-    s.initial_error_vs_model_equivalent = handeye::pose_error(world.X_initial, arm->T_tool * world.X_true);
-  }
+  pipelines::add_hand_eye(s, world, he, arm);
   // Camera-pose priors of the pose graph: hand-eye + robot noise + the believed model's own error.
-  s.priors = registration_priors(cfg, model_error, he.std_translation_m, he.std_rotation_rad);
+  s.priors = pipelines::registration_priors(cfg, model_error, he.std_translation_m, he.std_rotation_rad);
 
   const pipelines::ScanCampaignInput in{frames_definition(cfg, believed_path, true_path), output, "--output", stop};
   s.campaign = pipelines::run_scan_campaign_stage(cfg, world, arm, he.X_used, in);
@@ -258,14 +194,9 @@ ScanRunSummary run_scan(const pipelines::ScanRunConfig& cfg, const std::string& 
   s.reconstruction_s = r.time_s;
   if (!r.rec.object.ok) s.reliability_issues.push_back("object pose: " + r.rec.object.failure);
 
-  s.evaluation = pipelines::evaluate_scan(cfg, world, arm, r, stop);
-  if (s.evaluation.paused) return paused(s, s.campaign.measured, 0);
-  s.evaluation_s = s.evaluation.time_s;
-  if (s.kinematics) {
-    s.kinematics->has_view_error = s.evaluation.has_view_error;
-    s.kinematics->view_error_rms_m = s.evaluation.view_error_rms_m;
-    s.kinematics->view_error_max_m = s.evaluation.view_error_max_m;
-  }
+  const pipelines::ScanEvaluation ev = pipelines::evaluate_scan(cfg, world, arm, r, stop);
+  if (ev.paused) return paused(s, s.campaign.measured, 0);
+  pipelines::add_evaluation(s, ev);
   s.time_s = seconds_since(t0);
   write_outputs(output, s, world, r);
   return s;

@@ -1,6 +1,7 @@
 #include "metrobot/pipelines/calibration_select.hpp"
 
 #include <algorithm>
+#include <numeric>
 
 #include <fmt/format.h>
 
@@ -10,6 +11,14 @@
 namespace metrobot::pipelines {
 
 using nlohmann::json;
+
+calib::Identifiability random_subset_index(const std::vector<Eigen::MatrixXd>& js, int k, Rng& rng) {
+  std::vector<int> idx(js.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::shuffle(idx.begin(), idx.end(), rng);
+  idx.resize(k);
+  return calib::identifiability(js, idx, calib::column_scale(js));
+}
 
 SelectSummary select_calibration_configurations(const calib::CalibrationModel& model, const RobotModel& robot,
                                                 const KinematicChain& chain, const std::vector<Vec3>& markers,
@@ -28,12 +37,8 @@ SelectSummary select_calibration_configurations(const calib::CalibrationModel& m
   s.selected_index = sel.index;
   s.pool_index = sel.pool_index;
   // Reference: a random subset of the same size.
-  std::vector<int> idx(pool.configurations.size());
-  for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
-  std::shuffle(idx.begin(), idx.end(), rng);
-  idx.resize(select);
   const auto js = calib::candidate_jacobians(model, pool.configurations);
-  s.random_subset_index = calib::identifiability(js, idx, calib::column_scale(js));
+  s.random_subset_index = random_subset_index(js, select, rng);
   std::vector<Eigen::MatrixXd> js_sel;
   for (int i : sel.selected) js_sel.push_back(js[i]);
   std::vector<int> all_sel(js_sel.size());
@@ -50,7 +55,7 @@ json SelectSummary::to_json() const {
           {"seed", seed},
           {"candidates", candidates},
           {"selected", selected},
-          {"sampler", so.sampler},
+          {"sampler", calib::to_string(so.sampler)},
           {"n_parameters", n_parameters},
           {"sampling", sampling},
           {"swaps", swaps},
@@ -70,7 +75,7 @@ json SelectSummary::to_json() const {
 
 std::string SelectSummary::brief_report() const {
   std::string o = fmt::format("selected {} of {} candidates ({} sampler, seed {}), {} parameters\n", selected,
-                              candidates, sampling_options.sampler, seed, n_parameters);
+                              candidates, calib::to_string(sampling_options.sampler), seed, n_parameters);
   o += fmt::format("  {:<16} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}\n", "", "O1", "O2", "O3", "O4", "O5",
                    "condition");
   for (auto [name, x] : {std::pair{"selected", &selected_index}, std::pair{"random subset", &random_subset_index}})

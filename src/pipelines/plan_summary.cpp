@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "metrobot/core/error.hpp"
 #include "metrobot/report/svg.hpp"
 
 namespace metrobot::pipelines {
@@ -177,6 +178,54 @@ std::string reachability_svg(const plan::Environment& env, const plan::Trajector
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1120\" height=\"460\" viewBox=\"0 0 1120 460\">\n"
          "<svg x=\"0\" y=\"0\" width=\"560\" height=\"460\">" +
          strip(top) + "</svg>\n<svg x=\"560\" y=\"0\" width=\"560\" height=\"460\">" + strip(side) + "</svg>\n</svg>\n";
+}
+
+std::string default_tool_link(const RobotModel& robot) {
+  std::string best;
+  int best_dof = -1;
+  for (const auto& link : robot.links()) {
+    bool leaf = true;
+    for (const auto& j : robot.joints())
+      if (j.parent_link == link) leaf = false;
+    if (!leaf || link == robot.root_link()) continue;
+    int dof = 0;
+    try {
+      dof = robot.chain(link).dof();
+    } catch (const InputError&) {
+      continue;
+    }
+    if (dof > best_dof || (dof == best_dof && link < best)) {
+      best = link;
+      best_dof = dof;
+    }
+  }
+  if (best.empty()) throw InputError(robot.source(), 0, "tool_link", "the URDF has no movable chain");
+  return best;
+}
+
+Eigen::VectorXd default_home(const KinematicChain& chain) {
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(chain.dof());
+  const auto names = chain.active_joint_names();
+  if (chain.dof() == 7 && names[0] == "panda_joint1") q << 0, -0.785, 0, -2.356, 0, 1.571, 0.785;
+  if (chain.dof() == 6 && names[0] == "shoulder_pan_joint") q << 0, -1.571, 1.571, -1.571, -1.571, 0;
+  return q.cwiseMax(chain.lower()).cwiseMin(chain.upper());
+}
+
+nlohmann::json ToolSummary::to_json() const {
+  nlohmann::json j = {
+      {"name", name}, {"triangles", triangles}, {"safety_distance_m", safety_distance_m}, {"output", output}};
+  if (!urdf.empty()) {
+    j["urdf"] = urdf;
+    j["flange_link"] = flange_link;
+  }
+  return j;
+}
+
+std::string ToolSummary::brief_report() const {
+  return fmt::format(
+      "tool '{}': {} triangles, collision mesh grown by {:.4f} m; wrote {}/{{tool.yaml, visual.stl, "
+      "collision.stl{}}}\n",
+      name, triangles, safety_distance_m, output, urdf.empty() ? "" : ", " + urdf);
 }
 
 }  // namespace metrobot::pipelines

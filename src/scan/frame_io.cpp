@@ -210,15 +210,15 @@ DepthFrame read_frame(const std::string& path) {
 
 std::vector<DepthFrame> read_frames(const std::string& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError(dir, 0, "--frames", "not a directory of depth frames");
+  if (!fs::is_directory(dir, ec)) throw InputError(dir, 0, "frames", "not a directory of depth frames");
   std::vector<std::string> files;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     if (name.rfind("frame_", 0) == 0 && name.size() > 11 && name.substr(name.size() - 5) == ".json")
       files.push_back(e.path().string());
   }
-  if (ec) throw InputError(dir, 0, "--frames", "cannot list the directory: " + ec.message());
-  if (files.empty()) throw InputError(dir, 0, "--frames", "no frame_*.json files in the directory");
+  if (ec) throw InputError(dir, 0, "frames", "cannot list the directory: " + ec.message());
+  if (files.empty()) throw InputError(dir, 0, "frames", "no frame_*.json files in the directory");
   std::sort(files.begin(), files.end());
   std::vector<DepthFrame> frames;
   std::map<int, std::string> seen;

@@ -262,7 +262,7 @@ EvaluationResult evaluate_reconstruction(const std::vector<Vec3>& pts, const Tri
   res.observed_samples = used.size();
   res.observed_area_m2 = res.reference_area_m2 * double(used.size()) / std::max<size_t>(1, samples.points_m.size());
   if (used.empty())
-    throw InputError("", 0, "--views", "no part of the reference surface is observable from the views given");
+    throw InputError("", 0, "views", "no part of the reference surface is observable from the views given");
 
   const NearestPoints nearest(pts);
   auto metrics_for = [&](const Iso3& T) {

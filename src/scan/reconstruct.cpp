@@ -56,7 +56,7 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
                            const ReconstructOptions& o, const TriMesh* reference, const Iso3* T_base_object_init) {
   o.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  if (frames.empty()) throw InputError("", 0, "--frames", "no depth frames");
+  if (frames.empty()) throw InputError("", 0, "frames", "no depth frames");
   std::vector<Cloud> clouds;
   std::vector<Iso3> prior;
   size_t points = 0;
@@ -65,7 +65,7 @@ Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_
     points += clouds.back().points_m.size();
     prior.push_back(f.T_base_flange * T_flange_camera);
   }
-  if (points == 0) throw InputError("", 0, "--frames", "empty cloud: no frame has a valid depth pixel");
+  if (points == 0) throw InputError("", 0, "frames", "empty cloud: no frame has a valid depth pixel");
   Reconstruction r;
   RegistrationOptions ro = o.registration;
   ro.stop = o.stop;

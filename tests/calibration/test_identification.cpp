@@ -283,7 +283,7 @@ TEST(Identification, FewerEquationsThanParametersAreRefused) {
     identify(ur.model, three);
     FAIL() << "3 configurations for 45 parameters were not refused";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "--measurements");
+    EXPECT_EQ(e.field(), "measurements");
     EXPECT_NE(std::string(e.what()).find("at least 5 configurations"), std::string::npos) << e.what();
   }
   // Occluded markers count less: 2 seen markers give 6, 1 gives 3.
@@ -366,7 +366,7 @@ TEST(Reliability, ScanOnlyDataAreIllConditionedAndFlagged) {
   Rig s = load("ur10e.urdf", "tool0");
   Rng rng(114);
   SamplingOptions so;
-  so.sampler = "scan";
+  so.sampler = Sampler::Scan;
   auto qcal = sample_configurations(s.robot, s.chain, s.markers, 40, so, rng).configurations;
   auto js = candidate_jacobians(s.model, qcal);
   std::vector<int> all(qcal.size());
@@ -572,7 +572,7 @@ TEST(Sampling, ClearanceDecidesWhichConfigurationsAreAccepted) {
 TEST(Sampling, ScanCenterAndRadiusPlaceTheTool) {
   Rig s = load("panda.urdf", "panda_link8");
   SamplingOptions so;
-  so.sampler = "scan";
+  so.sampler = Sampler::Scan;
   so.scan_center_m = Vec3(0.35, 0.25, 0.25);
   so.scan_radius_m = 0.3;
   Rng rng(121);
@@ -588,7 +588,7 @@ TEST(Sampling, ScanCenterAndRadiusPlaceTheTool) {
         try {
           so.validate();
         } catch (const InputError& e) {
-          EXPECT_EQ(e.field(), "--scan-radius");
+          EXPECT_EQ(e.field(), "scan_radius_m");
           throw;
         }
       },

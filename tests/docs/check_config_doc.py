@@ -14,7 +14,7 @@ import re
 import sys
 
 READERS = [
-    "src/jobs/include/metrobot/jobs/run_job.hpp",  # metrobot run CONFIG (config archive: serialize())
+    "src/pipelines/include/metrobot/pipelines/run_config.hpp",  # metrobot run CONFIG (config archive: serialize())
     "src/pipelines/include/metrobot/pipelines/campaign_config.hpp",  # campaign YAML: campaign, execution (config archive)
     "src/jobs/campaign_plan.cpp",      # campaign YAML: robot, trajectory (joints)
     "src/pipelines/include/metrobot/pipelines/acoustic_trajectory.hpp",  # trajectory acoustic_mesh (config archive)

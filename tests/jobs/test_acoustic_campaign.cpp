@@ -28,7 +28,7 @@
 #include "metrobot/devices/microphone_device.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
-#include "metrobot/jobs/sim_arm.hpp"
+#include "metrobot/pipelines/calibration_sim_arm.hpp"
 #include "metrobot/report/surface.hpp"
 #include "metrobot/robot/kinematics.hpp"
 
@@ -150,10 +150,10 @@ TEST(AcousticCampaign, CollectRefusesAlteredDataAndBadConfigsNameTheKey) {
 }
 
 TEST(AcousticNoiseStudy, UnbiasedErrorFallsWithPointsAndTheSeedModelShrinksAmplitudes) {
-  jobs::NoiseStudyOptions o;
+  pipelines::NoiseStudyOptions o;
   o.edges_m = {0.12, 0.07, 0.045};
   o.trials = 6;
-  const auto r = jobs::run_noise_study(o);
+  const auto r = pipelines::run_noise_study(o);
   ASSERT_EQ(r.points.size(), 3u);
   EXPECT_LT(r.points[0], r.points[2]);
   EXPECT_GT(r.error_unbiased[0], r.error_unbiased[1]);
@@ -290,14 +290,14 @@ TEST(AcousticCampaign, MicrophoneStandsWhereTheTrueArmPutsIt) {
   const RobotModel model = RobotModel::from_urdf_file(std::string(METROBOT_DATA_DIR) + "/robots/panda.urdf");
   const KinematicChain chain = model.chain("panda_link8");
   // The nominal model's stated error (5 mm) with the arm's repeatability: the survey fits.
-  jobs::ModelError me;
-  me.translation_m = jobs::kUncalibratedModelError_m;
+  calib::ModelError me;
+  me.translation_m = calib::kUncalibratedModelError_m;
   me.rotation_rad = me.translation_m / 0.5;
-  auto arm =
-      jobs::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", me,
-                          jobs::kRobotRepeatabilityTranslation_m, jobs::kRobotRepeatabilityRotation_rad, 5, "test");
+  auto arm = pipelines::load_true_arm(chain, (d / "sim" / "true.urdf").string(), "panda_link8", me,
+                                      calib::kRobotRepeatabilityTranslation_m, calib::kRobotRepeatabilityRotation_rad,
+                                      5, "test");
   EXPECT_LT(arm->survey.sigma0, 5);
-  EXPECT_EQ(arm->survey.configurations, jobs::kSurveyConfigurations);
+  EXPECT_EQ(arm->survey.configurations, calib::kSurveyConfigurations);
   nlohmann::json sec = {
       {"source", kSource}, {"frequencies", "1000,1500"}, {"measure_time_s", 0.0}, {"settle_time_s", 0.0}, {"seed", 9}};
   auto opt = dev::MicrophoneDeviceOptions::from_json(sec, "test");

@@ -33,10 +33,10 @@ TEST(CampaignPlanCheckpoint, AnInterruptedPlanGoesOnFromTheSavedWaypoints) {
   const std::string dir = testutil::temp_dir("plancp");
   const std::string cfg = rings_campaign(dir);
   // first run: "killed" right after its first chunk was saved
-  jobs::PlanCheckpoint first;
+  pipelines::PlanCheckpoint first;
   first.chunk = 8;
-  std::vector<jobs::PlannedWaypoint> saved;
-  first.save = [&](const std::vector<jobs::PlannedWaypoint>& done) {
+  std::vector<pipelines::PlannedWaypoint> saved;
+  first.save = [&](const std::vector<pipelines::PlannedWaypoint>& done) {
     saved = done;
     throw Killed{};
   };
@@ -44,11 +44,11 @@ TEST(CampaignPlanCheckpoint, AnInterruptedPlanGoesOnFromTheSavedWaypoints) {
   ASSERT_EQ(saved.size(), 8u);
   // mark the saved waypoints: planning them again would lose the mark
   for (auto& w : saved) w.reason = "kept from the checkpoint";
-  jobs::PlanCheckpoint second;
+  pipelines::PlanCheckpoint second;
   second.chunk = 8;
   second.done = saved;
   int saves = 0;
-  second.save = [&](const std::vector<jobs::PlannedWaypoint>& done) {
+  second.save = [&](const std::vector<pipelines::PlannedWaypoint>& done) {
     ++saves;
     EXPECT_EQ(done.size(), size_t(8 + 8 * saves));
   };

@@ -29,14 +29,14 @@ TEST(RunStages, CalibrationStageOnItsOwnRecoversTheTrueRobot) {
   const fs::path out = fs::path(::testing::TempDir()) / "stage-cal";
   fs::remove_all(out);
   RunContext ctx(small_config(), out.string());
-  const CalibrationStage cal = run_calibration_stage(ctx);
+  const pipelines::RunCalibrationSummary cal = run_calibration_stage(ctx);
   // The simulated true robot differs by ~mm; calibration from 30 configurations
   // with 0.2 mm tracker noise brings the error vs truth well under 0.2 mm.
-  EXPECT_GT(cal.before_rms_mm, 1.0);
-  EXPECT_LT(cal.after_rms_mm, 0.2);
+  EXPECT_GT(cal.before_rms_mm(), 1.0);
+  EXPECT_LT(cal.after_rms_mm(), 0.2);
   EXPECT_EQ(cal.n_parameters, 49);  // Panda, 7 markers: the README's figure
-  ASSERT_EQ(cal.curve_json.size(), 2u);
-  EXPECT_EQ(cal.curve_json[1]["configurations"], 30);
+  ASSERT_EQ(cal.curve.to_json().size(), 2u);
+  EXPECT_EQ(cal.curve.to_json()[1]["configurations"], 30);
   EXPECT_EQ(cal.curve.budgets.size(), 2u);
   EXPECT_GT(cal.selected_index.O1, 0);
   EXPECT_TRUE(fs::exists(cal.calibrated_urdf));
@@ -45,13 +45,13 @@ TEST(RunStages, CalibrationStageOnItsOwnRecoversTheTrueRobot) {
   // The report section comes from the result, not from a re-run.
   report_calibration_stage(ctx, cal);
   EXPECT_NE(ctx.html.body().find("1. Kinematic calibration"), std::string::npos);
-  EXPECT_NE(ctx.html.body().find(fmt::format("{:.4f} mm", cal.after_mean_mm)), std::string::npos);
+  EXPECT_NE(ctx.html.body().find(fmt::format("{:.4f} mm", cal.after_mean_mm())), std::string::npos);
 
   // Same seed, same stage: the same figures (one generator threads the stages).
   RunContext again(small_config(), (out / "again").string());
-  const CalibrationStage cal2 = run_calibration_stage(again);
-  EXPECT_EQ(cal2.after_rms_mm, cal.after_rms_mm);
-  EXPECT_EQ(cal2.curve_json, cal.curve_json);
+  const pipelines::RunCalibrationSummary cal2 = run_calibration_stage(again);
+  EXPECT_EQ(cal2.after_rms_mm(), cal.after_rms_mm());
+  EXPECT_EQ(cal2.curve.to_json(), cal.curve.to_json());
 }
 
 TEST(RunStages, CellStagePlansAndRunsACampaignWithTheCalibratedRobot) {

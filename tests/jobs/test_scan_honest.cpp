@@ -18,6 +18,7 @@
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
+#include "metrobot/pipelines/run_scan_arm.hpp"
 #include "metrobot/robot/kinematics.hpp"
 #include "metrobot/robot/robot_model.hpp"
 #include "metrobot/scan/frame_io.hpp"
@@ -49,11 +50,11 @@ TEST(ScanPriors, FollowFromTheConfiguration) {
   EXPECT_DOUBLE_EQ(cfg.robot_sigma_rotation_rad, 5e-4);
   EXPECT_FALSE(cfg.priors_given);
   const std::string panda = jobs::resolve_robot("panda");
-  const jobs::ModelError nominal = jobs::believed_model_error(cfg, panda, 0.5);
-  EXPECT_DOUBLE_EQ(nominal.translation_m, jobs::kUncalibratedModelError_m);
-  EXPECT_DOUBLE_EQ(nominal.rotation_rad, jobs::kUncalibratedModelError_m / 0.5);
+  const calib::ModelError nominal = pipelines::believed_model_error(cfg, panda, 0.5);
+  EXPECT_DOUBLE_EQ(nominal.translation_m, calib::kUncalibratedModelError_m);
+  EXPECT_DOUBLE_EQ(nominal.rotation_rad, calib::kUncalibratedModelError_m / 0.5);
   EXPECT_NE(nominal.source.find("nominal"), std::string::npos) << nominal.source;
-  const jobs::RegistrationPriors wide = jobs::registration_priors(cfg, nominal, 0.2e-3, 0.4e-3);
+  const pipelines::RegistrationPriors wide = pipelines::registration_priors(cfg, nominal, 0.2e-3, 0.4e-3);
   EXPECT_NEAR(wide.translation_m, std::sqrt(0.2e-3 * 0.2e-3 + 1e-4 * 1e-4 + 5e-3 * 5e-3), 1e-12);
   EXPECT_GT(wide.rotation_rad, 0.01);
   // A calibrated model: calibration.json next to the URDF.
@@ -63,20 +64,20 @@ TEST(ScanPriors, FollowFromTheConfiguration) {
   write_file_atomic(
       (d / "calibration.json").string(),
       R"({"validation": {"after": {"rms_mm": 0.3}}, "identification": {"calibration_rms_after_mm": 0.2}})");
-  const jobs::ModelError cal = jobs::believed_model_error(cfg, (d / "calibrated.urdf").string(), 0.5);
+  const calib::ModelError cal = pipelines::believed_model_error(cfg, (d / "calibrated.urdf").string(), 0.5);
   EXPECT_DOUBLE_EQ(cal.translation_m, 0.3e-3);
-  const jobs::RegistrationPriors tight = jobs::registration_priors(cfg, cal, 0.2e-3, 0.4e-3);
+  const pipelines::RegistrationPriors tight = pipelines::registration_priors(cfg, cal, 0.2e-3, 0.4e-3);
   EXPECT_NEAR(tight.translation_m, std::sqrt(0.2e-3 * 0.2e-3 + 1e-4 * 1e-4 + 0.3e-3 * 0.3e-3), 1e-12);
   EXPECT_LT(tight.translation_m, 0.1 * wide.translation_m);
   // Without a validation set: the calibration RMS.
   write_file_atomic((d / "calibration.json").string(), R"({"identification": {"calibration_rms_after_mm": 0.2}})");
-  EXPECT_DOUBLE_EQ(jobs::believed_model_error(cfg, (d / "calibrated.urdf").string(), 0.5).translation_m, 0.2e-3);
+  EXPECT_DOUBLE_EQ(pipelines::believed_model_error(cfg, (d / "calibrated.urdf").string(), 0.5).translation_m, 0.2e-3);
   // The user's figure wins, then explicit priors win over everything.
   cfg.model_error_m = 1e-3;
-  EXPECT_DOUBLE_EQ(jobs::believed_model_error(cfg, panda, 0.5).translation_m, 1e-3);
+  EXPECT_DOUBLE_EQ(pipelines::believed_model_error(cfg, panda, 0.5).translation_m, 1e-3);
   cfg.priors_given = true;
   cfg.reconstruction.registration.prior_sigma_translation_m = 0.004;
-  EXPECT_DOUBLE_EQ(jobs::registration_priors(cfg, nominal, 0.2e-3, 0.4e-3).translation_m, 0.004);
+  EXPECT_DOUBLE_EQ(pipelines::registration_priors(cfg, nominal, 0.2e-3, 0.4e-3).translation_m, 0.004);
   fs::remove_all(d);
 }
 
@@ -95,7 +96,7 @@ TEST(ScanRun, RobotNoiseIsOnByDefaultInTheRecordedPoses) {
   const auto frames = scan::read_frames(dir + "/campaign/data");
   ASSERT_EQ(frames.size(), 6u);
   const RobotModel model = RobotModel::from_urdf_file(jobs::resolve_robot("panda"));
-  const KinematicChain chain = model.chain(jobs::default_tool_link(model), "", "panda");
+  const KinematicChain chain = model.chain(pipelines::default_tool_link(model), "", "panda");
   double s2 = 0, r2 = 0;
   for (const auto& f : frames) {
     const Iso3 fk =

@@ -71,7 +71,7 @@ int min_configurations(const CalibrationModel& model);
 /// Identifies the parameters. Unobserved markers (NaN) are skipped. Throws
 /// InputError when the data cannot define the base (fewer than 3 usable
 /// marker observations, all colinear), when they hold fewer independent
-/// equations than the model has parameters (field "--measurements", the
+/// equations than the model has parameters (field "measurements": the data, the
 /// message says how many configurations are needed at least), or options
 /// are invalid.
 IdentificationResult identify(const CalibrationModel& model, const std::vector<Observation>& data,

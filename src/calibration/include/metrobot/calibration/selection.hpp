@@ -45,7 +45,8 @@ struct SelectionResult {
 };
 
 /// Picks K of the candidates maximising O1 (log-determinant of the scaled
-/// information matrix): greedy construction, then exchange passes.
+/// information matrix): greedy construction, then exchange passes. InputError
+/// (field "K") unless 1 <= K <= the number of candidates.
 SelectionResult select_configurations(const CalibrationModel& model, const std::vector<Eigen::VectorXd>& candidates,
                                       int K, const SelectionOptions& options = {});
 

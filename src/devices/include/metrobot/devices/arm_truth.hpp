@@ -3,7 +3,7 @@
 // really puts the sensor's mount (the tool link) at joint state q, and where
 // the robot reports it (its believed forward kinematics, with its noise).
 // Estimators never see the truth: the simulated devices only use it to make
-// their readings (see jobs/sim_arm.hpp for the true arm of a campaign).
+// their readings (see pipelines/calibration_sim_arm.hpp for the true arm of a campaign).
 #include <functional>
 #include <utility>
 

@@ -15,7 +15,7 @@
 // and a simulated microphone, `device: {type: microphone, ...}`
 // (devices/microphone_device.hpp). With `robot: {true_urdf: FILE}` the arm
 // that moves is that robot: the microphone stands where it puts the tool
-// link (see sim_arm.hpp), the rows still say where the software believes it is.
+// link (see pipelines/calibration_sim_arm.hpp), the rows still say where the software believes it is.
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,10 +37,9 @@ class Node;
 
 namespace metrobot::jobs {
 
-using pipelines::AcousticTrajectory;
 /// InputError with file, line and key on bad input.
-AcousticTrajectory acoustic_trajectory(const YAML::Node& trajectory, const std::string& config_path,
-                                       const plan::Environment& env);
+pipelines::AcousticTrajectory acoustic_trajectory(const YAML::Node& trajectory, const std::string& config_path,
+                                                  const plan::Environment& env);
 
 /// Measurements of a finished (or partial) acoustic campaign.
 struct CollectedMeasurements {

@@ -8,12 +8,6 @@
 
 namespace metrobot::jobs {
 
-using pipelines::AcousticSimulateSummary;
-using pipelines::EvaluateSummary;
-using pipelines::OffsetMeshSummary;
-using pipelines::PredictSummary;
-using pipelines::SphereMeshSummary;
-
 struct AcousticMeshSphereJob {
   double diameter_m = 0.5;
   double resolution_m = 0.05;    ///< target mean edge length
@@ -23,7 +17,7 @@ struct AcousticMeshSphereJob {
 };
 /// Writes MESH and MESH.points.csv (x,y,z of the measurement points in
 /// visiting order); returns counts, frequency and edge statistics.
-SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
+pipelines::SphereMeshSummary run_acoustic_mesh_sphere(const AcousticMeshSphereJob& job);
 
 /// `acoustic mesh offset`: a conformal measurement mesh at a distance from an
 /// object's surface (acoustics/offset_mesh.hpp).
@@ -58,7 +52,7 @@ struct AcousticSimulateJob {
 /// point), positions as commanded (noise-free), pressure at the perturbed
 /// position with measurement noise. Writes CSV and sidecar JSON; returns the
 /// sidecar content.
-AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job);
+pipelines::AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJob& job);
 
 struct AcousticPredictJob {
   std::string measurements;          ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)
@@ -99,7 +93,7 @@ struct AcousticPredictJob {
 /// (`targets_valid`, `invalid_targets`); they and any unreliable fit make
 /// `reliable` false with `reliability_issues` (the CLI exits 5).
 /// Returns the sidecar content.
-PredictSummary run_acoustic_predict(const AcousticPredictJob& job);
+pipelines::PredictSummary run_acoustic_predict(const AcousticPredictJob& job);
 
 struct AcousticEvaluateJob {
   std::string predicted;      ///< CSV x,y,z,frequency,re,im
@@ -112,6 +106,6 @@ struct AcousticEvaluateJob {
 /// a match is an InputError naming the reference file and line. Per
 /// frequency: relative L2 error sqrt(sum |p - q|^2 / sum |q|^2), max |p - q|
 /// (Pa) and max |p - q| / max |q|.
-EvaluateSummary run_acoustic_evaluate(const AcousticEvaluateJob& job);
+pipelines::EvaluateSummary run_acoustic_evaluate(const AcousticEvaluateJob& job);
 
 }  // namespace metrobot::jobs

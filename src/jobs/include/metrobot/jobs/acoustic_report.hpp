@@ -41,19 +41,13 @@ struct AcousticCampaignJob {
   const std::atomic<bool>* stop_flag = nullptr;
 };
 
-using pipelines::AcousticCampaignSummary;  ///< summary.json
-
 struct AcousticCampaignResult {
-  AcousticCampaignSummary summary;
+  pipelines::AcousticCampaignSummary summary;
   std::string html;  ///< report body (headings level 3 and below) for embedding in the main report
 };
 
 /// Runs (or resumes, when DIR/journal holds an unfinished campaign) the
 /// campaign, collects, reconstructs at every frequency and writes the report.
 AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job);
-
-using pipelines::NoiseStudyOptions;
-using pipelines::NoiseStudyResult;
-using pipelines::run_noise_study;
 
 }  // namespace metrobot::jobs

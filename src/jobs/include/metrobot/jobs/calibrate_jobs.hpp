@@ -36,9 +36,8 @@ struct SimulateJob {
   calib::SimulationOptions simulation;
   calib::SamplingOptions sampling;
 };
-using pipelines::SimulateSummary;
 /// Writes calibration.csv, validation.csv, their noise-free *_truth.csv and truth.json.
-SimulateSummary run_simulate(const SimulateJob& job);
+pipelines::SimulateSummary run_simulate(const SimulateJob& job);
 
 struct IdentifyJob {
   std::string robot, tool_link, markers, measurements, validation, validation_truth, output;

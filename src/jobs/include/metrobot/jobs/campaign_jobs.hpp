@@ -10,23 +10,19 @@
 
 namespace metrobot::jobs {
 
-using pipelines::CampaignConfig;
-using pipelines::kCampaignFinished;
-using pipelines::kCampaignFinishedFailed;
-using pipelines::kCampaignPaused;
-using CampaignRunResult = pipelines::CampaignRunSummary;
-
 /// The campaign YAML's sections, checked (InputError file:line:key);
 /// `device_line`: where `device:` is (0: absent).
-CampaignConfig read_campaign_config(const std::string& path, int* device_line = nullptr);
+pipelines::CampaignConfig read_campaign_config(const std::string& path, int* device_line = nullptr);
 /// From the text (resume reads the copy kept in campaign.json).
-CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path, int* device_line = nullptr);
+pipelines::CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path,
+                                                    int* device_line = nullptr);
 
 /// `campaign run CONFIG --journal DIR`: a DIR with the same inputs resumes.
-CampaignRunResult campaign_run(const std::string& config_path, const std::string& journal_dir,
-                               const std::atomic<bool>* stop_flag = nullptr);
+pipelines::CampaignRunSummary campaign_run(const std::string& config_path, const std::string& journal_dir,
+                                           const std::atomic<bool>* stop_flag = nullptr);
 /// `campaign resume --journal DIR`: from the stored plan and copies.
-CampaignRunResult campaign_resume(const std::string& journal_dir, const std::atomic<bool>* stop_flag = nullptr);
+pipelines::CampaignRunSummary campaign_resume(const std::string& journal_dir,
+                                              const std::atomic<bool>* stop_flag = nullptr);
 /// `campaign status --journal DIR [--json]`.
 pipelines::CampaignStatus campaign_status(const std::string& journal_dir);
 

@@ -9,10 +9,6 @@
 
 namespace metrobot::jobs {
 
-using pipelines::CampaignPlan;
-using pipelines::PlanCheckpoint;
-using pipelines::PlannedWaypoint;
-
 /// The sections, strictly (file:line:key), the id by default the file's stem; the reader knows the lines.
 struct CampaignSections {
   pipelines::CampaignConfig config;
@@ -23,8 +19,8 @@ CampaignSections read_campaign_sections(const YAML::Node& root, const std::strin
 /// Trajectory types: joints (`waypoints`), acoustic_mesh, the planning
 /// module's; `plan_paths` false: every waypoint unplanned (file checks).
 pipelines::PlanRequest read_plan_request(const std::string& config_path, bool plan_paths = true);
-CampaignPlan plan_campaign(const std::string& config_path, PlanCheckpoint* checkpoint = nullptr);
-CampaignPlan read_campaign_plan_inputs(const std::string& config_path);
+pipelines::CampaignPlan plan_campaign(const std::string& config_path, pipelines::PlanCheckpoint* checkpoint = nullptr);
+pipelines::CampaignPlan read_campaign_plan_inputs(const std::string& config_path);
 
 /// A file the campaign is made from ("campaign", "cell", "robot", "true_robot", "mesh").
 struct CampaignInput {

@@ -1,6 +1,7 @@
 #pragma once
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -26,9 +27,6 @@ std::string resolve_robot(const std::string& arg);
 Iso3 parse_pose_arg(const std::string& text, const std::string& flag);
 inline constexpr const char* kPoseArgHelp =
     "x,y,z,roll,pitch,yaw (m, rad) or x,y,z,qx,qy,qz,qw (m, unit quaternion scalar last)";
-
-/// The leaf link with the longest chain from the root (the usual tool link).
-std::string default_tool_link(const RobotModel& robot);
 
 struct RobotInputs {
   RobotModel robot;
@@ -58,12 +56,12 @@ std::string version_string();
 
 /// Field -> flag names of a command's options.
 using FlagNames = std::vector<std::pair<std::string, std::string>>;
-/// Runs `f` (a library validate()); an InputError naming one of the fields
-/// in `names` is re-issued under the flag the user typed.
+/// Runs `f` (a library call) and returns what it returns; an InputError
+/// naming one of the fields in `names` is re-issued under the flag the user typed.
 template <class F>
-void with_flag_names(F&& f, const FlagNames& names) {
+decltype(auto) with_flag_names(F&& f, const FlagNames& names) {
   try {
-    f();
+    return std::forward<F>(f)();
   } catch (const InputError& e) {
     for (const auto& [field, flag] : names)
       if (e.field() == field) throw InputError(e.file(), e.line(), flag, e.message(), e.value());

@@ -17,28 +17,15 @@ struct PlanJob {
   plan::TrajectoryPlanOptions options;
 };
 
-using pipelines::PlanSummary;
 /// Plans; writes DIR/plan.json and DIR/reachability.svg when `output` is set.
-PlanSummary run_plan(const PlanJob& job);
+pipelines::PlanSummary run_plan(const PlanJob& job);
 
 struct ToolCreateJob {
   std::string mesh, tcp = "0,0,0,0,0,0", name = "tool", output;
   double safety_distance_m = 0.01, mass_kg = 0.0, scale = 1.0;
   std::string robot, flange_link;  ///< optional: also write a URDF of robot + tool
 };
-struct ToolSummary {
-  std::string name, output;
-  size_t triangles = 0;
-  double safety_distance_m = 0;
-  std::string urdf, flange_link;  ///< "" without a robot
-  nlohmann::json to_json() const;
-  std::string brief_report() const;
-};
 /// Writes DIR/tool.yaml, visual.stl, collision.stl (and DIR/<robot>_with_<tool>.urdf).
-ToolSummary run_tool_create(const ToolCreateJob& job);
-
-/// Default start configuration of a chain (a "ready" pose for the shipped
-/// Panda and UR10e, otherwise zeros clamped to the limits).
-Eigen::VectorXd default_home(const KinematicChain& chain);
+pipelines::ToolSummary run_tool_create(const ToolCreateJob& job);
 
 }  // namespace metrobot::jobs

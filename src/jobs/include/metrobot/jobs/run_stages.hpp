@@ -13,11 +13,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "metrobot/calibration/selection.hpp"
 #include "metrobot/core/geometry.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/jobs/run_job.hpp"
-#include "metrobot/pipelines/calibration_report.hpp"
+#include "metrobot/pipelines/run_report.hpp"
 #include "metrobot/report/html.hpp"
 
 namespace metrobot::jobs {
@@ -52,20 +51,9 @@ struct RunContext {
 /// Selection, simulated tracker measurements of the true robot, identification
 /// (the `calibrate identify` path), accuracy versus budget. Writes
 /// out/calibration/ (calibrated.urdf, true.urdf, measurements, report).
-struct CalibrationStage {
-  int n_parameters = 0;
-  double before_mean_mm = 0, after_mean_mm = 0, before_rms_mm = 0, after_rms_mm = 0;  ///< vs the simulated truth
-  double identification_time_s = 0;
-  calib::Identifiability selected_index, random_index;
-  pipelines::BudgetCurve curve;
-  nlohmann::json curve_json;                  ///< per budget: configurations, selected/random RMS (mm)
-  pipelines::IdentifySummary identification;  ///< run_identify's summary
-  std::string identification_html;
-  std::string calibrated_urdf, true_urdf;  ///< paths
-};
-CalibrationStage run_calibration_stage(RunContext& ctx);
+pipelines::RunCalibrationSummary run_calibration_stage(RunContext& ctx);
 /// Section 1 of the report from the stage's result.
-void report_calibration_stage(RunContext& ctx, const CalibrationStage& calibration);
+void report_calibration_stage(RunContext& ctx, const pipelines::RunCalibrationSummary& calibration);
 
 /// Reachability of the spherical campaign with the calibrated URDF and a short
 /// durable ring campaign on the simulated driver (needs the calibration stage's files).

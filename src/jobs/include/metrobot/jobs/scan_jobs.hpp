@@ -19,16 +19,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "metrobot/jobs/sim_arm.hpp"
 #include "metrobot/pipelines/scan_summary.hpp"
 #include "metrobot/scan/pose_files.hpp"
 
 namespace metrobot::jobs {
-
-using pipelines::RegistrationPriors;
-using pipelines::ScanRunSummary;
-using scan::HandEyeInput;
-using scan::read_hand_eye_json;
 
 struct ScanReconstructJob {
   std::string frames;                 ///< directory of frames
@@ -58,21 +52,12 @@ struct ScanRunConfig : pipelines::ScanRunConfig {
   static ScanRunConfig from_yaml(const std::string& path);
 };
 
-/// robot.model_error_m when set (>= 0); direct placement: 0 (no kinematics);
-/// else model_error_of(believed_urdf) (calibration.json beside it, else a nominal model's).
-ModelError believed_model_error(const pipelines::ScanRunConfig& cfg, const std::string& believed_urdf, double lever_m);
-/// pipelines::registration_priors with the believed model's error.
-inline RegistrationPriors registration_priors(const pipelines::ScanRunConfig& cfg, const ModelError& m, double he_t,
-                                              double he_r) {
-  return pipelines::registration_priors(cfg, m.translation_m, m.rotation_rad, m.source, he_t, he_r);
-}
-
 /// Runs the stages and writes the outputs; to_json() is report.json. With
 /// `stop` set during the campaign (exec::install_stop_signal_handlers) the
 /// runner finishes the current frame and pauses: the summary is `paused` and
 /// nothing else is written; the same call resumes.
-ScanRunSummary run_scan(const pipelines::ScanRunConfig& config, const std::string& output,
-                        const std::atomic<bool>* stop = nullptr);
+pipelines::ScanRunSummary run_scan(const pipelines::ScanRunConfig& config, const std::string& output,
+                                   const std::atomic<bool>* stop = nullptr);
 inline nlohmann::json run_scan_campaign(const pipelines::ScanRunConfig& config, const std::string& output,
                                         const std::atomic<bool>* stop = nullptr) {
   return run_scan(config, output, stop).to_json();

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "metrobot/pipelines/calibration_identify.hpp"
 
 namespace metrobot::pipelines {
@@ -17,6 +19,8 @@ std::string calibration_html_section(const IdentifySummary& s);
 struct BudgetCurve {
   std::vector<double> budgets, selected_mm, random_mm, random_std_mm;
   std::string metric = "validation RMS error (mm)";
+  /// Per budget: configurations, selected_rms_mm, random_rms_mm, random_std_mm.
+  nlohmann::json to_json() const;
 };
 std::string budget_curve_svg(const BudgetCurve& c);
 

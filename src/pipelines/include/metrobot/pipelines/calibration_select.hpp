@@ -39,6 +39,11 @@ struct SelectSummary {
   std::string brief_report() const;
 };
 
+/// The identifiability indices of a random subset of `k` of the candidates
+/// whose Jacobians are `jacobians` (columns scaled over all of them): one
+/// shuffle of the candidate indices from `rng`, its first k.
+calib::Identifiability random_subset_index(const std::vector<Eigen::MatrixXd>& jacobians, int k, Rng& rng);
+
 /// `model`: of `chain` with `markers` (calib::MeasurementKind::Points).
 /// Samples `candidates` reachable configurations, selects `select` of them
 /// and draws the random reference subset, all from `rng` in that order.

@@ -11,6 +11,7 @@
 
 #include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectory_plan.hpp"
+#include "metrobot/robot/robot_model.hpp"
 
 namespace metrobot::pipelines {
 
@@ -39,6 +40,24 @@ struct PlanSummary {
 
 /// The summary of `plan` for `poses` (robot, cell and trajectory names are the caller's).
 PlanSummary summarize_plan(const std::vector<plan::MeasurementPose>& poses, const plan::TrajectoryPlan& plan);
+
+/// The leaf link with the longest chain from the root (the usual tool link);
+/// InputError (the URDF, field "tool_link") when there is no movable chain.
+std::string default_tool_link(const RobotModel& robot);
+
+/// Default start configuration of a chain (a "ready" pose for the shipped
+/// Panda and UR10e, otherwise zeros clamped to the limits).
+Eigen::VectorXd default_home(const KinematicChain& chain);
+
+/// What `metrobot tool create` wrote.
+struct ToolSummary {
+  std::string name, output;
+  size_t triangles = 0;
+  double safety_distance_m = 0;
+  std::string urdf, flange_link;  ///< "" without a robot
+  nlohmann::json to_json() const;
+  std::string brief_report() const;
+};
 
 /// Top and side views of the cell with reachable (green) and unreachable
 /// (by reason) waypoints, as one SVG document.

@@ -73,7 +73,7 @@ struct ScanRunConfig {
   ScanPlacement placement = ScanPlacement::Runner;
   /// Noise of every flange pose the robot reports (repeatability, per axis at
   /// the flange): the scan frames and the hand-eye calibration poses alike.
-  /// The defaults are the arm's repeatability (jobs/sim_arm.hpp's kRobotRepeatability*).
+  /// The defaults are the arm's repeatability (calibration/cell_survey.hpp's kRobotRepeatability*).
   double robot_sigma_translation_m = 1e-4;
   double robot_sigma_rotation_rad = 5e-4;
   /// Positional error (RMS, m) of the believed model itself; -1: from

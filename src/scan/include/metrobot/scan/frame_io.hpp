@@ -20,8 +20,9 @@ void write_frame(const std::string& dir, const DepthFrame& frame);
 /// Every field is validated; InputError names the file and the field.
 DepthFrame read_frame(const std::string& path);
 
-/// Reads every frame_*.json of a directory, sorted by index. InputError if the
-/// directory is missing, holds no frame, or two frames share an index.
+/// Reads every frame_*.json of a directory, sorted by index. InputError (field
+/// "frames") if the directory is missing, holds no frame, or two frames share
+/// an index.
 std::vector<DepthFrame> read_frames(const std::string& dir);
 
 /// File names of frame `index` (without the directory).

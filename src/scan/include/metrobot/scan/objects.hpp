@@ -37,7 +37,7 @@ TriMesh load_bunny(const std::string& path);
 
 /// A reference object by name: "bunny" (needs `bunny_path`), "box:SX,SY,SZ",
 /// "cylinder:R,H", "sphere:R", "composite[:L]" (metres), or else a mesh file path.
-TriMesh reference_object(const std::string& spec, const std::string& field = "--reference",
+TriMesh reference_object(const std::string& spec, const std::string& field = "reference",
                          const std::string& bunny_path = "");
 
 /// A PLY file (core/mesh_io.hpp: ASCII, binary little- or big-endian;
@@ -53,7 +53,7 @@ std::string format_ply(const TriMesh& mesh, const std::vector<Vec3>& normals = {
 /// Reads a triangle mesh file (.ply, .stl, .obj, .msh, .mesh through
 /// core/mesh_io.hpp; .off, .gltf, .glb through Open3D) and checks it
 /// (check_mesh). InputError names the file and `field`.
-TriMesh load_mesh(const std::string& path, const std::string& field = "--reference");
+TriMesh load_mesh(const std::string& path, const std::string& field = "reference");
 
 /// InputError (source, field) when the mesh has no triangles, an index out of
 /// range, non-finite vertices or zero total area.

@@ -49,7 +49,7 @@ struct Reconstruction {
   std::string brief_report() const;
 };
 
-/// InputError: no frames, or no frame with a valid pixel ("empty cloud").
+/// InputError (field "frames"): no frames, or no frame with a valid pixel ("empty cloud").
 /// `reference_object` (object frame) and `T_base_object_init` are optional;
 /// a start without a reference is ignored.
 Reconstruction reconstruct(const std::vector<DepthFrame>& frames, const Iso3& T_flange_camera,
