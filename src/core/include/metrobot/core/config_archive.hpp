@@ -26,7 +26,10 @@
 //    is an InputError "missing" naming the section's line;
 //  - a.json_section("device", section, doc): a mapping kept as JSON for a
 //    reader of its own (the devices' option readers), its keys' lines
-//    remembered (YamlReader::line_of) so that reader's errors get a line.
+//    remembered (YamlReader::line_of) so that reader's errors get a line;
+//  - a.list("objects", items, doc): a list of mappings, each element a struct
+//    with its own serialize() (fields `objects[0].name`; KeyLister lists
+//    `objects[].name`). An absent list keeps `items`.
 // Enumerations are read and written through `to_string(E)` and
 // `E x_from_string(const std::string&, E*)`-style functions: a type E with
 // `metrobot::config::EnumNames<E>` specialised (a list of {value, name}).
@@ -175,6 +178,33 @@ class YamlReader {
     frames_.pop_back();
   }
 
+  /// A list of mappings, each read strictly into a default T with
+  /// T::serialize (fields `key[i].field`, lines remembered as `key[i]`).
+  template <class T>
+  void list(const char* key, std::vector<T>& items, const char* /*doc*/ = "") {
+    Frame& f = frames_.back();
+    f.declared.insert(key);
+    if (!f.node || !f.node[key]) return;
+    const YAML::Node n = f.node[key];
+    const std::string field = qualified(key);
+    if (!n.IsSequence()) throw InputError(path_, n.Mark().line + 1, field, "expected a list");
+    lines_[field] = n.Mark().line + 1;
+    std::vector<T> out;
+    for (size_t i = 0; i < n.size(); ++i) {
+      const YAML::Node e = n[i];
+      const std::string item_field = field + "[" + std::to_string(i) + "]";
+      if (!e.IsMap()) throw InputError(path_, e.Mark().line + 1, item_field, "expected a mapping");
+      lines_[item_field] = e.Mark().line + 1;
+      frames_.push_back(Frame{e, item_field, {}, e.Mark().line + 1});
+      T item{};
+      item.serialize(*this);
+      check_unknown(frames_.back());
+      frames_.pop_back();
+      out.push_back(std::move(item));
+    }
+    items = std::move(out);
+  }
+
   /// Refuses keys at the top level that no declaration named; call after
   /// serialize().
   void finish();
@@ -265,6 +295,16 @@ class YamlWriter {
     body();
     out_ << YAML::EndMap;
   }
+  template <class T>
+  void list(const char* key, const std::vector<T>& items, const char* /*doc*/ = "") {
+    out_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+    for (const T& item : items) {
+      out_ << YAML::BeginMap;
+      const_cast<T&>(item).serialize(*this);  // the writer only reads the fields
+      out_ << YAML::EndMap;
+    }
+    out_ << YAML::EndSeq;
+  }
   /// The document (call once, after serialize()).
   std::string str();
 
@@ -310,6 +350,14 @@ class KeyLister {
   void section(const char* key, F&& body) {
     prefix_.push_back(key);
     body();
+    prefix_.pop_back();
+  }
+  /// The keys of one (default) element, as `key[].field`.
+  template <class T>
+  void list(const char* key, const std::vector<T>& /*items*/, const char* /*doc*/ = "") {
+    prefix_.push_back(std::string(key) + "[]");
+    T item{};
+    item.serialize(*this);
     prefix_.pop_back();
   }
   const std::vector<KeyInfo>& keys() const { return keys_; }
