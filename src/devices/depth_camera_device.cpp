@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <thread>
 
-#include "json_section.hpp"
+#include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/hash.hpp"
 #include "metrobot/scan/frame_io.hpp"
@@ -18,11 +18,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-json pose6(const Iso3& T) {
-  const Vec3 t = T.translation(), rpy = matrix_to_rpy(T.linear());
-  return {t.x(), t.y(), t.z(), rpy.x(), rpy.y(), rpy.z()};
-}
 
 class DepthCameraDevice final : public exec::MeasurementDevice, public UsesArmTruth {
  public:
@@ -71,23 +66,28 @@ class DepthCameraDevice final : public exec::MeasurementDevice, public UsesArmTr
 
 }  // namespace
 
+template <class A>
+void DepthCameraDeviceOptions::serialize(A& a) {
+  std::string type = "depth_camera";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("camera", camera, "camera preset: d435 or d405");
+  a("min_range_m", min_range_m, "near clip (m)");
+  a("max_range_m", max_range_m, "far clip (m; -1: the preset's)");
+  a("noise", noise, "stereo depth noise, dropouts and flying pixels (false: ideal depth)");
+  a("object", object, "scan::reference_object spec or a mesh file (relative to the YAML)");
+  a("object_size_m", object_size_m, "largest extent after scaling (0: keep)");
+  config::pose6(a, "object_pose", "device.object_pose", T_base_object, "T_base_object [x, y, z, roll, pitch, yaw]");
+  config::pose6(a, "T_tool_camera", "device.T_tool_camera", T_tool_camera, "the camera on the tool link (truth)");
+  a("sigma_translation_m", sigma_translation_m, "noise of the reported mount pose, per axis (m)");
+  a("sigma_rotation_rad", sigma_rotation_rad, "noise of the reported mount pose, per axis (rad)");
+  a("settle_time_s", settle_time_s, "simulated s (scaled by driver.time_scale)");
+  a("measure_time_s", measure_time_s, "simulated s (scaled by driver.time_scale)");
+  a("seed", seed, "seed of the frames' noise (with the waypoint)");
+}
+
 DepthCameraDeviceOptions DepthCameraDeviceOptions::from_json(const json& section, const std::string& config_path) {
-  DepthCameraDeviceOptions o;
-  detail::JsonSection s(section, "device", config_path);
-  s.get("camera", o.camera);
-  s.get("min_range_m", o.min_range_m);
-  s.get("max_range_m", o.max_range_m);
-  s.get("noise", o.noise);
-  s.get("object", o.object);
-  s.get("object_size_m", o.object_size_m);
-  s.get_pose("object_pose", o.T_base_object);
-  s.get_pose("T_tool_camera", o.T_tool_camera);
-  s.get("sigma_translation_m", o.sigma_translation_m);
-  s.get("sigma_rotation_rad", o.sigma_rotation_rad);
-  s.get("settle_time_s", o.settle_time_s);
-  s.get("measure_time_s", o.measure_time_s);
-  s.get("seed", o.seed);
-  s.check_unknown("a depth camera");
+  DepthCameraDeviceOptions o =
+      detail::read_options<DepthCameraDeviceOptions>(section, "device", config_path, "a depth camera");
   // A mesh file named relative to the configuration (built-in specs contain ':' or are names).
   const fs::path p(o.object);
   if (p.is_relative() && p.has_extension() && o.object.find(':') == std::string::npos && !config_path.empty()) {
@@ -104,18 +104,8 @@ DepthCameraDeviceOptions DepthCameraDeviceOptions::from_json(const json& section
 }
 
 json DepthCameraDeviceOptions::to_json() const {
-  return {{"type", "depth_camera"},
-          {"camera", camera},
-          {"min_range_m", min_range_m},
-          {"max_range_m", max_range_m},
-          {"noise", noise},
-          {"object", object},
-          {"object_size_m", object_size_m},
-          {"object_pose", pose6(T_base_object)},
-          {"T_tool_camera", pose6(T_tool_camera)},
-          {"sigma_translation_m", sigma_translation_m},
-          {"sigma_rotation_rad", sigma_rotation_rad},
-          {"seed", seed}};
+  json j = config::write_json_config(*this);
+  return j;
 }
 
 scan::DepthCameraModel DepthCameraDeviceOptions::camera_model() const {

@@ -1,40 +1,33 @@
 #pragma once
-// Private to the devices module: typed reading of one `device:` / `driver:`
-// section given as JSON (the campaign reader converts the YAML; errors name
-// `<prefix>.<key>` and the caller adds the line).
-#include <set>
+// Private to the devices module: the option sections' reading (one
+// `serialize(A&)` per options struct, walked by core/config_json.hpp's
+// JsonReader and JsonWriter; the campaign reader hands the `device:` /
+// `driver:` section over as JSON, errors name `<prefix>.<key>` and the caller
+// adds the line) and the range checks of their validate().
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+
+#include "metrobot/core/config_json.hpp"
+#include "metrobot/core/error.hpp"
 
 namespace metrobot::dev::detail {
 
-class JsonSection {
- public:
-  /// InputError naming `prefix` when `j` is not an object.
-  JsonSection(const nlohmann::json& j, std::string prefix, std::string source);
-  void get(const std::string& key, double& out);         ///< finite number
-  void get(const std::string& key, unsigned long& out);  ///< non-negative integer
-  void get(const std::string& key, int& out);
-  void get(const std::string& key, bool& out);
-  void get(const std::string& key, std::string& out);  ///< a number is taken as its text (`frequencies: 1000`)
-  /// [x, y, z, roll, pitch, yaw] (m, rad) -> transform.
-  void get_pose(const std::string& key, Eigen::Isometry3d& out);
-  bool has(const std::string& key) const { return j_.contains(key); }
-  /// InputError naming the first key that no get() asked for, listing the
-  /// accepted keys of `what` (with did-you-mean). "type" is always accepted.
-  void check_unknown(const std::string& what) const;
-  std::string field(const std::string& key) const { return prefix_ + "." + key; }
-  const std::string& source() const { return source_; }
-
- private:
-  const nlohmann::json* find(const std::string& key);
-  const nlohmann::json& j_;
-  std::string prefix_, source_;
-  std::vector<std::string> asked_;
-};
+/// Reads options strictly from a section (config::JsonReader): InputError
+/// naming `source` and `<prefix>.<key>` (line 0); "type" and `ignored` are
+/// the registry's selectors. `what` names the options in the unknown-key message.
+template <class O>
+O read_options(const nlohmann::json& section, const std::string& prefix, const std::string& source,
+               const std::string& what, std::vector<std::string> ignored = {}) {
+  try {
+    return config::read_json_config<O>(section, prefix, source, what, O{}, std::move(ignored));
+  } catch (const InputError& e) {
+    if (!e.file().empty()) throw;
+    throw InputError(source, e.line(), e.field(), e.message(), e.value());
+  }
+}
 
 /// Range checks of the options' validate(): InputError naming `field`.
 void check_probability(double p, const char* field);  ///< in [0, 1)

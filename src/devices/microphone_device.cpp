@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "device_options.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
@@ -21,17 +22,11 @@ using namespace metrobot::acoustics;
 
 namespace {
 
-double get_number(const json& v, const std::string& key, const std::string& src) {
-  if (!v.is_number()) throw InputError(src, 0, "device." + key, "must be a number", v.dump());
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) throw InputError(src, 0, "device." + key, "must be finite", v.dump());
-  return x;
-}
-
-std::string get_string(const json& v, const std::string& key, const std::string& src) {
-  if (v.is_string()) return v.get<std::string>();
-  if (v.is_number()) return v.dump();  // e.g. `frequencies: 1000`
-  throw InputError(src, 0, "device." + key, "must be a string", v.dump());
+/// "500,1000,2000": the frequencies as `frequencies` is written.
+std::string frequency_text(const std::vector<double>& f) {
+  std::string s;
+  for (double x : f) s += (s.empty() ? "" : ",") + config::format_value(x);
+  return s;
 }
 
 class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public UsesArmTruth {
@@ -86,48 +81,31 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
 
 }  // namespace
 
+template <class A>
+void MicrophoneDeviceOptions::serialize(A& a) {
+  std::string type = "microphone";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("source", source, "acoustics::parse_source_spec, base frame (required)");
+  const std::string given = frequency_text(frequencies_hz);
+  std::string text = given;
+  a("frequencies", text, "Hz, comma-separated (required)");
+  if (text != given) frequencies_hz = parse_frequency_list(text, "device.frequencies");
+  a("sigma_position", microphone.sigma_position_m, "microphone position noise, m per axis");
+  a("sigma_measure", microphone.sigma_measure, "relative pressure noise (complex circular)");
+  a("biased", microphone.biased, "the seed's amplitude/phase model instead");
+  a("sound_speed", medium.sound_speed_m_s, "m/s");
+  a("density", medium.density_kg_m3, "kg/m^3");
+  a("settle_time_s", settle_time_s, "simulated s (scaled by driver.time_scale), >= 0");
+  a("measure_time_s", measure_time_s, "simulated s (scaled by driver.time_scale), >= 0");
+  a("seed", seed, "seed of the noise draws (with the waypoint)");
+}
+
 MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const std::string& src) {
-  if (!j.is_object()) throw InputError(src, 0, "device", "must be a mapping", j.dump());
-  MicrophoneDeviceOptions o;
-  bool have_source = false, have_freq = false;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& k = it.key();
-    const json& v = it.value();
-    if (k == "type") continue;
-    if (k == "source") {
-      o.source = get_string(v, k, src);
-      (void)parse_source_spec(o.source, "device.source");
-      have_source = true;
-    } else if (k == "frequencies") {
-      o.frequencies_hz = parse_frequency_list(get_string(v, k, src), "device.frequencies");
-      have_freq = true;
-    } else if (k == "sigma_position") {
-      o.microphone.sigma_position_m = get_number(v, k, src);
-    } else if (k == "sigma_measure") {
-      o.microphone.sigma_measure = get_number(v, k, src);
-    } else if (k == "biased") {
-      if (!v.is_boolean()) throw InputError(src, 0, "device.biased", "must be true or false", v.dump());
-      o.microphone.biased = v.get<bool>();
-    } else if (k == "sound_speed") {
-      o.medium.sound_speed_m_s = get_number(v, k, src);
-    } else if (k == "density") {
-      o.medium.density_kg_m3 = get_number(v, k, src);
-    } else if (k == "settle_time_s") {
-      o.settle_time_s = get_number(v, k, src);
-    } else if (k == "measure_time_s") {
-      o.measure_time_s = get_number(v, k, src);
-    } else if (k == "seed") {
-      if (!v.is_number_integer() || v.get<long>() < 0)
-        throw InputError(src, 0, "device.seed", "must be a non-negative integer", v.dump());
-      o.seed = v.get<unsigned long>();
-    } else {
-      throw InputError(src, 0, "device." + k,
-                       "unknown key for a microphone (source, frequencies, sigma_position, sigma_measure, biased, "
-                       "sound_speed, density, settle_time_s, measure_time_s, seed)");
-    }
-  }
-  if (!have_source) throw InputError(src, 0, "device.source", "a microphone campaign needs a source spec");
-  if (!have_freq) throw InputError(src, 0, "device.frequencies", "a microphone campaign needs frequencies (Hz)");
+  MicrophoneDeviceOptions o = detail::read_options<MicrophoneDeviceOptions>(j, "device", src, "a microphone");
+  if (o.source.empty()) throw InputError(src, 0, "device.source", "a microphone campaign needs a source spec");
+  (void)parse_source_spec(o.source, "device.source");
+  if (o.frequencies_hz.empty())
+    throw InputError(src, 0, "device.frequencies", "a microphone campaign needs frequencies (Hz)");
   try {
     o.microphone.validate();
     o.medium.validate();
@@ -149,15 +127,8 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
 }
 
 json MicrophoneDeviceOptions::to_json() const {
-  return {{"type", "microphone"},
-          {"source", source},
-          {"frequencies_hz", frequencies_hz},
-          {"sigma_position_m", microphone.sigma_position_m},
-          {"sigma_measure", microphone.sigma_measure},
-          {"biased", microphone.biased},
-          {"sound_speed_m_s", medium.sound_speed_m_s},
-          {"density_kg_m3", medium.density_kg_m3},
-          {"seed", seed}};
+  json j = config::write_json_config(*this);
+  return j;
 }
 
 std::unique_ptr<exec::MeasurementDevice> make_microphone_device(const MicrophoneDeviceOptions& o) {

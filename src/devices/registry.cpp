@@ -145,6 +145,26 @@ json device_record(DeviceType type, const DeviceConfig& c) {
   return j;
 }
 
+json effective_device_config(DeviceType type, const DeviceConfig& c) {
+  json j;
+  switch (type) {
+    case DeviceType::Simulated:
+      j = simulated_device_options(c).config_json();
+      break;
+    case DeviceType::Service:
+      j = ServiceDeviceOptions::from_json(c.section, c.source).to_json();
+      break;
+    case DeviceType::Microphone:
+      j = microphone_options(c).to_json();
+      break;
+    case DeviceType::DepthCamera:
+      j = depth_camera_options(c).to_json();
+      break;
+  }
+  j["type"] = to_string(type);
+  return j;
+}
+
 std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& c) {
   if (type != DeviceType::DepthCamera) return {};
   const DepthCameraDeviceOptions o = depth_camera_options(c);
@@ -181,6 +201,14 @@ std::unique_ptr<exec::RobotDriver> make_driver(const std::string& type, const Dr
 }
 
 json driver_record(DriverType type, const DriverConfig& c) {
+  switch (type) {
+    case DriverType::Simulated:
+      return simulated_driver_options(c).to_json();
+  }
+  return json::object();
+}
+
+json effective_driver_config(DriverType type, const DriverConfig& c) {
   switch (type) {
     case DriverType::Simulated:
       return simulated_driver_options(c).to_json();

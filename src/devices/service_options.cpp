@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/devices/service_device.hpp"
 
@@ -36,66 +37,35 @@ void validate_impl(const ServiceDeviceOptions& o, const std::string& source) {
     throw InputError(source, 0, "device.retries", "must be between 0 and 100", std::to_string(o.retries));
 }
 
-double get_number(const nlohmann::json& v, const std::string& key, const std::string& source) {
-  if (!v.is_number()) throw InputError(source, 0, "device." + key, "must be a number (seconds)", v.dump());
-  return v.get<double>();
-}
-
-int get_int(const nlohmann::json& v, const std::string& key, const std::string& source) {
-  if (v.is_number_integer()) return v.get<int>();
-  if (v.is_number_float()) {
-    const double d = v.get<double>();
-    if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 1e9) return static_cast<int>(d);
-  }
-  throw InputError(source, 0, "device." + key, "must be an integer", v.dump());
-}
-
 }  // namespace
 
 void ServiceDeviceOptions::validate() const { validate_impl(*this, ""); }
 
+template <class A>
+void ServiceDeviceOptions::serialize(A& a) {
+  std::string type = "service";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("host", host, "loopback only: 127.0.0.1, ::1 or localhost");
+  a("port", port, "TCP port; 0: read the port the launched device prints");
+  a("launch_command", launch_command, "program and arguments started (and stopped) by metrobot");
+  a("connect_timeout_s", connect_timeout_s, "s, > 0");
+  a("reply_timeout_s", reply_timeout_s, "s, > 0");
+  a("retries", retries, "extra attempts after a failed or timed-out request, 0 to 100");
+  a("retry_backoff_s", retry_backoff_s, "s, >= 0");
+  a("settle_time_s", settle_time_s, "s, >= 0");
+}
+
 ServiceDeviceOptions ServiceDeviceOptions::from_json(const nlohmann::json& j, const std::string& source) {
-  if (!j.is_object()) throw InputError(source, 0, "device", "must be a mapping", j.dump());
-  ServiceDeviceOptions o;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& key = it.key();
-    const nlohmann::json& v = it.value();
-    if (key == "type" || key == "kind") {
-      // Selector used by the campaign config (`type: service`); not ours to check further.
-      continue;
-    } else if (key == "host") {
-      if (!v.is_string()) throw InputError(source, 0, "device.host", "must be a string", v.dump());
-      o.host = v.get<std::string>();
-    } else if (key == "port") {
-      o.port = get_int(v, key, source);
-    } else if (key == "launch_command") {
-      if (!v.is_array())
-        throw InputError(source, 0, "device.launch_command", "must be a list of strings (program and arguments)",
-                         v.dump());
-      o.launch_command.clear();
-      for (const auto& a : v) {
-        if (!a.is_string())
-          throw InputError(source, 0, "device.launch_command", "every element must be a string", a.dump());
-        o.launch_command.push_back(a.get<std::string>());
-      }
-    } else if (key == "connect_timeout_s") {
-      o.connect_timeout_s = get_number(v, key, source);
-    } else if (key == "reply_timeout_s") {
-      o.reply_timeout_s = get_number(v, key, source);
-    } else if (key == "retries") {
-      o.retries = get_int(v, key, source);
-    } else if (key == "retry_backoff_s") {
-      o.retry_backoff_s = get_number(v, key, source);
-    } else if (key == "settle_time_s") {
-      o.settle_time_s = get_number(v, key, source);
-    } else {
-      throw InputError(source, 0, "device." + key,
-                       "unknown key (known: host, port, launch_command, connect_timeout_s, reply_timeout_s, "
-                       "retries, retry_backoff_s, settle_time_s)");
-    }
-  }
+  // `kind`: the selector's synonym (`type: service`), not ours to check further.
+  ServiceDeviceOptions o =
+      detail::read_options<ServiceDeviceOptions>(j, "device", source, "the measurement service", {"kind"});
   validate_impl(o, source);
   return o;
+}
+
+nlohmann::json ServiceDeviceOptions::to_json() const {
+  nlohmann::json j = config::write_json_config(*this);
+  return j;
 }
 
 }  // namespace metrobot::dev

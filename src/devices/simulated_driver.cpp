@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-#include "json_section.hpp"
+#include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/timing.hpp"
 
@@ -39,27 +39,25 @@ void SimulatedDriverOptions::validate() const {
   check_probability(timeout_probability, "driver.timeout_probability");
 }
 
+template <class A>
+void SimulatedDriverOptions::serialize(A& a) {
+  std::string type = "simulated";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("time_scale", time_scale, "wall time / simulated time (1 real time, 0.02 = 50x faster), > 0");
+  a("acceleration_limit_rad_s2", acceleration_limit_rad_s2, "nominal joint acceleration limit (rad/s^2), > 0");
+  a("default_velocity_limit_rad_s", default_velocity_limit_rad_s, "for joints whose URDF velocity limit is 0 (rad/s)");
+  a("protective_stop_probability", protective_stop_probability, "per move, [0, 1)");
+  a("timeout_probability", timeout_probability, "per move, [0, 1)");
+  a("seed", seed, "seed of the fault draws");
+}
+
 SimulatedDriverOptions SimulatedDriverOptions::from_json(const nlohmann::json& section, const std::string& source) {
-  SimulatedDriverOptions o;
-  detail::JsonSection s(section, "driver", source);
-  s.get("time_scale", o.time_scale);
-  s.get("acceleration_limit_rad_s2", o.acceleration_limit_rad_s2);
-  s.get("default_velocity_limit_rad_s", o.default_velocity_limit_rad_s);
-  s.get("protective_stop_probability", o.protective_stop_probability);
-  s.get("timeout_probability", o.timeout_probability);
-  s.get("seed", o.seed);
-  s.check_unknown("the simulated driver");
-  return o;
+  return detail::read_options<SimulatedDriverOptions>(section, "driver", source, "the simulated driver");
 }
 
 nlohmann::json SimulatedDriverOptions::to_json() const {
-  return {{"type", "simulated"},
-          {"time_scale", time_scale},
-          {"acceleration_limit_rad_s2", acceleration_limit_rad_s2},
-          {"default_velocity_limit_rad_s", default_velocity_limit_rad_s},
-          {"protective_stop_probability", protective_stop_probability},
-          {"timeout_probability", timeout_probability},
-          {"seed", seed}};
+  nlohmann::json j = config::write_json_config(*this);
+  return j;
 }
 
 SimulatedDriver::SimulatedDriver(const KinematicChain& chain, const Eigen::VectorXd& q_start,

@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-#include "json_section.hpp"
+#include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/hash.hpp"
@@ -32,24 +32,26 @@ void SimulatedDeviceOptions::validate() const {
   check_positive(time_scale, "device.time_scale");
 }
 
-SimulatedDeviceOptions SimulatedDeviceOptions::from_json(const nlohmann::json& section, const std::string& source) {
-  SimulatedDeviceOptions o;
-  detail::JsonSection s(section, "device", source);
-  s.get("settle_time_s", o.settle_time_s);
-  s.get("measure_time_s", o.measure_time_s);
-  s.get("failure_probability", o.failure_probability);
-  s.get("seed", o.seed);
-  s.check_unknown("the simulated device");
-  return o;
+template <class A>
+void SimulatedDeviceOptions::serialize(A& a) {
+  std::string type = "simulated";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("settle_time_s", settle_time_s, "simulated settle time after the robot stops (s), >= 0");
+  a("measure_time_s", measure_time_s, "simulated time of one measurement (s), >= 0");
+  a("failure_probability", failure_probability, "per attempt, [0, 1)");
+  a("seed", seed, "seed of the failure draws and the fake readings");
 }
 
+SimulatedDeviceOptions SimulatedDeviceOptions::from_json(const nlohmann::json& section, const std::string& source) {
+  return detail::read_options<SimulatedDeviceOptions>(section, "device", source, "the simulated device");
+}
+
+nlohmann::json SimulatedDeviceOptions::config_json() const { return config::write_json_config(*this); }
+
 nlohmann::json SimulatedDeviceOptions::to_json() const {
-  return {{"type", "simulated"},
-          {"settle_time_s", settle_time_s},
-          {"measure_time_s", measure_time_s},
-          {"failure_probability", failure_probability},
-          {"time_scale", time_scale},
-          {"seed", seed}};
+  nlohmann::json j = config_json();
+  j["time_scale"] = time_scale;
+  return j;
 }
 
 SimulatedFileDevice::SimulatedFileDevice(SimulatedDeviceOptions options) : opt_(options), rng_(options.seed) {

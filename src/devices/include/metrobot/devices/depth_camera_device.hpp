@@ -47,9 +47,15 @@ struct DepthCameraDeviceOptions {
   unsigned long seed = 1;
   std::string bunny_path;  ///< the shipped data/objects/bunny.ply (object spec "bunny"); set by the caller
   ArmTruth arm;            ///< simulation truth; not in to_json()
+  /// The `device:` keys above, once, for reading and writing
+  /// (core/config_json.hpp; defined in depth_camera_device.cpp).
+  template <class A>
+  void serialize(A& a);
   /// From the raw `device:` section; a relative object file is taken relative
   /// to `config_path`'s folder. InputError naming device.<key>.
   static DepthCameraDeviceOptions from_json(const nlohmann::json& section, const std::string& config_path);
+  /// Every key serialize() declares, with "type": "depth_camera" (from_json
+  /// reads it back; the object file as resolved).
   nlohmann::json to_json() const;
   /// The camera model (preset with this range and noise), validated.
   scan::DepthCameraModel camera_model() const;

@@ -40,8 +40,14 @@ struct MicrophoneDeviceOptions {
   /// Simulation truth (the robot that really moves); not part of to_json():
   /// the campaign's robot section records it.
   ArmTruth arm;
+  /// The `device:` keys above, once, for reading and writing
+  /// (core/config_json.hpp; defined in microphone_device.cpp).
+  template <class A>
+  void serialize(A& a);
   /// From the raw `device:` section; InputError naming device.<key>.
   static MicrophoneDeviceOptions from_json(const nlohmann::json& section, const std::string& config_path);
+  /// Every key serialize() declares, with "type": "microphone" (from_json
+  /// reads it back; `frequencies` as "500,1000,2000").
   nlohmann::json to_json() const;
 };
 

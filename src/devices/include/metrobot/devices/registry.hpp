@@ -59,6 +59,10 @@ std::unique_ptr<exec::MeasurementDevice> make_ready_device(DeviceType type, cons
 /// The section as recorded in a campaign's definition: the simulated device's
 /// every option (with time_scale); the other types' section as given, with type.
 nlohmann::json device_record(DeviceType type, const DeviceConfig& config);
+/// The section as the type's reader understood it (the effective
+/// configuration): every key the type accepts, with its value (defaults filled
+/// in), and `type`. Reading it back gives the same options.
+nlohmann::json effective_device_config(DeviceType type, const DeviceConfig& config);
 
 /// A file a device reads (its content is part of the campaign's identity).
 struct DeviceFile {
@@ -81,5 +85,7 @@ std::unique_ptr<exec::RobotDriver> make_driver(const std::string& type, const Dr
                                                const KinematicChain& chain);
 /// Every option of the driver as recorded in a campaign's definition (with type).
 nlohmann::json driver_record(DriverType type, const DriverConfig& config);
+/// As effective_device_config(), for a driver.
+nlohmann::json effective_driver_config(DriverType type, const DriverConfig& config);
 
 }  // namespace metrobot::dev

@@ -23,8 +23,15 @@ struct ServiceDeviceOptions {
   double retry_backoff_s = 0.5;
   double settle_time_s = 0.0;
   void validate() const;  ///< InputError naming the field
-  /// From a YAML/JSON `device:` section (keys as the fields above).
+  /// The `device:` keys (as the fields above), once, for reading and writing
+  /// (core/config_json.hpp; defined in service_options.cpp).
+  template <class A>
+  void serialize(A& a);
+  /// From a YAML/JSON `device:` section (keys as the fields above; `type` or
+  /// its synonym `kind` selects the device), validated.
   static ServiceDeviceOptions from_json(const nlohmann::json& j, const std::string& source);
+  /// Every key serialize() declares, with "type": "service" (from_json reads it back).
+  nlohmann::json to_json() const;
 };
 
 /// Creates the client (and launches the device program if configured).

@@ -28,10 +28,14 @@ struct SimulatedDriverOptions {
   double timeout_probability = 0.0;           ///< per move, [0, 1)
   unsigned long seed = 1;
   void validate() const;  ///< InputError naming the field (driver.*)
+  /// The `driver:` keys (as the fields above), once, for reading and writing
+  /// (core/config_json.hpp; defined in simulated_driver.cpp).
+  template <class A>
+  void serialize(A& a);
   /// From a `driver:` section (keys as the fields above, without `type`);
   /// InputError naming driver.<key> (line 0: the caller knows the lines).
   static SimulatedDriverOptions from_json(const nlohmann::json& section, const std::string& source);
-  nlohmann::json to_json() const;  ///< every field, with "type": "simulated"
+  nlohmann::json to_json() const;  ///< every field, with "type": "simulated" (from_json reads it back)
 };
 
 /// Follows joint paths point to point: every segment is a synchronised

@@ -18,10 +18,16 @@ struct SimulatedDeviceOptions {
   double time_scale = 1.0;           ///< wall time / simulated time, > 0 (the campaign uses driver.time_scale)
   unsigned long seed = 1;
   void validate() const;  ///< InputError naming the field (device.*)
-  /// From a `device:` section (settle_time_s, measure_time_s,
-  /// failure_probability, seed; time_scale comes from the driver).
+  /// The `device:` keys (settle_time_s, measure_time_s, failure_probability,
+  /// seed; time_scale comes from the driver), once, for reading and writing
+  /// (core/config_json.hpp; defined in simulated_file_device.cpp).
+  template <class A>
+  void serialize(A& a);
   static SimulatedDeviceOptions from_json(const nlohmann::json& section, const std::string& source);
-  nlohmann::json to_json() const;  ///< every field, with "type": "simulated"
+  /// The keys serialize() declares, with "type": "simulated" (from_json reads them back).
+  nlohmann::json config_json() const;
+  /// The campaign's record: config_json() with "type": "simulated" and time_scale.
+  nlohmann::json to_json() const;
 };
 
 /// Writes `wp_NNNNN.json` (campaign id, waypoint, attempt, pose, joints, a
