@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/mesh_io.hpp"
@@ -82,56 +83,67 @@ std::string stl_text(const TriMesh& m, const std::string& name) {
   return format_mesh(m, MeshFormat::Stl, o);
 }
 
-std::string ToolDescription::yaml() const {
+template <class A>
+void ToolConfig::serialize(A& a) {
+  a.required("name", name, "tool name (its link in the URDF: <name>, <name>_tcp)");
+  a.required("visual", visual, "visual mesh file in the flange frame (m), relative to the tool folder");
+  a.required("collision", collision, "collision mesh file (the visual grown by the safety distance)");
+  a.required("tcp", tcp, "TCP pose in the flange frame [x, y, z, roll, pitch, yaw] (m, rad)");
+  a.required("safety_distance", safety_distance, "collision mesh growth along the vertex normals (m), [0, 0.5)");
+  a.required("mass", mass, "kg, [0, 100)");
+}
+
+template void ToolConfig::serialize(config::YamlReader&);
+template void ToolConfig::serialize(config::YamlWriter&);
+template void ToolConfig::serialize(config::KeyLister&);
+
+ToolConfig ToolDescription::config() const {
+  ToolConfig c;
+  c.name = name;
   const Vec3 p = T_flange_tcp.translation();
   const Vec3 rpy = matrix_to_rpy(T_flange_tcp.linear());
-  return fmt::format(
-      "# metrobot tool: meshes in the flange frame (m); TCP pose in the flange frame [x, y, z, roll, pitch, yaw]\n"
-      "name: {}\nvisual: visual.stl\ncollision: collision.stl\ntcp: [{}, {}, {}, {}, {}, {}]\n"
-      "safety_distance: {}\nmass: {}\n",
-      name, p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z(), safety_distance_m, mass_kg);
+  c.tcp = {p.x(), p.y(), p.z(), rpy.x(), rpy.y(), rpy.z()};
+  c.safety_distance = safety_distance_m;
+  c.mass = mass_kg;
+  return c;
+}
+
+std::string ToolDescription::yaml() const {
+  return "# metrobot tool: meshes in the flange frame (m); TCP pose in the flange frame [x, y, z, roll, pitch, yaw]\n" +
+         config::write_config(config());
+}
+
+ToolConfig ToolDescription::read_config(const std::string& text, const std::string& path) {
+  const YAML::Node y = parse_yaml(text, path);
+  return read_yaml_checked(y, path, [&] {
+    if (!y.IsMap())
+      throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");
+    config::YamlReader r(y, path);
+    ToolConfig c;
+    c.serialize(r);
+    r.finish();
+    if (c.tcp.size() != 6) throw InputError(path, r.line_of("tcp"), "tcp", "expected 6 numbers");
+    const auto range = [&](const char* key, double v, double lo, double hi) {
+      if (!(v >= lo && v < hi))
+        throw InputError(path, r.line_of(key), key, fmt::format("must be in [{}, {})", lo, hi), fmt::format("{}", v));
+    };
+    range("safety_distance", c.safety_distance, 0.0, 0.5);
+    range("mass", c.mass, 0.0, 100.0);
+    return c;
+  });
 }
 
 ToolDescription ToolDescription::load(const std::string& dir) {
   const std::string path = (fs::path(dir) / "tool.yaml").string();
-  YAML::Node y = load_yaml_file(path);
+  const ToolConfig c = read_config(read_text_file(path), path);
   ToolDescription t;
   t.dir = dir;
-  if (!y.IsMap())
-    throw InputError(path, 1, "", "expected a mapping (name, visual, collision, tcp, safety_distance, mass)");
-  auto need = [&](const char* k) {
-    if (!y[k]) throw InputError(path, 1, k, "missing");
-    return y[k];
-  };
-  auto number = [&](const char* k, double lo, double hi) {
-    const YAML::Node n = need(k);
-    double v = 0;
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path, n.Mark().line + 1, k, "not a number", n.Scalar());
-    }
-    if (!(v >= lo && v < hi))
-      throw InputError(path, n.Mark().line + 1, k, fmt::format("must be in [{}, {})", lo, hi), n.Scalar());
-    return v;
-  };
-  t.name = need("name").as<std::string>();
-  YAML::Node tcp = need("tcp");
-  if (!tcp.IsSequence() || tcp.size() != 6) throw InputError(path, tcp.Mark().line + 1, "tcp", "expected 6 numbers");
-  double v[6];
-  for (int i = 0; i < 6; ++i) {
-    try {
-      v[i] = tcp[i].as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path, tcp[i].Mark().line + 1, "tcp", "not a number", tcp[i].Scalar());
-    }
-    if (!std::isfinite(v[i])) throw InputError(path, tcp[i].Mark().line + 1, "tcp", "must be finite", tcp[i].Scalar());
-  }
-  t.T_flange_tcp = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
-  t.safety_distance_m = number("safety_distance", 0.0, 0.5);
-  t.mass_kg = number("mass", 0.0, 100.0);
-  t.visual = load_mesh((fs::path(dir) / need("visual").as<std::string>()).string(), "visual");
-  t.collision = load_mesh((fs::path(dir) / need("collision").as<std::string>()).string(), "collision");
+  t.name = c.name;
+  t.T_flange_tcp = make_transform(Vec3(c.tcp[0], c.tcp[1], c.tcp[2]), Vec3(c.tcp[3], c.tcp[4], c.tcp[5]));
+  t.safety_distance_m = c.safety_distance;
+  t.mass_kg = c.mass;
+  t.visual = load_mesh((fs::path(dir) / c.visual).string(), "visual");
+  t.collision = load_mesh((fs::path(dir) / c.collision).string(), "collision");
   return t;
 }
 

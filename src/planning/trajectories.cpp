@@ -3,10 +3,14 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "config_lines.hpp"
+#include "metrobot/core/config_archive.hpp"
+#include "metrobot/core/config_json.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_node.hpp"
@@ -16,21 +20,60 @@ namespace fs = std::filesystem;
 namespace metrobot::plan {
 
 namespace {
+
 int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
-double num(const YAML::Node& n, const std::string& src, const std::string& f) {
-  try {
-    double v = n.as<double>();
-    if (!std::isfinite(v)) throw InputError(src, line_of(n), f, "not finite", n.Scalar());
-    return v;
-  } catch (const YAML::Exception&) {
-    throw InputError(src, line_of(n), f, "not a number", n.Scalar());
+
+/// An [x, y, z] key (m) into a vector: given as a list of three numbers.
+template <class A>
+void vec3(A& a, const char* key, Vec3& v, const char* doc) {
+  std::vector<double> x = {v.x(), v.y(), v.z()};
+  a(key, x, doc);
+  if (x.size() != 3) throw InputError("", 0, key, "expected [x, y, z] (m)");
+  v = Vec3(x[0], x[1], x[2]);
+}
+
+/// The `trajectory:` section around a spec (TrajectorySpec::to_yaml).
+struct TrajectorySection {
+  TrajectorySpec& spec;
+  template <class A>
+  void serialize(A& a) {
+    a.section("trajectory", [&] { spec.serialize(a); });
   }
-}
-Vec3 vec3(const YAML::Node& n, const std::string& src, const std::string& f) {
-  if (!n.IsSequence() || n.size() != 3) throw InputError(src, line_of(n), f, "expected [x, y, z] (m)");
-  return Vec3(num(n[0], src, f), num(n[1], src, f), num(n[2], src, f));
-}
+};
+
 }  // namespace
+
+template <class A>
+void TrajectorySpec::serialize(A& a) {
+  a.required("type", type, "sphere, circle, line, rings or mesh");
+  // The centre: given, or the cell's studied object (then not written).
+  std::vector<double> c;
+  if (center_given) c = {center.x(), center.y(), center.z()};
+  if (!std::is_same_v<A, config::YamlWriter> || center_given)
+    a("center", c, "[x, y, z] (m); default: the cell's studied object centre");
+  if (!c.empty()) {
+    if (c.size() != 3) throw InputError("", 0, "center", "expected [x, y, z] (m)");
+    center = Vec3(c[0], c[1], c[2]);
+    center_given = true;
+  }
+  a("diameter", diameter, "sphere: diameter (m)");
+  a("resolution", resolution, "sphere: target spacing between points (m)");
+  a("min_elevation", min_elevation, "sphere: drop points below this elevation (rad)");
+  a("latitude", latitude, "circle: elevation of the circle (rad)");
+  a("radius", radius, "circle, rings: distance from the centre (m)");
+  a("count", count, "circle, line, rings (per ring): number of points");
+  if (count < 1) throw InputError("", 0, "count", "must be a positive integer", std::to_string(count));
+  a("latitudes", latitudes, "rings: elevations (rad)");
+  vec3(a, "start", start, "line: first point [x, y, z] (m)");
+  vec3(a, "end", end, "line: last point [x, y, z] (m)");
+  a("file", file, "mesh: its vertices are the measurement points (relative to the YAML file)");
+  config::pose6(a, "pose", "pose", mesh_pose, "mesh: placement in the base frame [x, y, z, roll, pitch, yaw]");
+  a("offset", offset, "mesh: stand-off along the outward normal (m)");
+}
+
+template void TrajectorySpec::serialize(config::YamlReader&);
+template void TrajectorySpec::serialize(config::YamlWriter&);
+template void TrajectorySpec::serialize(config::KeyLister&);
 
 TrajectorySpec TrajectorySpec::from_yaml_file(const std::string& path) {
   return from_yaml_string(read_text_file(path), path, fs::path(path).parent_path().string());
@@ -41,69 +84,49 @@ TrajectorySpec TrajectorySpec::from_yaml_string(const std::string& text, const s
   YAML::Node root = parse_yaml(text, src);
   // yaml-cpp exceptions (a scalar where a mapping is expected...) -> InputError with file:line:key
   return read_yaml_checked(root, src, [&]() -> TrajectorySpec {
-    YAML::Node t = root.IsMap() && root["trajectory"] ? root["trajectory"] : root;
-    const std::string pre = root.IsMap() && root["trajectory"] ? "trajectory." : "";
-    if (!t.IsMap()) throw InputError(src, line_of(t), pre.empty() ? "trajectory" : "trajectory", "expected a mapping");
+    // A `trajectory:` section (the file's other sections are other readers'), or the file's mapping.
+    const bool section = root.IsMap() && root["trajectory"];
+    YAML::Node t = section ? root["trajectory"] : root;
+    const std::string pre = section ? "trajectory." : "";
+    if (!t.IsMap()) throw InputError(src, line_of(t), "trajectory", "expected a mapping");
+    if (!t["type"]) throw InputError(src, line_of(t), pre + "type", "missing (sphere, circle, line, rings, mesh)");
     TrajectorySpec s;
     s.source = src;
     s.source_line = line_of(t);
-    static const char* known[] = {"type",     "center", "diameter", "resolution", "min_elevation",
-                                  "latitude", "radius", "count",    "latitudes",  "start",
-                                  "end",      "file",   "pose",     "offset"};
-    for (auto it = t.begin(); it != t.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
-      if (std::find(std::begin(known), std::end(known), k) == std::end(known))
-        throw InputError(src, line_of(it->first), pre + k, "unknown key");
-    }
-    if (!t["type"]) throw InputError(src, line_of(t), pre + "type", "missing (sphere, circle, line, rings, mesh)");
-    s.type = t["type"].as<std::string>();
-    if (t["center"]) {
-      s.center = vec3(t["center"], src, pre + "center");
-      s.center_given = true;
-    }
-    auto getd = [&](const char* k, double& out) {
-      if (t[k]) out = num(t[k], src, pre + k);
+    config::YamlReader r(root, src);
+    // The checks name the key: its line, else the section's.
+    const auto rethrow = [&](const InputError& e) {
+      const std::string f = pre + e.field();
+      throw InputError(src, plan::detail::line_near(r, f, line_of(t)), f, e.message(), e.value());
     };
-    getd("diameter", s.diameter);
-    getd("resolution", s.resolution);
-    getd("min_elevation", s.min_elevation);
-    getd("latitude", s.latitude);
-    getd("radius", s.radius);
-    getd("offset", s.offset);
-    if (t["count"]) {
-      double c = num(t["count"], src, pre + "count");
-      if (c != std::floor(c) || c < 1)
-        throw InputError(src, line_of(t["count"]), pre + "count", "must be a positive integer");
-      s.count = static_cast<int>(c);
+    try {
+      if (section) {
+        r.section("trajectory", [&] { s.serialize(r); });
+      } else {
+        s.serialize(r);
+        r.finish();
+      }
+    } catch (const InputError& e) {
+      if (e.line() != 0) throw;
+      rethrow(e);
     }
-    if (t["latitudes"]) {
-      if (!t["latitudes"].IsSequence())
-        throw InputError(src, line_of(t["latitudes"]), pre + "latitudes", "expected a list (rad)");
-      for (const auto& v : t["latitudes"]) s.latitudes.push_back(num(v, src, pre + "latitudes"));
-    }
-    if (t["start"]) s.start = vec3(t["start"], src, pre + "start");
-    if (t["end"]) s.end = vec3(t["end"], src, pre + "end");
-    if (t["file"]) {
-      fs::path p = t["file"].as<std::string>();
+    if (!s.file.empty()) {
+      fs::path p = s.file;
       if (p.is_relative()) p = fs::path(base_dir) / p;
       s.file = p.string();
-    }
-    if (t["pose"]) {
-      const YAML::Node p = t["pose"];
-      if (!p.IsSequence() || p.size() != 6)
-        throw InputError(src, line_of(p), pre + "pose", "expected [x, y, z, roll, pitch, yaw]");
-      double v[6];
-      for (int i = 0; i < 6; ++i) v[i] = num(p[i], src, pre + "pose");
-      s.mesh_pose = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
     }
     try {
       s.validate();
     } catch (const InputError& e) {
-      YAML::Node n = t[e.field()];
-      throw InputError(src, n ? line_of(n) : line_of(t), pre + e.field(), e.message(), e.value());
+      rethrow(e);
     }
     return s;
   });
+}
+
+std::string TrajectorySpec::to_yaml() const {
+  TrajectorySpec copy = *this;
+  return config::write_config(TrajectorySection{copy});
 }
 
 void TrajectorySpec::validate() const {

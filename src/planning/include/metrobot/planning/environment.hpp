@@ -18,6 +18,11 @@
 //
 // A border is an infinite plane through its pose with normal = the pose's z
 // axis; the half-space behind it (negative z side) is forbidden.
+//
+// The keys are declared once, in CellConfig::serialize (the config archive,
+// core/config_archive.hpp): the strict reader (unknown key = InputError with
+// its line), the writer (Environment::to_yaml) and the key list of
+// docs/CONFIG.md all walk it.
 #include <string>
 #include <vector>
 
@@ -31,6 +36,31 @@ namespace metrobot::plan {
 /// so that vertex normals and offsets see the connected surface. InputError
 /// naming the file and `field` when it is missing, malformed or has no triangles.
 TriMesh load_mesh(const std::string& path, const std::string& field = "file");
+
+/// One `objects:` entry as written in the YAML (before checks and meshes).
+struct CellObjectConfig {
+  std::string name;          ///< "" : object<i>
+  std::string type;          ///< box | sphere | cylinder | mesh | border (required)
+  std::vector<double> pose;  ///< [x, y, z, roll, pitch, yaw] (m, rad; required)
+  std::vector<double> size;  ///< see the example above
+  std::string file;          ///< mesh: relative to the YAML file
+  bool collision = true;
+  bool allowed_base_contact = false;
+  template <class A>
+  void serialize(A& a);  ///< defined in environment.cpp (YamlReader, YamlWriter, KeyLister)
+  bool operator==(const CellObjectConfig&) const = default;
+};
+
+/// A cell YAML's content as written: the objects and the studied object.
+struct CellConfig {
+  std::vector<CellObjectConfig> objects;
+  bool studied_defined = false;      ///< a `studied_object:` section is given
+  std::vector<double> studied_pose;  ///< [x, y, z, roll, pitch, yaw] (required in the section)
+  std::vector<double> studied_size;  ///< [sx, sy, sz] or [d] (m)
+  template <class A>
+  void serialize(A& a);  ///< defined in environment.cpp
+  bool operator==(const CellConfig&) const = default;
+};
 
 struct CellObject {
   enum class Type { Box, Sphere, Cylinder, Mesh, Border };
@@ -56,11 +86,15 @@ struct Environment {
   std::string source;
   std::vector<CellObject> objects;
   StudiedObject studied;
+  CellConfig config;  ///< the YAML's content as read (to_yaml() writes it back)
   /// Parses a cell YAML. InputError (file, line, field) on unknown types,
   /// negative or missing sizes, missing mesh files, malformed YAML.
   static Environment from_yaml_file(const std::string& path);
   static Environment from_yaml_string(const std::string& text, const std::string& source,
                                       const std::string& base_dir = ".");
+  /// The cell YAML (every key of `config`): from_yaml_string() of it, with the
+  /// same base_dir, gives the same cell.
+  std::string to_yaml() const;
 };
 
 const char* to_string(CellObject::Type t);

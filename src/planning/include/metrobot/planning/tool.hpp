@@ -3,11 +3,28 @@
 // safety distance, TCP frame and mass; they attach to any robot's flange.
 // A tool directory holds tool.yaml, visual.stl, collision.stl.
 #include <string>
+#include <vector>
 
 #include "metrobot/planning/collision_world.hpp"
 #include "metrobot/robot/robot_model.hpp"
 
 namespace metrobot::plan {
+
+/// tool.yaml as written: every key required. Declared once in serialize()
+/// (the config archive, core/config_archive.hpp; defined in tool.cpp for
+/// YamlReader, YamlWriter and KeyLister): ToolDescription::load reads it
+/// strictly, ToolDescription::yaml writes it.
+struct ToolConfig {
+  std::string name = "tool";
+  std::string visual = "visual.stl";             ///< relative to the tool folder
+  std::string collision = "collision.stl";       ///< relative to the tool folder
+  std::vector<double> tcp = {0, 0, 0, 0, 0, 0};  ///< TCP in the flange frame [x, y, z, roll, pitch, yaw] (m, rad)
+  double safety_distance = 0.0;                  ///< m, [0, 0.5)
+  double mass = 0.0;                             ///< kg, [0, 100)
+  template <class A>
+  void serialize(A& a);
+  bool operator==(const ToolConfig&) const = default;
+};
 
 struct ToolDescription {
   std::string name = "tool";
@@ -27,6 +44,11 @@ struct ToolDescription {
   static ToolDescription load(const std::string& dir);
   /// tool.yaml text (meshes are referenced as visual.stl / collision.stl).
   std::string yaml() const;
+  /// tool.yaml's content (what yaml() writes).
+  ToolConfig config() const;
+  /// Reads tool.yaml text strictly (`path` names it in errors): InputError
+  /// naming file, line and key (unknown, missing, wrong type, out of range).
+  static ToolConfig read_config(const std::string& text, const std::string& path);
   ToolGeometry geometry() const;
 };
 

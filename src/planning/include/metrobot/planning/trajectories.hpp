@@ -18,6 +18,8 @@
 //   file: mesh.stl           # mesh: its vertices are the measurement points
 //   pose: [x, y, z, r, p, y] # mesh: placement of the mesh in the base frame
 //   offset: 0.0              # mesh: stand-off along the outward normal (m)
+// The keys are declared once, in TrajectorySpec::serialize (the config
+// archive, core/config_archive.hpp): strict reading, to_yaml() and the key list.
 #include <string>
 #include <vector>
 
@@ -39,10 +41,18 @@ struct TrajectorySpec {
   double offset = 0.0;
   std::string source;  ///< file the spec came from (messages)
   int source_line = 0;
-  /// From a YAML mapping (the `trajectory:` section or a file holding one).
+  /// The keys, once (defined in trajectories.cpp for YamlReader, YamlWriter
+  /// and KeyLister); checks of a key's shape throw InputError(line 0, key).
+  template <class A>
+  void serialize(A& a);
+  /// From a YAML mapping (the `trajectory:` section of a file holding one and
+  /// other sections, or the file's own mapping); `file` resolved against base_dir.
   static TrajectorySpec from_yaml_file(const std::string& path);
   static TrajectorySpec from_yaml_string(const std::string& text, const std::string& source,
                                          const std::string& base_dir = ".");
+  /// The effective spec as a `trajectory:` section (every key; `file` as
+  /// resolved): from_yaml_string() of it gives the same spec.
+  std::string to_yaml() const;
   void validate() const;
 };
 
