@@ -41,8 +41,8 @@ ONE_FORMS = [
     re.compile(r"\bs\.get\(\"(" + KEY + r")\""),
     re.compile(r"\ba\(\"(" + KEY + r")\","),           # config archive: a("key", field, "doc")
     re.compile(r"\ba\.section\(\"(" + KEY + r")\","),  # config archive: a.section("key", ...)
-    re.compile(r"\b(?:named|pose6)\(a,\s*\"(" + KEY + r")\","),  # scan config: enum and pose keys
-    re.compile(r"\ba\.(?:required|json_section)\(\"(" + KEY + r")\","),  # a.required / a.json_section
+    re.compile(r"\b(?:named|pose6|vec3)\(a,\s*\"(" + KEY + r")\","),  # enum, pose and point keys
+    re.compile(r"\ba\.(?:required|json_section|list)\(\"(" + KEY + r")\","),  # a.required / a.json_section / a.list
     re.compile(r"\bget\(\w+,\s*\"(" + KEY + r")\",\s*c\."),
     re.compile(r"\b(?:k|key)\s*[!=]=\s*\"(" + KEY + r")\""),
     re.compile(r"\bneed\(\"(" + KEY + r")\"\)"),
