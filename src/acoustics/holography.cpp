@@ -5,8 +5,6 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Eigenvalues>
-
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
@@ -86,24 +84,6 @@ Eigen::MatrixXcd velocity_operator(const BemProblem& P, double k, double frequen
   return W;
 }
 
-/// R: sigma = R b at the fit's lambda (column-scaled Tikhonov, as
-/// solve_tikhonov), from the eigen-decomposition of the data-side Gram matrix.
-Eigen::MatrixXcd resolvent(const Eigen::MatrixXcd& T, double lambda_rel) {
-  Eigen::VectorXd scale(T.cols());
-  for (Eigen::Index j = 0; j < T.cols(); ++j) {
-    const double c = T.col(j).norm();
-    scale(j) = c > 0 && std::isfinite(c) ? c : 1.0;
-  }
-  const Eigen::MatrixXcd As = T * scale.cwiseInverse().asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXcd> eig(As * As.adjoint());
-  const Eigen::VectorXd ev = eig.eigenvalues().cwiseMax(0.0);
-  const double s1sq = ev.maxCoeff(), mu = lambda_rel * lambda_rel * s1sq;
-  Eigen::VectorXd inv(ev.size());
-  for (Eigen::Index j = 0; j < ev.size(); ++j) inv(j) = ev(j) + mu > 1e-14 * s1sq ? 1.0 / (ev(j) + mu) : 0.0;
-  const Eigen::MatrixXcd& Q = eig.eigenvectors();
-  return scale.cwiseInverse().asDiagonal() * (As.adjoint() * (Q * inv.asDiagonal() * Q.adjoint()));
-}
-
 double quantile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[std::min(v.size() - 1, size_t(q * double(v.size())))];
@@ -137,6 +117,7 @@ HolographyModel holography_model(const TriMesh& surface, const std::vector<Vec3>
   m.points_m = points;
   m.transfer = transfer(m.problem, points, m.wavenumber, o.quadrature_tolerance);
   m.velocity = velocity_operator(m.problem, m.wavenumber, f, o);
+  m.svd = tikhonov_svd(m.transfer);
   m.time_s = seconds_since(t0);
   return m;
 }
@@ -149,7 +130,7 @@ HolographyResult holography_solve(std::shared_ptr<const HolographyModel> model, 
   HolographyResult r;
   r.model = std::move(model);
   const Eigen::VectorXcd b = Eigen::Map<const Eigen::VectorXcd>(p.data(), long(p.size()));
-  r.fit = solve_tikhonov(m.transfer, b, o.regularisation);
+  r.fit = solve_tikhonov(m.svd, m.transfer, b, o.regularisation);
   r.density = r.fit.x;
   const Eigen::VectorXcd v = m.velocity * r.density, fitted = m.transfer * r.density;
   r.normal_velocity.assign(v.data(), v.data() + v.size());
@@ -171,13 +152,16 @@ std::vector<cd> holography_predict(const HolographyResult& r, const std::vector<
   return bem_predict(r.model->problem, as_solution(r), targets, solve_options(o));
 }
 
-HolographyUncertainty holography_uncertainty(const HolographyResult& r, const std::vector<Vec3>& targets,
-                                             const MeasurementNoise& noise, const HolographyOptions& o, int draws,
-                                             Rng& rng) {
+namespace {
+
+/// Standard deviation of each datum from the stated noise (relative noise and
+/// the position error through the fitted field's gradient, by central
+/// differences of the model), scaled up when the residual exceeds what the
+/// noise explains (|b - T sigma|^2 ~ (M - dof) mean(c)).
+Eigen::VectorXd data_sigma(const HolographyResult& r, const MeasurementNoise& noise, const HolographyOptions& o,
+                           double& noise_scale) {
   const HolographyModel& m = *r.model;
   const long M = long(m.points_m.size());
-  // Data covariance from the fitted field: relative noise and the position
-  // error through the field's gradient (central differences of the model).
   const double h = 1e-4;
   std::vector<Vec3> shifted;
   for (const Vec3& x : m.points_m)
@@ -193,57 +177,113 @@ HolographyUncertainty holography_uncertainty(const HolographyResult& r, const st
     c(i) =
         noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) + noise.position_m * noise.position_m * g2;
   }
-  HolographyUncertainty u;
-  // The residual the noise explains: |b - T sigma|^2 ~ (M - dof) mean(c).
   const double expected = std::max(1e-300, (double(M) - r.fit.dof) * c.mean());
   double res2 = 0;
   for (long i = 0; i < M; ++i) res2 += std::norm(r.measured_pa[size_t(i)] - r.fitted_pa[size_t(i)]);
-  u.noise_scale = std::max(1.0, std::sqrt(res2 / expected));
-  const Eigen::VectorXd sd = c.cwiseSqrt() * u.noise_scale;
-  const Eigen::MatrixXcd R = resolvent(m.transfer, r.fit.lambda);
-  Eigen::MatrixXcd Pt = transfer(m.problem, targets, m.wavenumber, o.quadrature_tolerance);
-  const Eigen::MatrixXcd Gp = Pt * R, Gv = m.velocity * R;
-  const Eigen::VectorXcd pt = Pt * r.density;
-  for (long t = 0; t < Gp.rows(); ++t)
-    u.pressure_std_pa.push_back((Gp.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
-  for (long t = 0; t < Gv.rows(); ++t)
-    u.velocity_std_m_s.push_back((Gv.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  noise_scale = std::max(1.0, std::sqrt(res2 / expected));
+  return c.cwiseSqrt() * noise_scale;
+}
+
+/// One quantity's band in the basis of the SVD (column-scaled T D^-1 = U S V^H):
+/// X maps the scaled SVD coefficients to the quantity (X = Q D^-1 V, Q the
+/// quantity's operator on the density), so with beta = U^H delta_b the
+/// noise is X diag(f / s) beta, the noise in the plug-in bias estimate X
+/// diag((f - 1) f / s) beta, and the bias Q (R T - I) sigma.
+struct BandTerms {
+  Eigen::MatrixXcd X;
+  Eigen::VectorXcd bias, value;
+  double noise_b2 = 0;
+  std::vector<double> rel;
+};
+
+void debias(BandTerms& t) {
+  const double n2 = t.bias.squaredNorm();
+  t.bias *= n2 > 0 ? std::sqrt(std::max(0.0, n2 - t.noise_b2) / n2) : 0.0;
+}
+
+/// Per row of G = X diag(g) U^H: |G_t,:| weighted by the data's sigma.
+std::vector<double> row_std(const Eigen::MatrixXcd& X, const Eigen::VectorXd& g, const Eigen::MatrixXcd& U,
+                            const Eigen::VectorXd& sd) {
+  const Eigen::MatrixXcd G = X * g.asDiagonal() * U.adjoint();
+  std::vector<double> out;
+  for (long t = 0; t < G.rows(); ++t) out.push_back((G.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
+  return out;
+}
+
+}  // namespace
+
+std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyResult& r,
+                                                               const std::vector<std::vector<Vec3>>& target_sets,
+                                                               const MeasurementNoise& noise,
+                                                               const HolographyOptions& o, int draws, Rng& rng) {
+  const HolographyModel& m = *r.model;
+  const TikhonovSvd& svd = m.svd;
+  const long M = long(m.points_m.size()), k = svd.s.size();
+  double noise_scale = 1;
+  const Eigen::VectorXd sd = data_sigma(r, noise, o, noise_scale);
+  // Filter factors at the fit's lambda (as solve_tikhonov): g = f / s, and
+  // (f - 1) g for the bias estimate's noise, (R T - I) R.
+  const double s1 = k > 0 ? svd.s(0) : 0.0, mu = r.fit.lambda * s1 * r.fit.lambda * s1;
+  Eigen::VectorXd f(k), g(k), gb(k);
+  for (long i = 0; i < k; ++i) {
+    const double si = svd.s(i);
+    f(i) = mu > 0 ? si * si / (si * si + mu) : (si > 1e-14 * s1 ? 1.0 : 0.0);
+    g(i) = si > 0 ? f(i) / si : 0.0;
+    gb(i) = (f(i) - 1.0) * g(i);
+  }
   // The regularisation's bias: E[sigma^] = R T sigma, so it is
-  // (R T - I) sigma. Its plug-in estimate at sigma^ carries noise,
-  // (R T - I) R delta_b, whose mean square is subtracted (an unbiased
-  // estimate of the squared bias); the bias vector is scaled to that norm.
-  const Eigen::VectorXcd bias = R * (m.transfer * r.density) - r.density;
-  const Eigen::MatrixXcd Kb = R * (m.transfer * R) - R;  // (R T - I) R
-  const Eigen::MatrixXcd Gpb = Pt * Kb, Gvb = m.velocity * Kb;
-  Eigen::VectorXcd bp = Pt * bias, bv = m.velocity * bias;
+  // (R T - I) sigma = D^-1 V diag(f) V^H D sigma - sigma. Its plug-in
+  // estimate at sigma^ carries noise, (R T - I) R delta_b, whose mean square
+  // is subtracted (an unbiased estimate of the squared bias); the bias
+  // vector is scaled to that norm.
+  const Eigen::VectorXcd y = svd.scale.cast<cd>().cwiseProduct(r.density);
+  const Eigen::VectorXcd bias =
+      (svd.V * f.cast<cd>().cwiseProduct(svd.V.adjoint() * y)).cwiseQuotient(svd.scale.cast<cd>()) - r.density;
+  const Eigen::MatrixXcd DV = svd.scale.cwiseInverse().asDiagonal() * svd.V;
+  // Terms: the velocity first, then each target set's pressure.
+  std::vector<BandTerms> terms(1 + target_sets.size());
+  terms[0].X = m.velocity * DV;
+  terms[0].bias = m.velocity * bias;
+  terms[0].value = Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
+  for (size_t s = 0; s < target_sets.size(); ++s) {
+    const Eigen::MatrixXcd Pt = transfer(m.problem, target_sets[s], m.wavenumber, o.quadrature_tolerance);
+    BandTerms& t = terms[s + 1];
+    t.X = Pt * DV;
+    t.bias = Pt * bias;
+    t.value = Pt * r.density;
+  }
   std::normal_distribution<double> N(0.0, std::sqrt(0.5));
-  std::vector<Eigen::VectorXcd> dbs;
-  double noise_bp2 = 0, noise_bv2 = 0;
+  std::vector<Eigen::VectorXcd> betas;
   for (int d = 0; d < draws; ++d) {
     Eigen::VectorXcd db(M);
     for (long i = 0; i < M; ++i) db(i) = sd(i) * cd(N(rng), N(rng));
-    noise_bp2 += (Gpb * db).squaredNorm() / draws;
-    noise_bv2 += (Gvb * db).squaredNorm() / draws;
-    dbs.push_back(std::move(db));
+    Eigen::VectorXcd beta = svd.U.adjoint() * db;
+    for (BandTerms& t : terms) t.noise_b2 += (t.X * gb.cast<cd>().cwiseProduct(beta)).squaredNorm() / draws;
+    betas.push_back(std::move(beta));
   }
-  auto debias = [](Eigen::VectorXcd& b, double noise2) {
-    const double n2 = b.squaredNorm();
-    b *= n2 > 0 ? std::sqrt(std::max(0.0, n2 - noise2) / n2) : 0.0;
-  };
-  debias(bp, noise_bp2);
-  debias(bv, noise_bv2);
-  std::vector<double> ep, ev;
-  const Eigen::VectorXcd v =
-      Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
-  for (const auto& db : dbs) {
-    ep.push_back((bp + Gp * db).norm() / std::max(1e-300, pt.norm()));
-    ev.push_back((bv + Gv * db).norm() / std::max(1e-300, v.norm()));
+  for (BandTerms& t : terms) {
+    debias(t);
+    for (const auto& beta : betas)
+      t.rel.push_back((t.bias + t.X * g.cast<cd>().cwiseProduct(beta)).norm() / std::max(1e-300, t.value.norm()));
   }
-  u.pressure_rel_median = quantile(ep, 0.5);
-  u.pressure_rel_p90 = quantile(ep, 0.9);
-  u.velocity_rel_median = quantile(ev, 0.5);
-  u.velocity_rel_p90 = quantile(ev, 0.9);
-  return u;
+  HolographyUncertainty base;
+  base.noise_scale = noise_scale;
+  base.velocity_std_m_s = row_std(terms[0].X, g, svd.U, sd);
+  base.velocity_rel_median = quantile(terms[0].rel, 0.5);
+  base.velocity_rel_p90 = quantile(terms[0].rel, 0.9);
+  std::vector<HolographyUncertainty> out(target_sets.size(), base);
+  for (size_t s = 0; s < target_sets.size(); ++s) {
+    out[s].pressure_std_pa = row_std(terms[s + 1].X, g, svd.U, sd);
+    out[s].pressure_rel_median = quantile(terms[s + 1].rel, 0.5);
+    out[s].pressure_rel_p90 = quantile(terms[s + 1].rel, 0.9);
+  }
+  return out;
+}
+
+HolographyUncertainty holography_uncertainty(const HolographyResult& r, const std::vector<Vec3>& targets,
+                                             const MeasurementNoise& noise, const HolographyOptions& o, int draws,
+                                             Rng& rng) {
+  return holography_uncertainty_sets(r, {targets}, noise, o, draws, rng).front();
 }
 
 }  // namespace metrobot::acoustics

@@ -57,18 +57,33 @@ std::string to_string(const Regularisation& r) {
   return "?";
 }
 
+TikhonovSvd tikhonov_svd(const Eigen::MatrixXcd& A) {
+  TikhonovSvd t;
+  const Eigen::Index n = A.cols();
+  t.scale.resize(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double s = A.col(j).norm();
+    t.scale(j) = s > 0 && std::isfinite(s) ? s : 1.0;
+  }
+  const Eigen::MatrixXcd As = A * t.scale.cwiseInverse().asDiagonal();
+  Eigen::BDCSVD<Eigen::MatrixXcd> svd(As, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  t.s = svd.singularValues();
+  t.U = svd.matrixU();
+  t.V = svd.matrixV();
+  return t;
+}
+
 TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b, const Regularisation& reg) {
+  return solve_tikhonov(tikhonov_svd(A), A, b, reg);
+}
+
+TikhonovResult solve_tikhonov(const TikhonovSvd& svd, const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b,
+                              const Regularisation& reg) {
   TikhonovResult out;
   const Eigen::Index M = A.rows(), n = A.cols();
   out.underdetermined = n > M;
-  Eigen::VectorXd scale(n);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double s = A.col(j).norm();
-    scale(j) = s > 0 && std::isfinite(s) ? s : 1.0;
-  }
-  const Eigen::MatrixXcd As = A * scale.cwiseInverse().asDiagonal();
-  Eigen::BDCSVD<Eigen::MatrixXcd> svd(As, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd s = svd.singularValues();
+  const Eigen::VectorXd& scale = svd.scale;
+  const Eigen::VectorXd& s = svd.s;
   const Eigen::Index r = s.size();
   const double s1 = r > 0 ? s(0) : 0.0;
   if (!(s1 > 0)) {
@@ -76,8 +91,8 @@ TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd&
     out.residual_rel = 1;
     return out;
   }
-  const Eigen::VectorXcd beta = svd.matrixU().adjoint() * b;
-  const double perp2 = (b - svd.matrixU() * beta).squaredNorm();
+  const Eigen::VectorXcd beta = svd.U.adjoint() * b;
+  const double perp2 = (b - svd.U * beta).squaredNorm();
   const double smin_keep = 1e-14 * s1;
   double smin = s1;
   for (Eigen::Index i = 0; i < r; ++i)
@@ -166,7 +181,7 @@ TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd&
   filters(lambda, f);
   Eigen::VectorXcd w(r);
   for (Eigen::Index i = 0; i < r; ++i) w(i) = s(i) > 0 ? beta(i) * (f(i) / s(i)) : cd(0);
-  const Eigen::VectorXcd y = svd.matrixV() * w;
+  const Eigen::VectorXcd y = svd.V * w;
   out.x = y.cwiseQuotient(scale.cast<cd>());
   double res2, xn2, dof;
   stats(lambda, res2, xn2, dof);

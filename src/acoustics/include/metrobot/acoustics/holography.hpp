@@ -50,6 +50,7 @@ struct HolographyModel {
   std::vector<Vec3> points_m;  ///< measurement points
   Eigen::MatrixXcd transfer;   ///< T: pressures at the points from the density
   Eigen::MatrixXcd velocity;   ///< W: outward normal velocity at the collocation points from the density
+  TikhonovSvd svd;             ///< of T (column-scaled), for the solves and the band
   double time_s = 0;
 };
 
@@ -99,6 +100,13 @@ struct HolographyUncertainty {
 HolographyUncertainty holography_uncertainty(const HolographyResult& result, const std::vector<Vec3>& targets_m,
                                              const MeasurementNoise& noise, const HolographyOptions& options, int draws,
                                              Rng& rng);
+/// The same for several target sets at once (the resolvent, the data's
+/// covariance and the draws shared): one result per set, whose velocity
+/// figures are the same in all.
+std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyResult& result,
+                                                               const std::vector<std::vector<Vec3>>& target_sets,
+                                                               const MeasurementNoise& noise,
+                                                               const HolographyOptions& options, int draws, Rng& rng);
 
 /// Model and solve in one call.
 HolographyResult holography_fit(const TriMesh& object_surface, const std::vector<Vec3>& points_m,

@@ -90,6 +90,17 @@ struct TikhonovResult {
   bool underdetermined = false;  ///< more unknowns than data
 };
 TikhonovResult solve_tikhonov(const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b, const Regularisation& reg);
+/// The column-scaled thin SVD the solve works on, A D^-1 = U diag(s) V^H
+/// (D = diag(scale), the column norms): it does not depend on the data, so
+/// a caller solving for many data sets with one matrix builds it once.
+struct TikhonovSvd {
+  Eigen::VectorXd scale, s;
+  Eigen::MatrixXcd U, V;
+};
+TikhonovSvd tikhonov_svd(const Eigen::MatrixXcd& A);
+/// solve_tikhonov(A, b, reg) with `svd` = tikhonov_svd(A) (the same numbers).
+TikhonovResult solve_tikhonov(const TikhonovSvd& svd, const Eigen::MatrixXcd& A, const Eigen::VectorXcd& b,
+                              const Regularisation& reg);
 
 /// Spherical Hankel function of the second kind h_n^(2)(x) = j_n(x) - i y_n(x), x > 0.
 cd sph_hankel2(int n, double x);
