@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "metrobot/acoustics/mesh.hpp"
 #include "metrobot/acoustics/sources.hpp"
 
@@ -35,5 +37,26 @@ struct SurfaceField {
 std::vector<cd> kirchhoff_helmholtz(const TriMesh& surface, const SurfaceField& data, double frequency_hz,
                                     const Medium& medium, const std::vector<Vec3>& targets_m,
                                     const std::string& source = "measurement surface");
+
+/// The integral as a linear map of the data: P(targets) = from_pressure *
+/// pressure + from_velocity * normal_velocity (for uncertainty propagation
+/// and many data sets on one surface). Same checks as kirchhoff_helmholtz.
+struct KirchhoffOperator {
+  ElementKind kind = ElementKind::P0;
+  Eigen::MatrixXcd from_pressure;  ///< targets x data points: int dG/dn_y phi
+  Eigen::MatrixXcd from_velocity;  ///< targets x data points: i w rho int G phi
+  std::vector<cd> apply(const SurfaceField& data) const;
+};
+KirchhoffOperator kirchhoff_operator(const TriMesh& surface, ElementKind kind, double frequency_hz,
+                                     const Medium& medium, const std::vector<Vec3>& targets_m,
+                                     const std::string& source = "measurement surface");
+
+/// PU readings at measurement_points(surface, kind) (given in that order,
+/// each point's `element` says where it goes) as surface data: P as read and
+/// the outward normal velocity V_n = -u, u the velocity along the probe's
+/// axis (the inward normal). InputError (naming `source`) on mismatched sizes.
+SurfaceField pu_surface_field(const std::vector<MeasurementPoint>& points, ElementKind kind,
+                              const std::vector<cd>& pressure_pa, const std::vector<cd>& axial_velocity_m_s,
+                              const std::string& source = "PU data");
 
 }  // namespace metrobot::acoustics
