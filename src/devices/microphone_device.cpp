@@ -51,6 +51,7 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     const Vec3 placed =
         o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).translation()) : commanded;
     const Vec3 actual = perturb_positions({placed}, o_.microphone.sigma_position_m, rng)[0];
+    if (o_.probe == ProbeKind::Pu) return measure_pu(req, commanded, actual, rng);
     std::vector<PressureSample> rows;
     for (double f : o_.frequencies_hz) {
       const cd p = pressure(sources_, actual, f, o_.medium);
@@ -74,6 +75,45 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     r.status = exec::MeasureStatus::Ok;
     r.files.push_back({file, sha256_hex(content)});
     r.metadata = {{"frequencies", rows.size()}, {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)}};
+    return r;
+  }
+
+  /// probe: pu. The velocity along the axis the probe really has (the true
+  /// arm's tool z axis), the file records the commanded position and axis.
+  exec::MeasurementReply measure_pu(const exec::MeasurementRequest& req, const Vec3& commanded, const Vec3& actual,
+                                    Rng& rng) {
+    exec::MeasurementReply r;
+    const Vec3 axis = req.T_base_tool.linear().col(2).normalized();
+    const Vec3 true_axis =
+        o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).linear().col(2).normalized()) : axis;
+    PuProbeOptions po;
+    po.microphone = o_.microphone;
+    po.sigma_velocity = o_.sigma_velocity;
+    std::vector<PuSample> rows;
+    for (double f : o_.frequencies_hz) {
+      const PuReading u = pu_probe_reading(sources_, actual, true_axis, f, o_.medium, po, rng);
+      if (!std::isfinite(std::abs(u.pressure_pa)) || !std::isfinite(std::abs(u.velocity_m_s))) {
+        r.status = exec::MeasureStatus::Failed;
+        r.message = fmt::format("the probe at ({:.4f}, {:.4f}, {:.4f}) m is inside or on a source", actual.x(),
+                                actual.y(), actual.z());
+        return r;
+      }
+      rows.push_back({commanded, axis, f, u.pressure_pa, u.velocity_m_s});
+    }
+    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
+    const std::string content = format_pu_csv(rows);
+    try {
+      write_file_atomic((fs::path(req.data_dir) / file).string(), content);
+    } catch (const std::exception& e) {
+      r.status = exec::MeasureStatus::Failed;
+      r.message = e.what();
+      return r;
+    }
+    r.status = exec::MeasureStatus::Ok;
+    r.files.push_back({file, sha256_hex(content)});
+    r.metadata = {{"frequencies", rows.size()},
+                  {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)},
+                  {"probe", "pu"}};
     return r;
   }
 
@@ -120,10 +160,18 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
       if (!v.is_number_integer() || v.get<long>() < 0)
         throw InputError(src, 0, "device.seed", "must be a non-negative integer", v.dump());
       o.seed = v.get<unsigned long>();
+    } else if (k == "probe") {
+      try {
+        o.probe = parse_probe_kind(get_string(v, k, src), "device.probe");
+      } catch (const InputError& e) {
+        throw InputError(src, 0, e.field(), e.message(), e.value());
+      }
+    } else if (k == "sigma_velocity") {
+      o.sigma_velocity = get_number(v, k, src);
     } else {
       throw InputError(src, 0, "device." + k,
                        "unknown key for a microphone (source, frequencies, sigma_position, sigma_measure, biased, "
-                       "sound_speed, density, settle_time_s, measure_time_s, seed)");
+                       "sound_speed, density, settle_time_s, measure_time_s, seed, probe, sigma_velocity)");
     }
   }
   if (!have_source) throw InputError(src, 0, "device.source", "a microphone campaign needs a source spec");
@@ -143,21 +191,28 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
       f = "device.density";
     throw InputError(src, 0, f, e.message(), e.value());
   }
+  if (!(std::isfinite(o.sigma_velocity) && o.sigma_velocity >= 0))
+    throw InputError(src, 0, "device.sigma_velocity", "must be >= 0 (relative, 0.01 = 1 %)");
   if (o.settle_time_s < 0) throw InputError(src, 0, "device.settle_time_s", "must be >= 0");
   if (o.measure_time_s < 0) throw InputError(src, 0, "device.measure_time_s", "must be >= 0");
   return o;
 }
 
 json MicrophoneDeviceOptions::to_json() const {
-  return {{"type", "microphone"},
-          {"source", source},
-          {"frequencies_hz", frequencies_hz},
-          {"sigma_position_m", microphone.sigma_position_m},
-          {"sigma_measure", microphone.sigma_measure},
-          {"biased", microphone.biased},
-          {"sound_speed_m_s", medium.sound_speed_m_s},
-          {"density_kg_m3", medium.density_kg_m3},
-          {"seed", seed}};
+  json j = {{"type", "microphone"},
+            {"source", source},
+            {"frequencies_hz", frequencies_hz},
+            {"sigma_position_m", microphone.sigma_position_m},
+            {"sigma_measure", microphone.sigma_measure},
+            {"biased", microphone.biased},
+            {"sound_speed_m_s", medium.sound_speed_m_s},
+            {"density_kg_m3", medium.density_kg_m3},
+            {"seed", seed}};
+  if (probe == ProbeKind::Pu) {  // only then: a pressure campaign's record is unchanged
+    j["probe"] = to_string(probe);
+    j["sigma_velocity"] = sigma_velocity;
+  }
+  return j;
 }
 
 std::unique_ptr<exec::MeasurementDevice> make_microphone_device(const MicrophoneDeviceOptions& o) {

@@ -10,13 +10,18 @@
 //     sound_speed: 343.0  density: 1.2
 //     settle_time_s: 0.2  measure_time_s: 0.5   # simulated s (scaled by driver.time_scale)
 //     seed: 4
+//     probe: pressure                  # or pu: a pressure-velocity probe (pu_probe.hpp)
+//     sigma_velocity: 0.0              # pu: relative noise on the velocity (unbiased)
 // It writes data/wp_NNNNN.csv per waypoint: rows x,y,z,frequency,re,im at the
 // commanded point (the pose the robot reached), pressure at the actual
 // (perturbed) microphone position, p(t) = Re{P e^{+i w t}} (acoustics'
 // convention). With an ArmTruth (a campaign's robot.true_urdf) the microphone
 // stands where the true arm puts the tool link; the rows still say where the
 // software believes it is. Its random draws depend only on (seed, waypoint),
-// so a resumed or retried waypoint reads the same.
+// so a resumed or retried waypoint reads the same. With `probe: pu` the file
+// is pu_probe.hpp's (the same first six columns, then the probe axis, the
+// commanded tool z axis, and the particle velocity along the axis the
+// probe really has), so every pressure reader still reads it.
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "metrobot/acoustics/microphone.hpp"
+#include "metrobot/acoustics/pu_probe.hpp"
 #include "metrobot/acoustics/sources.hpp"
 #include "metrobot/devices/arm_truth.hpp"
 #include "metrobot/execution/device.hpp"
@@ -37,6 +43,8 @@ struct MicrophoneDeviceOptions {
   acoustics::Medium medium;
   double settle_time_s = 0.2, measure_time_s = 0.5, time_scale = 1.0;
   unsigned long seed = 4;
+  acoustics::ProbeKind probe = acoustics::ProbeKind::Pressure;
+  double sigma_velocity = 0.0;  ///< pu: relative, unbiased
   /// Simulation truth (the robot that really moves); not part of to_json():
   /// the campaign's robot section records it.
   ArmTruth arm;
