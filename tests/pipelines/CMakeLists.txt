@@ -1,3 +1,4 @@
 # The pipelines module's own tests: they link metrobot::pipelines only.
 file(GLOB TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-metrobot_test(test_pipelines MODULE metrobot::pipelines LABEL unit SOURCES ${TEST_SOURCES})
+metrobot_test(test_pipelines MODULE metrobot::pipelines LABEL unit SOURCES ${TEST_SOURCES}
+  SLOW CharacterizeAcoustics.TrueGeometryPuProbeMeetsTheBounds CharacterizeAcoustics.PerturbedBelievedMeshPressureProbe)
