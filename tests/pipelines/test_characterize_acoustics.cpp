@@ -56,9 +56,11 @@ void print(const char* what, const CharacterizeAcousticsResult& r) {
 /// true mesh, 1.91 perturbed), whatever lambda (GCV, L-curve, fixed 3e-3
 /// and 1e-2 all give 1.7-1.9) while the field is right: 2 kHz is next to
 /// the box's interior Dirichlet eigenfrequency (2,1,1) (1.98 kHz for the
-/// sharp 25 x 20 x 15 cm box), where the single layer is not unique. Open
-/// work (a combined-layer holography); the velocity at 500 Hz and 1 kHz is
-/// bounded here.
+/// sharp 25 x 20 x 15 cm box), where the single layer is not unique (on
+/// the true mesh: 1.5 kHz 0.24 near (1,1,1) at 1.58 kHz, 1.8 kHz 0.125
+/// between modes, 2.2 kHz 1.38 next to (1,2,1) at 2.17 kHz). Open work (a
+/// combined-layer holography); the velocity at 500 Hz and 1 kHz is bounded
+/// here.
 void expect_done_when(const CharacterizeAcousticsResult& r, const char* what) {
   for (const auto& f : r.frequencies) {
     EXPECT_LT(f.holography_error.far, 1e-2) << what << " " << f.frequency_hz;
