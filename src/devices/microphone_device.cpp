@@ -46,6 +46,7 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     const Vec3 placed =
         o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).translation()) : commanded;
     const Vec3 actual = perturb_positions({placed}, o_.microphone.sigma_position_m, rng)[0];
+    if (o_.probe == ProbeKind::Pu) return measure_pu(req, commanded, actual, rng);
     std::vector<PressureSample> rows;
     for (double f : o_.frequencies_hz) {
       const cd p = pressure(sources_, actual, f, o_.medium);
@@ -69,6 +70,45 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     r.status = exec::MeasureStatus::Ok;
     r.files.push_back({file, sha256_hex(content)});
     r.metadata = {{"frequencies", rows.size()}, {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)}};
+    return r;
+  }
+
+  /// probe: pu. The velocity along the axis the probe really has (the true
+  /// arm's tool z axis), the file records the commanded position and axis.
+  exec::MeasurementReply measure_pu(const exec::MeasurementRequest& req, const Vec3& commanded, const Vec3& actual,
+                                    Rng& rng) {
+    exec::MeasurementReply r;
+    const Vec3 axis = req.T_base_tool.linear().col(2).normalized();
+    const Vec3 true_axis =
+        o_.arm.true_mount && req.q.size() > 0 ? Vec3(o_.arm.true_mount(req.q).linear().col(2).normalized()) : axis;
+    PuProbeOptions po;
+    po.microphone = o_.microphone;
+    po.sigma_velocity = o_.sigma_velocity;
+    std::vector<PuSample> rows;
+    for (double f : o_.frequencies_hz) {
+      const PuReading u = pu_probe_reading(sources_, actual, true_axis, f, o_.medium, po, rng);
+      if (!std::isfinite(std::abs(u.pressure_pa)) || !std::isfinite(std::abs(u.velocity_m_s))) {
+        r.status = exec::MeasureStatus::Failed;
+        r.message = fmt::format("the probe at ({:.4f}, {:.4f}, {:.4f}) m is inside or on a source", actual.x(),
+                                actual.y(), actual.z());
+        return r;
+      }
+      rows.push_back({commanded, axis, f, u.pressure_pa, u.velocity_m_s});
+    }
+    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
+    const std::string content = format_pu_csv(rows);
+    try {
+      write_file_atomic((fs::path(req.data_dir) / file).string(), content);
+    } catch (const std::exception& e) {
+      r.status = exec::MeasureStatus::Failed;
+      r.message = e.what();
+      return r;
+    }
+    r.status = exec::MeasureStatus::Ok;
+    r.files.push_back({file, sha256_hex(content)});
+    r.metadata = {{"frequencies", rows.size()},
+                  {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)},
+                  {"probe", "pu"}};
     return r;
   }
 
@@ -98,6 +138,10 @@ void MicrophoneDeviceOptions::serialize(A& a) {
   a("settle_time_s", settle_time_s, "simulated s (scaled by driver.time_scale), >= 0");
   a("measure_time_s", measure_time_s, "simulated s (scaled by driver.time_scale), >= 0");
   a("seed", seed, "seed of the noise draws (with the waypoint)");
+  std::string probe_text = to_string(probe);
+  a("probe", probe_text, "pressure or pu (pressure and the particle velocity along the probe axis)");
+  probe = parse_probe_kind(probe_text, "device.probe");
+  a("sigma_velocity", sigma_velocity, "pu: relative, unbiased noise on the velocity");
 }
 
 MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const std::string& src) {
@@ -121,6 +165,8 @@ MicrophoneDeviceOptions MicrophoneDeviceOptions::from_json(const json& j, const 
       f = "device.density";
     throw InputError(src, 0, f, e.message(), e.value());
   }
+  if (!(std::isfinite(o.sigma_velocity) && o.sigma_velocity >= 0))
+    throw InputError(src, 0, "device.sigma_velocity", "must be >= 0 (relative, 0.01 = 1 %)");
   if (o.settle_time_s < 0) throw InputError(src, 0, "device.settle_time_s", "must be >= 0");
   if (o.measure_time_s < 0) throw InputError(src, 0, "device.measure_time_s", "must be >= 0");
   return o;
