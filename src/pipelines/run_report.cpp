@@ -185,7 +185,8 @@ std::string run_scan_html(const ScanRunSummary& sr, const ScanRunSummary* nomina
       "registered ({}) and fused (TSDF) into a mesh in the robot frame, {:.1f} s in all.",
       sc.camera, scan_what(sc), sc.count, to_string(sc.trajectory), sc.radius_m,
       sr.calibration ? sr.calibration->poses : 0,
-      sc.handeye_method == "refined" ? std::string("closed form, then Ceres refinement") : sc.handeye_method,
+      sc.handeye_method == handeye::Method::Refined ? std::string("closed form, then Ceres refinement")
+                                                    : std::string(handeye::to_string(sc.handeye_method)),
       1e3 * he_before.translation_m, 1e3 * he_before.rotation_rad, 1e3 * he_after.translation_m,
       1e3 * he_after.rotation_rad,
       sc.reconstruction.registration.method == scan::RegistrationMethod::PoseGraph

@@ -135,7 +135,6 @@ void ScanRunConfig::validate() const {
     bad("robot.sigma_rotation_rad", "must be >= 0 rad (per axis at the flange)", robot_sigma_rotation_rad);
   if (!(model_error_m == -1 || (model_error_m >= 0 && std::isfinite(model_error_m))))
     bad("robot.model_error_m", "must be >= 0 m (or -1: from calibration.json, else a nominal model's)", model_error_m);
-  handeye::method_from_string(handeye_method, "handeye.method");  // InputError with did-you-mean
   if (evaluation_samples < 1000) bad("evaluation.samples", "must be >= 1000", evaluation_samples);
   reconstruction.validate();
 }
@@ -157,7 +156,7 @@ json ScanRunConfig::to_json() const {
             {"error_translation_m", handeye_error_translation_m},
             {"error_rotation_rad", handeye_error_rotation_rad},
             {"calibrate", calibrate},
-            {"method", handeye_method},
+            {"method", handeye::to_string(handeye_method)},
             {"calibration_azimuths", calibration_azimuths},
             {"calibration_latitudes", calibration_latitudes_rad},
             {"calibration_rolls", calibration_rolls_rad},

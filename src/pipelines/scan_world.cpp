@@ -143,7 +143,7 @@ HandEyeStage calibrate_hand_eye(const ScanRunConfig& cfg, const ScanWorld& world
     measured = handeye::simulate_half_sphere(so, rng_cal).measured;
   }
   handeye::SolveOptions sol;
-  sol.method = handeye::method_from_string(cfg.handeye_method, "handeye.method");
+  sol.method = cfg.handeye_method;
   sol.noise = so.noise;  // the same model the poses were drawn with (robot noise: robot.sigma_*)
   const handeye::HandEyeResult he = handeye::solve_hand_eye(measured, sol);
   s.X_used = he.X;

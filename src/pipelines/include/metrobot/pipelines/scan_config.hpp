@@ -13,6 +13,7 @@
 
 #include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/handeye/handeye.hpp"
 #include "metrobot/scan/reconstruct.hpp"
 
 namespace metrobot::pipelines {
@@ -52,7 +53,7 @@ struct ScanRunConfig {
   Vec3 handeye_xyz = Vec3(0.035, -0.02, 0.06), handeye_rpy = Vec3(0.05, -0.08, 1.6);  ///< truth
   double handeye_error_translation_m = 0.002, handeye_error_rotation_rad = 0.0045;
   bool calibrate = true;
-  std::string handeye_method = "refined";
+  handeye::Method handeye_method = handeye::Method::Refined;
   // Calibration poses: azimuths x latitudes x rolls stations on a half-sphere
   // around a target. Default: the 24 stations (latitudes pi/3, pi/4,
   // pi/6, 8 azimuths), each at three rolls 120 deg apart = 72 poses
@@ -119,7 +120,8 @@ struct ScanRunConfig {
       a("error_translation_m", handeye_error_translation_m, "error of the initial guess (m)");
       a("error_rotation_rad", handeye_error_rotation_rad, "error of the initial guess (rad)");
       a("calibrate", calibrate, "calibrate the hand-eye transform on the robot first");
-      a("method", handeye_method, "refined, park, daniilidis or shah");
+      named(a, "method", handeye_method, &handeye::method_from_string, "handeye.method",
+            "refined, park, daniilidis or shah");
       a("calibration_azimuths", calibration_azimuths, "stations per latitude");
       a("calibration_latitudes", calibration_latitudes_rad, "station latitudes (rad)");
       a("calibration_rolls", calibration_rolls_rad, "camera rolls about the optical axis at every station (rad)");
