@@ -58,19 +58,9 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
       }
       rows.push_back({commanded, f, add_measurement_noise(p, o_.microphone, rng)});
     }
-    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
-    const std::string content = format_measurements_csv(rows);
-    try {
-      write_file_atomic((fs::path(req.data_dir) / file).string(), content);
-    } catch (const std::exception& e) {
-      r.status = exec::MeasureStatus::Failed;
-      r.message = e.what();
-      return r;
-    }
-    r.status = exec::MeasureStatus::Ok;
-    r.files.push_back({file, sha256_hex(content)});
-    r.metadata = {{"frequencies", rows.size()}, {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)}};
-    return r;
+    return written(
+        req, format_measurements_csv(rows),
+        {{"frequencies", rows.size()}, {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)}});
   }
 
   /// probe: pu. The velocity along the axis the probe really has (the true
@@ -95,8 +85,18 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
       }
       rows.push_back({commanded, axis, f, u.pressure_pa, u.velocity_m_s});
     }
+    return written(req, format_pu_csv(rows),
+                   {{"frequencies", rows.size()},
+                    {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)},
+                    {"probe", "pu"}});
+  }
+
+  /// The waypoint's file wp_NNNNN.csv written atomically into the data
+  /// folder: an Ok reply listing it with its hash, or Failed saying why.
+  static exec::MeasurementReply written(const exec::MeasurementRequest& req, const std::string& content,
+                                        json metadata) {
+    exec::MeasurementReply r;
     const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
-    const std::string content = format_pu_csv(rows);
     try {
       write_file_atomic((fs::path(req.data_dir) / file).string(), content);
     } catch (const std::exception& e) {
@@ -106,9 +106,7 @@ class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public U
     }
     r.status = exec::MeasureStatus::Ok;
     r.files.push_back({file, sha256_hex(content)});
-    r.metadata = {{"frequencies", rows.size()},
-                  {"max_abs_pa", std::abs(rows.empty() ? cd(0) : rows[0].pressure_pa)},
-                  {"probe", "pu"}};
+    r.metadata = std::move(metadata);
     return r;
   }
 
