@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config_doc.hpp"
 #include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/jobs/run_job.hpp"
@@ -17,27 +18,7 @@ namespace {
 
 const std::string kSrc = METROBOT_SOURCE_DIR;
 
-std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-// The rows `| \`key\` | meaning | default |` of one section of docs/CONFIG.md.
-std::map<std::string, std::string> documented_rows(const std::string& heading) {
-  const std::string doc = slurp(kSrc + "/docs/CONFIG.md");
-  const size_t a = doc.find(heading);
-  EXPECT_NE(a, std::string::npos) << heading;
-  const size_t b = doc.find("\n## ", a + 1);
-  std::istringstream sec(doc.substr(a, b == std::string::npos ? std::string::npos : b - a));
-  std::map<std::string, std::string> rows;
-  const std::regex row(R"(^\| `([a-z0-9_.]+)` \|.*\| ([^|]*) \|\s*$)");
-  std::smatch m;
-  for (std::string line; std::getline(sec, line);)
-    if (std::regex_match(line, m, row)) rows[m[1]] = m[2];
-  return rows;
-}
+using testutil::documented_rows;
 
 std::string strip_quotes(std::string s) {
   s.erase(std::remove(s.begin(), s.end(), '`'), s.end());

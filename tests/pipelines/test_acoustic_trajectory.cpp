@@ -8,6 +8,7 @@
 #include <regex>
 #include <sstream>
 
+#include "config_doc.hpp"
 #include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/pipelines/acoustic_trajectory.hpp"
@@ -18,19 +19,7 @@ namespace {
 using namespace metrobot::acoustics;
 
 TEST(AcousticTrajectoryConfig, EveryKeyIsDocumentedWithTheCodesDefault) {
-  std::ifstream f(std::string(METROBOT_SOURCE_DIR) + "/docs/CONFIG.md");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string doc = ss.str();
-  const size_t a = doc.find("`trajectory: {type: acoustic_mesh}`:");
-  ASSERT_NE(a, std::string::npos);
-  const size_t b = doc.find("\n## ", a);
-  std::istringstream sec(doc.substr(a, b - a));
-  std::map<std::string, std::string> rows;
-  const std::regex row(R"(^\| `([a-z0-9_.]+)` \|.*\| ([^|]*) \|\s*$)");
-  std::smatch m;
-  for (std::string line; std::getline(sec, line);)
-    if (std::regex_match(line, m, row)) rows["trajectory." + m[1].str()] = m[2];
+  const auto rows = testutil::documented_rows("`trajectory: {type: acoustic_mesh}`:", "trajectory.");
   const auto keys = config::list_keys<AcousticMeshTrajectoryConfig>();
   ASSERT_EQ(keys.size(), 6u);
   for (const auto& k : keys) {

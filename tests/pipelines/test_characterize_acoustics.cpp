@@ -65,7 +65,9 @@ void expect_done_when(const CharacterizeAcousticsResult& r, const char* what) {
   for (const auto& f : r.frequencies) {
     EXPECT_LT(f.holography_error.far, 1e-2) << what << " " << f.frequency_hz;
     EXPECT_LT(f.holography_error.near, 6e-2) << what << " " << f.frequency_hz;
-    if (f.frequency_hz < 2000) EXPECT_LT(f.holography_error.velocity, 0.4) << what << " " << f.frequency_hz;
+    if (f.frequency_hz < 2000) {
+      EXPECT_LT(f.holography_error.velocity, 0.4) << what << " " << f.frequency_hz;
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 #include <regex>
 #include <sstream>
 
+#include "config_doc.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/pipelines/characterize_config.hpp"
 #include "metrobot/planning/environment.hpp"
@@ -139,19 +140,7 @@ TEST(CharacterizeConfig, TheDefaultObjectSitsOnTheShippedCellsPost) {
 }
 
 TEST(CharacterizeConfig, EveryKeyIsDocumentedWithTheCodesDefault) {
-  std::ifstream f(std::string(METROBOT_SOURCE_DIR) + "/docs/CONFIG.md");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string doc = ss.str();
-  const size_t a = doc.find("## `characterize CONFIG`");
-  ASSERT_NE(a, std::string::npos);
-  const size_t b = doc.find("\n## ", a + 1);
-  std::istringstream sec(doc.substr(a, b - a));
-  std::map<std::string, std::string> rows;
-  const std::regex row(R"(^\| `([a-z0-9_.]+)` \|.*\| ([^|]*) \|\s*$)");
-  std::smatch m;
-  for (std::string line; std::getline(sec, line);)
-    if (std::regex_match(line, m, row)) rows[m[1]] = m[2];
+  const auto rows = testutil::documented_rows("## `characterize CONFIG`");
   const auto keys = config::list_keys<CharacterizeConfig>();
   ASSERT_EQ(keys.size(), 27u);
   for (const auto& k : keys) {
@@ -159,7 +148,9 @@ TEST(CharacterizeConfig, EveryKeyIsDocumentedWithTheCodesDefault) {
     ASSERT_NE(it, rows.end()) << "`" << k.key << "` is not documented in docs/CONFIG.md";
     std::string documented = it->second;
     documented.erase(std::remove(documented.begin(), documented.end(), '`'), documented.end());
-    if (!k.value.empty() && k.value != "[]") EXPECT_EQ(documented, k.value) << k.key;
+    if (!k.value.empty() && k.value != "[]") {
+      EXPECT_EQ(documented, k.value) << k.key;
+    }
   }
   EXPECT_EQ(rows.size(), keys.size()) << "docs/CONFIG.md documents a key the reader does not accept";
 }

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "config_doc.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/pipelines/scan_config.hpp"
@@ -36,16 +37,7 @@ ScanRunConfig read(const std::string& text) {
 }  // namespace
 
 TEST(ScanRunConfigArchive, EveryKeyIsDocumentedWithTheCodesDefault) {
-  const std::string doc = slurp(kSrc + "/docs/CONFIG.md");
-  const size_t a = doc.find("## `scan run CONFIG`");
-  ASSERT_NE(a, std::string::npos);
-  const size_t b = doc.find("\n## ", a + 1);
-  std::istringstream sec(doc.substr(a, b - a));
-  std::map<std::string, std::string> rows;
-  const std::regex row(R"(^\| `([a-z0-9_.]+)` \|.*\| ([^|]*) \|\s*$)");
-  std::smatch m;
-  for (std::string line; std::getline(sec, line);)
-    if (std::regex_match(line, m, row)) rows[m[1]] = m[2];
+  const auto rows = testutil::documented_rows("## `scan run CONFIG`");
   const auto keys = config::list_keys<ScanRunConfig>();
   ASSERT_EQ(keys.size(), 41u);
   for (const auto& k : keys) {

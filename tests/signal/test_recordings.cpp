@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include "config_doc.hpp"
 #include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/signal/recordings.hpp"
@@ -17,27 +18,7 @@
 using namespace metrobot;
 using namespace metrobot::signal;
 
-namespace {
-
-// The rows `| \`key\` | meaning | default |` of one section of docs/CONFIG.md.
-std::map<std::string, std::string> documented_rows(const std::string& heading) {
-  std::ifstream f(std::string(METROBOT_SOURCE_DIR) + "/docs/CONFIG.md");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string doc = ss.str();
-  const size_t a = doc.find(heading);
-  EXPECT_NE(a, std::string::npos) << heading;
-  const size_t b = doc.find("\n## ", a + 1);
-  std::istringstream sec(doc.substr(a, b == std::string::npos ? std::string::npos : b - a));
-  std::map<std::string, std::string> rows;
-  const std::regex row(R"(^\| `([a-z0-9_.]+)` \|.*\| ([^|]*) \|\s*$)");
-  std::smatch m;
-  for (std::string line; std::getline(sec, line);)
-    if (std::regex_match(line, m, row)) rows[m[1]] = m[2];
-  return rows;
-}
-
-}  // namespace
+using testutil::documented_rows;
 
 TEST(RecordingsConfigArchive, EveryKeyIsDocumentedWithTheCodesDefault) {
   const auto rows = documented_rows("## Recordings configuration (`recordings.yaml`");
