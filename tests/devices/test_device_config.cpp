@@ -86,8 +86,8 @@ TEST(DeviceConfig, EveryTypesEffectiveConfigurationReadsBackToItselfWithEveryKey
        {"connect_timeout_s", "host", "launch_command", "port", "reply_timeout_s", "retries", "retry_backoff_s",
         "settle_time_s", "type"}},
       {"microphone",
-       {"biased", "density", "frequencies", "measure_time_s", "seed", "settle_time_s", "sigma_measure",
-        "sigma_position", "sound_speed", "source", "type"}},
+       {"biased", "density", "frequencies", "measure_time_s", "probe", "seed", "settle_time_s", "sigma_measure",
+        "sigma_position", "sigma_velocity", "sound_speed", "source", "type"}},
       {"depth_camera",
        {"T_tool_camera", "camera", "max_range_m", "measure_time_s", "min_range_m", "noise", "object", "object_pose",
         "object_size_m", "seed", "settle_time_s", "sigma_rotation_rad", "sigma_translation_m", "type"}}};

@@ -50,7 +50,8 @@ TEST(PuDevice, WritesPressureAndAxialVelocity) {
   const auto j = dev::MicrophoneDeviceOptions::from_json(cfg.section, "c.yaml").to_json();
   EXPECT_EQ(j["probe"], "pu");
   cfg.section.erase("probe");
-  EXPECT_FALSE(dev::MicrophoneDeviceOptions::from_json(cfg.section, "c.yaml").to_json().contains("probe"));
+  // Absent, a pressure probe; the effective configuration names it (every key, as every device's does).
+  EXPECT_EQ(dev::MicrophoneDeviceOptions::from_json(cfg.section, "c.yaml").to_json()["probe"], "pressure");
   cfg.section["probe"] = "velocity";
   try {
     dev::MicrophoneDeviceOptions::from_json(cfg.section, "c.yaml");

@@ -93,7 +93,7 @@ TEST(CellConfig, EveryShippedCellReadsWritesAndReadsBackTheSame) {
       EXPECT_EQ(back.objects[i].size, env.objects[i].size);
       EXPECT_EQ(back.objects[i].allowed_base_contact, env.objects[i].allowed_base_contact);
     }
-    EXPECT_TRUE(back.studied.defined);
+    EXPECT_EQ(back.studied.defined, env.studied.defined);  // the characterize cell has none: the object is scanned
     EXPECT_EQ(back.studied.pose.matrix(), env.studied.pose.matrix());
     EXPECT_EQ(back.studied.size, env.studied.size);
   }
