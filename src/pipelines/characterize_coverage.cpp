@@ -163,10 +163,10 @@ std::string CoverageStage::brief_report() const {
 
 namespace {
 
-std::string view(const CoverageStage& st, const std::vector<plan::MeasurementPose>& poses, const TriMesh& object, int a,
-                 int b, const std::string& title) {
+/// The object's vertices and the points by set-up (unreachable ones apart), in coordinates a and b.
+std::vector<report::Series> view(const CoverageStage& st, const std::vector<plan::MeasurementPose>& poses,
+                                 const TriMesh& object, int a, int b) {
   static const char* palette[] = {"#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#17becf", "#8c564b"};
-  const char* axes = "xyz";
   std::vector<report::Series> series;
   report::Series hull{"object (scanned)", {}, {}, "#bbbbbb", true, false};
   for (const Vec3& v : object.vertices_m) {
@@ -194,14 +194,7 @@ std::string view(const CoverageStage& st, const std::vector<plan::MeasurementPos
     un.y.push_back(poses[size_t(i)].T_base_sensor.translation()[b]);
   }
   series.push_back(un);
-  report::ChartOptions co;
-  co.title = title;
-  co.x_label = std::string(1, axes[a]) + " (m, base frame, turntable at 0)";
-  co.y_label = std::string(1, axes[b]) + " (m)";
-  co.y_from_zero = false;
-  co.width = 560;
-  co.height = 460;
-  return report::line_chart(series, co);
+  return series;
 }
 
 }  // namespace
@@ -209,8 +202,8 @@ std::string view(const CoverageStage& st, const std::vector<plan::MeasurementPos
 std::string coverage_svg(const CoverageStage& stage, const std::vector<plan::MeasurementPose>& poses,
                          const TriMesh& object_base) {
   MB_EXPECT(poses.size() == size_t(stage.points), "coverage_svg: one pose per point of the stage");
-  return report::side_by_side(view(stage, poses, object_base, 0, 1, "Top view"),
-                              view(stage, poses, object_base, 0, 2, "Side view"), 560, 460);
+  return report::top_and_side_views([&](int a, int b) { return view(stage, poses, object_base, a, b); },
+                                    "base frame, turntable at 0");
 }
 
 }  // namespace metrobot::pipelines

@@ -128,8 +128,8 @@ std::vector<std::pair<std::vector<double>, std::vector<double>>> outline(const p
   return {{{a0, a1, a1, a0, a0}, {b0, b0, b1, b1, b0}}};
 }
 
-std::string view(const plan::Environment& env, const plan::TrajectoryPlan& tp, int a, int b, const std::string& title) {
-  const char* axes = "xyz";
+/// The cell's outlines and the waypoints by verdict, in coordinates a and b.
+std::vector<report::Series> view(const plan::Environment& env, const plan::TrajectoryPlan& tp, int a, int b) {
   std::vector<report::Series> series;
   for (const auto& o : env.objects)
     for (auto& [xs, ys] : outline(o, a, b)) {
@@ -155,20 +155,13 @@ std::string view(const plan::Environment& env, const plan::TrajectoryPlan& tp, i
     series.push_back(s);
   }
   series.push_back({"robot base", {0.0}, {0.0}, "#000000", true, false});
-  report::ChartOptions co;
-  co.title = title;
-  co.x_label = std::string(1, axes[a]) + " (m, base frame)";
-  co.y_label = std::string(1, axes[b]) + " (m)";
-  co.y_from_zero = false;
-  co.width = 560;
-  co.height = 460;
-  return report::line_chart(series, co);
+  return series;
 }
 
 }  // namespace
 
 std::string reachability_svg(const plan::Environment& env, const plan::TrajectoryPlan& tp) {
-  return report::side_by_side(view(env, tp, 0, 1, "Top view"), view(env, tp, 0, 2, "Side view"), 560, 460);
+  return report::top_and_side_views([&](int a, int b) { return view(env, tp, a, b); }, "base frame");
 }
 
 std::string default_tool_link(const RobotModel& robot) {

@@ -263,4 +263,20 @@ std::string side_by_side(const std::string& left, const std::string& right, int 
       2 * width, height, width, inner(left), inner(right));
 }
 
+std::string top_and_side_views(const std::function<std::vector<Series>(int a, int b)>& series_of,
+                               const std::string& frame, int width, int height) {
+  const char* axes = "xyz";
+  auto chart = [&](int a, int b, const char* title) {
+    ChartOptions co;
+    co.title = title;
+    co.x_label = std::string(1, axes[a]) + " (m, " + frame + ")";
+    co.y_label = std::string(1, axes[b]) + " (m)";
+    co.y_from_zero = false;
+    co.width = width;
+    co.height = height;
+    return line_chart(series_of(a, b), co);
+  };
+  return side_by_side(chart(0, 1, "Top view"), chart(0, 2, "Side view"), width, height);
+}
+
 }  // namespace metrobot::report
