@@ -81,12 +81,12 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   fsync_path(dir.string(), O_RDONLY | O_DIRECTORY);
 }
 
-void ensure_directory(const std::string& path, const std::string& flag) {
+void ensure_directory(const std::string& path, const std::string& field) {
   std::error_code ec;
   if (fs::exists(path, ec) && !fs::is_directory(path, ec))
-    throw InputError("", 0, flag, "exists and is not a directory", path);
+    throw InputError("", 0, field, "exists and is not a directory", path);
   fs::create_directories(path, ec);
-  if (ec) throw InputError("", 0, flag, "cannot create directory: " + ec.message(), path);
+  if (ec) throw InputError("", 0, field, "cannot create directory: " + ec.message(), path);
 }
 
 }  // namespace metrobot

@@ -60,7 +60,7 @@ std::vector<std::string> changed_keys(const json& before, const json& after) {
 json read_campaign_record(const std::string& dir, const StoreOptions& options) {
   const std::string path = campaign_record_path(dir);
   if (!holds_campaign(dir))
-    throw InputError(dir, 0, options.flag,
+    throw InputError(dir, 0, options.field,
                      "holds no campaign (no campaign.json); start one with `metrobot campaign run`");
   json c;
   try {
@@ -91,7 +91,7 @@ namespace {
   throw InputError(file, 0, field,
                    "the campaign definition changed (" +
                        (what.empty() ? std::string("definition hash differs") : what) +
-                       "): restore it, or start a new campaign in another " + options.flag + " directory");
+                       "): restore it, or start a new campaign in another directory");
 }
 
 /// Writes campaign.json for a new campaign (one atomic write: the definition
@@ -100,14 +100,13 @@ void refuse_orphan_journal(const std::string& dir, const StoreOptions& options) 
   if (journal_has_events(dir))
     throw InputError((fs::path(dir) / "journal.jsonl").string(), 0, "campaign.json",
                      "the journal has events but there is no campaign.json (written by an older metrobot, or "
-                     "damaged); use another " +
-                         options.flag + " directory");
+                     "damaged); use another directory");
 }
 
 void start_new(const std::string& dir, OpenedCampaign& o, json record, const json& definition,
                const StoreOptions& options) {
   refuse_orphan_journal(dir, options);
-  ensure_directory(dir, options.flag);
+  ensure_directory(dir, options.field);
   o.record = std::move(record);
   o.record["format"] = options.format;
   o.record["definition"] = definition;
@@ -157,7 +156,7 @@ OpenedCampaign open_campaign(const std::string& dir, const json& definition, con
   } else {
     start_new(dir, o, options.record, definition, options);
   }
-  o.journal = std::make_unique<Journal>(dir);
+  o.journal = std::make_unique<Journal>(dir, options.field);
   return o;
 }
 
@@ -180,7 +179,7 @@ OpenedCampaign open_campaign(const std::string& dir, const std::vector<InputFile
     n.record["inputs_hash"] = inputs_hash(inputs);
     start_new(dir, o, std::move(n.record), n.definition, options);
   }
-  o.journal = std::make_unique<Journal>(dir);
+  o.journal = std::make_unique<Journal>(dir, options.field);
   return o;
 }
 

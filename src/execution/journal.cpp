@@ -129,7 +129,7 @@ std::vector<JournalEvent> Journal::read(const std::string& dir) {
   return parse(read_all(path), path).events;
 }
 
-Journal::Journal(const std::string& dir) : path_((fs::path(dir) / "journal.jsonl").string()) {
+Journal::Journal(const std::string& dir, const std::string& field) : path_((fs::path(dir) / "journal.jsonl").string()) {
   fs::create_directories(dir);
   const bool existed = fs::exists(path_);
   fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -137,7 +137,7 @@ Journal::Journal(const std::string& dir) : path_((fs::path(dir) / "journal.jsonl
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     ::close(fd_);
     fd_ = -1;
-    throw InputError(dir, 0, "--journal", "is in use by another metrobot process (one process per campaign)");
+    throw InputError(dir, 0, field, "is in use by another metrobot process (one process per campaign)");
   }
   if (!existed) fsync_dir(dir);
   const std::string text = read_all(path_);

@@ -103,8 +103,8 @@ std::string format_pose_csv(const std::vector<Iso3>& poses) {
 }
 
 PoseData read_pose_data(const std::string& robot_csv, const std::string& camera_csv) {
-  if (robot_csv.empty()) throw InputError("", 0, "--robot-poses", "a robot pose CSV (T_base_flange) is required");
-  if (camera_csv.empty()) throw InputError("", 0, "--camera-poses", "a camera pose CSV (T_camera_target) is required");
+  if (robot_csv.empty()) throw InputError("", 0, "robot_csv", "a robot pose CSV (T_base_flange) is required");
+  if (camera_csv.empty()) throw InputError("", 0, "camera_csv", "a camera pose CSV (T_camera_target) is required");
   PoseFile r = read_pose_csv(robot_csv);
   PoseFile c = read_pose_csv(camera_csv);
   if (r.poses.size() != c.poses.size()) {

@@ -206,12 +206,13 @@ pipelines::CompensateSummary run_compensate(const CompensateJob& job) {
     throw InputError(cal_json_path, 0, "tool_link", "missing: not a metrobot calibration");
   const std::string urdf = (fs::path(job.calibration_dir) / "calibrated.urdf").string();
   RobotModel cal_robot = RobotModel::from_urdf_file(urdf);
-  KinematicChain cal = cal_robot.chain(cj["tool_link"].get<std::string>());
+  KinematicChain cal = cal_robot.chain(cj["tool_link"].get<std::string>(), "", "tool_link");
   if (job.output.empty()) throw InputError("", 0, "--output", "an output CSV path is required");
   const CsvTable t = read_csv(job.targets);
   std::optional<KinematicChain> nominal;
   if (!pipelines::compensation_pose_mode(t, job.targets, cal.dof()))
-    nominal = RobotModel::from_urdf_file(cj["robot"].get<std::string>()).chain(cj["tool_link"].get<std::string>());
+    nominal = RobotModel::from_urdf_file(cj["robot"].get<std::string>())
+                  .chain(cj["tool_link"].get<std::string>(), "", "tool_link");
   const pipelines::CompensationTargets targets =
       pipelines::read_compensation_targets(t, job.targets, cal, nominal ? &*nominal : nullptr);
   calib::CompensationOptions co;

@@ -30,6 +30,7 @@ exec::StoreOptions store_options() {
   exec::StoreOptions o;
   o.format = kFormat;
   o.accepted_formats = {kFormatV1};
+  o.field = "--journal";
   return o;
 }
 

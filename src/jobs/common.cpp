@@ -100,7 +100,7 @@ RobotInputs load_robot(const std::string& urdf, const std::string& tool_link, co
   const std::string tip = tool_link.empty() ? with_flag_names([&] { return pipelines::default_tool_link(robot); },
                                                               {{"tool_link", "--tool-link"}})
                                             : tool_link;
-  KinematicChain chain = robot.chain(tip);
+  KinematicChain chain = robot.chain(tip, "", "--tool-link");
   std::vector<Vec3> markers;
   if (!markers_yaml.empty()) markers = read_point_list_yaml(markers_yaml, "markers");
   return {std::move(robot), std::move(chain), std::move(markers), path, tip, markers_yaml};
@@ -118,7 +118,7 @@ void OutputSet::add(const std::string& name, std::string content) { files_.empla
 std::string OutputSet::path(const std::string& name) const { return (fs::path(dir_) / name).string(); }
 
 void OutputSet::commit() const {
-  ensure_directory(dir_);
+  ensure_directory(dir_, "--output");
   for (const auto& [name, content] : files_) write_file_atomic(path(name), content);
 }
 

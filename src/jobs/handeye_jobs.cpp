@@ -27,7 +27,9 @@ const FlagNames kFlags = {{"latitudes_rad", "--latitudes"},
                           {"robot_translation_m", "--sigma-robot-translation"},
                           {"loss_scale", "--loss-scale"},
                           {"min_axis_spread_rad", "--min-axis-spread"},
-                          {"max_sigma0", "--max-sigma0"}};
+                          {"max_sigma0", "--max-sigma0"},
+                          {"robot_csv", "--robot-poses"},
+                          {"camera_csv", "--camera-poses"}};
 
 }  // namespace
 
@@ -37,7 +39,8 @@ pipelines::HandeyeSolveSummary run_handeye_solve(const HandeyeSolveJob& job) {
   if (fs::is_directory(job.output, ec))
     throw InputError("", 0, "--output", "is a directory; give a JSON file", job.output);
   with_flag_names([&] { job.solve.validate(); }, kFlags);
-  handeye::PoseData data = handeye::read_pose_data(job.robot_poses, job.camera_poses);
+  handeye::PoseData data =
+      with_flag_names([&] { return handeye::read_pose_data(job.robot_poses, job.camera_poses); }, kFlags);
   pipelines::HandeyeSolveSummary s;
   s.result = handeye::solve_hand_eye(data, job.solve);
   s.options = job.solve;

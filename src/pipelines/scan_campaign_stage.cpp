@@ -105,7 +105,7 @@ void run_on_runner(const ScanRunConfig& cfg, const ScanWorld& world, const ScanA
   // result is the one an uninterrupted run gives), another is refused naming
   // what changed.
   exec::StoreOptions store;
-  store.flag = in.output_field;
+  store.field = in.output_field;
   store.refusal_field = "config_hash";
   store.record = {{"kind", "scan"}};
   exec::OpenedCampaign opened = exec::open_campaign(c.dir, in.frames_definition, store);

@@ -102,7 +102,7 @@ std::string frame_depth_name(int index) { return fmt::format("frame_{:06d}.depth
 
 void write_frame(const std::string& dir, const DepthFrame& f) {
   check_frame(f, "frame " + std::to_string(f.index));
-  ensure_directory(dir);
+  ensure_directory(dir, "frames directory");
   const auto& K = f.intrinsics;
   std::string bytes(f.depth_m.size() * sizeof(float), '\0');
   std::memcpy(bytes.data(), f.depth_m.data(), bytes.size());

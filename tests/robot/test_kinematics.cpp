@@ -138,7 +138,7 @@ TEST(RobotModel, BadFilesGiveFileAndLine) {
     model.chain("no_such_link");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "--tool-link");
+    EXPECT_EQ(e.field(), "tip");
   }
 }
 

@@ -17,9 +17,10 @@ void write_file_atomic(const std::string& path, const std::string& content);
 /// EINTR); std::runtime_error naming `what` on failure.
 void write_all(int fd, const std::string& data, const std::string& what);
 
-/// Creates a directory (and parents); InputError naming `flag` if the path
-/// exists and is not a directory.
-void ensure_directory(const std::string& path, const std::string& flag = "--output");
+/// Creates a directory (and parents); InputError naming `field` (how the
+/// caller names the path: a CLI passes its flag) if the path exists and is
+/// not a directory or cannot be created.
+void ensure_directory(const std::string& path, const std::string& field);
 
 /// True for the temporary names write_file_atomic() uses (".NAME.tmp.PID..."):
 /// they start with '.' and contain ".tmp.", so a resumed campaign can remove

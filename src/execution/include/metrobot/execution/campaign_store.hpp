@@ -73,7 +73,7 @@ struct StoreOptions {
   std::string format = "metrobot-campaign/2";        ///< campaign.json "format" of a new campaign (accepted on open)
   std::vector<std::string> accepted_formats;         ///< other formats open() and read accept (older versions)
   nlohmann::json record = nlohmann::json::object();  ///< other fields of a new campaign.json (ignored on resume)
-  std::string flag = "--journal";                    ///< how the user named DIR (messages)
+  std::string field = "dir";                         ///< InputError field naming DIR (a CLI passes its flag)
   /// InputError field of a refusal (default "definition"), e.g. a command's
   /// own name for it.
   std::string refusal_field = "definition";

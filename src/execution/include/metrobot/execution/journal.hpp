@@ -32,7 +32,8 @@ class Journal {
   /// Opens (creating if missing) DIR/journal.jsonl, takes an exclusive
   /// flock on it (InputError if another process holds it; the kernel releases
   /// it when a process dies) and replays it.
-  explicit Journal(const std::string& dir);
+  /// `field` names DIR in the InputError of a journal locked by another process.
+  explicit Journal(const std::string& dir, const std::string& field = "dir");
   ~Journal();
   Journal(const Journal&) = delete;
   Journal& operator=(const Journal&) = delete;

@@ -29,7 +29,8 @@ PoseFile read_pose_csv(const std::string& path);
 /// CSV text with the header above (17 significant digits).
 std::string format_pose_csv(const std::vector<Iso3>& poses);
 
-/// Reads both files and checks they have the same number of rows.
+/// Reads both files and checks they have the same number of rows; an empty
+/// path is an InputError naming its parameter (robot_csv, camera_csv).
 PoseData read_pose_data(const std::string& robot_csv, const std::string& camera_csv);
 
 }  // namespace metrobot::handeye

@@ -64,9 +64,9 @@ class RobotModel {
   const std::vector<CollisionShape>& collision_shapes() const { return shapes_; }
 
   /// Chain from `base` (default: the root link) to `tip`. InputError naming
-  /// the flag `field` if a link is unknown or `tip` is not below `base`.
-  KinematicChain chain(const std::string& tip, const std::string& base = {},
-                       const std::string& field = "--tool-link") const;
+  /// `field` (default "tip"; a CLI passes its flag, a YAML reader its key) if
+  /// a link is unknown or `tip` is not below `base`.
+  KinematicChain chain(const std::string& tip, const std::string& base = {}, const std::string& field = "tip") const;
 
  private:
   std::string name_, root_, source_, xml_;
