@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/parallel.hpp"
 #include "metrobot/core/timing.hpp"
 
 namespace metrobot::acoustics {
@@ -25,26 +26,31 @@ BemSolveOptions solve_options(const HolographyOptions& o) {
 
 BemSolution as_solution(const HolographyResult& r) {
   BemSolution s;
-  s.formulation = BemFormulation::Single;
+  s.formulation = r.model->layer == HolographyLayer::Combined ? BemFormulation::Combined : BemFormulation::Single;
+  s.eta = r.model->eta;
   s.frequency_hz = r.model->frequency_hz;
   s.wavenumber = r.model->wavenumber;
   s.density = r.density;
   return s;
 }
 
-/// T_ij = (S phi_j)(x_i).
-Eigen::MatrixXcd transfer(const BemProblem& P, const std::vector<Vec3>& x, double k, double tol) {
+/// T_ij = (S phi_j)(x_i), or ((D + i eta S) phi_j)(x_i) for the combined
+/// layer (eta > 0); rows in parallel.
+Eigen::MatrixXcd transfer(const BemProblem& P, const std::vector<Vec3>& x, double k, double tol, double eta,
+                          int threads) {
   const bool p0 = P.elements == ElementKind::P0;
+  const cd ie(0, eta);
   Eigen::MatrixXcd T = Eigen::MatrixXcd::Zero(long(x.size()), P.unknowns());
-  for (size_t i = 0; i < x.size(); ++i)
+  parallel_for(int(x.size()), threads, [&](int i, int) {
     for (int e = 0; e < int(P.mesh.triangles.size()); ++e) {
       cd s[3], d[3];
-      bem_element_integrals(P, e, x[i], k, -1, tol, s, d);
-      if (p0)
-        T(long(i), e) += s[0] + s[1] + s[2];
-      else
-        for (int a = 0; a < 3; ++a) T(long(i), P.mesh.triangles[size_t(e)][size_t(a)]) += s[a];
+      bem_element_integrals(P, e, x[size_t(i)], k, -1, tol, s, d);
+      for (int a = 0; a < 3; ++a) {
+        const cd v = eta > 0 ? d[a] + ie * s[a] : s[a];
+        T(i, p0 ? e : P.mesh.triangles[size_t(e)][size_t(a)]) += v;
+      }
     }
+  });
   return T;
 }
 
@@ -62,24 +68,49 @@ std::vector<double> unknown_size(const BemProblem& P) {
   return h;
 }
 
-/// W: V_n = W sigma. du/dn at each collocation point from u there (S, the
-/// continuous single layer) and at 0.3, 0.6, 0.9 sizes out along the normal;
-/// the derivative at 0 of the cubic through the four values is
-/// (-11 u0 + 18 u1 - 9 u2 + 2 u3) / (6 a).
-Eigen::MatrixXcd velocity_operator(const BemProblem& P, double k, double frequency_hz, const HolographyOptions& o) {
+/// W: V_n = W sigma, the outward normal derivative of the density's field
+/// at each collocation point, as a matrix.
+///  - Single layer: from u there (S, the continuous single layer) and at
+///    0.3, 0.6, 0.9 sizes out along the normal; the derivative at 0 of the
+///    cubic through the four values is (-11 u0 + 18 u1 - 9 u2 + 2 u3) / (6 a).
+///  - Combined layer: the double layer of a piecewise density jumps from one
+///    element to the next, so its field within an element size of the
+///    surface is rough (a stencil there reads the jumps: velocity errors of
+///    2-7 on the scanned cabinet). The stencil is off the surface: u at 1, 2,
+///    3, 4 a, a the mean element size but at most 0.07 wavelengths, and the
+///    derivative at 0 of the cubic through them, (-13/3 u1 + 19/2 u2 - 7 u3
+///    + 11/6 u4) / a. Velocity errors at 500 / 1000 / 2000 Hz: scanned
+///    cabinet 0.22 / 0.13 / 0.15, perturbed 25 cm box 0.13 / 0.09 / 0.13
+///    (cap 0.1 wavelengths: 0.28 at 2 kHz on the box; no cap: 0.86).
+Eigen::MatrixXcd velocity_operator(const BemProblem& P, double k, double eta, double frequency_hz,
+                                   const HolographyOptions& o) {
   const int n = P.unknowns();
+  const std::vector<double> h = unknown_size(P);
+  const cd to_v(0, 1.0 / (2.0 * M_PI * frequency_hz * o.medium.density_kg_m3));  // V_n = i (du/dn) / (w rho)
+  Eigen::MatrixXcd W = Eigen::MatrixXcd::Zero(n, n);
+  if (eta > 0) {
+    double a = 0;
+    for (double x : h) a += x / double(n);
+    a = std::min(a, 0.07 * 2 * M_PI / k);  // the cubic spans 4 a <= 0.28 wavelengths
+    const double w[4] = {-13.0 / 3, 19.0 / 2, -7.0, 11.0 / 6};
+    for (int q = 0; q < 4; ++q) {
+      std::vector<Vec3> off;
+      for (int i = 0; i < n; ++i)
+        off.push_back(P.collocation_m[size_t(i)] + (q + 1) * a * P.collocation_normal[size_t(i)]);
+      W += w[q] * transfer(P, off, k, o.quadrature_tolerance, eta, o.threads);
+    }
+    return W * (to_v / a);
+  }
   BemMatrix S, K;
   bem_assemble_operators(P, k, solve_options(o), S, K);
-  const std::vector<double> h = unknown_size(P);
   const double frac[3] = {0.3, 0.6, 0.9}, coef[3] = {18.0, -9.0, 2.0};
-  Eigen::MatrixXcd W = -11.0 * Eigen::MatrixXcd(S);
+  W = -11.0 * Eigen::MatrixXcd(S);
   for (int m = 0; m < 3; ++m) {
     std::vector<Vec3> off;
     for (int i = 0; i < n; ++i)
       off.push_back(P.collocation_m[size_t(i)] + frac[m] * h[size_t(i)] * P.collocation_normal[size_t(i)]);
-    W += coef[m] * transfer(P, off, k, o.quadrature_tolerance);
+    W += coef[m] * transfer(P, off, k, o.quadrature_tolerance, 0.0, o.threads);
   }
-  const cd to_v(0, 1.0 / (2.0 * M_PI * frequency_hz * o.medium.density_kg_m3));  // V_n = i (du/dn) / (w rho)
   for (int i = 0; i < n; ++i) W.row(i) *= to_v / (6.0 * frac[0] * h[size_t(i)]);
   return W;
 }
@@ -91,10 +122,19 @@ double quantile(std::vector<double> v, double q) {
 
 }  // namespace
 
+HolographyLayer holography_layer_from_string(const std::string& text, const std::string& field) {
+  if (text == "single") return HolographyLayer::Single;
+  if (text == "combined") return HolographyLayer::Combined;
+  throw InputError("", 0, field, "expected single or combined", text);
+}
+const char* to_string(HolographyLayer layer) { return layer == HolographyLayer::Combined ? "combined" : "single"; }
+
 void HolographyOptions::validate() const {
   if (!(std::isfinite(quadrature_tolerance) && quadrature_tolerance > 0 && quadrature_tolerance < 1))
     throw InputError("", 0, "quadrature_tolerance", "must be in (0, 1)", fmt::format("{}", quadrature_tolerance));
   if (threads < 1) throw InputError("", 0, "threads", "must be at least 1", fmt::format("{}", threads));
+  if (!(std::isfinite(eta_factor) && eta_factor > 0))
+    throw InputError("", 0, "eta_factor", "must be positive", fmt::format("{}", eta_factor));
   medium.validate();
 }
 
@@ -115,8 +155,10 @@ HolographyModel holography_model(const TriMesh& surface, const std::vector<Vec3>
   m.frequency_hz = f;
   m.wavenumber = o.medium.wavenumber(f);
   m.points_m = points;
-  m.transfer = transfer(m.problem, points, m.wavenumber, o.quadrature_tolerance);
-  m.velocity = velocity_operator(m.problem, m.wavenumber, f, o);
+  m.layer = o.layer;
+  m.eta = o.layer == HolographyLayer::Combined ? o.eta_factor * m.wavenumber : 0.0;
+  m.transfer = transfer(m.problem, points, m.wavenumber, o.quadrature_tolerance, m.eta, o.threads);
+  m.velocity = velocity_operator(m.problem, m.wavenumber, m.eta, f, o);
   m.svd = tikhonov_svd(m.transfer);
   m.time_s = seconds_since(t0);
   return m;
@@ -246,7 +288,8 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
   terms[0].bias = m.velocity * bias;
   terms[0].value = Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
   for (size_t s = 0; s < target_sets.size(); ++s) {
-    const Eigen::MatrixXcd Pt = transfer(m.problem, target_sets[s], m.wavenumber, o.quadrature_tolerance);
+    const Eigen::MatrixXcd Pt =
+        transfer(m.problem, target_sets[s], m.wavenumber, o.quadrature_tolerance, m.eta, o.threads);
     BandTerms& t = terms[s + 1];
     t.X = Pt * DV;
     t.bias = Pt * bias;

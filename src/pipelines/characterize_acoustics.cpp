@@ -152,6 +152,42 @@ void check_data(const CharacterizeAcousticsResult& r, const std::vector<ProbeDat
   }
 }
 
+/// Drops the points with a NaN pressure (not measured by any set-up) from
+/// the points and the data; the Kirchhoff integral needs the whole surface.
+void keep_measured(CharacterizeAcousticsResult& r) {
+  r.planned_points = r.points;
+  std::vector<char> keep(r.points.size(), 1);
+  for (const ProbeData& d : r.data)
+    for (size_t i = 0; i < d.pressure_pa.size(); ++i)
+      if (!std::isfinite(d.pressure_pa[i].real()) || !std::isfinite(d.pressure_pa[i].imag()) ||
+          (!d.velocity_m_s.empty() && !std::isfinite(std::abs(d.velocity_m_s[i]))))
+        keep[i] = 0;
+  std::vector<acoustics::MeasurementPoint> pts;
+  for (size_t i = 0; i < keep.size(); ++i)
+    if (keep[i])
+      pts.push_back(r.points[i]);
+    else
+      r.unmeasured.push_back(int(i));
+  if (r.unmeasured.empty()) return;
+  if (pts.empty()) throw InputError("", 0, "measure", "no point of the measurement surface was measured");
+  for (ProbeData& d : r.data) {
+    std::vector<cd> p, v;
+    for (size_t i = 0; i < keep.size(); ++i)
+      if (keep[i]) {
+        p.push_back(d.pressure_pa[i]);
+        if (!d.velocity_m_s.empty()) v.push_back(d.velocity_m_s[i]);
+      }
+    d.pressure_pa = std::move(p);
+    d.velocity_m_s = std::move(v);
+  }
+  r.points = std::move(pts);
+  if (r.options.probe == ProbeKind::Pu)
+    r.kirchhoff_note = fmt::format(
+        "the Kirchhoff-Helmholtz integral needs the whole closed measurement surface; {} of its {} points were not "
+        "measured",
+        r.unmeasured.size(), r.planned_points.size());
+}
+
 }  // namespace
 
 void CharacterizeAcousticsOptions::validate() const {
@@ -221,6 +257,7 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
   r.holography_options.regularisation = o.regularisation;
   r.holography_options.medium = o.medium;
   r.holography_options.threads = o.threads;
+  r.holography_options.layer = o.layer;
   r.times.time("measurement_surface", [&] {
     OffsetMeshOptions so;
     so.distance_m = o.distance_m;
@@ -238,13 +275,14 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
   });
   r.data = r.times.time("measure", [&] { return measure(r.points, o.frequencies_hz); });
   check_data(r, r.data);
+  keep_measured(r);
   Rng rng(o.seed * 7919ULL + 3ULL);
   for (const ProbeData& d : r.data) {
     CharacterizeAcousticsFrequency fr;
     fr.frequency_hz = d.frequency_hz;
     holography_frequency(r, d, fr, rng, source);
     if (o.compare) compare_frequency(r, d, fr);
-    if (o.probe == ProbeKind::Pu) kirchhoff_frequency(r, d, fr);
+    if (o.probe == ProbeKind::Pu && r.unmeasured.empty()) kirchhoff_frequency(r, d, fr);
     if (truth) score_frequency(r, *truth, fr);
     const BemProblem& P = fr.holography->model->problem;
     for (size_t i = 0; i < P.collocation_m.size(); ++i)
@@ -338,10 +376,12 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
   ojson j;
   j["convention"] = kConvention;
   j["probe"] = to_string(o.probe);
+  j["layer"] = to_string(o.layer);
   j["measurement_surface"] = {{"distance_m", o.distance_m},
                               {"resolution_m", o.resolution_m},
                               {"elements", to_string(o.elements)},
-                              {"points", r.points.size()},
+                              {"points", r.planned_points.size()},
+                              {"measured", r.points.size()},
                               {"mean_edge_m", r.surface.edges.mean_m},
                               {"max_level_error_m", r.surface.max_level_error_m}};
   j["stated_noise"] = {{"sigma_measure", o.sigma_measure},
@@ -352,6 +392,7 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
                   {"far", r.far_targets.size()},
                   {"near_distance_m", o.near_distance_m},
                   {"near", r.near_targets.size()}};
+  if (!r.kirchhoff_note.empty()) j["kirchhoff_note"] = r.kirchhoff_note;
   ojson fs = ojson::array();
   for (const auto& f : r.frequencies) fs.push_back(frequency_json(r, f));
   j["frequencies"] = fs;

@@ -5,4 +5,5 @@ metrobot_test(test_pipelines MODULE metrobot::pipelines LABEL unit SOURCES ${TES
        TurntableRunner.TheArmScansTheCabinetOnThePostWithinAMillimetre
        CoverageStage.TurntableSetupsCoverMoreAndEveryAssignmentHoldsIndependently
        CharacterizeAcoustics.TrueGeometryPuProbeMeetsTheBounds
-       CharacterizeAcoustics.PerturbedBelievedMeshPressureProbe)
+       CharacterizeAcoustics.PerturbedBelievedMeshPressureProbe
+       CharacterizeAcoustics.CombinedLayerRemovesTheSingleLayersInteriorResonance)

@@ -52,22 +52,18 @@ void print(const char* what, const CharacterizeAcousticsResult& r) {
 }
 
 /// The bounds: far <= 1e-2 (500, 1000, 2000 Hz), near <= 6e-2,
-/// velocity <= 0.4 at 1 and 2 kHz. Not met: the velocity at 2 kHz (1.87
-/// true mesh, 1.91 perturbed), whatever lambda (GCV, L-curve, fixed 3e-3
-/// and 1e-2 all give 1.7-1.9) while the field is right: 2 kHz is next to
-/// the box's interior Dirichlet eigenfrequency (2,1,1) (1.98 kHz for the
-/// sharp 25 x 20 x 15 cm box), where the single layer is not unique (on
-/// the true mesh: 1.5 kHz 0.24 near (1,1,1) at 1.58 kHz, 1.8 kHz 0.125
-/// between modes, 2.2 kHz 1.38 next to (1,2,1) at 2.17 kHz). Open work (a
-/// combined-layer holography); the velocity at 500 Hz and 1 kHz is bounded
-/// here.
+/// velocity <= 0.4 at 1 and 2 kHz (here at 500 Hz as well). The combined
+/// layer (the stage's default) meets them at 2 kHz, next to the box's
+/// interior Dirichlet eigenfrequency (2,1,1) (1.98 kHz for the sharp
+/// 25 x 20 x 15 cm box), where the single layer's velocity was 1.87 (true
+/// mesh) and 1.91 (perturbed) whatever lambda (the single-layer test below
+/// keeps that failure measured). Combined, eta = 4k, off-surface velocity
+/// stencil: 0.13 / 0.09 / 0.13 at 500 / 1000 / 2000 Hz (perturbed, pressure).
 void expect_done_when(const CharacterizeAcousticsResult& r, const char* what) {
   for (const auto& f : r.frequencies) {
     EXPECT_LT(f.holography_error.far, 1e-2) << what << " " << f.frequency_hz;
     EXPECT_LT(f.holography_error.near, 6e-2) << what << " " << f.frequency_hz;
-    if (f.frequency_hz < 2000) {
-      EXPECT_LT(f.holography_error.velocity, 0.4) << what << " " << f.frequency_hz;
-    }
+    EXPECT_LT(f.holography_error.velocity, 0.4) << what << " " << f.frequency_hz;
   }
 }
 
@@ -129,6 +125,29 @@ TEST(CharacterizeAcoustics, PerturbedBelievedMeshPressureProbe) {
   print("perturbed believed mesh, pressure probe", r);
   expect_done_when(r, "perturbed mesh");
   EXPECT_TRUE(r.frequencies.front().kirchhoff_far_pa.empty());
+}
+
+// The peer run on the same data: at 2 kHz, next to an interior Dirichlet
+// eigenfrequency of the box, the single layer fits the field but its
+// velocity is wrong by an interior mode; the combined layer's is not.
+TEST(CharacterizeAcoustics, CombinedLayerRemovesTheSingleLayersInteriorResonance) {
+  const TriMesh object = testutil::rounded_box(kCenter);
+  const AcousticTruth truth{testutil::rounded_box_sources(kCenter)};
+  auto o = options(ProbeKind::Pressure);
+  o.frequencies_hz = {2000};
+  o.compare = false;
+  o.uncertainty_draws = 0;
+  const auto combined = characterize_acoustics(object, o, simulated_acoustic_measure(truth.sources, o), &truth);
+  o.layer = acoustics::HolographyLayer::Single;
+  const auto single = characterize_acoustics(object, o, simulated_acoustic_measure(truth.sources, o), &truth);
+  const auto& c = combined.frequencies.front().holography_error;
+  const auto& s = single.frequencies.front().holography_error;
+  std::printf("2 kHz velocity: single %.3f, combined %.3f; far single %.2e, combined %.2e\n", s.velocity, c.velocity,
+              s.far, c.far);
+  EXPECT_GT(s.velocity, 1.0);
+  EXPECT_LT(c.velocity, 0.4);
+  EXPECT_LT(s.far, 1e-2);  // the field itself is right with both
+  EXPECT_LT(c.far, 1e-2);
 }
 
 TEST(CharacterizeAcoustics, RefusesBadOptionsAndData) {

@@ -21,7 +21,11 @@
 //     a matrix W so that V_n = W sigma.
 // The single layer's interior resonances (k^2 an interior Dirichlet
 // eigenvalue of Gamma) make T rank-deficient there; the regularisation
-// handles it like any other small singular value.
+// handles it like any other small singular value, but the velocity the
+// density gives is then wrong by an interior mode. The combined layer
+// (Brakhage-Werner, `layer: combined`: u = (D + i eta S) sigma, eta = k in
+// our e^{+iwt} convention, bem.hpp's combined kernel) has no interior
+// resonance: every exterior field is one density's, uniquely, at every k.
 // Units m, Hz, Pa, m/s; frame: the mesh's (normally the robot base frame).
 #include <memory>
 #include <string>
@@ -32,8 +36,21 @@
 
 namespace metrobot::acoustics {
 
+/// The density's potential: single layer S sigma, or the combined layer
+/// (D + i eta S) sigma, eta = k (no interior resonance).
+enum class HolographyLayer { Single, Combined };
+HolographyLayer holography_layer_from_string(const std::string& text, const std::string& field = "layer");
+const char* to_string(HolographyLayer layer);
+
 struct HolographyOptions {
-  BemProblemOptions surface;      ///< elements (P0/P1) and geometry (Auto: exact sphere or curved PN)
+  BemProblemOptions surface;  ///< elements (P0/P1) and geometry (Auto: exact sphere or curved PN)
+  HolographyLayer layer = HolographyLayer::Single;
+  /// Combined layer: eta = eta_factor * k. Larger weighs the single layer
+  /// but brings its resonances back: on the 25 cm rounded box
+  /// (tests/pipelines/test_characterize_acoustics, with an on-surface
+  /// velocity stencil) the velocity error at 500 / 1000 / 2000 Hz was 0.61 /
+  /// 0.34 / 0.18 with 1, 0.26 / 0.15 / 0.16 with 4, 0.16 / 0.11 / 0.52 with 16.
+  double eta_factor = 4.0;
   Regularisation regularisation;  ///< default GCV
   double quadrature_tolerance = 1e-3;
   int threads = 2;
@@ -47,6 +64,8 @@ struct HolographyOptions {
 struct HolographyModel {
   BemProblem problem;  ///< the object's surface model
   double frequency_hz = 0, wavenumber = 0;
+  HolographyLayer layer = HolographyLayer::Single;
+  double eta = 0;              ///< combined layer's coupling (1/m); 0 for the single layer
   std::vector<Vec3> points_m;  ///< measurement points
   Eigen::MatrixXcd transfer;   ///< T: pressures at the points from the density
   Eigen::MatrixXcd velocity;   ///< W: outward normal velocity at the collocation points from the density

@@ -49,7 +49,11 @@ struct CharacterizeAcousticsOptions {
   acoustics::ElementKind elements =
       acoustics::ElementKind::P0;  ///< measurement points: triangles (P0) or vertices (P1)
   acoustics::ElementKind object_elements = acoustics::ElementKind::P0;  ///< holography's unknowns on the object
-  acoustics::Regularisation regularisation;                             ///< default GCV
+  /// The density's potential: the combined layer has no interior resonance
+  /// (the single layer's velocity fails near the object's interior Dirichlet
+  /// eigenfrequencies: 1.87 relative error at 2 kHz on the 25 cm box).
+  acoustics::HolographyLayer layer = acoustics::HolographyLayer::Combined;
+  acoustics::Regularisation regularisation;  ///< default GCV
   acoustics::Medium medium;
   acoustics::ProbeKind probe = acoustics::ProbeKind::Pressure;
   /// Stated noise (for the band; the simulation draws with the same sigmas).
@@ -67,7 +71,9 @@ struct CharacterizeAcousticsOptions {
   void validate() const;
 };
 
-/// What the probe read at the measurement points at one frequency.
+/// What the probe read at the measurement points at one frequency. A point
+/// no set-up could measure has a NaN pressure (at every frequency): the
+/// stage reconstructs from the others and reports it.
 struct ProbeData {
   double frequency_hz = 0;
   std::vector<cd> pressure_pa;   ///< one per measurement point, in their order
@@ -123,8 +129,11 @@ struct CharacterizeAcousticsResult {
   CharacterizeAcousticsOptions options;
   acoustics::TriMesh object;  ///< the believed mesh reconstructed on
   acoustics::OffsetMeshResult surface;
-  std::vector<acoustics::MeasurementPoint> points;
-  std::vector<ProbeData> data;  ///< as measured
+  std::vector<acoustics::MeasurementPoint> planned_points;  ///< every point of the measurement surface
+  std::vector<int> unmeasured;                              ///< indices into planned_points (NaN data)
+  std::vector<acoustics::MeasurementPoint> points;          ///< the measured ones, reconstructed from
+  std::vector<ProbeData> data;                              ///< as measured, at `points`
+  std::string kirchhoff_note;  ///< why the PU's Kirchhoff integral was not computed (a hole in the surface)
   std::vector<Vec3> far_targets, near_targets;
   std::vector<CharacterizeAcousticsFrequency> frequencies;
   std::vector<SurfaceVelocitySample> surface_velocity;  ///< every frequency, collocation order
