@@ -98,8 +98,12 @@ void add_predict(CLI::App& parent, Commands& commands) {
   auto job = std::make_shared<jobs::AcousticPredictJob>();
   auto* pr =
       parent.add_subcommand("predict", "reconstruct the radiated field from measurements and predict it at targets");
-  pr->add_option("--measurements", job->measurements, "CSV x,y,z,frequency,re,im (every frequency is reconstructed)")
-      ->required();
+  auto* meas = pr->add_option("--measurements", job->measurements,
+                              "CSV x,y,z,frequency,re,im (every frequency is reconstructed)");
+  pr->add_option("--model", job->model,
+                 "instead of --measurements: a model folder `characterize` wrote (DIR/acoustics: the holography on "
+                 "the scanned surface, every frequency it holds)")
+      ->excludes(meas);
   pr->add_option("--targets", job->targets,
                  "CSV x,y,z (m, in the frame of the measurements, e.g. the robot base frame)")
       ->required();

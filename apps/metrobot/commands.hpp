@@ -44,11 +44,12 @@ const std::vector<ExitStatusDoc>& exit_status_docs();
 void build_cli(CLI::App& app, Commands& commands, bool& quiet);
 
 // The verbs (one file each).
-void add_run_verb(CLI::App& app, Commands& commands);        // cmd_run.cpp
-void add_calibrate_verb(CLI::App& app, Commands& commands);  // cmd_calibrate.cpp
-void add_plan_verb(CLI::App& app, Commands& commands);       // cmd_plan.cpp
-void add_tool_verb(CLI::App& app, Commands& commands);       // cmd_tool.cpp
-void add_campaign_verb(CLI::App& app, Commands& commands);   // cmd_campaign.cpp
-void add_acoustic_verb(CLI::App& app, Commands& commands);   // cmd_acoustic.cpp
-void add_handeye_verb(CLI::App& app, Commands& commands);    // cmd_handeye.cpp
-void add_scan_verb(CLI::App& app, Commands& commands);       // cmd_scan.cpp
+void add_run_verb(CLI::App& app, Commands& commands);           // cmd_run.cpp
+void add_calibrate_verb(CLI::App& app, Commands& commands);     // cmd_calibrate.cpp
+void add_plan_verb(CLI::App& app, Commands& commands);          // cmd_plan.cpp
+void add_tool_verb(CLI::App& app, Commands& commands);          // cmd_tool.cpp
+void add_campaign_verb(CLI::App& app, Commands& commands);      // cmd_campaign.cpp
+void add_acoustic_verb(CLI::App& app, Commands& commands);      // cmd_acoustic.cpp
+void add_handeye_verb(CLI::App& app, Commands& commands);       // cmd_handeye.cpp
+void add_scan_verb(CLI::App& app, Commands& commands);          // cmd_scan.cpp
+void add_characterize_verb(CLI::App& app, Commands& commands);  // cmd_characterize.cpp

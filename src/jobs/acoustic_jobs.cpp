@@ -2,6 +2,8 @@
 // read, the libraries and stages called, the outputs written.
 #include "metrobot/jobs/acoustic_jobs.hpp"
 
+#include "metrobot/pipelines/characterize_model.hpp"
+
 #include <cmath>
 #include <optional>
 
@@ -173,7 +175,36 @@ std::unique_ptr<FieldReconstructor> predict_reconstructor(const AcousticPredictJ
   return make_field_reconstructor(fo);
 }
 
+/// `--model DIR`: the holography model `characterize` saved, at every frequency it holds.
+pipelines::PredictSummary predict_from_model(const AcousticPredictJob& job) {
+  if (!job.measurements.empty()) throw InputError("", 0, "--model", "give --model or --measurements, not both");
+  if (job.output.empty() || job.targets.empty())
+    throw InputError("", 0, job.output.empty() ? "--output" : "--targets", "is required");
+  const auto targets = parse_targets_csv(read_text_file(job.targets), job.targets);
+  const pipelines::HolographyModelFile m = pipelines::read_holography_model(job.model);
+  std::vector<PressureSample> rows;
+  try {
+    rows = pipelines::predict_holography_model(m, targets);
+  } catch (const InputError& e) {
+    throw InputError(e.file().empty() ? job.targets : e.file(), e.line(), e.field(), e.message(), e.value());
+  }
+  pipelines::PredictSummary s;
+  s.csv = job.output;
+  s.measurements = job.model;
+  s.targets = job.targets;
+  s.method = "holography-model";
+  s.setup = {{"model", job.model}, {"layer", to_string(m.options.layer)}, {"frequencies_hz", m.frequencies_hz}};
+  s.validity.targets_valid.assign(targets.size(), true);  // every target is outside the object (checked)
+  s.medium = m.options.medium;
+  s.rows = rows.size();
+  s.version = version_string();
+  write_file_atomic(job.output, format_measurements_csv(rows));
+  write_file_atomic(sidecar_path(job.output), s.to_json().dump(2) + "\n");
+  return s;
+}
+
 pipelines::PredictSummary predict(const AcousticPredictJob& job) {
+  if (!job.model.empty()) return predict_from_model(job);
   ReconstructionOptions opt;
   opt.method = reconstruction_method_from_string(job.method, "--method");
   opt.order = job.order;

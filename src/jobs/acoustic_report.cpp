@@ -80,7 +80,7 @@ AcousticCampaignResult run_acoustic_campaign(const AcousticCampaignJob& job) {
     s.status = cr.status;
     return r;
   }
-  const CollectedMeasurements col = collect_acoustic_campaign(s.journal);
+  const CollectedMeasurements col = collect_acoustic_campaign(s.journal, "--journal");
   if (col.samples.empty()) throw InputError(s.journal, 0, "--journal", "no point of the mesh could be measured");
   const dev::MicrophoneDeviceOptions dev =
       dev::MicrophoneDeviceOptions::from_json(col.campaign["definition"]["options"]["device"], job.config);

@@ -90,6 +90,10 @@ CharacterizeConfig CharacterizeConfig::from_yaml_string(const std::string& text,
   config::YamlReader reader(root, path);
   c.serialize(reader);
   reader.finish();
+  for (const config::KeyInfo& k : config::list_keys<CharacterizeConfig>())
+    if (int l = reader.line_of(k.key)) c.lines[k.key] = l;
+  for (const char* s : {"characterize", "robot", "cell", "object", "turntable", "acoustics", "scan"})
+    if (int l = reader.line_of(s)) c.lines[s] = l;
   for (std::string* p : {&c.robot, &c.calibration, &c.true_robot, &c.cell, &c.object_mesh}) *p = relative_to(path, *p);
   try {
     c.validate();
@@ -97,6 +101,14 @@ CharacterizeConfig CharacterizeConfig::from_yaml_string(const std::string& text,
     throw InputError(path, reader.line_of(e.field()), e.field(), e.message(), e.value());
   }
   return c;
+}
+
+int CharacterizeConfig::line_of(const std::string& field) const {
+  for (const std::string& k : {field, field.substr(0, field.find('.'))}) {
+    const auto it = lines.find(k);
+    if (it != lines.end()) return it->second;
+  }
+  return 0;
 }
 
 CharacterizeConfig CharacterizeConfig::from_yaml_file(const std::string& path) {

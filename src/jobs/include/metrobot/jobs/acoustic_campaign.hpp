@@ -28,30 +28,15 @@
 #include "metrobot/execution/device.hpp"
 #include "metrobot/pipelines/acoustic_summaries.hpp"
 #include "metrobot/pipelines/acoustic_trajectory.hpp"
+#include "metrobot/pipelines/campaign_data.hpp"
 #include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectories.hpp"
 
-namespace YAML {
-class Node;
-}
-
 namespace metrobot::jobs {
 
-/// InputError with file, line and key on bad input.
-pipelines::AcousticTrajectory acoustic_trajectory(const YAML::Node& trajectory, const std::string& config_path,
-                                                  const plan::Environment& env);
-
-/// Measurements of a finished (or partial) acoustic campaign.
-struct CollectedMeasurements {
-  std::vector<acoustics::PressureSample> samples;  ///< waypoint order, then frequency
-  std::vector<int> measured_waypoints;
-  std::vector<std::pair<int, std::string>> skipped, failed;
-  std::vector<int> pending;
-  nlohmann::json campaign;  ///< the recorded definition (config, device section)
-};
-/// Reads the journal and the data files (checking each SHA-256): InputError
-/// naming the file when one is missing, altered or malformed.
-CollectedMeasurements collect_acoustic_campaign(const std::string& journal_dir);
+using pipelines::acoustic_trajectory;        // pipelines/acoustic_trajectory.hpp
+using pipelines::collect_acoustic_campaign;  // pipelines/campaign_data.hpp
+using pipelines::CollectedMeasurements;
 
 /// `metrobot acoustic collect --journal DIR --output CSV`: writes the
 /// measurement CSV and its sidecar (counts, skipped waypoints with reasons,

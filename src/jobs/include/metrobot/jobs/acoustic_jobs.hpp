@@ -56,6 +56,7 @@ pipelines::AcousticSimulateSummary run_acoustic_simulate(const AcousticSimulateJ
 
 struct AcousticPredictJob {
   std::string measurements;          ///< CSV x,y,z,frequency,re,im (all frequencies are reconstructed)
+  std::string model;                 ///< instead: a characterize model folder (DIR/acoustics: model.json, object.ply)
   std::string targets;               ///< CSV x,y,z (m)
   std::string method = "expansion";  ///< expansion | equivalent-sources | bem-cl | bem-sl
   std::string center;                ///< x,y,z (m); empty: centre of the sphere through the points, else their mean

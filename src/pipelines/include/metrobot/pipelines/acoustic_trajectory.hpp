@@ -11,7 +11,12 @@
 #include <nlohmann/json.hpp>
 
 #include "metrobot/acoustics/mesh.hpp"
+#include "metrobot/planning/environment.hpp"
 #include "metrobot/planning/trajectories.hpp"
+
+namespace YAML {
+class Node;
+}
 
 namespace metrobot::pipelines {
 
@@ -53,5 +58,12 @@ AcousticTrajectory acoustic_sphere_trajectory(double diameter_m, double resoluti
 /// On a given mesh (`name` recorded in the summary).
 AcousticTrajectory acoustic_mesh_trajectory(acoustics::TriMesh mesh, const std::string& name,
                                             acoustics::ElementKind elements);
+
+/// A campaign file's `trajectory:` (type acoustic_mesh) section: the mesh
+/// (`mesh: FILE`, relative to `config_path`) or the geodesic sphere
+/// (`diameter`, `resolution`, `center`, default: the cell's studied object).
+/// InputError with file, line and key on bad input.
+AcousticTrajectory acoustic_trajectory(const YAML::Node& trajectory, const std::string& config_path,
+                                       const plan::Environment& env);
 
 }  // namespace metrobot::pipelines

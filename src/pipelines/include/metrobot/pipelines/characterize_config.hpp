@@ -17,6 +17,7 @@
 // Paths are relative to the file; units m, rad (poses), deg (turntable
 // angles, as the issue writes them), Hz. Every key not given has the
 // documented default below (docs/CONFIG.md, `characterize` section).
+#include <map>
 #include <string>
 #include <vector>
 
@@ -73,10 +74,14 @@ struct CharacterizeConfig {
   AcousticProbe probe = AcousticProbe::Pressure;
   double sound_speed_m_s = 343.0, density_kg_m3 = 1.2;
   std::string regularisation = "gcv";
-  double safety_distance_m = 0.02;  ///< the scanned object grows by this in the cell's collision world
+  double safety_distance_m = 0.01;  ///< the scanned object grows by this in the cell's collision world
   // scan
-  double scan_resolution_m = 0.01;  ///< target edge of the decimated object mesh
-  std::string source;               ///< the config file
+  double scan_resolution_m =
+      0.025;           ///< target edge of the decimated object mesh (the BEM unknowns: ~7 per wavelength at 2 kHz)
+  std::string source;  ///< the config file
+  std::map<std::string, int> lines;  ///< the line of each key read (`section.key`), for messages
+  /// The line of `field` (or of its section), 0 when it was not in the file.
+  int line_of(const std::string& field) const;
 
   template <class A>
   void serialize(A& a) {

@@ -1,0 +1,133 @@
+// `metrobot characterize` end to end on the shipped example (the cabinet on
+// the turntable's post, three interior sources, three turntable angles): the
+// scan, the coverage, the microphone campaigns and the holography on the
+// scanned surface, scored against the simulated truth the estimators never
+// read; the saved model predicts through `acoustic predict --model`, checked
+// against the analytic field of the true sources; bad input exits 2 naming
+// the file, line and key with nothing written.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.hpp"
+#include "metrobot/acoustics/measurement_io.hpp"
+#include "metrobot/acoustics/sources.hpp"
+#include "metrobot/core/geometry.hpp"
+#include "metrobot/pipelines/characterize.hpp"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using namespace metrobot;
+using testsupport::run_cli;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::path(testsupport::detail::scratch_base()) / name;
+  fs::create_directories(d);
+  return d;
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+// The shipped example, as a user writes it (every other key has its default:
+// the turntable cell, the cabinet, its drivers).
+const char* kExample =
+    "characterize: {id: demo, seed: 5}\n"
+    "turntable:\n"
+    "  angles_deg: [0, 120, 240]\n"
+    "acoustics:\n"
+    "  frequencies: \"500,1000,2000\"\n"
+    "  distance_m: 0.05\n"
+    "  resolution_m: 0.03\n"
+    "  sigma_position_m: 0.0002\n"
+    "  sigma_measure: 0.01\n";
+
+TEST(CharacterizeCli, ShippedCabinetMeetsTheIssuesBoundsAndItsModelPredicts) {
+  const fs::path d = scratch("characterize_example");
+  write(d / "demo.yaml", kExample);
+  const auto r = run_cli({"characterize", (d / "demo.yaml").string(), "--output", (d / "out").string()});
+  std::printf("%s\n%s\n", r.out.c_str(), r.err.c_str());
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"geometry/object.ply", "acoustics/measurements.csv", "acoustics/surface_velocity.csv",
+                        "acoustics/model.json", "acoustics/object.ply", "coverage.svg", "summary.json", "report.html"})
+    EXPECT_TRUE(fs::exists(d / "out" / f)) << f;
+  const json s = json::parse(testsupport::detail::slurp((d / "out" / "summary.json").string()));
+  EXPECT_LE(s["geometry_truth"]["chamfer_m"].get<double>(), 1e-3);
+  EXPECT_GE(s["coverage"].get<double>(), 0.95);
+  ASSERT_EQ(s["setups"].size(), 3u);
+  for (const auto& f : s["acoustics"]["frequencies"]) {
+    const double hz = f["frequency_hz"].get<double>();
+    const auto& e = f["errors"]["holography"];
+    EXPECT_LE(e["far"].get<double>(), 1e-2) << hz;
+    EXPECT_LE(e["near"].get<double>(), 6e-2) << hz;
+    if (hz >= 1000) EXPECT_LE(e["velocity"].get<double>(), 0.4) << hz;
+  }
+  // The turntable's value, measured: the angle-0 set-up alone covers less.
+  EXPECT_LT(s["angle0_only"]["coverage"].get<double>(), s["coverage"].get<double>());
+
+  // The saved model at 0.8 m from the object against the analytic field of the true sources.
+  const Iso3 T = make_transform(Vec3(0.55, 0.0, 0.30), Vec3(0.0, 0.0, 0.3));
+  auto sources = acoustics::parse_source_spec(pipelines::cabinet_example_sources());
+  for (auto& x : sources) {
+    x.position_m = T * x.position_m;
+    x.axis = T.linear() * x.axis;
+  }
+  const Vec3 c = T * Vec3(0, 0, 0.125);
+  std::string targets = "x,y,z\n";
+  std::vector<Vec3> xs;
+  for (int i = 0; i < 24; ++i) {
+    const double th = std::acos(1 - 2 * (i + 0.5) / 24), ph = 2.399963 * i;
+    xs.push_back(c + 0.8 * Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)));
+    targets += fmt::format("{},{},{}\n", xs.back().x(), xs.back().y(), xs.back().z());
+  }
+  write(d / "targets.csv", targets);
+  const auto p = run_cli({"acoustic", "predict", "--model", (d / "out" / "acoustics").string(), "--targets",
+                          (d / "targets.csv").string(), "--output", (d / "pred.csv").string()});
+  ASSERT_EQ(p.status, 0) << p.err;
+  const auto rows = acoustics::read_measurements_csv((d / "pred.csv").string());
+  ASSERT_EQ(rows.size(), 3 * xs.size());
+  for (double hz : {500.0, 1000.0, 2000.0}) {
+    double num = 0, den = 0;
+    for (const auto& row : rows)
+      if (row.frequency_hz == hz) {
+        const auto q = acoustics::pressure(sources, row.x_m, hz, acoustics::Medium{});
+        num += std::norm(row.pressure_pa - q);
+        den += std::norm(q);
+      }
+    EXPECT_LE(std::sqrt(num / den), 1e-2) << hz;
+  }
+}
+
+// Bad input: exit 2 naming the file, line and key; the output folder is not created.
+TEST(CharacterizeCli, BadInputNamesFileLineAndKeyAndWritesNothing) {
+  const fs::path d = scratch("characterize_bad");
+  // An open mesh: one triangle.
+  write(d / "open.ply",
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n0.1 0 0\n0 0.1 0\n3 0 1 2\n");
+  struct Case {
+    std::string yaml, key;
+  } cases[] = {
+      {"characterize: {id: a}\nobject:\n  mesh: open.ply\n  sources: \"monopole:0.01,0.01,0.001\"\n", "object.mesh"},
+      {"characterize: {id: b}\nobject:\n  sources: \"monopole:0.0,0.0,0.40\"\n", "object.sources"},
+      {"characterize: {id: c}\nacoustics:\n  distance_m: 0.01\n  safety_distance_m: 0.02\n",
+       "acoustics.safety_distance_m"},
+  };
+  for (const auto& c : cases) {
+    write(d / "bad.yaml", c.yaml);
+    const fs::path out = d / ("out_" + c.key);
+    const auto r = run_cli({"characterize", (d / "bad.yaml").string(), "--output", out.string()});
+    EXPECT_EQ(r.status, 2) << c.key << ": " << r.out << r.err;
+    EXPECT_TRUE(std::regex_search(r.err, std::regex("bad\\.yaml:[0-9]+: field '" + c.key + "'"))) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.key;
+  }
+}
+
+}  // namespace
