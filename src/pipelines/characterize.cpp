@@ -297,6 +297,38 @@ std::vector<ProbeData> measure_on_turntable(AcousticSession& s, const std::vecto
   return s.data;
 }
 
+/// True when `p` lies within `tol` of a collision object of the cell (box,
+/// sphere, cylinder: their shape; mesh: its bounding box).
+bool near_cell_object(const plan::Environment& cell, const Vec3& p, double tol) {
+  for (const auto& o : cell.objects) {
+    if (!o.collision) continue;
+    const Vec3 q = o.pose.inverse() * p;
+    switch (o.type) {
+      case plan::CellObject::Type::Box:
+        if (((q.cwiseAbs() - 0.5 * o.size).cwiseMax(0.0)).norm() <= tol) return true;
+        break;
+      case plan::CellObject::Type::Sphere:
+        if (q.norm() <= o.size.x() + tol) return true;
+        break;
+      case plan::CellObject::Type::Cylinder:
+        if (Vec3(std::max(0.0, std::hypot(q.x(), q.y()) - o.size.x()),
+                 std::max(0.0, std::abs(q.z()) - 0.5 * o.size.y()), 0)
+                .norm() <= tol)
+          return true;
+        break;
+      case plan::CellObject::Type::Mesh: {
+        Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+        for (const Vec3& v : o.mesh.vertices_m) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+        if (((lo - q).cwiseMax(q - hi)).cwiseMax(0.0).norm() <= tol) return true;
+        break;
+      }
+      case plan::CellObject::Type::Border:
+        break;
+    }
+  }
+  return false;
+}
+
 /// Refuses a DIR that holds another characterisation; writes characterize.json for a new one.
 void claim_output(const fs::path& dir, const json& record) {
   const fs::path p = dir / "characterize.json";
@@ -382,6 +414,15 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
       throw InputError(in.config_path, c.line_of("object.sources"), "object.sources",
                        fmt::format("source {} lies outside the object mesh (sources are in the object frame)", i + 1));
   const plan::Environment cell = plan::Environment::from_yaml_file(in.cell);
+  // The object stands on the turntable's top: something of the cell must be there.
+  if (!near_cell_object(cell, tc.turntable.axis_point_m, 0.01)) {
+    const char* key = c.axis_point.empty() ? "object.pose" : "turntable.axis_point";
+    const Vec3& a = tc.turntable.axis_point_m;
+    throw InputError(in.config_path, c.line_of(key), key,
+                     fmt::format("the turntable's top ({:.3f}, {:.3f}, {:.3f}) m is not on any object of the cell {} "
+                                 "(the turntable or stand the object stands on): the axis lies outside the cell",
+                                 a.x(), a.y(), a.z(), in.cell));
+  }
 
   RobotModel believed = RobotModel::from_urdf_file(in.robot_urdf);
   std::unique_ptr<RobotModel> truth_model;

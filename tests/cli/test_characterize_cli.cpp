@@ -6,6 +6,8 @@
 // against the analytic field of the true sources; bad input exits 2 naming
 // the file, line and key with nothing written.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -119,6 +121,8 @@ TEST(CharacterizeCli, BadInputNamesFileLineAndKeyAndWritesNothing) {
       {"characterize: {id: b}\nobject:\n  sources: \"monopole:0.0,0.0,0.40\"\n", "object.sources"},
       {"characterize: {id: c}\nacoustics:\n  distance_m: 0.01\n  safety_distance_m: 0.02\n",
        "acoustics.safety_distance_m"},
+      // The turntable's top in the air: nothing of the cell is there.
+      {"characterize: {id: d}\nturntable:\n  axis_point: [0.9, 0.5, 0.3]\n", "turntable.axis_point"},
   };
   for (const auto& c : cases) {
     write(d / "bad.yaml", c.yaml);
@@ -128,6 +132,32 @@ TEST(CharacterizeCli, BadInputNamesFileLineAndKeyAndWritesNothing) {
     EXPECT_TRUE(std::regex_search(r.err, std::regex("bad\\.yaml:[0-9]+: field '" + c.key + "'"))) << r.err;
     EXPECT_FALSE(fs::exists(out)) << c.key;
   }
+}
+
+// Ctrl-C during the scan pauses (exit 3, the resume command printed); the
+// folder then belongs to that configuration: another one is refused, naming
+// the key that changed, and nothing of the paused run is touched.
+TEST(CharacterizeCli, InterruptPausesAndAnotherConfigurationIsRefused) {
+  const fs::path d = scratch("characterize_pause");
+  write(d / "a.yaml", "characterize: {id: demo, seed: 5}\nturntable:\n  angles_deg: [0, 120, 240]\n");
+  write(d / "b.yaml", "characterize: {id: demo, seed: 6}\nturntable:\n  angles_deg: [0, 120, 240]\n");
+  const fs::path out = d / "out";
+  const pid_t pid = testsupport::spawn_cli({"characterize", (d / "a.yaml").string(), "--output", out.string()},
+                                           (d / "o.txt").string(), (d / "e.txt").string());
+  for (int i = 0; i < 600 && !fs::exists(out / "characterize.json"); ++i) ::usleep(50000);
+  ASSERT_TRUE(fs::exists(out / "characterize.json"));
+  ::usleep(2000000);  // into the scan's campaign
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(testsupport::wait_status(pid), 3) << testsupport::detail::slurp((d / "e.txt").string());
+  const std::string said = testsupport::detail::slurp((d / "o.txt").string());
+  EXPECT_NE(said.find("paused: resume with `metrobot characterize"), std::string::npos) << said;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  const std::string record = testsupport::detail::slurp((out / "characterize.json").string());
+  const auto r = run_cli({"characterize", (d / "b.yaml").string(), "--output", out.string()});
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("characterize.seed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("another configuration"), std::string::npos) << r.err;
+  EXPECT_EQ(testsupport::detail::slurp((out / "characterize.json").string()), record);
 }
 
 }  // namespace
