@@ -1,5 +1,6 @@
 #include "metrobot/pipelines/characterize.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -481,11 +482,12 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
   sum.coverage_brief = s.coverage->brief_report();
   sum.setups = s.setups;
   sum.acoustics = characterize_acoustics_summary(ar);
+  sum.coverage_measured = 1.0 - double(ar.unmeasured.size()) / double(std::max<size_t>(1, ar.planned_points.size()));
   sum.angle0_only = sum.times.time("angle0_only", [&] { return angle0_only(s, s.object, &truth); });
-  if (s.coverage->plan.coverage < 0.9)
+  if (sum.coverage_measured < 0.9)
     sum.reliability_issues.push_back(fmt::format(
         "only {:.1f} % of the measurement surface was measured: the reconstruction extrapolates over the rest",
-        100 * s.coverage->plan.coverage));
+        100 * sum.coverage_measured));
 
   // ---- files
   const fs::path ad = dir / "acoustics";
@@ -494,6 +496,8 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
   write_file_atomic((ad / "object.ply").string(), format_ply(ar.object));
   write_file_atomic((ad / "model.json").string(), holography_model_json(ar));
   write_file_atomic((dir / "coverage.svg").string(), coverage_svg(*s.coverage, s.poses, s.object));
+  const bool failed = std::any_of(sum.setups.begin(), sum.setups.end(), [](const auto& x) { return x.failed > 0; });
+  if (failed) sum.exit_status = exit_code::kPartial;  // the same command retries them
   if (!sum.reliability_issues.empty()) sum.exit_status = exit_code::kUnreliable;
   write_file_atomic((dir / "summary.json").string(), sum.to_json().dump(2) + "\n");
   write_file_atomic((dir / "report.html").string(),
@@ -512,7 +516,7 @@ nlohmann::ordered_json CharacterizeSummary::to_json() const {
   j["frame"] = "robot base, turntable at angle 0; m, rad, Hz, Pa";
   j["geometry"] = geometry;
   j["geometry_truth"] = geometry_truth;
-  j["coverage"] = coverage.is_object() ? coverage.value("coverage", 0.0) : 0.0;
+  j["coverage"] = coverage_measured;
   j["coverage_detail"] = coverage;
   ojson st = ojson::array();
   for (const auto& x : setups)
@@ -538,6 +542,7 @@ std::string CharacterizeSummary::brief_report() const {
         "  geometry: scanned closed surface, Chamfer {:.3f} mm against the true object (decimated {:.3f} mm)\n",
         1e3 * geometry_truth.value("chamfer_m", NAN), 1e3 * geometry_truth.value("chamfer_decimated_m", NAN));
   s += "  " + coverage_brief;
+  s += fmt::format("  measured: {:.1f} % of the measurement surface's points\n", 100 * coverage_measured);
   for (const auto& f : acoustics.value("frequencies", ojson::array())) {
     const auto e = f.value("errors", ojson::object()).value("holography", ojson::object());
     s += fmt::format("  {:g} Hz: far {:.2e}, near {:.2e}, velocity {:.3f} (relative L2 against the simulated truth)\n",

@@ -72,8 +72,7 @@ std::string characterize_report_html(const CharacterizeSummary& s, const std::st
     h.paragraph(
         fmt::format("The same data restricted to the points the arm reaches with the table at 0: coverage {} "
                     "against {} with the turntable.",
-                    num(a0, "coverage", "{:.3f}"),
-                    fmt::format("{:.3f}", s.coverage.is_object() ? s.coverage.value("coverage", 0.0) : 0.0)));
+                    num(a0, "coverage", "{:.3f}"), fmt::format("{:.3f}", s.coverage_measured)));
     rows.clear();
     const auto fs = s.acoustics.value("frequencies", ojson::array());
     for (size_t i = 0; i < a0["frequencies"].size(); ++i) {

@@ -74,12 +74,13 @@ struct CharacterizeSetup {
 };
 
 struct CharacterizeSummary {
-  int exit_status = 0;  ///< exit_codes.hpp: 0, 3 paused, 5 unreliable
+  int exit_status = 0;  ///< exit_codes.hpp: 0, 3 paused, 4 some waypoints failed, 5 unreliable
   std::string output, config_path, resume_command;
   unsigned long seed = 0;
   nlohmann::json geometry;        ///< TurntableScanResult::to_json()
   nlohmann::json geometry_truth;  ///< TurntableEvaluation::to_json() (simulation)
-  nlohmann::json coverage;        ///< CoverageStage::to_json()
+  nlohmann::json coverage;        ///< CoverageStage::to_json(): what was planned
+  double coverage_measured = 0;   ///< fraction of the surface's points measured in some set-up
   std::string coverage_brief;
   std::vector<CharacterizeSetup> setups;
   nlohmann::ordered_json acoustics;  ///< characterize_acoustics_summary()
