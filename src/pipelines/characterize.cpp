@@ -495,13 +495,13 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
   write_file_atomic((ad / "surface_velocity.csv").string(), format_surface_velocity_csv(ar.surface_velocity));
   write_file_atomic((ad / "object.ply").string(), format_ply(ar.object));
   write_file_atomic((ad / "model.json").string(), holography_model_json(ar));
-  write_file_atomic((dir / "coverage.svg").string(), coverage_svg(*s.coverage, s.poses, s.object));
+  const std::string picture = coverage_svg(*s.coverage, s.poses, s.object);
+  write_file_atomic((dir / "coverage.svg").string(), picture);
   const bool failed = std::any_of(sum.setups.begin(), sum.setups.end(), [](const auto& x) { return x.failed > 0; });
   if (failed) sum.exit_status = exit_code::kPartial;  // the same command retries them
   if (!sum.reliability_issues.empty()) sum.exit_status = exit_code::kUnreliable;
   write_file_atomic((dir / "summary.json").string(), sum.to_json().dump(2) + "\n");
-  write_file_atomic((dir / "report.html").string(),
-                    characterize_report_html(sum, coverage_svg(*s.coverage, s.poses, s.object)));
+  write_file_atomic((dir / "report.html").string(), characterize_report_html(sum, picture));
   return sum;
 }
 

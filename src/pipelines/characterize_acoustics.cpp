@@ -298,13 +298,17 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
   return r;
 }
 
-std::vector<PressureSample> characterize_predict(const CharacterizeAcousticsResult& r,
-                                                 const std::vector<Vec3>& targets) {
+void require_outside_object(const acoustics::TriMesh& object, const std::vector<Vec3>& targets) {
   for (size_t i = 0; i < targets.size(); ++i)
-    if (inside_closed_mesh(r.object, targets[i]))
+    if (inside_closed_mesh(object, targets[i]))
       throw InputError("", 0, fmt::format("targets[{}]", i),
                        fmt::format("({:.4f}, {:.4f}, {:.4f}) m lies inside the object", targets[i].x(), targets[i].y(),
                                    targets[i].z()));
+}
+
+std::vector<PressureSample> characterize_predict(const CharacterizeAcousticsResult& r,
+                                                 const std::vector<Vec3>& targets) {
+  require_outside_object(r.object, targets);
   std::vector<PressureSample> out;
   for (const auto& fr : r.frequencies) {
     const std::vector<cd> p = holography_predict(*fr.holography, targets, r.holography_options);

@@ -95,11 +95,7 @@ HolographyModelFile read_holography_model(const std::string& dir) {
 }
 
 std::vector<PressureSample> predict_holography_model(const HolographyModelFile& m, const std::vector<Vec3>& targets) {
-  for (size_t i = 0; i < targets.size(); ++i)
-    if (inside_closed_mesh(m.mesh, targets[i]))
-      throw InputError("", 0, fmt::format("targets[{}]", i),
-                       fmt::format("({:.4f}, {:.4f}, {:.4f}) m lies inside the object", targets[i].x(), targets[i].y(),
-                                   targets[i].z()));
+  require_outside_object(m.mesh, targets);
   const BemProblem P = bem_problem(m.mesh, m.options.surface, m.dir + "/model.json mesh");
   BemSolveOptions so;
   so.quadrature_tolerance = m.options.quadrature_tolerance;

@@ -150,6 +150,9 @@ CharacterizeAcousticsResult characterize_acoustics(const acoustics::TriMesh& bel
                                                    const AcousticMeasure& measure, const AcousticTruth* truth = nullptr,
                                                    const std::string& source = "object mesh");
 
+/// InputError naming targets[i] for the first target inside the closed `object`.
+void require_outside_object(const acoustics::TriMesh& object, const std::vector<Vec3>& targets_m);
+
 /// The holography's pressure at `targets_m` (outside the object) for every
 /// frequency (rows x,y,z,frequency,re,im, frequency-major). InputError naming
 /// targets[i] for a target inside the believed object.
