@@ -1,9 +1,11 @@
 #include "metrobot/core/mesh.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/triangle_bvh.hpp"
 
 namespace metrobot {
 
@@ -56,6 +58,33 @@ bool is_closed_oriented(const TriMesh& mesh) {
     if (back == directed.end() || back->second != 1) return false;
   }
   return !mesh.triangles.empty();
+}
+
+std::optional<SelfIntersection> find_self_intersection(const TriMesh& mesh) {
+  const TriangleBvh bvh(mesh.vertices_m, mesh.triangles);
+  std::map<std::pair<int, int>, int> edges;  // undirected edge -> a triangle that has it
+  for (size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int a = mesh.triangles[t][size_t(c)], b = mesh.triangles[t][size_t((c + 1) % 3)];
+      edges.emplace(std::minmax(a, b), int(t));
+    }
+  auto shares = [&](int t, int a, int b) {
+    for (int v : mesh.triangles[size_t(t)])
+      if (v == a || v == b) return true;
+    return false;
+  };
+  const double eps = 1e-7;
+  for (const auto& [e, t] : edges) {
+    const Vec3 &A = mesh.vertices_m[size_t(e.first)], &B = mesh.vertices_m[size_t(e.second)];
+    double t_min = eps;
+    for (int tries = 0; tries < 8; ++tries) {  // hits on a triangle at one of the edge's ends are skipped
+      const auto hit = bvh.intersect(A, B - A, t_min, 1.0 - eps);
+      if (!hit.hit) break;
+      if (!shares(hit.triangle, e.first, e.second)) return SelfIntersection{t, hit.triangle, A + hit.t * (B - A)};
+      t_min = hit.t + eps;
+    }
+  }
+  return std::nullopt;
 }
 
 double enclosed_volume(const TriMesh& mesh) {

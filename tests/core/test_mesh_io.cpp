@@ -247,3 +247,46 @@ TEST(MeshTopology, ClosedOrientedAndVolume) {
   EXPECT_FALSE(is_closed_oriented(open));
   EXPECT_FALSE(is_closed_oriented(TriMesh{}));
 }
+
+// Self-intersection: a closed box has none; two interpenetrating boxes in
+// one mesh (each closed, so the union is closed and oriented) and a box
+// with a corner pushed through the opposite face do, and the crossing point
+// found lies on both triangles' planes.
+TEST(MeshTopology, FindsSelfIntersections) {
+  auto box = [](const Vec3& lo, const Vec3& size) {
+    TriMesh m;
+    for (int i = 0; i < 8; ++i)
+      m.vertices_m.push_back(lo + Vec3(i & 1 ? size.x() : 0, i & 2 ? size.y() : 0, i & 4 ? size.z() : 0));
+    const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (const auto& f : q) {
+      m.triangles.push_back({f[0], f[1], f[2]});
+      m.triangles.push_back({f[0], f[2], f[3]});
+    }
+    return m;
+  };
+  const TriMesh a = box(Vec3(0, 0, 0), Vec3(1, 2, 3));
+  EXPECT_FALSE(find_self_intersection(a));
+  TriMesh two = a;
+  const TriMesh b = box(Vec3(0.5, 0.5, 0.5), Vec3(1, 1, 1));
+  for (const auto& t : b.triangles) two.triangles.push_back({t[0] + 8, t[1] + 8, t[2] + 8});
+  two.vertices_m.insert(two.vertices_m.end(), b.vertices_m.begin(), b.vertices_m.end());
+  ASSERT_TRUE(is_closed_oriented(two));
+  const auto hit = find_self_intersection(two);
+  ASSERT_TRUE(hit);
+  EXPECT_NE(hit->edge_triangle < 12, hit->pierced_triangle < 12);  // one triangle of each box
+  // Apart, the two boxes do not cross.
+  TriMesh apart = two;
+  for (size_t i = 8; i < 16; ++i) apart.vertices_m[i] += Vec3(5, 0, 0);
+  EXPECT_FALSE(find_self_intersection(apart));
+  // A corner pushed through the opposite face (the top, z = 3).
+  TriMesh folded = a;
+  folded.vertices_m[0] = Vec3(0.1, 0.1, 3.5);
+  const auto f = find_self_intersection(folded);
+  ASSERT_TRUE(f);
+  for (int t : {f->edge_triangle, f->pierced_triangle}) {
+    const auto& tr = folded.triangles[size_t(t)];
+    const Vec3 &p0 = folded.vertices_m[size_t(tr[0])], &p1 = folded.vertices_m[size_t(tr[1])],
+               &p2 = folded.vertices_m[size_t(tr[2])];
+    EXPECT_NEAR((p1 - p0).cross(p2 - p0).normalized().dot(f->point_m - p0), 0.0, 1e-9);
+  }
+}

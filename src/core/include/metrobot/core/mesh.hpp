@@ -5,6 +5,7 @@
 // indices and are counter-clockwise seen from outside (outward normals) when
 // the surface is closed. Files: core/mesh_io.hpp.
 #include <array>
+#include <optional>
 #include <vector>
 
 #include "metrobot/core/geometry.hpp"
@@ -30,6 +31,17 @@ TriMesh welded(const TriMesh& mesh, double rel_tol = 1e-9);
 /// True when every edge of `mesh` is shared by exactly two triangles with
 /// opposite orientations (a closed, consistently oriented surface).
 bool is_closed_oriented(const TriMesh& mesh);
+
+/// Two triangles of `mesh` that cross each other (not sharing a vertex) and
+/// the point where an edge of the first pierces the second; nullopt when
+/// there are none. A surface intersects itself iff an edge of one of two
+/// crossing triangles pierces the other (in general position), so every
+/// edge is cast against a bounding-volume hierarchy: O(E log T).
+struct SelfIntersection {
+  int edge_triangle = -1, pierced_triangle = -1;
+  Vec3 point_m = Vec3::Zero();
+};
+std::optional<SelfIntersection> find_self_intersection(const TriMesh& mesh);
 
 /// Signed volume enclosed by a closed mesh (positive when oriented outwards).
 double enclosed_volume(const TriMesh& mesh);
