@@ -6,6 +6,8 @@
 #include <random>
 
 #include <fmt/format.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/parallel.hpp"
@@ -196,12 +198,18 @@ std::vector<cd> holography_predict(const HolographyResult& r, const std::vector<
 
 namespace {
 
-/// Standard deviation of each datum from the stated noise (relative noise and
-/// the position error through the fitted field's gradient, by central
-/// differences of the model), scaled up when the residual exceeds what the
-/// noise explains (|b - T sigma|^2 ~ (M - dof) mean(c)).
-Eigen::VectorXd data_sigma(const HolographyResult& r, const MeasurementNoise& noise, const HolographyOptions& o,
-                           double& noise_scale) {
+/// The stated noise per datum (relative noise and the position error through
+/// the fitted field's gradient, by central differences of the model) and the
+/// data perturbation of each stated rigid turn (sigma times the gradient
+/// along the rotation, at its points). `noise_scale` > 1 when the residual
+/// exceeds what the noise explains (|b - T sigma|^2 ~ (M - dof) mean(c)).
+struct DataNoise {
+  Eigen::VectorXd sd;                   ///< per datum, independent
+  std::vector<Eigen::VectorXcd> turns;  ///< one shared draw each
+  double noise_scale = 1;
+};
+
+DataNoise data_noise(const HolographyResult& r, const MeasurementNoise& noise, const HolographyOptions& o) {
   const HolographyModel& m = *r.model;
   const long M = long(m.points_m.size());
   const double h = 1e-4;
@@ -212,44 +220,158 @@ Eigen::VectorXd data_sigma(const HolographyResult& r, const MeasurementNoise& no
       shifted.push_back(x - h * Vec3::Unit(a));
     }
   const std::vector<cd> ps = holography_predict(r, shifted, o);
+  auto grad = [&](long i) {
+    Eigen::Vector3cd g;
+    for (int a = 0; a < 3; ++a) g(a) = (ps[size_t(6 * i + 2 * a)] - ps[size_t(6 * i + 2 * a + 1)]) / (2 * h);
+    return g;
+  };
+  DataNoise out;
   Eigen::VectorXd c(M);
-  for (long i = 0; i < M; ++i) {
-    double g2 = 0;
-    for (int a = 0; a < 3; ++a) g2 += std::norm((ps[size_t(6 * i + 2 * a)] - ps[size_t(6 * i + 2 * a + 1)]) / (2 * h));
-    c(i) =
-        noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) + noise.position_m * noise.position_m * g2;
+  for (long i = 0; i < M; ++i)
+    c(i) = noise.relative * noise.relative * std::norm(r.fitted_pa[size_t(i)]) +
+           noise.position_m * noise.position_m * grad(i).squaredNorm();
+  for (const RigidTurnError& t : noise.turns) {
+    Eigen::VectorXcd g = Eigen::VectorXcd::Zero(M);
+    const Vec3 axis = t.axis_dir.normalized();
+    for (int i : t.points)
+      if (i >= 0 && i < M)
+        g(i) = t.sigma_rad * axis.cross(m.points_m[size_t(i)] - t.axis_point).cast<cd>().dot(grad(i));  // no conjugate
+    out.turns.push_back(std::move(g));
   }
   const double expected = std::max(1e-300, (double(M) - r.fit.dof) * c.mean());
   double res2 = 0;
   for (long i = 0; i < M; ++i) res2 += std::norm(r.measured_pa[size_t(i)] - r.fitted_pa[size_t(i)]);
-  noise_scale = std::max(1.0, std::sqrt(res2 / expected));
-  return c.cwiseSqrt() * noise_scale;
+  out.noise_scale = std::max(1.0, std::sqrt(res2 / expected));
+  out.sd = c.cwiseSqrt() * out.noise_scale;
+  return out;
 }
 
-/// One quantity's band in the basis of the SVD (column-scaled T D^-1 = U S V^H):
-/// X maps the scaled SVD coefficients to the quantity (X = Q D^-1 V, Q the
-/// quantity's operator on the density), so with beta = U^H delta_b the
-/// noise is X diag(f / s) beta, the noise in the plug-in bias estimate X
-/// diag((f - 1) f / s) beta, and the bias Q (R T - I) sigma.
-struct BandTerms {
-  Eigen::MatrixXcd X;
-  Eigen::VectorXcd bias, value;
-  double noise_b2 = 0;
-  std::vector<double> rel;
+/// Empirical-Bayes prior of the density (column-scaled, y = D sigma) in the
+/// SVD basis of T: mode i of y has variance tau^2 (s_i / s_1)^(2 alpha) (a
+/// smoothness prior: the modes the data see least carry least; alpha = 0 is
+/// white), so that the data's coefficients beta_i = U_i^H b have variance
+/// tau^2 s_i^2 (s_i / s_1)^(2 alpha) + s2_i (s2_i the noise's along U_i;
+/// taken as independent); (tau, alpha) maximise their likelihood (alpha on a grid in
+/// [0, 4], log tau on a grid, then golden-section refinement). The null
+/// space of T gets no variance unless alpha = 0.
+struct Prior {
+  double tau = 0, alpha = 0;
+  double variance(double s, double s1) const { return tau * tau * (alpha > 0 ? std::pow(s / s1, 2 * alpha) : 1.0); }
 };
 
-void debias(BandTerms& t) {
-  const double n2 = t.bias.squaredNorm();
-  t.bias *= n2 > 0 ? std::sqrt(std::max(0.0, n2 - t.noise_b2) / n2) : 0.0;
+Prior prior_of(const TikhonovSvd& svd, const Eigen::VectorXcd& b, const Eigen::VectorXd& s2) {
+  const Eigen::VectorXd beta2 = (svd.U.adjoint() * b).cwiseAbs2();
+  const long k = svd.s.size();
+  Prior best;
+  if (k == 0 || svd.s(0) <= 0) return best;
+  const double s1 = svd.s(0);
+  auto nll = [&](double lt, double alpha) {
+    const Prior p{std::exp(lt), alpha};
+    double v = 0;
+    for (long i = 0; i < k; ++i) {
+      const double var = p.variance(svd.s(i), s1) * svd.s(i) * svd.s(i) + s2(i);
+      v += std::log(var) + beta2(i) / var;
+    }
+    return v;
+  };
+  const double l0 = std::log(std::max(1e-300, b.norm()) / s1), step = std::log(10.0) / 10;
+  double fbest = 1e300, lbest = l0;
+  for (double alpha = 0; alpha <= 4.0 + 1e-9; alpha += 0.1)
+    for (double lt = l0 - 6 * std::log(10.0); lt <= l0 + 6 * std::log(10.0); lt += step) {
+      const double v = nll(lt, alpha);
+      if (v < fbest) fbest = v, lbest = lt, best.alpha = alpha;
+    }
+  double a = lbest - step, c = lbest + step;
+  const double gr = 0.5 * (std::sqrt(5.0) - 1);
+  for (int it = 0; it < 40; ++it) {
+    const double x1 = c - gr * (c - a), x2 = a + gr * (c - a);
+    if (nll(x1, best.alpha) < nll(x2, best.alpha))
+      c = x2;
+    else
+      a = x1;
+  }
+  best.tau = std::exp(0.5 * (a + c));
+  return best;
 }
 
-/// Per row of G = X diag(g) U^H: |G_t,:| weighted by the data's sigma.
-std::vector<double> row_std(const Eigen::MatrixXcd& X, const Eigen::VectorXd& g, const Eigen::MatrixXcd& U,
-                            const Eigen::VectorXd& sd) {
-  const Eigen::MatrixXcd G = X * g.asDiagonal() * U.adjoint();
-  std::vector<double> out;
-  for (long t = 0; t < G.rows(); ++t) out.push_back((G.row(t).cwiseAbs().transpose().cwiseProduct(sd)).norm());
-  return out;
+Eigen::MatrixXcd complex_normal(long rows, long cols, Rng& rng) {
+  std::normal_distribution<double> N(0.0, std::sqrt(0.5));
+  Eigen::MatrixXcd Z(rows, cols);
+  for (long j = 0; j < cols; ++j)
+    for (long i = 0; i < rows; ++i) Z(i, j) = cd(N(rng), N(rng));
+  return Z;
+}
+
+/// Per quantity: the relative L2 norm of each draw's error, the RMS error per row.
+void band_of(const Eigen::MatrixXcd& errors, const Eigen::VectorXcd& value, std::vector<double>& rel,
+             std::vector<double>& row_rms) {
+  const double norm = std::max(1e-300, value.norm());
+  rel.clear();
+  for (long d = 0; d < errors.cols(); ++d) rel.push_back(errors.col(d).norm() / norm);
+  row_rms.assign(size_t(errors.rows()), 0.0);
+  for (long t = 0; t < errors.rows(); ++t)
+    row_rms[size_t(t)] = errors.cols() > 0 ? errors.row(t).norm() / std::sqrt(double(errors.cols())) : 0.0;
+}
+
+/// Leave-patch-out calibration of the prior's scale for a hole: `patches`
+/// patches of measured points, each as many as the hole's and about one
+/// point (farthest-point centres, a seeded start), are left out in turn; the
+/// rest, solved at the data's lambda, predicts the patch. rho scales the
+/// prior's variance so that the predicted mean square error in the patches
+/// (prior part times rho, plus the noise's, plus the patch data's own noise)
+/// equals the observed one; at least 1, at most 100. In the data space (A =
+/// T D^-1, G = A A^H = U S^2 U^H from the model's SVD), the reduced solve's
+/// prediction at the patch p from the kept points k is G_pk (G_kk + mu)^-1 b_k
+/// (Tikhonov's push-through identity), so no new factorisation of T is
+/// needed. `AY` are the data of prior draws of the scaled density (M x draws).
+double hole_calibration(const HolographyModel& m, const HolographyResult& r, const DataNoise& dn, int hole,
+                        const Eigen::MatrixXcd& AY, double mu, int patches, Rng& rng) {
+  const TikhonovSvd& svd = m.svd;
+  const long M = long(m.points_m.size()), draws = AY.cols();
+  if (hole <= 0 || M < 4 * long(hole) || svd.U.rows() != M) return 1.0;
+  const Eigen::MatrixXcd G = svd.U * svd.s.cwiseAbs2().cast<cd>().asDiagonal() * svd.U.adjoint();
+  const Eigen::VectorXcd b = Eigen::Map<const Eigen::VectorXcd>(r.measured_pa.data(), M);
+  Eigen::MatrixXcd noise = dn.sd.cast<cd>().asDiagonal() * complex_normal(M, draws, rng);
+  if (!dn.turns.empty()) {  // each turn's shared rotation, a real N(0, 1) per draw
+    const Eigen::MatrixXcd xi = complex_normal(long(dn.turns.size()), draws, rng) * std::sqrt(2.0);
+    for (size_t t = 0; t < dn.turns.size(); ++t) noise += dn.turns[t] * xi.row(long(t)).real().cast<cd>();
+  }
+  std::vector<double> dist(size_t(M), 1e300);
+  long c = std::uniform_int_distribution<long>(0, M - 1)(rng);
+  double obs = 0, pred_prior = 0, pred_rest = 0;
+  for (int k = 0; k < patches; ++k) {
+    std::vector<std::pair<double, long>> by;
+    for (long i = 0; i < M; ++i) by.push_back({(m.points_m[size_t(i)] - m.points_m[size_t(c)]).squaredNorm(), i});
+    std::partial_sort(by.begin(), by.begin() + hole, by.end());
+    std::vector<char> in(size_t(M), 0);
+    for (int j = 0; j < hole; ++j) in[size_t(by[size_t(j)].second)] = 1;
+    std::vector<long> keep, patch;
+    for (long i = 0; i < M; ++i) (in[size_t(i)] ? patch : keep).push_back(i);
+    const long K = long(keep.size()), P = long(patch.size());
+    Eigen::MatrixXcd Gkk(K, K), Gpk(P, K);
+    for (long i = 0; i < K; ++i)
+      for (long j = 0; j < K; ++j) Gkk(i, j) = G(keep[size_t(i)], keep[size_t(j)]);
+    for (long i = 0; i < P; ++i)
+      for (long j = 0; j < K; ++j) Gpk(i, j) = G(patch[size_t(i)], keep[size_t(j)]);
+    Gkk.diagonal().array() += mu;
+    const Eigen::LLT<Eigen::MatrixXcd> llt(Gkk);
+    auto rows = [](const Eigen::MatrixXcd& X, const std::vector<long>& idx) {
+      Eigen::MatrixXcd out(long(idx.size()), X.cols());
+      for (size_t i = 0; i < idx.size(); ++i) out.row(long(i)) = X.row(idx[i]);
+      return out;
+    };
+    const Eigen::MatrixXcd bk = rows(b, keep), bp = rows(b, patch);
+    obs += (Gpk * llt.solve(bk) - bp).squaredNorm();
+    pred_prior += (Gpk * llt.solve(rows(AY, keep)) - rows(AY, patch)).squaredNorm() / double(draws);
+    // The noise's share: propagated from the kept points, and the patch data's own (the same draws).
+    pred_rest += (Gpk * llt.solve(rows(noise, keep)) - rows(noise, patch)).squaredNorm() / double(draws);
+    // The next patch: the measured point farthest from the patches so far.
+    for (long i = 0; i < M; ++i)
+      dist[size_t(i)] = std::min(dist[size_t(i)], (m.points_m[size_t(i)] - m.points_m[size_t(c)]).squaredNorm());
+    c = long(std::max_element(dist.begin(), dist.end()) - dist.begin());
+  }
+  if (!(pred_prior > 0)) return 1.0;
+  return std::clamp((obs - pred_rest) / pred_prior, 1.0, 100.0);
 }
 
 }  // namespace
@@ -260,65 +382,95 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
                                                                const HolographyOptions& o, int draws, Rng& rng) {
   const HolographyModel& m = *r.model;
   const TikhonovSvd& svd = m.svd;
-  const long M = long(m.points_m.size()), k = svd.s.size();
-  double noise_scale = 1;
-  const Eigen::VectorXd sd = data_sigma(r, noise, o, noise_scale);
-  // Filter factors at the fit's lambda (as solve_tikhonov): g = f / s, and
-  // (f - 1) g for the bias estimate's noise, (R T - I) R.
+  const long M = long(m.points_m.size()), k = svd.s.size(), N = svd.V.rows();
+  const DataNoise dn = data_noise(r, noise, o);
+  // Filter factors at the fit's lambda (as solve_tikhonov): f, and g = f / s.
   const double s1 = k > 0 ? svd.s(0) : 0.0, mu = r.fit.lambda * s1 * r.fit.lambda * s1;
-  Eigen::VectorXd f(k), g(k), gb(k);
+  Eigen::VectorXd f(k), g(k);
   for (long i = 0; i < k; ++i) {
     const double si = svd.s(i);
     f(i) = mu > 0 ? si * si / (si * si + mu) : (si > 1e-14 * s1 ? 1.0 : 0.0);
     g(i) = si > 0 ? f(i) / si : 0.0;
-    gb(i) = (f(i) - 1.0) * g(i);
   }
-  // The regularisation's bias: E[sigma^] = R T sigma, so it is
-  // (R T - I) sigma = D^-1 V diag(f) V^H D sigma - sigma. Its plug-in
-  // estimate at sigma^ carries noise, (R T - I) R delta_b, whose mean square
-  // is subtracted (an unbiased estimate of the squared bias); the bias
-  // vector is scaled to that norm.
-  const Eigen::VectorXcd y = svd.scale.cast<cd>().cwiseProduct(r.density);
-  const Eigen::VectorXcd bias =
-      (svd.V * f.cast<cd>().cwiseProduct(svd.V.adjoint() * y)).cwiseQuotient(svd.scale.cast<cd>()) - r.density;
-  const Eigen::MatrixXcd DV = svd.scale.cwiseInverse().asDiagonal() * svd.V;
-  // Terms: the velocity first, then each target set's pressure.
-  std::vector<BandTerms> terms(1 + target_sets.size());
-  terms[0].X = m.velocity * DV;
-  terms[0].bias = m.velocity * bias;
-  terms[0].value = Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
+  const Eigen::VectorXcd b = Eigen::Map<const Eigen::VectorXcd>(r.measured_pa.data(), M);
+  // White noise of the stated mean variance in every mode (the turns' share is small).
+  const Prior prior =
+      prior_of(svd, b, Eigen::VectorXd::Constant(k, dn.sd.squaredNorm() / double(std::max<long>(1, M))));
+  Eigen::VectorXd prior_sd(k);
+  for (long i = 0; i < k; ++i) prior_sd(i) = std::sqrt(prior.variance(svd.s(i), s1));
+  // Error draws in the scaled coordinates: the regularisation's error
+  // (R T - I) y for y from the prior (the damped modes and the null space of
+  // T, which the data cannot see), plus the propagated data noise R delta_b.
+  Eigen::MatrixXcd E(N, 0);
+  double calibration = 1;
+  if (draws > 0) {
+    // The prior's draw: in the SVD basis of the whole measurement surface's
+    // transfer (the measured points and the unmeasured ones, column-scaled as
+    // T), so that what a hole hides is as likely as what the data see; white
+    // (alpha = 0) draws fill the null space of T as well.
+    Eigen::MatrixXcd Y;
+    if (prior.alpha == 0) {
+      Y = prior.tau * complex_normal(N, draws, rng);
+    } else if (noise.unmeasured_m.empty()) {
+      Y = svd.V * (prior_sd.cast<cd>().asDiagonal() * complex_normal(k, draws, rng));
+    } else {
+      // The whole surface's scaled transfer F = [A; A_u] and its modes from
+      // the Gram matrix F F^H = W diag(s^2) W^H (F has far fewer rows than
+      // columns here): mode i of y is F^H w_i / s_i.
+      const long H = long(noise.unmeasured_m.size());
+      Eigen::MatrixXcd F(M + H, N);
+      F.topRows(M) = m.transfer * svd.scale.cwiseInverse().asDiagonal();
+      F.bottomRows(H) =
+          transfer(m.problem, noise.unmeasured_m, m.wavenumber, o.quadrature_tolerance, m.eta, o.threads) *
+          svd.scale.cwiseInverse().asDiagonal();
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXcd> es(F * F.adjoint());
+      const Eigen::VectorXd ev = es.eigenvalues().cwiseMax(0.0);
+      const double sf1 = std::sqrt(ev.maxCoeff());
+      Eigen::VectorXd w(ev.size());
+      for (long i = 0; i < ev.size(); ++i) {
+        const double si = std::sqrt(ev(i));
+        w(i) = si > 1e-7 * sf1 ? std::sqrt(prior.variance(si, sf1)) / si : 0.0;
+      }
+      Y = F.adjoint() * (es.eigenvectors() * (w.cast<cd>().asDiagonal() * complex_normal(ev.size(), draws, rng)));
+    }
+    if (!noise.unmeasured_m.empty()) {
+      const long dc = std::min<long>(draws, 100);
+      const Eigen::MatrixXcd AY = m.transfer * (svd.scale.cwiseInverse().cast<cd>().asDiagonal() * Y.leftCols(dc));
+      calibration = hole_calibration(m, r, dn, int(noise.unmeasured_m.size()), AY, mu, 16, rng);
+      Y *= std::sqrt(calibration);
+    }
+    const Eigen::MatrixXcd VY = svd.V.adjoint() * Y;
+    Eigen::MatrixXcd dB = dn.sd.cast<cd>().asDiagonal() * complex_normal(M, draws, rng);
+    if (!dn.turns.empty()) {
+      const Eigen::MatrixXcd xi = complex_normal(long(dn.turns.size()), draws, rng) * std::sqrt(2.0);
+      for (size_t t = 0; t < dn.turns.size(); ++t) dB += dn.turns[t] * xi.row(long(t)).real().cast<cd>();
+    }
+    const Eigen::MatrixXcd modes =
+        (f.array() - 1.0).matrix().cast<cd>().asDiagonal() * VY + g.cast<cd>().asDiagonal() * (svd.U.adjoint() * dB);
+    E = svd.V * modes - (Y - svd.V * VY);
+    E = svd.scale.cwiseInverse().cast<cd>().asDiagonal() * E;  // to the density sigma = D^-1 y
+  }
+  HolographyUncertainty base;
+  base.noise_scale = dn.noise_scale;
+  base.prior_scale = prior.tau;
+  base.prior_alpha = prior.alpha;
+  base.prior_calibration = calibration;
+  {
+    const Eigen::VectorXcd v =
+        Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
+    std::vector<double> rel;
+    band_of(m.velocity * E, v, rel, base.velocity_std_m_s);
+    base.velocity_rel_median = quantile(rel, 0.5);
+    base.velocity_rel_p90 = quantile(rel, 0.9);
+  }
+  std::vector<HolographyUncertainty> out(target_sets.size(), base);
   for (size_t s = 0; s < target_sets.size(); ++s) {
     const Eigen::MatrixXcd Pt =
         transfer(m.problem, target_sets[s], m.wavenumber, o.quadrature_tolerance, m.eta, o.threads);
-    BandTerms& t = terms[s + 1];
-    t.X = Pt * DV;
-    t.bias = Pt * bias;
-    t.value = Pt * r.density;
-  }
-  std::normal_distribution<double> N(0.0, std::sqrt(0.5));
-  std::vector<Eigen::VectorXcd> betas;
-  for (int d = 0; d < draws; ++d) {
-    Eigen::VectorXcd db(M);
-    for (long i = 0; i < M; ++i) db(i) = sd(i) * cd(N(rng), N(rng));
-    Eigen::VectorXcd beta = svd.U.adjoint() * db;
-    for (BandTerms& t : terms) t.noise_b2 += (t.X * gb.cast<cd>().cwiseProduct(beta)).squaredNorm() / draws;
-    betas.push_back(std::move(beta));
-  }
-  for (BandTerms& t : terms) {
-    debias(t);
-    for (const auto& beta : betas)
-      t.rel.push_back((t.bias + t.X * g.cast<cd>().cwiseProduct(beta)).norm() / std::max(1e-300, t.value.norm()));
-  }
-  HolographyUncertainty base;
-  base.noise_scale = noise_scale;
-  base.velocity_std_m_s = row_std(terms[0].X, g, svd.U, sd);
-  base.velocity_rel_median = quantile(terms[0].rel, 0.5);
-  base.velocity_rel_p90 = quantile(terms[0].rel, 0.9);
-  std::vector<HolographyUncertainty> out(target_sets.size(), base);
-  for (size_t s = 0; s < target_sets.size(); ++s) {
-    out[s].pressure_std_pa = row_std(terms[s + 1].X, g, svd.U, sd);
-    out[s].pressure_rel_median = quantile(terms[s + 1].rel, 0.5);
-    out[s].pressure_rel_p90 = quantile(terms[s + 1].rel, 0.9);
+    std::vector<double> rel;
+    band_of(Pt * E, Pt * r.density, rel, out[s].pressure_std_pa);
+    out[s].pressure_rel_median = quantile(rel, 0.5);
+    out[s].pressure_rel_p90 = quantile(rel, 0.9);
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "metrobot/acoustics/kirchhoff.hpp"
 #include "metrobot/acoustics/microphone.hpp"
@@ -68,7 +69,16 @@ void holography_frequency(CharacterizeAcousticsResult& r, const ProbeData& d, Ch
   out.solve_s = seconds_since(t0);
   if (o.uncertainty_draws > 0) {
     t0 = std::chrono::steady_clock::now();
-    const MeasurementNoise noise{o.sigma_measure, o.sigma_position_m};
+    MeasurementNoise noise{o.sigma_measure, o.sigma_position_m, {}, {}};
+    for (int i : r.unmeasured) noise.unmeasured_m.push_back(r.planned_points[size_t(i)].position_m);
+    if (o.sigma_turn_rad > 0 && !r.data.empty())
+      for (size_t i = 0; i < r.data.front().turn_group.size(); ++i) {
+        const int g = r.data.front().turn_group[i];
+        if (g < 0) continue;
+        while (noise.turns.size() <= size_t(g))
+          noise.turns.push_back({o.turn_axis_point_m, o.turn_axis, o.sigma_turn_rad, {}});
+        noise.turns[size_t(g)].points.push_back(int(i));
+      }
     const auto bands = holography_uncertainty_sets(*out.holography, {r.far_targets, r.near_targets}, noise,
                                                    r.holography_options, o.uncertainty_draws, rng);
     out.far_band = bands[0];
@@ -102,13 +112,53 @@ void compare_frequency(const CharacterizeAcousticsResult& r, const ProbeData& d,
   out.compare_s = seconds_since(t0);
 }
 
-/// The direct Kirchhoff-Helmholtz integral of the PU data on the measurement surface.
+/// The holography's pressure and velocity along each point's probe axis
+/// (the inward normal): v = i grad p / (w rho) by central differences.
+void holography_probe_values(const CharacterizeAcousticsResult& r, const CharacterizeAcousticsFrequency& out,
+                             const std::vector<MeasurementPoint>& pts, std::vector<cd>& p, std::vector<cd>& v) {
+  const double h = 1e-4;
+  std::vector<Vec3> x;
+  for (const auto& q : pts) {
+    x.push_back(q.position_m);
+    x.push_back(q.position_m + h * q.inward_normal);
+    x.push_back(q.position_m - h * q.inward_normal);
+  }
+  const std::vector<cd> u = holography_predict(*out.holography, x, r.holography_options);
+  const cd to_v(0, 1.0 / (2 * M_PI * out.frequency_hz * r.options.medium.density_kg_m3));
+  for (size_t i = 0; i < pts.size(); ++i) {
+    p.push_back(u[3 * i]);
+    v.push_back(to_v * (u[3 * i + 1] - u[3 * i + 2]) / (2 * h));
+  }
+}
+
+/// The direct Kirchhoff-Helmholtz integral of the PU data on the
+/// measurement surface. With a hole (points no set-up measured) it runs
+/// twice: the hole left out (its elements carry nothing: no inverse problem
+/// at all, the aperture truncated), and filled with the holography's
+/// pressure and velocity there (flagged: that share is the inverse problem's).
 void kirchhoff_frequency(const CharacterizeAcousticsResult& r, const ProbeData& d,
                          CharacterizeAcousticsFrequency& out) {
   const auto t0 = std::chrono::steady_clock::now();
-  const SurfaceField field = pu_surface_field(r.points, r.options.elements, d.pressure_pa, d.velocity_m_s, "measure");
-  out.kirchhoff_far_pa = kirchhoff_helmholtz(r.surface.mesh, field, d.frequency_hz, r.options.medium, r.far_targets,
-                                             "measurement surface");
+  std::vector<cd> p(r.planned_points.size(), 0.0), v(r.planned_points.size(), 0.0);
+  std::vector<char> measured(r.planned_points.size(), 1);
+  for (int i : r.unmeasured) measured[size_t(i)] = 0;
+  for (size_t i = 0, j = 0; i < r.planned_points.size(); ++i)
+    if (measured[i]) p[i] = d.pressure_pa[j], v[i] = d.velocity_m_s[j], ++j;
+  auto integral = [&] {
+    const SurfaceField field = pu_surface_field(r.planned_points, r.options.elements, p, v, "measure");
+    return kirchhoff_helmholtz(r.surface.mesh, field, d.frequency_hz, r.options.medium, r.far_targets,
+                               "measurement surface");
+  };
+  out.kirchhoff_far_pa = integral();
+  if (!r.unmeasured.empty()) {
+    out.kirchhoff_holed_far_pa = out.kirchhoff_far_pa;
+    std::vector<MeasurementPoint> hole;
+    for (int i : r.unmeasured) hole.push_back(r.planned_points[size_t(i)]);
+    std::vector<cd> hp, hv;
+    holography_probe_values(r, out, hole, hp, hv);
+    for (size_t k = 0; k < hole.size(); ++k) p[size_t(r.unmeasured[k])] = hp[k], v[size_t(r.unmeasured[k])] = hv[k];
+    out.kirchhoff_far_pa = integral();
+  }
   out.kirchhoff_vs_holography_far = relative_l2_error(out.kirchhoff_far_pa, out.far_pa);
   out.kirchhoff_s = seconds_since(t0);
 }
@@ -124,6 +174,8 @@ void score_frequency(const CharacterizeAcousticsResult& r, const AcousticTruth& 
   out.holography_error.velocity = relative_l2_error(out.holography->normal_velocity,
                                                     true_velocity(out.holography->model->problem, t.sources, f, med));
   if (!out.kirchhoff_far_pa.empty()) out.kirchhoff_error.far = relative_l2_error(out.kirchhoff_far_pa, far);
+  if (!out.kirchhoff_holed_far_pa.empty())
+    out.kirchhoff_holed_error_far = relative_l2_error(out.kirchhoff_holed_far_pa, far);
   if (out.equivalent_sources) {
     out.equivalent_error.far = relative_l2_error(out.equivalent_far_pa, far);
     out.equivalent_error.near = relative_l2_error(out.equivalent_near_pa, near);
@@ -145,6 +197,9 @@ void check_data(const CharacterizeAcousticsResult& r, const std::vector<ProbeDat
     if (d.pressure_pa.size() != r.points.size())
       throw InputError("", 0, fmt::format("measure[{}].pressure_pa", i),
                        fmt::format("{} pressures for {} points", d.pressure_pa.size(), r.points.size()));
+    if (!d.turn_group.empty() && d.turn_group.size() != r.points.size())
+      throw InputError("", 0, fmt::format("measure[{}].turn_group", i),
+                       fmt::format("{} set-up groups for {} points", d.turn_group.size(), r.points.size()));
     if (o.probe == ProbeKind::Pu && d.velocity_m_s.size() != r.points.size())
       throw InputError(
           "", 0, fmt::format("measure[{}].velocity_m_s", i),
@@ -172,19 +227,22 @@ void keep_measured(CharacterizeAcousticsResult& r) {
   if (pts.empty()) throw InputError("", 0, "measure", "no point of the measurement surface was measured");
   for (ProbeData& d : r.data) {
     std::vector<cd> p, v;
+    std::vector<int> g;
     for (size_t i = 0; i < keep.size(); ++i)
       if (keep[i]) {
         p.push_back(d.pressure_pa[i]);
         if (!d.velocity_m_s.empty()) v.push_back(d.velocity_m_s[i]);
+        if (i < d.turn_group.size()) g.push_back(d.turn_group[i]);
       }
     d.pressure_pa = std::move(p);
     d.velocity_m_s = std::move(v);
+    d.turn_group = std::move(g);
   }
   r.points = std::move(pts);
   if (r.options.probe == ProbeKind::Pu)
     r.kirchhoff_note = fmt::format(
         "the Kirchhoff-Helmholtz integral needs the whole closed measurement surface; {} of its {} points were not "
-        "measured",
+        "measured: their pressure and velocity are the holography's (kirchhoff), or nothing (kirchhoff_holed)",
         r.unmeasured.size(), r.planned_points.size());
 }
 
@@ -201,6 +259,8 @@ void CharacterizeAcousticsOptions::validate() const {
           sigma_velocity);
   require(std::isfinite(sigma_position_m) && sigma_position_m >= 0, "sigma_position_m", "must be >= 0 (m)",
           sigma_position_m);
+  require(std::isfinite(sigma_turn_rad) && sigma_turn_rad >= 0, "sigma_turn_rad", "must be >= 0 (rad)", sigma_turn_rad);
+  require(turn_axis.allFinite() && turn_axis.norm() > 0, "turn_axis", "must be a non-zero direction", turn_axis.norm());
   require(uncertainty_draws >= 0, "uncertainty_draws", "must be >= 0", uncertainty_draws);
   require(std::isfinite(far_radius_m) && far_radius_m > 0, "far_radius_m", "must be positive (m)", far_radius_m);
   require(std::isfinite(near_distance_m) && near_distance_m > 0 && near_distance_m < distance_m, "near_distance_m",
@@ -253,6 +313,11 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
   r.options = o;
   r.object = object;
   check_mesh(object, source);
+  if (const auto x = find_self_intersection(object))
+    throw InputError(
+        source, 0, "mesh",
+        fmt::format("intersects itself (triangle {} crosses triangle {} at ({:.4f}, {:.4f}, {:.4f}) m)",
+                    x->edge_triangle, x->pierced_triangle, x->point_m.x(), x->point_m.y(), x->point_m.z()));
   r.holography_options.surface.elements = o.object_elements;
   r.holography_options.regularisation = o.regularisation;
   r.holography_options.medium = o.medium;
@@ -280,9 +345,13 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
   for (const ProbeData& d : r.data) {
     CharacterizeAcousticsFrequency fr;
     fr.frequency_hz = d.frequency_hz;
+    spdlog::info("holography at {:g} Hz ({} of {}): {} measured points, the model, the solve{}", d.frequency_hz,
+                 r.frequencies.size() + 1, r.data.size(), r.points.size(), o.uncertainty_draws > 0 ? ", the band" : "");
     holography_frequency(r, d, fr, rng, source);
+    spdlog::info("holography at {:g} Hz: lambda {:.2e}, residual {:.2e}; model {:.0f} s, band {:.0f} s", d.frequency_hz,
+                 fr.holography->fit.lambda, fr.holography->fit.residual_rel, fr.model_s, fr.band_s);
     if (o.compare) compare_frequency(r, d, fr);
-    if (o.probe == ProbeKind::Pu && r.unmeasured.empty()) kirchhoff_frequency(r, d, fr);
+    if (o.probe == ProbeKind::Pu) kirchhoff_frequency(r, d, fr);
     if (truth) score_frequency(r, *truth, fr);
     const BemProblem& P = fr.holography->model->problem;
     for (size_t i = 0; i < P.collocation_m.size(); ++i)
@@ -354,13 +423,18 @@ ojson frequency_json(const CharacterizeAcousticsResult& r, const CharacterizeAco
                  {"near_p90", f.near_band.pressure_rel_p90},
                  {"velocity_median", f.far_band.velocity_rel_median},
                  {"velocity_p90", f.far_band.velocity_rel_p90},
-                 {"noise_scale", f.far_band.noise_scale}};
+                 {"noise_scale", f.far_band.noise_scale},
+                 {"prior_alpha", f.far_band.prior_alpha},
+                 {"prior_calibration", f.far_band.prior_calibration}};
   if (f.equivalent_sources) j["equivalent_sources"] = fit_json(*f.equivalent_sources);
   if (f.expansion) j["expansion"] = fit_json(*f.expansion);
   if (!f.kirchhoff_far_pa.empty()) j["kirchhoff_vs_holography_far"] = f.kirchhoff_vs_holography_far;
+  if (!f.kirchhoff_holed_far_pa.empty())
+    j["kirchhoff_holed_vs_holography_far"] = relative_l2_error(f.kirchhoff_holed_far_pa, f.far_pa);
   if (r.scored) {
     ojson e = {{"holography", figures_json(f.holography_error)}};
     if (!f.kirchhoff_far_pa.empty()) e["kirchhoff"] = figures_json(f.kirchhoff_error);
+    if (std::isfinite(f.kirchhoff_holed_error_far)) e["kirchhoff_holed"] = {{"far", f.kirchhoff_holed_error_far}};
     if (f.equivalent_sources) e["equivalent_sources"] = figures_json(f.equivalent_error);
     if (f.expansion) e["expansion"] = figures_json(f.expansion_error);
     j["errors"] = e;
@@ -391,6 +465,7 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
   j["stated_noise"] = {{"sigma_measure", o.sigma_measure},
                        {"sigma_velocity", o.sigma_velocity},
                        {"sigma_position_m", o.sigma_position_m},
+                       {"sigma_turn_deg", o.sigma_turn_rad * 180 / M_PI},
                        {"draws", o.uncertainty_draws}};
   j["targets"] = {{"far_radius_m", o.far_radius_m},
                   {"far", r.far_targets.size()},

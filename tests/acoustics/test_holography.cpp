@@ -154,9 +154,11 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
   EXPECT_GE(p_in50, 5);
   EXPECT_LE(p_in50, 15);
   // The velocity band has no term for the elements' discretisation error
-  // (about 2e-2 here, beside the noise's 5e-2): it is optimistic at its
-  // median (2 of 20 below it) and about right at 90 % (15 of 20). Asserted as
-  // it is, so that a change shows: a discretisation term is open work.
+  // (about 2e-2 here, beside the noise's 5e-2): with the posterior band
+  // (the empirical-Bayes prior) 7 of 20 fall below its median and 16 of 20
+  // below its 90 % (the former plug-in bias estimate: 2 and 15). Asserted
+  // as it is, so that a change shows: a discretisation term is open work.
+  // The far field: 17 of 20 below p90, 11 below the median.
   EXPECT_GE(v_in90, 13);
   EXPECT_LE(v_in50, 8);
 }

@@ -22,11 +22,12 @@ using namespace metrobot::acoustics;
 // field (2.5 cm off the object) and the normal surface velocity. One
 // frequency (1 kHz) to keep the test's time to about two minutes. The far
 // field's true error falls below the stated 90 % quantile in 14 to 20 of
-// the 20 (Binomial(20, 0.9): P(X <= 13) = 2.4 %; 16 observed). The near
-// field and the velocity carry the elements' discretisation error, which
-// the band has no term for: the near field's band is about right (12 of 20
-// observed, errors 6e-3 against p90 5.8-6.5e-3), the velocity's is
-// optimistic by that error (0 of 20: errors 0.09 against p90 0.06-0.08).
+// the 20 (Binomial(20, 0.9): P(X <= 13) = 2.4 %; 17 observed with the
+// posterior band, 16 with the former plug-in one). The near field and the
+// velocity carry the elements' discretisation error, which the band has no
+// term for: the near field's band is about right (14 of 20 observed,
+// errors 6e-3 against p90 5.9-6.7e-3), the velocity's is optimistic by that
+// error (2 of 20: errors 0.09 against p90 0.07-0.09).
 // Asserted as they are, so that a change shows: a discretisation term is
 // open work.
 TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {

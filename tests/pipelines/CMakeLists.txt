@@ -6,4 +6,5 @@ metrobot_test(test_pipelines MODULE metrobot::pipelines LABEL unit SOURCES ${TES
        CoverageStage.TurntableSetupsCoverMoreAndEveryAssignmentHoldsIndependently
        CharacterizeAcoustics.TrueGeometryPuProbeMeetsTheBounds
        CharacterizeAcoustics.PerturbedBelievedMeshPressureProbe
-       CharacterizeAcoustics.CombinedLayerRemovesTheSingleLayersInteriorResonance)
+       CharacterizeAcoustics.CombinedLayerRemovesTheSingleLayersInteriorResonance
+       CharacterizeAcoustics.BandHoldsAsOftenAsItSaysOverTwentySeeds)

@@ -177,3 +177,144 @@ TEST(CharacterizeAcoustics, RefusesBadOptionsAndData) {
   open.triangles.pop_back();
   EXPECT_THROW(characterize_acoustics(open, o, no_velocity), InputError);
 }
+
+namespace {
+
+/// The chain's data on the box, as the turntable set-ups give them: three
+/// set-ups by azimuth about the vertical axis through the centre (the one
+/// facing +x at the reference angle, two turned ones whose points share
+/// their turn's error, a N(0, sigma_turn) draw per seed), the lowest points
+/// of one lower edge (near the table, the chain's usual hole) measured by none, 1 % pressure and 0.2 mm position noise.
+AcousticMeasure turntable_like_measure(const std::vector<Source>& sources, const CharacterizeAcousticsOptions& o,
+                                       const Vec3& hole_center, double hole_radius_m, int& unmeasured) {
+  return [=, &unmeasured](const std::vector<MeasurementPoint>& pts, const std::vector<double>& freqs) {
+    Rng rng(o.seed * 31 + 7);
+    std::normal_distribution<double> N(0.0, 1.0);
+    const double turn[2] = {o.sigma_turn_rad * N(rng), o.sigma_turn_rad * N(rng)};
+    std::vector<ProbeData> out(freqs.size());
+    std::vector<Vec3> truly;
+    std::vector<int> group;
+    unmeasured = 0;
+    for (const auto& p : pts) {
+      const Vec3 d = p.position_m - o.turn_axis_point_m;
+      const double az = std::atan2(d.y(), d.x());
+      const int g = std::abs(az) < M_PI / 3 ? -1 : (az > 0 ? 0 : 1);
+      group.push_back(g);
+      const Vec3 x = p.position_m + o.sigma_position_m * Vec3(N(rng), N(rng), N(rng));
+      const double e = g < 0 ? 0.0 : turn[g];
+      truly.push_back(o.turn_axis_point_m + Eigen::AngleAxisd(-e, o.turn_axis) * (x - o.turn_axis_point_m));
+    }
+    for (size_t k = 0; k < freqs.size(); ++k) {
+      out[k].frequency_hz = freqs[k];
+      out[k].turn_group = group;
+      for (size_t i = 0; i < pts.size(); ++i) {
+        const bool hole = (pts[i].position_m - hole_center).norm() < hole_radius_m;
+        unmeasured += hole && k == 0;
+        out[k].pressure_pa.push_back(hole ? cd(NAN, NAN)
+                                          : pressure(sources, truly[i], freqs[k], o.medium) *
+                                                (1.0 + o.sigma_measure / std::sqrt(2.0) * cd(N(rng), N(rng))));
+        if (o.probe == ProbeKind::Pu)  // along the probe axis, the inward normal
+          out[k].velocity_m_s.push_back(
+              hole ? cd(NAN, NAN)
+                   : pts[i].inward_normal.cast<cd>().dot(particle_velocity(sources, truly[i], freqs[k], o.medium)) *
+                         (1.0 + o.sigma_velocity / std::sqrt(2.0) * cd(N(rng), N(rng))));
+      }
+    }
+    return out;
+  };
+}
+
+}  // namespace
+
+// The band on the chain's kind of data, over 20 seeds (each its own scan
+// error of the believed mesh, 0.1 mm per axis, its own turn errors and
+// noise): how often the true errors fall below the stated median and 90 %
+// quantile. 2 kHz, the example's hardest frequency; the combined layer; a
+// hole at a lower edge (44 of 980 points, the chain's 3.5 % is 34 of 980);
+// turn errors of 0.05 deg stated and drawn. Binomial(20, 0.9): P(X <= 14) =
+// 1.1 %; Binomial(20, 0.5): P(X <= 4 or X >= 16) = 1.2 %.
+// Measured (holography.hpp's posterior band, the hole's prior calibrated by
+// leaving 16 patches out): far 20 / 5 of 20 below p90 / median, near 20 /
+// 13, velocity 3 / 0. Without the hole's calibration: far 7 / 0, near 8 / 0;
+// the former plug-in band was below the errors at every frequency of the
+// shipped example. With 8 patches the counts moved with the random stream
+// (near 10 or 4 below the median): the calibration rests on one data set's
+// patches. The pressure's band holds (its p90 on the wide side); the
+// velocity's band leaves out the elements' discretisation error (0.13
+// observed against a 0.07 median without a hole): asserted as it is, so
+// that a change shows; it is open work of issue 12.
+TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
+  const TriMesh object = testutil::rounded_box(kCenter);
+  const AcousticTruth truth{testutil::rounded_box_sources(kCenter)};
+  auto o = options(ProbeKind::Pressure);
+  o.frequencies_hz = {2000};
+  o.compare = false;
+  o.sigma_turn_rad = 0.05 * M_PI / 180;
+  o.turn_axis_point_m = kCenter - Vec3(0, 0, 0.075);
+  o.turn_axis = Vec3::UnitZ();
+  int far90 = 0, near90 = 0, v90 = 0, far50 = 0, near50 = 0, v50 = 0, unmeasured = 0;
+  const int seeds = 20;
+  for (int seed = 0; seed < seeds; ++seed) {
+    o.seed = 100 + seed;
+    const TriMesh believed = testutil::perturbed(object, 0.0001, 700 + seed);
+    const auto r = characterize_acoustics(
+        believed, o, turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured),
+        &truth);
+    const auto& f = r.frequencies.front();
+    const auto& e = f.holography_error;
+    far90 += e.far <= f.far_band.pressure_rel_p90;
+    far50 += e.far <= f.far_band.pressure_rel_median;
+    near90 += e.near <= f.near_band.pressure_rel_p90;
+    near50 += e.near <= f.near_band.pressure_rel_median;
+    v90 += e.velocity <= f.far_band.velocity_rel_p90;
+    v50 += e.velocity <= f.far_band.velocity_rel_median;
+    if (seed < 4)
+      std::printf(
+          "seed %d (%d of %zu unmeasured): far %.2e (band %.2e / %.2e) near %.2e (%.2e / %.2e) velocity "
+          "%.3f (%.3f / %.3f), alpha %.1f, hole calibration %.2f\n",
+          seed, unmeasured, r.planned_points.size(), e.far, f.far_band.pressure_rel_median, f.far_band.pressure_rel_p90,
+          e.near, f.near_band.pressure_rel_median, f.near_band.pressure_rel_p90, e.velocity,
+          f.far_band.velocity_rel_median, f.far_band.velocity_rel_p90, f.far_band.prior_alpha,
+          f.far_band.prior_calibration);
+  }
+  std::printf("within p90 / median over %d seeds: far %d / %d, near %d / %d, velocity %d / %d\n", seeds, far90, far50,
+              near90, near50, v90, v50);
+  EXPECT_GE(far90, 15);
+  EXPECT_LE(far50, 15);
+  EXPECT_GE(far50, 3);  // on the low side (5 observed)
+  EXPECT_GE(near90, 15);
+  EXPECT_GE(near50, 5);
+  EXPECT_LE(near50, 15);
+  EXPECT_LE(v90, 6);  // optimistic (3 observed): no discretisation term yet
+  EXPECT_LE(v50, 3);
+}
+
+// The PU probe with the chain's hole: the Kirchhoff-Helmholtz integral with
+// the hole left out (no inverse problem: the aperture is truncated) and with
+// the hole filled by the holography's pressure and velocity, against the
+// truth and the holography on the same data.
+TEST(CharacterizeAcoustics, PuProbeWithAHoleKirchhoffLeftOutAndFilled) {
+  const TriMesh object = testutil::rounded_box(kCenter);
+  const AcousticTruth truth{testutil::rounded_box_sources(kCenter)};
+  auto o = options(ProbeKind::Pu);
+  o.frequencies_hz = {1000, 2000};
+  o.compare = false;
+  o.uncertainty_draws = 0;
+  o.turn_axis_point_m = kCenter - Vec3(0, 0, 0.075);
+  int unmeasured = 0;
+  const auto r = characterize_acoustics(
+      testutil::perturbed(object, 0.0001, 9), o,
+      turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured), &truth);
+  EXPECT_EQ(r.unmeasured.size(), size_t(unmeasured));
+  EXPECT_NE(r.kirchhoff_note.find("holography"), std::string::npos) << r.kirchhoff_note;
+  for (const auto& f : r.frequencies) {
+    std::printf("%4.0f Hz, %d of %zu unmeasured: holography far %.2e | Kirchhoff filled %.2e, hole left out %.2e\n",
+                f.frequency_hz, unmeasured, r.planned_points.size(), f.holography_error.far, f.kirchhoff_error.far,
+                f.kirchhoff_holed_error_far);
+    EXPECT_LT(f.kirchhoff_error.far, 3e-2) << f.frequency_hz;
+    EXPECT_LT(f.kirchhoff_vs_holography_far, 3e-2) << f.frequency_hz;
+    EXPECT_LT(f.kirchhoff_error.far, f.kirchhoff_holed_error_far) << f.frequency_hz;
+  }
+  const auto j = characterize_acoustics_summary(r);
+  EXPECT_TRUE(j["frequencies"][0]["errors"].contains("kirchhoff_holed"));
+}

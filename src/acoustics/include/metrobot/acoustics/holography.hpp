@@ -92,29 +92,66 @@ HolographyModel holography_model(const TriMesh& object_surface, const std::vecto
 HolographyResult holography_solve(std::shared_ptr<const HolographyModel> model, const std::vector<cd>& pressures_pa,
                                   const HolographyOptions& options, const std::string& source = "object surface");
 
+/// A rigid error shared by a group of points: the turntable's angle error of
+/// one set-up (the points measured with the table at a commanded angle are
+/// mapped back by that angle; the true one differs by a N(0, sigma) draw),
+/// a rotation about the axis through `axis_point` along `axis_dir`.
+struct RigidTurnError {
+  Vec3 axis_point = Vec3::Zero(), axis_dir = Vec3::UnitZ();
+  double sigma_rad = 0;
+  std::vector<int> points;  ///< indices into the model's measurement points
+};
+
 /// Measurement noise as the user states it (not the truth): relative complex
-/// noise on the pressure and an isotropic position error per axis.
+/// noise on the pressure, an isotropic position error per axis, and the
+/// set-ups' turntable-angle errors.
 struct MeasurementNoise {
   double relative = 0.01;
   double position_m = 0.0002;
+  std::vector<RigidTurnError> turns;
+  /// Planned points of the measurement surface left unmeasured (a hole):
+  /// the band's prior is that of the whole surface, so that the hole's
+  /// share of the field is as uncertain as the rest (without it, the prior
+  /// fitted to the holed data says the hole holds little).
+  std::vector<Vec3> unmeasured_m;
 };
 
-/// Uncertainty of a reconstruction, by linear propagation of the stated
-/// noise through the regularised solve at its chosen lambda (the data's
-/// covariance diag(relative^2 |p_i|^2 + position^2 |grad p_i|^2) from the
-/// fitted field), with `draws` Gaussian draws for the distribution of the
-/// relative L2 deviation, plus the regularisation's bias ((R T - I) sigma at
-/// the estimate, its noise part's mean square subtracted). When the residual
-/// exceeds what the stated noise explains, the covariance is scaled up by
-/// their ratio (`noise_scale` > 1). Not in it: the elements' discretisation
-/// error (the velocity band is optimistic by about that, 2e-2 at 3 cm
-/// elements and 2 kHz) and the geometry's error.
+/// Uncertainty of a reconstruction: the distribution of its error under the
+/// Bayesian reading of the Tikhonov solve. The density (column-scaled,
+/// y = D sigma) has a prior of variance tau^2 (s_i / s_1)^(2 alpha) along
+/// the i-th right singular vector of T (a smoothness prior; alpha = 0 is
+/// white, and only then does the null space of T get variance), (tau, alpha)
+/// the data's empirical-Bayes estimate (the marginal likelihood of the data's
+/// SVD coefficients). With unmeasured points (a hole) the prior is drawn in
+/// the modes of the whole surface's transfer (measured and unmeasured
+/// points), and its variance is scaled by a leave-patch-out calibration:
+/// patches of measured points of the hole's size are left out in turn and
+/// predicted from the rest, and the factor (>= 1, `prior_calibration`)
+/// makes the predicted mean square error there match the observed one. The
+/// data noise is the stated one (diag(relative^2 |p_i|^2 + position^2
+/// |grad p_i|^2) from the fitted field, plus each stated turn's shared
+/// rotation). The error of the estimate at its chosen lambda is then
+///   (R T - I) y + R delta_b,
+/// the first term the regularisation's (the damped modes: a hole in the
+/// measurement surface, the fine detail of the velocity); `draws` Gaussian
+/// draws of it give the distribution of the relative L2 error of each
+/// quantity. When the residual exceeds what the stated noise explains, the
+/// noise is scaled up by their ratio (`noise_scale` > 1). Not in it: the
+/// elements' own discretisation error (the velocity band is optimistic by
+/// it: 0.13 observed against a 0.07 median on the 25 cm box at 2 kHz) and
+/// the geometry's error (small for the pressure: on the box, a believed mesh
+/// 0.43 mm RMS off gave far-field errors of 1.18e-3 / 1.75e-3 / 2.88e-3
+/// against 1.19e-3 / 1.71e-3 / 3.16e-3 with the true mesh,
+/// tests/pipelines/test_characterize_acoustics).
 struct HolographyUncertainty {
   std::vector<double> pressure_std_pa;                   ///< per target, |delta p| RMS
-  double pressure_rel_median = 0, pressure_rel_p90 = 0;  ///< relative L2 deviation over the targets
+  double pressure_rel_median = 0, pressure_rel_p90 = 0;  ///< relative L2 error over the targets
   std::vector<double> velocity_std_m_s;                  ///< per collocation point
   double velocity_rel_median = 0, velocity_rel_p90 = 0;
   double noise_scale = 1;
+  double prior_scale = 0;        ///< tau (scaled density units)
+  double prior_alpha = 0;        ///< the prior's smoothness exponent
+  double prior_calibration = 1;  ///< the hole's leave-patch-out factor on the prior's variance (1: no hole)
 };
 HolographyUncertainty holography_uncertainty(const HolographyResult& result, const std::vector<Vec3>& targets_m,
                                              const MeasurementNoise& noise, const HolographyOptions& options, int draws,

@@ -60,11 +60,15 @@ struct CharacterizeAcousticsOptions {
   double sigma_measure = 0.01;       ///< relative, unbiased complex noise on the pressure
   double sigma_velocity = 0.01;      ///< relative, on the PU probe's velocity
   double sigma_position_m = 0.0002;  ///< per axis
-  unsigned long seed = 5;            ///< simulation and band draws
-  int uncertainty_draws = 200;       ///< 0: no band
-  double far_radius_m = 0.8;         ///< far-field targets: a sphere of this radius about the object's centre
-  double near_distance_m = 0.025;    ///< near-field targets: the offset surface at this distance from the object
-  bool compare = true;               ///< equivalent sources and expansion on the same data
+  /// Stated error of each turntable turn (1 sigma): the points of a turned
+  /// set-up (ProbeData::turn_group) share one rotation error about the axis.
+  double sigma_turn_rad = 0;
+  Vec3 turn_axis_point_m = Vec3::Zero(), turn_axis = Vec3::UnitZ();
+  unsigned long seed = 5;          ///< simulation and band draws
+  int uncertainty_draws = 200;     ///< 0: no band
+  double far_radius_m = 0.8;       ///< far-field targets: a sphere of this radius about the object's centre
+  double near_distance_m = 0.025;  ///< near-field targets: the offset surface at this distance from the object
+  bool compare = true;             ///< equivalent sources and expansion on the same data
   int threads = 2;
   /// InputError naming the field (frequencies_hz, distance_m, resolution_m, sigma_*, uncertainty_draws,
   /// far_radius_m, near_distance_m, threads; near_distance_m must be < distance_m).
@@ -78,6 +82,10 @@ struct ProbeData {
   double frequency_hz = 0;
   std::vector<cd> pressure_pa;   ///< one per measurement point, in their order
   std::vector<cd> velocity_m_s;  ///< PU: along the probe axis (the inward normal); empty for a pressure probe
+  /// Per point (the first frequency's is read): the turned set-up it was
+  /// measured in, whose turntable-angle error its data share (-1: none, the
+  /// table at its reference angle); empty: every point -1.
+  std::vector<int> turn_group;
 };
 /// Measures at `points` (commanded positions and inward probe axes) every
 /// frequency; returns one ProbeData per frequency, in the order given.
@@ -105,7 +113,9 @@ struct CharacterizeAcousticsFrequency {
   std::shared_ptr<const acoustics::HolographyResult> holography;
   acoustics::HolographyUncertainty far_band, near_band;  ///< the velocity band is in both
   std::vector<cd> far_pa, near_pa;                       ///< holography at the far and near targets
-  std::vector<cd> kirchhoff_far_pa;                      ///< PU only
+  std::vector<cd> kirchhoff_far_pa;                      ///< PU only (a hole filled with the holography's values)
+  std::vector<cd> kirchhoff_holed_far_pa;  ///< PU with a hole: the hole left out (no inverse problem at all)
+  double kirchhoff_holed_error_far = NAN;  ///< against the truth
   std::optional<acoustics::FitReport> equivalent_sources, expansion;
   std::vector<cd> equivalent_far_pa, equivalent_near_pa, expansion_far_pa, expansion_near_pa;
   double kirchhoff_vs_holography_far = NAN;  ///< relative L2 difference of the two far fields (PU)
@@ -133,7 +143,7 @@ struct CharacterizeAcousticsResult {
   std::vector<int> unmeasured;                              ///< indices into planned_points (NaN data)
   std::vector<acoustics::MeasurementPoint> points;          ///< the measured ones, reconstructed from
   std::vector<ProbeData> data;                              ///< as measured, at `points`
-  std::string kirchhoff_note;  ///< why the PU's Kirchhoff integral was not computed (a hole in the surface)
+  std::string kirchhoff_note;  ///< what the PU's Kirchhoff integral did about a hole in the surface
   std::vector<Vec3> far_targets, near_targets;
   std::vector<CharacterizeAcousticsFrequency> frequencies;
   std::vector<SurfaceVelocitySample> surface_velocity;  ///< every frequency, collocation order
