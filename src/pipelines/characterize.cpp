@@ -84,6 +84,7 @@ CharacterizeAcousticsOptions acoustic_options(const CharacterizeConfig& c) {
   CharacterizeAcousticsOptions o;
   o.frequencies_hz = parse_frequency_list(c.frequencies, "acoustics.frequencies");
   o.distance_m = c.distance_m;
+  o.near_distance_m = std::min(o.near_distance_m, 0.5 * c.distance_m);  // inside the measurement surface
   o.resolution_m = c.resolution_m;
   o.elements = parse_element_kind(c.elements, "acoustics.elements");
   o.regularisation = parse_regularisation(c.regularisation, "acoustics.regularisation");
@@ -266,6 +267,11 @@ std::vector<ProbeData> measure_on_turntable(AcousticSession& s, const std::vecto
     s.data[k].pressure_pa.assign(points.size(), cd(NAN, NAN));
     if (s.options.probe == ProbeKind::Pu) s.data[k].velocity_m_s.assign(points.size(), cd(NAN, NAN));
   }
+  // The band's turn errors: the points of a turned set-up share its angle's error.
+  s.data.front().turn_group.assign(points.size(), -1);
+  for (size_t j = 0; j < cov.setup_angles_rad.size(); ++j)
+    if (cov.setup_angles_rad[j] != 0.0)
+      for (int i : cov.setup_points[j]) s.data.front().turn_group[size_t(i)] = int(j);
   const TriMesh grown = grown_mesh(s.object, c.safety_distance_m);
   const Iso3 T0 = c.T_base_object();
   s.setups.assign(cov.setup_angles_rad.size(), {});
@@ -401,8 +407,21 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
   const fs::path dir = fs::absolute(output).lexically_normal();  // the campaign files name each other absolutely
   // ---- everything checked before anything is written
   const TurntableScanConfig tc = at_config(in, [&] { return scan_config(in); });
+  // The scanned surface is located to about its grid voxel, and the
+  // decimation moves it by up to its max_error_m: a measurement surface
+  // closer than that may cut the true object.
+  const double scan_error_m = tc.surface.voxel_m + tc.decimate.max_error_m;
+  if (c.distance_m <= scan_error_m)
+    throw InputError(in.config_path, c.line_of("acoustics.distance_m"), "acoustics.distance_m",
+                     fmt::format("the measurement surface must lie farther from the scanned object than the scan's "
+                                 "error bound, {:.1f} mm (its {:.1f} mm surface grid plus {:.1f} mm decimation)",
+                                 1e3 * scan_error_m, 1e3 * tc.surface.voxel_m, 1e3 * tc.decimate.max_error_m),
+                     fmt::format("{}", c.distance_m));
   const CharacterizeAcousticsOptions ao = at_config(in, [&] {
     CharacterizeAcousticsOptions o = acoustic_options(c);
+    o.sigma_turn_rad = tc.angle_sigma_rad;
+    o.turn_axis_point_m = tc.turntable.axis_point_m;
+    o.turn_axis = tc.turntable.axis;
     o.validate();
     return o;
   });
@@ -497,11 +516,14 @@ CharacterizeSummary run_characterize(const CharacterizeInputs& in, const std::st
   write_file_atomic((ad / "model.json").string(), holography_model_json(ar));
   const std::string picture = coverage_svg(*s.coverage, s.poses, s.object);
   write_file_atomic((dir / "coverage.svg").string(), picture);
+  sum.figures.push_back(
+      {"coverage", picture, "Measurement points by the set-up that measures them (unreachable in red), top and side."});
+  for (auto& f : characterize_acoustic_figures(ar, sum)) sum.figures.push_back(std::move(f));
   const bool failed = std::any_of(sum.setups.begin(), sum.setups.end(), [](const auto& x) { return x.failed > 0; });
   if (failed) sum.exit_status = exit_code::kPartial;  // the same command retries them
   if (!sum.reliability_issues.empty()) sum.exit_status = exit_code::kUnreliable;
   write_file_atomic((dir / "summary.json").string(), sum.to_json().dump(2) + "\n");
-  write_file_atomic((dir / "report.html").string(), characterize_report_html(sum, picture));
+  write_file_atomic((dir / "report.html").string(), characterize_report_html(sum));
   return sum;
 }
 

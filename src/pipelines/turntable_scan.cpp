@@ -151,6 +151,13 @@ TurntableWorld make_turntable_world(const TurntableScanConfig& cfg, const std::s
                          "is not a closed, consistently oriented surface (every edge shared by two triangles in "
                          "opposite directions): the simulated object must be a solid",
                          cfg.scan.object);
+      if (const auto x = find_self_intersection(wk.object))
+        throw InputError(
+            cfg.scan.source, 0, "object.mesh",
+            fmt::format("intersects itself (triangle {} crosses triangle {} at ({:.4f}, {:.4f}, {:.4f}) m "
+                        "in the object frame): the simulated object must be a solid",
+                        x->edge_triangle, x->pierced_triangle, x->point_m.x(), x->point_m.y(), x->point_m.z()),
+            cfg.scan.object);
       T0 = wk.T_base_object;
       w.object_base = wk.object_base;
     }

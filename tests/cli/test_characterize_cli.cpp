@@ -114,9 +114,30 @@ TEST(CharacterizeCli, BadInputNamesFileLineAndKeyAndWritesNothing) {
   write(d / "open.ply",
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
         "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n0.1 0 0\n0 0.1 0\n3 0 1 2\n");
+  // Two interpenetrating boxes: closed and oriented, but the surface crosses itself.
+  {
+    std::string v, f;
+    for (int b = 0; b < 2; ++b)
+      for (int i = 0; i < 8; ++i)
+        v += fmt::format("{} {} {}\n", 0.05 * b + (i & 1 ? 0.1 : 0), 0.05 * b + (i & 2 ? 0.1 : 0),
+                         0.05 * b + (i & 4 ? 0.1 : 0));
+    const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (int b = 0; b < 2; ++b)
+      for (const auto& t : q)
+        f += fmt::format("3 {} {} {}\n3 {} {} {}\n", 8 * b + t[0], 8 * b + t[1], 8 * b + t[2], 8 * b + t[0],
+                         8 * b + t[2], 8 * b + t[3]);
+    write(d / "crossing.ply",
+          "ply\nformat ascii 1.0\nelement vertex 16\nproperty float x\nproperty float y\n"
+          "property float z\nelement face 24\nproperty list uchar int vertex_indices\n"
+          "end_header\n" +
+              v + f);
+  }
   struct Case {
     std::string yaml, key;
   } cases[] = {
+      {"characterize: {id: e}\nobject:\n  mesh: crossing.ply\n  sources: \"monopole:0.02,0.02,0.02\"\n", "object.mesh"},
+      // Closer than the scan's error bound (2.9 mm by default), with a small safety distance.
+      {"characterize: {id: f}\nacoustics:\n  distance_m: 0.002\n  safety_distance_m: 0.001\n", "acoustics.distance_m"},
       {"characterize: {id: a}\nobject:\n  mesh: open.ply\n  sources: \"monopole:0.01,0.01,0.001\"\n", "object.mesh"},
       {"characterize: {id: b}\nobject:\n  sources: \"monopole:0.0,0.0,0.40\"\n", "object.sources"},
       {"characterize: {id: c}\nacoustics:\n  distance_m: 0.01\n  safety_distance_m: 0.02\n",

@@ -73,6 +73,11 @@ struct CharacterizeSetup {
   int exit_status = 0;
 };
 
+/// A picture of the report (SVG) and its caption; `section`: "coverage" or "acoustics".
+struct CharacterizeFigure {
+  std::string section, svg, caption;
+};
+
 struct CharacterizeSummary {
   int exit_status = 0;  ///< exit_codes.hpp: 0, 3 paused, 4 some waypoints failed, 5 unreliable
   std::string output, config_path, resume_command;
@@ -90,8 +95,9 @@ struct CharacterizeSummary {
   nlohmann::ordered_json angle0_only;
   std::vector<std::string> reliability_issues;
   StageTimes times;
-  nlohmann::ordered_json to_json() const;  ///< summary.json
-  std::string brief_report() const;        ///< what the CLI prints
+  std::vector<CharacterizeFigure> figures;  ///< the report's pictures (not in summary.json)
+  nlohmann::ordered_json to_json() const;   ///< summary.json
+  std::string brief_report() const;         ///< what the CLI prints
 };
 
 /// Runs the chain (see the file comment). InputError naming the config's

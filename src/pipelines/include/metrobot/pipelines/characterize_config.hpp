@@ -63,7 +63,7 @@ struct CharacterizeConfig {
   std::vector<double> candidates_deg = {0, 60, 120, 180, 240, 300};
   std::vector<double> axis_point;  ///< [x, y, z] of the table's top centre; empty: object.pose's origin
   std::vector<double> axis = {0, 0, 1};
-  double angle_sigma_deg = 0.05;  ///< simulation: error of each turn
+  double angle_sigma_deg = 0.05;  ///< stated accuracy of each turn (the band; the simulation draws from it)
   // acoustics
   std::string frequencies = "500,1000,2000";
   double distance_m = 0.05;    ///< measurement surface offset from the scanned mesh
@@ -106,7 +106,9 @@ struct CharacterizeConfig {
       a("candidates_deg", candidates_deg, "angles the software may choose from (deg)");
       a("axis_point", axis_point, "[x, y, z] of the table's top centre (default: object.pose's origin)");
       a("axis", axis, "unit axis, base frame");
-      a("angle_sigma_deg", angle_sigma_deg, "simulation: error of each turn (deg)");
+      a("angle_sigma_deg", angle_sigma_deg,
+        "the turntable's stated angle accuracy, 1 sigma (deg): the band includes it, the simulation draws each turn's "
+        "error from it");
     });
     a.section("acoustics", [&] {
       a("frequencies", frequencies, "Hz, comma-separated");
