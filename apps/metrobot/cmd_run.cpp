@@ -61,6 +61,33 @@ void print_run_summary(nlohmann::json& s) {
           1e3 * sc["nominal"]["camera_position_rms_error_kinematic_m"].get<double>(),
           1e3 * sc["calibrated"]["camera_position_rms_error_kinematic_m"].get<double>());
   }
+  if (s["characterize"].is_object() && s["characterize"]["acoustics"].is_object()) {
+    const auto& c = s["characterize"];
+    const auto& ms = c["acoustics"]["measurement_surface"];
+    std::printf(
+        "  characterize: the cabinet on a turntable, %zu set-ups, scanned with the calibrated arm (Chamfer %.3f mm); "
+        "%d of %d points of the %.0f mm measurement surface measured (%.1f %%)\n",
+        c["setups"].size(),
+        c["geometry_truth"].is_object() ? 1e3 * c["geometry_truth"].value("chamfer_decimated_m", NAN) : NAN,
+        ms["measured"].get<int>(), ms["points"].get<int>(), 1e3 * ms["distance_m"].get<double>(),
+        100 * c["coverage"].get<double>());
+    std::printf("  characterize: holography on the scanned surface, against the simulated truth:");
+    const auto& tg = c["acoustics"]["targets"];
+    for (const auto& f : c["acoustics"]["frequencies"]) {
+      const auto& e = f["errors"]["holography"];
+      std::printf(" %g Hz far (%g m) %.2e, near (%g cm) %.2e, velocity %.3f;", f["frequency_hz"].get<double>(),
+                  tg["far_radius_m"].get<double>(), e.value("far", NAN), 100 * tg["near_distance_m"].get<double>(),
+                  e.value("near", NAN), e.value("velocity", NAN));
+    }
+    std::printf("\n");
+    if (c["angle0_only"].contains("frequencies")) {
+      std::printf("  characterize: the angle-0 set-up alone: %.1f %% measured, far:",
+                  100 * c["angle0_only"].value("coverage", NAN));
+      for (const auto& f : c["angle0_only"]["frequencies"])
+        std::printf(" %g Hz %.2e;", f["frequency_hz"].get<double>(), f.value("far", NAN));
+      std::printf("\n");
+    }
+  }
   if (!s["acoustics"].is_null()) {
     const auto& a = s["acoustics"];
     std::printf(

@@ -44,6 +44,7 @@ json run_main(const RunConfig& config, const std::string& output) {
   report_calibration_stage(ctx, cal);
   const CellStage cell = cfg.cell_enabled ? run_cell_stage(ctx) : CellStage{};
   const json scan_summary = run_scan_stage(ctx);
+  const json characterize_summary = run_characterize_stage(ctx);
   const json acoustic_summary = run_acoustics_stage(ctx);
 
   OutputSet rep(output);
@@ -72,6 +73,7 @@ json run_main(const RunConfig& config, const std::string& output) {
                   {"cell", cell.plan},
                   {"campaign", cell.campaign},
                   {"scan", scan_summary},
+                  {"characterize", characterize_summary},
                   {"acoustics", acoustic_summary},
                   {"reliable", reliability_issues.empty()},
                   {"reliability_issues", reliability_issues},

@@ -16,9 +16,11 @@
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
+#include "metrobot/jobs/characterize_job.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
 #include "metrobot/jobs/scan_jobs.hpp"
 #include "metrobot/pipelines/calibration_budget.hpp"
+#include "metrobot/pipelines/characterize_report.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -205,9 +207,48 @@ json run_scan_stage(RunContext& ctx) {
   return pipelines::run_scan_json(sr, rn ? &*rn : nullptr);
 }
 
+json run_characterize_stage(RunContext& ctx) {
+  auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
+  html.heading(fmt::format("{}. The whole system: an unknown structure characterised geometrically and acoustically",
+                           cfg.cell_enabled ? 4 : 3));
+  if (!cfg.characterize_enabled) {
+    html.note("Characterisation disabled in the configuration (characterize.enabled: false).");
+    return nullptr;
+  }
+  const fs::path cdir = out / "characterize";
+  std::string config = cfg.characterize_config;
+  if (config.empty()) {
+    // Embedded: the shipped cabinet on the turntable, three angles, the
+    // calibrated arm believed and the calibration's simulated true arm moving.
+    fs::create_directories(out);
+    config = (out / "characterize.yaml").string();
+    write_file_atomic(config, fmt::format("characterize: {{id: run, seed: {}}}\n"
+                                          "robot:\n  calibration: \"{}\"\n  true_urdf: \"{}\"\n  tool_link: {}\n"
+                                          "turntable:\n  angles_deg: [0, 120, 240]\n",
+                                          cfg.seed, fs::absolute(caldir).string(),
+                                          fs::absolute(caldir / "true.urdf").string(), in.tool_link));
+  }
+  fs::remove_all(cdir);  // our own previous output: a fresh characterisation each run
+  spdlog::info("characterize: scan, conformal measurement surface, microphone campaigns and holography ({})",
+               shown_path(config, out));
+  const pipelines::CharacterizeSummary s = characterize(config, cdir.string());
+  if (!s.acoustics.is_object()) {  // paused: nothing to show yet
+    reliability_issues.push_back("characterize: paused; resume with `" + s.resume_command + "`");
+    html.note("The characterisation paused before its acoustics: resume with `" + s.resume_command + "`.");
+    return s.to_json();
+  }
+  if (s.exit_status != 0)
+    reliability_issues.push_back(
+        fmt::format("characterize: exit status {} ({})", s.exit_status,
+                    s.reliability_issues.empty() ? "see its summary" : s.reliability_issues.front()));
+  html.raw(pipelines::characterize_section_html(s, shown_path(cdir / "report.html", out)));
+  return s.to_json();
+}
+
 json run_acoustics_stage(RunContext& ctx) {
   auto [cfg, in, out, caldir, html, reliability_issues] = ctx.view();
-  html.heading(cfg.cell_enabled ? "4. Acoustic characterisation" : "3. Acoustic characterisation");
+  html.heading(fmt::format("{}. Acoustic characterisation (a source on a stand)",
+                           (cfg.cell_enabled ? 4 : 3) + (cfg.characterize_enabled ? 1 : 0)));
   if (!cfg.acoustics_enabled) {
     html.note("Acoustics disabled in the configuration (acoustics.enabled: false).");
     return nullptr;

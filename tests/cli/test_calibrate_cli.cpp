@@ -267,7 +267,10 @@ TEST(RunCli, MainJobRunsTheWholeChainOnASmallConfigurationAndIsRepeatable) {
   write(dir / "small.yaml",
         "seed: 5\ncalibration:\n  candidates: 80\n  select: 30\n  validation: 20\n  budgets: [15, 30]\n"
         "  random_draws: 2\ncell:\n  trajectory: " +
-            kData + "/trajectories/rings.yaml\n");
+            kData +
+            "/trajectories/rings.yaml\n"
+            // the acoustic stand campaign (quick) instead of the whole-system characterisation (MainJob.DefaultRun...)
+            "characterize:\n  enabled: false\nacoustics:\n  enabled: true\n");
   for (int pass = 0; pass < 1; ++pass) {  // a second run into the same folder: MainJob.DefaultRun... checks it
     CliResult r = run("run " + (dir / "small.yaml").string() + " --output " + (dir / "out").string());
     ASSERT_EQ(r.status, 0) << r.out;

@@ -157,11 +157,18 @@ TEST(MainJob, DefaultRunPrintsTheReadmeFiguresRendersAndRepeats) {
   // The nominal-vs-calibrated comparisons are there and go the right way.
   EXPECT_LT(first["scan"]["calibrated"]["chamfer_m"].get<double>(),
             first["scan"]["nominal"]["chamfer_m"].get<double>() / 3);
-  const auto& fc = first["acoustics"]["frequencies"];
-  const auto& fn = first["acoustics"]["nominal"]["frequencies"];
-  ASSERT_EQ(fc.size(), fn.size());
-  for (size_t i = 0; i < fc.size(); ++i)
-    EXPECT_LT(fc[i]["relative_l2_error"].get<double>(), fn[i]["relative_l2_error"].get<double>()) << i;
+  // The whole system on the cabinet with the calibrated arm (issue 12's bounds).
+  const auto& ch = first["characterize"];
+  ASSERT_TRUE(ch.is_object());
+  EXPECT_EQ(ch["exit_status"], 0);
+  EXPECT_LT(ch["geometry_truth"]["chamfer_m"].get<double>(), 1e-3);
+  EXPECT_GE(ch["coverage"].get<double>(), 0.95);
+  for (const auto& f : ch["acoustics"]["frequencies"]) {
+    EXPECT_LE(f["errors"]["holography"]["far"].get<double>(), 1e-2) << f["frequency_hz"];
+    EXPECT_LE(f["errors"]["holography"]["near"].get<double>(), 6e-2) << f["frequency_hz"];
+  }
+  EXPECT_TRUE(first["acoustics"].is_null());  // the stand campaign is off by default
+  EXPECT_NE(html.find("characterize/report.html"), std::string::npos);
   // The effective configuration says what was used, in plain numbers.
   const std::string eff = read_text_file((out / "effective_config.yaml").string());
   EXPECT_EQ(eff.find("tool_link: \"\""), std::string::npos) << eff;
@@ -181,11 +188,17 @@ TEST(MainJob, DefaultRunPrintsTheReadmeFiguresRendersAndRepeats) {
   EXPECT_GE(render["screenshots"].get<int>(), 4);
   EXPECT_EQ(render["console_messages"], 0);
 
-  // A second run into the same folder: the same figures.
-  const CliResult r2 = run("run --output " + out.string(), false);
+  // A second run into the same folder: the same figures (the characterisation,
+  // five minutes, left out of the repeat: the rest of the chain is compared).
+  write_file_atomic((out.parent_path() / "again.yaml").string(), "characterize: {enabled: false}\n");
+  const CliResult r2 = run("run " + (out.parent_path() / "again.yaml").string() + " --output " + out.string(), false);
   ASSERT_EQ(r2.status, 0) << r2.out;
-  const auto second = nlohmann::json::parse(read_text_file((out / "summary.json").string()));
-  expect_json_near(without_times(first), without_times(second));
+  auto second = nlohmann::json::parse(read_text_file((out / "summary.json").string()));
+  EXPECT_TRUE(second["characterize"].is_null());
+  auto a = without_times(first);
+  a.erase("characterize");
+  second.erase("characterize");
+  expect_json_near(a, without_times(second));
 }
 
 TEST(MainJob, Ur10eExampleOfTheReadmeRunsToTheEnd) {
@@ -219,7 +232,7 @@ TEST(MainJob, ReportSaysWhatTheScanWasConfiguredWith) {
   write_file_atomic((d / "scan.yaml").string(), scan);
   write_file_atomic((d / "run.yaml").string(),
                     "seed: 3\ncalibration: {candidates: 80, select: 30, validation: 20, budgets: [15, 30], "
-                    "random_draws: 2}\ncell: {enabled: false}\nacoustics: {enabled: false}\nscan: {config: \"" +
+                    "random_draws: 2}\ncell: {enabled: false}\ncharacterize: {enabled: false}\nscan: {config: \"" +
                         (d / "scan.yaml").string() + "\"}\n");
   const CliResult r = run("run " + (d / "run.yaml").string() + " --output " + (d / "out").string());
   ASSERT_TRUE(r.status == 0 || r.status == 5) << r.out;

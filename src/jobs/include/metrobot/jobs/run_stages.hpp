@@ -66,6 +66,9 @@ CellStage run_cell_stage(RunContext& ctx);
 /// Hand-eye calibration and scan believing the calibrated URDF, then believing
 /// the nominal one (what calibration changes); the scan summary (null when off).
 nlohmann::json run_scan_stage(RunContext& ctx);
+/// `characterize` on the embedded cabinet with the calibrated arm (the
+/// calibration's simulated true robot moves); its summary.json (null when off).
+nlohmann::json run_characterize_stage(RunContext& ctx);
 /// Microphone campaign, reconstruction and noise study; the acoustic summary (null when off).
 nlohmann::json run_acoustics_stage(RunContext& ctx);
 

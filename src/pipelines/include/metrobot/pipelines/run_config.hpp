@@ -1,6 +1,7 @@
 #pragma once
 // The main job's (`metrobot run`) configuration: the whole chain on the
-// embedded simulated default (calibration, cell, scan, acoustics), each
+// embedded simulated default (calibration, cell, scan, characterize; the
+// acoustic stand campaign on request), each
 // section one YAML mapping. The keys are serialize()'s, once, for reading,
 // writing and docs/CONFIG.md (core/config_archive.hpp); the job reads the
 // file (jobs/run_job.hpp).
@@ -34,8 +35,12 @@ struct RunConfig {
   // scan: 10-view ring scan of the 10 cm bunny, hand-eye calibration first
   bool scan_enabled = true;
   std::string scan_config;  ///< scan run YAML; default: embedded (examples/scan-bunny.yaml's settings)
-  // acoustics: microphone campaign with the calibrated robot, reconstruction, noise study
-  bool acoustics_enabled = true;
+  // characterize: the whole system on the shipped cabinet (issue 12), the calibrated arm
+  bool characterize_enabled = true;
+  std::string characterize_config;  ///< characterize YAML; default: embedded (the cabinet on the turntable)
+  // acoustics: microphone campaign around a source on a stand with the calibrated robot (off by
+  // default: characterize measures a real structure instead)
+  bool acoustics_enabled = false;
   std::string acoustics_campaign;  ///< campaign YAML; default: embedded (source on a stand, 362-point P1 sphere)
   bool noise_study = true;
 
@@ -71,6 +76,10 @@ struct RunConfig {
     a.section("scan", [&] {
       a("enabled", scan_enabled, "scan the object");
       a("config", scan_config, "scan run YAML (default: embedded)");
+    });
+    a.section("characterize", [&] {
+      a("enabled", characterize_enabled, "scan, measure and reconstruct the shipped cabinet (metrobot characterize)");
+      a("config", characterize_config, "characterize YAML (default: embedded)");
     });
     a.section("acoustics", [&] {
       a("enabled", acoustics_enabled, "acoustic campaign and reconstruction");
