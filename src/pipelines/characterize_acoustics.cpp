@@ -462,6 +462,11 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
                               {"measured", r.points.size()},
                               {"mean_edge_m", r.surface.edges.mean_m},
                               {"max_level_error_m", r.surface.max_level_error_m}};
+  if (o.uncertainty_draws > 0)
+    j["band_note"] =
+        "far and near: the posterior band (stated noise, turntable angles, the hole); velocity: the same without the "
+        "elements' discretisation error, so optimistic (on the 25 cm box at 2 kHz the error is 0.13 against a 0.07 "
+        "median)";
   j["stated_noise"] = {{"sigma_measure", o.sigma_measure},
                        {"sigma_velocity", o.sigma_velocity},
                        {"sigma_position_m", o.sigma_position_m},

@@ -183,9 +183,10 @@ std::string characterize_report_html(const CharacterizeSummary& s) {
                     num(band, "near_p90"), num(ho, "velocity", "{:.3f}"), num(band, "velocity_p90", "{:.3f}"),
                     num(eq, "far"), num(eq, "near"), num(ex, "far"), num(ex, "near"), num(ki, "far")});
   }
-  h.table({"f (Hz)", "holography far", "band p90", "near", "band p90", "velocity", "band p90", "equiv. sources far",
-           "near", "expansion far", "near", "PU Kirchhoff far"},
+  h.table({"f (Hz)", "holography far", "band p90", "near", "band p90", "velocity", "band p90 (optimistic)",
+           "equiv. sources far", "near", "expansion far", "near", "PU Kirchhoff far"},
           rows);
+  if (s.acoustics.contains("band_note")) h.paragraph("Bands: " + s.acoustics["band_note"].get<std::string>() + ".");
   if (s.acoustics.contains("kirchhoff_note")) h.note(s.acoustics["kirchhoff_note"].get<std::string>());
   for (const auto& f : s.figures)
     if (f.section == "acoustics") h.figure(f.svg, f.caption);
