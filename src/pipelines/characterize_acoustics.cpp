@@ -27,11 +27,7 @@ void require(bool ok, const char* field, const std::string& what, double value) 
   if (!ok) throw InputError("", 0, field, what, fmt::format("{}", value));
 }
 
-Vec3 box_center(const TriMesh& m) {
-  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-  for (const Vec3& v : m.vertices_m) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
-  return 0.5 * (lo + hi);
-}
+Vec3 box_center(const TriMesh& m) { return 0.5 * (mesh_min(m) + mesh_max(m)); }
 
 /// Outward normal velocity of the true sources at the holography's collocation points.
 std::vector<cd> true_velocity(const BemProblem& P, const std::vector<Source>& src, double f, const Medium& med) {
@@ -335,7 +331,7 @@ CharacterizeAcousticsResult characterize_acoustics(const TriMesh& object, const 
     GeodesicSphereOptions far;
     far.diameter_m = 2 * o.far_radius_m;
     far.target_edge_m = o.far_radius_m / 3;
-    far.center_m = box_center(object);
+    far.center_m = r.far_center_m = box_center(object);
     r.far_targets = geodesic_sphere(far).vertices_m;
   });
   r.data = r.times.time("measure", [&] { return measure(r.points, o.frequencies_hz); });

@@ -99,15 +99,12 @@ std::vector<CharacterizeFigure> characterize_acoustic_figures(const Characterize
   }
   // Per frequency: the surface velocity and the far field's directivity
   // (the holography's prediction on a finer sphere than the band's targets).
-  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-  for (const Vec3& v : r.object.vertices_m) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
-  const Vec3 center = 0.5 * (lo + hi);
   acoustics::GeodesicSphereOptions unit;
   unit.diameter_m = 2;
   unit.target_edge_m = 0.15;
   const acoustics::TriMesh sphere = acoustics::geodesic_sphere(unit);
   std::vector<Vec3> dirs_at_r;
-  for (const Vec3& d : sphere.vertices_m) dirs_at_r.push_back(center + r.options.far_radius_m * d.normalized());
+  for (const Vec3& d : sphere.vertices_m) dirs_at_r.push_back(r.far_center_m + r.options.far_radius_m * d.normalized());
   for (const auto& f : r.frequencies) {
     const auto facets = velocity_facets(f.holography->model->problem.mesh, f.holography->normal_velocity);
     report::MeshViewOptions mo;

@@ -145,6 +145,7 @@ struct CharacterizeAcousticsResult {
   std::vector<ProbeData> data;                              ///< as measured, at `points`
   std::string kirchhoff_note;  ///< what the PU's Kirchhoff integral did about a hole in the surface
   std::vector<Vec3> far_targets, near_targets;
+  Vec3 far_center_m = Vec3::Zero();  ///< the far-field sphere's centre (the object's bounding-box centre)
   std::vector<CharacterizeAcousticsFrequency> frequencies;
   std::vector<SurfaceVelocitySample> surface_velocity;  ///< every frequency, collocation order
   acoustics::HolographyOptions holography_options;
