@@ -70,6 +70,15 @@ std::vector<double> unknown_size(const BemProblem& P) {
   return h;
 }
 
+/// The stencils' spacing scale of the velocity check (velocity_operator).
+constexpr double kCheckSpacing = 1.5;
+/// The order assumed for the stencils' error in their spacing a (e ~ a^p):
+/// from three spacings (a, 1.5 a, 2 a) with noise-free data, p was 2.8 /
+/// 2.7 on the 25 cm box at 1 / 2 kHz and 2.2 / 2.7 on the scanned cabinet.
+constexpr double kStencilOrder = 2.5;
+/// Up to this many collocation points carry the check (every n/400-th).
+constexpr int kCheckRows = 400;
+
 /// W: V_n = W sigma, the outward normal derivative of the density's field
 /// at each collocation point, as a matrix.
 ///  - Single layer: from u there (S, the continuous single layer) and at
@@ -84,37 +93,59 @@ std::vector<double> unknown_size(const BemProblem& P) {
 ///    + 11/6 u4) / a. Velocity errors at 500 / 1000 / 2000 Hz: scanned
 ///    cabinet 0.22 / 0.13 / 0.15, perturbed 25 cm box 0.13 / 0.09 / 0.13
 ///    (cap 0.1 wavelengths: 0.28 at 2 kHz on the box; no cap: 0.86).
-Eigen::MatrixXcd velocity_operator(const BemProblem& P, double k, double eta, double frequency_hz,
-                                   const HolographyOptions& o) {
+/// Also the check: the same stencil with its spacing 1.5 times wider, at up
+/// to 400 collocation points (`check_rows`), for the stencil error's
+/// estimate (holography_uncertainty).
+void velocity_operator(const BemProblem& P, double k, double eta, double frequency_hz, const HolographyOptions& o,
+                       Eigen::MatrixXcd& W, std::vector<int>& check_rows, Eigen::MatrixXcd& W_check) {
   const int n = P.unknowns();
   const std::vector<double> h = unknown_size(P);
   const cd to_v(0, 1.0 / (2.0 * M_PI * frequency_hz * o.medium.density_kg_m3));  // V_n = i (du/dn) / (w rho)
-  Eigen::MatrixXcd W = Eigen::MatrixXcd::Zero(n, n);
+  check_rows.clear();
+  const int stride = std::max(1, (n + kCheckRows - 1) / kCheckRows);
+  for (int i = 0; i < n; i += stride) check_rows.push_back(i);
+  const long m = long(check_rows.size());
+  W = Eigen::MatrixXcd::Zero(n, n);
+  W_check = Eigen::MatrixXcd::Zero(m, n);
+  auto offsets = [&](const std::vector<int>* rows, auto&& distance) {
+    std::vector<Vec3> off;
+    const int count = rows ? int(rows->size()) : n;
+    for (int j = 0; j < count; ++j) {
+      const int i = rows ? (*rows)[size_t(j)] : j;
+      off.push_back(P.collocation_m[size_t(i)] + distance(i) * P.collocation_normal[size_t(i)]);
+    }
+    return off;
+  };
   if (eta > 0) {
     double a = 0;
     for (double x : h) a += x / double(n);
     a = std::min(a, 0.07 * 2 * M_PI / k);  // the cubic spans 4 a <= 0.28 wavelengths
-    const double w[4] = {-13.0 / 3, 19.0 / 2, -7.0, 11.0 / 6};
+    const double w[4] = {-13.0 / 3, 19.0 / 2, -7.0, 11.0 / 6}, b = kCheckSpacing * a;
     for (int q = 0; q < 4; ++q) {
-      std::vector<Vec3> off;
-      for (int i = 0; i < n; ++i)
-        off.push_back(P.collocation_m[size_t(i)] + (q + 1) * a * P.collocation_normal[size_t(i)]);
-      W += w[q] * transfer(P, off, k, o.quadrature_tolerance, eta, o.threads);
+      W += w[q] *
+           transfer(P, offsets(nullptr, [&](int) { return (q + 1) * a; }), k, o.quadrature_tolerance, eta, o.threads);
+      W_check += w[q] * transfer(P, offsets(&check_rows, [&](int) { return (q + 1) * b; }), k, o.quadrature_tolerance,
+                                 eta, o.threads);
     }
-    return W * (to_v / a);
+    W *= to_v / a;
+    W_check *= to_v / b;
+    return;
   }
   BemMatrix S, K;
   bem_assemble_operators(P, k, solve_options(o), S, K);
   const double frac[3] = {0.3, 0.6, 0.9}, coef[3] = {18.0, -9.0, 2.0};
   W = -11.0 * Eigen::MatrixXcd(S);
-  for (int m = 0; m < 3; ++m) {
-    std::vector<Vec3> off;
-    for (int i = 0; i < n; ++i)
-      off.push_back(P.collocation_m[size_t(i)] + frac[m] * h[size_t(i)] * P.collocation_normal[size_t(i)]);
-    W += coef[m] * transfer(P, off, k, o.quadrature_tolerance, 0.0, o.threads);
+  for (long j = 0; j < m; ++j) W_check.row(j) = W.row(check_rows[size_t(j)]);
+  for (int q = 0; q < 3; ++q) {
+    W += coef[q] * transfer(P, offsets(nullptr, [&](int i) { return frac[q] * h[size_t(i)]; }), k,
+                            o.quadrature_tolerance, 0.0, o.threads);
+    W_check +=
+        coef[q] * transfer(P, offsets(&check_rows, [&](int i) { return kCheckSpacing * frac[q] * h[size_t(i)]; }), k,
+                           o.quadrature_tolerance, 0.0, o.threads);
   }
   for (int i = 0; i < n; ++i) W.row(i) *= to_v / (6.0 * frac[0] * h[size_t(i)]);
-  return W;
+  for (long j = 0; j < m; ++j)
+    W_check.row(j) *= to_v / (6.0 * kCheckSpacing * frac[0] * h[size_t(check_rows[size_t(j)])]);
 }
 
 double quantile(std::vector<double> v, double q) {
@@ -160,7 +191,7 @@ HolographyModel holography_model(const TriMesh& surface, const std::vector<Vec3>
   m.layer = o.layer;
   m.eta = o.layer == HolographyLayer::Combined ? o.eta_factor * m.wavenumber : 0.0;
   m.transfer = transfer(m.problem, points, m.wavenumber, o.quadrature_tolerance, m.eta, o.threads);
-  m.velocity = velocity_operator(m.problem, m.wavenumber, m.eta, f, o);
+  velocity_operator(m.problem, m.wavenumber, m.eta, f, o, m.velocity, m.velocity_check_rows, m.velocity_check);
   m.svd = tikhonov_svd(m.transfer);
   m.time_s = seconds_since(t0);
   return m;
@@ -374,6 +405,27 @@ double hole_calibration(const HolographyModel& m, const HolographyResult& r, con
   return std::clamp((obs - pred_rest) / pred_prior, 1.0, 100.0);
 }
 
+/// The velocity stencil's error, relative: Richardson's estimate from the
+/// check stencil (spacing 1.5 a) against W's (a) on the density, |W_c sigma -
+/// W sigma| / (1.5^p - 1) over |W sigma| at the check's rows, p =
+/// kStencilOrder. The difference also carries the estimate's own error E
+/// (the draws'), whose mean square share is taken off: |D sigma|^2 - mean |D
+/// E_d|^2, D = W_c - W at the rows. Against the true error with noise-free
+/// data: 0.063 / 0.108 for 0.077 / 0.105 on the 25 cm box at 1 / 2 kHz,
+/// 0.031 / 0.104 for 0.038 / 0.098 on the scanned cabinet.
+double velocity_stencil_error(const HolographyModel& m, const HolographyResult& r, const Eigen::MatrixXcd& E) {
+  const long c = long(m.velocity_check_rows.size());
+  if (c == 0 || m.velocity_check.cols() != r.density.size()) return 0.0;
+  Eigen::MatrixXcd D = m.velocity_check;
+  for (long j = 0; j < c; ++j) D.row(j) -= m.velocity.row(m.velocity_check_rows[size_t(j)]);
+  double norm = 0;
+  for (int i : m.velocity_check_rows) norm += std::norm(r.normal_velocity[size_t(i)]);
+  if (!(norm > 0)) return 0.0;
+  double diff = (D * r.density).squaredNorm();
+  if (E.cols() > 0) diff -= (D * E).squaredNorm() / double(E.cols());
+  return std::sqrt(std::max(0.0, diff) / norm) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
+}
+
 }  // namespace
 
 std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyResult& r,
@@ -460,6 +512,10 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
         Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
     std::vector<double> rel;
     band_of(m.velocity * E, v, rel, base.velocity_std_m_s);
+    base.velocity_stencil_rel = velocity_stencil_error(m, r, E);
+    const double stencil_rms = base.velocity_stencil_rel * v.norm() / std::sqrt(double(std::max<long>(1, v.size())));
+    for (double& x : rel) x = std::hypot(x, base.velocity_stencil_rel);
+    for (double& x : base.velocity_std_m_s) x = std::hypot(x, stencil_rms);
     base.velocity_rel_median = quantile(rel, 0.5);
     base.velocity_rel_p90 = quantile(rel, 0.9);
   }

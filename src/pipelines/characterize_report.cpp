@@ -178,9 +178,10 @@ std::string characterize_report_html(const CharacterizeSummary& s) {
     const ojson band = f.value("band", ojson::object());
     rows.push_back({num(f, "frequency_hz", "{:g}"), num(ho, "far"), num(band, "far_p90"), num(ho, "near"),
                     num(band, "near_p90"), num(ho, "velocity", "{:.3f}"), num(band, "velocity_p90", "{:.3f}"),
-                    num(eq, "far"), num(eq, "near"), num(ex, "far"), num(ex, "near"), num(ki, "far")});
+                    num(band, "velocity_stencil", "{:.3f}"), num(eq, "far"), num(eq, "near"), num(ex, "far"),
+                    num(ex, "near"), num(ki, "far")});
   }
-  h.table({"f (Hz)", "holography far", "band p90", "near", "band p90", "velocity", "band p90 (optimistic)",
+  h.table({"f (Hz)", "holography far", "band p90", "near", "band p90", "velocity", "band p90", "of it stencil",
            "equiv. sources far", "near", "expansion far", "near", "PU Kirchhoff far"},
           rows);
   if (s.acoustics.contains("band_note")) h.paragraph("Bands: " + s.acoustics["band_note"].get<std::string>() + ".");

@@ -143,9 +143,10 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
     v_in90 += ev <= u.velocity_rel_p90;
     v_in50 += ev <= u.velocity_rel_median;
     if (seed < 3)
-      std::printf("seed %d: far %.2e (band median %.2e, p90 %.2e), velocity %.2e (%.2e, %.2e), scale %.2f\n", seed, ep,
-                  u.pressure_rel_median, u.pressure_rel_p90, ev, u.velocity_rel_median, u.velocity_rel_p90,
-                  u.noise_scale);
+      std::printf(
+          "seed %d: far %.2e (band median %.2e, p90 %.2e), velocity %.2e (%.2e, %.2e, stencil %.2e), scale %.2f\n",
+          seed, ep, u.pressure_rel_median, u.pressure_rel_p90, ev, u.velocity_rel_median, u.velocity_rel_p90,
+          u.velocity_stencil_rel, u.noise_scale);
   }
   std::printf("within p90: far %d/20, velocity %d/20; within median: far %d/20, velocity %d/20\n", p_in90, v_in90,
               p_in50, v_in50);
@@ -153,12 +154,11 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
   EXPECT_GE(p_in90, 15);
   EXPECT_GE(p_in50, 5);
   EXPECT_LE(p_in50, 15);
-  // The velocity band has no term for the elements' discretisation error
-  // (about 2e-2 here, beside the noise's 5e-2): with the posterior band
-  // (the empirical-Bayes prior) 7 of 20 fall below its median and 16 of 20
-  // below its 90 % (the former plug-in bias estimate: 2 and 15). Asserted
-  // as it is, so that a change shows: a discretisation term is open work.
-  // The far field: 17 of 20 below p90, 11 below the median.
-  EXPECT_GE(v_in90, 13);
-  EXPECT_LE(v_in50, 8);
+  // The velocity: 17 of 20 below the band's 90 % and 9 below its median
+  // (the stencil's error estimate, 7e-3 here, beside the noise's 5e-2, joins
+  // the draws in quadrature; without it 16 and 7). The far field: 17 of 20
+  // below p90, 11 below the median.
+  EXPECT_GE(v_in90, 15);
+  EXPECT_GE(v_in50, 5);
+  EXPECT_LE(v_in50, 15);
 }

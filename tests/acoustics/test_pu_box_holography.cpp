@@ -23,13 +23,15 @@ using namespace metrobot::acoustics;
 // frequency (1 kHz) to keep the test's time to about two minutes. The far
 // field's true error falls below the stated 90 % quantile in 14 to 20 of
 // the 20 (Binomial(20, 0.9): P(X <= 13) = 2.4 %; 17 observed with the
-// posterior band, 16 with the former plug-in one). The near field and the
-// velocity carry the elements' discretisation error, which the band has no
-// term for: the near field's band is about right (14 of 20 observed,
-// errors 6e-3 against p90 5.9-6.7e-3), the velocity's is optimistic by that
-// error (2 of 20: errors 0.09 against p90 0.07-0.09).
-// Asserted as they are, so that a change shows: a discretisation term is
-// open work.
+// posterior band, 16 with the former plug-in one). The near field's band is
+// about right (14 of 20 observed, errors 6e-3 against p90 5.9-6.7e-3). The
+// velocity's is optimistic (2 of 20: errors 0.09 against p90 0.07-0.09):
+// this test runs the single layer (HolographyOptions' default), whose
+// velocity reads the piecewise density itself through the jump sigma / 2,
+// so its error is the P0 density's own, which the stencil's check does not
+// see (0.003 estimated). The chain runs the combined layer, whose velocity
+// band holds (test_characterize_acoustics). Asserted as it is, so that a
+// change shows.
 TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
   const Medium med;
   const TriMesh object = testutil::rounded_box(Vec3::Zero());
@@ -70,9 +72,11 @@ TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
     near90 += en <= bands[1].pressure_rel_p90;
     v90 += ev <= bands[0].velocity_rel_p90;
     if (seed < 4)
-      std::printf("box seed %d: far %.2e (p90 %.2e) near %.2e (p90 %.2e) velocity %.3f (p90 %.3f, median %.3f)\n", seed,
-                  ef, bands[0].pressure_rel_p90, en, bands[1].pressure_rel_p90, ev, bands[0].velocity_rel_p90,
-                  bands[0].velocity_rel_median);
+      std::printf(
+          "box seed %d: far %.2e (p90 %.2e) near %.2e (p90 %.2e) velocity %.3f (p90 %.3f, median %.3f, stencil "
+          "%.3f)\n",
+          seed, ef, bands[0].pressure_rel_p90, en, bands[1].pressure_rel_p90, ev, bands[0].velocity_rel_p90,
+          bands[0].velocity_rel_median, bands[0].velocity_stencil_rel);
   }
   std::printf("box, within p90 over %d seeds: far %d, near %d, velocity %d\n", seeds, far90, near90, v90);
   EXPECT_GE(far90, 14);

@@ -4,6 +4,7 @@
 // holography on the believed mesh (true, then perturbed as a scan would),
 // scored against the analytic sources; PU / Kirchhoff against holography on
 // the same data.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -239,10 +240,15 @@ AcousticMeasure turntable_like_measure(const std::vector<Source>& sources, const
 // the former plug-in band was below the errors at every frequency of the
 // shipped example. With 8 patches the counts moved with the random stream
 // (near 10 or 4 below the median): the calibration rests on one data set's
-// patches. The pressure's band holds (its p90 on the wide side); the
-// velocity's band leaves out the elements' discretisation error (0.13
-// observed against a 0.07 median without a hole): asserted as it is, so
-// that a change shows; it is open work of issue 12.
+// patches. The pressure's band holds (its p90 on the wide side). The
+// velocity's error is mostly the stencil's own (0.105 with noise-free data,
+// the same every seed): its estimate (holography.hpp, 0.116-0.118 here)
+// joins the draws in quadrature. Before it: 3 / 0 of 20 below p90 /
+// median (errors 0.13 against a 0.07 median). With it: 20 / 20, the band's
+// median 1.16 times the errors' (0.129-0.144 against 0.146-0.169): on the
+// safe side, and with errors this alike across seeds the median count
+// swings from 0 to 20 on a few per cent, so the velocity is asserted by
+// its p90's coverage and the ratio of the medians.
 TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
   const TriMesh object = testutil::rounded_box(kCenter);
   const AcousticTruth truth{testutil::rounded_box_sources(kCenter)};
@@ -252,7 +258,8 @@ TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
   o.sigma_turn_rad = 0.05 * M_PI / 180;
   o.turn_axis_point_m = kCenter - Vec3(0, 0, 0.075);
   o.turn_axis = Vec3::UnitZ();
-  int far90 = 0, near90 = 0, v90 = 0, far50 = 0, near50 = 0, v50 = 0, unmeasured = 0;
+  int far90 = 0, near90 = 0, v90 = 0, far50 = 0, near50 = 0, unmeasured = 0;
+  std::vector<double> v_error, v_median;
   const int seeds = 20;
   for (int seed = 0; seed < seeds; ++seed) {
     o.seed = 100 + seed;
@@ -267,26 +274,35 @@ TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
     near90 += e.near <= f.near_band.pressure_rel_p90;
     near50 += e.near <= f.near_band.pressure_rel_median;
     v90 += e.velocity <= f.far_band.velocity_rel_p90;
-    v50 += e.velocity <= f.far_band.velocity_rel_median;
+    v_error.push_back(e.velocity);
+    v_median.push_back(f.far_band.velocity_rel_median);
     if (seed < 4)
       std::printf(
           "seed %d (%d of %zu unmeasured): far %.2e (band %.2e / %.2e) near %.2e (%.2e / %.2e) velocity "
-          "%.3f (%.3f / %.3f), alpha %.1f, hole calibration %.2f\n",
+          "%.3f (%.3f / %.3f, stencil %.3f), alpha %.1f, hole calibration %.2f\n",
           seed, unmeasured, r.planned_points.size(), e.far, f.far_band.pressure_rel_median, f.far_band.pressure_rel_p90,
           e.near, f.near_band.pressure_rel_median, f.near_band.pressure_rel_p90, e.velocity,
-          f.far_band.velocity_rel_median, f.far_band.velocity_rel_p90, f.far_band.prior_alpha,
-          f.far_band.prior_calibration);
+          f.far_band.velocity_rel_median, f.far_band.velocity_rel_p90, f.far_band.velocity_stencil_rel,
+          f.far_band.prior_alpha, f.far_band.prior_calibration);
   }
-  std::printf("within p90 / median over %d seeds: far %d / %d, near %d / %d, velocity %d / %d\n", seeds, far90, far50,
-              near90, near50, v90, v50);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  const double v_ratio = median(v_median) / median(v_error);
+  std::printf(
+      "within p90 / median over %d seeds: far %d / %d, near %d / %d; velocity %d within p90, band median / error "
+      "median %.2f\n",
+      seeds, far90, far50, near90, near50, v90, v_ratio);
   EXPECT_GE(far90, 15);
   EXPECT_LE(far50, 15);
   EXPECT_GE(far50, 3);  // on the low side (5 observed)
   EXPECT_GE(near90, 15);
   EXPECT_GE(near50, 5);
   EXPECT_LE(near50, 15);
-  EXPECT_LE(v90, 6);  // optimistic (3 observed): no discretisation term yet
-  EXPECT_LE(v50, 3);
+  EXPECT_GE(v90, 15);  // 20 observed; 3 without the stencil's term
+  EXPECT_GT(v_ratio, 0.8);
+  EXPECT_LT(v_ratio, 1.3);  // 1.16 observed; 0.52 without the stencil's term
 }
 
 // The PU probe with the chain's hole: the Kirchhoff-Helmholtz integral with

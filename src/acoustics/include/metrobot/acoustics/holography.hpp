@@ -69,7 +69,11 @@ struct HolographyModel {
   std::vector<Vec3> points_m;  ///< measurement points
   Eigen::MatrixXcd transfer;   ///< T: pressures at the points from the density
   Eigen::MatrixXcd velocity;   ///< W: outward normal velocity at the collocation points from the density
-  TikhonovSvd svd;             ///< of T (column-scaled), for the solves and the band
+  /// The check: W's stencil with a 1.5 times wider spacing, at the rows
+  /// `velocity_check_rows` of W (up to 400): the stencil error's estimate.
+  Eigen::MatrixXcd velocity_check;
+  std::vector<int> velocity_check_rows;
+  TikhonovSvd svd;  ///< of T (column-scaled), for the solves and the band
   double time_s = 0;
 };
 
@@ -136,18 +140,27 @@ struct MeasurementNoise {
 /// measurement surface, the fine detail of the velocity); `draws` Gaussian
 /// draws of it give the distribution of the relative L2 error of each
 /// quantity. When the residual exceeds what the stated noise explains, the
-/// noise is scaled up by their ratio (`noise_scale` > 1). Not in it: the
-/// elements' own discretisation error (the velocity band is optimistic by
-/// it: 0.13 observed against a 0.07 median on the 25 cm box at 2 kHz) and
-/// the geometry's error (small for the pressure: on the box, a believed mesh
-/// 0.43 mm RMS off gave far-field errors of 1.18e-3 / 1.75e-3 / 2.88e-3
-/// against 1.19e-3 / 1.71e-3 / 3.16e-3 with the true mesh,
-/// tests/pipelines/test_characterize_acoustics).
+/// noise is scaled up by their ratio (`noise_scale` > 1). The velocity's
+/// figures add in quadrature the velocity stencil's own error (W's finite
+/// difference along the normal), Richardson's estimate from a stencil 1.5
+/// times wider (`velocity_stencil_rel`): with it the combined layer's band
+/// covers the errors on the 25 cm box (20 of 20 below p90 at 2 kHz, the
+/// band's median 1.16 times the errors'). Not in it: the P0 density's own
+/// error, which the single layer's velocity reads through the jump sigma / 2
+/// (its band is optimistic: 2 of 20 below p90 on the box at 1 kHz,
+/// tests/acoustics/test_pu_box_holography), and the geometry's error (small
+/// for the pressure: on the box, a believed mesh 0.43 mm RMS off gave
+/// far-field errors of 1.18e-3 / 1.75e-3 / 2.88e-3 against 1.19e-3 / 1.71e-3
+/// / 3.16e-3 with the true mesh, tests/pipelines/test_characterize_acoustics).
 struct HolographyUncertainty {
   std::vector<double> pressure_std_pa;                   ///< per target, |delta p| RMS
   double pressure_rel_median = 0, pressure_rel_p90 = 0;  ///< relative L2 error over the targets
   std::vector<double> velocity_std_m_s;                  ///< per collocation point
   double velocity_rel_median = 0, velocity_rel_p90 = 0;
+  /// The velocity stencil's own error (relative L2, Richardson's estimate
+  /// from a stencil 1.5 times wider), in the velocity figures above in
+  /// quadrature with each draw's.
+  double velocity_stencil_rel = 0;
   double noise_scale = 1;
   double prior_scale = 0;        ///< tau (scaled density units)
   double prior_alpha = 0;        ///< the prior's smoothness exponent
