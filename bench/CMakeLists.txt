@@ -20,3 +20,7 @@ set_target_properties(bench_scan_icp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 add_executable(handeye_design handeye_design.cpp)
 target_link_libraries(handeye_design PRIVATE metrobot::handeye)
 set_target_properties(handeye_design PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+
+add_executable(bem_scale bem_scale.cpp)
+target_link_libraries(bem_scale PRIVATE metrobot::acoustics Threads::Threads)
+set_target_properties(bem_scale PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

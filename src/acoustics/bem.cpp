@@ -3,7 +3,8 @@
 // equations and conventions (p(t) = Re{P e^{+i w t}}, G = e^{-ikr}/(4 pi r)).
 // This file: the element geometry, the problem, the solve and the prediction;
 // quadrature in bem_quadrature.cpp, the far-field kernel in
-// bem_kernel_avx2.cpp, assembly in bem_assembly.cpp, GMRES in core/gmres.hpp.
+// bem_kernel_avx2.cpp, assembly in bem_assembly.cpp, GMRES in core/gmres.hpp,
+// the compressed operator above compress_above unknowns in hmatrix.cpp.
 #include "metrobot/acoustics/bem.hpp"
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 
 #include "bem_parallel.hpp"
 #include "bem_quadrature.hpp"
+#include "metrobot/acoustics/hmatrix.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/gmres.hpp"
 #include "metrobot/core/progress.hpp"
@@ -227,10 +229,47 @@ void BemSolveOptions::validate() const {
     throw InputError("", 0, "gmres_max_iterations", "must be positive", std::to_string(gmres_max_iterations));
   if (!(std::isfinite(tikhonov_lambda) && tikhonov_lambda >= 0))
     throw InputError("", 0, "tikhonov_lambda", "must be finite and >= 0", fmt::format("{}", tikhonov_lambda));
+  if (!(std::isfinite(compression_tolerance) && compression_tolerance > 0 && compression_tolerance < 0.1))
+    throw InputError("", 0, "compression_tolerance", "must lie in (0, 0.1)", fmt::format("{}", compression_tolerance));
   if (!std::isfinite(eta)) throw InputError("", 0, "eta", "must be finite", fmt::format("{}", eta));
   if (eta == 0) throw InputError("", 0, "eta", "must not be 0 (the combined layer needs eta != 0)", "0");
   medium.validate();
 }
+
+namespace {
+
+/// GMRES on the H-matrix of the operator (compress_above).
+void solve_compressed(const BemProblem& P, const Eigen::VectorXcd& b, const BemSolveOptions& o, BemSolution& sol) {
+  auto t0 = std::chrono::steady_clock::now();
+  HMatrixOptions ho;
+  ho.tolerance = o.compression_tolerance;
+  ho.threads = o.threads;
+  const HMatrix H(P, sol.wavenumber,
+                  o.formulation == BemFormulation::Single ? BemOperator::Single : BemOperator::Combined, sol.eta, o,
+                  ho);
+  sol.assembly_s = seconds_since(t0);
+  sol.matrix_bytes = H.stats().dense_bytes + H.stats().low_rank_bytes;
+  sol.kernel_evaluations = H.stats().entries;
+  sol.compressed = true;
+  t0 = std::chrono::steady_clock::now();
+  Progress progress(fmt::format("BEM GMRES ({} unknowns, compressed)", P.unknowns()), 1, o.progress);
+  Eigen::VectorXcd x = Eigen::VectorXcd::Zero(P.unknowns());
+  const auto apply = [&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { H.apply(v, w); };
+  const GmresResult g = gmres(apply, b, x, o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
+  progress.finish();
+  sol.density = x;
+  sol.solver = BemSolver::Gmres;
+  sol.iterations = g.iterations;
+  sol.converged = g.converged && x.allFinite();
+  sol.condition_estimate = g.condition_estimate;
+  Eigen::VectorXcd r;
+  H.apply(x, r);
+  const double bn = b.norm();
+  sol.residual_rel = bn > 0 ? (r - b).norm() / bn : 0.0;
+  sol.solve_s = seconds_since(t0);
+}
+
+}  // namespace
 
 BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double frequency_hz, const BemSolveOptions& o) {
   BemSolution sol;
@@ -241,6 +280,10 @@ BemSolution bem_solve(const BemProblem& P, const std::vector<cd>& p, double freq
   const int n = P.unknowns();
   Eigen::VectorXcd b(n);
   for (int i = 0; i < n; ++i) b(i) = i < (int)p.size() ? p[i] : cd(0);
+  if (o.tikhonov_lambda == 0 && o.compress_above >= 0 && n > o.compress_above) {
+    solve_compressed(P, b, o, sol);
+    return sol;
+  }
   auto t0 = std::chrono::steady_clock::now();
   const BemMatrix A = bem_assemble(P, sol.wavenumber, o.formulation, sol.eta, o, &sol.kernel_evaluations);
   sol.assembly_s = seconds_since(t0);

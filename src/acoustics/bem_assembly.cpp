@@ -90,24 +90,7 @@ void assemble_row(const BemProblem& P, int i, double k, const BemSolveOptions& o
       continue;
     }
     ElemIntegral acc;
-    if (deg[e] == -2) {
-      double pv[2] = {1.0 / 3, 1.0 / 3};
-      if (!p0) {
-        const auto& T = P.mesh.triangles[e];
-        for (int a = 0; a < 3; ++a)
-          if (T[a] == i) {
-            pv[0] = a == 1 ? 1.0 : 0.0;
-            pv[1] = a == 2 ? 1.0 : 0.0;
-          }
-      }
-      integrate_singular(P, e, pv, x, k, o.singular_order, nphi, acc);
-    } else if (deg[e] > 0) {
-      const auto& rule = deg[e] == 2 ? P.rule2[e] : P.rule5[e];
-      for (const auto& qp : rule) kernel_point(x, qp.y, qp.n, qp.w, qp.phi, nphi, k, acc);
-    } else {
-      const double a0[2] = {0, 0}, b0[2] = {1, 0}, c0[2] = {0, 1};
-      integrate_adaptive(P, e, a0, b0, c0, P.element_diameter_m[e], x, k, o.quadrature_tolerance, nphi, 0, acc);
-    }
+    collocation_integral(P, e, i, deg[e], k, o.quadrature_tolerance, o.singular_order, acc);
     evals += acc.evals;
     if (p0)
       out(e, acc.s[0], acc.d[0]);

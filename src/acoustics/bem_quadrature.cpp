@@ -194,6 +194,31 @@ void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* 
   integrate_adaptive(P, e, a, b, c, d, x, k, tol, nphi, 0, acc);
 }
 
+void collocation_integral(const BemProblem& P, int e, int i, int rule, double k, double tol, int singular_order,
+                          ElemIntegral& acc) {
+  const bool p0 = P.elements == ElementKind::P0;
+  const int nphi = p0 ? 1 : 3;
+  const Vec3& x = P.collocation_m[size_t(i)];
+  if (rule == -2) {
+    double pv[2] = {1.0 / 3, 1.0 / 3};
+    if (!p0) {
+      const auto& T = P.mesh.triangles[size_t(e)];
+      for (int a = 0; a < 3; ++a)
+        if (T[size_t(a)] == i) {
+          pv[0] = a == 1 ? 1.0 : 0.0;
+          pv[1] = a == 2 ? 1.0 : 0.0;
+        }
+    }
+    integrate_singular(P, e, pv, x, k, singular_order, nphi, acc);
+  } else if (rule > 0) {
+    for (const auto& qp : rule == 2 ? P.rule2[size_t(e)] : P.rule5[size_t(e)])
+      kernel_point(x, qp.y, qp.n, qp.w, qp.phi, nphi, k, acc);
+  } else {
+    const double a0[2] = {0, 0}, b0[2] = {1, 0}, c0[2] = {0, 1};
+    integrate_adaptive(P, e, a0, b0, c0, P.element_diameter_m[size_t(e)], x, k, tol, nphi, 0, acc);
+  }
+}
+
 }  // namespace detail
 
 using namespace detail;

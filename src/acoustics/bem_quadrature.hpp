@@ -99,4 +99,22 @@ void integrate_singular(const BemProblem& P, int e, const double* p0, const Vec3
 void integrate_element(const BemProblem& P, int e, const Vec3& x, const double* p0, double k, double tol,
                        int sing_order, int nphi, ElemIntegral& acc);
 
+/// The integration of element e against collocation point i that the
+/// assembly uses: -2 singular (P0: e == i; P1: e around vertex i), a far rule
+/// of degree 2 or 5 (a degree-1 choice is done as 2, as the vectorised pass
+/// does), or -1 adaptive.
+inline int collocation_rule(const BemProblem& P, int e, int i, double k, double tol) {
+  if (P.elements == ElementKind::P0
+          ? e == i
+          : (P.mesh.triangles[e][0] == i || P.mesh.triangles[e][1] == i || P.mesh.triangles[e][2] == i))
+    return -2;
+  const double d = P.element_diameter_m[e];
+  const int r =
+      choose_far_rule((P.collocation_m[i] - P.element_center_m[e]).norm() / d, k * d, d / P.curvature_radius_m, tol);
+  return r == 1 ? 2 : r;
+}
+/// Element e against collocation point i by `rule` (collocation_rule's).
+void collocation_integral(const BemProblem& P, int e, int i, int rule, double k, double tol, int singular_order,
+                          ElemIntegral& acc);
+
 }  // namespace metrobot::acoustics::detail

@@ -156,10 +156,16 @@ struct BemSolveOptions {
   int gmres_restart = 200;
   int gmres_max_iterations = 2000;
   double tikhonov_lambda = 0;  ///< > 0: Tikhonov (SVD, relative to s_1) instead of a plain solve; small n only
-  bool progress = true;        ///< progress lines for large problems (n > 4000)
+  /// Above this many unknowns the operator is an H-matrix (hmatrix.hpp,
+  /// ACA+) solved by GMRES instead of the dense matrix; < 0: never. On the
+  /// 20,480-unknown sphere of bench/bem_scale: 0.65 GB and 5.4-7.7 s
+  /// against the dense 6.5 GB and 26 s, field error 2.45e-4 against 2.40e-4.
+  int compress_above = 6000;
+  double compression_tolerance = 1e-4;  ///< the H-matrix's ACA and recompression tolerance (relative, per block)
+  bool progress = true;                 ///< progress lines for large problems (n > 4000)
   Medium medium;
   /// InputError naming the field (quadrature_tolerance, singular_order, threads, gmres_tolerance,
-  /// gmres_restart, gmres_max_iterations, tikhonov_lambda, eta, medium).
+  /// gmres_restart, gmres_max_iterations, tikhonov_lambda, compression_tolerance, eta, medium).
   void validate() const;
 };
 
@@ -174,7 +180,8 @@ struct BemSolution {
   double residual_rel = 0;        ///< |A sigma - p| / |p|
   double condition_estimate = 0;  ///< LU: 1 / rcond (L1); GMRES: from the Hessenberg matrix; Tikhonov: s_1/s_min
   double assembly_s = 0, solve_s = 0;
-  double matrix_bytes = 0;
+  double matrix_bytes = 0;      ///< stored bytes of the operator (dense n^2, or the H-matrix's)
+  bool compressed = false;      ///< the operator was an H-matrix (compress_above)
   long kernel_evaluations = 0;  ///< quadrature points evaluated during assembly
 };
 
