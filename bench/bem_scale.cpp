@@ -163,9 +163,11 @@ int main(int argc, char** argv) {
     r.solve_s = now_s() - t0;
     r.solve_mb = peak_mb();
     r.iterations = g.iterations;
-    std::printf("           %ld dense blocks, %ld low-rank (mean rank %.1f, max %d), %.3e entries computed\n",
-                H.stats().dense_blocks, H.stats().low_rank_blocks, H.stats().mean_rank, H.stats().max_rank,
-                double(H.stats().entries));
+    std::printf(
+        "           %ld dense blocks (%.0f MB), %ld low-rank (%.0f MB, mean rank %.1f, max %d), %.3e entries "
+        "computed\n",
+        H.stats().dense_blocks, H.stats().dense_bytes / 1e6, H.stats().low_rank_blocks, H.stats().low_rank_bytes / 1e6,
+        H.stats().mean_rank, H.stats().max_rank, double(H.stats().entries));
     finish(r, x);
     compressed.push_back(r);
   }
