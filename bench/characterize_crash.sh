@@ -19,6 +19,7 @@ SEED=${3:-1}
 [ -x "$BIN" ] || { echo "no binary at $BIN (build first)" >&2; exit 2; }
 BIN=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
 WORK=$(mktemp -d /tmp/metrobot-characterize-bench-XXXXXX)
+USER_KEEP=${KEEP:-0}  # KEEP=1 in the environment keeps the folders in any case
 trap 'if [ "${KEEP:-0}" = 0 ]; then rm -rf "$WORK"; fi' EXIT
 export OMP_WAIT_POLICY=PASSIVE
 cat > "$WORK/demo.yaml" <<'YAML'
@@ -38,7 +39,7 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 clean_s=$(/usr/bin/python3 -c "print(f'{$t1 - $t0:.1f}')")
 echo "uninterrupted: ${clean_s} s on $(nproc) cores; target 900 s (ratio $(/usr/bin/python3 -c "print(f'{$clean_s / 900:.2f}')"))"
-grep "holography\|measured\|Chamfer" "$WORK/clean.txt" | head -4
+grep "holography\|measured\|Chamfer" "$WORK/clean.txt" | head -4 || true
 
 # Seeded kill moments, spread over the uninterrupted run's length.
 mapfile -t MOMENTS < <(/usr/bin/python3 -c "
@@ -54,17 +55,23 @@ for m in "${MOMENTS[@]}"; do
     sleep 0.1
   done
   if kill -0 "$pid" 2>/dev/null; then
-    kill -KILL "$pid"
+    kill -KILL "$pid" 2>/dev/null || true
     wait "$pid" 2>/dev/null || true
     killed=$((killed + 1))
     echo "killed at ${m} s"
+  elif wait "$pid"; then
+    break  # finished before this moment
   else
-    wait "$pid" && break
+    echo "FAIL: a start exited $? without being killed (folders kept in $WORK)" >&2
+    tail -20 "$WORK/crash.txt" >&2
+    KEEP=1
+    exit 1
   fi
 done
 t2=$(date +%s.%N)
 "$BIN" characterize "$WORK/demo.yaml" --output "$WORK/crash" >> "$WORK/crash.txt" 2>&1 || {
-  echo "FAIL: the run after the kills exited $?" >&2; tail -20 "$WORK/crash.txt" >&2; exit 1; }
+  echo "FAIL: the run after the kills exited $? (folders kept in $WORK)" >&2; tail -20 "$WORK/crash.txt" >&2
+  KEEP=1; exit 1; }
 t3=$(date +%s.%N)
 echo "after $killed kills the last start finished in $(/usr/bin/python3 -c "print(f'{$t3 - $t2:.1f}')") s"
 
@@ -80,7 +87,7 @@ BOOKKEEPING = {"measured_this_run", "resumed_with_measured"}
 def leaves(x, path=""):
     if isinstance(x, dict):
         for k, v in x.items():
-            if "time" in k or k.endswith("_s") or k in BOOKKEEPING or k == "config":
+            if "time" in k or (k.endswith("_s") and not k.endswith("_m_s")) or k in BOOKKEEPING or k == "config":
                 continue
             yield from leaves(v, f"{path}.{k}")
     elif isinstance(x, list):
@@ -112,4 +119,4 @@ for f in acoustics/measurements.csv acoustics/surface_velocity.csv geometry/obje
   cmp -s "$WORK/clean/$f" "$WORK/crash/$f" || { echo "FAIL: $f differs (folders kept in $WORK)"; exit 1; }
 done
 echo "measurements.csv, surface_velocity.csv and both object meshes byte-identical"
-KEEP=0
+KEEP=$USER_KEEP

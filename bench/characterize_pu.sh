@@ -45,12 +45,18 @@ bad = False
 for f in a["frequencies"]:
     e = f["errors"]
     h, k = e["holography"]["far"], e["kirchhoff"]["far"]
-    kh = e.get("kirchhoff_holed", {}).get("far", float("nan"))
-    print(f"{f['frequency_hz']:7.0f} {h:11.2e} {k:10.2e} {kh:14.2e} {f['kirchhoff_vs_holography_far']:16.2e}")
+    kh = e.get("kirchhoff_holed", {}).get("far")
+    kv = f.get("kirchhoff_vs_holography_far")
+    if kh is None or kv is None:
+        print(f"FAIL: {f['frequency_hz']} Hz lacks kirchhoff_holed or kirchhoff_vs_holography_far")
+        sys.exit(1)
+    print(f"{f['frequency_hz']:7.0f} {h:11.2e} {k:10.2e} {kh:14.2e} {kv:16.2e}")
     bad |= not (k <= 3e-2)
+# The report's table: each frequency's Kirchhoff error printed in its row (the column exists for any probe).
 html = open(sys.argv[2]).read()
-if "PU Kirchhoff far" not in html:
-    print("FAIL: the report has no Kirchhoff column")
+missing = [f["frequency_hz"] for f in a["frequencies"] if f"{f['errors']['kirchhoff']['far']:.2e}" not in html]
+if missing:
+    print(f"FAIL: the report does not show the Kirchhoff error at {missing} Hz")
     sys.exit(1)
 if bad:
     print("FAIL: the Kirchhoff integral's far-field error is above 3e-2")

@@ -327,7 +327,7 @@ bool aca_plus(const Entries& A, const std::vector<int>& order, int r0, int r1, i
     v /= delta;
     // |S_k|_F^2 = |S_{k-1}|_F^2 + 2 Re sum_l (u_l^H u)(v_l^H v) + |u|^2 |v|^2
     double cross = 0;
-    for (size_t l = 0; l < U.size(); ++l) cross += 2 * std::real(U[l].dot(u) * std::conj(V[l].dot(v)));
+    for (size_t l = 0; l < U.size(); ++l) cross += 2 * std::real(U[l].dot(u) * V[l].dot(v));  // <u_l v_l^T, u v^T>_F
     const double uv2 = u.squaredNorm() * v.squaredNorm();
     norm2 = std::max(0.0, norm2 + cross + uv2);
     U.push_back(u);
@@ -404,7 +404,7 @@ HMatrix::HMatrix(const BemProblem& P, double k, BemOperator op, double eta, cons
   std::vector<LeafPair> leaves;
   block_tree(tree, 0, 0, o.admissibility, leaves);
   blocks_.resize(leaves.size());
-  // Largest blocks first, handed out one at a time.
+  // Largest blocks first (parallel_for hands them out in chunks, in order).
   std::vector<size_t> by_size(leaves.size());
   std::iota(by_size.begin(), by_size.end(), size_t(0));
   auto area = [&](const LeafPair& l) {

@@ -408,12 +408,14 @@ double hole_calibration(const HolographyModel& m, const HolographyResult& r, con
 /// The velocity stencil's error, relative: Richardson's estimate from the
 /// check stencil (spacing 1.5 a) against W's (a) on the density, |W_c sigma -
 /// W sigma| / (1.5^p - 1) over |W sigma| at the check's rows, p =
-/// kStencilOrder. The difference also carries the estimate's own error E
-/// (the draws'), whose mean square share is taken off: |D sigma|^2 - mean |D
-/// E_d|^2, D = W_c - W at the rows. Against the true error with noise-free
+/// kStencilOrder. The difference also carries the propagated data noise
+/// (R delta_b, the draws' noise part `En`; the regularisation's part of the
+/// error is what the estimate lacks, not what it carries), whose mean
+/// square share is taken off: |D sigma|^2 - mean |D En_d|^2, D = W_c - W at
+/// the rows. Against the true error with noise-free
 /// data: 0.063 / 0.108 for 0.077 / 0.105 on the 25 cm box at 1 / 2 kHz,
 /// 0.031 / 0.104 for 0.038 / 0.098 on the scanned cabinet.
-double velocity_stencil_error(const HolographyModel& m, const HolographyResult& r, const Eigen::MatrixXcd& E) {
+double velocity_stencil_error(const HolographyModel& m, const HolographyResult& r, const Eigen::MatrixXcd& En) {
   const long c = long(m.velocity_check_rows.size());
   if (c == 0 || m.velocity_check.cols() != r.density.size()) return 0.0;
   Eigen::MatrixXcd D = m.velocity_check;
@@ -422,7 +424,7 @@ double velocity_stencil_error(const HolographyModel& m, const HolographyResult& 
   for (int i : m.velocity_check_rows) norm += std::norm(r.normal_velocity[size_t(i)]);
   if (!(norm > 0)) return 0.0;
   double diff = (D * r.density).squaredNorm();
-  if (E.cols() > 0) diff -= (D * E).squaredNorm() / double(E.cols());
+  if (En.cols() > 0) diff -= (D * En).squaredNorm() / double(En.cols());
   return std::sqrt(std::max(0.0, diff) / norm) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
 }
 
@@ -453,7 +455,7 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
   // Error draws in the scaled coordinates: the regularisation's error
   // (R T - I) y for y from the prior (the damped modes and the null space of
   // T, which the data cannot see), plus the propagated data noise R delta_b.
-  Eigen::MatrixXcd E(N, 0);
+  Eigen::MatrixXcd E(N, 0), E_noise(N, 0);  // the error draws, and their propagated-noise part
   double calibration = 1;
   if (draws > 0) {
     // The prior's draw: in the SVD basis of the whole measurement surface's
@@ -501,6 +503,8 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
         (f.array() - 1.0).matrix().cast<cd>().asDiagonal() * VY + g.cast<cd>().asDiagonal() * (svd.U.adjoint() * dB);
     E = svd.V * modes - (Y - svd.V * VY);
     E = svd.scale.cwiseInverse().cast<cd>().asDiagonal() * E;  // to the density sigma = D^-1 y
+    E_noise = svd.scale.cwiseInverse().cast<cd>().asDiagonal() *
+              (svd.V * (g.cast<cd>().asDiagonal() * (svd.U.adjoint() * dB)));
   }
   HolographyUncertainty base;
   base.noise_scale = dn.noise_scale;
@@ -512,7 +516,7 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
         Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
     std::vector<double> rel;
     band_of(m.velocity * E, v, rel, base.velocity_std_m_s);
-    base.velocity_stencil_rel = velocity_stencil_error(m, r, E);
+    base.velocity_stencil_rel = velocity_stencil_error(m, r, E_noise);
     const double stencil_rms = base.velocity_stencil_rel * v.norm() / std::sqrt(double(std::max<long>(1, v.size())));
     for (double& x : rel) x = std::hypot(x, base.velocity_stencil_rel);
     for (double& x : base.velocity_std_m_s) x = std::hypot(x, stencil_rms);

@@ -1,6 +1,7 @@
 // The H-matrix operators against the dense assembly of the same problem (a
 // peer run on the same quadrature) and the compressed solve against the
 // analytic field of a monopole inside a sphere.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -69,6 +70,20 @@ double product_error(const BemProblem& P, double k, const Dense& dense, BemOpera
     for (size_t c = 0; c < cols.size(); ++c)
       worst = std::max(worst, std::abs(B(long(a), long(c)) - A(rows[a], cols[c])) / scale);
   EXPECT_LT(worst, 10 * ho.tolerance);
+  // A far coupling on its own (the 60 collocation points highest in z
+  // against the 60 lowest: low-rank blocks only), where the product above is
+  // dominated by the exact near field: relative to its own norm.
+  std::vector<int> by_z(size_t(P.unknowns()));
+  for (int i = 0; i < P.unknowns(); ++i) by_z[size_t(i)] = i;
+  std::sort(by_z.begin(), by_z.end(),
+            [&](int a, int b) { return P.collocation_m[size_t(a)].z() < P.collocation_m[size_t(b)].z(); });
+  const std::vector<int> low(by_z.begin(), by_z.begin() + 60), high(by_z.end() - 60, by_z.end());
+  Eigen::MatrixXcd far(60, 60);
+  for (int a = 0; a < 60; ++a)
+    for (int c = 0; c < 60; ++c) far(a, c) = A(high[size_t(a)], low[size_t(c)]);
+  const double far_error = (H.block(high, low) - far).norm() / far.norm();
+  EXPECT_LT(far_error, 10 * ho.tolerance) << "far coupling";
+  EXPECT_GT(far_error, 0.0) << "far coupling: compressed, so not exact";
   return (y - want).norm() / want.norm();
 }
 
@@ -151,7 +166,7 @@ TEST(HMatrix, BemSolveCompressedMatchesTheDenseSolution) {
   EXPECT_TRUE(compressed.compressed);
   EXPECT_EQ(compressed.solver, BemSolver::Gmres);
   EXPECT_TRUE(compressed.converged);
-  EXPECT_LT(compressed.residual_rel, 1e-6);
+  EXPECT_LT(compressed.residual_rel, 1e-6);  // on the compressed operator itself: the field error below tests H
   EXPECT_LT(dense_error, 1e-3);
   EXPECT_LT(compressed_error, 1.1 * dense_error);
   EXPECT_LT(compressed.matrix_bytes, 0.6 * dense.matrix_bytes);

@@ -157,7 +157,8 @@ struct BemSolveOptions {
   int gmres_max_iterations = 2000;
   double tikhonov_lambda = 0;  ///< > 0: Tikhonov (SVD, relative to s_1) instead of a plain solve; small n only
   /// Above this many unknowns the operator is an H-matrix (hmatrix.hpp,
-  /// ACA+) solved by GMRES instead of the dense matrix; < 0: never. On the
+  /// ACA+) solved by GMRES instead of the dense matrix, whatever
+  /// lu_max_unknowns says (set this < 0 for a dense LU of a large problem). On the
   /// 20,480-unknown sphere of bench/bem_scale: 0.65 GB and 5.4-7.7 s
   /// against the dense 6.5 GB and 26 s, field error 2.45e-4 against 2.40e-4.
   int compress_above = 6000;
