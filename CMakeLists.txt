@@ -39,6 +39,8 @@ find_package(Threads REQUIRED)
 find_package(ompl REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(Open3D REQUIRED)
+# Frequency sweeps over processes (metrobot/core/mpi.hpp): Debian's Open MPI.
+find_package(MPI REQUIRED COMPONENTS CXX)
 find_path(TINYXML_INCLUDE_DIR tinyxml.h REQUIRED)
 find_library(TINYXML_LIBRARY tinyxml REQUIRED)
 

@@ -24,3 +24,6 @@ set_target_properties(handeye_design PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE
 add_executable(bem_scale bem_scale.cpp)
 target_link_libraries(bem_scale PRIVATE metrobot::acoustics Threads::Threads)
 set_target_properties(bem_scale PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+add_executable(bem_radiate bem_radiate.cpp)
+target_link_libraries(bem_radiate PRIVATE metrobot::acoustics Threads::Threads)
+set_target_properties(bem_radiate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

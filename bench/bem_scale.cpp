@@ -2,7 +2,8 @@
 // combined-layer operator side by side on P0 geodesic spheres (D = 0.5 m,
 // exact sphere geometry) at 10 elements per wavelength, the exterior
 // Dirichlet problem of an off-centre monopole; per size and operator:
-// unknowns, assembly time, GMRES time and iterations, peak resident memory
+// unknowns, assembly time, GMRES time and iterations (near-field
+// preconditioned, and without for comparison), peak resident memory
 // of each phase, relative L2 error of the field at 100 points on a 0.8 m
 // circle against the analytic one, the compression ratio; then the measured
 // growth exponents of the compressed time and memory between the two
@@ -21,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_memory.hpp"
 #include "metrobot/acoustics/bem.hpp"
 #include "metrobot/acoustics/hmatrix.hpp"
 #include "metrobot/acoustics/mesh.hpp"
@@ -30,20 +32,9 @@
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
+using namespace benchutil;
 
 namespace {
-
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
-double peak_mb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  return -1;
-}
-
-void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 struct Row {
   const char* kind;
@@ -59,16 +50,6 @@ void print(const Row& r) {
       r.kind, r.n, r.assembly_s, r.assembly_mb, r.solve_s, r.solve_mb, r.iterations, r.assembly_s + r.solve_s, r.error,
       r.compression);
   std::fflush(stdout);
-}
-
-std::vector<int> parse_list(const char* s) {
-  std::vector<int> out;
-  for (const char* p = s; *p;) {
-    out.push_back(std::atoi(p));
-    while (*p && *p != ',') ++p;
-    if (*p == ',') ++p;
-  }
-  return out;
 }
 
 }  // namespace
@@ -151,18 +132,36 @@ int main(int argc, char** argv) {
     r.n = n;
     reset_peak();
     double t0 = now_s();
-    const HMatrix H(P, k, BemOperator::Combined, k, so, ho);
+    HMatrix H(P, k, BemOperator::Combined, k, so, ho);
     r.assembly_s = now_s() - t0;
     r.assembly_mb = peak_mb();
     r.compression = H.stats().compression;
+    H.precondition();  // the near-field (block-diagonal) preconditioner (bem_solve's `precondition`), for comparison;
+                       // its LU factors count in the solve's peak memory
     reset_peak();
     t0 = now_s();
-    Eigen::VectorXcd x;
-    const GmresResult g =
-        gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { H.apply(v, w); }, b, x, 1e-6, 200, 2000);
+    Eigen::VectorXcd y, x;
+    const GmresResult g = gmres(
+        [&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) {
+          Eigen::VectorXcd z;
+          H.solve_diagonal(v, z);
+          H.apply(z, w);
+        },
+        b, y, 1e-6, 200, 2000);
+    H.solve_diagonal(y, x);
     r.solve_s = now_s() - t0;
     r.solve_mb = peak_mb();
-    r.iterations = g.iterations;
+    {
+      Eigen::VectorXcd x0;  // the same solve without the preconditioner (bem_solve's default): the one reported
+      t0 = now_s();
+      const GmresResult g0 =
+          gmres([&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { H.apply(v, w); }, b, x0, 1e-6, 200, 2000);
+      r.solve_s = now_s() - t0;
+      r.iterations = g0.iterations;
+      x = x0;
+      std::printf("           GMRES iterations: %d without preconditioner, %d with the near-field one\n", g0.iterations,
+                  g.iterations);
+    }
     std::printf(
         "           %ld dense blocks (%.0f MB), %ld low-rank (%.0f MB, mean rank %.1f, max %d), %.3e entries "
         "computed\n",

@@ -22,6 +22,7 @@ set(METROBOT_PACKAGE_OF_OpenSSL::Crypto "OpenSSL")
 set(METROBOT_PACKAGE_OF_OpenSSL::SSL "OpenSSL")
 set(METROBOT_PACKAGE_OF_Threads::Threads "Threads")
 set(METROBOT_PACKAGE_OF_Open3D::Open3D "Open3D")
+set(METROBOT_PACKAGE_OF_MPI::MPI_CXX "MPI|COMPONENTS|CXX")
 
 # Called by metrobot_add_module: the module's targets go to their own export set.
 function(metrobot_register_module name)

@@ -11,7 +11,7 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libssl-dev
-  libopen3d-dev libfftw3-dev libsndfile1-dev
+  libopen3d-dev libfftw3-dev libsndfile1-dev libopenmpi-dev openmpi-bin
   python3 python3-numpy python3-scipy python3-yaml python3-open3d python3-opencv
   chromium fonts-dejavu-core
 )

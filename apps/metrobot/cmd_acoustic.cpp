@@ -9,8 +9,10 @@
 
 #include "commands.hpp"
 #include "metrobot/core/exit_codes.hpp"
+#include "metrobot/core/mpi.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
+#include "metrobot/jobs/acoustic_radiate.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/jobs/acoustic_transfer.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
@@ -156,6 +158,7 @@ void add_predict(CLI::App& parent, Commands& commands) {
       ->required();
   commands.on(pr, [job]() {
     const auto s = jobs::run_acoustic_predict(*job);
+    if (!mpi::is_root()) return 0;  // rank 0 reports and writes
     std::fputs(s.brief_report().c_str(), stdout);
     if (!s.reliable()) {
       std::printf("NOT RELIABLE (exit %d): see reliability_issues in the .json\n", exit_code::kUnreliable);
@@ -175,6 +178,52 @@ void add_evaluate(CLI::App& parent, Commands& commands) {
   ev->add_option("--output", job->output, "optional JSON report");
   commands.on(ev, [job]() {
     std::fputs(jobs::run_acoustic_evaluate(*job).brief_report().c_str(), stdout);
+    return 0;
+  });
+}
+
+// `acoustic radiate`
+void add_radiate(CLI::App& parent, Commands& commands) {
+  auto job = std::make_shared<jobs::AcousticRadiateJob>();
+  auto* ra = parent.add_subcommand(
+      "radiate",
+      "forward BEM (Burton-Miller, flat P0): the pressure a vibrating closed surface radiates, or the total pressure "
+      "around a rigid body in an incident field, at targets");
+  ra->add_option("--mesh", job->mesh, "the body's closed surface (.msh, .ply, .stl, .obj), outward normals")
+      ->required();
+  ra->add_option("--elements", job->elements, "P0 (one unknown per triangle, the only kind radiate solves with)");
+  auto* vel = ra->add_option("--velocity", job->velocity,
+                             "CSV x,y,z,frequency,re,im: outward normal velocity (m/s) at every triangle centroid");
+  auto* inc = ra->add_option("--incident", job->incident,
+                             "planewave:dx,dy,dz[,amp] (direction of travel, e^{-ik d.x}) or a source spec as in "
+                             "`acoustic simulate --source` (monopole:x,y,z,amp+...): a rigid body in that field");
+  vel->excludes(inc);
+  ra->add_option("--frequencies", job->frequencies,
+                 "Hz: list or start:step:stop (with --velocity: a subset of the file's; default all of them)");
+  ra->add_option("--targets", job->targets, "CSV x,y,z (m, the mesh's frame), outside the body")->required();
+  ra->add_option("--output", job->output, "CSV x,y,z,frequency,re,im (total pressure, Pa); sidecar OUTPUT.json")
+      ->required();
+  ra->add_option("--match-tolerance", job->match_tolerance_m, "velocity row to triangle centroid, m")
+      ->capture_default_str();
+  ra->add_option("--sound-speed", job->sound_speed_m_s, "m/s")->capture_default_str();
+  ra->add_option("--density", job->density_kg_m3, "kg/m^3")->capture_default_str();
+  ra->add_option("--quadrature-tolerance", job->quadrature_tolerance, "relative, per element integral")
+      ->capture_default_str();
+  ra->add_option("--compression-tolerance", job->compression_tolerance, "H-matrix ACA tolerance (relative, per block)")
+      ->capture_default_str();
+  ra->add_option("--compress-above", job->compress_above, "H-matrix above this many elements (< 0: dense)")
+      ->capture_default_str();
+  ra->add_option("--coupling", job->coupling, "Burton-Miller beta = -i coupling / k")->capture_default_str();
+  ra->add_option("--gmres-tolerance", job->gmres_tolerance, "relative residual")->capture_default_str();
+  ra->add_option("--threads", job->threads, "threads")->capture_default_str();
+  commands.on(ra, [job]() {
+    const auto s = jobs::run_acoustic_radiate(*job);
+    if (!mpi::is_root()) return 0;  // rank 0 reports and writes
+    std::fputs(s.brief_report().c_str(), stdout);
+    if (!s.reliable()) {
+      for (const auto& r : s.reliability_issues) std::printf("NOT RELIABLE: %s\n", r.c_str());
+      return exit_code::kUnreliable;
+    }
     return 0;
   });
 }
@@ -269,6 +318,7 @@ void add_acoustic_verb(CLI::App& app, Commands& commands) {
   add_simulate(*ac, commands);
   add_predict(*ac, commands);
   add_evaluate(*ac, commands);
+  add_radiate(*ac, commands);
   add_collect(*ac, commands);
   add_campaign(*ac, commands);
   add_transfer(*ac, commands);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/exit_codes.hpp"
+#include "metrobot/core/mpi.hpp"
 #include "metrobot/core/progress.hpp"
 #include "metrobot/core/suggest.hpp"
 
@@ -68,10 +70,20 @@ void print_suggestion(CLI::App& app, int argc, char** argv) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+/// "acoustic radiate": the parsed command's path below the program.
+static std::string leaf_path(const CLI::App& app) {
+  std::string path;
+  for (const CLI::App* a = &app; !a->get_subcommands().empty();) {
+    a = a->get_subcommands().front();
+    path += (path.empty() ? "" : " ") + a->get_name();
+  }
+  return path;
+}
+
+int run(int argc, char** argv) {
   auto logger = spdlog::stderr_color_mt("metrobot");
   spdlog::set_default_logger(logger);
-  spdlog::set_pattern("[%H:%M:%S] %v");
+  spdlog::set_pattern(mpi::active() ? fmt::format("[%H:%M:%S] [rank {}] %v", mpi::rank()) : "[%H:%M:%S] %v");
 
   CLI::App app;
   Commands commands;
@@ -80,20 +92,51 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    if (code != 0) print_suggestion(app, argc, argv);
+    const int code = mpi::is_root() ? app.exit(e) : e.get_exit_code();
+    if (code != 0 && mpi::is_root()) print_suggestion(app, argc, argv);
     return code == 0 ? 0 : exit_code::kBadInput;
   }
-  set_progress_enabled(!quiet);
+  set_progress_enabled(!quiet && mpi::is_root());
   if (quiet) spdlog::set_level(spdlog::level::warn);
+  if (!mpi::is_root()) spdlog::set_level(spdlog::level::err);  // rank 0 speaks for the sweep
+  if (mpi::active()) {
+    // Only the sweeps share their work; any other command would run once per rank on the same files.
+    const std::string leaf = leaf_path(app);
+    const CLI::App* cmd = &app;
+    while (!cmd->get_subcommands().empty()) cmd = cmd->get_subcommands().front();
+    const bool model = leaf == "acoustic predict" && cmd->get_option("--model")->count() > 0;
+    if ((leaf != "acoustic radiate" && leaf != "acoustic predict") || model) {
+      if (mpi::is_root())
+        std::fprintf(stderr,
+                     "metrobot: error: `metrobot %s%s` does not share its work over MPI ranks; run it without "
+                     "mpirun (mpirun runs `acoustic radiate` and `acoustic predict --measurements`)\n",
+                     leaf.c_str(), model ? " --model" : "");
+      return exit_code::kBadInput;
+    }
+  }
 
   try {
     return commands.run_parsed(app);
   } catch (const InputError& e) {
-    std::fprintf(stderr, "metrobot: error: %s\n", e.what());
-    return exit_code::kBadInput;
+    if (!mpi::active()) {
+      std::fprintf(stderr, "metrobot: error: %s\n", e.what());
+      return exit_code::kBadInput;
+    }
+    // Under mpirun a rank that failed alone would leave the others waiting
+    // in the gather: it says why and stops them all.
+    std::fprintf(stderr, "metrobot: error (rank %d): %s\n", mpi::rank(), e.what());
+    mpi::abort(exit_code::kBadInput);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "metrobot: internal error: %s\n", e.what());
+    std::fprintf(stderr, "metrobot: internal error%s: %s\n",
+                 mpi::active() ? fmt::format(" (rank {})", mpi::rank()).c_str() : "", e.what());
+    if (mpi::active()) mpi::abort(exit_code::kInternal);  // the other ranks may be waiting for this one
     return exit_code::kInternal;
   }
+}
+
+int main(int argc, char** argv) {
+  mpi::init(&argc, &argv);  // only under mpirun (mpi.hpp)
+  const int code = run(argc, argv);
+  mpi::finalize();
+  return code;
 }

@@ -244,19 +244,29 @@ void solve_compressed(const BemProblem& P, const Eigen::VectorXcd& b, const BemS
   HMatrixOptions ho;
   ho.tolerance = o.compression_tolerance;
   ho.threads = o.threads;
-  const HMatrix H(P, sol.wavenumber,
-                  o.formulation == BemFormulation::Single ? BemOperator::Single : BemOperator::Combined, sol.eta, o,
-                  ho);
+  HMatrix H(P, sol.wavenumber, o.formulation == BemFormulation::Single ? BemOperator::Single : BemOperator::Combined,
+            sol.eta, o, ho);
+  if (o.precondition) H.precondition();
   sol.assembly_s = seconds_since(t0);
   sol.matrix_bytes = H.stats().dense_bytes + H.stats().low_rank_bytes;
   sol.kernel_evaluations = H.stats().entries;
   sol.compressed = true;
   t0 = std::chrono::steady_clock::now();
   Progress progress(fmt::format("BEM GMRES ({} unknowns, compressed)", P.unknowns()), 1, o.progress);
-  Eigen::VectorXcd x = Eigen::VectorXcd::Zero(P.unknowns());
-  const auto apply = [&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) { H.apply(v, w); };
-  const GmresResult g = gmres(apply, b, x, o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
+  Eigen::VectorXcd y = Eigen::VectorXcd::Zero(P.unknowns()), x;
+  // Right preconditioning (A M^-1 y = b, x = M^-1 y): GMRES's residual is the system's own.
+  const auto apply = [&](const Eigen::VectorXcd& v, Eigen::VectorXcd& w) {
+    if (!o.precondition) return H.apply(v, w);
+    Eigen::VectorXcd z;
+    H.solve_diagonal(v, z);
+    H.apply(z, w);
+  };
+  const GmresResult g = gmres(apply, b, y, o.gmres_tolerance, o.gmres_restart, o.gmres_max_iterations);
   progress.finish();
+  if (o.precondition)
+    H.solve_diagonal(y, x);
+  else
+    x = y;
   sol.density = x;
   sol.solver = BemSolver::Gmres;
   sol.iterations = g.iterations;

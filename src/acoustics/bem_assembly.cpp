@@ -27,7 +27,6 @@ void assemble_row(const BemProblem& P, int i, double k, const BemSolveOptions& o
   const Vec3& x = P.collocation_m[i];
   const int ne = static_cast<int>(P.mesh.triangles.size());
   const bool p0 = P.elements == ElementKind::P0;
-  const int nphi = p0 ? 1 : 3;
   thread_local std::vector<signed char> deg;
   thread_local std::vector<double> gr, gi, dr, di;
   deg.resize(ne);

@@ -66,22 +66,9 @@ GaussCache& gauss_cache() {
   return c;
 }
 
-/// Rule on a parameter sub-triangle (a, b, c) of element e, evaluated on the fly.
-void integrate_param_tri(const BemProblem& P, int e, const double* a, const double* b, const double* c,
-                         const RefRule& r, const Vec3& x, double k, int nphi, ElemIntegral& acc) {
-  const double e1u = b[0] - a[0], e1v = b[1] - a[1], e2u = c[0] - a[0], e2v = c[1] - a[1];
-  const double area2 = std::abs(e1u * e2v - e1v * e2u);
-  for (size_t q = 0; q < r.w.size(); ++q) {
-    const double u = a[0] + r.u[q] * e1u + r.v[q] * e2u, v = a[1] + r.u[q] * e1v + r.v[q] * e2v;
-    Vec3 y, n;
-    double J;
-    element_geo(P, e, u, v, y, n, J);
-    const double phi[3] = {1 - u - v, u, v};
-    kernel_point(x, y, n, r.w[q] * area2 * J, phi, nphi, k, acc);
-  }
-}
-
 }  // namespace
+
+void gauss_rule01(int n, const double*& x, const double*& w) { gauss_cache().get(n, x, w); }
 
 const RefRule& rule_deg1() {
   static const RefRule r = barycentric_rule({{1.0 / 3, 1.0 / 3, 1.0 / 3, 1.0}});
@@ -126,53 +113,17 @@ void make_rule(const BemProblem& P, int e, const RefRule& r, std::vector<BemQuad
 /// Recursive subdivision of a parameter triangle until the far rule holds.
 void integrate_adaptive(const BemProblem& P, int e, const double* a, const double* b, const double* c, double diam,
                         const Vec3& x, double k, double tol, int nphi, int depth, ElemIntegral& acc) {
-  const double m[2] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3};
-  Vec3 y, n;
-  double J;
-  element_geo(P, e, m[0], m[1], y, n, J);
-  const double q = (x - y).norm() / diam;
-  const int deg = choose_far_rule(q, k * diam, diam / P.curvature_radius_m, tol);
-  if (deg >= 0 || depth >= 12) {
-    const RefRule& r = deg == 1 ? rule_deg1() : deg == 2 ? rule_deg2() : rule_deg5();
-    integrate_param_tri(P, e, a, b, c, r, x, k, nphi, acc);
-    return;
-  }
-  const double ab[2] = {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])};
-  const double bc[2] = {0.5 * (b[0] + c[0]), 0.5 * (b[1] + c[1])};
-  const double ca[2] = {0.5 * (c[0] + a[0]), 0.5 * (c[1] + a[1])};
-  const double h = 0.5 * diam;
-  integrate_adaptive(P, e, a, ab, ca, h, x, k, tol, nphi, depth + 1, acc);
-  integrate_adaptive(P, e, ab, b, bc, h, x, k, tol, nphi, depth + 1, acc);
-  integrate_adaptive(P, e, ca, bc, c, h, x, k, tol, nphi, depth + 1, acc);
-  integrate_adaptive(P, e, ab, bc, ca, h, x, k, tol, nphi, depth + 1, acc);
+  adaptive_with(P, e, a, b, c, diam, x, k, tol, depth, [&](const Vec3& y, const Vec3& n, double w, const double* phi) {
+    kernel_point(x, y, n, w, phi, nphi, k, acc);
+  });
 }
 
 /// Singular integral: x = x(p0) lies in element e. Split at p0, Duffy on each piece.
 void integrate_singular(const BemProblem& P, int e, const double* p0, const Vec3& x, double k, int order, int nphi,
                         ElemIntegral& acc) {
-  const double* gx;
-  const double* gw;
-  gauss_cache().get(order, gx, gw);
-  const double corners[3][2] = {{0, 0}, {1, 0}, {0, 1}};
-  for (int s = 0; s < 3; ++s) {
-    const double* A = corners[s];
-    const double* B = corners[(s + 1) % 3];
-    const double au = A[0] - p0[0], av = A[1] - p0[1], bu = B[0] - A[0], bv = B[1] - A[1];
-    const double det = std::abs(au * bv - av * bu);
-    if (det < 1e-14) continue;  // p0 on this edge (P1: a vertex)
-    for (int i = 0; i < order; ++i) {
-      const double sr = gx[i];
-      for (int j = 0; j < order; ++j) {
-        const double t = gx[j];
-        const double u = p0[0] + sr * (au + t * bu), v = p0[1] + sr * (av + t * bv);
-        Vec3 y, n;
-        double J;
-        element_geo(P, e, u, v, y, n, J);
-        const double phi[3] = {1 - u - v, u, v};
-        kernel_point(x, y, n, gw[i] * gw[j] * sr * det * J, phi, nphi, k, acc);
-      }
-    }
-  }
+  singular_with(P, e, p0, order, [&](const Vec3& y, const Vec3& n, double w, const double* phi) {
+    kernel_point(x, y, n, w, phi, nphi, k, acc);
+  });
 }
 
 /// Integral of element e against collocation point x. `p0` non-null: x = x_e(p0) (singular).

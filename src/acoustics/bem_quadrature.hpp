@@ -87,6 +87,80 @@ inline void element_geo(const BemProblem& P, int e, double u, double v, Vec3& x,
   n = c / J;
 }
 
+/// Gauss-Legendre nodes and weights on [0, 1] with n points (cached, thread-safe).
+void gauss_rule01(int n, const double*& x, const double*& w);
+
+/// The quadrature of the functions below with any kernel: `point(y, n, w,
+/// phi)` receives each quadrature point of the element (position, unit
+/// normal, weight times Jacobian, the three hats at it).
+/// Rule `r` on the parameter sub-triangle (a, b, c) of element e.
+template <class Point>
+void param_tri_with(const BemProblem& P, int e, const double* a, const double* b, const double* c, const RefRule& r,
+                    Point&& point) {
+  const double e1u = b[0] - a[0], e1v = b[1] - a[1], e2u = c[0] - a[0], e2v = c[1] - a[1];
+  const double area2 = std::abs(e1u * e2v - e1v * e2u);
+  for (size_t q = 0; q < r.w.size(); ++q) {
+    const double u = a[0] + r.u[q] * e1u + r.v[q] * e2u, v = a[1] + r.u[q] * e1v + r.v[q] * e2v;
+    Vec3 y, n;
+    double J;
+    element_geo(P, e, u, v, y, n, J);
+    const double phi[3] = {1 - u - v, u, v};
+    point(y, n, r.w[q] * area2 * J, phi);
+  }
+}
+/// Recursive 4-way subdivision of (a, b, c) until the far rule for a piece
+/// at x holds to `tol` (depth at most 12).
+template <class Point>
+void adaptive_with(const BemProblem& P, int e, const double* a, const double* b, const double* c, double diam,
+                   const Vec3& x, double k, double tol, int depth, Point&& point) {
+  const double m[2] = {(a[0] + b[0] + c[0]) / 3, (a[1] + b[1] + c[1]) / 3};
+  Vec3 y, n;
+  double J;
+  element_geo(P, e, m[0], m[1], y, n, J);
+  const int deg = choose_far_rule((x - y).norm() / diam, k * diam, diam / P.curvature_radius_m, tol);
+  if (deg >= 0 || depth >= 12) {
+    param_tri_with(P, e, a, b, c, deg == 1 ? rule_deg1() : deg == 2 ? rule_deg2() : rule_deg5(), point);
+    return;
+  }
+  const double ab[2] = {0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])};
+  const double bc[2] = {0.5 * (b[0] + c[0]), 0.5 * (b[1] + c[1])};
+  const double ca[2] = {0.5 * (c[0] + a[0]), 0.5 * (c[1] + a[1])};
+  const double h = 0.5 * diam;
+  adaptive_with(P, e, a, ab, ca, h, x, k, tol, depth + 1, point);
+  adaptive_with(P, e, ab, b, bc, h, x, k, tol, depth + 1, point);
+  adaptive_with(P, e, ca, bc, c, h, x, k, tol, depth + 1, point);
+  adaptive_with(P, e, ab, bc, ca, h, x, k, tol, depth + 1, point);
+}
+/// Duffy quadrature about the parameter point p0 of element e (the
+/// triangle split at p0, each piece's 1/R singularity cancelled by the
+/// transform's Jacobian), `order` Gauss points per direction.
+template <class Point>
+void singular_with(const BemProblem& P, int e, const double* p0, int order, Point&& point) {
+  const double* gx;
+  const double* gw;
+  gauss_rule01(order, gx, gw);
+  const double corners[3][2] = {{0, 0}, {1, 0}, {0, 1}};
+  for (int s = 0; s < 3; ++s) {
+    const double* A = corners[s];
+    const double* B = corners[(s + 1) % 3];
+    const double au = A[0] - p0[0], av = A[1] - p0[1], bu = B[0] - A[0], bv = B[1] - A[1];
+    const double det = std::abs(au * bv - av * bu);
+    if (det < 1e-14) continue;  // p0 on this edge (P1: a vertex)
+    for (int i = 0; i < order; ++i) {
+      const double sr = gx[i];
+      for (int j = 0; j < order; ++j) {
+        const double t = gx[j];
+        const double u = p0[0] + sr * (au + t * bu), v = p0[1] + sr * (av + t * bv);
+        Vec3 y, n;
+        double J;
+        element_geo(P, e, u, v, y, n, J);
+        const double phi[3] = {1 - u - v, u, v};
+        point(y, n, gw[i] * gw[j] * sr * det * J, phi);
+      }
+    }
+  }
+}
+
 /// Per-element far rule `r` mapped onto element e (weights include the Jacobian).
 void make_rule(const BemProblem& P, int e, const RefRule& r, std::vector<BemQuadPoint>& out);
 /// Recursive subdivision of a parameter triangle (a, b, c) of element e until the far rule holds.

@@ -27,13 +27,15 @@ namespace {
 
 /// Entry (i, j) of the operator: collocation point i, unknown j; the dense
 /// assembly's rules (bem_quadrature.hpp collocation_rule / _integral).
-struct Entries {
+struct Entries final : HMatrixEntries {
   const BemProblem& P;
   double k;
   BemOperator op;
   double eta;
   double tol;
   int singular_order;
+  Entries(const BemProblem& P_, double k_, BemOperator op_, double eta_, double tol_, int order_)
+      : P(P_), k(k_), op(op_), eta(eta_), tol(tol_), singular_order(order_) {}
 
   cd operator()(int i, int j) const {
     cd s = 0, d = 0;
@@ -108,6 +110,15 @@ struct Entries {
   /// degree-2 points as "x" and the collocation points as "y" (weight and
   /// normal the element point's, held constant): (x - y).n then has the
   /// opposite sign, undone here.
+  void column(const int* rows, int m, int col, Eigen::VectorXcd& out) const override {
+    if (P.elements == ElementKind::P0 && m >= 4) {
+      column_p0(rows, m, col, out);
+      return;
+    }
+    out.resize(m);
+    for (int i = 0; i < m; ++i) out(i) = (*this)(rows[i], col);
+  }
+
   void column_p0(const int* rows, int m, int e, Eigen::VectorXcd& out) const {
     thread_local std::vector<double> x, y, z, nx, ny, nz, w, gr, gi, dr, di;
     for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &w, &gr, &gi, &dr, &di}) v->resize(size_t(m));
@@ -140,7 +151,7 @@ struct Entries {
   /// out(a, b) = entry (rows[a], cols[b]). P1: each element around the
   /// columns' vertices is integrated once per row and scattered to its hats
   /// (three columns from one integral), not once per column.
-  void block(const int* rows, int m, const int* cols, int n, Eigen::MatrixXcd& out) const {
+  void block(const int* rows, int m, const int* cols, int n, Eigen::MatrixXcd& out) const override {
     out.resize(m, n);
     if (P.elements == ElementKind::P0) {
       if (n < 4) {
@@ -258,7 +269,7 @@ void block_tree(const std::vector<Cluster>& t, int r, int c, double eta, std::ve
 /// `order`): crosses u v^T, pivots from a reference row and column; false
 /// when the rank would exceed half the smaller side (the block is then
 /// stored dense). Result as U V^H after recompression at `tol`.
-bool aca_plus(const Entries& A, const std::vector<int>& order, int r0, int r1, int c0, int c1, double tol,
+bool aca_plus(const HMatrixEntries& A, const std::vector<int>& order, int r0, int r1, int c0, int c1, double tol,
               Eigen::MatrixXcd& Uout, Eigen::MatrixXcd& Vout, long& entries) {
   const int m = r1 - r0, n = c1 - c0, max_rank = std::max(1, std::min(m, n) / 2);
   std::vector<Eigen::VectorXcd> U, V;  // block ~ sum u_l v_l^T
@@ -271,11 +282,8 @@ bool aca_plus(const Entries& A, const std::vector<int>& order, int r0, int r1, i
     return v;
   };
   auto col = [&](int j) {
-    Eigen::VectorXcd u(m);
-    if (A.P.elements == ElementKind::P0 && m >= 4)
-      A.column_p0(&order[size_t(r0)], m, order[size_t(c0 + j)], u);
-    else
-      for (int i = 0; i < m; ++i) u(i) = A(order[size_t(r0 + i)], order[size_t(c0 + j)]);
+    Eigen::VectorXcd u;
+    A.column(&order[size_t(r0)], m, order[size_t(c0 + j)], u);
     for (size_t l = 0; l < U.size(); ++l) u -= V[l](j) * U[l];
     entries += m;
     return u;
@@ -385,8 +393,20 @@ void HMatrixOptions::validate() const {
   if (threads < 1) throw InputError("", 0, "threads", "must be at least 1", fmt::format("{}", threads));
 }
 
+void HMatrixEntries::column(const int* rows, int m, int col, Eigen::VectorXcd& out) const {
+  Eigen::MatrixXcd one;
+  block(rows, m, &col, 1, one);
+  out = one.col(0);
+}
+
 HMatrix::HMatrix(const BemProblem& P, double k, BemOperator op, double eta, const BemSolveOptions& q,
                  const HMatrixOptions& o) {
+  build(P, Entries(P, k, op, eta, q.quadrature_tolerance, q.singular_order), o);
+}
+
+HMatrix::HMatrix(const BemProblem& P, const HMatrixEntries& A, const HMatrixOptions& o) { build(P, A, o); }
+
+void HMatrix::build(const BemProblem& P, const HMatrixEntries& A, const HMatrixOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   n_ = P.unknowns();
   threads_ = std::max(1, o.threads);
@@ -413,7 +433,6 @@ HMatrix::HMatrix(const BemProblem& P, double k, BemOperator op, double eta, cons
   };
   std::stable_sort(by_size.begin(), by_size.end(),
                    [&](size_t a, size_t b) { return area(leaves[a]) > area(leaves[b]); });
-  const Entries A{P, k, op, eta, q.quadrature_tolerance, q.singular_order};
   std::atomic<long> entries{0};
   parallel_for(int(leaves.size()), threads_, [&](int t, int) {
     const LeafPair& l = leaves[by_size[size_t(t)]];
@@ -481,6 +500,28 @@ void HMatrix::apply(const Eigen::VectorXcd& x, Eigen::VectorXcd& y) const {
   for (int t = 1; t < T; ++t) part[0] += part[size_t(t)];
   y.resize(n_);
   for (int p = 0; p < n_; ++p) y(order_[size_t(p)]) = part[0](p);
+}
+
+void HMatrix::precondition() {
+  diagonal_.clear();
+  for (size_t b = 0; b < blocks_.size(); ++b)
+    if (!blocks_[b].low_rank && blocks_[b].r0 == blocks_[b].c0 && blocks_[b].r1 == blocks_[b].c1)
+      diagonal_.push_back(int(b));
+  diagonal_lu_.assign(diagonal_.size(), {});
+  parallel_for(int(diagonal_.size()), threads_,
+               [&](int t, int) { diagonal_lu_[size_t(t)].compute(blocks_[size_t(diagonal_[size_t(t)])].D); });
+}
+
+void HMatrix::solve_diagonal(const Eigen::VectorXcd& b, Eigen::VectorXcd& x) const {
+  Eigen::VectorXcd bp(n_);
+  for (int p = 0; p < n_; ++p) bp(p) = b(order_[size_t(p)]);
+  Eigen::VectorXcd xp = bp;  // positions outside every diagonal block (none) keep b
+  for (size_t t = 0; t < diagonal_.size(); ++t) {
+    const Block& B = blocks_[size_t(diagonal_[t])];
+    xp.segment(B.r0, B.r1 - B.r0) = diagonal_lu_[t].solve(bp.segment(B.r0, B.r1 - B.r0));
+  }
+  x.resize(n_);
+  for (int p = 0; p < n_; ++p) x(order_[size_t(p)]) = xp(p);
 }
 
 Eigen::MatrixXcd HMatrix::block(const std::vector<int>& rows, const std::vector<int>& cols) const {

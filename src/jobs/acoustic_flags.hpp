@@ -41,7 +41,10 @@ inline const FlagNames& table() {
                               {"circle_points", "--circle-points"},
                               {"source", "--source"},
                               {"frequencies", "--frequencies"},
-                              {"output_path", "--output"}};
+                              {"output_path", "--output"},
+                              {"incident", "--incident"},
+                              {"coupling", "--coupling"},
+                              {"compression_tolerance", "--compression-tolerance"}};
   return t;
 }
 

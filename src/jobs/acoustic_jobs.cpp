@@ -16,6 +16,7 @@
 #include "metrobot/acoustics/offset_mesh.hpp"
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/mpi.hpp"
 #include "metrobot/jobs/common.hpp"
 #include "metrobot/pipelines/acoustic_predict.hpp"
 #include "metrobot/planning/environment.hpp"
@@ -235,10 +236,11 @@ pipelines::PredictSummary predict(const AcousticPredictJob& job) {
   for (const auto& note : rec->prepare(pos, freqs, MeasurementOrigin{job.measurements, meas_table.line_of_row}))
     spdlog::warn("{}", acoustic_flags::words(note));
   rec->check_targets(targets, job.targets);
-  const FieldPrediction fp = predict_field(*rec, rows, targets);
-  const ValidityVerdict v =
-      validity_verdict(targets, target_table.line_of_row, job.targets, fp.valid, rec->validity_region(), fp.issues);
+  const FieldPrediction fp = predict_field_shared(*rec, rows, targets);  // under mpirun: the ranks share frequencies
   pipelines::PredictSummary s;
+  if (!mpi::is_root()) return s;  // rank 0 reports and writes
+  const ValidityVerdict v =
+      validity_verdict(targets, target_table.line_of_row, job.targets, fp.valid, fp.region, fp.issues);
   s.csv = job.output;
   s.measurements = job.measurements;
   s.targets = job.targets;

@@ -4,4 +4,5 @@ metrobot_test(test_acoustics MODULE metrobot::acoustics LABEL unit SOURCES ${TES
   SLOW Reconstruction.SourceRegionOrderOnALargeMeasurementSphere BemSphere.SingleLayerAwayFromEigenfrequenciesAndTikhonov
        BemSphere.IrregularFrequenciesCombinedHoldsSingleFails
        Holography.FieldAndSurfaceVelocityOfSourcesInsideTheObject Holography.UncertaintyBandHoldsAsOftenAsItSays
-       PuBoxHolography.UncertaintyBandHoldsOnABox)
+       PuBoxHolography.UncertaintyBandHoldsOnABox BemRadiation.RigidSphereInAPlaneWaveAtAndNearInteriorEigenfrequencies
+       BemRadiation.PulsatingAndOscillatingSpheres)

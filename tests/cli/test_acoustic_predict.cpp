@@ -426,3 +426,44 @@ TEST(AcousticCli, BemAutoGeometryAcceptsFlatCentroids) {
   EXPECT_NE(err.find("--geometry flat"), std::string::npos) << err;
   fs::remove_all(d);
 }
+
+// `acoustic predict` under mpirun on two ranks (the frequencies shared out):
+// the same CSV and sidecar as one process, byte for byte, for the expansion
+// and the combined-layer BEM.
+TEST(AcousticCli, PredictOnTwoMpiRanksEqualsOneProcess) {
+  const fs::path d = scratch_dir("mpi");
+  const std::string mesh = (d / "s.msh").string(), meas = (d / "m.csv").string(), targets = (d / "t.csv").string();
+  const std::string spec = "monopole:0.03,0.02,-0.02+pointdipole:-0.02,0,0.03,0,0,1,0.02";
+  ASSERT_EQ(run_cli("acoustic mesh sphere --diameter 0.5 --resolution 0.1 --elements P0 --output " + mesh), 0);
+  ASSERT_EQ(run_cli("acoustic simulate --mesh " + mesh + " --elements P0 --source " + spec +
+                    " --frequencies 100:100:800 --output " + meas),
+            0);
+  std::vector<Vec3> tx = ring(30, 0.6);
+  tx.push_back(Vec3(0.01, 0.0, 0.0));  // inside the source region: invalid, named in the reliability issues
+  write_file_atomic(targets, format_targets_csv(tx));
+  for (const std::string method : {"expansion", "bem-cl"}) {
+    const std::string args = " --quiet acoustic predict --measurements " + meas + " --targets " + targets +
+                             " --method " + method + (method == "bem-cl" ? " --mesh " + mesh : "") + " --output ";
+    const std::string one = (d / ("one_" + method + ".csv")).string(), two = (d / ("two_" + method + ".csv")).string();
+    const int st1 = std::system((std::string(METROBOT_BINARY) + args + one + " > /dev/null 2>&1").c_str());
+    ASSERT_EQ(WEXITSTATUS(st1), 5) << method;  // the invalid target: written, not reliable
+    const std::string log = (d / "mpi.log").string();
+    const int st = std::system(("mpirun --allow-run-as-root --oversubscribe -np 2 --mca btl self,vader --mca "
+                                "btl_vader_single_copy_mechanism none " +
+                                std::string(METROBOT_BINARY) + args + two + " > " + log + " 2>&1")
+                                   .c_str());
+    ASSERT_EQ(WEXITSTATUS(st), 5) << method << ": " << read_text_file(log);
+    EXPECT_TRUE(read_text_file(one) == read_text_file(two)) << method << ": the CSVs differ";
+    const std::string sa = read_text_file(sidecar_path(one)), sb = read_text_file(sidecar_path(two));
+    auto strip = [](const std::string& text) {  // the timings (bem-cl's records) and the file name aside
+      nlohmann::json j = nlohmann::json::parse(text);
+      j.erase("csv");
+      for (auto& f : j["frequencies"])
+        for (const char* k : {"assembly_s", "solve_s", "predict_s"}) f.erase(k);
+      return j;
+    };
+    EXPECT_EQ(strip(sa), strip(sb)) << method;
+    EXPECT_EQ(strip(sa)["frequencies"].size(), 8u) << method;
+    EXPECT_FALSE(strip(sa)["reliability_issues"].empty()) << method;
+  }
+}

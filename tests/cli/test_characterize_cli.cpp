@@ -69,7 +69,9 @@ TEST(CharacterizeCli, ShippedCabinetMeetsTheIssuesBoundsAndItsModelPredicts) {
     const auto& e = f["errors"]["holography"];
     EXPECT_LE(e["far"].get<double>(), 1e-2) << hz;
     EXPECT_LE(e["near"].get<double>(), 6e-2) << hz;
-    if (hz >= 1000) EXPECT_LE(e["velocity"].get<double>(), 0.4) << hz;
+    if (hz >= 1000) {
+      EXPECT_LE(e["velocity"].get<double>(), 0.4) << hz;
+    }
   }
   // The turntable's value, measured: the angle-0 set-up alone covers less.
   EXPECT_LT(s["angle0_only"]["coverage"].get<double>(), s["coverage"].get<double>());

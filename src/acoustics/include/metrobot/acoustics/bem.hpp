@@ -163,7 +163,15 @@ struct BemSolveOptions {
   /// against the dense 6.5 GB and 26 s, field error 2.45e-4 against 2.40e-4.
   int compress_above = 6000;
   double compression_tolerance = 1e-4;  ///< the H-matrix's ACA and recompression tolerance (relative, per block)
-  bool progress = true;                 ///< progress lines for large problems (n > 4000)
+  /// Right-precondition the compressed solve's GMRES by the LU factors of
+  /// the H-matrix's diagonal blocks (the leaf clusters' near field). Off by
+  /// default: the combined layer is of the second kind and converges in few
+  /// iterations, which the block-diagonal inverse makes more (bench/bem_scale:
+  /// 13 against 9 at 2,880 unknowns, 17 against 10 at 20,480); it pays for
+  /// the Burton-Miller operator (bem_radiation.hpp: 19 against 24 at 8,000
+  /// elements, `bench/bem_radiate --nu 20`).
+  bool precondition = false;
+  bool progress = true;  ///< progress lines for large problems (n > 4000)
   Medium medium;
   /// InputError naming the field (quadrature_tolerance, singular_order, threads, gmres_tolerance,
   /// gmres_restart, gmres_max_iterations, tikhonov_lambda, compression_tolerance, eta, medium).

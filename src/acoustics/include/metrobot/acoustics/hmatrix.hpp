@@ -29,6 +29,8 @@
 // checked by validate(), which throws InputError naming the field).
 #include <vector>
 
+#include <Eigen/LU>
+
 #include "metrobot/acoustics/bem.hpp"
 
 namespace metrobot::acoustics {
@@ -54,8 +56,24 @@ struct HMatrixStats {
   long entries = 0;  ///< matrix entries computed
 };
 
+/// The entries an H-matrix is built from: any operator on a problem's
+/// unknowns (rows: collocation points, columns: unknowns), given by blocks.
+/// The BEM operators above are one (hmatrix.cpp); the Burton-Miller operator
+/// of bem_radiation.hpp another.
+class HMatrixEntries {
+ public:
+  virtual ~HMatrixEntries() = default;
+  /// out (m x n, resized) = the entries (rows[a], cols[b]).
+  virtual void block(const int* rows, int m, const int* cols, int n, Eigen::MatrixXcd& out) const = 0;
+  /// out (m, resized) = the entries (rows[a], col); by default block() with one column.
+  virtual void column(const int* rows, int m, int col, Eigen::VectorXcd& out) const;
+};
+
 class HMatrix {
  public:
+  /// The operator given by `entries` on the unknowns of `problem` (the
+  /// cluster tree is built from its collocation points and supports).
+  HMatrix(const BemProblem& problem, const HMatrixEntries& entries, const HMatrixOptions& options);
   /// The operator `op` of `problem` at wavenumber k (eta: the combined
   /// operator's coupling, ignored otherwise); `quadrature` gives the entries'
   /// quadrature tolerance and singular order (its threads are not used).
@@ -67,6 +85,11 @@ class HMatrix {
   /// The dense rows*cols block of the H-matrix itself (tests: entry checks).
   Eigen::MatrixXcd block(const std::vector<int>& rows, const std::vector<int>& cols) const;
   const HMatrixStats& stats() const { return stats_; }
+  /// The near-field preconditioner: LU factors of the dense diagonal blocks
+  /// (the leaf clusters against themselves), and x = M^-1 b with them (the
+  /// unknowns' order). precondition() before the first solve_diagonal().
+  void precondition();
+  void solve_diagonal(const Eigen::VectorXcd& b, Eigen::VectorXcd& x) const;
   int size() const { return n_; }
 
  private:
@@ -81,6 +104,9 @@ class HMatrix {
   std::vector<int> order_;     ///< cluster position -> unknown
   std::vector<int> position_;  ///< unknown -> cluster position
   std::vector<Block> blocks_;
+  std::vector<int> diagonal_;  ///< blocks_ indices of the diagonal blocks (precondition())
+  std::vector<Eigen::PartialPivLU<Eigen::MatrixXcd>> diagonal_lu_;
+  void build(const BemProblem& problem, const HMatrixEntries& entries, const HMatrixOptions& options);
   HMatrixStats stats_;
 };
 

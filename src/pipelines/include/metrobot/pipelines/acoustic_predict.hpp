@@ -20,12 +20,22 @@ struct FieldPrediction {
   std::vector<nlohmann::json> fit_records;      ///< FieldReconstructor::fit_json per frequency
   std::vector<char> valid;                      ///< per target: valid at every frequency
   std::vector<std::string> issues;              ///< the fits' reliability issues, frequency order
+  std::string region;                           ///< the reconstructor's validity_region() after every fit
 };
 /// Groups `measurements` by frequency (ascending, file order within one),
 /// fits `reconstructor` at each and predicts at the targets.
 FieldPrediction predict_field(acoustics::FieldReconstructor& reconstructor,
                               const std::vector<acoustics::PressureSample>& measurements,
                               const std::vector<Vec3>& targets_m);
+
+/// The same with the frequencies shared out to the MPI ranks under mpirun
+/// (metrobot/core/mpi.hpp; higher frequencies first, they cost more): rank
+/// 0 gets what predict_field gives but `fits` (the fit records travel as
+/// JSON, their numbers exactly), the other ranks an empty prediction. One
+/// process: predict_field.
+FieldPrediction predict_field_shared(acoustics::FieldReconstructor& reconstructor,
+                                     const std::vector<acoustics::PressureSample>& measurements,
+                                     const std::vector<Vec3>& targets_m);
 
 /// Per-target validity in words: which targets (with their line in
 /// `targets_file`) lie where the method is not valid (`region`), and the
