@@ -428,6 +428,22 @@ double velocity_stencil_error(const HolographyModel& m, const HolographyResult& 
   return std::sqrt(std::max(0.0, diff) / norm) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
 }
 
+/// The draws' velocity errors pass through W, whose stencil is itself
+/// inexact, and more so on the draws' rough densities than on the smooth
+/// estimate: at the check rows, Richardson's extrapolated stencil W - (W_c -
+/// W) / (1.5^p - 1) against W on the draws gives the factor by which W
+/// understates them (1 without check rows or draws).
+double draws_stencil_factor(const HolographyModel& m, const Eigen::MatrixXcd& E) {
+  const long c = long(m.velocity_check_rows.size());
+  if (c == 0 || E.cols() == 0 || m.velocity_check.cols() != E.rows()) return 1.0;
+  Eigen::MatrixXcd Wr(c, E.rows());
+  for (long j = 0; j < c; ++j) Wr.row(j) = m.velocity.row(m.velocity_check_rows[size_t(j)]);
+  const Eigen::MatrixXcd WE = Wr * E;
+  const Eigen::MatrixXcd XE = WE - (m.velocity_check * E - WE) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
+  const double den = WE.squaredNorm();
+  return den > 0 ? std::clamp(std::sqrt(XE.squaredNorm() / den), 0.5, 3.0) : 1.0;
+}
+
 }  // namespace
 
 std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyResult& r,
@@ -516,6 +532,9 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
         Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
     std::vector<double> rel;
     band_of(m.velocity * E, v, rel, base.velocity_std_m_s);
+    base.velocity_draws_factor = draws_stencil_factor(m, E);
+    for (double& x : rel) x *= base.velocity_draws_factor;
+    for (double& x : base.velocity_std_m_s) x *= base.velocity_draws_factor;
     base.velocity_stencil_rel = velocity_stencil_error(m, r, E_noise);
     const double stencil_rms = base.velocity_stencil_rel * v.norm() / std::sqrt(double(std::max<long>(1, v.size())));
     for (double& x : rel) x = std::hypot(x, base.velocity_stencil_rel);

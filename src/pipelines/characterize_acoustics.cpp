@@ -420,6 +420,7 @@ ojson frequency_json(const CharacterizeAcousticsResult& r, const CharacterizeAco
                  {"velocity_median", f.far_band.velocity_rel_median},
                  {"velocity_p90", f.far_band.velocity_rel_p90},
                  {"velocity_stencil", f.far_band.velocity_stencil_rel},
+                 {"velocity_draws_factor", f.far_band.velocity_draws_factor},
                  {"noise_scale", f.far_band.noise_scale},
                  {"prior_alpha", f.far_band.prior_alpha},
                  {"prior_calibration", f.far_band.prior_calibration}};

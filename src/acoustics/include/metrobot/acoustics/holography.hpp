@@ -141,11 +141,15 @@ struct MeasurementNoise {
 /// draws of it give the distribution of the relative L2 error of each
 /// quantity. When the residual exceeds what the stated noise explains, the
 /// noise is scaled up by their ratio (`noise_scale` > 1). The velocity's
-/// figures add in quadrature the velocity stencil's own error (W's finite
-/// difference along the normal), Richardson's estimate from a stencil 1.5
-/// times wider (`velocity_stencil_rel`): with it the combined layer's band
-/// covers the errors on the 25 cm box (20 of 20 below p90 at 2 kHz, the
-/// band's median 1.16 times the errors'). Not in it: the P0 density's own
+/// draws pass through W, whose finite difference along the normal
+/// understates the draws' rough densities: they are scaled by Richardson's
+/// extrapolated stencil against W at the check rows (`velocity_draws_factor`,
+/// 1.24-1.28 on the scanned cabinet, where the band had fallen 10-25 % short
+/// of the noise-driven velocity error); and the velocity stencil's own error
+/// on the estimate, Richardson's estimate from a stencil 1.5 times wider
+/// (`velocity_stencil_rel`), joins them in quadrature: the combined layer's
+/// band covers the errors on the 25 cm box (20 of 20 below p90 at 2 kHz, the
+/// band's median 1.27 times the errors', 1.16 before the draws' factor). Not in it: the P0 density's own
 /// error, which the single layer's velocity reads through the jump sigma / 2
 /// (its band is optimistic: 2 of 20 below p90 on the box at 1 kHz,
 /// tests/acoustics/test_pu_box_holography), and the geometry's error (small
@@ -161,6 +165,9 @@ struct HolographyUncertainty {
   /// from a stencil 1.5 times wider), in the velocity figures above in
   /// quadrature with each draw's.
   double velocity_stencil_rel = 0;
+  /// The draws' own velocity errors scaled by W's stencil error on them
+  /// (Richardson at the check rows: the extrapolated stencil against W).
+  double velocity_draws_factor = 1;
   double noise_scale = 1;
   double prior_scale = 0;        ///< tau (scaled density units)
   double prior_alpha = 0;        ///< the prior's smoothness exponent
