@@ -160,7 +160,7 @@ void check_problem(const BemProblem& P) {
 cd beta_of(double k, const RadiationOptions& o) { return cd(0, -o.coupling / k); }
 
 /// Solves A u = b (A the system operator) and fills the solution's solver fields.
-void solve_system(const BemProblem& P, double k, cd beta, const Eigen::VectorXcd& b, const Eigen::MatrixXcd* dense,
+void solve_system(const BemProblem& P, const Eigen::VectorXcd& b, const Eigen::MatrixXcd* dense,
                   const HMatrix* compressed, const RadiationOptions& o, RadiationSolution& sol) {
   const auto t0 = std::chrono::steady_clock::now();
   const int n = P.unknowns();
@@ -202,7 +202,6 @@ void solve_system(const BemProblem& P, double k, cd beta, const Eigen::VectorXcd
   sol.residual_rel = bn > 0 ? (r - b).norm() / bn : 0.0;
   sol.converged = sol.converged && sol.surface_pressure.allFinite();
   sol.solve_s = seconds_since(t0);
-  (void)k, (void)beta;
 }
 
 /// Dense matrices of the system (and, for radiation, of R) by rows.
@@ -254,14 +253,14 @@ RadiationSolution solve(const BemProblem& P, double f, const RadiationOptions& o
     if (o.precondition) A.precondition();
     sol.compressed = true;
     sol.assembly_s = seconds_since(t0);
-    solve_system(P, k, sol.beta, b, nullptr, &A, o, sol);
+    solve_system(P, b, nullptr, &A, o, sol);
   } else {
     Eigen::MatrixXcd A, R;
     assemble_dense(P, k, sol.beta, o, A, q ? &R : nullptr);
     if (q) b += R * *q;
     sol.matrix_bytes = double(n) * double(n) * sizeof(cd) * (q ? 2 : 1);
     sol.assembly_s = seconds_since(t0);
-    solve_system(P, k, sol.beta, b, &A, nullptr, o, sol);
+    solve_system(P, b, &A, nullptr, o, sol);
   }
   sol.surface_dpdn = q ? *q : Eigen::VectorXcd::Zero(n);
   return sol;

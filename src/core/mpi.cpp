@@ -40,40 +40,31 @@ int size() { return g_size; }
 bool active() { return g_size > 1; }
 bool is_root() { return g_rank == 0; }
 
-std::vector<std::vector<double>> gather(const std::vector<double>& mine) {
+namespace {
+/// Each rank's `mine` (a contiguous container of `type`) at rank 0, in rank order.
+template <class Container>
+std::vector<Container> gather_any(const Container& mine, MPI_Datatype type) {
   if (!g_started || g_size == 1) return {mine};
   const int n = int(mine.size());
   std::vector<int> counts(static_cast<size_t>(g_size), 0), offsets(static_cast<size_t>(g_size), 0);
   MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  std::vector<double> all;
+  Container all;
   if (g_rank == 0) {
     std::partial_sum(counts.begin(), counts.end() - 1, offsets.begin() + 1);
     all.resize(size_t(offsets.back() + counts.back()));
   }
-  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  MPI_Gatherv(mine.data(), n, type, all.data(), counts.data(), offsets.data(), type, 0, MPI_COMM_WORLD);
   if (g_rank != 0) return {};
-  std::vector<std::vector<double>> out(static_cast<size_t>(g_size));
+  std::vector<Container> out;
   for (int r = 0; r < g_size; ++r)
-    out[size_t(r)].assign(all.begin() + offsets[size_t(r)], all.begin() + offsets[size_t(r)] + counts[size_t(r)]);
+    out.emplace_back(all.begin() + offsets[size_t(r)], all.begin() + offsets[size_t(r)] + counts[size_t(r)]);
   return out;
 }
+}  // namespace
 
-std::vector<std::string> gather_text(const std::string& mine) {
-  if (!g_started || g_size == 1) return {mine};
-  const int n = int(mine.size());
-  std::vector<int> counts(static_cast<size_t>(g_size), 0), offsets(static_cast<size_t>(g_size), 0);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-  std::string all;
-  if (g_rank == 0) {
-    std::partial_sum(counts.begin(), counts.end() - 1, offsets.begin() + 1);
-    all.resize(size_t(offsets.back() + counts.back()));
-  }
-  MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
-  if (g_rank != 0) return {};
-  std::vector<std::string> out;
-  for (int r = 0; r < g_size; ++r) out.push_back(all.substr(size_t(offsets[size_t(r)]), size_t(counts[size_t(r)])));
-  return out;
-}
+std::vector<std::vector<double>> gather(const std::vector<double>& mine) { return gather_any(mine, MPI_DOUBLE); }
+
+std::vector<std::string> gather_text(const std::string& mine) { return gather_any(mine, MPI_CHAR); }
 
 void abort(int code) {
   if (g_started) MPI_Abort(MPI_COMM_WORLD, code);
