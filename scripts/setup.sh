@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libssl-dev
   libopen3d-dev libfftw3-dev libsndfile1-dev libopenmpi-dev openmpi-bin
+  portaudio19-dev libasound2-dev jackd2 libjack-jackd2-dev
   python3 python3-numpy python3-scipy python3-yaml python3-open3d python3-opencv
   chromium fonts-dejavu-core
 )

@@ -16,4 +16,13 @@ void check_nonnegative(double x, const char* field) {
   if (!(x >= 0) || !std::isfinite(x)) throw InputError("", 0, field, "must be >= 0", fmt::format("{}", x));
 }
 
+std::string frequency_text(const std::vector<double>& hz) {
+  std::string s;
+  for (double x : hz) {
+    if (!s.empty()) s += ',';
+    s += config::format_value(x);
+  }
+  return s;
+}
+
 }  // namespace metrobot::dev::detail

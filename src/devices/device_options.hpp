@@ -34,4 +34,7 @@ void check_probability(double p, const char* field);  ///< in [0, 1)
 void check_positive(double x, const char* field);     ///< finite, > 0
 void check_nonnegative(double x, const char* field);  ///< finite, >= 0
 
+/// "500,1000,2000": a `frequencies` key as written back (Hz).
+std::string frequency_text(const std::vector<double>& hz);
+
 }  // namespace metrobot::dev::detail

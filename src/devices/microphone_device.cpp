@@ -22,13 +22,6 @@ using namespace metrobot::acoustics;
 
 namespace {
 
-/// "500,1000,2000": the frequencies as `frequencies` is written.
-std::string frequency_text(const std::vector<double>& f) {
-  std::string s;
-  for (double x : f) s += (s.empty() ? "" : ",") + config::format_value(x);
-  return s;
-}
-
 class SimulatedMicrophoneDevice final : public exec::MeasurementDevice, public UsesArmTruth {
  public:
   explicit SimulatedMicrophoneDevice(MicrophoneDeviceOptions o)
@@ -124,7 +117,7 @@ void MicrophoneDeviceOptions::serialize(A& a) {
   std::string type = "microphone";  // the registry's selector: read by it, written back
   a("type", type, "device or driver type (registry.hpp)");
   a("source", source, "acoustics::parse_source_spec, base frame (required)");
-  const std::string given = frequency_text(frequencies_hz);
+  const std::string given = detail::frequency_text(frequencies_hz);
   std::string text = given;
   a("frequencies", text, "Hz, comma-separated (required)");
   if (text != given) frequencies_hz = parse_frequency_list(text, "device.frequencies");

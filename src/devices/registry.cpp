@@ -10,6 +10,7 @@
 #include "metrobot/devices/service_device.hpp"
 #include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/devices/simulated_file_device.hpp"
+#include "metrobot/devices/sound_card_device.hpp"
 #include "metrobot/devices/ur_driver.hpp"
 
 namespace metrobot::dev {
@@ -18,10 +19,11 @@ using json = nlohmann::json;
 
 namespace {
 
-constexpr std::array<std::pair<DeviceType, const char*>, 4> kDevices = {{{DeviceType::Simulated, "simulated"},
+constexpr std::array<std::pair<DeviceType, const char*>, 5> kDevices = {{{DeviceType::Simulated, "simulated"},
                                                                          {DeviceType::Service, "service"},
                                                                          {DeviceType::Microphone, "microphone"},
-                                                                         {DeviceType::DepthCamera, "depth_camera"}}};
+                                                                         {DeviceType::DepthCamera, "depth_camera"},
+                                                                         {DeviceType::SoundCard, "soundcard"}}};
 constexpr std::array<std::pair<DriverType, const char*>, 2> kDrivers = {
     {{DriverType::Simulated, "simulated"}, {DriverType::Ur, "ur"}}};
 
@@ -109,6 +111,9 @@ void check_device_config(DeviceType type, const DeviceConfig& c) {
     case DeviceType::DepthCamera:
       (void)depth_camera_options(c).camera_model();
       return;
+    case DeviceType::SoundCard:  // the options only: the card is opened when the campaign starts
+      (void)SoundCardDeviceOptions::from_json(c.section, c.source);
+      return;
   }
 }
 
@@ -122,6 +127,8 @@ std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const Devi
       return make_microphone_device(microphone_options(c));
     case DeviceType::DepthCamera:
       return make_depth_camera_device(depth_camera_options(c));
+    case DeviceType::SoundCard:
+      return make_sound_card_device(SoundCardDeviceOptions::from_json(c.section, c.source), c.source);
   }
   MB_DEMAND(false, "unhandled device type");
   return nullptr;
@@ -161,6 +168,9 @@ json effective_device_config(DeviceType type, const DeviceConfig& c) {
       break;
     case DeviceType::DepthCamera:
       j = depth_camera_options(c).to_json();
+      break;
+    case DeviceType::SoundCard:
+      j = SoundCardDeviceOptions::from_json(c.section, c.source).to_json();
       break;
   }
   j["type"] = to_string(type);

@@ -46,14 +46,16 @@ CollectedMeasurements collect_acoustic_campaign(const std::string& dir, const st
   store.field = field;
   CampaignData d = read_campaign_data(dir, store);
   const json& device = d.campaign.at("definition")["options"]["device"];
-  if (device.value("type", std::string()) != "microphone")
+  const std::string type = device.value("type", std::string());
+  if (type != "microphone" && type != "soundcard")
     throw InputError(exec::campaign_record_path(dir), 0, "device.type",
-                     "not an acoustic campaign (device type is not microphone)", device.value("type", std::string()));
+                     "not an acoustic campaign (device type is neither microphone nor soundcard)", type);
   CollectedMeasurements c;
   for (const auto& m : d.measured) {
     c.measured_waypoints.push_back(m.waypoint);
-    for (const auto& f : m.files)
-      for (auto& s : parse_measurements_csv(f.text, f.path)) c.samples.push_back(s);
+    for (const auto& f : m.files)  // a sound card also keeps its recordings (wp_NNNNN.wav)
+      if (fs::path(f.path).extension() == ".csv")
+        for (auto& s : parse_measurements_csv(f.text, f.path)) c.samples.push_back(s);
   }
   c.campaign = std::move(d.campaign);
   c.skipped = std::move(d.skipped);

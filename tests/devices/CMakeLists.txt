@@ -8,3 +8,15 @@ target_link_libraries(fake_ur_controller PRIVATE Threads::Threads)
 set_target_properties(fake_ur_controller PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_devices fake_ur_controller)
 target_compile_definitions(test_devices PRIVATE FAKE_UR_CONTROLLER="$<TARGET_FILE:fake_ur_controller>")
+
+# The sound card against JACK's dummy back-end (tests/devices/jack): each test
+# starts its own jackd and the loop client tests/support/jack_loopback.cpp.
+find_library(JACK_TEST_LIBRARY jack REQUIRED)
+add_executable(jack_loopback ${CMAKE_SOURCE_DIR}/tests/support/jack_loopback.cpp)
+target_link_libraries(jack_loopback PRIVATE ${JACK_TEST_LIBRARY})
+set_target_properties(jack_loopback PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+metrobot_test(test_sound_card_jack MODULE metrobot::devices LABEL unit
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/jack/test_sound_card_jack.cpp)
+target_link_libraries(test_sound_card_jack PRIVATE ${JACK_TEST_LIBRARY})
+add_dependencies(test_sound_card_jack jack_loopback)
+target_compile_definitions(test_sound_card_jack PRIVATE JACK_LOOPBACK="$<TARGET_FILE:jack_loopback>")

@@ -31,6 +31,8 @@ json minimal_section(dev::DeviceType t) {
       return {{"port", 5555}};
     case dev::DeviceType::Microphone:
       return {{"source", "monopole:0.5,0,0.4"}, {"frequencies", "500,1000"}};
+    case dev::DeviceType::SoundCard:
+      return {{"frequencies", "500,1000"}};
     default:
       return json::object();
   }
@@ -90,7 +92,11 @@ TEST(DeviceConfig, EveryTypesEffectiveConfigurationReadsBackToItselfWithEveryKey
         "sigma_position", "sigma_velocity", "sound_speed", "source", "type"}},
       {"depth_camera",
        {"T_tool_camera", "camera", "max_range_m", "measure_time_s", "min_range_m", "noise", "object", "object_pose",
-        "object_size_m", "seed", "settle_time_s", "sigma_rotation_rad", "sigma_translation_m", "type"}}};
+        "object_size_m", "seed", "settle_time_s", "sigma_rotation_rad", "sigma_translation_m", "type"}},
+      {"soundcard",
+       {"calibration", "device", "frequencies", "host_api", "jack_client_name", "microphone_channel", "output_channel",
+        "preroll_s", "reference_calibration", "reference_channel", "sample_rate", "save_recordings", "settle_time_s",
+        "stream_timeout_s", "sweep", "tail_s", "type"}}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     expect_device_round_trip(t, minimal_section(t), name);
@@ -103,6 +109,16 @@ TEST(DeviceConfig, EveryTypesEffectiveConfigurationReadsBackToItselfWithEveryKey
   const json cam = dev::effective_device_config(dev::DeviceType::DepthCamera, device_config(json::object()));
   EXPECT_EQ(at(cam, "camera"), "d435");
   EXPECT_EQ(at(cam, "object_pose"), json({0.45, 0.0, 0.1, 0.0, 0.0, 0.0}));
+  const json card = dev::effective_device_config(dev::DeviceType::SoundCard, device_config({{"frequencies", "1000"}}));
+  EXPECT_EQ(at(card, "sweep"), json({{"amplitude", 0.5},
+                                     {"duration", 2.0},
+                                     {"f1", 50.0},
+                                     {"f2", 20000.0},
+                                     {"fade_in", 0.05},
+                                     {"fade_out", 0.01},
+                                     {"synchronized", true}}));
+  EXPECT_EQ(at(card, "tail_s"), 1.0);
+  EXPECT_EQ(at(card, "reference_channel"), 2);
   const json svc = dev::effective_device_config(dev::DeviceType::Service, device_config({{"port", 1}}));
   EXPECT_EQ(at(svc, "host"), "127.0.0.1");
   EXPECT_EQ(at(svc, "retries"), 2);
@@ -202,7 +218,8 @@ TEST(DeviceConfig, AnUnknownKeyIsNamedByItsKeyPathWithTheTypesKeys) {
   const std::map<std::string, std::string> what = {{"simulated", "the simulated device"},
                                                    {"service", "the measurement service"},
                                                    {"microphone", "a microphone"},
-                                                   {"depth_camera", "a depth camera"}};
+                                                   {"depth_camera", "a depth camera"},
+                                                   {"soundcard", "a sound card"}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     json section = minimal_section(t);

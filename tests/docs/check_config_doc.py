@@ -25,6 +25,7 @@ READERS = [
     "src/devices/simulated_file_device.cpp",  # device simulated
     "src/devices/microphone_device.cpp",      # device microphone
     "src/devices/depth_camera_device.cpp",    # device depth_camera
+    "src/devices/sound_card_device.cpp",      # device soundcard
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml

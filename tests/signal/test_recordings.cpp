@@ -27,7 +27,9 @@ TEST(RecordingsConfigArchive, EveryKeyIsDocumentedWithTheCodesDefault) {
   for (const auto& k : keys) {
     auto it = rows.find(k.key);
     ASSERT_NE(it, rows.end()) << "`" << k.key << "` is not documented in docs/CONFIG.md";
-    if (!k.value.empty()) EXPECT_EQ(it->second, k.value) << k.key;  // frequencies: resolved by the command
+    if (!k.value.empty()) {  // frequencies: resolved by the command
+      EXPECT_EQ(it->second, k.value) << k.key;
+    }
   }
   EXPECT_EQ(rows.size(), keys.size()) << "docs/CONFIG.md documents a key the reader does not accept";
   // The defaults are the libraries' own.

@@ -24,7 +24,7 @@
 
 namespace metrobot::dev {
 
-enum class DeviceType { Simulated, Service, Microphone, DepthCamera };
+enum class DeviceType { Simulated, Service, Microphone, DepthCamera, SoundCard };
 enum class DriverType { Simulated, Ur };
 
 const char* to_string(DeviceType t);

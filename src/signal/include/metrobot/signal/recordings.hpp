@@ -52,15 +52,7 @@ struct RecordingsConfig {
     a("reference_calibration", reference_calibration, "full scale of the reference per full scale of the drive");
     a("latency_samples", latency_samples, "samples dropped from the start of every recording");
     a("frequencies", frequencies, "Hz: a list or \"100:100:10000\"");
-    a.section("sweep", [&] {
-      a("f1", sweep.f1_hz, "start frequency, Hz (required)");
-      a("f2", sweep.f2_hz, "end frequency, Hz (required)");
-      a("duration", sweep.duration_s, "requested duration, s (required)");
-      a("fade_in", sweep.fade_in_s, "half-Hann fade-in, s");
-      a("fade_out", sweep.fade_out_s, "half-Hann fade-out, s");
-      a("amplitude", sweep.amplitude, "peak, full scale of the drive signal");
-      a("synchronized", sweep.synchronized, "f1 L integer (Novak 2010)");
-    });
+    a.section("sweep", [&] { sweep_keys(a, sweep); });  // f1, f2 and duration required (check_recordings)
     a.section("farina", [&] {
       a("ir_pre", farina.ir_pre_s, "window before t = 0, s");
       a("ir_length", farina.ir_length_s, "window after t = 0, s");

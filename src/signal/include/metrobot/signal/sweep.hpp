@@ -42,6 +42,20 @@ struct SweepParams {
   double harmonic_advance_s(int k) const;
 };
 
+/// The sweep's keys in a config archive (core/config_archive.hpp), inside
+/// the caller's section: f1, f2, duration, fade_in, fade_out, amplitude,
+/// synchronized (the sample rate is the caller's).
+template <class A>
+void sweep_keys(A& a, SweepParams& s) {
+  a("f1", s.f1_hz, "start frequency, Hz");
+  a("f2", s.f2_hz, "end frequency, Hz");
+  a("duration", s.duration_s, "requested duration, s");
+  a("fade_in", s.fade_in_s, "half-Hann fade-in, s");
+  a("fade_out", s.fade_out_s, "half-Hann fade-out, s");
+  a("amplitude", s.amplitude, "peak, full scale of the drive signal");
+  a("synchronized", s.synchronized, "f1 L integer (Novak 2010)");
+}
+
 /// The sweep samples x[n] = x(n / fs), n = 0..samples()-1. Assumes validated params.
 std::vector<double> generate_sweep(const SweepParams& p);
 
