@@ -9,6 +9,13 @@ set_target_properties(fake_ur_controller PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${C
 add_dependencies(test_devices fake_ur_controller)
 target_compile_definitions(test_devices PRIVATE FAKE_UR_CONTROLLER="$<TARGET_FILE:fake_ur_controller>")
 
+# The fake NatNet server (tests/support/fake_natnet_server.cpp) the NatNet client's tests run against.
+add_executable(fake_natnet_server ${CMAKE_SOURCE_DIR}/tests/support/fake_natnet_server.cpp)
+target_link_libraries(fake_natnet_server PRIVATE Eigen3::Eigen)
+set_target_properties(fake_natnet_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_devices fake_natnet_server)
+target_compile_definitions(test_devices PRIVATE FAKE_NATNET_SERVER="$<TARGET_FILE:fake_natnet_server>")
+
 # The sound card against JACK's dummy back-end (tests/devices/jack): each test
 # starts its own jackd and the loop client tests/support/jack_loopback.cpp.
 find_library(JACK_TEST_LIBRARY jack REQUIRED)
