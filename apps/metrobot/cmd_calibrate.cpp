@@ -9,7 +9,9 @@
 #include "commands.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/exit_codes.hpp"
+#include "metrobot/execution/runner.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
+#include "metrobot/jobs/calibrate_measure.hpp"
 
 using namespace metrobot;
 
@@ -214,6 +216,34 @@ void add_compensate(CLI::App& cal, Commands& commands) {
   });
 }
 
+void add_measure(CLI::App& cal, Commands& commands) {
+  struct Args {
+    std::string config, output;
+  };
+  auto a = std::make_shared<Args>();
+  auto* m = cal.add_subcommand("measure",
+                               "move the arm through the calibration configurations and measure the tool's markers "
+                               "with the tracker (a durable campaign)");
+  m->add_option("config", a->config,
+                "campaign YAML: robot, cell, driver, device {type: natnet, ...}, trajectory {type: joints, file: "
+                "CONFIGS.csv}")
+      ->required()
+      ->check(CLI::ExistingFile);
+  m->add_option("--output", a->output,
+                "directory: journal/ (the campaign; the same command again resumes it), measurements.csv "
+                "(calibrate identify's input), measure.json")
+      ->required();
+  m->footer(
+      "Exit status: 0 every configuration measured; 4 some failed (left out of measurements.csv); 3 paused "
+      "(Ctrl-C / SIGTERM: run the same command again); 2 bad input (nothing moved).");
+  commands.on(m, [a]() {
+    const auto* stop = exec::install_stop_signal_handlers();
+    const auto s = jobs::calibrate_measure(a->config, a->output, stop);
+    std::fputs(s.brief_report().c_str(), stdout);
+    return s.exit_status();
+  });
+}
+
 }  // namespace
 
 void add_calibrate_verb(CLI::App& app, Commands& commands) {
@@ -224,4 +254,5 @@ void add_calibrate_verb(CLI::App& app, Commands& commands) {
   add_simulate(*cal, commands);
   add_identify(*cal, commands);
   add_compensate(*cal, commands);
+  add_measure(*cal, commands);
 }

@@ -443,3 +443,9 @@ NatNetLinkStatus NatNetClient::status() const {
 }
 
 }  // namespace metrobot::dev
+
+namespace metrobot::dev {
+// The tracker's keys inside another section (the natnet device's, natnet_device.cpp).
+template void NatNetOptions::serialize(config::JsonReader&);
+template void NatNetOptions::serialize(config::JsonWriter&);
+}  // namespace metrobot::dev

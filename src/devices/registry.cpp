@@ -7,6 +7,7 @@
 #include "metrobot/core/suggest.hpp"
 #include "metrobot/devices/depth_camera_device.hpp"
 #include "metrobot/devices/microphone_device.hpp"
+#include "metrobot/devices/natnet_device.hpp"
 #include "metrobot/devices/service_device.hpp"
 #include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/devices/simulated_file_device.hpp"
@@ -19,11 +20,12 @@ using json = nlohmann::json;
 
 namespace {
 
-constexpr std::array<std::pair<DeviceType, const char*>, 5> kDevices = {{{DeviceType::Simulated, "simulated"},
+constexpr std::array<std::pair<DeviceType, const char*>, 6> kDevices = {{{DeviceType::Simulated, "simulated"},
                                                                          {DeviceType::Service, "service"},
                                                                          {DeviceType::Microphone, "microphone"},
                                                                          {DeviceType::DepthCamera, "depth_camera"},
-                                                                         {DeviceType::SoundCard, "soundcard"}}};
+                                                                         {DeviceType::SoundCard, "soundcard"},
+                                                                         {DeviceType::NatNet, "natnet"}}};
 constexpr std::array<std::pair<DriverType, const char*>, 2> kDrivers = {
     {{DriverType::Simulated, "simulated"}, {DriverType::Ur, "ur"}}};
 
@@ -114,6 +116,9 @@ void check_device_config(DeviceType type, const DeviceConfig& c) {
     case DeviceType::SoundCard:  // the options only: the card is opened when the campaign starts
       (void)SoundCardDeviceOptions::from_json(c.section, c.source);
       return;
+    case DeviceType::NatNet:  // the options and the layout file: the tracker is asked when the campaign starts
+      (void)NatNetDeviceOptions::from_json(c.section, c.source);
+      return;
   }
 }
 
@@ -129,6 +134,13 @@ std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const Devi
       return make_depth_camera_device(depth_camera_options(c));
     case DeviceType::SoundCard:
       return make_sound_card_device(SoundCardDeviceOptions::from_json(c.section, c.source), c.source);
+    case DeviceType::NatNet:  // connects: no tracker, or no such rigid body, is an InputError before anything moved
+      try {
+        return make_natnet_device(NatNetDeviceOptions::from_json(c.section, c.source));
+      } catch (const InputError& e) {
+        if (!e.file().empty()) throw;
+        throw InputError(c.source, e.line(), e.field(), e.message(), e.value());
+      }
   }
   MB_DEMAND(false, "unhandled device type");
   return nullptr;
@@ -172,12 +184,17 @@ json effective_device_config(DeviceType type, const DeviceConfig& c) {
     case DeviceType::SoundCard:
       j = SoundCardDeviceOptions::from_json(c.section, c.source).to_json();
       break;
+    case DeviceType::NatNet:
+      j = NatNetDeviceOptions::from_json(c.section, c.source).to_json();
+      break;
   }
   j["type"] = to_string(type);
   return j;
 }
 
 std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& c) {
+  if (type == DeviceType::NatNet)
+    return {{"markers", NatNetDeviceOptions::from_json(c.section, c.source).markers_path}};
   if (type != DeviceType::DepthCamera) return {};
   const DepthCameraDeviceOptions o = depth_camera_options(c);
   if (o.object == "bunny") return {{"object", c.bunny_path}};

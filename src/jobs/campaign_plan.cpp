@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "metrobot/calibration/measurements.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/core/yaml_node.hpp"
@@ -83,9 +84,16 @@ void read_robot(const CampaignSections& cs, const std::string& path, pipelines::
 
 void read_trajectory(const YAML::Node& traj, const std::string& path, pipelines::PlanRequest& r) {
   if (r.trajectory == "joints") {
-    const YAML::Node wps = traj["waypoints"];
+    const YAML::Node wps = traj["waypoints"], file = traj["file"];
+    if (file && wps)
+      throw InputError(path, file.Mark().line + 1, "trajectory.file", "give either waypoints or a file, not both");
+    if (file) {  // a CSV q1..qN (rad), e.g. what `calibrate select` wrote
+      r.joint_targets = calib::read_configurations(relative_to(path, file.as<std::string>()), r.chain);
+      return;
+    }
     if (!wps || !wps.IsSequence() || wps.size() == 0)
-      throw InputError(path, traj.Mark().line + 1, "trajectory.waypoints", "expected a list of joint vectors");
+      throw InputError(path, traj.Mark().line + 1, "trajectory.waypoints",
+                       "expected a list of joint vectors (or file: a CSV q1..qN)");
     for (size_t i = 0; i < wps.size(); ++i)
       r.joint_targets.push_back(joints(wps[i], r.chain, path, fmt::format("trajectory.waypoints[{}]", i)));
   } else if (r.trajectory == "acoustic_mesh") {  // P0/P1 points, probe along the inward normal

@@ -12,3 +12,6 @@ metrobot_test(test_characterize MODULE metrobot_cli LABEL e2e SOURCES test_chara
 # The UR driver's campaign runs against the fake controller (tests/devices builds it).
 add_dependencies(test_cli fake_ur_controller)
 target_compile_definitions(test_cli PRIVATE FAKE_UR_CONTROLLER="$<TARGET_FILE:fake_ur_controller>")
+# calibrate measure against the fake NatNet server (tests/devices builds it).
+add_dependencies(test_cli fake_natnet_server)
+target_compile_definitions(test_cli PRIVATE FAKE_NATNET_SERVER="$<TARGET_FILE:fake_natnet_server>")

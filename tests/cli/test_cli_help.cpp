@@ -96,8 +96,8 @@ TEST(CliTree, EveryLeafCommandHasAHandlerAndTheDispatchFindsIt) {
     ++leaves;
     EXPECT_NE(cli.commands.handler(app), nullptr) << "`metrobot " << path << "` has no handler";
   }
-  // run, calibrate x4, plan, tool create, campaign x3, acoustic x9, handeye x2, scan x3, characterize.
-  EXPECT_EQ(leaves, 25);
+  // run, calibrate x5, plan, tool create, campaign x3, acoustic x9, handeye x2, scan x3, characterize.
+  EXPECT_EQ(leaves, 26);
 
   // The parsed leaf is found from the parse, not from the order verbs were added.
   CLI::App reversed;

@@ -11,7 +11,7 @@ target_compile_definitions(test_devices PRIVATE FAKE_UR_CONTROLLER="$<TARGET_FIL
 
 # The fake NatNet server (tests/support/fake_natnet_server.cpp) the NatNet client's tests run against.
 add_executable(fake_natnet_server ${CMAKE_SOURCE_DIR}/tests/support/fake_natnet_server.cpp)
-target_link_libraries(fake_natnet_server PRIVATE Eigen3::Eigen)
+target_link_libraries(fake_natnet_server PRIVATE metrobot::robot nlohmann_json::nlohmann_json Eigen3::Eigen)
 set_target_properties(fake_natnet_server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_devices fake_natnet_server)
 target_compile_definitions(test_devices PRIVATE FAKE_NATNET_SERVER="$<TARGET_FILE:fake_natnet_server>")

@@ -33,6 +33,8 @@ json minimal_section(dev::DeviceType t) {
       return {{"source", "monopole:0.5,0,0.4"}, {"frequencies", "500,1000"}};
     case dev::DeviceType::SoundCard:
       return {{"frequencies", "500,1000"}};
+    case dev::DeviceType::NatNet:
+      return {{"markers", std::string(METROBOT_DATA_DIR) + "/tools/markers7.yaml"}};
     default:
       return json::object();
   }
@@ -96,7 +98,11 @@ TEST(DeviceConfig, EveryTypesEffectiveConfigurationReadsBackToItselfWithEveryKey
       {"soundcard",
        {"calibration", "device", "frequencies", "host_api", "jack_client_name", "microphone_channel", "output_channel",
         "preroll_s", "reference_calibration", "reference_channel", "sample_rate", "save_recordings", "settle_time_s",
-        "stream_timeout_s", "sweep", "tail_s", "type"}}};
+        "stream_timeout_s", "sweep", "tail_s", "type"}},
+      {"natnet",
+       {"command_port", "connect_timeout_s", "data_port", "frame_timeout_s", "frames", "local_address", "markers",
+        "match_tolerance_m", "min_visible_fraction", "multicast", "multicast_group", "rigid_body", "server_address",
+        "settle_time_s", "type"}}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     expect_device_round_trip(t, minimal_section(t), name);
@@ -215,11 +221,9 @@ TEST(DeviceConfig, EveryExampleDeviceAndDriverSectionRoundTrips) {
 }
 
 TEST(DeviceConfig, AnUnknownKeyIsNamedByItsKeyPathWithTheTypesKeys) {
-  const std::map<std::string, std::string> what = {{"simulated", "the simulated device"},
-                                                   {"service", "the measurement service"},
-                                                   {"microphone", "a microphone"},
-                                                   {"depth_camera", "a depth camera"},
-                                                   {"soundcard", "a sound card"}};
+  const std::map<std::string, std::string> what = {
+      {"simulated", "the simulated device"}, {"service", "the measurement service"}, {"microphone", "a microphone"},
+      {"depth_camera", "a depth camera"},    {"soundcard", "a sound card"},          {"natnet", "the NatNet tracker"}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     json section = minimal_section(t);

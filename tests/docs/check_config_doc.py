@@ -26,6 +26,8 @@ READERS = [
     "src/devices/microphone_device.cpp",      # device microphone
     "src/devices/depth_camera_device.cpp",    # device depth_camera
     "src/devices/sound_card_device.cpp",      # device soundcard
+    "src/devices/natnet_device.cpp",          # device natnet
+    "src/devices/natnet_client.cpp",          # device natnet: the tracker's keys
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml

@@ -68,6 +68,10 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "metrobot/robot/kinematics.hpp"
+#include "metrobot/robot/robot_model.hpp"
 
 namespace {
 
@@ -87,6 +91,9 @@ struct Args {
   long garbage_after = -1, close_after = -1;
   int send_to_port = 0;
   bool no_frames = false, no_reply = false;
+  // Arm mode: the scene's body 1 is the tool, its pose the robot base in the
+  // tracker's frame, moved by the arm the campaign journal says is where.
+  std::string arm_journal, arm_urdf, arm_tool_link;
 };
 
 // The scene.
@@ -176,6 +183,9 @@ class PoseSource {
  public:
   virtual ~PoseSource() = default;
   virtual Eigen::Isometry3d pose(const SceneBody& body, long frame_index, double t_s) = 0;
+  /// -1: occlusions are drawn per frame; else the index of a still pose,
+  /// whose occlusions stay the same over its frames (a static arm).
+  virtual long still_pose() const { return -1; }
 };
 
 class FixedPoses final : public PoseSource {
@@ -186,6 +196,51 @@ class FixedPoses final : public PoseSource {
     T.translation() = body.position;
     return T;
   }
+};
+
+/// Arm mode (--arm-journal, --arm-urdf, --arm-tool-link): the tracker sees
+/// the arm that really moves. Each frame it reads the campaign journal's new
+/// lines; a "reached" event's q_rad (the joint state the driver reported once
+/// the arm stopped) is where the arm is, until the next one. The body's pose
+/// is the scene's (the robot base in the tracker's frame) times the URDF's
+/// forward kinematics of the tool link; its markers are the scene's offsets
+/// in the tool-link frame. Before the first event the arm is at q = 0.
+class ArmPoses final : public PoseSource {
+ public:
+  explicit ArmPoses(const Args& a)
+      : journal_(a.arm_journal),
+        chain_(metrobot::RobotModel::from_urdf_file(a.arm_urdf).chain(a.arm_tool_link)),
+        q_(Eigen::VectorXd::Zero(chain_.dof())) {}
+  Eigen::Isometry3d pose(const SceneBody& body, long, double) override {
+    if (body.id == 1) poll();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = body.orientation.toRotationMatrix();
+    T.translation() = body.position;
+    return body.id == 1 ? T * metrobot::forward_kinematics(chain_, q_) : T;
+  }
+  long still_pose() const override { return poses_; }
+
+ private:
+  void poll() {
+    std::ifstream in(journal_);
+    if (!in) return;
+    in.seekg(offset_);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (in.eof()) break;  // a line still being written: read it next time
+      offset_ += static_cast<std::streamoff>(line.size() + 1);
+      const auto j = nlohmann::json::parse(line, nullptr, false);
+      if (j.is_discarded() || j.value("type", "") != "reached") continue;
+      const auto& q = j["payload"]["q_rad"];
+      for (int k = 0; k < chain_.dof() && k < static_cast<int>(q.size()); ++k) q_[k] = q[size_t(k)].get<double>();
+      ++poses_;
+    }
+  }
+  std::string journal_;
+  metrobot::KinematicChain chain_;
+  Eigen::VectorXd q_;
+  std::streamoff offset_ = 0;
+  long poses_ = 0;
 };
 
 // One frame as the fake "cameras" saw it.
@@ -236,6 +291,12 @@ class Observer {
 
  private:
   bool dropped() { return args_.drop > 0 && uniform_(rng_) < args_.drop; }
+  /// Marker k of body b at a still pose: occluded or not for all its frames.
+  bool dropped_at(long pose, size_t b, size_t k) const {
+    if (args_.drop <= 0) return false;
+    std::mt19937_64 g(args_.seed * 1000003ULL + static_cast<unsigned long>(pose) * 7919ULL + b * 131ULL + k);
+    return std::uniform_real_distribution<double>(0, 1)(g) < args_.drop;
+  }
   Eigen::Vector3d noise() {
     if (args_.noise <= 0) return Eigen::Vector3d::Zero();
     return Eigen::Vector3d(normal_(rng_), normal_(rng_), normal_(rng_)) * args_.noise;
@@ -246,8 +307,10 @@ class Observer {
     BodyObservation o;
     o.id = body.id;
     std::vector<Eigen::Vector3d> from, to;
-    for (const auto& m : body.markers) {
-      const bool occ = dropped();
+    const long still = poses_.still_pose();
+    for (size_t k = 0; k < body.markers.size(); ++k) {
+      const auto& m = body.markers[k];
+      const bool occ = still >= 0 ? dropped_at(still, b, k) : dropped();
       o.occluded.push_back(occ);
       o.markers.push_back(T * m.offset + noise());
       if (!occ) from.push_back(m.offset), to.push_back(o.markers.back());
@@ -704,6 +767,12 @@ Args parse_args(int argc, char** argv) {
       a.no_frames = true;
     else if (k == "--no-reply")
       a.no_reply = true;
+    else if (k == "--arm-journal")
+      a.arm_journal = next();
+    else if (k == "--arm-urdf")
+      a.arm_urdf = next();
+    else if (k == "--arm-tool-link")
+      a.arm_tool_link = next();
     else
       die("unknown argument " + k);
   }
@@ -721,7 +790,10 @@ int main(int argc, char** argv) {
   ::sigaction(SIGTERM, &sa, nullptr);
   ::sigaction(SIGINT, &sa, nullptr);
   const Scene scene = load_scene(args.scene);
-  FixedPoses poses;
+  FixedPoses fixed;
+  std::unique_ptr<ArmPoses> arm;
+  if (!args.arm_journal.empty()) arm = std::make_unique<ArmPoses>(args);
+  PoseSource& poses = arm ? static_cast<PoseSource&>(*arm) : fixed;
   Server server(args, scene, poses);
   server.write_ports();
   server.run();

@@ -1,0 +1,197 @@
+// `metrobot calibrate measure` against the fake NatNet server (issue 13.2):
+// the simulated Panda of `calibrate simulate` (its true.urdf and its tracker
+// pose, truth.json) is what the fake tracker sees, through the campaign's
+// own journal (the joint state the driver reported when the arm stopped:
+// fake_natnet_server --arm-journal), with 0.2 mm noise per frame and 5 % of
+// the markers occluded at each configuration. Identified from what
+// `calibrate measure` wrote, the model must be as good as the simulated
+// tracker's path on the same robot (validation against the noise-free truth
+// below 0.1 mm); a SIGKILL in the middle and the same command again must
+// measure every configuration once; a tracker that is not there is exit 2
+// before the arm moves.
+#include <signal.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "cli_runner.hpp"
+#include "fake_natnet.hpp"
+#include "test_util.hpp"
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kMarkers = std::string(METROBOT_DATA_DIR) + "/tools/markers7.yaml";
+
+/// The tracker's scene of a simulated robot: body 1 is the tool at the robot
+/// base's pose in the tracker frame, with the true markers (truth.json).
+testutil::NatNetScene scene_of(const std::string& truth_json) {
+  const json t = json::parse(testutil::slurp(truth_json));
+  Eigen::Matrix4d T;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) T(r, c) = t["T_tracker_base"][r][c].get<double>();
+  testutil::NatNetSceneBody b{
+      1, "tool", T.block<3, 1>(0, 3), Eigen::Quaterniond(Eigen::Matrix3d(T.block<3, 3>(0, 0))), {}};
+  for (const auto& m : t["markers"]) b.markers.emplace_back(m[0].get<double>(), m[1].get<double>(), m[2].get<double>());
+  return {{b}, {}};
+}
+
+/// The first 7 columns (q1..q7) of measurement CSVs, as one configurations CSV.
+std::string configurations_of(const std::vector<std::string>& csvs) {
+  std::string out = "q1,q2,q3,q4,q5,q6,q7\n";
+  for (const auto& f : csvs) {
+    const auto lines = testutil::lines_of(testutil::slurp(f));
+    for (size_t i = 1; i < lines.size(); ++i) {
+      size_t pos = 0;
+      for (int k = 0; k < 7; ++k) pos = lines[i].find(',', pos) + 1;
+      out += lines[i].substr(0, pos - 1) + "\n";
+    }
+  }
+  return out;
+}
+
+std::string campaign_yaml(int port, double time_scale) {
+  return "campaign: {id: calib-measure, seed: 1}\n"
+         "robot: {urdf: panda, tool_link: panda_link8}\n"
+         "trajectory: {type: joints, file: configs.csv}\n"
+         "driver: {type: simulated, time_scale: " +
+         std::to_string(time_scale) +
+         "}\n"
+         "device:\n  type: natnet\n  command_port: " +
+         std::to_string(port) + "\n  data_port: 0\n  markers: " + kMarkers +
+         "\n  rigid_body: 1\n  frames: 4\n  settle_time_s: 0.05\n";
+}
+
+/// Rows of a CSV (header first) whose indices are in `keep`.
+std::string rows_of(const std::string& csv_path, const std::vector<int>& keep) {
+  const auto lines = testutil::lines_of(testutil::slurp(csv_path));
+  std::string out = lines[0] + "\n";
+  for (int i : keep) out += lines[size_t(i) + 1] + "\n";
+  return out;
+}
+
+double truth_after_mean_mm(const std::string& identify_dir) {
+  return json::parse(testutil::slurp(identify_dir + "/calibration.json"))["validation"]["truth_after"]["mean_mm"]
+      .get<double>();
+}
+
+}  // namespace
+
+TEST(CalibrateMeasureCli, TheFakeTrackerPathIsAsAccurateAsTheSimulatedTrackers) {
+  const std::string base = testutil::temp_dir("calib-measure");
+  const std::string S = base + "/sim", I1 = base + "/id-sim", M = base + "/measure", I2 = base + "/id-natnet";
+  auto r = testutil::run_cli({"-q", "calibrate", "simulate", "--robot", "panda", "--markers", kMarkers, "--configs",
+                              "60", "--validation-configs", "30", "--noise-mm", "0.2", "--occlusion", "0.05", "--seed",
+                              "3", "--output", S});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::vector<std::string> identify = {"-q",          "calibrate",   "identify",  "--robot", "panda",
+                                             "--tool-link", "panda_link8", "--markers", kMarkers};
+  auto id = identify;
+  id.insert(id.end(), {"--measurements", S + "/calibration.csv", "--validation", S + "/validation.csv",
+                       "--validation-truth", S + "/validation_truth.csv", "--noise-mm", "0.2", "--output", I1});
+  r = testutil::run_cli(id);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const double simulated = truth_after_mean_mm(I1);
+
+  // The same robot seen by the fake tracker through calibrate measure.
+  testutil::FakeNatNet fake(
+      scene_of(S + "/truth.json"),
+      {"--rate", "240", "--noise", "0.0002", "--drop-fraction", "0.05", "--seed", "5", "--arm-journal",
+       M + "/journal/journal.jsonl", "--arm-urdf", S + "/true.urdf", "--arm-tool-link", "panda_link8"});
+  testutil::spit(base + "/configs.csv", configurations_of({S + "/calibration.csv", S + "/validation.csv"}));
+  testutil::spit(base + "/measure.yaml", campaign_yaml(fake.command_port(), 0.01));
+  r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
+  // Calibration rows are waypoints 0..59, validation 60..89 (a singular path is skipped by the planner).
+  std::vector<int> cal, val, val_truth;
+  int row = 0;
+  for (const auto& c : mj["configurations_measured"]) {
+    const int w = c["waypoint"].get<int>();
+    (w < 60 ? cal : val).push_back(row++);
+    if (w >= 60) val_truth.push_back(w - 60);
+  }
+  EXPECT_GE(cal.size(), 55u);
+  EXPECT_GE(val.size(), 27u);
+  const double missing = mj["missing"].get<double>() / (mj["missing"].get<double>() + mj["observations"].get<double>());
+  EXPECT_NEAR(missing, 0.05, 0.03);                                  // 5 % occluded, about 600 observations
+  EXPECT_NEAR(mj["median_spread_m"].get<double>(), 0.0003, 0.0001);  // 4 frames of 0.2 mm per axis: 0.3 mm rms
+  testutil::spit(base + "/mcal.csv", rows_of(M + "/measurements.csv", cal));
+  testutil::spit(base + "/mval.csv", rows_of(M + "/measurements.csv", val));
+  testutil::spit(base + "/mval_truth.csv", rows_of(S + "/validation_truth.csv", val_truth));
+  id = identify;  // the frames' average: 0.2 mm / sqrt(4) per axis
+  id.insert(id.end(), {"--measurements", base + "/mcal.csv", "--validation", base + "/mval.csv", "--validation-truth",
+                       base + "/mval_truth.csv", "--noise-mm", "0.1", "--output", I2});
+  r = testutil::run_cli(id);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const double natnet = truth_after_mean_mm(I2);
+  std::printf(
+      "validation mean against the truth: simulated tracker %.4f mm, fake NatNet (4 frames) %.4f mm; %.1f %% "
+      "of the marker observations occluded\n",
+      simulated, natnet, 100 * missing);
+  EXPECT_LT(simulated, 0.1);
+  EXPECT_LT(natnet, 0.1);
+  EXPECT_LT(natnet, 1.2 * simulated);  // four frames averaged: no worse than one
+  fs::remove_all(base);
+}
+
+TEST(CalibrateMeasureCli, SigkillMidCampaignThenTheSameCommandMeasuresEveryConfigurationOnce) {
+  const std::string base = testutil::temp_dir("calib-measure-kill");
+  const std::string S = base + "/sim", M = base + "/measure";
+  auto r = testutil::run_cli({"-q", "calibrate", "simulate", "--robot", "panda", "--markers", kMarkers, "--configs",
+                              "16", "--noise-mm", "0.2", "--seed", "4", "--output", S});
+  ASSERT_EQ(r.status, 0) << r.err;
+  testutil::FakeNatNet fake(scene_of(S + "/truth.json"), {"--rate", "240", "--noise", "0.0002", "--seed", "6",
+                                                          "--arm-journal", M + "/journal/journal.jsonl", "--arm-urdf",
+                                                          S + "/true.urdf", "--arm-tool-link", "panda_link8"});
+  testutil::spit(base + "/configs.csv", configurations_of({S + "/calibration.csv"}));
+  testutil::spit(base + "/measure.yaml", campaign_yaml(fake.command_port(), 0.15));
+  const std::vector<std::string> args = {"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M};
+  const pid_t pid = testutil::spawn_cli(args, base + "/out", base + "/err");
+  bool killed = false;
+  for (int i = 0; i < 6000 && !killed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    int measured = 0;
+    for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl")))
+      measured += json::parse(l)["type"] == "measured";
+    if (measured >= 4) {
+      ::kill(pid, SIGKILL);
+      killed = true;
+    }
+  }
+  ASSERT_EQ(testutil::wait_status(pid), 128 + SIGKILL) << testutil::slurp(base + "/err");
+  ASSERT_TRUE(killed);
+  EXPECT_FALSE(fs::exists(M + "/measurements.csv"));
+  r = testutil::run_cli(args);
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  std::map<int, int> measured;
+  for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl"))) {
+    const json e = json::parse(l);
+    if (e["type"] == "measured") ++measured[e["waypoint"].get<int>()];
+  }
+  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
+  EXPECT_EQ(mj["rows"].get<int>(), static_cast<int>(measured.size()));
+  EXPECT_EQ(testutil::lines_of(testutil::slurp(M + "/measurements.csv")).size(), measured.size() + 1);
+  for (const auto& [w, n] : measured) EXPECT_EQ(n, 1) << "waypoint " << w;
+  EXPECT_GE(measured.size(), 14u);
+  fs::remove_all(base);
+}
+
+TEST(CalibrateMeasureCli, NoTrackerIsExitTwoBeforeTheArmMoves) {
+  const std::string base = testutil::temp_dir("calib-measure-none");
+  testutil::spit(base + "/configs.csv", "q1,q2,q3,q4,q5,q6,q7\n0,-0.3,0,-2,0,1.8,0.8\n");
+  testutil::spit(base + "/measure.yaml", campaign_yaml(1, 0.01));  // nothing listens on UDP port 1 here
+  const auto r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", base + "/m"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("tracker (NatNet at 127.0.0.1:1)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("measure.yaml"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(base + "/m/measurements.csv"));
+  EXPECT_FALSE(fs::exists(base + "/m/journal/journal.jsonl"));
+  fs::remove_all(base);
+}
