@@ -79,6 +79,7 @@ class NatNetDevice final : public exec::MeasurementDevice {
     std::vector<NatNetFrame> frames;
     std::string why;
     if (!client_.next_frames(o_.frames, o_.tracker.frame_timeout_s + 0.1 * o_.frames, frames, why)) {
+      r.status = exec::MeasureStatus::Lost;  // silent or garbage: the campaign pauses rather than visit every waypoint
       r.message = why;
       return r;
     }

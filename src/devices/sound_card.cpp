@@ -295,6 +295,7 @@ PlayRecordResult SoundCard::play_record(const std::vector<double>& drive) {
   Pass& p = *pass_;
   if (!stream_ || Pa_IsStreamActive(static_cast<PaStream*>(stream_)) != 1) {
     r.message = who + ": the stream is not running (the card or the audio server went away)";
+    r.lost = true;
     return r;
   }
   // The callback touches the pass only while Armed: prepare, then arm.
@@ -316,6 +317,7 @@ PlayRecordResult SoundCard::play_record(const std::vector<double>& drive) {
     r.frames = p.pos.load();
     r.message = fmt::format("{} stopped delivering frames: {} of {} after {:.1f} s; the stream is closed", who,
                             r.frames, drive.size(), length_s + o_.stream_timeout_s);
+    r.lost = true;
     p.state = Pass::Idle;
     return r;
   }

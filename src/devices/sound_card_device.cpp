@@ -35,6 +35,7 @@ class SoundCardDevice final : public exec::MeasurementDevice {
     r.status = exec::MeasureStatus::Failed;
     PlayRecordResult pr = card_.play_record(drive_);
     if (!pr.ok) {
+      if (pr.lost) r.status = exec::MeasureStatus::Lost;  // the card stopped: the campaign pauses
       r.message = pr.message;
       return r;
     }

@@ -47,6 +47,8 @@ const char* to_string(MeasureStatus s) {
       return "failed";
     case MeasureStatus::Timeout:
       return "timeout";
+    case MeasureStatus::Lost:
+      return "lost";
   }
   return "unknown";
 }

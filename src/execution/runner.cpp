@@ -242,6 +242,13 @@ RunSummary run_waypoints(const std::vector<CampaignWaypoint>& waypoints, RobotDr
       }
       spdlog::warn("waypoint {}: measurement attempt {} failed: {}", w.id, a, last_error);
       if (stop_requested(ctx)) break;
+      if (reply.status == MeasureStatus::Lost && a <= opt.measure_retries)  // give a peer time to come back
+        std::this_thread::sleep_for(std::chrono::milliseconds(500 * a));
+    }
+    if (!ok && reply.status == MeasureStatus::Lost) {  // the waypoint stays pending: resume measures it
+      progress();
+      pause(fmt::format("device lost at waypoint {}: {}", w.id, last_error));
+      break;
     }
     if (ok) {
       json files = json::array();

@@ -195,3 +195,41 @@ TEST(CalibrateMeasureCli, NoTrackerIsExitTwoBeforeTheArmMoves) {
   EXPECT_FALSE(fs::exists(base + "/m/journal/journal.jsonl"));
   fs::remove_all(base);
 }
+
+// A tracker that stops streaming in the middle: the campaign pauses (exit 3)
+// at the configuration it was lost at, which stays pending; what was
+// measured is kept and no measurements.csv is written.
+TEST(CalibrateMeasureCli, ATrackerThatGoesSilentPausesTheCampaign) {
+  const std::string base = testutil::temp_dir("calib-measure-silent");
+  const std::string S = base + "/sim", M = base + "/measure";
+  auto r = testutil::run_cli({"-q", "calibrate", "simulate", "--robot", "panda", "--markers", kMarkers, "--configs",
+                              "16", "--noise-mm", "0.2", "--seed", "4", "--output", S});
+  ASSERT_EQ(r.status, 0) << r.err;
+  // 240 Hz for 600 frames (2.5 s), then silence; the campaign needs about 0.3 s per configuration.
+  testutil::FakeNatNet fake(scene_of(S + "/truth.json"),
+                            {"--rate", "240", "--close-after", "600", "--arm-journal", M + "/journal/journal.jsonl",
+                             "--arm-urdf", S + "/true.urdf", "--arm-tool-link", "panda_link8"});
+  testutil::spit(base + "/configs.csv", configurations_of({S + "/calibration.csv"}));
+  std::string yaml = campaign_yaml(fake.command_port(), 0.1);
+  yaml += "  frame_timeout_s: 0.3\nexecution: {measure_retries: 1}\n";
+  testutil::spit(base + "/measure.yaml", yaml);
+  r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
+  EXPECT_EQ(r.status, 3) << r.err << r.out;
+  int measured = 0, failed = 0;
+  json paused;
+  for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl"))) {
+    const json e = json::parse(l);
+    measured += e["type"] == "measured";
+    failed += e["type"] == "failed";
+    if (e["type"] == "paused") paused = e;
+  }
+  EXPECT_GE(measured, 2);
+  EXPECT_LT(measured, 16);
+  EXPECT_EQ(failed, 0);
+  ASSERT_FALSE(paused.is_null());
+  EXPECT_NE(paused["payload"]["reason"].get<std::string>().find("device lost"), std::string::npos) << paused.dump();
+  EXPECT_NE(paused["payload"]["reason"].get<std::string>().find("no NatNet frames"), std::string::npos)
+      << paused.dump();
+  EXPECT_FALSE(fs::exists(M + "/measurements.csv"));
+  fs::remove_all(base);
+}

@@ -60,12 +60,14 @@ class ScriptedDevice : public MeasurementDevice {
     if (hook) hook(r);
     auto it = fail_first.find(r.waypoint_id);
     if (it != fail_first.end() && r.attempt <= it->second) return {MeasureStatus::Timeout, {}, {}, "scripted timeout"};
+    if (lost_from >= 0 && r.waypoint_id >= lost_from) return {MeasureStatus::Lost, {}, {}, "no frames for 1.0 s"};
     auto reply = inner_.measure(r);
     if (bad_checksum.count(r.waypoint_id)) reply.files[0].sha256 = std::string(64, '0');
     return reply;
   }
   std::map<int, int> fail_first;  ///< waypoint -> number of failing attempts
   std::set<int> bad_checksum;
+  int lost_from = -1;  ///< from this waypoint on, the device is lost
   std::map<int, int> calls;
   std::function<void(const MeasurementRequest&)> hook;
 
@@ -256,6 +258,45 @@ TEST(Runner, StopFlagPausesAfterTheCurrentMeasurementAndResumeCompletes) {
     EXPECT_EQ(dev.calls.count(2), 0u);  // nothing measured twice
     for (int w : {0, 1, 2, 3, 4, 5, 6, 8}) EXPECT_EQ(count_events(journal, "measured", w), 1) << w;
     EXPECT_EQ(journal.events().back().type, "finished");
+  }
+  fs::remove_all(dir);
+}
+
+// A device that stops answering pauses the campaign at its waypoint, which
+// stays pending (not failed): the arm does not go on to visit every other
+// waypoint for nothing, and a resume with the device back measures it.
+TEST(Runner, ALostDevicePausesWithTheWaypointPendingAndResumeMeasuresIt) {
+  const auto dir = testutil::temp_dir("runner-lost");
+  const auto wps = waypoints(6);
+  {
+    SimulatedDriver driver(panda(), home(), fast_driver());
+    ScriptedDevice dev(fast_device());
+    dev.lost_from = 2;
+    Journal journal(dir);
+    journal.append("started", -1);
+    ExecutionOptions o;
+    o.measure_retries = 1;
+    const auto s = run_waypoints(wps, driver, dev, journal, o, {"c", dir, nullptr, {}});
+    EXPECT_TRUE(s.paused);
+    EXPECT_EQ(s.measured, 2);
+    EXPECT_EQ(s.failed, 0);
+    EXPECT_EQ(dev.calls[2], 2);  // retried once
+    EXPECT_EQ(dev.calls.count(3), 0u);
+    EXPECT_EQ(count_events(journal, "failed", 2), 0);
+    EXPECT_EQ(journal.events().back().type, "paused");
+    EXPECT_NE(journal.events().back().payload["reason"].get<std::string>().find(
+                  "device lost at waypoint 2: lost: no frames for 1.0 s"),
+              std::string::npos);
+  }
+  {
+    SimulatedDriver driver(panda(), home(), fast_driver());
+    ScriptedDevice dev(fast_device());  // the device is back
+    Journal journal(dir);
+    journal.append("resumed", -1);
+    const auto s = run_waypoints(wps, driver, dev, journal, {}, {"c", dir, nullptr, {}});
+    EXPECT_FALSE(s.paused);
+    EXPECT_EQ(s.measured, 4);  // 2..5
+    for (int w = 0; w < 6; ++w) EXPECT_EQ(count_events(journal, "measured", w), 1) << w;
   }
   fs::remove_all(dir);
 }

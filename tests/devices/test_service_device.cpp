@@ -47,6 +47,8 @@ std::string status_name(MeasureStatus s) {
       return "Failed";
     case MeasureStatus::Timeout:
       return "Timeout";
+    case MeasureStatus::Lost:
+      return "Lost";
   }
   return "?";
 }

@@ -227,7 +227,7 @@ TEST(SoundCardJack, NoReferenceAndAServerThatGoesAwayAreFailedMeasurements) {
   // The server goes away: the stream stops, and the measurement says so.
   jack.stop_server();
   r = device->measure(req);
-  EXPECT_EQ(r.status, exec::MeasureStatus::Failed);
+  EXPECT_EQ(r.status, exec::MeasureStatus::Lost);  // the runner pauses the campaign
   EXPECT_TRUE(r.message.find("stopped delivering frames") != std::string::npos ||
               r.message.find("not running") != std::string::npos)
       << r.message;

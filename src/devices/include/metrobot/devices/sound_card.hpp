@@ -67,6 +67,7 @@ struct SoundCardInfo {
 /// channel up to the highest one used recorded for as many frames.
 struct PlayRecordResult {
   bool ok = false;
+  bool lost = false;                               ///< the stream stopped (not a dropout): the card is gone
   std::string message;                             ///< why not ok
   std::vector<std::vector<double>> inputs;         ///< inputs[channel - 1][frame], FS
   long frames = 0;                                 ///< frames recorded (== drive.size() when ok)

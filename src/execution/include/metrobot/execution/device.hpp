@@ -20,7 +20,11 @@ struct MeasurementRequest {
   int attempt = 1;       ///< 1 for the first try, 2.. for retries
 };
 
-enum class MeasureStatus { Ok, Failed, Timeout };
+/// Lost: the device stopped answering altogether (a tracker that sends no
+/// frames, a sound card whose stream died): after its retries the runner
+/// pauses the campaign with the reason and the waypoint stays pending, so
+/// the arm does not visit every other waypoint for nothing.
+enum class MeasureStatus { Ok, Failed, Timeout, Lost };
 const char* to_string(MeasureStatus s);
 
 struct DataFile {
@@ -42,7 +46,7 @@ class MeasurementDevice {
   /// Time to wait after the robot stops before measuring, s.
   virtual double settle_time_s() const { return 0.0; }
   /// Takes one measurement. Never throws for device-side problems: returns
-  /// Failed or Timeout with a message.
+  /// Failed, Timeout or Lost with a message.
   virtual MeasurementReply measure(const MeasurementRequest& request) = 0;
   /// Checked before the robot's first motion: false, with `why` naming the
   /// device and its address, when the device cannot measure at all (a service
