@@ -45,28 +45,6 @@ constexpr unsigned kRuntimeStopped = 1;
 /// A move program not seen running (nor the arm moving) this long after it was sent was not run.
 constexpr double kProgramStartS = 1.0;
 
-const char* robot_mode_name(int m) {
-  static const char* const names[] = {"DISCONNECTED", "CONFIRM_SAFETY", "BOOTING", "POWER_OFF",        "POWER_ON",
-                                      "IDLE",         "BACKDRIVE",      "RUNNING", "UPDATING_FIRMWARE"};
-  return m >= 0 && m <= 8 ? names[m] : m == -1 ? "NO_CONTROLLER" : "UNKNOWN";
-}
-const char* safety_mode_name(int m) {
-  static const char* const names[] = {"",
-                                      "NORMAL",
-                                      "REDUCED",
-                                      "PROTECTIVE_STOP",
-                                      "RECOVERY",
-                                      "SAFEGUARD_STOP",
-                                      "SYSTEM_EMERGENCY_STOP",
-                                      "ROBOT_EMERGENCY_STOP",
-                                      "VIOLATION",
-                                      "FAULT",
-                                      "VALIDATE_JOINT_ID",
-                                      "UNDEFINED_SAFETY_MODE",
-                                      "AUTOMATIC_MODE_SAFEGUARD_STOP",
-                                      "SYSTEM_THREE_POSITION_ENABLING_STOP"};
-  return m >= 1 && m <= 13 ? names[m] : "UNKNOWN";
-}
 bool safety_ok(int m) { return m == kSafetyNormal || m == kSafetyReduced; }
 /// A stop the runner recovers from and retries: protective, safeguard, emergency.
 bool stopped_by_safety(int m) { return m == kSafetyProtective || (m >= kSafetySafeguard && m <= 7) || m >= 12; }
@@ -124,6 +102,34 @@ std::string printable(const std::string& bytes) {
 }
 
 }  // namespace
+
+// The RTDE guide's names of robot_mode, safety_mode and runtime_state.
+const char* ur_robot_mode_name(int m) {
+  static const char* const names[] = {"DISCONNECTED", "CONFIRM_SAFETY", "BOOTING", "POWER_OFF",        "POWER_ON",
+                                      "IDLE",         "BACKDRIVE",      "RUNNING", "UPDATING_FIRMWARE"};
+  return m >= 0 && m <= 8 ? names[m] : m == -1 ? "NO_CONTROLLER" : "UNKNOWN";
+}
+const char* ur_safety_mode_name(int m) {
+  static const char* const names[] = {"",
+                                      "NORMAL",
+                                      "REDUCED",
+                                      "PROTECTIVE_STOP",
+                                      "RECOVERY",
+                                      "SAFEGUARD_STOP",
+                                      "SYSTEM_EMERGENCY_STOP",
+                                      "ROBOT_EMERGENCY_STOP",
+                                      "VIOLATION",
+                                      "FAULT",
+                                      "VALIDATE_JOINT_ID",
+                                      "UNDEFINED_SAFETY_MODE",
+                                      "AUTOMATIC_MODE_SAFEGUARD_STOP",
+                                      "SYSTEM_THREE_POSITION_ENABLING_STOP"};
+  return m >= 1 && m <= 13 ? names[m] : "UNKNOWN";
+}
+const char* ur_runtime_state_name(unsigned s) {
+  static const char* const names[] = {"STOPPING", "STOPPED", "PLAYING", "PAUSING", "PAUSED", "RESUMING"};
+  return s <= 5 ? names[s] : "UNKNOWN";
+}
 
 template <class A>
 void UrDriverOptions::serialize(A& a) {
@@ -322,7 +328,7 @@ UrDriver::UrDriver(const KinematicChain& chain, UrDriverOptions options) : opt_(
     throw InputError("", 0, "driver", why);
   }
   spdlog::info("UR controller {} at {}: software {}, robot mode {}, safety mode {}", opt_.host, opt_.rtde_port,
-               controller_version_, robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode));
+               controller_version_, ur_robot_mode_name(s.robot_mode), ur_safety_mode_name(s.safety_mode));
 }
 
 UrDriver::~UrDriver() {
@@ -490,10 +496,10 @@ MoveResult UrDriver::move(const std::vector<Eigen::VectorXd>& path, const Motion
     if (q.size() != 6 || !q.allFinite()) return fail(MoveStatus::Error, "a path point is not 6 finite joint values");
   if (stopped_by_safety(s.safety_mode))
     return fail(MoveStatus::ProtectiveStop,
-                fmt::format("the robot is in {} (recover first)", safety_mode_name(s.safety_mode)));
+                fmt::format("the robot is in {} (recover first)", ur_safety_mode_name(s.safety_mode)));
   if (!safety_ok(s.safety_mode) || s.robot_mode != kRobotRunning)
     return fail(MoveStatus::Error, fmt::format("the robot is not ready to move: robot mode {}, safety mode {}",
-                                               robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode)));
+                                               ur_robot_mode_name(s.robot_mode), ur_safety_mode_name(s.safety_mode)));
   const std::vector<Eigen::VectorXd> rest = exec::remaining_path(path, s.q, opt_.start_tolerance_rad);
   if (rest.empty())
     return fail(MoveStatus::Error,
@@ -517,11 +523,11 @@ MoveResult UrDriver::move(const std::vector<Eigen::VectorXd>& path, const Motion
     if (!wait_state(s, s.packages, opt_.data_timeout_s, why)) return halt(MoveStatus::Error, why);
     r.q_final = s.q;
     if (stopped_by_safety(s.safety_mode))
-      return fail(MoveStatus::ProtectiveStop,
-                  fmt::format("{} during the move (safety mode {})", safety_mode_name(s.safety_mode), s.safety_mode));
+      return fail(MoveStatus::ProtectiveStop, fmt::format("{} during the move (safety mode {})",
+                                                          ur_safety_mode_name(s.safety_mode), s.safety_mode));
     if (!safety_ok(s.safety_mode) || s.robot_mode != kRobotRunning)
       return halt(MoveStatus::Error, fmt::format("robot mode {}, safety mode {} during the move",
-                                                 robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode)));
+                                                 ur_robot_mode_name(s.robot_mode), ur_safety_mode_name(s.safety_mode)));
     const bool there = (s.q - target).cwiseAbs().maxCoeff() < opt_.joint_tolerance_rad &&
                        s.qd.cwiseAbs().maxCoeff() < opt_.velocity_tolerance_rad_s;
     started = started || s.runtime_state != kRuntimeStopped || (s.q - from).cwiseAbs().maxCoeff() > 1e-6;
@@ -565,11 +571,11 @@ bool UrDriver::recover(std::string* message) {
     say(
         fmt::format("robot mode {}, safety mode {}: clear it on the teach pendant and resume the campaign "
                     "(driver.recover_protective_stops lets metrobot unlock protective stops itself)",
-                    robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode)));
+                    ur_robot_mode_name(s.robot_mode), ur_safety_mode_name(s.safety_mode)));
     return false;
   }
   if (s.safety_mode != kSafetyProtective && !safety_ok(s.safety_mode)) {
-    say(fmt::format("safety mode {}: only a person at the robot can clear it", safety_mode_name(s.safety_mode)));
+    say(fmt::format("safety mode {}: only a person at the robot can clear it", ur_safety_mode_name(s.safety_mode)));
     return false;
   }
   const auto deadline = deadline_in(opt_.unlock_timeout_s);
@@ -585,7 +591,7 @@ bool UrDriver::recover(std::string* message) {
     } else if (safety_ok(s.safety_mode) && s.robot_mode != kRobotRunning) {
       // Powering on and releasing the brakes move the arm a little: a person at the robot does that.
       say(fmt::format("robot mode {}: power the arm on and release its brakes on the teach pendant, then resume",
-                      robot_mode_name(s.robot_mode)));
+                      ur_robot_mode_name(s.robot_mode)));
       return false;
     } else if (safety_ok(s.safety_mode) && s.robot_mode == kRobotRunning) {
       say("unlocked: " + last);
@@ -594,7 +600,7 @@ bool UrDriver::recover(std::string* message) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   say(fmt::format("still robot mode {}, safety mode {} after {:g} s; the dashboard last said '{}'",
-                  robot_mode_name(s.robot_mode), safety_mode_name(s.safety_mode), opt_.unlock_timeout_s, last));
+                  ur_robot_mode_name(s.robot_mode), ur_safety_mode_name(s.safety_mode), opt_.unlock_timeout_s, last));
   return false;
 }
 

@@ -11,6 +11,7 @@
 //       [--protective-stop-every N] [--stop-segment 1] [--stop-fraction 0.5] [--unlock-delay 0.3]
 //       [--refuse-version] [--not-found VARIABLE] [--garbage-after N] [--close-after N]
 //       [--no-data] [--local-mode] [--ignore-programs] [--version 5.11.1.108]
+//       [--robot-mode 7] [--safety-mode 1]   (RTDE's modes from the start, e.g. 3 POWER_OFF, 3 PROTECTIVE_STOP)
 //
 // It writes {"rtde": P, "script": P, "dashboard": P} to the ports file once
 // listening (ephemeral ports), one JSON line per movej target received to the
@@ -46,6 +47,7 @@ struct Args {
   int protective_every = 0, stop_segment = 1, garbage_after = -1, close_after = -1;
   bool refuse_version = false, no_data = false, local_mode = false, ignore_programs = false;
   std::string not_found, version = "5.11.1.108";
+  int robot_mode = 7, safety_mode = 1;  // RUNNING, NORMAL
 };
 Args args;
 
@@ -400,6 +402,10 @@ int main(int argc, char** argv) {
       args.no_data = true;
     else if (a == "--version")
       args.version = next();
+    else if (a == "--robot-mode")
+      args.robot_mode = std::atoi(next().c_str());
+    else if (a == "--safety-mode")
+      args.safety_mode = std::atoi(next().c_str());
     else if (a == "--start-q") {
       std::stringstream list(next());
       int j = 0;
@@ -410,6 +416,8 @@ int main(int argc, char** argv) {
     }
   }
   for (int j = 0; j < 6; ++j) q[j] = args.q0[j], qd[j] = 0;
+  robot_mode = args.robot_mode;
+  safety_mode = args.safety_mode;
   int pr = 0, ps = 0, pd = 0;
   const int sr = listen_on(pr), ss = listen_on(ps), sd = listen_on(pd);
   {

@@ -71,6 +71,13 @@ struct UrDriverOptions {
   nlohmann::json to_json() const;  ///< every field, with "type": "ur"
 };
 
+/// The RTDE guide's names: robot_mode (-1 NO_CONTROLLER, 0 DISCONNECTED, ... 7 RUNNING, 8 UPDATING_FIRMWARE),
+/// safety_mode (1 NORMAL, 2 REDUCED, 3 PROTECTIVE_STOP, ... 13 SYSTEM_THREE_POSITION_ENABLING_STOP) and
+/// runtime_state (0 STOPPING, 1 STOPPED, 2 PLAYING, 3 PAUSING, 4 PAUSED, 5 RESUMING); "UNKNOWN" otherwise.
+const char* ur_robot_mode_name(int mode);
+const char* ur_safety_mode_name(int mode);
+const char* ur_runtime_state_name(unsigned state);
+
 /// The controller's state as RTDE last reported it.
 struct UrState {
   double timestamp_s = 0;
