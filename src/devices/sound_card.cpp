@@ -86,14 +86,21 @@ PaHostApiTypeId host_type(const std::string& name) {
   return paInDevelopment;  // "default"
 }
 
-/// Every device PortAudio sees, "api: name (in N, out M)", for messages.
-std::string device_list() {
-  std::string s;
+/// Every device PortAudio sees, "api: name (in N, out M)" (PortAudio initialised).
+std::vector<std::string> device_names() {
+  std::vector<std::string> out;
   for (int i = 0; i < Pa_GetDeviceCount(); ++i) {
     const PaDeviceInfo* d = Pa_GetDeviceInfo(i);
-    s += fmt::format("{}{}: {} (in {}, out {})", s.empty() ? "" : "; ", Pa_GetHostApiInfo(d->hostApi)->name, d->name,
-                     d->maxInputChannels, d->maxOutputChannels);
+    out.push_back(fmt::format("{}: {} (in {}, out {})", Pa_GetHostApiInfo(d->hostApi)->name, d->name,
+                              d->maxInputChannels, d->maxOutputChannels));
   }
+  return out;
+}
+
+/// The same in one string, for messages.
+std::string device_list() {
+  std::string s;
+  for (const auto& d : device_names()) s += (s.empty() ? "" : "; ") + d;
   return s.empty() ? "none" : s;
 }
 
@@ -286,6 +293,13 @@ void SoundCard::close_stream() {
 }
 
 long SoundCard::periods() const { return pass_->callbacks.load(); }
+
+std::vector<std::string> sound_card_devices(const std::string& jack_client_name) {
+  pa_acquire(jack_client_name);
+  std::vector<std::string> out = device_names();
+  pa_release();
+  return out;
+}
 
 PlayRecordResult SoundCard::play_record(const std::vector<double>& drive) {
   PlayRecordResult r;

@@ -107,6 +107,12 @@ class SoundCard {
   std::unique_ptr<Pass> pass_;
 };
 
+/// Every device PortAudio sees, "host API: name (in N, out M)" (opens
+/// PortAudio for the call unless a SoundCard holds it open; JACK's client is
+/// `jack_client_name`, no server started): InputError naming "device" when
+/// PortAudio does not start.
+std::vector<std::string> sound_card_devices(const std::string& jack_client_name = "metrobot");
+
 /// The drive of one measurement: preroll zeros, the sweep, tail zeros.
 std::vector<double> loopback_drive(const signal::SweepParams& sweep, double preroll_s, double tail_s);
 
