@@ -7,12 +7,13 @@
 // the campaign runner must be the filter's, evaluated analytically, within
 // 0.1 dB and 1 degree from 100 Hz to 10 kHz; a loop with no reference, a
 // server that goes away and a server that is not there are each refused
-// with the reason.
+// with the reason; `hardware check` reports the dummy card.
 #include <jack/jack.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -24,6 +25,7 @@
 #include "jack_loopback_filter.hpp"
 #include "metrobot/acoustics/measurement_io.hpp"
 #include "metrobot/core/error.hpp"
+#include "metrobot/devices/hardware_check.hpp"
 #include "metrobot/devices/registry.hpp"
 #include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/execution/journal.hpp"
@@ -208,6 +210,43 @@ TEST(SoundCardJack, CampaignMeasuresTheLoopsFilter) {
     EXPECT_LT(deg, 1.0);
   }
   fs::remove_all(dir);
+}
+
+// `hardware check` on the dummy back-end: ready with what PortAudio reports
+// of the server's card (2 in, 2 out, 48 kHz) while the stream runs; a rate
+// the server does not run or a channel it does not have is not ready naming
+// the key.
+TEST(SoundCardJack, HardwareCheckReportsTheDummyCard) {
+  Jack jack;
+  ASSERT_TRUE(jack.up());
+  dev::DeviceConfig c;
+  c.section = {{"host_api", "jack"}, {"frequencies", "1000"}, {"jack_client_name", "mb-hwcheck"}};
+  c.source = "soundcard.yaml";
+  dev::HardwareStatus s = dev::check_device_hardware(dev::DeviceType::SoundCard, c);
+  EXPECT_TRUE(s.ready) << s.verdict;
+  EXPECT_EQ(s.name, "system (JACK Audio Connection Kit)");
+  EXPECT_EQ(s.verdict.rfind("ready: system (JACK Audio Connection Kit), 2 in / 2 out, 48000 Hz, latency in ", 0), 0u)
+      << s.verdict;
+  EXPECT_EQ(s.details["card"]["max_input_channels"], 2);
+  EXPECT_EQ(s.details["card"]["max_output_channels"], 2);
+  EXPECT_DOUBLE_EQ(s.details["card"]["default_sample_rate_hz"].get<double>(), 48000);
+  EXPECT_GE(s.details["periods"].get<long>(), 2);
+  const auto devices = s.details["portaudio_devices"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(devices.begin(), devices.end(), "JACK Audio Connection Kit: system (in 2, out 2)"), devices.end())
+      << s.details.dump();
+
+  c.section["sample_rate"] = 44100;
+  s = dev::check_device_hardware(dev::DeviceType::SoundCard, c);
+  EXPECT_FALSE(s.ready);
+  EXPECT_EQ(s.verdict.rfind("not ready: device.sample_rate: system (JACK Audio Connection Kit) cannot run", 0), 0u)
+      << s.verdict;
+  c.section["sample_rate"] = 48000;
+  c.section["reference_channel"] = 3;
+  s = dev::check_device_hardware(dev::DeviceType::SoundCard, c);
+  EXPECT_FALSE(s.ready);
+  EXPECT_NE(s.verdict.find("device.reference_channel: system (JACK Audio Connection Kit) has 2 inputs"),
+            std::string::npos)
+      << s.verdict;
 }
 
 TEST(SoundCardJack, NoReferenceAndAServerThatGoesAwayAreFailedMeasurements) {
