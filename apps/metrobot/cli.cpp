@@ -39,6 +39,9 @@ const std::vector<ExitStatusDoc>& exit_status_docs() {
       {exit_code::kUnreliable,
        "written but unreliable: the tool can tell the result is not to be trusted; its JSON says \"reliable\": "
        "false with reliability_issues"},
+      {exit_code::kNotReady,
+       "hardware not ready (hardware check): a configured driver or device is unreachable or not ready to run a "
+       "campaign; each verdict says why; nothing moved or written"},
   };
   return docs;
 }

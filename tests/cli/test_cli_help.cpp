@@ -149,7 +149,8 @@ TEST(CliHelp, EverySubcommandNamesUnitsFramesAndDefaults) {
 TEST(CliHelp, TopLevelHelpListsTheExitStatusesOfTheEnumAsTheReadmeDoes) {
   const std::vector<int> codes = {metrobot::exit_code::kOk,       metrobot::exit_code::kInternal,
                                   metrobot::exit_code::kBadInput, metrobot::exit_code::kPaused,
-                                  metrobot::exit_code::kPartial,  metrobot::exit_code::kUnreliable};
+                                  metrobot::exit_code::kPartial,  metrobot::exit_code::kUnreliable,
+                                  metrobot::exit_code::kNotReady};
   // The table the CLI prints from is the enum, code for code.
   ASSERT_EQ(exit_status_docs().size(), codes.size());
   for (size_t i = 0; i < codes.size(); ++i) EXPECT_EQ(exit_status_docs()[i].code, codes[i]);

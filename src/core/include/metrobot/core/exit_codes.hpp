@@ -11,5 +11,7 @@ inline constexpr int kPaused = 3;      ///< SIGINT/SIGTERM: paused after the cur
 inline constexpr int kPartial = 4;     ///< finished, but some waypoints/targets failed (listed); the rest is written
 inline constexpr int kUnreliable = 5;  ///< written, but the tool can tell the result is not to be trusted
                                        ///< (marked `reliable: false` with the reasons in its JSON)
+inline constexpr int kNotReady = 6;    ///< `hardware check`: a configured driver or device is unreachable or not
+                                       ///< ready to run a campaign (its verdict says why); nothing moved or written
 
 }  // namespace metrobot::exit_code
