@@ -61,7 +61,7 @@ void build_cli(CLI::App& app, Commands& commands, bool& quiet) {
 
   // The order only sets the order of the help listing.
   for (auto* add : {&add_run_verb, &add_calibrate_verb, &add_plan_verb, &add_tool_verb, &add_campaign_verb,
-                    &add_acoustic_verb, &add_handeye_verb, &add_scan_verb, &add_characterize_verb})
+                    &add_acoustic_verb, &add_handeye_verb, &add_scan_verb, &add_characterize_verb, &add_hardware_verb})
     (*add)(app, commands);
   app.footer(footer);  // after the verbs: subcommands copy the footer when added
 }

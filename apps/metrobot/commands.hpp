@@ -53,3 +53,4 @@ void add_acoustic_verb(CLI::App& app, Commands& commands);      // cmd_acoustic.
 void add_handeye_verb(CLI::App& app, Commands& commands);       // cmd_handeye.cpp
 void add_scan_verb(CLI::App& app, Commands& commands);          // cmd_scan.cpp
 void add_characterize_verb(CLI::App& app, Commands& commands);  // cmd_characterize.cpp
+void add_hardware_verb(CLI::App& app, Commands& commands);      // cmd_hardware.cpp
