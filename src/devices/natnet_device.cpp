@@ -124,31 +124,9 @@ class NatNetDevice final : public exec::MeasurementDevice {
  private:
   /// Which marker of the rigid body's definition is which layout marker.
   void body_correspondence() {
-    const NatNetModels models = client_.models();
-    const NatNetRigidBodyDef* body = models.rigid_body(o_.rigid_body);
-    const std::string where = client_.where();
-    if (!body) {
-      std::string ids;
-      for (const auto& b : models.rigid_bodies) ids += fmt::format("{}{} ({})", ids.empty() ? "" : ", ", b.id, b.name);
-      throw InputError(
-          "", 0, "device.rigid_body",
-          fmt::format("{} streams no rigid body {} (it has: {})", where, o_.rigid_body, ids.empty() ? "none" : ids),
-          std::to_string(o_.rigid_body));
-    }
-    std::vector<Vec3> offsets;
-    for (const auto& m : body->markers) offsets.push_back(m.offset);
-    const std::vector<int> match = match_markers_by_distance(o_.layout, offsets, o_.match_tolerance_m);
-    int matched = 0;
-    for (int j : match) matched += j >= 0;
-    if (offsets.size() != o_.layout.size() || matched != static_cast<int>(o_.layout.size()))
-      throw InputError(
-          "", 0, "device.markers",
-          fmt::format("rigid body {} ({}) of {} has {} markers, {} of which match the {} of the layout "
-                      "within {} m: define the rigid body from the tool's markers, or fix the layout",
-                      body->id, body->name, where, offsets.size(), matched, o_.layout.size(), o_.match_tolerance_m),
-          o_.markers);
-    body_to_layout_.assign(offsets.size(), -1);
-    for (size_t i = 0; i < match.size(); ++i) body_to_layout_[size_t(match[i])] = static_cast<int>(i);
+    std::string field, why;
+    if (!natnet_body_correspondence(client_.models(), o_, client_.where(), body_to_layout_, field, why))
+      throw InputError("", 0, field, why, field == "device.markers" ? o_.markers : std::to_string(o_.rigid_body));
   }
 
   void accumulate(const NatNetFrame& f, Accumulated& acc) const {
@@ -183,6 +161,34 @@ std::vector<int> match_markers_by_distance(const std::vector<Vec3>& layout, cons
   m.search(0, 0, 0.0);
   if (m.best_count < 3) return {};
   return m.best;
+}
+
+bool natnet_body_correspondence(const NatNetModels& models, const NatNetDeviceOptions& o, const std::string& where,
+                                std::vector<int>& body_to_layout, std::string& field, std::string& why) {
+  const NatNetRigidBodyDef* body = models.rigid_body(o.rigid_body);
+  if (!body) {
+    std::string ids;
+    for (const auto& b : models.rigid_bodies) ids += fmt::format("{}{} ({})", ids.empty() ? "" : ", ", b.id, b.name);
+    field = "device.rigid_body";
+    why = fmt::format("{} streams no rigid body {} (it has: {})", where, o.rigid_body, ids.empty() ? "none" : ids);
+    return false;
+  }
+  std::vector<Vec3> offsets;
+  for (const auto& m : body->markers) offsets.push_back(m.offset);
+  const std::vector<int> match = match_markers_by_distance(o.layout, offsets, o.match_tolerance_m);
+  int matched = 0;
+  for (int j : match) matched += j >= 0;
+  if (offsets.size() != o.layout.size() || matched != static_cast<int>(o.layout.size())) {
+    field = "device.markers";
+    why = fmt::format(
+        "rigid body {} ({}) of {} has {} markers, {} of which match the {} of the layout within {} m: define the "
+        "rigid body from the tool's markers, or fix the layout",
+        body->id, body->name, where, offsets.size(), matched, o.layout.size(), o.match_tolerance_m);
+    return false;
+  }
+  body_to_layout.assign(offsets.size(), -1);
+  for (size_t i = 0; i < match.size(); ++i) body_to_layout[size_t(match[i])] = static_cast<int>(i);
+  return true;
 }
 
 template <class A>

@@ -96,8 +96,9 @@ TEST(CliTree, EveryLeafCommandHasAHandlerAndTheDispatchFindsIt) {
     ++leaves;
     EXPECT_NE(cli.commands.handler(app), nullptr) << "`metrobot " << path << "` has no handler";
   }
-  // run, calibrate x5, plan, tool create, campaign x3, acoustic x9, handeye x2, scan x3, characterize.
-  EXPECT_EQ(leaves, 26);
+  // run, calibrate x5, plan, tool create, campaign x3, acoustic x9, handeye x2, scan x3, characterize,
+  // hardware check.
+  EXPECT_EQ(leaves, 27);
 
   // The parsed leaf is found from the parse, not from the order verbs were added.
   CLI::App reversed;
@@ -149,7 +150,8 @@ TEST(CliHelp, EverySubcommandNamesUnitsFramesAndDefaults) {
 TEST(CliHelp, TopLevelHelpListsTheExitStatusesOfTheEnumAsTheReadmeDoes) {
   const std::vector<int> codes = {metrobot::exit_code::kOk,       metrobot::exit_code::kInternal,
                                   metrobot::exit_code::kBadInput, metrobot::exit_code::kPaused,
-                                  metrobot::exit_code::kPartial,  metrobot::exit_code::kUnreliable};
+                                  metrobot::exit_code::kPartial,  metrobot::exit_code::kUnreliable,
+                                  metrobot::exit_code::kNotReady};
   // The table the CLI prints from is the enum, code for code.
   ASSERT_EQ(exit_status_docs().size(), codes.size());
   for (size_t i = 0; i < codes.size(); ++i) EXPECT_EQ(exit_status_docs()[i].code, codes[i]);

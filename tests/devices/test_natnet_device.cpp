@@ -10,6 +10,7 @@
 #include "fake_natnet.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/yaml_util.hpp"
+#include "metrobot/devices/hardware_check.hpp"
 #include "metrobot/devices/natnet_device.hpp"
 #include "metrobot/devices/registry.hpp"
 #include "test_util.hpp"
@@ -146,4 +147,32 @@ TEST(NatNetDevice, ABodyWhoseMarkersAreNotTheLayoutsIsRefused) {
     EXPECT_EQ(e.field(), "device.markers");
     EXPECT_NE(std::string(e.what()).find("6 of which match the 7 of the layout"), std::string::npos) << e.what();
   }
+}
+
+// `metrobot hardware check`'s look at the tracker: the server's versions, the
+// measured frame rate, and whether the configured rigid body is the tool's.
+TEST(NatNetDevice, HardwareCheckReportsTheServerTheRateAndTheRigidBody) {
+  testutil::FakeNatNet fake(tool_scene({3, 1, 0, 2, 6, 5, 4}), {"--rate", "100", "--version", "3.1"});
+  auto check = [&](nlohmann::json extra) {
+    dev::DeviceConfig c;
+    c.section = {{"type", "natnet"}, {"command_port", fake.command_port()}, {"data_port", 0}, {"markers", kMarkers}};
+    for (auto it = extra.begin(); it != extra.end(); ++it) c.section[it.key()] = it.value();
+    c.source = "campaign.yaml";
+    return dev::check_device_hardware(dev::DeviceType::NatNet, c);
+  };
+  dev::HardwareStatus s = check({{"rigid_body", 3}});
+  EXPECT_TRUE(s.ready) << s.verdict;
+  EXPECT_NE(s.verdict.find("NatNet 3.1"), std::string::npos) << s.verdict;
+  EXPECT_NE(s.verdict.find("rigid body 3 matches the layout"), std::string::npos) << s.verdict;
+  EXPECT_NEAR(s.details["frame_rate_hz"].get<double>(), 100, 20);
+  s = check({{"rigid_body", 5}});
+  EXPECT_FALSE(s.ready);
+  EXPECT_NE(s.verdict.find("device.rigid_body: tracker (NatNet at 127.0.0.1:"), std::string::npos) << s.verdict;
+  testutil::FakeNatNet silent(tool_scene({0, 1, 2, 3, 4, 5, 6}), {"--no-frames"});
+  dev::DeviceConfig c;
+  c.section = {{"type", "natnet"}, {"command_port", silent.command_port()}, {"data_port", 0}, {"markers", kMarkers}};
+  c.source = "campaign.yaml";
+  s = dev::check_device_hardware(dev::DeviceType::NatNet, c);
+  EXPECT_FALSE(s.ready);
+  EXPECT_NE(s.verdict.find("no frames"), std::string::npos) << s.verdict;
 }

@@ -65,6 +65,13 @@ struct NatNetDeviceOptions {
 std::vector<int> match_markers_by_distance(const std::vector<Vec3>& layout, const std::vector<Vec3>& points,
                                            double tolerance_m);
 
+/// With `rigid_body`: which marker of that body's definition is which layout
+/// marker (body_to_layout[k] = layout index); false with the field and why
+/// when the body is not streamed or its markers do not match the layout.
+bool natnet_body_correspondence(const NatNetModels& models, const NatNetDeviceOptions& options,
+                                const std::string& where, std::vector<int>& body_to_layout, std::string& field,
+                                std::string& why);
+
 /// Connects to the tracker and checks the rigid body (InputError, see above).
 std::unique_ptr<exec::MeasurementDevice> make_natnet_device(const NatNetDeviceOptions& options);
 
