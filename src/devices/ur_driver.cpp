@@ -42,8 +42,8 @@ constexpr size_t kDataSize = 1 + 8 + 3 * 48 + 3 * 4;
 constexpr int kRobotRunning = 7;
 constexpr int kSafetyNormal = 1, kSafetyReduced = 2, kSafetyProtective = 3, kSafetySafeguard = 5;
 constexpr unsigned kRuntimeStopped = 1;
-/// A move program not seen running (nor the arm moving) this long after it was sent was not run.
-constexpr double kProgramStartS = 1.0;
+/// This many move programs in a row not run: the controller runs none (a URScript error, Local mode).
+constexpr int kUnstartedLimit = 2;
 
 bool safety_ok(int m) { return m == kSafetyNormal || m == kSafetyReduced; }
 /// A stop the runner recovers from and retries: protective, safeguard, emergency.
@@ -150,6 +150,8 @@ void UrDriverOptions::serialize(A& a) {
   a("default_velocity_limit_rad_s", default_velocity_limit_rad_s, "for joints whose URDF velocity limit is 0");
   a("move_timeout_factor", move_timeout_factor, "move timeout: this times the nominal duration, plus 2 s");
   a("unlock_timeout_s", unlock_timeout_s, "recover(): keep asking the dashboard to unlock this long (s)");
+  a("program_start_timeout_s", program_start_timeout_s,
+    "a move program not seen running this long after it was sent is stopped and retried (s)");
 }
 
 void UrDriverOptions::validate() const {
@@ -168,6 +170,7 @@ void UrDriverOptions::validate() const {
   check_positive(default_velocity_limit_rad_s, "driver.default_velocity_limit_rad_s");
   check_positive(move_timeout_factor, "driver.move_timeout_factor");
   check_positive(unlock_timeout_s, "driver.unlock_timeout_s");
+  check_positive(program_start_timeout_s, "driver.program_start_timeout_s");
 }
 
 UrDriverOptions UrDriverOptions::from_json(const nlohmann::json& section, const std::string& source) {
@@ -537,11 +540,14 @@ MoveResult UrDriver::move(const std::vector<Eigen::VectorXd>& path, const Motion
       return r;
     }
     const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
-    if (!started && elapsed > kProgramStartS)
-      return halt(MoveStatus::Error,
+    if (started) unstarted_ = 0;
+    if (!started && elapsed > opt_.program_start_timeout_s) {  // late, or never: stopj replaces it, then a retry
+      ++unstarted_;
+      return halt(MoveStatus::Timeout,
                   fmt::format("the controller did not run the move program within {:g} s (is it in Remote Control "
                               "mode? a URScript error is shown on the teach pendant)",
-                              kProgramStartS));
+                              opt_.program_start_timeout_s));
+    }
     if (stop_) return halt(MoveStatus::Stopped, "stop requested");
     if (elapsed > timeout)
       return halt(MoveStatus::Timeout,
@@ -561,6 +567,13 @@ bool UrDriver::recover(std::string* message) {
       say("the link to the controller is lost (" + link_error_ + "): resume the campaign to reconnect");
       return false;
     }
+  }
+  if (unstarted_ >= kUnstartedLimit) {
+    say(
+        fmt::format("the controller ran none of the last {} move programs: check the teach pendant (Remote Control "
+                    "mode, a URScript error, a program running there) and resume the campaign",
+                    unstarted_));
+    return false;
   }
   UrState s = state();
   if (safety_ok(s.safety_mode) && s.robot_mode == kRobotRunning) {

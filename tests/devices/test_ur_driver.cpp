@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -265,17 +266,59 @@ TEST(UrDriver, RemainingPathFollowsThePlanFromWhereTheRobotIs) {
 }
 
 // A program the controller does not run (a URScript error on the pendant):
-// an error within about a second, not a wait for the timeout.
-TEST(UrDriver, ProgramTheControllerDoesNotRunIsAnErrorWithinASecond) {
+// the move ends within about a second (a Timeout, stopj sent), not at the
+// move's timeout; a second one in a row and recover() gives up, so that a
+// campaign pauses instead of failing every waypoint.
+TEST(UrDriver, ProgramTheControllerDoesNotRunEndsWithinASecondAndTwiceIsNotRecovered) {
   testutil::FakeUr fake({"--time-scale", "0.1", "--ignore-programs"});
   UrDriver driver(ur10e(), options_of(fake));
   const auto wps = waypoints(1);
-  const MoveResult r = driver.move(wps[0].path, {});
-  EXPECT_EQ(r.status, MoveStatus::Error);
-  EXPECT_NE(r.message.find("did not run the move program"), std::string::npos) << r.message;
+  MoveResult r = driver.move(wps[0].path, {});
+  EXPECT_EQ(r.status, MoveStatus::Timeout);
+  EXPECT_NE(r.message.find("did not run the move program within 1 s"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("stopj sent"), std::string::npos) << r.message;
   EXPECT_LT(r.duration_s, 3.0);
   EXPECT_LT((driver.joint_state() - start_q()).norm(), 1e-12);
+  std::string why;
+  EXPECT_TRUE(driver.recover(&why)) << why;  // once may be a late start
+  r = driver.move(wps[0].path, {});
+  EXPECT_EQ(r.status, MoveStatus::Timeout);
+  EXPECT_FALSE(driver.recover(&why));
+  EXPECT_NE(why.find("ran none of the last 2 move programs"), std::string::npos) << why;
+}
+
+// A controller that starts programs late: within program_start_timeout_s it
+// is simply waited for; beyond it the program is replaced by stopj before it
+// ever runs and the runner's retry measures the waypoint, once.
+TEST(UrDriver, LateStartsAreWaitedForOrStoppedAndRetried) {
+  for (const double late : {0.4, 1.6}) {
+    testutil::FakeUr fake({"--time-scale", "0.1", "--late-start", std::to_string(late), "--late-start-every", "3"});
+    UrDriver driver(ur10e(), options_of(fake));
+    const auto dir = testutil::temp_dir("ur-late");
+    SimulatedFileDevice device(fast_device());
+    Journal journal(dir);
+    journal.append("started", -1);
+    const auto wps = waypoints(7);
+    const RunSummary s = run_waypoints(wps, driver, device, journal, {}, {"ur", dir, nullptr, {}});
+    EXPECT_EQ(s.measured, 7) << late;
+    EXPECT_EQ(s.failed, 0) << late;
+    EXPECT_FALSE(s.paused) << late;
+    int retried = 0;
+    std::map<int, int> measured;
+    for (const auto& e : journal.events()) {
+      if (e.type == "measured") ++measured[e.waypoint];
+      if (e.type == "reached") retried += e.payload["attempts"].get<int>() > 1;
+    }
+    for (const auto& w : wps) EXPECT_EQ(measured[w.id], 1) << w.id;
+    // 0.4 s: programs 3 and 6 start late and are waited for. 1.6 s: programs 3, 6 and 9 (the retries count)
+    // are stopped before they run, and each retry (the next program, not late) moves the arm.
+    EXPECT_EQ(retried, late < 1 ? 0 : 3) << late;
+    std::set<int> programs;
+    for (const auto& [p, q] : fake.targets()) programs.insert(p);
+    EXPECT_EQ(int(programs.size()), late < 1 ? 7 : 10) << late;
+    EXPECT_LT((driver.joint_state() - wps.back().q).cwiseAbs().maxCoeff(), 1e-4);
+    fs::remove_all(dir);
+  }
 }
 
 // Bad peers when connecting: an InputError naming the driver, the port and

@@ -12,6 +12,8 @@
 //       [--refuse-version] [--not-found VARIABLE] [--garbage-after N] [--close-after N]
 //       [--no-data] [--local-mode] [--ignore-programs] [--version 5.11.1.108]
 //       [--robot-mode 7] [--safety-mode 1]   (RTDE's modes from the start, e.g. 3 POWER_OFF, 3 PROTECTIVE_STOP)
+//       [--late-start S] [--late-start-every N]   (every Nth program starts S s (wall clock) after it came;
+//                                                  a stopj or another program before then replaces it)
 //
 // It writes {"rtde": P, "script": P, "dashboard": P} to the ports file once
 // listening (ephemeral ports), one JSON line per movej target received to the
@@ -48,6 +50,8 @@ struct Args {
   bool refuse_version = false, no_data = false, local_mode = false, ignore_programs = false;
   std::string not_found, version = "5.11.1.108";
   int robot_mode = 7, safety_mode = 1;  // RUNNING, NORMAL
+  double late_start = 0;
+  int late_every = 1;
 };
 Args args;
 
@@ -64,6 +68,9 @@ int safety_mode = 1, robot_mode = 7;  // NORMAL, RUNNING
 unsigned runtime_state = 1;           // STOPPED
 std::deque<Segment> program;          // the running program's remaining movej
 int programs = 0;
+std::deque<Segment> pending;  // a program that starts late (--late-start)
+double pending_at = 0;
+int pending_number = 0, late_programs = 0;
 bool stop_this_program = false;
 double stop_time = 0;
 // The segment being executed.
@@ -84,10 +91,22 @@ void start_segment(const Segment& s) {
   ++seg_index;
 }
 
+void run_program(std::deque<Segment> segs, int number) {
+  program = std::move(segs);
+  moving = false;
+  seg_index = 0;
+  runtime_state = 2;  // PLAYING
+  stop_this_program = args.protective_every > 0 && number % args.protective_every == 0;
+}
+
 /// Advances the arm by dt (s of robot time).
 void step(double dt) {
   std::lock_guard<std::mutex> lock(mu);
   for (double& v : qd) v = 0;
+  if (!pending.empty() && now_s() >= pending_at) {
+    run_program(std::move(pending), pending_number);
+    pending.clear();
+  }
   if (safety_mode != 1) return;
   if (!moving) {
     if (program.empty()) {
@@ -266,6 +285,7 @@ void serve_script(int c) {
         if (e == std::string::npos) break;
         std::lock_guard<std::mutex> lock(mu);
         program.clear();
+        pending.clear();  // a program that had not started yet never will
         moving = false;
         runtime_state = 1;
         text.erase(0, e + 1);
@@ -298,11 +318,15 @@ void serve_script(int c) {
       }
       // Not run in a protective stop, in Local mode, or (--ignore-programs) at all: a URScript error, say.
       if (safety_mode != 1 || args.local_mode || args.ignore_programs) continue;
-      program = segs;
-      moving = false;
-      seg_index = 0;
-      runtime_state = 2;  // PLAYING
-      stop_this_program = args.protective_every > 0 && programs % args.protective_every == 0;
+      pending.clear();  // a new program replaces one that has not started
+      if (args.late_start > 0 && programs % args.late_every == 0) {
+        pending = segs;
+        pending_at = now_s() + args.late_start;
+        pending_number = programs;
+        ++late_programs;
+        continue;
+      }
+      run_program(segs, programs);
     }
   }
   ::close(c);
@@ -396,6 +420,10 @@ int main(int argc, char** argv) {
       args.close_after = std::atoi(next().c_str());
     else if (a == "--local-mode")
       args.local_mode = true;
+    else if (a == "--late-start")
+      args.late_start = std::atof(next().c_str());
+    else if (a == "--late-start-every")
+      args.late_every = std::max(1, std::atoi(next().c_str()));
     else if (a == "--ignore-programs")
       args.ignore_programs = true;
     else if (a == "--no-data")

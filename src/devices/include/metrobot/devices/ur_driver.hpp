@@ -18,7 +18,10 @@
 //    `stopj(a)`;
 //  - the dashboard server (TCP 29999, one line per command): `is in remote
 //    control` when connecting (an e-Series in Local mode runs no external
-//    program: refused), `close safety popup`, `unlock protective stop`. A protective stop (safety_mode 3) or an
+//    program: refused), `close safety popup`, `unlock protective stop`. A move program the controller has not started
+//    `program_start_timeout_s` after it was sent (a late start) is replaced by stopj and the move ends in
+//    MoveStatus::Timeout, which the runner retries; two such programs in a row and recover() returns false
+//    (the controller runs none), so the campaign pauses. A protective stop (safety_mode 3) or an
 //    emergency stop during a move is MoveStatus::ProtectiveStop; recover() unlocks it (retrying while the controller
 //    refuses, it must be 5 s old on a real arm) when `recover_protective_stops` is set, and otherwise returns false
 //    with the reason, so that the campaign pauses (exec::run_waypoints). Every other way a move can end short of its
@@ -64,6 +67,7 @@ struct UrDriverOptions {
   double default_velocity_limit_rad_s = 1;  ///< for joints whose URDF velocity limit is 0
   double move_timeout_factor = 3;           ///< timeout: this times the move's nominal duration, plus 2 s
   double unlock_timeout_s = 30;             ///< recover(): keep asking the dashboard this long
+  double program_start_timeout_s = 1;       ///< a program not seen running this long after it was sent: stopj, Timeout
   void validate() const;                    ///< InputError naming driver.<field>
   template <class A>
   void serialize(A& a);
@@ -130,6 +134,7 @@ class UrDriver final : public exec::RobotDriver {
   UrState state_;
   std::string link_error_;  ///< set by the reader when the RTDE link fails
   std::atomic<bool> stop_{false}, closing_{false};
+  int unstarted_ = 0;  ///< move programs in a row the controller did not run (recover() gives up at 2)
   std::thread reader_;
 };
 
