@@ -73,6 +73,26 @@ class NatNetDevice final : public exec::MeasurementDevice {
   std::string name() const override { return client_.where(); }
   double settle_time_s() const override { return o_.settle_time_s; }
 
+  /// Before the arm moves: frames arrive and the tool is in them.
+  bool check_ready(std::string* why) override {
+    std::vector<NatNetFrame> frames;
+    std::string w;
+    if (!client_.next_frames(1, o_.tracker.frame_timeout_s + 0.5, frames, w)) {
+      if (why) *why = w;
+      return false;
+    }
+    Accumulated acc{std::vector<std::vector<Vec3>>(o_.layout.size())};
+    accumulate(frames.front(), acc);
+    int seen = 0;
+    for (const auto& p : acc.seen) seen += !p.empty();
+    if (seen >= 3) return true;
+    if (why)
+      *why = fmt::format("{} streams, but only {} of the tool's {} markers are seen ({}): bring the tool into view",
+                         client_.where(), seen, o_.layout.size(),
+                         o_.rigid_body > 0 ? fmt::format("rigid body {}", o_.rigid_body) : "unlabelled markers");
+    return false;
+  }
+
   exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
     exec::MeasurementReply r;
     r.status = exec::MeasureStatus::Failed;
@@ -104,6 +124,11 @@ class NatNetDevice final : public exec::MeasurementDevice {
         ++seen;
       }
       csv += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.6g},{}\n", i + 1, mean.x(), mean.y(), mean.z(), spread, p.size());
+    }
+    if (seen < 3) {  // nothing to identify from: retried, then failed (never a "measured" row of NaN)
+      r.message = fmt::format("the tool is not seen: {} of its {} markers in at least {:g} % of {} frames", seen,
+                              o_.layout.size(), 100 * o_.min_visible_fraction, frames.size());
+      return r;
     }
     const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
     try {

@@ -286,13 +286,14 @@ void SoundCard::close_stream() {
     spdlog::warn("sound card {} ({}): its stream no longer runs; left open until the program ends", info_.device,
                  info_.host_api);
     pa_abandon();
+    (void)pass_.release();  // its callback may still run one day: the state it writes must outlive this card
     return;
   }
   Pa_AbortStream(stream);
   Pa_CloseStream(stream);  // after this the callback no longer runs
 }
 
-long SoundCard::periods() const { return pass_->callbacks.load(); }
+long SoundCard::periods() const { return pass_ ? pass_->callbacks.load() : 0; }
 
 std::vector<std::string> sound_card_devices(const std::string& jack_client_name) {
   pa_acquire(jack_client_name);
@@ -306,12 +307,12 @@ PlayRecordResult SoundCard::play_record(const std::vector<double>& drive) {
   r.stream_input_latency_s = info_.input_latency_s;
   r.stream_output_latency_s = info_.output_latency_s;
   const std::string who = fmt::format("sound card {} ({})", info_.device, info_.host_api);
-  Pass& p = *pass_;
   if (!stream_ || Pa_IsStreamActive(static_cast<PaStream*>(stream_)) != 1) {
     r.message = who + ": the stream is not running (the card or the audio server went away)";
     r.lost = true;
     return r;
   }
+  Pass& p = *pass_;  // there while the stream is
   // The callback touches the pass only while Armed: prepare, then arm.
   p.drive = &drive;
   p.inputs.assign(static_cast<size_t>(p.in_channels), std::vector<double>(drive.size(), 0.0));

@@ -30,6 +30,22 @@ class SoundCardDevice final : public exec::MeasurementDevice {
   }
   double settle_time_s() const override { return o_.settle_time_s; }
 
+  /// Before the arm moves: one sweep through the loop (no motion, but sound):
+  /// a missing loop-back, a deaf microphone or clipping would fail every point.
+  bool check_ready(std::string* why) override {
+    const PlayRecordResult pr = card_.play_record(drive_);
+    std::string w = pr.message;
+    if (pr.ok) {
+      const LoopbackAnalysis a = analyse_loopback_sweep(
+          pr.inputs[size_t(o_.card.microphone_channel - 1)], pr.inputs[size_t(o_.card.reference_channel - 1)], o_.sweep,
+          o_.card.preroll_s, o_.card.tail_s, o_.farina, o_.frequencies_hz);
+      if (a.ok) return true;
+      w = fmt::format("{}: {}", name(), a.message);
+    }
+    if (why) *why = "a test sweep before the first move: " + w;
+    return false;
+  }
+
   exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
     exec::MeasurementReply r;
     r.status = exec::MeasureStatus::Failed;
@@ -106,6 +122,13 @@ void SoundCardDeviceOptions::serialize(A& a) {
   a("frequencies", text, "Hz: a list or \"100:100:10000\" (required)");
   if (text != given) frequencies_hz = acoustics::parse_frequency_list(text, "device.frequencies");
   a.section("sweep", [&] { signal::sweep_keys(a, sweep); });
+  a.section("farina", [&] {
+    a("ir_pre", farina.ir_pre_s, "window before t = 0, s");
+    a("ir_length", farina.ir_length_s, "window after t = 0, s (below tail_s / 2)");
+    a("ir_fade_out", farina.ir_fade_out_s, "half-Hann fall at the window end, s");
+    a("regularisation", farina.regularisation, "in-band regularisation relative to max |X|^2");
+    a("harmonics", farina.harmonics, "highest harmonic order separated");
+  });
   a("preroll_s", card.preroll_s, "silence before the sweep, s");
   a("tail_s", card.tail_s, "silence after it, s (the latency must stay below half of it)");
   a("stream_timeout_s", card.stream_timeout_s, "s beyond the playback: the card stopped delivering frames");
@@ -120,6 +143,11 @@ SoundCardDeviceOptions SoundCardDeviceOptions::from_json(const json& j, const st
   o.sweep.sample_rate_hz = o.card.sample_rate_hz;
   o.sweep.validate(src, "device.sweep.");
   o.farina.validate(o.sweep, src, "device.farina.");
+  if (o.farina.ir_length_s > o.card.tail_s / 2)
+    throw InputError(src, 0, "device.tail_s",
+                     fmt::format("must be at least twice farina.ir_length ({} s): the response is cut after tail / 2",
+                                 o.farina.ir_length_s),
+                     config::format_value(o.card.tail_s));
   if (o.frequencies_hz.empty())
     throw InputError(src, 0, "device.frequencies", "a sound-card campaign needs frequencies (Hz)");
   for (double f : o.frequencies_hz)

@@ -103,7 +103,7 @@ void assemble(const std::string& journal, CalibrateMeasureSummary& s, json& per_
     s.max_spread_m = spreads.back();
     s.median_spread_m = spreads[spreads.size() / 2];
   }
-  if (ordered.empty()) throw InputError(journal, 0, "", "the campaign measured no configuration");
+  if (ordered.empty()) return;  // nothing to identify from: the campaign's status says why (not exit 2: it moved)
   OutputSet out(s.output);
   out.add("measurements.csv",
           calib::format_measurements(ordered, static_cast<int>(ordered.front().q.size()), s.markers));
@@ -129,8 +129,16 @@ json CalibrateMeasureSummary::to_json() const {
 }
 
 std::string CalibrateMeasureSummary::brief_report() const {
-  std::string s = campaign.brief_report();
-  if (!written) return s + "calibrate measure: measurements.csv is written once the campaign has finished\n";
+  // The campaign's counts line; its hint (campaign resume) would not write measurements.csv.
+  const std::string c = campaign.brief_report();
+  std::string s = c.substr(0, c.find('\n') + 1);
+  const std::string again =
+      fmt::format("run the same command again (`metrobot calibrate measure {} --output {}`)", config, output);
+  if (campaign.exit_status == pipelines::kCampaignPaused)
+    return s + "paused: " + again + " to go on; measurements.csv is written once every configuration is done\n";
+  if (!written) return s + "calibrate measure: no configuration was measured, nothing written; " + again + "\n";
+  if (campaign.exit_status == pipelines::kCampaignFinishedFailed)
+    s += "some configurations failed (left out of measurements.csv); " + again + " retries them\n";
   return s + fmt::format(
                  "calibrate measure: {} of {} configurations, {} markers each: {} observations, {} not seen; marker "
                  "spread over the frames: median {:.3f} mm, largest {:.3f} mm\n  -> {}\n",
@@ -147,11 +155,14 @@ CalibrateMeasureSummary calibrate_measure(const std::string& config_path, const 
                      dev::to_string(cfg.device_type));
   CalibrateMeasureSummary s;
   s.output = output_dir;
+  s.config = config_path;
   const std::string journal = (fs::path(output_dir) / "journal").string();
   s.campaign = campaign_run(config_path, journal, stop);
   if (s.campaign.exit_status == pipelines::kCampaignPaused) return s;
   json per_configuration = json::array();
   assemble(journal, s, per_configuration);
+  if (!s.written && s.campaign.exit_status == pipelines::kCampaignFinished)
+    s.campaign.exit_status = pipelines::kCampaignFinishedFailed;  // every configuration skipped: nothing to identify
   return s;
 }
 

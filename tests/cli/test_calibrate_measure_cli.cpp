@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -180,6 +181,33 @@ TEST(CalibrateMeasureCli, SigkillMidCampaignThenTheSameCommandMeasuresEveryConfi
   EXPECT_EQ(testutil::lines_of(testutil::slurp(M + "/measurements.csv")).size(), measured.size() + 1);
   for (const auto& [w, n] : measured) EXPECT_EQ(n, 1) << "waypoint " << w;
   EXPECT_GE(measured.size(), 14u);
+  // Each row is its own configuration: the joints of row k are configuration w_k's (the simulated driver
+  // reaches its targets exactly), and its markers are where the true robot puts them there (0.2 mm noise,
+  // 4 frames averaged; the truth of calibrate simulate for that configuration, same tracker frame).
+  const auto configs = testutil::lines_of(testutil::slurp(base + "/configs.csv"));
+  const auto truth = testutil::lines_of(testutil::slurp(S + "/calibration_truth.csv"));
+  const auto rows = testutil::lines_of(testutil::slurp(M + "/measurements.csv"));
+  auto numbers = [](const std::string& line) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(c.empty() ? NAN : std::strtod(c.c_str(), nullptr));
+    return v;
+  };
+  size_t k = 1;
+  double worst_q = 0, worst_marker = 0;
+  for (const auto& [w, n] : measured) {
+    const auto row = numbers(rows.at(k++)), q = numbers(configs.at(size_t(w) + 1)),
+               t = numbers(truth.at(size_t(w) + 1));
+    for (size_t j = 0; j < 7; ++j) worst_q = std::max(worst_q, std::abs(row[j] - q[j]));
+    for (size_t j = 7; j < row.size(); j += 3)
+      if (std::isfinite(row[j]))
+        worst_marker = std::max(worst_marker, std::hypot(row[j] - t[j], row[j + 1] - t[j + 1], row[j + 2] - t[j + 2]));
+  }
+  std::printf("rows against their configurations: joints within %.2g rad, markers within %.3f mm of the truth\n",
+              worst_q, 1e3 * worst_marker);
+  EXPECT_LT(worst_q, 1e-9);
+  EXPECT_LT(worst_marker, 0.0008);  // 0.1 mm per axis after averaging: 0.8 mm is about 4.6 sigma in 3D
+  EXPECT_GT(worst_marker, 0.0);
   fs::remove_all(base);
 }
 
@@ -215,6 +243,7 @@ TEST(CalibrateMeasureCli, ATrackerThatGoesSilentPausesTheCampaign) {
   testutil::spit(base + "/measure.yaml", yaml);
   r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
   EXPECT_EQ(r.status, 3) << r.err << r.out;
+  EXPECT_NE(r.out.find("paused: run the same command again (`metrobot calibrate measure"), std::string::npos) << r.out;
   int measured = 0, failed = 0;
   json paused;
   for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl"))) {

@@ -88,6 +88,8 @@ TEST(NatNetDevice, AveragesTheFramesInTheLayoutsOrder) {
   const testutil::NatNetScene scene = tool_scene(order);
   testutil::FakeNatNet fake(scene, {"--rate", "500", "--noise", "0.0002", "--seed", "3"});
   auto d = device(fake, {{"rigid_body", 3}, {"frames", 50}});
+  std::string why;
+  EXPECT_TRUE(d->check_ready(&why)) << why;
   const std::string dir = testutil::temp_dir("natnet-device");
   fs::create_directories(dir);
   exec::MeasurementRequest req;
@@ -110,7 +112,7 @@ TEST(NatNetDevice, AveragesTheFramesInTheLayoutsOrder) {
   fs::remove_all(dir);
 }
 
-TEST(NatNetDevice, OccludedMarkersAreNanAndABodyThatIsNotThereIsRefused) {
+TEST(NatNetDevice, AToolHiddenInMostFramesIsAFailedMeasurementAndAMissingBodyIsRefused) {
   const testutil::NatNetScene scene = tool_scene({0, 1, 2, 3, 4, 5, 6});
   testutil::FakeNatNet fake(scene, {"--rate", "500", "--drop-fraction", "0.7", "--seed", "9"});
   auto d = device(fake, {{"rigid_body", 3}, {"frames", 100}, {"min_visible_fraction", 0.5}});
@@ -119,12 +121,12 @@ TEST(NatNetDevice, OccludedMarkersAreNanAndABodyThatIsNotThereIsRefused) {
   exec::MeasurementRequest req;
   req.data_dir = dir;
   req.waypoint_id = 0;
-  ASSERT_EQ(d->measure(req).status, exec::MeasureStatus::Ok);
-  // Each frame hides each marker with probability 0.7: seen in about 30 of 100 frames, under half.
-  for (const auto& row : rows_of(dir + "/wp_00000.csv")) {
-    EXPECT_TRUE(std::isnan(row.p.x()));
-    EXPECT_NEAR(row.frames, 30, 15);
-  }
+  // Each frame hides each marker with probability 0.7: seen in about 30 of 100 frames, under half, so
+  // no marker counts as seen and the measurement fails (never a row of NaN recorded as measured).
+  const exec::MeasurementReply r = d->measure(req);
+  EXPECT_EQ(r.status, exec::MeasureStatus::Failed);
+  EXPECT_NE(r.message.find("the tool is not seen: 0 of its 7 markers"), std::string::npos) << r.message;
+  EXPECT_TRUE(fs::is_empty(dir));
   fs::remove_all(dir);
   try {
     device(fake, {{"rigid_body", 4}});
@@ -134,6 +136,18 @@ TEST(NatNetDevice, OccludedMarkersAreNanAndABodyThatIsNotThereIsRefused) {
     EXPECT_EQ(e.field(), "device.rigid_body");
     EXPECT_NE(std::string(e.what()).find("it has: 3 (tool)"), std::string::npos) << e.what();
   }
+}
+
+// Before the arm moves: a tracker that answers but streams nothing, or a tool
+// out of view, would fail every configuration.
+TEST(NatNetDevice, NoFramesOrAToolOutOfViewIsNotReady) {
+  testutil::FakeNatNet silent(tool_scene({0, 1, 2, 3, 4, 5, 6}), {"--no-frames"});
+  std::string why;
+  EXPECT_FALSE(device(silent, {{"rigid_body", 3}, {"frame_timeout_s", 0.3}})->check_ready(&why));
+  EXPECT_NE(why.find("no NatNet frames"), std::string::npos) << why;
+  testutil::FakeNatNet hidden(tool_scene({0, 1, 2, 3, 4, 5, 6}), {"--rate", "200", "--drop-fraction", "0.999"});
+  EXPECT_FALSE(device(hidden, {{"rigid_body", 3}})->check_ready(&why));
+  EXPECT_NE(why.find("only 0 of the tool's 7 markers are seen (rigid body 3)"), std::string::npos) << why;
 }
 
 TEST(NatNetDevice, ABodyWhoseMarkersAreNotTheLayoutsIsRefused) {

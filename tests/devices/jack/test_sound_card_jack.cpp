@@ -258,7 +258,12 @@ TEST(SoundCardJack, NoReferenceAndAServerThatGoesAwayAreFailedMeasurements) {
   exec::MeasurementRequest req;
   req.data_dir = dir;
   req.waypoint_id = 0;
-  // No loop: the reference hears the dummy back-end's silence.
+  // No loop: the reference hears the dummy back-end's silence. Refused before the arm would move...
+  std::string why;
+  EXPECT_FALSE(device->check_ready(&why));
+  EXPECT_NE(why.find("a test sweep before the first move"), std::string::npos) << why;
+  EXPECT_NE(why.find("no loop-back on the reference channel"), std::string::npos) << why;
+  // ... and a failed measurement when it happens during the campaign.
   exec::MeasurementReply r = device->measure(req);
   EXPECT_EQ(r.status, exec::MeasureStatus::Failed);
   EXPECT_NE(r.message.find("no loop-back on the reference channel"), std::string::npos) << r.message;

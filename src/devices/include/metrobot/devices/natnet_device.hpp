@@ -20,11 +20,13 @@
 // unlabelled markers are matched to the layout. data/wp_NNNNN.csv has one
 // row per layout marker: marker,x,y,z,spread_m,frames (tracker frame, m;
 // spread the rms distance of the frames' positions to their mean; NaN when
-// the marker was not seen in enough frames). A tracker that stops sending
-// or sends garbage is a Failed measurement with its words (the runner
-// retries, then pauses or fails the waypoint); a rigid body that is not
-// there, or whose markers do not match the layout, is an InputError when
-// the campaign starts, before the arm moves.
+// the marker was not seen in enough frames). Fewer than three markers seen
+// is a Failed measurement (retried, then failed: never a "measured" row of
+// NaN); a tracker that stops sending or sends garbage is Lost (the runner
+// pauses the campaign, the waypoint stays pending). A rigid body that is not
+// there, or whose markers do not match the layout, is an InputError when the
+// device is made; no frames, or fewer than three markers in view, fails
+// check_ready(): both before the arm moves.
 #include <memory>
 #include <string>
 #include <vector>

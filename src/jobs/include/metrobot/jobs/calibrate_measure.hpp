@@ -24,8 +24,8 @@ struct CalibrateMeasureSummary {
   int configurations = 0, rows = 0, markers = 0;
   int observations = 0, missing = 0;  ///< marker observations written / NaN
   double max_spread_m = 0, median_spread_m = 0;
-  std::string output;
-  bool written = false;  ///< measurements.csv written (the campaign finished)
+  std::string config, output;
+  bool written = false;  ///< measurements.csv written (the campaign finished and measured something)
   int exit_status() const { return campaign.exit_status; }
   nlohmann::json to_json() const;
   std::string brief_report() const;
