@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "fake_peer.hpp"
 #include "test_util.hpp"
 
 namespace testutil {
@@ -26,22 +27,7 @@ class FakeUr {
   explicit FakeUr(std::vector<std::string> extra) : dir_(temp_dir("fake-ur")) {
     std::vector<std::string> argv = {FAKE_UR_CONTROLLER, "--ports-file", dir_ + "/ports.json", "--log", log()};
     argv.insert(argv.end(), extra.begin(), extra.end());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      std::vector<char*> a;
-      for (auto& s : argv) a.push_back(s.data());
-      a.push_back(nullptr);
-      ::execv(a[0], a.data());
-      ::_exit(127);
-    }
-    for (int i = 0; i < 500 && !std::filesystem::exists(dir_ + "/ports.json"); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    if (!std::filesystem::exists(dir_ + "/ports.json")) {  // the destructor does not run for a throwing constructor
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-      std::filesystem::remove_all(dir_);
-      throw std::runtime_error("the fake UR controller did not start");
-    }
+    pid_ = start_fake_peer(argv, dir_ + "/ports.json", dir_, "the fake UR controller");
     ports_ = nlohmann::json::parse(slurp(dir_ + "/ports.json"));
   }
   FakeUr(const FakeUr&) = delete;
