@@ -7,7 +7,7 @@ include(GoogleTest)
 # test, or metrobot::jobs / metrobot_cli for tests/jobs and tests/cli), so a
 # test that reaches into another module's code fails to link: the layering of
 # DESIGN.md is checked by the linker. LABEL: `unit` for a module's own tests
-# (`ctest -L unit`: under a minute on two cores), `e2e` for tests that run the
+# (`ctest -L unit`: about two minutes on two cores), `e2e` for tests that run the
 # CLI or whole jobs. SLOW names the few module tests that take more than ~10 s:
 # they are labelled `slow` instead of `unit`. tests/support holds the shared
 # helpers (cli_runner.hpp: the one way a test runs the metrobot binary).
