@@ -33,36 +33,24 @@ class SoundCardDevice final : public exec::MeasurementDevice {
   /// Before the arm moves: one sweep through the loop (no motion, but sound):
   /// a missing loop-back, a deaf microphone or clipping would fail every point.
   bool check_ready(std::string* why) override {
-    const PlayRecordResult pr = card_.play_record(drive_);
-    std::string w = pr.message;
-    if (pr.ok) {
-      const LoopbackAnalysis a = analyse_loopback_sweep(
-          pr.inputs[size_t(o_.card.microphone_channel - 1)], pr.inputs[size_t(o_.card.reference_channel - 1)], o_.sweep,
-          o_.card.preroll_s, o_.card.tail_s, o_.farina, o_.frequencies_hz);
-      if (a.ok) return true;
-      w = fmt::format("{}: {}", name(), a.message);
-    }
-    if (why) *why = "a test sweep before the first move: " + w;
+    const Sweep s = sweep_once();
+    if (s.why.empty()) return true;
+    if (why) *why = "a test sweep before the first move: " + s.why;
     return false;
   }
 
   exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
     exec::MeasurementReply r;
     r.status = exec::MeasureStatus::Failed;
-    PlayRecordResult pr = card_.play_record(drive_);
-    if (!pr.ok) {
-      if (pr.lost) r.status = exec::MeasureStatus::Lost;  // the card stopped: the campaign pauses
-      r.message = pr.message;
+    const Sweep s = sweep_once();
+    if (!s.why.empty()) {
+      if (s.recording.lost) r.status = exec::MeasureStatus::Lost;  // the card stopped: the campaign pauses
+      r.message = s.why;
       return r;
     }
-    const auto& mic = pr.inputs[static_cast<size_t>(o_.card.microphone_channel - 1)];
-    const auto& ref = pr.inputs[static_cast<size_t>(o_.card.reference_channel - 1)];
-    const LoopbackAnalysis a =
-        analyse_loopback_sweep(mic, ref, o_.sweep, o_.card.preroll_s, o_.card.tail_s, o_.farina, o_.frequencies_hz);
-    if (!a.ok) {
-      r.message = fmt::format("{}: {}", name(), a.message);
-      return r;
-    }
+    const auto& mic = microphone(s.recording);
+    const auto& ref = reference(s.recording);
+    const LoopbackAnalysis& a = s.analysis;
     const double scale = o_.calibration / o_.reference_calibration;
     std::vector<acoustics::PressureSample> rows;
     double min_coherence = 1;
@@ -92,12 +80,36 @@ class SoundCardDevice final : public exec::MeasurementDevice {
                   {"microphone_peak_fs", a.microphone_peak_fs},
                   {"reference_peak_fs", a.reference_peak_fs},
                   {"min_coherence", min_coherence},
-                  {"stream_input_latency_s", pr.stream_input_latency_s},
-                  {"stream_output_latency_s", pr.stream_output_latency_s}};
+                  {"stream_input_latency_s", s.recording.stream_input_latency_s},
+                  {"stream_output_latency_s", s.recording.stream_output_latency_s}};
     return r;
   }
 
  private:
+  /// One sweep played and analysed; `why` is empty when both worked.
+  struct Sweep {
+    PlayRecordResult recording;
+    LoopbackAnalysis analysis;
+    std::string why;
+  };
+  Sweep sweep_once() {
+    Sweep s{card_.play_record(drive_), {}, {}};
+    if (!s.recording.ok) {
+      s.why = s.recording.message;
+      return s;
+    }
+    s.analysis = analyse_loopback_sweep(microphone(s.recording), reference(s.recording), o_.sweep, o_.card.preroll_s,
+                                        o_.card.tail_s, o_.farina, o_.frequencies_hz);
+    if (!s.analysis.ok) s.why = fmt::format("{}: {}", name(), s.analysis.message);
+    return s;
+  }
+  const std::vector<double>& microphone(const PlayRecordResult& p) const {
+    return p.inputs[static_cast<size_t>(o_.card.microphone_channel - 1)];
+  }
+  const std::vector<double>& reference(const PlayRecordResult& p) const {
+    return p.inputs[static_cast<size_t>(o_.card.reference_channel - 1)];
+  }
+
   SoundCardDeviceOptions o_;
   SoundCard card_;
   std::vector<double> drive_;
