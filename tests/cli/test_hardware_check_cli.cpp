@@ -36,19 +36,6 @@ std::string yaml(const testutil::FakeUr& fake, const std::string& device = "{typ
   return y.str();
 }
 
-/// A loopback TCP port nobody listens on (bound, then closed).
-int closed_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
-
 /// The files in `dir`, by name.
 std::vector<std::string> files_in(const std::string& dir) {
   std::vector<std::string> out;
@@ -105,7 +92,7 @@ TEST(HardwareCheckCli, LocalModeOrAnAbsentDeviceIsExitSix) {
   }
   {
     testutil::FakeUr fake({});
-    const int port = closed_port();
+    const int port = testutil::closed_port();
     testutil::spit(cfg, yaml(fake, "{type: service, port: " + std::to_string(port) + ", connect_timeout_s: 0.5}"));
     const auto r = testutil::run_cli({"-q", "hardware", "check", cfg, "--json"});
     EXPECT_EQ(r.status, 6) << r.out << r.err;

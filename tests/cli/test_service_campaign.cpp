@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include "fake_peer.hpp"
 #include "test_util.hpp"
 
 #include "metrobot/core/error.hpp"
@@ -187,23 +188,6 @@ TEST(ServiceCampaign, GarbageIsReportedAsFailedAndEarlierWaypointsStayMeasured) 
   EXPECT_EQ(measure_log(log).size(), 2u + 2u * (1 + measure_retries) * 2u);
 }
 
-namespace {
-/// A loopback TCP port that nothing listens on: bound, read, closed.
-int closed_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len);
-  const int port = ntohs(a.sin_port);
-  ::close(s);
-  return port;
-}
-}  // namespace
-
 // Issue 17.5: a service device that is not listening used to send the robot to
 // every waypoint and fail each one (8 waypoints, 15 s, exit 4). The runner now
 // checks the device before the first motion: zero moves, an InputError naming
@@ -211,7 +195,7 @@ int closed_port() {
 TEST(ServiceCampaign, UnreachableDeviceStopsTheRunBeforeTheRobotMoves) {
   TempDir tmp;
   dev::ServiceDeviceOptions o;
-  o.port = closed_port();
+  o.port = testutil::closed_port();
   o.connect_timeout_s = 1.0;
   o.retries = 0;
   auto device = dev::make_service_device(o);
@@ -241,7 +225,7 @@ TEST(ServiceCampaign, UnreachableDeviceStopsTheRunBeforeTheRobotMoves) {
 // message names the address, and nothing is written (no journal, no campaign.json).
 TEST(ServiceCampaign, CliRefusesAnUnreachableDeviceWithExit2AndWritesNothing) {
   TempDir tmp;
-  const int port = closed_port();
+  const int port = testutil::closed_port();
   std::string y = testutil::campaign_yaml(8, 0.01);
   const std::string from = y.substr(y.find("device:"));
   y.replace(y.find("device:"), from.size(),

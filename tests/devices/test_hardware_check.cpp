@@ -50,19 +50,6 @@ DriverConfig ur_config(const testutil::FakeUr& fake, json extra = json::object()
   return c;
 }
 
-/// A loopback TCP port nobody listens on (bound, then closed).
-int closed_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
-
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 }  // namespace
@@ -166,7 +153,7 @@ TEST(HardwareCheck, UrStreamThatStopsOrNobodyListeningIsNotReady) {
     EXPECT_TRUE(contains(s.verdict, "of the 125 Hz asked")) << s.verdict;
     EXPECT_TRUE(contains(s.verdict, "the stream stopped")) << s.verdict;
   }
-  const int port = closed_port();
+  const int port = testutil::closed_port();
   DriverConfig c;
   c.section = {{"host", "127.0.0.1"}, {"rtde_port", port}, {"connect_timeout_s", 1}};
   c.source = "campaign.yaml";
@@ -245,7 +232,7 @@ TEST(HardwareCheck, ServiceDeviceReadyThroughTheReferenceDeviceAndNotWithoutIt) 
   EXPECT_FALSE(s.ready);
   EXPECT_TRUE(contains(s.verdict, "the device speaks version 2, metrobot speaks version 1")) << s.verdict;
 
-  const int port = closed_port();
+  const int port = testutil::closed_port();
   c.section = {{"port", port}, {"connect_timeout_s", 0.5}, {"retries", 0}};
   s = check_device_hardware(DeviceType::Service, c);
   EXPECT_FALSE(s.ready);

@@ -3,7 +3,10 @@
 // a test: started with its arguments, ready once it has written its
 // ephemeral ports to `ports_file`; on failure it is killed, `dir` removed and
 // std::runtime_error thrown (a throwing constructor runs no destructor).
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -35,6 +38,19 @@ inline pid_t start_fake_peer(std::vector<std::string> argv, const std::string& p
     throw std::runtime_error(what + " did not start");
   }
   return pid;
+}
+
+/// A loopback TCP port nobody listens on (bound, then closed): a peer that is not there.
+inline int closed_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t n = sizeof a;
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n);
+  ::close(s);
+  return ntohs(a.sin_port);
 }
 
 }  // namespace testutil
