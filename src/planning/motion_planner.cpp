@@ -148,6 +148,10 @@ PlannedPath MotionPlanner::plan(const Eigen::VectorXd& from, const Eigen::Vector
     const auto* rv = s->as<ob::RealVectorStateSpace::StateType>();
     Eigen::VectorXd q(n);
     for (int j = 0; j < n; ++j) q[j] = rv->values[j];
+    // The final path is re-validated against singularities too: plan around them, not through them.
+    if (o_.min_sigma_translation > 0 &&
+        singularity_measures(chain_, q).sigma_min_translation < o_.min_sigma_translation)
+      return false;
     return !world_.in_collision(q);
   });
   ss.getSpaceInformation()->setStateValidityCheckingResolution(o_.resolution_rad / space->getMaximumExtent());
