@@ -4,7 +4,8 @@
 // RTDE rate it was asked for (measured, within 20 %), not ready in Local
 // mode, with a refused protocol version, in a protective stop, powered off,
 // with a stream that stops or nobody listening, each with the controller's
-// words; never a program sent (the fake's movej log stays empty). The
+// words; never a program sent nor a dashboard command that is not a query
+// (the fake logs every command it receives). The
 // measurement service ready through the Python reference device and not
 // ready with nobody listening or another protocol version; a JACK sound card
 // with no JACK server not ready naming device.host_api; the simulated types
@@ -52,6 +53,16 @@ DriverConfig ur_config(const testutil::FakeUr& fake, json extra = json::object()
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
+/// The check only asked: no program and no stopj on the script port, and on
+/// the dashboard nothing but queries (never power on, brake release, unlock
+/// protective stop, close safety popup or stop).
+void expect_only_queries(const testutil::FakeUr& fake) {
+  for (const auto& c : fake.commands())
+    EXPECT_TRUE(c == "dashboard: robotmode" || c == "dashboard: safetystatus" || c == "dashboard: is in remote control")
+        << "the check sent: " << c;
+  EXPECT_TRUE(fake.targets().empty()) << "the check sent a move program";
+}
+
 }  // namespace
 
 // Ready: the version the fake reports, its modes by name, and the package
@@ -91,7 +102,7 @@ TEST(HardwareCheck, UrReadyReportsVersionModesAndTheMeasuredRate) {
     char hz[32];
     std::snprintf(hz, sizeof hz, "RTDE %.0f Hz", rate);
     EXPECT_TRUE(contains(s.verdict, hz)) << s.verdict;
-    EXPECT_TRUE(fake.targets().empty()) << "the check sent a move program";
+    expect_only_queries(fake);
   }
 }
 
@@ -105,7 +116,7 @@ TEST(HardwareCheck, UrLocalModeAndRefusedVersionAreNotReadyWithTheControllersWor
     EXPECT_TRUE(contains(s.verdict, "Local mode")) << s.verdict;
     EXPECT_TRUE(contains(s.verdict, "Remote Control")) << s.verdict;
     EXPECT_TRUE(contains(s.verdict, "127.0.0.1:" + std::to_string(fake.port("dashboard")))) << s.verdict;
-    EXPECT_TRUE(fake.targets().empty());
+    expect_only_queries(fake);
   }
   {
     testutil::FakeUr fake({"--refuse-version"});
@@ -114,7 +125,7 @@ TEST(HardwareCheck, UrLocalModeAndRefusedVersionAreNotReadyWithTheControllersWor
     EXPECT_TRUE(contains(s.verdict, "refused RTDE protocol version 2")) << s.verdict;
     EXPECT_TRUE(contains(s.verdict, "127.0.0.1:" + std::to_string(fake.port("rtde")))) << s.verdict;
     EXPECT_FALSE(s.details.contains("controller_version"));
-    EXPECT_TRUE(fake.targets().empty());
+    expect_only_queries(fake);
   }
 }
 
@@ -127,7 +138,7 @@ TEST(HardwareCheck, UrProtectiveStopOrPowerOffIsNotReadyNamingTheMode) {
     EXPECT_EQ(s.verdict, "not ready: protective stop (safety mode 3)");
     EXPECT_EQ(s.details["safety_mode_name"], "PROTECTIVE_STOP");
     EXPECT_EQ(s.details["controller_version"], "5.11.1.108");
-    EXPECT_TRUE(fake.targets().empty());
+    expect_only_queries(fake);
   }
   {
     testutil::FakeUr fake({"--robot-mode", "3", "--safety-mode", "2"});
@@ -136,7 +147,7 @@ TEST(HardwareCheck, UrProtectiveStopOrPowerOffIsNotReadyNamingTheMode) {
     EXPECT_TRUE(contains(s.verdict, "not ready: reduced (safety mode 2)")) << s.verdict;
     EXPECT_TRUE(contains(s.verdict, "robot power off (robot mode 3)")) << s.verdict;
     EXPECT_EQ(s.details["robot_mode_name"], "POWER_OFF");
-    EXPECT_TRUE(fake.targets().empty());
+    expect_only_queries(fake);
   }
 }
 
@@ -185,7 +196,7 @@ TEST(HardwareCheck, BadDriverSectionOrChainIsAnInputError) {
     EXPECT_EQ(e.file(), "campaign.yaml");
     EXPECT_TRUE(contains(e.message(), "has 7")) << e.what();
   }
-  EXPECT_TRUE(fake.targets().empty());
+  expect_only_queries(fake);
 }
 
 TEST(HardwareCheck, SimulatedTypesHaveNothingToConnect) {

@@ -25,7 +25,8 @@ namespace testutil {
 class FakeUr {
  public:
   explicit FakeUr(std::vector<std::string> extra) : dir_(temp_dir("fake-ur")) {
-    std::vector<std::string> argv = {FAKE_UR_CONTROLLER, "--ports-file", dir_ + "/ports.json", "--log", log()};
+    std::vector<std::string> argv = {FAKE_UR_CONTROLLER, "--ports-file",        dir_ + "/ports.json", "--log", log(),
+                                     "--commands-log",   dir_ + "/commands.log"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     pid_ = start_fake_peer(argv, dir_ + "/ports.json", dir_, "the fake UR controller");
     ports_ = nlohmann::json::parse(slurp(dir_ + "/ports.json"));
@@ -40,6 +41,15 @@ class FakeUr {
   /// "rtde", "script" or "dashboard".
   int port(const char* which) const { return ports_[which].get<int>(); }
   std::string log() const { return dir_ + "/targets.jsonl"; }
+  /// Every command the controller received, in order: "script: <first line>"
+  /// (a program's `def ...():`, or `stopj(a)`) or "dashboard: <command>".
+  std::vector<std::string> commands() const {
+    if (!std::filesystem::exists(dir_ + "/commands.log")) return {};
+    std::vector<std::string> out;
+    for (const auto& line : lines_of(slurp(dir_ + "/commands.log")))
+      if (!line.empty()) out.push_back(line);
+    return out;
+  }
   /// The joint targets the controller received (movej), with the program each came in.
   std::vector<std::pair<int, Eigen::VectorXd>> targets() const {
     std::vector<std::pair<int, Eigen::VectorXd>> out;

@@ -7,7 +7,7 @@
 // server. The arm moves on its own clock, connected or not. Loopback only.
 // Faults on demand, for the bad-peer tests:
 //
-//   fake_ur_controller --ports-file F [--log F] [--start-q a,b,c,d,e,f] [--time-scale 0.2]
+//   fake_ur_controller --ports-file F [--log F] [--commands-log F] [--start-q a,b,c,d,e,f] [--time-scale 0.2]
 //       [--protective-stop-every N] [--stop-segment 1] [--stop-fraction 0.5] [--unlock-delay 0.3]
 //       [--refuse-version] [--not-found VARIABLE] [--garbage-after N] [--close-after N]
 //       [--no-data] [--local-mode] [--ignore-programs] [--version 5.11.1.108]
@@ -17,7 +17,10 @@
 //
 // It writes {"rtde": P, "script": P, "dashboard": P} to the ports file once
 // listening (ephemeral ports), one JSON line per movej target received to the
-// log ({"program": k, "q": [...]}), and runs until killed.
+// log ({"program": k, "q": [...]}), every command it receives to the
+// commands log (one line each: "script: " and the message's first line, or
+// "dashboard: " and the command; so a test sees anything sent, not only
+// moves), and runs until killed.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -43,7 +46,7 @@
 namespace {
 
 struct Args {
-  std::string ports_file, log;
+  std::string ports_file, log, commands_log;
   double q0[6] = {0, -1.57, 1.57, -1.57, -1.57, 0};
   double time_scale = 1, stop_fraction = 0.5, unlock_delay = 0.3;
   int protective_every = 0, stop_segment = 1, garbage_after = -1, close_after = -1;
@@ -54,6 +57,14 @@ struct Args {
   int late_every = 1;
 };
 Args args;
+
+std::mutex commands_mu;
+/// One line per command received, in the order they came (--commands-log).
+void log_command(const std::string& where, const std::string& what) {
+  if (args.commands_log.empty()) return;
+  std::lock_guard<std::mutex> lock(commands_mu);
+  std::ofstream(args.commands_log, std::ios::app) << where << ": " << what.substr(0, what.find('\n')) << "\n";
+}
 
 using Clock = std::chrono::steady_clock;
 double now_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
@@ -283,6 +294,7 @@ void serve_script(int c) {
       if (text.rfind("stopj", 0) == 0) {
         const size_t e = text.find('\n');
         if (e == std::string::npos) break;
+        log_command("script", text.substr(0, e));
         std::lock_guard<std::mutex> lock(mu);
         program.clear();
         pending.clear();  // a program that had not started yet never will
@@ -295,6 +307,7 @@ void serve_script(int c) {
       if (text.rfind("def ", 0) != 0 || end == std::string::npos) break;
       const std::string body = text.substr(0, end);
       text.erase(0, end + 5);
+      log_command("script", body);
       std::deque<Segment> segs;
       for (std::sregex_iterator it(body.begin(), body.end(), movej), e; it != e; ++it) {
         Segment s;
@@ -343,6 +356,7 @@ void serve_dashboard(int c) {
     for (size_t e; (e = text.find('\n')) != std::string::npos;) {
       const std::string cmd = text.substr(0, e);
       text.erase(0, e + 1);
+      log_command("dashboard", cmd);
       std::string reply;
       std::lock_guard<std::mutex> lock(mu);
       if (cmd == "robotmode") {
@@ -400,6 +414,8 @@ int main(int argc, char** argv) {
       args.ports_file = next();
     else if (a == "--log")
       args.log = next();
+    else if (a == "--commands-log")
+      args.commands_log = next();
     else if (a == "--time-scale")
       args.time_scale = std::atof(next().c_str());
     else if (a == "--protective-stop-every")
