@@ -24,6 +24,14 @@ struct RunArgs {
 void print_run_summary(nlohmann::json& s) {
   std::printf("metrobot run (seed %lu): %s, %d parameters, %d configurations\n", s["seed"].get<unsigned long>(),
               s["robot"].get<std::string>().c_str(), s["n_parameters"].get<int>(), s["configurations"].get<int>());
+  if (s["calibration_measure"].is_object()) {
+    const auto& m = s["calibration_measure"];
+    std::printf(
+        "  calibration measured as a lab measures (calibrate measure: simulated driver, simulated tracker): %d of %d "
+        "configurations, %d marker observations, %d occluded (journal %s)\n",
+        m["rows"].get<int>(), m["configurations"].get<int>(), m["observations"].get<int>(), m["missing"].get<int>(),
+        m["journal"].get<std::string>().c_str());
+  }
   std::printf(
       "  calibration accuracy on %d fresh configurations (mean marker error vs truth): %.3f mm -> %.4f mm "
       "(RMS %.3f -> %.4f mm), identification %.3f s\n",

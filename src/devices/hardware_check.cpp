@@ -320,6 +320,7 @@ HardwareStatus check_device_hardware(DeviceType type, const DeviceConfig& config
     case DeviceType::Simulated:
     case DeviceType::Microphone:
     case DeviceType::DepthCamera:
+    case DeviceType::Tracker:
       return simulated("device", to_string(type));
     case DeviceType::Service:
       return check_service(config);

@@ -12,6 +12,7 @@
 #include "metrobot/devices/simulated_driver.hpp"
 #include "metrobot/devices/simulated_file_device.hpp"
 #include "metrobot/devices/sound_card_device.hpp"
+#include "metrobot/devices/tracker_device.hpp"
 #include "metrobot/devices/ur_driver.hpp"
 
 namespace metrobot::dev {
@@ -20,12 +21,13 @@ using json = nlohmann::json;
 
 namespace {
 
-constexpr std::array<std::pair<DeviceType, const char*>, 6> kDevices = {{{DeviceType::Simulated, "simulated"},
+constexpr std::array<std::pair<DeviceType, const char*>, 7> kDevices = {{{DeviceType::Simulated, "simulated"},
                                                                          {DeviceType::Service, "service"},
                                                                          {DeviceType::Microphone, "microphone"},
                                                                          {DeviceType::DepthCamera, "depth_camera"},
                                                                          {DeviceType::SoundCard, "soundcard"},
-                                                                         {DeviceType::NatNet, "natnet"}}};
+                                                                         {DeviceType::NatNet, "natnet"},
+                                                                         {DeviceType::Tracker, "tracker"}}};
 constexpr std::array<std::pair<DriverType, const char*>, 2> kDrivers = {
     {{DriverType::Simulated, "simulated"}, {DriverType::Ur, "ur"}}};
 
@@ -57,6 +59,12 @@ SimulatedDeviceOptions simulated_device_options(const DeviceConfig& c) {
 
 MicrophoneDeviceOptions microphone_options(const DeviceConfig& c) {
   MicrophoneDeviceOptions o = MicrophoneDeviceOptions::from_json(c.section, c.source);
+  o.time_scale = c.time_scale;
+  return o;
+}
+
+TrackerDeviceOptions tracker_options(const DeviceConfig& c) {
+  TrackerDeviceOptions o = TrackerDeviceOptions::from_json(c.section, c.source);
   o.time_scale = c.time_scale;
   return o;
 }
@@ -119,6 +127,9 @@ void check_device_config(DeviceType type, const DeviceConfig& c) {
     case DeviceType::NatNet:  // the options and the layout file: the tracker is asked when the campaign starts
       (void)NatNetDeviceOptions::from_json(c.section, c.source);
       return;
+    case DeviceType::Tracker:  // the options and the truth file
+      (void)tracker_options(c);
+      return;
   }
 }
 
@@ -141,6 +152,8 @@ std::unique_ptr<exec::MeasurementDevice> make_device(DeviceType type, const Devi
         if (!e.file().empty()) throw;
         throw InputError(c.source, e.line(), e.field(), e.message(), e.value());
       }
+    case DeviceType::Tracker:
+      return make_tracker_device(tracker_options(c));
   }
   MB_DEMAND(false, "unhandled device type");
   return nullptr;
@@ -187,6 +200,9 @@ json effective_device_config(DeviceType type, const DeviceConfig& c) {
     case DeviceType::NatNet:
       j = NatNetDeviceOptions::from_json(c.section, c.source).to_json();
       break;
+    case DeviceType::Tracker:
+      j = tracker_options(c).to_json();
+      break;
   }
   j["type"] = to_string(type);
   return j;
@@ -195,6 +211,7 @@ json effective_device_config(DeviceType type, const DeviceConfig& c) {
 std::vector<DeviceFile> device_input_files(DeviceType type, const DeviceConfig& c) {
   if (type == DeviceType::NatNet)
     return {{"markers", NatNetDeviceOptions::from_json(c.section, c.source).markers_path}};
+  if (type == DeviceType::Tracker) return {{"truth", tracker_options(c).truth_path}};
   if (type != DeviceType::DepthCamera) return {};
   const DepthCameraDeviceOptions o = depth_camera_options(c);
   if (o.object == "bunny") return {{"object", c.bunny_path}};

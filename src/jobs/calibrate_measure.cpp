@@ -150,8 +150,9 @@ CalibrateMeasureSummary calibrate_measure(const std::string& config_path, const 
                                           const std::atomic<bool>* stop) {
   int device_line = 0;
   const pipelines::CampaignConfig cfg = read_campaign_config(config_path, &device_line);
-  if (cfg.device_type != dev::DeviceType::NatNet)
-    throw InputError(config_path, device_line, "device.type", "calibrate measure needs a tracker device (type: natnet)",
+  if (cfg.device_type != dev::DeviceType::NatNet && cfg.device_type != dev::DeviceType::Tracker)
+    throw InputError(config_path, device_line, "device.type",
+                     "calibrate measure needs a tracker device (type: natnet, or tracker: the simulated one)",
                      dev::to_string(cfg.device_type));
   CalibrateMeasureSummary s;
   s.output = output_dir;

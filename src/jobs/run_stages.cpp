@@ -9,12 +9,14 @@
 
 #include "metrobot/calibration/integration.hpp"
 #include "metrobot/calibration/measurements.hpp"
+#include "metrobot/calibration/simulation.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
 #include "metrobot/jobs/acoustic_campaign.hpp"
 #include "metrobot/jobs/acoustic_jobs.hpp"
 #include "metrobot/jobs/acoustic_report.hpp"
 #include "metrobot/jobs/calibrate_jobs.hpp"
+#include "metrobot/jobs/calibrate_measure.hpp"
 #include "metrobot/jobs/campaign_jobs.hpp"
 #include "metrobot/jobs/characterize_job.hpp"
 #include "metrobot/jobs/plan_jobs.hpp"
@@ -53,6 +55,41 @@ RunContext::RunContext(const RunConfig& config, const std::string& output)
       rng(config.seed),
       html("metrobot run report") {}
 
+namespace {
+
+/// calibration.csv and validation.csv from what the tracker campaign wrote
+/// (waypoints below `n_selected` are the selected configurations, the others
+/// the validation ones), and validation_truth.csv: the noise-free markers of
+/// the true robot at the joint states the driver reported (scoring only).
+void split_tracker_measurements(const CalibrateMeasureSummary& ms, const RobotInputs& in, int n_selected,
+                                const calib::TrueRobot& truth, const std::string& caldir,
+                                pipelines::RunCalibrationSummary& r) {
+  const int M = static_cast<int>(in.markers.size()), n = in.chain.dof();
+  const fs::path dir = ms.output;
+  const auto rows = calib::read_measurements((dir / "measurements.csv").string(), in.chain, M);
+  const json mj = json::parse(read_text_file((dir / "measure.json").string()));
+  const json& listed = mj.at("configurations_measured");
+  MB_DEMAND(listed.size() == rows.size(), "measure.json lists every row of measurements.csv");
+  std::vector<calib::Observation> cal, val, val_truth;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (listed[i].at("waypoint").get<int>() < n_selected) {
+      cal.push_back(rows[i]);
+    } else {
+      val.push_back(rows[i]);
+      val_truth.push_back(calib::true_observation(truth, rows[i].q));
+    }
+  }
+  r.calibration_rows = static_cast<int>(cal.size());
+  r.validation_rows = static_cast<int>(val.size());
+  OutputSet files(caldir);
+  files.add("calibration.csv", calib::format_measurements(cal, n, M));
+  files.add("validation.csv", calib::format_measurements(val, n, M));
+  files.add("validation_truth.csv", calib::format_measurements(val_truth, n, M));
+  files.commit();
+}
+
+}  // namespace
+
 pipelines::RunCalibrationSummary run_calibration_stage(RunContext& ctx) {
   pipelines::RunCalibrationSummary r;
   const RunConfig& cfg = ctx.cfg;
@@ -73,25 +110,41 @@ pipelines::RunCalibrationSummary run_calibration_stage(RunContext& ctx) {
                                            "calibration.validation")
                   .configurations;
 
-  // 2. Simulated hardware: the true robot and the tracker.
-  const pipelines::SimulateSummary sim =
-      pipelines::simulate_tracker(in.chain, in.markers, qsel, qval, cfg.simulation, rng);
-  const int M = static_cast<int>(in.markers.size());
-  const int n = in.chain.dof();
+  // 2. Simulated hardware: the true robot, measured as a lab measures it
+  // (`calibrate measure`: the simulated driver moves the arm through the
+  // configurations on the durable runner, the simulated tracker sees the true arm).
+  const calib::TrueRobot truth = calib::make_true_robot(in.chain, in.markers, cfg.simulation, rng);
+  const fs::path mdir = caldir / "measure";
+  fs::remove_all(mdir);  // our own previous output: a fresh measurement campaign each run
+  fs::create_directories(mdir);
+  std::vector<Eigen::VectorXd> qall = qsel;
+  qall.insert(qall.end(), qval.begin(), qval.end());
   OutputSet files(caldir.string());
   files.add("candidates.csv", calib::format_configurations(pool.configurations));
   files.add("selected.csv", calib::format_configurations(qsel));
-  files.add("calibration.csv", calib::format_measurements(sim.calibration, n, M));
-  files.add("validation.csv", calib::format_measurements(sim.validation, n, M));
-  files.add("validation_truth.csv", calib::format_measurements(sim.validation_truth, n, M));
-  files.add("truth.json", calib::true_robot_json(sim.truth, in.chain, cfg.seed, cfg.simulation));
+  files.add("truth.json", calib::true_robot_json(truth, in.chain, cfg.seed, cfg.simulation));
   files.add("true.urdf", calib::urdf_with_chain_origins(
-                             in.robot, sim.truth.chain,
+                             in.robot, truth.chain,
                              fmt::format("metrobot run, seed {}: the simulated TRUE robot (the scan and acoustic "
                                          "steps move it)",
                                          cfg.seed),
                              true));
+  files.add("measure/configs.csv", calib::format_configurations(qall));
+  files.add("measure/campaign.yaml",
+            pipelines::run_calibration_campaign_yaml(cfg.seed, fs::absolute(in.robot_path).string(),
+                                                     fs::absolute(caldir / "true.urdf").string(), in.tool_link,
+                                                     fs::absolute(caldir / "truth.json").string(), cfg.simulation));
   files.commit();
+  spdlog::info("calibration: measuring {} + {} configurations with the simulated tracker (calibrate measure)",
+               qsel.size(), qval.size());
+  const CalibrateMeasureSummary ms = calibrate_measure((mdir / "campaign.yaml").string(), mdir.string());
+  r.measure = ms.to_json();
+  if (!ms.written)
+    throw std::runtime_error(fmt::format("calibration: the tracker campaign measured nothing ({})", ms.brief_report()));
+  if (ms.exit_status() != 0)
+    ctx.reliability_issues.push_back(
+        fmt::format("calibration: {} of {} configurations measured by the tracker", ms.rows, ms.configurations));
+  split_tracker_measurements(ms, in, static_cast<int>(qsel.size()), truth, caldir.string(), r);
 
   // 3. Identification through the same path as `metrobot calibrate identify`.
   IdentifyJob ij;
@@ -117,7 +170,10 @@ pipelines::RunCalibrationSummary run_calibration_stage(RunContext& ctx) {
   bo.random_draws = cfg.random_draws;
   bo.simulation = cfg.simulation;
   bo.identify = cfg.identify;
-  r.curve = pipelines::budget_curve(model, pool.configurations, sim.truth, sim.validation_truth, bo, rng);
+  std::vector<calib::Observation>
+      validation_truth;  // the budget curve's own simulation, scored on every validation configuration
+  for (const auto& q : qval) validation_truth.push_back(calib::true_observation(truth, q));
+  r.curve = pipelines::budget_curve(model, pool.configurations, truth, validation_truth, bo, rng);
   r.random_index =
       pipelines::random_subset_index(calib::candidate_jacobians(model, pool.configurations), cfg.select, rng);
   r.selected_index = sel.index;
@@ -133,10 +189,11 @@ void report_calibration_stage(RunContext& ctx, const pipelines::RunCalibrationSu
   f.version = version_string();
   f.seed = cfg.seed;
   f.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.t0).count();
-  f.validation = cfg.validation;
+  f.validation = r.validation_rows;  // measured (a configuration where the tool was not seen is left out)
   f.select = cfg.select;
   f.random_draws = cfg.random_draws;
   f.tracker_noise_m = cfg.simulation.tracker_noise_m;
+  f.measure_shown = shown_path(ctx.caldir / "measure", ctx.out) + "/";
   ctx.html.raw(pipelines::run_calibration_html(r, f));
 }
 

@@ -4,6 +4,7 @@
 #include "metrobot/devices/arm_truth.hpp"
 #include "metrobot/devices/registry.hpp"
 #include "metrobot/pipelines/calibration_sim_arm.hpp"
+#include "metrobot/robot/kinematics.hpp"
 
 namespace metrobot::pipelines {
 
@@ -34,10 +35,11 @@ Hardware make_campaign_hardware(const CampaignConfig& cfg, const CampaignPlan& p
                     calib::kRobotRepeatabilityRotation_rad, cfg.seed, config_path, "robot.true_urdf", true_urdf_text);
   dev::ArmTruth truth;
   truth.true_mount = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(arm->tool_pose(q)); };
+  truth.true_flange = [arm](const Eigen::VectorXd& q) { return Eigen::Isometry3d(forward_kinematics(*arm->chain, q)); };
   if (!dev::attach_arm_truth(*h.device, std::move(truth)))
     throw InputError(config_path, 0, "robot.true_urdf",
                      std::string("a simulation setting for the simulated sensors on the arm (device types "
-                                 "microphone, depth_camera); this device is ") +
+                                 "microphone, depth_camera, tracker); this device is ") +
                          dev::to_string(cfg.device_type));
   return h;
 }

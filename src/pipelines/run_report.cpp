@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "metrobot/core/config_json.hpp"
 #include "metrobot/report/html.hpp"
 
 namespace metrobot::pipelines {
@@ -49,6 +50,16 @@ std::string run_calibration_html(const RunCalibrationSummary& r, const RunCalibr
       "after calibration</b> (RMS {:.3f} → {:.4f} mm, max {:.3f} → {:.4f} mm, against the "
       "simulator's noise-free truth; tracker noise {:.2f} mm per axis).</p>\n",
       f.validation, vb.mean_mm, va.mean_mm, vb.rms_mm, va.rms_mm, vb.max_mm, va.max_mm, 1e3 * f.tracker_noise_m));
+  if (r.measure.is_object()) {
+    html.paragraph(fmt::format(
+        "Measured as a lab measures (`metrobot calibrate measure`): the simulated driver moved the arm through the "
+        "{} configurations (selected, then validation) on the durable campaign runner, the simulated tracker saw "
+        "the true arm; {} configurations measured ({} for the identification, {} for validation), {} marker "
+        "observations, {} occluded. Journal and files in {}.",
+        r.measure.value("configurations", 0), r.measure.value("rows", 0), r.calibration_rows, r.validation_rows,
+        r.measure.value("observations", 0), r.measure.value("missing", 0),
+        f.measure_shown.empty() ? std::string("calibration/measure/") : f.measure_shown));
+  }
   html.raw(r.identification_html);
   html.raw(
       "<p>Details: <a href=\"calibration/report.html\">calibration report</a>, "
@@ -282,6 +293,23 @@ std::string run_acoustics_html(const AcousticCampaignSummary& calibrated, const 
     html.raw(nr->html);
   }
   return html.body();
+}
+
+std::string run_calibration_campaign_yaml(unsigned long seed, const std::string& nominal_urdf,
+                                          const std::string& true_urdf, const std::string& tool_link,
+                                          const std::string& truth_json, const calib::SimulationOptions& o) {
+  return fmt::format(
+      "# metrobot run: the calibration's tracker campaign (calibrate measure); the software believes the nominal "
+      "URDF, the simulated true robot moves, the simulated tracker sees it\n"
+      "campaign: {{id: run-calibration, seed: {0}}}\n"
+      "robot: {{urdf: \"{1}\", true_urdf: \"{2}\", tool_link: {3}}}\n"
+      "trajectory: {{type: joints, file: configs.csv}}\n"
+      "driver: {{type: simulated, time_scale: 0.002, seed: {0}}}\n"
+      "device: {{type: tracker, truth: \"{4}\", noise_m: {5}, frames: 1, occlusion_probability: {6}, "
+      "outlier_probability: {7}, outlier_magnitude_m: {8}, seed: {0}}}\n",
+      seed, nominal_urdf, true_urdf, tool_link, truth_json, config::format_value(o.tracker_noise_m),
+      config::format_value(o.occlusion_probability), config::format_value(o.outlier_probability),
+      config::format_value(o.outlier_magnitude_m));
 }
 
 std::string run_acoustic_campaign_yaml(unsigned long seed, const std::string& believed_urdf,

@@ -244,3 +244,71 @@ TEST(MainJob, ReportSaysWhatTheScanWasConfiguredWith) {
   EXPECT_NE(html.find("sequential point-to-plane ICP"), std::string::npos);
   EXPECT_EQ(html.find("pose graph"), std::string::npos);
 }
+
+// Issue 13.2: the main job measures its calibration as a lab does, through
+// `calibrate measure` (the simulated driver moves the arm through the
+// selected and validation configurations on the durable runner; the
+// simulated tracker sees the true arm). The tracker's readings are the true
+// robot's markers within the stated noise (0.2 mm per axis) and the
+// occlusion rate, at the joint states the campaign reached (the selected
+// ones), and the identification from them reaches the noise floor.
+TEST(MainJob, CalibrationIsMeasuredThroughTheTrackerCampaign) {
+  const fs::path d = scratch("measured");
+  write_file_atomic((d / "run.yaml").string(),
+                    "seed: 5\ncalibration: {candidates: 120, select: 40, validation: 25, budgets: [15, 40], "
+                    "random_draws: 2, occlusion_probability: 0.05}\ncell: {enabled: false}\nscan: {enabled: false}\n"
+                    "characterize: {enabled: false}\n");
+  const fs::path out = d / "out";
+  const CliResult r = run("run " + (d / "run.yaml").string() + " --output " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto s = nlohmann::json::parse(read_text_file((out / "summary.json").string()));
+  const auto& m = s["calibration_measure"];
+  ASSERT_TRUE(m.is_object()) << s.dump(2);
+  EXPECT_EQ(m["configurations"], 65);
+  EXPECT_EQ(m["rows"], 65);  // none skipped: the planner goes around singularities
+  EXPECT_EQ(m["campaign"]["measured"].size(), 65u);
+  const double missing = m["missing"].get<double>() / (m["missing"].get<double>() + m["observations"].get<double>());
+  EXPECT_NEAR(missing, 0.05, 0.02);  // 65 x 7 observations
+  const fs::path cal = out / "calibration";
+  EXPECT_TRUE(fs::exists(cal / "measure" / "journal" / "journal.jsonl"));
+  // The rows are the selected configurations, reached as commanded.
+  const auto selected = testutil::lines_of(read_text_file((cal / "selected.csv").string()));
+  const auto measured = testutil::lines_of(read_text_file((cal / "calibration.csv").string()));
+  ASSERT_EQ(measured.size(), selected.size());
+  const auto cells = [](const std::string& line) {
+    std::vector<double> v;
+    std::istringstream in(line);
+    for (std::string c; std::getline(in, c, ',');) v.push_back(std::strtod(c.c_str(), nullptr));
+    return v;
+  };
+  for (size_t i = 1; i < selected.size(); ++i) {
+    if (selected[i].empty()) continue;
+    const auto a = cells(selected[i]), b = cells(measured[i]);
+    for (size_t k = 0; k < a.size(); ++k) EXPECT_NEAR(a[k], b[k], 1e-9) << "row " << i;
+  }
+  // The validation readings against the simulated truth (scoring only): the stated noise, no bias.
+  const auto val = testutil::lines_of(read_text_file((cal / "validation.csv").string()));
+  const auto truth = testutil::lines_of(read_text_file((cal / "validation_truth.csv").string()));
+  ASSERT_EQ(val.size(), truth.size());
+  double sq = 0, sum = 0;
+  int count = 0;
+  for (size_t i = 1; i < val.size(); ++i) {
+    if (val[i].empty()) continue;
+    const auto a = cells(val[i]), b = cells(truth[i]);
+    for (size_t k = 7; k < a.size(); ++k) {
+      if (!std::isfinite(a[k])) continue;
+      sq += (a[k] - b[k]) * (a[k] - b[k]);
+      sum += a[k] - b[k];
+      ++count;
+    }
+  }
+  ASSERT_GT(count, 400);
+  EXPECT_NEAR(std::sqrt(sq / count), 2e-4, 2e-5);
+  EXPECT_LT(std::abs(sum / count), 4e-5);  // 4 standard errors of the mean
+  EXPECT_LT(s["after_mean_mm"].get<double>(), 0.15);
+  EXPECT_GT(s["before_mean_mm"].get<double>(), 1.0);
+  // The report says how it was measured.
+  const std::string html = read_text_file((out / "report.html").string());
+  EXPECT_NE(html.find("calibrate measure"), std::string::npos);
+  EXPECT_NE(html.find("calibration/measure/"), std::string::npos);
+}

@@ -15,6 +15,7 @@
 #include "metrobot/core/yaml_node.hpp"
 #include "metrobot/devices/depth_camera_device.hpp"
 #include "metrobot/devices/registry.hpp"
+#include "test_util.hpp"
 
 using namespace metrobot;
 using nlohmann::json;
@@ -35,6 +36,15 @@ json minimal_section(dev::DeviceType t) {
       return {{"frequencies", "500,1000"}};
     case dev::DeviceType::NatNet:
       return {{"markers", std::string(METROBOT_DATA_DIR) + "/tools/markers7.yaml"}};
+    case dev::DeviceType::Tracker: {  // a truth file as calibrate simulate writes it
+      static const std::string truth = [] {
+        const std::string p = testutil::temp_dir("device-config") + "/truth.json";
+        testutil::spit(p, R"({"T_tracker_base": [[1,0,0,0],[0,1,0,0],[0,0,1,2],[0,0,0,1]],
+                              "markers": [[0.05,0,0],[0,0.05,0],[0,0,0.05]]})");
+        return p;
+      }();
+      return {{"truth", truth}};
+    }
     default:
       return json::object();
   }
@@ -102,7 +112,10 @@ TEST(DeviceConfig, EveryTypesEffectiveConfigurationReadsBackToItselfWithEveryKey
       {"natnet",
        {"command_port", "connect_timeout_s", "data_port", "frame_timeout_s", "frames", "local_address", "markers",
         "match_tolerance_m", "min_visible_fraction", "multicast", "multicast_group", "rigid_body", "server_address",
-        "settle_time_s", "type"}}};
+        "settle_time_s", "type"}},
+      {"tracker",
+       {"frames", "measure_time_s", "noise_m", "occlusion_probability", "outlier_magnitude_m", "outlier_probability",
+        "seed", "settle_time_s", "truth", "type"}}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     expect_device_round_trip(t, minimal_section(t), name);
@@ -223,7 +236,8 @@ TEST(DeviceConfig, EveryExampleDeviceAndDriverSectionRoundTrips) {
 TEST(DeviceConfig, AnUnknownKeyIsNamedByItsKeyPathWithTheTypesKeys) {
   const std::map<std::string, std::string> what = {
       {"simulated", "the simulated device"}, {"service", "the measurement service"}, {"microphone", "a microphone"},
-      {"depth_camera", "a depth camera"},    {"soundcard", "a sound card"},          {"natnet", "the NatNet tracker"}};
+      {"depth_camera", "a depth camera"},    {"soundcard", "a sound card"},          {"natnet", "the NatNet tracker"},
+      {"tracker", "the simulated tracker"}};
   for (const auto& name : dev::device_type_names()) {
     const dev::DeviceType t = dev::device_type_from_string(name);
     json section = minimal_section(t);

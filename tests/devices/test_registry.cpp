@@ -40,11 +40,12 @@ double centre_depth(const scan::DepthFrame& f) {
 TEST(DeviceRegistry, NamesRoundTripAndUnknownTypesListTheRegisteredOnes) {
   for (const auto& n : dev::device_type_names()) EXPECT_EQ(dev::to_string(dev::device_type_from_string(n)), n);
   for (const auto& n : dev::driver_type_names()) EXPECT_EQ(dev::to_string(dev::driver_type_from_string(n)), n);
-  EXPECT_EQ(dev::device_type_names(),
-            (std::vector<std::string>{"simulated", "service", "microphone", "depth_camera", "soundcard", "natnet"}));
+  EXPECT_EQ(dev::device_type_names(), (std::vector<std::string>{"simulated", "service", "microphone", "depth_camera",
+                                                                "soundcard", "natnet", "tracker"}));
   std::string m = error_of([] { dev::device_type_from_string("microphon"); });
   EXPECT_NE(m.find("[field device.type]"), std::string::npos) << m;
-  EXPECT_NE(m.find("registered: simulated, service, microphone, depth_camera, soundcard, natnet"), std::string::npos)
+  EXPECT_NE(m.find("registered: simulated, service, microphone, depth_camera, soundcard, natnet, tracker"),
+            std::string::npos)
       << m;
   EXPECT_NE(m.find("did you mean 'microphone'"), std::string::npos) << m;
   m = error_of([] { (void)dev::make_driver("ur10e-rtde", {}, testutil::panda()); });

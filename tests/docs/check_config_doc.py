@@ -28,6 +28,7 @@ READERS = [
     "src/devices/sound_card_device.cpp",      # device soundcard
     "src/devices/natnet_device.cpp",          # device natnet
     "src/devices/natnet_client.cpp",          # device natnet: the tracker's keys
+    "src/devices/tracker_device.cpp",         # device tracker (simulated)
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml

@@ -19,6 +19,10 @@ using JointPoseFn = std::function<Eigen::Isometry3d(const Eigen::VectorXd& q_rad
 struct ArmTruth {
   JointPoseFn true_mount;      ///< unset: the request's T_base_tool (the believed model is exact)
   JointPoseFn reported_mount;  ///< unset: the request's T_base_tool
+  /// The true robot's own forward kinematics (its base frame, not the
+  /// cell's): what a tracker whose pose is known relative to the true base
+  /// sees (tracker_device.hpp). Unset: the request's T_base_tool.
+  JointPoseFn true_flange;
 };
 
 /// Implemented by the simulated devices that need the arm's truth.

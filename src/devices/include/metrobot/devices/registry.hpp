@@ -24,7 +24,7 @@
 
 namespace metrobot::dev {
 
-enum class DeviceType { Simulated, Service, Microphone, DepthCamera, SoundCard, NatNet };
+enum class DeviceType { Simulated, Service, Microphone, DepthCamera, SoundCard, NatNet, Tracker };
 enum class DriverType { Simulated, Ur };
 
 const char* to_string(DeviceType t);

@@ -3,7 +3,8 @@
 // moved through the calibration configurations by the campaign runner (any
 // driver; the journal in DIR/journal makes a SIGKILL and the same command
 // again lose nothing) while the tracker device (`device: {type: natnet}`,
-// devices/natnet_device.hpp) averages its frames at each one; then the
+// devices/natnet_device.hpp, or the simulated `tracker`, tracker_device.hpp,
+// as `metrobot run` uses it) averages its frames at each one; then the
 // measurement CSV `calibrate identify` reads is assembled from the journal:
 // DIR/measurements.csv (q1..qN from the joint state the driver reported when
 // the arm stopped, markers in the tracker frame, NaN when not seen) and
@@ -32,7 +33,7 @@ struct CalibrateMeasureSummary {
 };
 
 /// InputError (exit 2) for a config that is not a tracker campaign (device
-/// type natnet), or the campaign's own refusals (campaign_jobs.hpp).
+/// type natnet or tracker), or the campaign's own refusals (campaign_jobs.hpp).
 CalibrateMeasureSummary calibrate_measure(const std::string& config_path, const std::string& output_dir,
                                           const std::atomic<bool>* stop_flag = nullptr);
 

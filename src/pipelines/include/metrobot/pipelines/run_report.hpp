@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "metrobot/calibration/selection.hpp"
+#include "metrobot/calibration/simulation.hpp"
 #include "metrobot/pipelines/acoustic_noise_study.hpp"
 #include "metrobot/pipelines/acoustic_summaries.hpp"
 #include "metrobot/pipelines/calibration_identify.hpp"
@@ -36,6 +37,9 @@ struct RunCalibrationSummary {
   IdentifySummary identification;
   std::string identification_html;         ///< calibration_html_section(identification)
   std::string calibrated_urdf, true_urdf;  ///< paths
+  /// The tracker campaign (`calibrate measure` with the simulated driver and tracker).
+  nlohmann::json measure;                         ///< CalibrateMeasureSummary::to_json()
+  int calibration_rows = 0, validation_rows = 0;  ///< configurations measured (a tool not seen is left out)
   // Marker errors on the validation configurations against the simulated truth (mm):
   double before_mean_mm() const { return identification.truth_before.overall.mean_mm; }
   double after_mean_mm() const { return identification.truth_after.overall.mean_mm; }
@@ -52,10 +56,20 @@ struct RunCalibrationFacts {
   int select = 0;        ///< configurations measured
   int random_draws = 0;  ///< random subsets per budget
   double tracker_noise_m = 0;
+  std::string measure_shown;  ///< the measurement campaign's folder, as the report shows it
 };
 /// The run paragraph, then section 1: accuracy, the identification's
 /// section, links, the budget figure and the indices table.
 std::string run_calibration_html(const RunCalibrationSummary& s, const RunCalibrationFacts& facts);
+
+/// The calibration's measurement campaign (`calibrate measure`): the arm
+/// moved by the simulated driver through configs.csv (beside the YAML), the
+/// software believing `nominal_urdf`, the simulated `true_urdf` moving, and
+/// the simulated tracker (device type tracker) seeing it with the tracker
+/// pose and true markers of `truth_json` and the noise of `simulation`.
+std::string run_calibration_campaign_yaml(unsigned long seed, const std::string& nominal_urdf,
+                                          const std::string& true_urdf, const std::string& tool_link,
+                                          const std::string& truth_json, const calib::SimulationOptions& simulation);
 
 // ---- 2. robot cell ----
 

@@ -1,0 +1,169 @@
+// The simulated optical tracker (device type `tracker`, tracker_device.hpp).
+#include "metrobot/devices/tracker_device.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "device_options.hpp"
+#include "metrobot/core/error.hpp"
+#include "metrobot/core/files.hpp"
+#include "metrobot/core/hash.hpp"
+
+namespace metrobot::dev {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+class SimulatedTrackerDevice final : public exec::MeasurementDevice, public UsesArmTruth {
+ public:
+  explicit SimulatedTrackerDevice(TrackerDeviceOptions o) : o_(std::move(o)) {}
+  std::string name() const override { return "simulated-tracker"; }
+  double settle_time_s() const override { return o_.settle_time_s * o_.time_scale; }
+  void set_arm_truth(ArmTruth truth) override { o_.arm = std::move(truth); }
+
+  exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
+    exec::MeasurementReply r;
+    r.status = exec::MeasureStatus::Failed;
+    std::this_thread::sleep_for(std::chrono::duration<double>(o_.measure_time_s * o_.time_scale));
+    // Draws depend on (seed, waypoint) only: a retried or resumed waypoint reads the same.
+    Rng rng(o_.seed * 1000003ULL + static_cast<unsigned long>(req.waypoint_id) * 7919ULL + 29ULL);
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    const Iso3 flange = o_.arm.true_flange && req.q.size() > 0 ? Iso3(o_.arm.true_flange(req.q)) : req.T_base_tool;
+    const Iso3 T = o_.T_tracker_base * flange;
+    std::string csv = "marker,x,y,z,spread_m,frames\n";
+    int seen = 0;
+    double max_spread = 0;
+    for (size_t i = 0; i < o_.markers.size(); ++i) {
+      const Vec3 truth = T * o_.markers[i];
+      std::vector<Vec3> frames;
+      for (int f = 0; f < o_.frames; ++f) frames.push_back(truth + random_normal3(rng, o_.noise_m));
+      Vec3 mean = Vec3::Zero();
+      for (const auto& x : frames) mean += x;
+      mean /= double(frames.size());
+      double s = 0;
+      for (const auto& x : frames) s += (x - mean).squaredNorm();
+      double spread = std::sqrt(s / double(frames.size()));
+      // Per marker and configuration, as calibration/simulation.hpp draws them.
+      if (o_.outlier_probability > 0 && U(rng) < o_.outlier_probability)
+        mean += o_.outlier_magnitude_m * random_normal3(rng, 1.0).normalized();
+      int n = o_.frames;
+      if (o_.occlusion_probability > 0 && U(rng) < o_.occlusion_probability) {
+        mean.setConstant(NAN);
+        spread = NAN;
+        n = 0;
+      } else {
+        ++seen;
+        max_spread = std::max(max_spread, spread);
+      }
+      csv += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.6g},{}\n", i + 1, mean.x(), mean.y(), mean.z(), spread, n);
+    }
+    if (seen < 3) {  // as the real tracker: nothing to identify from (retried, then failed)
+      r.message = fmt::format("the tool is not seen: {} of its {} markers", seen, o_.markers.size());
+      return r;
+    }
+    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
+    try {
+      write_file_atomic((fs::path(req.data_dir) / file).string(), csv);
+    } catch (const std::exception& e) {
+      r.message = e.what();
+      return r;
+    }
+    r.status = exec::MeasureStatus::Ok;
+    r.files.push_back({file, sha256_hex(csv)});
+    r.metadata = {{"frames", o_.frames}, {"markers_seen", seen}, {"max_spread_m", max_spread}};
+    return r;
+  }
+
+ private:
+  TrackerDeviceOptions o_;
+};
+
+/// truth.json's tracker pose and true markers (calibration/simulation.hpp's true_robot_json).
+void read_truth(TrackerDeviceOptions& o) {
+  json j;
+  try {
+    j = json::parse(read_text_file(o.truth_path));
+  } catch (const json::exception& e) {
+    throw InputError(o.truth_path, 0, "", std::string("not valid JSON: ") + e.what());
+  }
+  const auto bad = [&](const char* field, const std::string& why) { throw InputError(o.truth_path, 0, field, why); };
+  if (!j.is_object() || !j.contains("T_tracker_base") || !j["T_tracker_base"].is_array())
+    bad("T_tracker_base", "missing: the tracker frame from the robot base (4x4 rows)");
+  std::vector<std::vector<double>> rows;
+  for (const auto& row : j["T_tracker_base"]) {
+    if (!row.is_array() || row.size() != 4) bad("T_tracker_base", "expected 4 rows of 4 numbers");
+    std::vector<double> v;
+    for (const auto& x : row) {
+      if (!x.is_number() || !std::isfinite(x.get<double>())) bad("T_tracker_base", "expected finite numbers");
+      v.push_back(x.get<double>());
+    }
+    rows.push_back(v);
+  }
+  if (rows.size() != 4) bad("T_tracker_base", "expected 4 rows of 4 numbers");
+  o.T_tracker_base = from_rows(rows);
+  if (!j.contains("markers") || !j["markers"].is_array())
+    bad("markers", "missing: the true markers (tool-link frame, m)");
+  for (const auto& m : j["markers"]) {
+    if (!m.is_array() || m.size() != 3 || !m[0].is_number() || !m[1].is_number() || !m[2].is_number())
+      bad("markers", "expected [x, y, z] per marker (m)");
+    o.markers.emplace_back(m[0].get<double>(), m[1].get<double>(), m[2].get<double>());
+    if (!o.markers.back().allFinite()) bad("markers", "expected finite numbers");
+  }
+  if (o.markers.size() < 3) bad("markers", "at least three markers are needed to tell them apart");
+}
+
+}  // namespace
+
+template <class A>
+void TrackerDeviceOptions::serialize(A& a) {
+  std::string type = "tracker";  // the registry's selector: read by it, written back
+  a("type", type, "device or driver type (registry.hpp)");
+  a("truth", truth, "truth.json of calibrate simulate / metrobot run: tracker pose and true markers (required)");
+  a("noise_m", noise_m, "per axis and frame, m");
+  a("frames", frames, "frames averaged per configuration");
+  a("occlusion_probability", occlusion_probability, "per marker and configuration");
+  a("outlier_probability", outlier_probability, "per marker and configuration");
+  a("outlier_magnitude_m", outlier_magnitude_m, "outlier offset (random direction), m");
+  a("settle_time_s", settle_time_s, "simulated s (scaled by driver.time_scale), >= 0");
+  a("measure_time_s", measure_time_s, "simulated s (scaled by driver.time_scale), >= 0");
+  a("seed", seed, "seed of the noise draws (with the waypoint)");
+}
+
+TrackerDeviceOptions TrackerDeviceOptions::from_json(const json& j, const std::string& src) {
+  TrackerDeviceOptions o = detail::read_options<TrackerDeviceOptions>(j, "device", src, "the simulated tracker");
+  try {
+    detail::check_nonnegative(o.noise_m, "device.noise_m");
+    detail::check_probability(o.occlusion_probability, "device.occlusion_probability");
+    detail::check_probability(o.outlier_probability, "device.outlier_probability");
+    detail::check_nonnegative(o.outlier_magnitude_m, "device.outlier_magnitude_m");
+    detail::check_nonnegative(o.settle_time_s, "device.settle_time_s");
+    detail::check_nonnegative(o.measure_time_s, "device.measure_time_s");
+  } catch (const InputError& e) {
+    throw InputError(src, 0, e.field(), e.message(), e.value());
+  }
+  if (o.noise_m > 0.01) throw InputError(src, 0, "device.noise_m", "above 10 mm: units must be metres");
+  if (o.frames < 1 || o.frames > 1024) throw InputError(src, 0, "device.frames", "must be in [1, 1024]");
+  if (o.truth.empty())
+    throw InputError(src, 0, "device.truth",
+                     "the simulation truth (truth.json: tracker pose, true markers) is required");
+  fs::path p = o.truth;
+  if (p.is_relative() && !src.empty()) p = fs::path(src).parent_path() / p;
+  o.truth_path = p.lexically_normal().string();
+  if (!fs::is_regular_file(o.truth_path)) throw InputError(src, 0, "device.truth", "no such file", o.truth);
+  read_truth(o);
+  return o;
+}
+
+json TrackerDeviceOptions::to_json() const { return config::write_json_config(*this); }
+
+std::unique_ptr<exec::MeasurementDevice> make_tracker_device(const TrackerDeviceOptions& o) {
+  return std::make_unique<SimulatedTrackerDevice>(o);
+}
+
+}  // namespace metrobot::dev
