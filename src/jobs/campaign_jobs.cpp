@@ -67,8 +67,9 @@ std::vector<exec::InputFile> hash_inputs(const std::string& config_path, const p
                                    f.role == "campaign" || f.role == "cell" ? K::Yaml
                                    : f.role == "mesh"                       ? K::Binary
                                                                             : K::Text));
-  for (const auto& f : dev::device_input_files(cfg.device_type, cfg.device))
-    out.push_back(exec::hash_input(f.role, f.path, exec::InputKind::Binary));
+  for (const auto& f : dev::device_input_files(cfg.device_type, cfg.device))  // a layout or truth file: its copy kept
+    out.push_back(
+        exec::hash_input(f.role, f.path, f.role == "object" ? exec::InputKind::Binary : exec::InputKind::Text));
   return out;
 }
 
@@ -86,13 +87,34 @@ std::unique_ptr<exec::MeasurementDevice> make_checked_device(const pipelines::Ca
 
 std::string text_of(const exec::InputFile* f) { return f && f->text ? *f->text : std::string(); }
 
+/// A device's own text file that is gone (the tracker's marker layout, the
+/// simulated tracker's truth): its copy from campaign.json written to
+/// DIR/inputs/ and the device pointed at it (key = role), so the journal
+/// folder alone resumes the campaign, as it does for the campaign, cell and
+/// URDF texts.
+std::map<std::string, std::string> device_copies(const pipelines::CampaignRecord& rec, const std::string& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& f : rec.inputs) {
+    if ((f.role != "markers" && f.role != "truth") || !f.text) continue;
+    std::error_code ec;
+    if (fs::is_regular_file(f.path, ec)) continue;  // there (and unchanged: reopen_campaign checked it)
+    const std::string copy =
+        (fs::path(dir) / "inputs" / (f.role + "-" + fs::path(f.path).filename().string())).string();
+    ensure_directory((fs::path(dir) / "inputs").string(), "--journal");
+    write_file_atomic(copy, *f.text);
+    out[f.role] = copy;
+  }
+  return out;
+}
+
 /// Continues the recorded campaign from its stored configuration text, plan
 /// and URDF: nothing is planned again and no original file is needed.
 pipelines::CampaignRunSummary resume_recorded(exec::OpenedCampaign& opened, const std::string& dir,
                                               const std::atomic<bool>* stop) {
   const pipelines::CampaignRecord rec = read_record(dir);
   int device_line = 0;
-  const pipelines::CampaignConfig cfg = read_campaign_config_text(rec.config_text, rec.config_path, &device_line);
+  const pipelines::CampaignConfig cfg =
+      read_campaign_config_text(rec.config_text, rec.config_path, &device_line, device_copies(rec, dir));
   const exec::InputFile* robot = rec.input("robot");
   if (!robot || !robot->text)
     throw InputError(exec::campaign_record_path(dir), 0, "inputs",
@@ -111,10 +133,12 @@ pipelines::CampaignConfig read_campaign_config(const std::string& path, int* dev
   return read_campaign_config_text(read_text_file(path), path, device_line);
 }
 
-pipelines::CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path,
-                                                    int* device_line) {
+pipelines::CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path, int* device_line,
+                                                    const std::map<std::string, std::string>& device_files) {
   CampaignSections cs = read_campaign_sections(parse_yaml(text, path), path);
   pipelines::CampaignConfig& c = cs.config;
+  for (const auto& [key, file] : device_files)
+    if (c.device_section.contains(key)) c.device_section[key] = file;
   const config::YamlReader& r = cs.reader;
   const bool camera = c.device_section.value("type", json()) == "depth_camera";
   try {  // the checks name the field: its line, else its section's

@@ -262,3 +262,71 @@ TEST(CalibrateMeasureCli, ATrackerThatGoesSilentPausesTheCampaign) {
   EXPECT_FALSE(fs::exists(M + "/measurements.csv"));
   fs::remove_all(base);
 }
+
+// The simulated tracker (device type tracker, what `metrobot run` measures
+// with): a campaign paused by SIGINT resumes from its journal folder alone,
+// its truth file gone (campaign.json keeps its copy; a gone file is fine, an
+// edited one is refused), and every configuration is measured once, each
+// within the noise of the true robot's markers.
+TEST(CalibrateMeasureCli, SimulatedTrackerCampaignResumesWithItsTruthFileGone) {
+  const std::string base = testutil::temp_dir("calib-measure-tracker");
+  const std::string S = base + "/sim", M = base + "/measure";
+  auto r = testutil::run_cli({"-q", "calibrate", "simulate", "--robot", "panda", "--markers", kMarkers, "--configs",
+                              "16", "--noise-mm", "0.2", "--seed", "4", "--output", S});
+  ASSERT_EQ(r.status, 0) << r.err;
+  testutil::spit(base + "/configs.csv", configurations_of({S + "/calibration.csv"}));
+  testutil::spit(base + "/measure.yaml",
+                 "campaign: {id: tracker-measure, seed: 1}\n"
+                 "robot: {urdf: panda, tool_link: panda_link8, true_urdf: sim/true.urdf}\n"
+                 "trajectory: {type: joints, file: configs.csv}\n"
+                 "driver: {type: simulated, time_scale: 0.1}\n"
+                 "device: {type: tracker, truth: sim/truth.json, noise_m: 0.0002, seed: 3}\n");
+  const std::vector<std::string> args = {"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M};
+  const pid_t pid = testutil::spawn_cli(args, base + "/out", base + "/err");
+  for (int i = 0; i < 2000; ++i) {  // pause after the third measurement
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    int measured = 0;
+    for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl")))
+      measured += json::parse(l)["type"] == "measured";
+    if (measured >= 3) break;
+  }
+  ::kill(pid, SIGINT);
+  ASSERT_EQ(testutil::wait_status(pid), 3) << testutil::slurp(base + "/err");
+  fs::rename(S + "/truth.json", base + "/truth.json.moved");
+  r = testutil::run_cli({"-q", "campaign", "resume", "--journal", M + "/journal"});
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_TRUE(fs::exists(M + "/journal/inputs/truth-truth.json"));
+  // An edited truth file is refused, naming it.
+  testutil::spit(S + "/truth.json", "{}");
+  r = testutil::run_cli({"-q", "campaign", "resume", "--journal", M + "/journal"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("truth.json"), std::string::npos) << r.err;
+  fs::rename(base + "/truth.json.moved", S + "/truth.json");
+  // The finished campaign's measurement CSV: every configuration once, each at its truth.
+  r = testutil::run_cli(args);
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  std::map<int, int> measured;
+  for (const auto& l : testutil::lines_of(testutil::slurp(M + "/journal/journal.jsonl"))) {
+    const json e = json::parse(l);
+    if (e["type"] == "measured") ++measured[e["waypoint"].get<int>()];
+  }
+  for (const auto& [w, n] : measured) EXPECT_EQ(n, 1) << "waypoint " << w;
+  const auto rows = testutil::lines_of(testutil::slurp(M + "/measurements.csv"));
+  const auto truth = testutil::lines_of(testutil::slurp(S + "/calibration_truth.csv"));
+  EXPECT_GE(measured.size(), 14u);
+  EXPECT_EQ(rows.size(), measured.size() + 1);
+  size_t k = 1;
+  double sq = 0;
+  int n = 0;
+  for (const auto& [w, c] : measured) {
+    std::vector<double> a, b;
+    for (auto [line, v] : {std::pair{rows.at(k), &a}, std::pair{truth.at(size_t(w) + 1), &b}}) {
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) v->push_back(std::strtod(cell.c_str(), nullptr));
+    }
+    ++k;
+    for (size_t j = 7; j < a.size(); ++j) sq += (a[j] - b[j]) * (a[j] - b[j]), ++n;
+  }
+  EXPECT_NEAR(std::sqrt(sq / n), 2e-4, 4e-5);  // about 300 coordinates at 0.2 mm
+  fs::remove_all(base);
+}

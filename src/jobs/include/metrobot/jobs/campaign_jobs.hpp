@@ -4,6 +4,7 @@
 // The stages are pipelines' (campaign_config/plan/run.hpp); the jobs read the
 // user's YAML and DIR.
 #include <atomic>
+#include <map>
 #include <string>
 
 #include "metrobot/pipelines/campaign_run.hpp"
@@ -14,8 +15,11 @@ namespace metrobot::jobs {
 /// `device_line`: where `device:` is (0: absent).
 pipelines::CampaignConfig read_campaign_config(const std::string& path, int* device_line = nullptr);
 /// From the text (resume reads the copy kept in campaign.json).
+/// `device_files` replaces device keys naming files (key -> path): resume
+/// points a device at the copy of a file that is gone.
 pipelines::CampaignConfig read_campaign_config_text(const std::string& text, const std::string& path,
-                                                    int* device_line = nullptr);
+                                                    int* device_line = nullptr,
+                                                    const std::map<std::string, std::string>& device_files = {});
 
 /// `campaign run CONFIG --journal DIR`: a DIR with the same inputs resumes.
 pipelines::CampaignRunSummary campaign_run(const std::string& config_path, const std::string& journal_dir,
