@@ -102,15 +102,12 @@ int run(int argc, char** argv) {
   if (mpi::active()) {
     // Only the sweeps share their work; any other command would run once per rank on the same files.
     const std::string leaf = leaf_path(app);
-    const CLI::App* cmd = &app;
-    while (!cmd->get_subcommands().empty()) cmd = cmd->get_subcommands().front();
-    const bool model = leaf == "acoustic predict" && cmd->get_option("--model")->count() > 0;
-    if ((leaf != "acoustic radiate" && leaf != "acoustic predict") || model) {
+    if (leaf != "acoustic radiate" && leaf != "acoustic predict") {
       if (mpi::is_root())
         std::fprintf(stderr,
-                     "metrobot: error: `metrobot %s%s` does not share its work over MPI ranks; run it without "
-                     "mpirun (mpirun runs `acoustic radiate` and `acoustic predict --measurements`)\n",
-                     leaf.c_str(), model ? " --model" : "");
+                     "metrobot: error: `metrobot %s` does not share its work over MPI ranks; run it without "
+                     "mpirun (mpirun runs `acoustic radiate` and `acoustic predict`)\n",
+                     leaf.c_str());
       return exit_code::kBadInput;
     }
   }

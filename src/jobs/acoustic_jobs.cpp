@@ -190,6 +190,7 @@ pipelines::PredictSummary predict_from_model(const AcousticPredictJob& job) {
     throw InputError(e.file().empty() ? job.targets : e.file(), e.line(), e.field(), e.message(), e.value());
   }
   pipelines::PredictSummary s;
+  if (!mpi::is_root()) return s;  // under mpirun: the ranks shared the frequencies; rank 0 writes
   s.csv = job.output;
   s.measurements = job.model;
   s.targets = job.targets;

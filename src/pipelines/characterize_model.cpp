@@ -10,6 +10,7 @@
 #include "metrobot/acoustics/offset_mesh.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
+#include "metrobot/core/mpi.hpp"
 
 namespace metrobot::pipelines {
 
@@ -101,11 +102,15 @@ std::vector<PressureSample> predict_holography_model(const HolographyModelFile& 
   so.quadrature_tolerance = m.options.quadrature_tolerance;
   so.medium = m.options.medium;
   so.progress = false;
-  std::vector<PressureSample> rows(targets.size() * m.frequencies_hz.size());
-  for (size_t f = 0; f < m.frequencies_hz.size(); ++f) {
+  const size_t nf = m.frequencies_hz.size();
+  for (size_t f = 0; f < nf; ++f)
     if (m.densities[f].size() != P.unknowns())
       throw InputError(m.dir + "/model.json", 0, fmt::format("frequencies[{}].density_re", f),
                        fmt::format("{} values for the mesh's {} unknowns", m.densities[f].size(), P.unknowns()));
+  // Every frequency costs the same (the same targets and unknowns): shared out evenly.
+  std::vector<double> packed;  // per frequency: its index, then the targets' re, im
+  for (int k : mpi::share(std::vector<double>(nf, 1.0), mpi::size(), mpi::rank())) {
+    const size_t f = size_t(k);
     BemSolution s;
     const bool combined = m.options.layer == HolographyLayer::Combined;
     s.formulation = combined ? BemFormulation::Combined : BemFormulation::Single;
@@ -113,10 +118,20 @@ std::vector<PressureSample> predict_holography_model(const HolographyModelFile& 
     s.wavenumber = 2 * M_PI * s.frequency_hz / m.options.medium.sound_speed_m_s;
     s.eta = combined ? m.options.eta_factor * s.wavenumber : 0.0;  // holography_model's coupling
     s.density = m.densities[f];
-    const std::vector<cd> p = bem_predict(P, s, targets, so);
-    for (size_t i = 0; i < targets.size(); ++i)
-      rows[i * m.frequencies_hz.size() + f] = {targets[i], s.frequency_hz, p[i]};
+    packed.push_back(double(f));
+    for (const cd& p : bem_predict(P, s, targets, so)) packed.push_back(p.real()), packed.push_back(p.imag());
   }
+  const std::vector<std::vector<double>> all = mpi::gather(packed);
+  std::vector<PressureSample> rows;
+  if (!mpi::is_root()) return rows;
+  rows.resize(targets.size() * nf);
+  const size_t stride = 1 + 2 * targets.size();
+  for (const auto& part : all)
+    for (size_t at = 0; at + stride <= part.size(); at += stride) {
+      const size_t f = size_t(part[at]);
+      for (size_t i = 0; i < targets.size(); ++i)
+        rows[i * nf + f] = {targets[i], m.frequencies_hz[f], cd(part[at + 1 + 2 * i], part[at + 2 + 2 * i])};
+    }
   return rows;
 }
 

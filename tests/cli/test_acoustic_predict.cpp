@@ -1,9 +1,11 @@
 // `acoustic predict` and `acoustic evaluate`: jobs and the real binary.
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -466,4 +468,56 @@ TEST(AcousticCli, PredictOnTwoMpiRanksEqualsOneProcess) {
     EXPECT_EQ(strip(sa)["frequencies"].size(), 8u) << method;
     EXPECT_FALSE(strip(sa)["reliability_issues"].empty()) << method;
   }
+}
+
+// `acoustic predict --model DIR` (the model `characterize` saves) under
+// mpirun on two ranks: the frequencies shared out, the same CSV and sidecar
+// as one process, byte for byte. The model is written here: a P0 combined
+// layer density on a 0.3 m sphere at eight frequencies.
+TEST(AcousticCli, PredictFromAModelOnTwoMpiRanksEqualsOneProcess) {
+  const fs::path d = scratch_dir("mpi-model");
+  GeodesicSphereOptions go;
+  go.diameter_m = 0.3;
+  go.target_edge_m = 0.06;
+  const TriMesh sphere = geodesic_sphere(go);
+  write_file_atomic((d / "model" / "object.ply").string(), format_ply(sphere, ElementKind::P0));
+  nlohmann::json fr = nlohmann::json::array();
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> N(0.0, 1e-3);
+  for (int k = 1; k <= 8; ++k) {
+    nlohmann::json re = nlohmann::json::array(), im = nlohmann::json::array();
+    for (size_t t = 0; t < sphere.triangles.size(); ++t) re.push_back(N(rng)), im.push_back(N(rng));
+    fr.push_back({{"frequency_hz", 150.0 * k}, {"density_re", re}, {"density_im", im}});
+  }
+  const nlohmann::json model = {{"format", "metrobot-holography-model/1"},
+                                {"mesh", "object.ply"},
+                                {"elements", "P0"},
+                                {"geometry", "flat"},
+                                {"layer", "combined"},
+                                {"eta_factor", 1.0},
+                                {"quadrature_tolerance", 1e-6},
+                                {"sound_speed_m_s", 343.0},
+                                {"density_kg_m3", 1.2},
+                                {"frequencies", fr}};
+  write_file_atomic((d / "model" / "model.json").string(), model.dump(1));
+  const std::string targets = (d / "t.csv").string();
+  write_file_atomic(targets, format_targets_csv(ring(24, 0.6)));
+  const std::string args =
+      " --quiet acoustic predict --model " + (d / "model").string() + " --targets " + targets + " --output ";
+  const std::string one = (d / "one.csv").string(), two = (d / "two.csv").string(), log = (d / "mpi.log").string();
+  const int st1 = std::system((std::string(METROBOT_BINARY) + args + one + " > " + log + " 2>&1").c_str());
+  ASSERT_EQ(WEXITSTATUS(st1), 0) << read_text_file(log);
+  const int st = std::system(("mpirun --allow-run-as-root --oversubscribe -np 2 --mca btl self,vader --mca "
+                              "btl_vader_single_copy_mechanism none " +
+                              std::string(METROBOT_BINARY) + args + two + " > " + log + " 2>&1")
+                                 .c_str());
+  ASSERT_EQ(WEXITSTATUS(st), 0) << read_text_file(log);
+  const std::string a = read_text_file(one);
+  EXPECT_TRUE(a == read_text_file(two)) << "the CSVs differ";
+  EXPECT_EQ(std::count(a.begin(), a.end(), '\n'), 1 + 24 * 8);
+  nlohmann::json sa = nlohmann::json::parse(read_text_file(sidecar_path(one))),
+                 sb = nlohmann::json::parse(read_text_file(sidecar_path(two)));
+  sa.erase("csv"), sb.erase("csv");
+  EXPECT_EQ(sa, sb);
+  fs::remove_all(d);
 }

@@ -39,7 +39,9 @@ HolographyModelFile read_holography_model(const std::string& dir);
 
 /// Rows x,y,z,frequency,re,im, target-major (every frequency of a target,
 /// then the next). InputError naming targets[i] for a target inside the
-/// object.
+/// object. Under mpirun (core/mpi.hpp) the frequencies are shared out over
+/// the ranks and gathered at rank 0, which gets every row (the same values
+/// as one process); the other ranks get none.
 std::vector<acoustics::PressureSample> predict_holography_model(const HolographyModelFile& model,
                                                                 const std::vector<Vec3>& targets_m);
 
