@@ -16,6 +16,7 @@
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/pipelines/characterize_acoustics.hpp"
+#include "turntable_measure.hpp"
 
 using namespace metrobot;
 using namespace metrobot::acoustics;
@@ -194,54 +195,6 @@ TEST(CharacterizeAcoustics, RefusesBadOptionsAndData) {
   EXPECT_THROW(characterize_acoustics(open, o, no_velocity), InputError);
 }
 
-namespace {
-
-/// The chain's data on the box, as the turntable set-ups give them: three
-/// set-ups by azimuth about the vertical axis through the centre (the one
-/// facing +x at the reference angle, two turned ones whose points share
-/// their turn's error, a N(0, sigma_turn) draw per seed), the lowest points
-/// of one lower edge (near the table, the chain's usual hole) measured by none, 1 % pressure and 0.2 mm position noise.
-AcousticMeasure turntable_like_measure(const std::vector<Source>& sources, const CharacterizeAcousticsOptions& o,
-                                       const Vec3& hole_center, double hole_radius_m, int& unmeasured) {
-  return [=, &unmeasured](const std::vector<MeasurementPoint>& pts, const std::vector<double>& freqs) {
-    Rng rng(o.seed * 31 + 7);
-    std::normal_distribution<double> N(0.0, 1.0);
-    const double turn[2] = {o.sigma_turn_rad * N(rng), o.sigma_turn_rad * N(rng)};
-    std::vector<ProbeData> out(freqs.size());
-    std::vector<Vec3> truly;
-    std::vector<int> group;
-    unmeasured = 0;
-    for (const auto& p : pts) {
-      const Vec3 d = p.position_m - o.turn_axis_point_m;
-      const double az = std::atan2(d.y(), d.x());
-      const int g = std::abs(az) < M_PI / 3 ? -1 : (az > 0 ? 0 : 1);
-      group.push_back(g);
-      const Vec3 x = p.position_m + o.sigma_position_m * Vec3(N(rng), N(rng), N(rng));
-      const double e = g < 0 ? 0.0 : turn[g];
-      truly.push_back(o.turn_axis_point_m + Eigen::AngleAxisd(-e, o.turn_axis) * (x - o.turn_axis_point_m));
-    }
-    for (size_t k = 0; k < freqs.size(); ++k) {
-      out[k].frequency_hz = freqs[k];
-      out[k].turn_group = group;
-      for (size_t i = 0; i < pts.size(); ++i) {
-        const bool hole = (pts[i].position_m - hole_center).norm() < hole_radius_m;
-        unmeasured += hole && k == 0;
-        out[k].pressure_pa.push_back(hole ? cd(NAN, NAN)
-                                          : pressure(sources, truly[i], freqs[k], o.medium) *
-                                                (1.0 + o.sigma_measure / std::sqrt(2.0) * cd(N(rng), N(rng))));
-        if (o.probe == ProbeKind::Pu)  // along the probe axis, the inward normal
-          out[k].velocity_m_s.push_back(
-              hole ? cd(NAN, NAN)
-                   : pts[i].inward_normal.cast<cd>().dot(particle_velocity(sources, truly[i], freqs[k], o.medium)) *
-                         (1.0 + o.sigma_velocity / std::sqrt(2.0) * cd(N(rng), N(rng))));
-      }
-    }
-    return out;
-  };
-}
-
-}  // namespace
-
 // The band on the chain's kind of data, over 20 seeds (each its own scan
 // error of the believed mesh, 0.1 mm per axis, its own turn errors and
 // noise): how often the true errors fall below the stated median and 90 %
@@ -282,8 +235,8 @@ TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
     o.seed = 100 + seed;
     const TriMesh believed = testutil::perturbed(object, 0.0001, 700 + seed);
     const auto r = characterize_acoustics(
-        believed, o, turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured),
-        &truth);
+        believed, o,
+        testutil::turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured), &truth);
     const auto& f = r.frequencies.front();
     const auto& e = f.holography_error;
     far90 += e.far <= f.far_band.pressure_rel_p90;
@@ -337,7 +290,7 @@ TEST(CharacterizeAcoustics, PuProbeWithAHoleKirchhoffLeftOutAndFilled) {
   int unmeasured = 0;
   const auto r = characterize_acoustics(
       testutil::perturbed(object, 0.0001, 9), o,
-      turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured), &truth);
+      testutil::turntable_like_measure(truth.sources, o, kCenter + Vec3(0.1, 0.0, -0.12), 0.07, unmeasured), &truth);
   EXPECT_EQ(r.unmeasured.size(), size_t(unmeasured));
   EXPECT_NE(r.kirchhoff_note.find("holography"), std::string::npos) << r.kirchhoff_note;
   for (const auto& f : r.frequencies) {
