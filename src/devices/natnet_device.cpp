@@ -10,8 +10,8 @@
 #include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
-#include "metrobot/core/hash.hpp"
 #include "metrobot/core/yaml_util.hpp"
+#include "tracker_file.hpp"
 
 namespace metrobot::dev {
 
@@ -105,45 +105,13 @@ class NatNetDevice final : public exec::MeasurementDevice {
     }
     Accumulated acc{std::vector<std::vector<Vec3>>(o_.layout.size())};
     for (const auto& f : frames) accumulate(f, acc);
-    std::string csv = "marker,x,y,z,spread_m,frames\n";
-    int seen = 0;
-    double max_spread = 0;
-    for (size_t i = 0; i < o_.layout.size(); ++i) {
-      const auto& p = acc.seen[i];
-      const bool enough = double(p.size()) >= o_.min_visible_fraction * double(frames.size()) && !p.empty();
-      Vec3 mean = Vec3::Constant(NAN);
-      double spread = NAN;
-      if (enough) {
-        mean = Vec3::Zero();
-        for (const auto& x : p) mean += x;
-        mean /= double(p.size());
-        double s = 0;
-        for (const auto& x : p) s += (x - mean).squaredNorm();
-        spread = std::sqrt(s / double(p.size()));
-        max_spread = std::max(max_spread, spread);
-        ++seen;
-      }
-      csv += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.6g},{}\n", i + 1, mean.x(), mean.y(), mean.z(), spread, p.size());
-    }
-    if (seen < 3) {  // nothing to identify from: retried, then failed (never a "measured" row of NaN)
-      r.message = fmt::format("the tool is not seen: {} of its {} markers in at least {:g} % of {} frames", seen,
-                              o_.layout.size(), 100 * o_.min_visible_fraction, frames.size());
-      return r;
-    }
-    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
-    try {
-      write_file_atomic((fs::path(req.data_dir) / file).string(), csv);
-    } catch (const std::exception& e) {
-      r.message = e.what();
-      return r;
-    }
-    r.status = exec::MeasureStatus::Ok;
-    r.files.push_back({file, sha256_hex(csv)});
-    r.metadata = {{"frames", frames.size()},
-                  {"markers_seen", seen},
-                  {"max_spread_m", max_spread},
-                  {"first_frame", frames.front().frame_number}};
-    return r;
+    std::vector<detail::TrackedMarker> markers;
+    for (const auto& p : acc.seen)
+      markers.push_back(
+          detail::tracked_marker(p, !p.empty() && double(p.size()) >= o_.min_visible_fraction * double(frames.size())));
+    return detail::tracker_reply(
+        req, markers, {{"frames", frames.size()}, {"first_frame", frames.front().frame_number}},
+        fmt::format(" in at least {:g} % of {} frames", 100 * o_.min_visible_fraction, frames.size()));
   }
 
  private:

@@ -11,7 +11,7 @@
 #include "device_options.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
-#include "metrobot/core/hash.hpp"
+#include "tracker_file.hpp"
 
 namespace metrobot::dev {
 
@@ -28,56 +28,25 @@ class SimulatedTrackerDevice final : public exec::MeasurementDevice, public Uses
   void set_arm_truth(ArmTruth truth) override { o_.arm = std::move(truth); }
 
   exec::MeasurementReply measure(const exec::MeasurementRequest& req) override {
-    exec::MeasurementReply r;
-    r.status = exec::MeasureStatus::Failed;
     std::this_thread::sleep_for(std::chrono::duration<double>(o_.measure_time_s * o_.time_scale));
     // Draws depend on (seed, waypoint) only: a retried or resumed waypoint reads the same.
     Rng rng(o_.seed * 1000003ULL + static_cast<unsigned long>(req.waypoint_id) * 7919ULL + 29ULL);
     std::uniform_real_distribution<double> U(0.0, 1.0);
     const Iso3 flange = o_.arm.true_flange && req.q.size() > 0 ? Iso3(o_.arm.true_flange(req.q)) : req.T_base_tool;
     const Iso3 T = o_.T_tracker_base * flange;
-    std::string csv = "marker,x,y,z,spread_m,frames\n";
-    int seen = 0;
-    double max_spread = 0;
-    for (size_t i = 0; i < o_.markers.size(); ++i) {
-      const Vec3 truth = T * o_.markers[i];
+    std::vector<detail::TrackedMarker> markers;
+    for (const Vec3& m : o_.markers) {
+      const Vec3 truth = T * m;
       std::vector<Vec3> frames;
       for (int f = 0; f < o_.frames; ++f) frames.push_back(truth + random_normal3(rng, o_.noise_m));
-      Vec3 mean = Vec3::Zero();
-      for (const auto& x : frames) mean += x;
-      mean /= double(frames.size());
-      double s = 0;
-      for (const auto& x : frames) s += (x - mean).squaredNorm();
-      double spread = std::sqrt(s / double(frames.size()));
+      detail::TrackedMarker t = detail::tracked_marker(frames, true);
       // Per marker and configuration, as calibration/simulation.hpp draws them.
       if (o_.outlier_probability > 0 && U(rng) < o_.outlier_probability)
-        mean += o_.outlier_magnitude_m * random_normal3(rng, 1.0).normalized();
-      int n = o_.frames;
-      if (o_.occlusion_probability > 0 && U(rng) < o_.occlusion_probability) {
-        mean.setConstant(NAN);
-        spread = NAN;
-        n = 0;
-      } else {
-        ++seen;
-        max_spread = std::max(max_spread, spread);
-      }
-      csv += fmt::format("{},{:.9g},{:.9g},{:.9g},{:.6g},{}\n", i + 1, mean.x(), mean.y(), mean.z(), spread, n);
+        t.mean += o_.outlier_magnitude_m * random_normal3(rng, 1.0).normalized();
+      if (o_.occlusion_probability > 0 && U(rng) < o_.occlusion_probability) t = detail::tracked_marker({}, false);
+      markers.push_back(t);
     }
-    if (seen < 3) {  // as the real tracker: nothing to identify from (retried, then failed)
-      r.message = fmt::format("the tool is not seen: {} of its {} markers", seen, o_.markers.size());
-      return r;
-    }
-    const std::string file = fmt::format("wp_{:05d}.csv", req.waypoint_id);
-    try {
-      write_file_atomic((fs::path(req.data_dir) / file).string(), csv);
-    } catch (const std::exception& e) {
-      r.message = e.what();
-      return r;
-    }
-    r.status = exec::MeasureStatus::Ok;
-    r.files.push_back({file, sha256_hex(csv)});
-    r.metadata = {{"frames", o_.frames}, {"markers_seen", seen}, {"max_spread_m", max_spread}};
-    return r;
+    return detail::tracker_reply(req, markers, {{"frames", o_.frames}}, "");
   }
 
  private:
