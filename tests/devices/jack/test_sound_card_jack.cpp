@@ -259,12 +259,22 @@ TEST(SoundCardJack, NoReferenceAndAServerThatGoesAwayAreFailedMeasurements) {
   req.data_dir = dir;
   req.waypoint_id = 0;
   // No loop: the reference hears the dummy back-end's silence. Refused before the arm would move...
+  // (A dropout on a loaded machine is a refusal of its own, and a right one;
+  // this test is about another, so a sweep with dropouts is tried again.)
   std::string why;
-  EXPECT_FALSE(device->check_ready(&why));
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    why.clear();
+    EXPECT_FALSE(device->check_ready(&why));
+    if (why.find("(dropouts)") == std::string::npos) break;
+  }
   EXPECT_NE(why.find("a test sweep before the first move"), std::string::npos) << why;
   EXPECT_NE(why.find("no loop-back on the reference channel"), std::string::npos) << why;
   // ... and a failed measurement when it happens during the campaign.
-  exec::MeasurementReply r = device->measure(req);
+  exec::MeasurementReply r;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    r = device->measure(req);
+    if (r.message.find("(dropouts)") == std::string::npos) break;
+  }
   EXPECT_EQ(r.status, exec::MeasureStatus::Failed);
   EXPECT_NE(r.message.find("no loop-back on the reference channel"), std::string::npos) << r.message;
   EXPECT_TRUE(fs::is_empty(dir));
