@@ -12,7 +12,9 @@
 // is the shipped object, too slow for the test suite (about 40 s per seed
 // and frequency on 2 cores).
 //
-//   build/bench/characterize_band [--seeds 20] [--frequencies 2000] [--mesh SCANNED.ply]
+//   build/bench/characterize_band [--seeds 20] [--frequencies 2000] [--mesh SCANNED.ply] [--edge 0.012]
+//                                 [--perturb 0.0001] [--lambda L] [--noise 1]
+// (--noise 0 --lambda L: noise-free data at a fixed lambda, the regularisation's bias alone)
 //                                 [--hole X,Y,Z,R]   (points within R of X,Y,Z unmeasured; default none)
 #include <cmath>
 #include <cstdio>
@@ -61,6 +63,10 @@ int main(int argc, char** argv) {
   std::vector<double> freqs = {2000};
   std::string mesh_path;
   std::vector<double> hole;
+  double edge = 0.012;      // the chain's decimation target (m): the believed mesh's resolution
+  double perturb = 0.0001;  // m per axis and vertex: the believed mesh's scan error
+  double lambda = 0;        // > 0: a fixed Tikhonov lambda (relative) instead of GCV
+  double noise = 1;         // scales the simulated and stated noise (0: noise-free data, the bias alone)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : "";
@@ -72,8 +78,18 @@ int main(int argc, char** argv) {
       mesh_path = v, ++i;
     else if (a == "--hole")
       hole = numbers(v), ++i;
+    else if (a == "--edge")
+      edge = std::atof(v), ++i;
+    else if (a == "--perturb")
+      perturb = std::atof(v), ++i;
+    else if (a == "--lambda")
+      lambda = std::atof(v), ++i;
+    else if (a == "--noise")
+      noise = std::atof(v), ++i;
     else {
-      std::fprintf(stderr, "usage: characterize_band [--seeds N] [--frequencies F,..] [--mesh PLY] [--hole X,Y,Z,R]\n");
+      std::fprintf(stderr,
+                   "usage: characterize_band [--seeds N] [--frequencies F,..] [--mesh PLY] [--edge M] [--perturb M] "
+                   "[--hole X,Y,Z,R]\n");
       return 2;
     }
   }
@@ -92,23 +108,26 @@ int main(int argc, char** argv) {
   }
   const AcousticTruth truth{sources};
   DecimateOptions d;
-  d.target_edge_m = 0.012;
+  d.target_edge_m = edge;
   const TriMesh decimated = decimate_closed_surface(truth_mesh, d).mesh;
   const TriMesh scanned = mesh_path.empty() ? TriMesh{} : read_mesh(mesh_path);
   CharacterizeAcousticsOptions o;
   o.frequencies_hz = freqs;
   o.compare = false;
-  o.sigma_turn_rad = 0.05 * M_PI / 180;
+  o.sigma_turn_rad = noise * 0.05 * M_PI / 180;
+  o.sigma_measure *= noise;
+  o.sigma_position_m *= noise;
+  if (lambda > 0) o.regularisation = {RegularisationKind::Fixed, lambda};
   o.turn_axis_point_m = pose.translation();
   o.turn_axis = Vec3::UnitZ();
   std::printf("cabinet, %zu triangles believed (%s), %d seeds, sigma 1 %% / 0.2 mm / 0.05 deg, %s\n",
               (mesh_path.empty() ? decimated : scanned).triangles.size(),
-              mesh_path.empty() ? "decimated truth + 0.1 mm per seed" : mesh_path.c_str(), seeds,
+              mesh_path.empty() ? "decimated truth, perturbed per seed" : mesh_path.c_str(), seeds,
               hole.empty() ? "no hole" : "with a hole");
   std::vector<Count> far(freqs.size()), near(freqs.size()), velocity(freqs.size());
   for (int seed = 0; seed < seeds; ++seed) {
     o.seed = 100 + seed;
-    const TriMesh believed = mesh_path.empty() ? testutil::perturbed(decimated, 0.0001, 700 + seed) : scanned;
+    const TriMesh believed = mesh_path.empty() ? testutil::perturbed(decimated, perturb, 700 + seed) : scanned;
     int unmeasured = 0;
     const Vec3 hc = hole.empty() ? Vec3(1e9, 1e9, 1e9) : Vec3(hole[0], hole[1], hole[2]);
     const auto r = characterize_acoustics(
