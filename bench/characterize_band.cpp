@@ -1,6 +1,6 @@
 // Is the characterisation's uncertainty band honest on the shipped cabinet
 // (issue 12)? Over S seeds, each its own scan error of the believed mesh
-// (0.1 mm per axis on the decimated true cabinet, or a given scanned mesh),
+// (0.02 mm per axis on the decimated true cabinet, or a given scanned mesh),
 // its own noise (1 % pressure, 0.2 mm position) and its own turn errors
 // (0.05 degrees per turned set-up), the chain's acoustics stage
 // (characterize_acoustics) reconstructs; the true errors against the
@@ -13,7 +13,7 @@
 // and frequency on 2 cores).
 //
 //   build/bench/characterize_band [--seeds 20] [--frequencies 2000] [--mesh SCANNED.ply] [--edge 0.012]
-//                                 [--perturb 0.0001] [--lambda L] [--noise 1]
+//                                 [--perturb 0.00002] [--lambda L] [--noise 1]
 // (--noise 0 --lambda L: noise-free data at a fixed lambda, the regularisation's bias alone)
 //                                 [--hole X,Y,Z,R]   (points within R of X,Y,Z unmeasured; default none)
 #include <cmath>
@@ -58,15 +58,27 @@ struct Count {
 
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "characterize_band: %s\n", e.what());
+    return 2;
+  }
+}
+
+int run(int argc, char** argv) {
   int seeds = 20;
   std::vector<double> freqs = {2000};
   std::string mesh_path;
   std::vector<double> hole;
-  double edge = 0.012;      // the chain's decimation target (m): the believed mesh's resolution
-  double perturb = 0.0001;  // m per axis and vertex: the believed mesh's scan error
-  double lambda = 0;        // > 0: a fixed Tikhonov lambda (relative) instead of GCV
-  double noise = 1;         // scales the simulated and stated noise (0: noise-free data, the bias alone)
+  double edge = 0.012;    // the chain's decimation target (m): the believed mesh's resolution
+  double perturb = 2e-5;  // m per axis and vertex: the believed mesh's scan error (0.1 mm folds the cabinet's
+                          // thin parts into themselves)
+  double lambda = 0;      // > 0: a fixed Tikhonov lambda (relative) instead of GCV
+  double noise = 1;       // scales the simulated and stated noise (0: noise-free data, the bias alone)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : "";
