@@ -142,6 +142,54 @@ TEST(CalibrateMeasureCli, TheFakeTrackerPathIsAsAccurateAsTheSimulatedTrackers) 
   fs::remove_all(base);
 }
 
+// `rigid_body: 0`: no asset in Motive, the tool's markers come as an
+// unlabelled point cloud in a different order every frame (the fake's
+// --unlabelled). Each frame's markers are matched to the layout by their
+// distances; the identified model is as good as with the rigid body.
+TEST(CalibrateMeasureCli, UnlabelledMarkersAreMatchedByTheLayoutsDistances) {
+  const std::string base = testutil::temp_dir("calib-measure-unlabelled");
+  const std::string S = base + "/sim", M = base + "/measure", I = base + "/id";
+  auto r = testutil::run_cli({"-q", "calibrate", "simulate", "--robot", "panda", "--markers", kMarkers, "--configs",
+                              "40", "--validation-configs", "15", "--noise-mm", "0.2", "--seed", "8", "--output", S});
+  ASSERT_EQ(r.status, 0) << r.err;
+  testutil::FakeNatNet fake(
+      scene_of(S + "/truth.json"),
+      {"--rate", "240", "--noise", "0.0002", "--drop-fraction", "0.05", "--seed", "9", "--unlabelled", "--arm-journal",
+       M + "/journal/journal.jsonl", "--arm-urdf", S + "/true.urdf", "--arm-tool-link", "panda_link8"});
+  testutil::spit(base + "/configs.csv", configurations_of({S + "/calibration.csv", S + "/validation.csv"}));
+  std::string yaml = campaign_yaml(fake.command_port(), 0.01);
+  // The layout is the drawing, 1 mm per axis from the true markers (calibrate simulate's marker_sigma_m):
+  // with 3 mm some pairs of a noisy frame fall outside and their markers go unmatched (14.8 % missed here).
+  yaml.replace(yaml.find("rigid_body: 1"), 13, "rigid_body: 0\n  match_tolerance_m: 0.006");
+  testutil::spit(base + "/measure.yaml", yaml);
+  r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
+  std::vector<int> cal, val, val_truth;
+  int row = 0;
+  for (const auto& c : mj["configurations_measured"]) {
+    const int w = c["waypoint"].get<int>();
+    (w < 40 ? cal : val).push_back(row++);
+    if (w >= 40) val_truth.push_back(w - 40);
+  }
+  EXPECT_GE(cal.size(), 36u);
+  EXPECT_GE(val.size(), 13u);
+  const double missing = mj["missing"].get<double>() / (mj["missing"].get<double>() + mj["observations"].get<double>());
+  EXPECT_NEAR(missing, 0.05, 0.03);
+  testutil::spit(base + "/mcal.csv", rows_of(M + "/measurements.csv", cal));
+  testutil::spit(base + "/mval.csv", rows_of(M + "/measurements.csv", val));
+  testutil::spit(base + "/mval_truth.csv", rows_of(S + "/validation_truth.csv", val_truth));
+  r = testutil::run_cli({"-q", "calibrate", "identify", "--robot", "panda", "--tool-link", "panda_link8", "--markers",
+                         kMarkers, "--measurements", base + "/mcal.csv", "--validation", base + "/mval.csv",
+                         "--validation-truth", base + "/mval_truth.csv", "--noise-mm", "0.1", "--output", I});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const double after = truth_after_mean_mm(I);
+  std::printf("unlabelled markers: validation mean against the truth %.4f mm, %.1f %% occluded\n", after,
+              100 * missing);
+  EXPECT_LT(after, 0.1);
+  fs::remove_all(base);
+}
+
 TEST(CalibrateMeasureCli, SigkillMidCampaignThenTheSameCommandMeasuresEveryConfigurationOnce) {
   const std::string base = testutil::temp_dir("calib-measure-kill");
   const std::string S = base + "/sim", M = base + "/measure";

@@ -41,6 +41,8 @@
 // 0x02 | 0x10. Where a body is comes from a PoseSource, the scene's fixed
 // poses here (another source can drive them later).
 //
+// --unlabelled streams the bodies' visible markers as unlabelled markers, in
+// a shuffled order, and no rigid body (Motive with no asset defined).
 // Faults: --no-reply (never answers), --no-frames (answers, never streams),
 // --close-after N (stops streaming after N frames), --garbage-after N (after
 // N frames, random datagrams and NAT_FRAMEOFDATA headers over random bytes).
@@ -91,6 +93,7 @@ struct Args {
   long garbage_after = -1, close_after = -1;
   int send_to_port = 0;
   bool no_frames = false, no_reply = false;
+  bool unlabelled = false;  // --unlabelled: the bodies' markers streamed as unlabelled ones, no rigid body
   // Arm mode: the scene's body 1 is the tool, its pose the robot base in the
   // tracker's frame, moved by the arm the campaign journal says is where.
   std::string arm_journal, arm_urdf, arm_tool_link;
@@ -286,6 +289,13 @@ class Observer {
     for (size_t b = 0; b < scene_.bodies.size(); ++b) f.bodies.push_back(observe_body(b, frame_index, t_s));
     for (const auto& m : scene_.loose)
       if (!dropped()) f.loose.push_back({m.id, m.position + noise()});
+    if (args_.unlabelled) {  // no asset in Motive: a point cloud, in no particular order
+      for (size_t b = 0; b < f.bodies.size(); ++b)
+        for (size_t k = 0; k < f.bodies[b].markers.size(); ++k)
+          if (!f.bodies[b].occluded[k]) f.loose.push_back({int(1000 + 100 * b + k), f.bodies[b].markers[k]});
+      f.bodies.clear();
+      std::shuffle(f.loose.begin(), f.loose.end(), rng_);
+    }
     return f;
   }
 
@@ -765,6 +775,8 @@ Args parse_args(int argc, char** argv) {
       a.send_to_port = std::atoi(next().c_str());
     else if (k == "--no-frames")
       a.no_frames = true;
+    else if (k == "--unlabelled")
+      a.unlabelled = true;
     else if (k == "--no-reply")
       a.no_reply = true;
     else if (k == "--arm-journal")
