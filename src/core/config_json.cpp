@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "metrobot/core/rotation.hpp"
 #include "metrobot/core/suggest.hpp"
 
 namespace metrobot::config {
@@ -90,6 +91,23 @@ void JsonReader::check_unknown(const Frame& f) const {
     throw InputError(source_, 0, f.prefix + "." + k,
                      "unknown key for " + what_ + " (" + list + ")" + did_you_mean(k, keys));
   }
+}
+
+Iso3 transform_from_json(const nlohmann::json& j, const std::string& path, const std::string& field) {
+  std::vector<std::vector<double>> rows;
+  try {
+    rows = j.get<std::vector<std::vector<double>>>();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(path, 0, field, "expected a 4x4 matrix of numbers");
+  }
+  if (rows.size() != 4 || rows[0].size() != 4 || rows[1].size() != 4 || rows[2].size() != 4 || rows[3].size() != 4)
+    throw InputError(path, 0, field, "expected a 4x4 matrix");
+  for (const auto& r : rows)
+    for (double x : r)
+      if (!std::isfinite(x)) throw InputError(path, 0, field, "expected a 4x4 matrix of finite numbers");
+  const Iso3 T = from_rows(rows);
+  if (!is_rotation(T.linear())) throw InputError(path, 0, field, "the rotation block is not a rotation");
+  return T;
 }
 
 }  // namespace metrobot::config

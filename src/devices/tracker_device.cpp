@@ -64,18 +64,7 @@ void read_truth(TrackerDeviceOptions& o) {
   const auto bad = [&](const char* field, const std::string& why) { throw InputError(o.truth_path, 0, field, why); };
   if (!j.is_object() || !j.contains("T_tracker_base") || !j["T_tracker_base"].is_array())
     bad("T_tracker_base", "missing: the tracker frame from the robot base (4x4 rows)");
-  std::vector<std::vector<double>> rows;
-  for (const auto& row : j["T_tracker_base"]) {
-    if (!row.is_array() || row.size() != 4) bad("T_tracker_base", "expected 4 rows of 4 numbers");
-    std::vector<double> v;
-    for (const auto& x : row) {
-      if (!x.is_number() || !std::isfinite(x.get<double>())) bad("T_tracker_base", "expected finite numbers");
-      v.push_back(x.get<double>());
-    }
-    rows.push_back(v);
-  }
-  if (rows.size() != 4) bad("T_tracker_base", "expected 4 rows of 4 numbers");
-  o.T_tracker_base = from_rows(rows);
+  o.T_tracker_base = config::transform_from_json(j["T_tracker_base"], o.truth_path, "T_tracker_base");
   if (!j.contains("markers") || !j["markers"].is_array())
     bad("markers", "missing: the true markers (tool-link frame, m)");
   for (const auto& m : j["markers"]) {

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "metrobot/core/config_json.hpp"
 #include "metrobot/core/csv.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
@@ -28,16 +29,7 @@ HandEyeInput read_hand_eye_json(const std::string& path) {
   if (!j.is_object() || !j.contains("T_flange_camera"))
     throw InputError(path, 0, "T_flange_camera", "missing (expected a 4x4 row-major matrix)");
   HandEyeInput h;
-  try {
-    const auto rows = j["T_flange_camera"].get<std::vector<std::vector<double>>>();
-    if (rows.size() != 4 || rows[0].size() != 4 || rows[1].size() != 4 || rows[2].size() != 4 || rows[3].size() != 4)
-      throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix");
-    h.T_flange_camera = from_rows(rows);
-  } catch (const json::exception&) {
-    throw InputError(path, 0, "T_flange_camera", "expected a 4x4 matrix of numbers");
-  }
-  const Mat3 R = h.T_flange_camera.linear();
-  if (!is_rotation(R)) throw InputError(path, 0, "T_flange_camera", "the rotation block is not a rotation");
+  h.T_flange_camera = config::transform_from_json(j["T_flange_camera"], path, "T_flange_camera");
   for (const char* key : {"T_flange_camera_std", "std_T_flange_camera", "std_X"}) {
     if (!j.contains(key) || !j[key].is_object()) continue;
     try {

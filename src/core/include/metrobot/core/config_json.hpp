@@ -211,4 +211,10 @@ void pose6(A& a, const char* key, const std::string& field, Iso3& T, const char*
   T = make_transform(Vec3(v[0], v[1], v[2]), Vec3(v[3], v[4], v[5]));
 }
 
+/// A rigid transform stored as a 4x4 row-major matrix of numbers (geometry's
+/// to_rows), e.g. a results file's T_flange_camera: InputError naming `path`
+/// and `field` when it is not 4 x 4 numbers or its rotation block is not a
+/// rotation.
+Iso3 transform_from_json(const nlohmann::json& rows, const std::string& path, const std::string& field);
+
 }  // namespace metrobot::config
