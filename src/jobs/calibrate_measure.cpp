@@ -95,6 +95,7 @@ void assemble(const std::string& journal, CalibrateMeasureSummary& s, json& per_
   std::vector<calib::Observation> ordered;
   for (auto& [w, o] : obs) {  // measure.json's list is the CSV's rows, in order
     per_configuration.push_back({{"waypoint", w}, {"markers_seen", o.observed_count()}});
+    s.row_waypoints.push_back(w);
     ordered.push_back(std::move(o));
   }
   s.rows = static_cast<int>(ordered.size());

@@ -66,13 +66,11 @@ void split_tracker_measurements(const CalibrateMeasureSummary& ms, const RobotIn
                                 pipelines::RunCalibrationSummary& r) {
   const int M = static_cast<int>(in.markers.size()), n = in.chain.dof();
   const fs::path dir = ms.output;
-  const auto rows = calib::read_measurements((dir / "measurements.csv").string(), in.chain, M);
-  const json mj = json::parse(read_text_file((dir / "measure.json").string()));
-  const json& listed = mj.at("configurations_measured");
-  MB_DEMAND(listed.size() == rows.size(), "measure.json lists every row of measurements.csv");
+  const auto rows = calib::read_measurements((dir / "measurements.csv").string(), in.chain, M);  // as identify reads it
+  MB_DEMAND(ms.row_waypoints.size() == rows.size(), "calibrate measure names the waypoint of every row");
   std::vector<calib::Observation> cal, val, val_truth;
   for (size_t i = 0; i < rows.size(); ++i) {
-    if (listed[i].at("waypoint").get<int>() < n_selected) {
+    if (ms.row_waypoints[i] < n_selected) {
       cal.push_back(rows[i]);
     } else {
       val.push_back(rows[i]);

@@ -13,6 +13,7 @@
 // `{type: joints, file: CONFIGS.csv}`, e.g. `calibrate select`'s output.
 #include <atomic>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -25,6 +26,7 @@ struct CalibrateMeasureSummary {
   int configurations = 0, rows = 0, markers = 0;
   int observations = 0, missing = 0;  ///< marker observations written / NaN
   double max_spread_m = 0, median_spread_m = 0;
+  std::vector<int> row_waypoints;  ///< measurements.csv's rows: the waypoint (configs.csv row) each measures
   std::string config, output;
   bool written = false;  ///< measurements.csv written (the campaign finished and measured something)
   int exit_status() const { return campaign.exit_status; }
