@@ -77,6 +77,34 @@ std::string rows_of(const std::string& csv_path, const std::vector<int>& keep) {
   return out;
 }
 
+/// What calibrate measure wrote in M, split for identify: its rows of
+/// waypoints below `n_cal` (calibrate simulate's calibration configurations)
+/// to base/mcal.csv, the others (its validation ones) to base/mval.csv, and
+/// their noise-free truth from S/validation_truth.csv to base/mval_truth.csv.
+struct MeasuredSplit {
+  size_t calibration = 0, validation = 0;
+};
+MeasuredSplit split_measured(const std::string& base, const std::string& M, const std::string& S, int n_cal) {
+  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
+  std::vector<int> cal, val, val_truth;
+  int row = 0;
+  for (const auto& c : mj["configurations_measured"]) {
+    const int w = c["waypoint"].get<int>();
+    (w < n_cal ? cal : val).push_back(row++);
+    if (w >= n_cal) val_truth.push_back(w - n_cal);
+  }
+  testutil::spit(base + "/mcal.csv", rows_of(M + "/measurements.csv", cal));
+  testutil::spit(base + "/mval.csv", rows_of(M + "/measurements.csv", val));
+  testutil::spit(base + "/mval_truth.csv", rows_of(S + "/validation_truth.csv", val_truth));
+  return {cal.size(), val.size()};
+}
+
+/// The share of marker observations calibrate measure wrote as not seen.
+double missing_share(const std::string& M) {
+  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
+  return mj["missing"].get<double>() / (mj["missing"].get<double>() + mj["observations"].get<double>());
+}
+
 double truth_after_mean_mm(const std::string& identify_dir) {
   return json::parse(testutil::slurp(identify_dir + "/calibration.json"))["validation"]["truth_after"]["mean_mm"]
       .get<double>();
@@ -109,24 +137,15 @@ TEST(CalibrateMeasureCli, TheFakeTrackerPathIsAsAccurateAsTheSimulatedTrackers) 
   testutil::spit(base + "/measure.yaml", campaign_yaml(fake.command_port(), 0.01));
   r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
   ASSERT_EQ(r.status, 0) << r.err << r.out;
-  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
-  // Calibration rows are waypoints 0..59, validation 60..89 (a singular path is skipped by the planner).
-  std::vector<int> cal, val, val_truth;
-  int row = 0;
-  for (const auto& c : mj["configurations_measured"]) {
-    const int w = c["waypoint"].get<int>();
-    (w < 60 ? cal : val).push_back(row++);
-    if (w >= 60) val_truth.push_back(w - 60);
-  }
-  EXPECT_GE(cal.size(), 55u);
-  EXPECT_GE(val.size(), 27u);
-  const double missing = mj["missing"].get<double>() / (mj["missing"].get<double>() + mj["observations"].get<double>());
-  EXPECT_NEAR(missing, 0.05, 0.03);                                  // 5 % occluded, about 600 observations
-  EXPECT_NEAR(mj["median_spread_m"].get<double>(), 0.0003, 0.0001);  // 4 frames of 0.2 mm per axis: 0.3 mm rms
-  testutil::spit(base + "/mcal.csv", rows_of(M + "/measurements.csv", cal));
-  testutil::spit(base + "/mval.csv", rows_of(M + "/measurements.csv", val));
-  testutil::spit(base + "/mval_truth.csv", rows_of(S + "/validation_truth.csv", val_truth));
-  id = identify;  // the frames' average: 0.2 mm / sqrt(4) per axis
+  // Calibration rows are waypoints 0..59, validation 60..89.
+  const MeasuredSplit split = split_measured(base, M, S, 60);
+  EXPECT_GE(split.calibration, 55u);
+  EXPECT_GE(split.validation, 27u);
+  const double missing = missing_share(M);
+  EXPECT_NEAR(missing, 0.05, 0.03);  // 5 % occluded, about 600 observations
+  EXPECT_NEAR(json::parse(testutil::slurp(M + "/measure.json"))["median_spread_m"].get<double>(), 0.0003,
+              0.0001);  // 4 frames of 0.2 mm per axis: 0.3 mm rms
+  id = identify;        // the frames' average: 0.2 mm / sqrt(4) per axis
   id.insert(id.end(), {"--measurements", base + "/mcal.csv", "--validation", base + "/mval.csv", "--validation-truth",
                        base + "/mval_truth.csv", "--noise-mm", "0.1", "--output", I2});
   r = testutil::run_cli(id);
@@ -164,21 +183,11 @@ TEST(CalibrateMeasureCli, UnlabelledMarkersAreMatchedByTheLayoutsDistances) {
   testutil::spit(base + "/measure.yaml", yaml);
   r = testutil::run_cli({"-q", "calibrate", "measure", base + "/measure.yaml", "--output", M});
   ASSERT_EQ(r.status, 0) << r.err << r.out;
-  const json mj = json::parse(testutil::slurp(M + "/measure.json"));
-  std::vector<int> cal, val, val_truth;
-  int row = 0;
-  for (const auto& c : mj["configurations_measured"]) {
-    const int w = c["waypoint"].get<int>();
-    (w < 40 ? cal : val).push_back(row++);
-    if (w >= 40) val_truth.push_back(w - 40);
-  }
-  EXPECT_GE(cal.size(), 36u);
-  EXPECT_GE(val.size(), 13u);
-  const double missing = mj["missing"].get<double>() / (mj["missing"].get<double>() + mj["observations"].get<double>());
+  const MeasuredSplit split = split_measured(base, M, S, 40);
+  EXPECT_GE(split.calibration, 36u);
+  EXPECT_GE(split.validation, 13u);
+  const double missing = missing_share(M);
   EXPECT_NEAR(missing, 0.05, 0.03);
-  testutil::spit(base + "/mcal.csv", rows_of(M + "/measurements.csv", cal));
-  testutil::spit(base + "/mval.csv", rows_of(M + "/measurements.csv", val));
-  testutil::spit(base + "/mval_truth.csv", rows_of(S + "/validation_truth.csv", val_truth));
   r = testutil::run_cli({"-q", "calibrate", "identify", "--robot", "panda", "--tool-link", "panda_link8", "--markers",
                          kMarkers, "--measurements", base + "/mcal.csv", "--validation", base + "/mval.csv",
                          "--validation-truth", base + "/mval_truth.csv", "--noise-mm", "0.1", "--output", I});
