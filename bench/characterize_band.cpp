@@ -153,10 +153,10 @@ int run(int argc, char** argv) {
       velocity[k].add(e.velocity, f.far_band.velocity_rel_median, f.far_band.velocity_rel_p90);
       std::printf(
           "seed %2d %4.0f Hz (%d unmeasured): far %.2e (band %.2e / %.2e)  near %.2e (%.2e / %.2e)  velocity %.3f "
-          "(%.3f / %.3f)  alpha %.1f\n",
+          "(%.3f / %.3f)  alpha %.1f  stencil %.3f\n",
           seed, f.frequency_hz, unmeasured, e.far, f.far_band.pressure_rel_median, f.far_band.pressure_rel_p90, e.near,
           f.near_band.pressure_rel_median, f.near_band.pressure_rel_p90, e.velocity, f.far_band.velocity_rel_median,
-          f.far_band.velocity_rel_p90, f.far_band.prior_alpha);
+          f.far_band.velocity_rel_p90, f.far_band.prior_alpha, f.far_band.velocity_stencil_rel);
       std::fflush(stdout);
     }
   }

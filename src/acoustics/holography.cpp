@@ -374,9 +374,34 @@ DataNoise data_noise(const HolographyResult& r, const MeasurementNoise& noise, c
 /// taken as independent); (tau, alpha) maximise their likelihood (alpha on a grid in
 /// [0, 4], log tau on a grid, then golden-section refinement). The null
 /// space of T gets no variance unless alpha = 0.
+///
+/// The data cannot tell the exponent of the modes the regularisation damps
+/// (filter factor below 1/2, s < s_break = sqrt(mu)): the marginal
+/// likelihood changes by about one over a tail exponent from 0 to 4 on the
+/// scanned cabinet. Yet that tail is the near field's and the velocity's
+/// error: a smooth object's density (a sphere's) follows the head's
+/// exponent, an object with edges and corners (the box, the cabinet) has a
+/// rougher one. The draws therefore integrate over it: draw d of `draws`
+/// has the tail exponent alpha u_d below s_break (continuous at it), u_d =
+/// frac(1/2 + d / phi) spread evenly over [0, 1) by every prefix of the
+/// draws (the hole's calibration uses the first 100): from the head's
+/// smoothness down to white.
 struct Prior {
   double tau = 0, alpha = 0;
-  double variance(double s, double s1) const { return tau * tau * (alpha > 0 ? std::pow(s / s1, 2 * alpha) : 1.0); }
+  double s_break = 0;     ///< below it the tail exponent applies
+  double alpha_tail = 0;  ///< the tail's exponent (set per draw; alpha: no break)
+  double head(double s, double s1) const { return tau * tau * (alpha > 0 ? std::pow(s / s1, 2 * alpha) : 1.0); }
+  double variance(double s, double s1) const {
+    if (!(s < s_break) || alpha_tail == alpha) return head(s, s1);
+    return head(s_break, s1) * std::pow(s / s_break, 2 * alpha_tail);
+  }
+  /// The prior of draw d: its tail exponent, spread over [0, alpha].
+  Prior of_draw(long d) const {
+    Prior p = *this;
+    const double u = 0.5 + double(d) * 0.6180339887498949;
+    p.alpha_tail = alpha * (u - std::floor(u));
+    return p;
+  }
 };
 
 Prior prior_of(const TikhonovSvd& svd, const Eigen::VectorXcd& b, const Eigen::VectorXd& s2) {
@@ -411,6 +436,7 @@ Prior prior_of(const TikhonovSvd& svd, const Eigen::VectorXcd& b, const Eigen::V
       a = x1;
   }
   best.tau = std::exp(0.5 * (a + c));
+  best.alpha_tail = best.alpha;
   return best;
 }
 
@@ -419,6 +445,26 @@ Eigen::MatrixXcd complex_normal(long rows, long cols, Rng& rng) {
   Eigen::MatrixXcd Z(rows, cols);
   for (long j = 0; j < cols; ++j)
     for (long i = 0; i < rows; ++i) Z(i, j) = cd(N(rng), N(rng));
+  return Z;
+}
+
+/// Complex normal draws (rows x draws) scaled per draw and row by the prior's
+/// standard deviation over the singular value of that row's mode (`sv`,
+/// relative to `sv1`; `divide`: over the singular value, for modes drawn
+/// through F^H; modes below 1e-7 sv1 get none).
+Eigen::MatrixXcd prior_modes(const Prior& prior, const Eigen::VectorXd& sv, double sv1, bool divide, long draws,
+                             Rng& rng) {
+  Eigen::MatrixXcd Z = complex_normal(sv.size(), draws, rng);
+  for (long d = 0; d < draws; ++d) {
+    const Prior p = prior.of_draw(d);
+    for (long i = 0; i < sv.size(); ++i) {
+      const double si = sv(i);
+      if (divide)
+        Z(i, d) *= si > 1e-7 * sv1 ? std::sqrt(p.variance(si, sv1)) / si : 0.0;
+      else
+        Z(i, d) *= std::sqrt(p.variance(si, sv1));
+    }
+  }
   return Z;
 }
 
@@ -516,20 +562,6 @@ double velocity_stencil_error(const HolographyModel& m, const HolographyResult& 
   return std::sqrt(std::max(0.0, diff) / norm) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
 }
 
-/// The draws' velocity errors pass through W, whose stencil is itself
-/// inexact, and more so on the draws' rough densities than on the smooth
-/// estimate: at the check rows, Richardson's extrapolated stencil W - (W_c -
-/// W) / (1.5^p - 1) against W on the draws gives the factor by which W
-/// understates them (1 without check rows or draws).
-double draws_stencil_factor(const HolographyModel& m, const Eigen::MatrixXcd& E) {
-  const long c = long(m.velocity_check_rows.size());
-  if (c == 0 || E.cols() == 0 || m.velocity_check.cols() != E.rows()) return 1.0;
-  const Eigen::MatrixXcd WE = m.velocity_rows * E;
-  const Eigen::MatrixXcd XE = WE - (m.velocity_check * E - WE) / (std::pow(kCheckSpacing, kStencilOrder) - 1.0);
-  const double den = WE.squaredNorm();
-  return den > 0 ? std::clamp(std::sqrt(XE.squaredNorm() / den), 0.5, 3.0) : 1.0;
-}
-
 }  // namespace
 
 std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyResult& r,
@@ -550,10 +582,8 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
   }
   const Eigen::VectorXcd b = Eigen::Map<const Eigen::VectorXcd>(r.measured_pa.data(), M);
   // White noise of the stated mean variance in every mode (the turns' share is small).
-  const Prior prior =
-      prior_of(svd, b, Eigen::VectorXd::Constant(k, dn.sd.squaredNorm() / double(std::max<long>(1, M))));
-  Eigen::VectorXd prior_sd(k);
-  for (long i = 0; i < k; ++i) prior_sd(i) = std::sqrt(prior.variance(svd.s(i), s1));
+  Prior prior = prior_of(svd, b, Eigen::VectorXd::Constant(k, dn.sd.squaredNorm() / double(std::max<long>(1, M))));
+  prior.s_break = std::sqrt(mu);
   // Error draws in the scaled coordinates: the regularisation's error
   // (R T - I) y for y from the prior (the damped modes and the null space of
   // T, which the data cannot see), plus the propagated data noise R delta_b.
@@ -568,7 +598,7 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
     if (prior.alpha == 0) {
       Y = prior.tau * complex_normal(N, draws, rng);
     } else if (noise.unmeasured_m.empty()) {
-      Y = svd.V * (prior_sd.cast<cd>().asDiagonal() * complex_normal(k, draws, rng));
+      Y = svd.V * prior_modes(prior, svd.s, s1, false, draws, rng);
     } else {
       // The whole surface's scaled transfer F = [A; A_u] and its modes from
       // the Gram matrix F F^H = W diag(s^2) W^H (F has far fewer rows than
@@ -580,14 +610,11 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
           transfer(m.problem, noise.unmeasured_m, m.wavenumber, o.quadrature_tolerance, m.eta, o.threads) *
           svd.scale.cwiseInverse().asDiagonal();
       const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXcd> es(F * F.adjoint());
-      const Eigen::VectorXd ev = es.eigenvalues().cwiseMax(0.0);
-      const double sf1 = std::sqrt(ev.maxCoeff());
-      Eigen::VectorXd w(ev.size());
-      for (long i = 0; i < ev.size(); ++i) {
-        const double si = std::sqrt(ev(i));
-        w(i) = si > 1e-7 * sf1 ? std::sqrt(prior.variance(si, sf1)) / si : 0.0;
-      }
-      Y = F.adjoint() * (es.eigenvectors() * (w.cast<cd>().asDiagonal() * complex_normal(ev.size(), draws, rng)));
+      const Eigen::VectorXd sf = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+      const double sf1 = sf.maxCoeff();
+      Prior whole = prior;
+      whole.s_break = prior.s_break * sf1 / s1;  // the same filter factor on the whole surface's scale
+      Y = F.adjoint() * (es.eigenvectors() * prior_modes(whole, sf, sf1, true, draws, rng));
     }
     if (!noise.unmeasured_m.empty()) {
       const long dc = std::min<long>(draws, 100);
@@ -618,9 +645,6 @@ std::vector<HolographyUncertainty> holography_uncertainty_sets(const HolographyR
         Eigen::Map<const Eigen::VectorXcd>(r.normal_velocity.data(), long(r.normal_velocity.size()));
     std::vector<double> rel;
     band_of(velocity_times(m, E), v, rel, base.velocity_std_m_s);
-    base.velocity_draws_factor = draws_stencil_factor(m, E);
-    for (double& x : rel) x *= base.velocity_draws_factor;
-    for (double& x : base.velocity_std_m_s) x *= base.velocity_draws_factor;
     base.velocity_stencil_rel = velocity_stencil_error(m, r, E_noise);
     const double stencil_rms = base.velocity_stencil_rel * v.norm() / std::sqrt(double(std::max<long>(1, v.size())));
     for (double& x : rel) x = std::hypot(x, base.velocity_stencil_rel);

@@ -424,7 +424,6 @@ ojson frequency_json(const CharacterizeAcousticsResult& r, const CharacterizeAco
                  {"velocity_median", f.far_band.velocity_rel_median},
                  {"velocity_p90", f.far_band.velocity_rel_p90},
                  {"velocity_stencil", f.far_band.velocity_stencil_rel},
-                 {"velocity_draws_factor", f.far_band.velocity_draws_factor},
                  {"noise_scale", f.far_band.noise_scale},
                  {"prior_alpha", f.far_band.prior_alpha},
                  {"prior_calibration", f.far_band.prior_calibration}};
@@ -468,7 +467,7 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
     j["band_note"] =
         "far and near: the posterior band (stated noise, turntable angles, the hole); velocity: the same with the "
         "velocity stencil's own error (velocity_stencil) in quadrature: on the 25 cm box at 2 kHz it covers the "
-        "errors, its median 1.16 times theirs";
+        "errors, its median 1.26 times theirs";
   j["stated_noise"] = {{"sigma_measure", o.sigma_measure},
                        {"sigma_velocity", o.sigma_velocity},
                        {"sigma_position_m", o.sigma_position_m},

@@ -154,12 +154,12 @@ TEST(Holography, UncertaintyBandHoldsAsOftenAsItSays) {
   EXPECT_GE(p_in90, 15);
   EXPECT_GE(p_in50, 5);
   EXPECT_LE(p_in50, 15);
-  // The velocity: 18 of 20 below the band's 90 % and 14 below its median
-  // (the draws' velocity errors scaled by W's stencil error on them, x1.1-1.3,
-  // and the stencil's error estimate, 7e-3 here, beside the noise's 5e-2,
-  // joining the draws in quadrature; with the estimate alone 17 and 9,
-  // with neither 16 and 7). The far field: 17 of 20 below p90, 11 below the
-  // median.
+  // The velocity: 19 of 20 below the band's 90 % and 15 below its median
+  // (the draws' tail exponent integrated down to white, holography.hpp, and
+  // the stencil's error estimate, 7e-3 here, beside the noise's 5e-2,
+  // joining the draws in quadrature; with the head's exponent in the tail
+  // 17 and 9, on the smooth sphere's side; with neither 16 and 7). The far
+  // field: 17 of 20 below p90, 11 below the median.
   EXPECT_GE(v_in90, 15);
   EXPECT_GE(v_in50, 5);
   EXPECT_LE(v_in50, 15);

@@ -22,16 +22,16 @@ using namespace metrobot::acoustics;
 // field (2.5 cm off the object) and the normal surface velocity. One
 // frequency (1 kHz) to keep the test's time to about two minutes. The far
 // field's true error falls below the stated 90 % quantile in 14 to 20 of
-// the 20 (Binomial(20, 0.9): P(X <= 13) = 2.4 %; 17 observed with the
-// posterior band, 16 with the former plug-in one). The near field's band is
-// about right (14 of 20 observed, errors 6e-3 against p90 5.9-6.7e-3). The
-// velocity's is optimistic (2 of 20: errors 0.09 against p90 0.07-0.09):
-// this test runs the single layer (HolographyOptions' default), whose
-// velocity reads the piecewise density itself through the jump sigma / 2,
-// so its error is the P0 density's own, which the stencil's check does not
-// see (0.003 estimated). The chain runs the combined layer, whose velocity
-// band holds (test_characterize_acoustics). Asserted as it is, so that a
-// change shows.
+// the 20 (Binomial(20, 0.9): P(X <= 13) = 2.4 %; 17 observed). The near
+// field's band is about right (15 of 20 observed, errors 6e-3 against p90
+// 6.1-6.9e-3). This test runs the single layer (HolographyOptions'
+// default), whose velocity reads the piecewise density itself through the
+// jump sigma / 2: its error (0.09) is the P0 density's own at the box's
+// edges, in the modes the solve damps, which the stencil's check does not
+// see (0.003 estimated). With the head's smoothness carried into those
+// modes the band was optimistic (2 of 20 below p90, p90 0.07-0.09); with
+// the tail's exponent integrated down to white (holography.hpp) 20 of 20
+// below p90 (0.15-0.18) and 10 below the median (0.08-0.10).
 TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
   const Medium med;
   const TriMesh object = testutil::rounded_box(Vec3::Zero());
@@ -53,7 +53,7 @@ TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
   for (size_t i = 0; i < P.collocation_m.size(); ++i)
     want_v.push_back(P.collocation_normal[i].cast<cd>().dot(particle_velocity(src, P.collocation_m[i], f, med)));
   const MeasurementNoise noise{0.01, 0.0002};
-  int far90 = 0, near90 = 0, v90 = 0;
+  int far90 = 0, near90 = 0, v90 = 0, v50 = 0;
   const int seeds = 20;
   for (int seed = 0; seed < seeds; ++seed) {
     Rng rng(500 + seed);
@@ -71,6 +71,7 @@ TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
     far90 += ef <= bands[0].pressure_rel_p90;
     near90 += en <= bands[1].pressure_rel_p90;
     v90 += ev <= bands[0].velocity_rel_p90;
+    v50 += ev <= bands[0].velocity_rel_median;
     if (seed < 4)
       std::printf(
           "box seed %d: far %.2e (p90 %.2e) near %.2e (p90 %.2e) velocity %.3f (p90 %.3f, median %.3f, stencil "
@@ -78,8 +79,12 @@ TEST(PuBoxHolography, UncertaintyBandHoldsOnABox) {
           seed, ef, bands[0].pressure_rel_p90, en, bands[1].pressure_rel_p90, ev, bands[0].velocity_rel_p90,
           bands[0].velocity_rel_median, bands[0].velocity_stencil_rel);
   }
-  std::printf("box, within p90 over %d seeds: far %d, near %d, velocity %d\n", seeds, far90, near90, v90);
+  std::printf("box, within p90 over %d seeds: far %d, near %d, velocity %d (%d within the median)\n", seeds, far90,
+              near90, v90, v50);
   EXPECT_GE(far90, 14);
   EXPECT_GE(near90, 9);
-  EXPECT_LE(v90, 5);
+  // Binomial(20, 0.9): P(X <= 14) = 1.1 %; Binomial(20, 0.5): P(X <= 4 or X >= 16) = 1.2 %.
+  EXPECT_GE(v90, 15);
+  EXPECT_GE(v50, 5);
+  EXPECT_LE(v50, 15);
 }

@@ -214,11 +214,12 @@ TEST(CharacterizeAcoustics, RefusesBadOptionsAndData) {
 // joins the draws in quadrature. Before it: 3 / 0 of 20 below p90 /
 // median (errors 0.13 against a 0.07 median). With it: 20 / 20, the band's
 // median 1.16 times the errors' (0.129-0.144 against 0.146-0.169); with
-// the draws' velocity errors scaled by W's stencil error on them
-// (holography.hpp, x1.24-1.28 on the scanned cabinet, where the band was
-// 10-25 % short without it) 1.27: on the safe side, and with errors this alike across seeds the median count
-// swings from 0 to 20 on a few per cent, so the velocity is asserted by
-// its p90's coverage and the ratio of the medians.
+// the draws' tail exponent integrated down to white (holography.hpp; the
+// scanned cabinet's near-field band was 10 % short without it) 1.26, and
+// far 20 / 6, near 20 / 13: on the safe side, and with errors this alike
+// across seeds the median count swings from 0 to 20 on a few per cent, so
+// the velocity is asserted by its p90's coverage and the ratio of the
+// medians.
 TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
   const TriMesh object = testutil::rounded_box(kCenter);
   const AcousticTruth truth{testutil::rounded_box_sources(kCenter)};
@@ -272,7 +273,8 @@ TEST(CharacterizeAcoustics, BandHoldsAsOftenAsItSaysOverTwentySeeds) {
   EXPECT_LE(near50, 15);
   EXPECT_GE(v90, 15);  // 20 observed; 3 without the stencil's term
   EXPECT_GT(v_ratio, 0.8);
-  EXPECT_LT(v_ratio, 1.3);  // 1.27 observed (1.16 without the draws' factor, 0.52 without the stencil's term)
+  EXPECT_LT(v_ratio,
+            1.3);  // 1.26 observed (1.16 with the head's exponent in the tail, 0.52 without the stencil's term)
 }
 
 // The PU probe with the chain's hole: the Kirchhoff-Helmholtz integral with

@@ -148,33 +148,32 @@ struct MeasurementNoise {
 /// the i-th right singular vector of T (a smoothness prior; alpha = 0 is
 /// white, and only then does the null space of T get variance), (tau, alpha)
 /// the data's empirical-Bayes estimate (the marginal likelihood of the data's
-/// SVD coefficients). With unmeasured points (a hole) the prior is drawn in
-/// the modes of the whole surface's transfer (measured and unmeasured
-/// points), and its variance is scaled by a leave-patch-out calibration:
-/// patches of measured points of the hole's size are left out in turn and
-/// predicted from the rest, and the factor (>= 1, `prior_calibration`)
-/// makes the predicted mean square error there match the observed one. The
-/// data noise is the stated one (diag(relative^2 |p_i|^2 + position^2
-/// |grad p_i|^2) from the fitted field, plus each stated turn's shared
-/// rotation). The error of the estimate at its chosen lambda is then
+/// SVD coefficients). Below the filter's break (s_i^2 < mu, the modes the
+/// solve damps) the data cannot tell the exponent (the likelihood is flat in
+/// it) although the near field and the velocity rest on those modes, and an
+/// object with edges has a rougher density there than a sphere: the draws
+/// integrate over the tail's exponent from alpha down to 0 (white). With unmeasured points (a hole) the prior is drawn
+/// in the modes of the whole surface's transfer (measured and unmeasured points), and its variance is scaled by a
+/// leave-patch-out calibration: patches of measured points of the hole's size are left out in turn and predicted from
+/// the rest, and the factor (>= 1, `prior_calibration`) makes the predicted mean square error there match the observed
+/// one. The data noise is the stated one (diag(relative^2 |p_i|^2 + position^2 |grad p_i|^2) from the fitted field,
+/// plus each stated turn's shared rotation). The error of the estimate at its chosen lambda is then
 ///   (R T - I) y + R delta_b,
 /// the first term the regularisation's (the damped modes: a hole in the
 /// measurement surface, the fine detail of the velocity); `draws` Gaussian
 /// draws of it give the distribution of the relative L2 error of each
 /// quantity. When the residual exceeds what the stated noise explains, the
-/// noise is scaled up by their ratio (`noise_scale` > 1). The velocity's
-/// draws pass through W, whose finite difference along the normal
-/// understates the draws' rough densities: they are scaled by Richardson's
-/// extrapolated stencil against W at the check rows (`velocity_draws_factor`,
-/// 1.24-1.28 on the scanned cabinet, where the band had fallen 10-25 % short
-/// of the noise-driven velocity error); and the velocity stencil's own error
-/// on the estimate, Richardson's estimate from a stencil 1.5 times wider
-/// (`velocity_stencil_rel`), joins them in quadrature: the combined layer's
-/// band covers the errors on the 25 cm box (20 of 20 below p90 at 2 kHz, the
-/// band's median 1.27 times the errors', 1.16 before the draws' factor). Not in it: the P0 density's own
-/// error, which the single layer's velocity reads through the jump sigma / 2
-/// (its band is optimistic: 2 of 20 below p90 on the box at 1 kHz,
-/// tests/acoustics/test_pu_box_holography), and the geometry's error (small
+/// noise is scaled up by their ratio (`noise_scale` > 1). The velocity
+/// stencil's own error on the estimate, Richardson's estimate from a
+/// stencil 1.5 times wider (`velocity_stencil_rel`), joins the draws'
+/// velocity errors in quadrature. Measured over 20 seeds (tests): on the
+/// 25 cm box (combined layer, 2 kHz, a hole) 20 of 20 below p90 for the far
+/// field, the near field and the velocity; on a sphere (single layer)
+/// 16 / 18 of 20 below p90 for the far field / velocity; the single layer's
+/// velocity on the box, which reads the P0 density through the jump
+/// sigma / 2, 20 of 20 (2 of 20 with the head's exponent in the tail too);
+/// on the scanned cabinet (bench/characterize_band) see the bench. Not in
+/// it: the geometry's error (small
 /// for the pressure: on the box, a believed mesh 0.43 mm RMS off gave
 /// far-field errors of 1.18e-3 / 1.75e-3 / 2.88e-3 against 1.19e-3 / 1.71e-3
 /// / 3.16e-3 with the true mesh, tests/pipelines/test_characterize_acoustics).
@@ -187,9 +186,6 @@ struct HolographyUncertainty {
   /// from a stencil 1.5 times wider), in the velocity figures above in
   /// quadrature with each draw's.
   double velocity_stencil_rel = 0;
-  /// The draws' own velocity errors scaled by W's stencil error on them
-  /// (Richardson at the check rows: the extrapolated stencil against W).
-  double velocity_draws_factor = 1;
   double noise_scale = 1;
   double prior_scale = 0;        ///< tau (scaled density units)
   double prior_alpha = 0;        ///< the prior's smoothness exponent
