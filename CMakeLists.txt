@@ -12,6 +12,7 @@ endif()
 
 option(METROBOT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(METROBOT_BUILD_BENCH "Build the benchmarks" ON)
+option(METROBOT_BUILD_PYTHON "Build the metrobot Python module (pybind11)" ON)
 
 # ccache (when installed) lets several build trees share compiled objects.
 find_program(CCACHE_PROGRAM ccache)
@@ -97,6 +98,9 @@ metrobot_install_package()
 if(METROBOT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(METROBOT_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(METROBOT_BUILD_BENCH)
   add_subdirectory(bench)

@@ -14,6 +14,7 @@ PACKAGES=(
   libopen3d-dev libfftw3-dev libsndfile1-dev libopenmpi-dev openmpi-bin
   portaudio19-dev libasound2-dev jackd2 libjack-jackd2-dev
   python3 python3-numpy python3-scipy python3-yaml python3-open3d python3-opencv
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
   chromium fonts-dejavu-core
 )
 
@@ -33,3 +34,7 @@ if [ ! -f build/build.ninja ]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE="$BUILD_TYPE"
 fi
 cmake --build build -j "$(nproc)"
+# The metrobot Python module into Debian's /usr/bin/python3 (import metrobot).
+if grep -q metrobot_python build/build.ninja; then  # unless -DMETROBOT_BUILD_PYTHON=OFF
+  cmake --install build --component python > /dev/null
+fi
