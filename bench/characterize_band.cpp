@@ -12,6 +12,14 @@
 // is the shipped object, too slow for the test suite (about 40 s per seed
 // and frequency on 2 cores).
 //
+// Measured on the main job's scanned cabinet at 2 kHz, 20 seeds, no hole
+// (below the stated median / p90): with the damped modes' exponent
+// integrated down to white (holography.hpp) far 10 / 18, near 2 / 10,
+// velocity 1 / 20; the near errors' median 1.066 times the band's median and
+// equal to its p90, the velocity's 1.04 times. With the head's exponent in
+// the tail and the draws' stencil factor (before): far 10 / 18, near 1 / 3,
+// velocity 9 / 19.
+//
 //   build/bench/characterize_band [--seeds 20] [--frequencies 2000] [--mesh SCANNED.ply] [--edge 0.012]
 //                                 [--perturb 0.00002] [--lambda L] [--noise 1]
 // (--noise 0 --lambda L: noise-free data at a fixed lambda, the regularisation's bias alone)
