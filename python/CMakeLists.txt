@@ -10,14 +10,14 @@ set(PYTHON_EXECUTABLE ${METROBOT_PYTHON} CACHE FILEPATH "" FORCE)
 find_package(pybind11 CONFIG REQUIRED)
 
 # NO_EXTRAS: no link-time optimisation (it re-optimises the static libraries at every link).
-pybind11_add_module(metrobot_python MODULE NO_EXTRAS src/module.cpp src/robot.cpp)
+pybind11_add_module(metrobot_python MODULE NO_EXTRAS src/module.cpp src/poses.cpp src/robot.cpp src/calibration.cpp src/handeye.cpp)
 # BUILD_WITH_INSTALL_RPATH: its libraries are the system's, and the installed file is then the built one, byte for byte.
 set_target_properties(metrobot_python PROPERTIES OUTPUT_NAME _metrobot BUILD_WITH_INSTALL_RPATH TRUE
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/metrobot)
-target_link_libraries(metrobot_python PRIVATE metrobot::robot metrobot::jobs)
+target_link_libraries(metrobot_python PRIVATE metrobot::robot metrobot::calibration metrobot::handeye metrobot::jobs)
 
 # The pure-Python part and the type stubs next to the extension.
-set(METROBOT_PY_FILES __init__.py _metrobot.pyi py.typed)
+set(METROBOT_PY_FILES __init__.py _metrobot.pyi calibration.pyi handeye.pyi py.typed)
 foreach(f ${METROBOT_PY_FILES})
   add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/python/metrobot/${f}
     COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/metrobot/${f} ${CMAKE_BINARY_DIR}/python/metrobot/${f}
@@ -37,6 +37,11 @@ if(METROBOT_BUILD_TESTS)
     set_tests_properties(Python.${name} PROPERTIES LABELS python
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;METROBOT_DATA_DIR=${CMAKE_SOURCE_DIR}/data;OMP_WAIT_POLICY=PASSIVE;MPLBACKEND=Agg")
   endforeach()
+  # The stubs are the built module's signatures (python/make_stubs.py --check).
+  add_test(NAME Python.StubsMatchTheModule
+    COMMAND ${METROBOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_stubs.py --check ${CMAKE_CURRENT_SOURCE_DIR}/metrobot)
+  set_tests_properties(Python.StubsMatchTheModule PROPERTIES LABELS python
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
   # After scripts/setup.sh: Debian's python3 imports this build's package.
   add_test(NAME Python.InstalledPackageIsThisBuild
     COMMAND ${METROBOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_installed.py ${CMAKE_BINARY_DIR}/python/metrobot)

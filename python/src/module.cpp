@@ -6,6 +6,7 @@
 
 #include "bindings.hpp"
 #include "metrobot/core/error.hpp"
+#include "metrobot/core/robust_loss.hpp"
 
 namespace py = pybind11;
 
@@ -42,5 +43,13 @@ void bind_input_error(py::module_& m) {
 PYBIND11_MODULE(_metrobot, m) {
   m.doc() = "metrobot: robotized metrology (kinematic calibration, cells, scans, acoustics) from Python.";
   bind_input_error(m);
+  py::enum_<metrobot::RobustLoss>(m, "RobustLoss", "robust loss on whitened residuals (none, Huber, Cauchy)")
+      .value("NoLoss", metrobot::RobustLoss::None)
+      .value("Huber", metrobot::RobustLoss::Huber)
+      .value("Cauchy", metrobot::RobustLoss::Cauchy);
   metrobot::python::bind_robot(m);
+  auto calibration = m.def_submodule("calibration", "Kinematic calibration.");
+  metrobot::python::bind_calibration(calibration);
+  auto handeye = m.def_submodule("handeye", "Hand-eye calibration (AX = XB, AX = ZB, ML refinement).");
+  metrobot::python::bind_handeye(handeye);
 }
