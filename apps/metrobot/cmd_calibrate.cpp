@@ -123,6 +123,12 @@ void add_simulate(CLI::App& cal, Commands& commands) {
                   "probability of an outlier measurement (5 mm off), per marker and configuration, in [0, 1)")
       ->capture_default_str();
   add_sampling(sim, a->job.sampling, a->center, a->sampler);
+  sim->add_flag("--compliance", a->job.compliance,
+                "the true arm's joints deflect under gravity: links' URDF <inertial> and the tool load of the markers "
+                "YAML (mass_kg, com); stiffness --joint-stiffness (default 3e4 N m/rad, the last three joints 1e4)");
+  sim->add_option("--joint-stiffness", a->job.joint_stiffness_Nm_per_rad,
+                  "joint stiffnesses K1,...,KN, N m/rad (one per joint; inf = rigid); implies --compliance")
+      ->delimiter(',');
   sim->add_option("--seed", a->job.seed, "random seed (configurations, true robot, noise), echoed in truth.json")
       ->capture_default_str();
   sim->add_option("--output", a->job.output, "output directory")->required();

@@ -63,7 +63,7 @@ TrueRobot make_true_robot(const KinematicChain& nominal, const std::vector<Vec3>
 Observation true_observation(const TrueRobot& r, const Eigen::VectorXd& q) {
   Observation o;
   o.q = q;
-  const Iso3 T = r.T_tracker_base * forward_kinematics(r.chain, q);
+  const Iso3 T = r.T_tracker_base * forward_kinematics(r.chain, deflected_configuration(r.chain, r.compliance, q));
   for (const Vec3& m : r.markers) o.markers.push_back(T * m);
   return o;
 }
@@ -89,6 +89,25 @@ std::vector<Observation> simulate_measurements(const TrueRobot& r, const std::ve
   return out;
 }
 
+namespace {
+nlohmann::json compliance_json(const JointCompliance& c, const KinematicChain& chain) {
+  nlohmann::json masses = nlohmann::json::array();
+  for (const ChainMass& m : c.masses)
+    masses.push_back({{"link", chain.joints[m.joint].child_link},
+                      {"mass_kg", m.mass_kg},
+                      {"com_m", {m.com_m.x(), m.com_m.y(), m.com_m.z()}}});
+  nlohmann::json k = nlohmann::json::array();
+  for (int i = 0; i < c.stiffness.size(); ++i)
+    k.push_back(std::isfinite(c.stiffness[i]) ? nlohmann::json(c.stiffness[i]) : nlohmann::json("inf"));
+  return {{"joints", chain.active_joint_names()},
+          {"stiffness_Nm_per_rad", k},
+          {"masses", masses},
+          {"tool", {{"mass_kg", c.tool.mass_kg}, {"com_m", {c.tool.com_m.x(), c.tool.com_m.y(), c.tool.com_m.z()}}}},
+          {"gravity_base_m_s2", {c.g_base.x(), c.g_base.y(), c.g_base.z()}},
+          {"note", "the true arm's joints deflect by K^-1 tau_gravity (simulation truth; no estimator reads it)"}};
+}
+}  // namespace
+
 std::string true_robot_json(const TrueRobot& r, const KinematicChain& nominal, unsigned long seed,
                             const SimulationOptions& o) {
   nlohmann::json j;
@@ -106,6 +125,7 @@ std::string true_robot_json(const TrueRobot& r, const KinematicChain& nominal, u
           {rotation_log(E.linear()).x(), rotation_log(E.linear()).y(), rotation_log(E.linear()).z()}}});
   }
   j["joint_offsets_rad"] = std::vector<double>(r.joint_offsets.data(), r.joint_offsets.data() + r.joint_offsets.size());
+  if (r.compliance.enabled()) j["compliance"] = compliance_json(r.compliance, r.chain);
   j["options"] = {{"origin_translation_sigma_m", o.origin_translation_sigma_m},
                   {"origin_rotation_sigma_rad", o.origin_rotation_sigma_rad},
                   {"joint_offset_sigma_rad", o.joint_offset_sigma_rad},

@@ -36,6 +36,22 @@ void require_markers(const RobotInputs& in) {
   if (in.markers.empty()) throw InputError("", 0, "--markers", "a markers YAML file is required");
 }
 
+/// The simulated arm's compliance from the flags, the URDF and the markers YAML.
+calib::JointCompliance simulated_compliance(const SimulateJob& job, const RobotInputs& in) {
+  calib::JointCompliance c;
+  if (!job.compliance && job.joint_stiffness_Nm_per_rad.empty()) return c;
+  const int n = in.chain.dof();
+  c.stiffness =
+      job.joint_stiffness_Nm_per_rad.empty()
+          ? calib::default_joint_stiffness(n)
+          : Eigen::Map<const Eigen::VectorXd>(job.joint_stiffness_Nm_per_rad.data(),
+                                              static_cast<Eigen::Index>(job.joint_stiffness_Nm_per_rad.size()));
+  calib::check_joint_stiffness(c.stiffness, n, "", 0, "--joint-stiffness");
+  c.tool = calib::read_tool_load(job.markers);
+  c.masses = calib::chain_masses(in.robot, in.chain, c.tool);
+  return c;
+}
+
 }  // namespace
 
 pipelines::SelectSummary run_select(const SelectJob& job) {
@@ -108,6 +124,7 @@ pipelines::SimulateSummary run_simulate(const SimulateJob& job) {
         job.sampling.validate();
       },
       kFlags);
+  const calib::JointCompliance compliance = simulated_compliance(job, in);
   Rng rng(job.seed);
   std::vector<Eigen::VectorXd> qcal;
   if (!job.configs_file.empty())
@@ -120,7 +137,8 @@ pipelines::SimulateSummary run_simulate(const SimulateJob& job) {
     qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng,
                                         "--validation-configs")
                .configurations;
-  pipelines::SimulateSummary s = pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng);
+  pipelines::SimulateSummary s =
+      pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng, compliance);
   s.seed = job.seed;
   s.output = job.output;
   const int M = static_cast<int>(in.markers.size());

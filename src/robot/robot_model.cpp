@@ -38,6 +38,16 @@ bool KinematicChain::within_limits(const Eigen::VectorXd& q, double tol) const {
   return true;
 }
 
+const LinkInertial* RobotModel::inertial(const std::string& link) const {
+  auto it = inertials_.find(link);
+  return it == inertials_.end() ? nullptr : &it->second;
+}
+
+int RobotModel::link_line(const std::string& link) const {
+  auto it = link_lines_.find(link);
+  return it == link_lines_.end() ? 0 : it->second;
+}
+
 bool RobotModel::has_link(const std::string& link) const {
   for (auto& l : links_)
     if (l == link) return true;
@@ -53,6 +63,20 @@ Iso3 to_iso(const urdf::Pose& p) {
   T.linear() =
       Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   return T;
+}
+
+/// Lines of the <link>, <inertial> and <mass> elements (urdfdom keeps none).
+void link_lines(TiXmlElement* robot, std::map<std::string, int>& links, std::map<std::string, LinkInertial>& inert) {
+  for (TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const char* name = l->Attribute("name");
+    if (!name) continue;
+    links[name] = l->Row();
+    if (TiXmlElement* i = l->FirstChildElement("inertial")) {
+      inert[name].source_line = i->Row();
+      TiXmlElement* m = i->FirstChildElement("mass");
+      inert[name].mass_line = m ? m->Row() : i->Row();
+    }
+  }
 }
 }  // namespace
 
@@ -100,12 +124,21 @@ RobotModel RobotModel::from_urdf_string(const std::string& xml, const std::strin
                      "several root links, missing <limit> on a revolute joint)");
 
   RobotModel r;
+  link_lines(robot, r.link_lines_, r.inertials_);
   r.name_ = m->getName();
   r.source_ = source;
   r.xml_ = xml;
   r.root_ = m->getRoot()->name;
   for (auto& [name, link] : m->links_) {
     r.links_.push_back(name);
+    if (link->inertial) {
+      LinkInertial& li = r.inertials_[name];
+      li.mass_kg = link->inertial->mass;
+      const auto& p = link->inertial->origin.position;
+      li.com_m = Vec3(p.x, p.y, p.z);
+    } else {
+      r.inertials_.erase(name);
+    }
     for (auto& col : link->collision_array) {
       if (!col || !col->geometry) continue;
       CollisionShape s;

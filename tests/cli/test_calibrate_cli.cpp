@@ -3,6 +3,7 @@
 // naming file, line and field, and no output written).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -385,6 +386,31 @@ TEST(CalibrateCli, ResidualBeyondTheStatedNoiseExits5AndTheNoiseFloorIsShown) {
   EXPECT_NE(r.out.find("times the stated tracker noise"), std::string::npos) << r.out;
   j = nlohmann::json::parse(read_lines(dir / "bad" / "calibration.json"));
   EXPECT_EQ(j["reliable"], false);
+}
+
+TEST(CalibrateCli, BadComplianceInputsExit2AndWriteNothing) {
+  const fs::path dir = scratch("compliance_bad");
+  const std::string sim = "calibrate simulate --robot " + kPanda + " --markers " + kMarkers + " --configs 10 --output ";
+  expect_bad_input(run(sim + (dir / "a").string() + " --joint-stiffness 3e4,3e4"), dir / "a",
+                   {"--joint-stiffness", "expected 7 stiffnesses"});
+  expect_bad_input(run(sim + (dir / "b").string() + " --joint-stiffness 3e4,3e4,-3e4,3e4,1e4,1e4,1e4"), dir / "b",
+                   {"--joint-stiffness", "joint 3"});
+  expect_bad_input(run(sim + (dir / "c").string() + " --joint-stiffness 3e4,3e4,nan,3e4,1e4,1e4,1e4"), dir / "c",
+                   {"--joint-stiffness"});
+  write(dir / "heavy.yaml", read_lines(kMarkers) + "mass_kg: -2\n");
+  const std::string markers_text = read_lines(kMarkers);
+  const int line = static_cast<int>(std::count(markers_text.begin(), markers_text.end(), '\n')) + 1;
+  expect_bad_input(run("calibrate simulate --robot " + kPanda + " --markers " + (dir / "heavy.yaml").string() +
+                       " --configs 10 --compliance --output " + (dir / "d").string()),
+                   dir / "d", {"heavy.yaml:" + std::to_string(line), "mass_kg"});
+  // A URDF link the joints move without <inertial>.
+  std::string urdf = read_lines(kPanda);
+  const size_t b = urdf.find("<inertial>", urdf.find("<link name=\"panda_link3\">"));
+  urdf.erase(b, urdf.find("</inertial>", b) + 11 - b);
+  write(dir / "noinertial.urdf", urdf);
+  expect_bad_input(run("calibrate simulate --robot " + (dir / "noinertial.urdf").string() + " --markers " + kMarkers +
+                       " --tool-link panda_link8 --configs 10 --compliance --output " + (dir / "e").string()),
+                   dir / "e", {"noinertial.urdf:", "link 'panda_link3'.inertial"});
 }
 
 TEST(CalibrateCli, SamplingClearanceAndScanOptionsAreHonoured) {

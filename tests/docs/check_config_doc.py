@@ -32,6 +32,7 @@ READERS = [
     "src/planning/environment.cpp",    # cell YAML
     "src/planning/trajectories.cpp",   # measurement trajectory YAML
     "src/planning/tool.cpp",           # tool.yaml
+    "src/calibration/compliance.cpp",  # markers YAML: the tool load (mass_kg, com)
     "src/signal/recordings.cpp",       # recordings manifest (recordings.csv columns)
     "src/signal/include/metrobot/signal/recordings.hpp",  # recordings.yaml (config archive: serialize())
 ]

@@ -3,10 +3,13 @@
 // from its URDF by seeded errors on every joint origin (6 dof each, fixed
 // joints included) and every joint offset, a marker body with manufacturing
 // errors, and an optical tracker (frame anywhere in the room, Gaussian noise,
-// optional occlusions and outliers).
+// optional occlusions and outliers). Optionally the true arm is compliant
+// (compliance.hpp): its joints deflect under gravity, which no rigid model
+// describes; off unless the caller sets TrueRobot::compliance.
 #include <string>
 #include <vector>
 
+#include "metrobot/calibration/compliance.hpp"
 #include "metrobot/calibration/measurements.hpp"
 
 namespace metrobot::calib {
@@ -29,12 +32,17 @@ struct TrueRobot {
   Eigen::VectorXd joint_offsets;  ///< rad (also folded into chain)
   std::vector<Vec3> markers;      ///< true marker positions, tool-link frame
   Iso3 T_tracker_base = Iso3::Identity();
+  /// Joint compliance of the true arm (off by default; make_true_robot never
+  /// sets it, so it draws nothing from the generator).
+  JointCompliance compliance;
 };
 
 TrueRobot make_true_robot(const KinematicChain& nominal, const std::vector<Vec3>& nominal_markers,
                           const SimulationOptions& options, Rng& rng);
 
-/// Noise-free marker positions of the true robot in the tracker frame.
+/// Noise-free marker positions of the true robot in the tracker frame at
+/// encoder reading q (with compliance: at deflected_configuration(q); the
+/// observation records q).
 Observation true_observation(const TrueRobot& robot, const Eigen::VectorXd& q);
 
 /// Tracker measurements at `qs` (noise, occlusions, outliers). If `truth` is

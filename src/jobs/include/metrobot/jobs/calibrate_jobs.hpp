@@ -1,6 +1,7 @@
 #pragma once
 // `metrobot calibrate ...` commands as library functions.
 #include <string>
+#include <vector>
 
 #include "metrobot/calibration/sampling.hpp"
 #include "metrobot/pipelines/calibration_compensate.hpp"
@@ -35,8 +36,16 @@ struct SimulateJob {
   unsigned long seed = 1;
   calib::SimulationOptions simulation;
   calib::SamplingOptions sampling;
+  /// A compliant true arm (--compliance; implied by --joint-stiffness): the
+  /// joints deflect under the links' weight (URDF <inertial>) and the tool
+  /// load of the markers YAML (`mass_kg`, `com`). Off: a rigid arm.
+  bool compliance = false;
+  std::vector<double> joint_stiffness_Nm_per_rad;  ///< empty: calib::default_joint_stiffness
 };
-/// Writes calibration.csv, validation.csv, their noise-free *_truth.csv and truth.json.
+/// Writes calibration.csv, validation.csv, their noise-free *_truth.csv and
+/// truth.json (with the compliance when on). InputError (nothing written) on
+/// a wrong-length, negative or NaN stiffness list, a link without <inertial>
+/// or a bad tool load.
 pipelines::SimulateSummary run_simulate(const SimulateJob& job);
 
 struct IdentifyJob {

@@ -22,9 +22,12 @@ struct SimulateSummary {
   std::string brief_report() const;
 };
 
-/// Draws the true robot, then measures `qcal` and `qval` (in that order, from `rng`).
+/// Draws the true robot, gives it `compliance` (off by default: a rigid
+/// arm), then measures `qcal` and `qval` (in that order, from `rng`; the
+/// compliance draws nothing, so the noise is the rigid run's).
 SimulateSummary simulate_tracker(const KinematicChain& chain, const std::vector<Vec3>& markers,
                                  const std::vector<Eigen::VectorXd>& qcal, const std::vector<Eigen::VectorXd>& qval,
-                                 const calib::SimulationOptions& options, Rng& rng);
+                                 const calib::SimulationOptions& options, Rng& rng,
+                                 const calib::JointCompliance& compliance = {});
 
 }  // namespace metrobot::pipelines

@@ -3,6 +3,7 @@
 // extracted from it. Frames: every joint's frame is its child link's frame;
 // T_parent_child(q) = origin * motion(axis, q). Units: m, rad.
 #include <limits>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,6 +31,16 @@ struct CollisionShape {
   Kind kind = Kind::Sphere;
   Vec3 size = Vec3::Zero();        ///< box: x,y,z; cylinder: radius, length (along z), 0; sphere: radius
   Iso3 origin = Iso3::Identity();  ///< T_link_shape
+};
+
+/// A link's mass and centre of mass from its URDF <inertial> (the inertia
+/// tensor is not kept: only static loads use it). Values as written: the
+/// reader checks syntax only; users of the masses validate them.
+struct LinkInertial {
+  double mass_kg = 0;
+  Vec3 com_m = Vec3::Zero();  ///< centre of mass in the link frame (<inertial><origin xyz>)
+  int source_line = 0;        ///< line of the <inertial> element
+  int mass_line = 0;          ///< line of its <mass> element
 };
 
 /// A serial chain from `base_link` to `tip_link`: the joints in order (fixed
@@ -62,6 +73,10 @@ class RobotModel {
   bool has_link(const std::string& link) const;
   const std::vector<Joint>& joints() const { return joints_; }
   const std::vector<CollisionShape>& collision_shapes() const { return shapes_; }
+  /// The link's <inertial>, or null when the URDF gives it none.
+  const LinkInertial* inertial(const std::string& link) const;
+  /// Line of the link's <link> element in the URDF (0 if unknown).
+  int link_line(const std::string& link) const;
 
   /// Chain from `base` (default: the root link) to `tip`. InputError naming
   /// `field` (default "tip"; a CLI passes its flag, a YAML reader its key) if
@@ -73,6 +88,8 @@ class RobotModel {
   std::vector<std::string> links_;
   std::vector<Joint> joints_;
   std::vector<CollisionShape> shapes_;
+  std::map<std::string, LinkInertial> inertials_;
+  std::map<std::string, int> link_lines_;
 };
 
 }  // namespace metrobot
