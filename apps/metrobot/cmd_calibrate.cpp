@@ -65,6 +65,7 @@ struct SimulateArgs {
 struct IdentifyArgs {
   jobs::IdentifyJob job;
   double robust_scale_mm = 1.0, noise_mm = 0;
+  double tracker_noise_m = jobs::IdentifyJob{}.noise_m;
   std::string robust_loss = "none";
 };
 struct CompensateArgs {
@@ -122,13 +123,13 @@ void add_simulate(CLI::App& cal, Commands& commands) {
   sim->add_option("--outliers", a->job.simulation.outlier_probability,
                   "probability of an outlier measurement (5 mm off), per marker and configuration, in [0, 1)")
       ->capture_default_str();
-  add_sampling(sim, a->job.sampling, a->center, a->sampler);
   sim->add_flag("--compliance", a->job.compliance,
                 "the true arm's joints deflect under gravity: links' URDF <inertial> and the tool load of the markers "
                 "YAML (mass_kg, com); stiffness --joint-stiffness (default 3e4 N m/rad, the last three joints 1e4)");
   sim->add_option("--joint-stiffness", a->job.joint_stiffness_Nm_per_rad,
                   "joint stiffnesses K1,...,KN, N m/rad (one per joint; inf = rigid); implies --compliance")
       ->delimiter(',');
+  add_sampling(sim, a->job.sampling, a->center, a->sampler);
   sim->add_option("--seed", a->job.seed, "random seed (configurations, true robot, noise), echoed in truth.json")
       ->capture_default_str();
   sim->add_option("--output", a->job.output, "output directory")->required();
@@ -154,10 +155,15 @@ void add_identify(CLI::App& cal, Commands& commands) {
   idf->add_option("--validation", a->job.validation, "validation measurement CSV (fresh configurations, same format)");
   idf->add_option("--validation-truth", a->job.validation_truth,
                   "noise-free validation positions, same format (simulation only; used to score, never to estimate)");
-  idf->add_option("--noise-mm", a->noise_mm,
-                  "stated tracker noise per axis, mm (optional; default: unknown, the noise floor then comes from the "
-                  "fitted residual); a residual above 3x it marks the result unreliable")
-      ->check(CLI::Range(0.0, 10.0));
+  auto* tn = idf->add_option("--tracker-noise", a->tracker_noise_m,
+                             "stated tracker noise per axis, m: the residual is tested against it (chi-square) and "
+                             "the validation noise floor comes from it; 0 = unknown (no test, the floor from the "
+                             "fitted residual); a model the residual shows inadequate marks the result unreliable")
+                 ->capture_default_str()
+                 ->check(CLI::Range(0.0, 0.01));
+  auto* nm = idf->add_option("--noise-mm", a->noise_mm, "the same as --tracker-noise, in mm")
+                 ->check(CLI::Range(0.0, 10.0))
+                 ->excludes(tn);
   idf->add_option("--robust-loss", a->robust_loss, "none | huber | cauchy (per marker observation)")
       ->capture_default_str();
   idf->add_option("--robust-scale-mm", a->robust_scale_mm, "robust loss scale, mm")
@@ -169,20 +175,27 @@ void add_identify(CLI::App& cal, Commands& commands) {
       "Exit status: 0 reliable; 2 refused, nothing written (bad input, or fewer independent equations than "
       "parameters: 6 per configuration plus 3M-6 for the marker body); 5 written but NOT reliable "
       "(calibration.json: reliable false, reliability_issues): parameters held at nominal, condition number of the "
-      "column-scaled identification Jacobian above 1e4, residual above 3x --noise-mm, or on --validation a "
+      "column-scaled identification Jacobian above 1e4, a model the residual shows inadequate (chi-square test "
+      "against --tracker-noise: p < 0.001 and residual RMS above 1.1x the expected; the uncertainty is then "
+      "scaled), or on --validation a "
       "calibrated error not below the nominal one, above 2x what the noise floor and the covariance predict, or a "
       "predicted error as large as the nominal one.");
 
-  commands.on(idf, [a]() {
+  commands.on(idf, [a, nm]() {
     a->job.identify.robust_loss = robust_loss_from_string(a->robust_loss, "--robust-loss");
     a->job.identify.robust_scale_m = a->robust_scale_mm * 1e-3;
-    a->job.noise_m = a->noise_mm * 1e-3;
+    a->job.noise_m = nm->count() > 0 ? a->noise_mm * 1e-3 : a->tracker_noise_m;
     const auto s = jobs::run_identify(a->job);
     std::printf("%swrote %s/{calibrated.urdf, calibration.json, report.md, report.html}\n", s.brief_report().c_str(),
                 a->job.output.c_str());
     if (!s.reliable()) {
       std::fprintf(stderr, "metrobot: WARNING: the calibration is NOT reliable (calibration.json: reliable false):\n");
       for (const auto& i : s.reliability.issues) std::fprintf(stderr, "  - %s\n", i.c_str());
+      if (s.adequacy.tested && !s.adequacy.adequate)
+        std::fprintf(stderr,
+                     "metrobot: WARNING: the model is NOT adequate (residual %.2fx the noise): the uncertainty is "
+                     "scaled; consider joint compliance (a heavy tool bends the joints under gravity)\n",
+                     s.adequacy.ratio);
       return exit_code::kUnreliable;
     }
     return exit_code::kOk;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <boost/math/special_functions/gamma.hpp>
 
 #include "metrobot/core/error.hpp"
 
@@ -364,6 +365,42 @@ ErrorStats noise_floor(double sigma_m) {
   return s;
 }
 
+Adequacy assess_adequacy(const IdentificationResult& r, double noise_m, const AdequacyOptions& o) {
+  Adequacy a;
+  a.options = o;
+  if (!(noise_m > 0) || r.n_residuals <= 0) return a;
+  a.tested = true;
+  const int n = r.n_residuals;
+  a.dof = std::max(1, n - static_cast<int>(r.estimated.size()));
+  a.sigma_mm = 1e3 * noise_m;
+  a.residual_rms_mm = r.final_rms_mm;
+  a.expected_rms_mm = a.sigma_mm * std::sqrt(static_cast<double>(a.dof) / n);
+  a.ratio = a.residual_rms_mm / a.expected_rms_mm;
+  a.chi2 = n * (a.residual_rms_mm / a.sigma_mm) * (a.residual_rms_mm / a.sigma_mm);
+  a.p_value = boost::math::gamma_q(0.5 * a.dof, 0.5 * a.chi2);
+  a.adequate = !(a.p_value < o.alpha && a.ratio > o.min_ratio);
+  return a;
+}
+
+std::string format_p_value(double p) { return p > 1e-300 ? fmt::format("= {:.2g}", p) : "< 1e-300"; }
+
+void scale_uncertainty(IdentificationResult& r, double f) {
+  r.covariance *= f;
+  r.stddev *= std::sqrt(f);
+}
+
+namespace {
+std::string adequacy_issue(const Adequacy& a) {
+  return fmt::format(
+      "the model does not explain the data: the calibration residual ({:.4f} mm RMS per coordinate) is {:.2f} times "
+      "what the stated tracker noise leaves ({:.4f} mm; chi-square {:.4g} on {} degrees of freedom, p {}): "
+      "the arm errs in ways the rigid kinematic model cannot describe (joint compliance under gravity with a "
+      "heavy tool, gear errors, thermal drift), or the noise is understated; the uncertainty is scaled by the "
+      "ratio, and the predicted error includes the unexplained residual",
+      a.residual_rms_mm, a.ratio, a.expected_rms_mm, a.chi2, a.dof, format_p_value(a.p_value));
+}
+}  // namespace
+
 Reliability assess_reliability(const CalibrationModel& model, const IdentificationResult& r, const Verification* before,
                                const Verification* after, double predicted_rms_m, const ReliabilityOptions& o) {
   Reliability out;
@@ -388,7 +425,8 @@ Reliability assess_reliability(const CalibrationModel& model, const Identificati
                     "best one, so tracker noise decides it and the predicted uncertainty means nothing; measure "
                     "more varied configurations (calibrate select with the random sampler)",
                     r.condition, o.max_condition, r.condition));
-  if (o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
+  if (o.adequacy.tested && !o.adequacy.adequate) issue(adequacy_issue(o.adequacy));
+  if (!o.adequacy.tested && o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
     issue(
         fmt::format("the residual (sigma {:.4f} mm per coordinate) is {:.1f} times the stated tracker noise "
                     "({:.4f} mm): the model does not fit the data (wrong robot, tool link or markers, outliers, "

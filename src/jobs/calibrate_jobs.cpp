@@ -169,7 +169,7 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
   with_flag_names([&] { job.identify.validate(); }, kFlags);
   if (!(job.noise_m >= 0 && job.noise_m <= 0.01))
-    throw InputError("", 0, "--noise-mm", "must be in [0, 10] mm per axis", fmt::format("{:g}", 1e3 * job.noise_m));
+    throw InputError("", 0, "--tracker-noise", "must be in [0, 0.01] m per axis", fmt::format("{:g}", job.noise_m));
   const int M = static_cast<int>(in.markers.size());
   pipelines::IdentifyInputs ii;
   ii.data = calib::read_measurements(job.measurements, in.chain, M);
@@ -184,7 +184,7 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   ii.model = job.model;
   ii.model.check_seed = static_cast<unsigned>(job.seed);
   ii.noise_m = job.noise_m;
-  ii.noise_source = "--noise-mm";
+  ii.noise_source = "--tracker-noise";
   pipelines::IdentifySummary s =
       with_flag_names([&] { return pipelines::identify_calibration(in.chain, in.markers, ii); }, kFlags);
   spdlog::info("identified {} parameters in {:.3f} s", s.result.estimated.size(), s.result.time_s);

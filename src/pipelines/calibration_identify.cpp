@@ -30,12 +30,30 @@ json verification_json(const calib::Verification& v) {
           {"per_marker", per}};
 }
 
+namespace {
+/// An inadequate model: the first-order uncertainty assumes the residual is
+/// the stated noise; it is ratio times larger (covariance ratio^2), and the
+/// part of it the noise does not explain is model error that new
+/// configurations will show too.
+void scale_for_inadequacy(IdentifySummary& s) {
+  const double r2 = s.adequacy.ratio * s.adequacy.ratio;
+  calib::scale_uncertainty(s.result, r2);
+  const double u = s.predicted_rms_unscaled_mm, f = std::sqrt(3.0) * s.adequacy.sigma_mm;
+  if (s.has_validation) s.predicted_rms_mm = std::sqrt(r2 * u * u + (r2 - 1.0) * f * f);
+}
+}  // namespace
+
 IdentifySummary identify_calibration(const KinematicChain& chain, const std::vector<Vec3>& markers,
                                      const IdentifyInputs& in) {
   IdentifySummary s;
   s.joints = chain.active_joint_names();
   s.model = calib::CalibrationModel::build(chain, markers, calib::MeasurementKind::Points, in.model);
   s.result = calib::identify(s.model, in.data, in.identify);
+  s.adequacy = calib::assess_adequacy(s.result, in.noise_m, in.adequacy);
+  // With a stated noise the covariance is the one that noise implies (the
+  // identification's own uses the fitted residual sigma).
+  if (s.adequacy.tested && s.result.sigma_m > 0)
+    calib::scale_uncertainty(s.result, (in.noise_m / s.result.sigma_m) * (in.noise_m / s.result.sigma_m));
   s.identify = in.identify;
   s.parallel_tolerance = in.model.parallel_tolerance;
   s.n_configurations = static_cast<int>(in.data.size());
@@ -50,7 +68,8 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
     s.after = calib::verify(model, T_fit, res.values, in.validation);
     std::vector<Eigen::VectorXd> qs;
     for (const auto& o : in.validation) qs.push_back(o.q);
-    s.predicted_rms_mm = 1e3 * calib::predicted_rms_error(model, res, qs);
+    s.predicted_rms_unscaled_mm = 1e3 * calib::predicted_rms_error(model, res, qs);
+    s.predicted_rms_mm = s.predicted_rms_unscaled_mm;
     if (!in.validation_truth.empty()) {
       s.has_truth = true;
       s.truth_before = calib::verify(model, T_fit, model.nominal_values(), in.validation_truth);
@@ -62,8 +81,10 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
   s.noise_m = in.noise_m;
   s.noise_sigma_mm = 1e3 * (in.noise_m > 0 ? in.noise_m : res.sigma_m);
   s.noise_source = in.noise_m > 0 ? in.noise_source : "fitted residual sigma";
+  if (s.adequacy.tested && !s.adequacy.adequate) scale_for_inadequacy(s);
   calib::ReliabilityOptions ro;
   ro.noise_m = in.noise_m;
+  ro.adequacy = s.adequacy;
   s.max_condition = ro.max_condition;
   s.reliability = calib::assess_reliability(model, res, s.has_validation ? &s.before : nullptr,
                                             s.has_validation ? &s.after : nullptr, 1e-3 * s.predicted_rms_mm, ro);
@@ -101,6 +122,7 @@ json validation_json(const IdentifySummary& s) {
   json v = {{"before", verification_json(s.before)},
             {"after", verification_json(s.after)},
             {"predicted_rms_mm", s.predicted_rms_mm},
+            {"predicted_rms_unscaled_mm", s.predicted_rms_unscaled_mm},
             {"n_configurations", s.n_validation},
             {"note",
              "before/after are against the validation measurements and include their tracker "
@@ -118,6 +140,24 @@ json validation_json(const IdentifySummary& s) {
 
 }  // namespace
 
+json adequacy_json(const calib::Adequacy& a) {
+  if (!a.tested) return {{"adequate", nullptr}, {"note", "not tested: no tracker noise stated (--tracker-noise 0)"}};
+  return {{"residual_rms_mm", a.residual_rms_mm},
+          {"expected_rms_mm", a.expected_rms_mm},
+          {"ratio", a.ratio},
+          {"adequate", a.adequate},
+          {"sigma_mm", a.sigma_mm},
+          {"chi2", a.chi2},
+          {"dof", a.dof},
+          {"p_value", a.p_value},
+          {"alpha", a.options.alpha},
+          {"min_ratio", a.options.min_ratio},
+          {"uncertainty_scaled", !a.adequate},
+          {"note",
+           "per-coordinate calibration residual vs the stated noise (chi-square on dof = residuals - parameters); "
+           "inadequate when p < alpha and ratio > min_ratio: the covariance is then scaled by ratio^2"}};
+}
+
 json IdentifySummary::to_json() const {
   const calib::IdentificationResult& res = result;
   json j;
@@ -129,6 +169,7 @@ json IdentifySummary::to_json() const {
   j["seed"] = seed;
   j["reliable"] = reliability.reliable;
   j["reliability_issues"] = reliability.issues;
+  j["adequacy"] = adequacy_json(adequacy);
   j["base_in_tracker"] = to_rows(res.T_tracker_base(model));
   j["base_in_tracker_note"] = "maps calibrated-base-frame coordinates to tracker coordinates";
   j["markers"] = json::array();
@@ -172,6 +213,21 @@ json IdentifySummary::to_json() const {
   return j;
 }
 
+std::string adequacy_line(const calib::Adequacy& a) {
+  if (!a.tested) return "  model adequacy: not tested (no tracker noise stated)\n";
+  std::string o = fmt::format(
+      "  model adequacy: residual {:.4f} mm RMS per coordinate vs {:.4f} mm expected from the noise (ratio {:.2f}, "
+      "chi-square p {}): {}\n",
+      a.residual_rms_mm, a.expected_rms_mm, a.ratio, calib::format_p_value(a.p_value),
+      a.adequate ? "adequate" : "NOT ADEQUATE");
+  if (!a.adequate)
+    o += fmt::format(
+        "  the rigid model does not explain these data; uncertainties are scaled by {:.2f}; a model extension may "
+        "help (joint compliance: gravity bends the joints in proportion to the load)\n",
+        a.ratio);
+  return o;
+}
+
 std::string IdentifySummary::brief_report() const {
   const calib::IdentificationResult& r = result;
   std::string o = fmt::format(
@@ -180,6 +236,7 @@ std::string IdentifySummary::brief_report() const {
   for (const auto& u : r.unidentifiable)
     o += fmt::format("  held at nominal: {} ({})\n", model.parameters()[u.index].name, u.reason);
   o += fmt::format("  condition number of the scaled identification Jacobian: {:.3g}\n", r.condition);
+  o += adequacy_line(adequacy);
   if (!has_validation) return o;
   o += fmt::format("validation ({} configurations), marker error mean / RMS / max:\n", n_validation);
   auto line = [&o](const char* name, const calib::ErrorStats& e) {
@@ -198,7 +255,13 @@ std::string IdentifySummary::brief_report() const {
     line("before, vs noise-free truth", truth_before.overall);
     line("after, vs noise-free truth", truth_after.overall);
   }
-  o += fmt::format("  predicted RMS error from the covariance: {:.4f} mm (noise excluded)\n", predicted_rms_mm);
+  if (adequacy.tested && !adequacy.adequate)
+    o += fmt::format(
+        "  predicted RMS error: {:.4f} mm (noise excluded), scaled for the inadequate model; {:.4f} mm from the "
+        "covariance alone\n",
+        predicted_rms_mm, predicted_rms_unscaled_mm);
+  else
+    o += fmt::format("  predicted RMS error from the covariance: {:.4f} mm (noise excluded)\n", predicted_rms_mm);
   return o;
 }
 

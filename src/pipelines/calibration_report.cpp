@@ -25,6 +25,29 @@ std::string format_value(const calib::Parameter& p, double v, double sd) {
   return fmt::format("{:+.4f} mm ± {:.4f}", 1e3 * (v - p.nominal), 1e3 * sd);
 }
 
+std::string adequacy_sentence(const calib::Adequacy& a) {
+  if (!a.tested) return "Model adequacy: not tested (no tracker noise stated).";
+  std::string o = fmt::format(
+      "Model adequacy: the calibration residual ({:.4f} mm RMS per coordinate) is {:.2f} times what the stated "
+      "tracker noise leaves ({:.4f} mm; chi-square {:.4g} on {} degrees of freedom, p {}): {}.",
+      a.residual_rms_mm, a.ratio, a.expected_rms_mm, a.chi2, a.dof, calib::format_p_value(a.p_value),
+      a.adequate ? "the model explains the data down to the noise"
+                 : "NOT ADEQUATE, the rigid kinematic model misses errors of this arm; the parameter uncertainties "
+                   "are scaled by the ratio. Joint compliance (gravity bending the joints under the tool's load) "
+                   "is the usual cause with a heavy tool");
+  return o;
+}
+
+std::string predicted_sentence(const IdentifySummary& s) {
+  if (s.adequacy.tested && !s.adequacy.adequate)
+    return fmt::format(
+        "Predicted RMS error of the calibrated model (noise excluded): {:.4f} mm, scaled for the inadequate model "
+        "(the covariance alone says {:.4f} mm, which assumes the model right).",
+        s.predicted_rms_mm, s.predicted_rms_unscaled_mm);
+  return fmt::format("Predicted RMS error of the calibrated model (from the covariance, noise excluded): {:.4f} mm.",
+                     s.predicted_rms_mm);
+}
+
 }  // namespace
 
 std::string calibration_markdown(const IdentifySummary& s) {
@@ -43,8 +66,9 @@ std::string calibration_markdown(const IdentifySummary& s) {
   o += fmt::format("- Data: {} configurations, {} marker observations.\n", s.n_configurations, r.n_observations);
   o += fmt::format("- Identification: {} iterations, {}, {:.3f} s; residual sigma {:.4f} mm per coordinate.\n",
                    r.iterations, r.converged ? "converged" : "NOT converged", r.time_s, 1e3 * r.sigma_m);
-  o += fmt::format("- Calibration-set RMS residual per coordinate: {:.4f} mm before, {:.4f} mm after.\n\n",
+  o += fmt::format("- Calibration-set RMS residual per coordinate: {:.4f} mm before, {:.4f} mm after.\n",
                    r.initial_rms_mm, r.final_rms_mm);
+  o += "- " + adequacy_sentence(s.adequacy) + "\n\n";
   if (!r.unidentifiable.empty()) {
     o += "## Parameters the data cannot identify (held at nominal)\n\n";
     for (const auto& h : r.unidentifiable) o += fmt::format("- `{}`: {}\n", m.parameters()[h.index].name, h.reason);
@@ -64,9 +88,7 @@ std::string calibration_markdown(const IdentifySummary& s) {
         "\nErrors vs measurements include the tracker noise: noise alone (sigma {:.4f} mm per axis, {}) "
         "gives mean {:.4f} / RMS {:.4f} mm.\n",
         s.noise_sigma_mm, s.noise_source, nf.mean_mm, nf.rms_mm);
-    o += fmt::format(
-        "\nPredicted RMS error of the calibrated model (from the covariance, noise excluded): {:.4f} mm.\n\n",
-        s.predicted_rms_mm);
+    o += "\n" + predicted_sentence(s) + "\n\n";
     o += "Per marker (after): \n\n| marker | mean | RMS | max | n |\n|---|---|---|---|---|\n";
     for (size_t i = 0; i < s.after.per_marker.size(); ++i)
       o += stats_row(fmt::format("m{}", i + 1).c_str(), s.after.per_marker[i]);
@@ -100,6 +122,7 @@ std::string calibration_html_section(const IdentifySummary& s) {
     for (const auto& i : s.reliability.issues) out += "<li>" + report::escape(i) + "</li>";
     out += "</ul></div>\n";
   }
+  out += "<p>" + report::escape(adequacy_sentence(s.adequacy)) + "</p>\n";
   if (!r.unidentifiable.empty()) {
     out += "<div class=\"note\"><b>Held at nominal (not identifiable from these data):</b><ul>";
     for (const auto& hh : r.unidentifiable)
@@ -125,10 +148,7 @@ std::string calibration_html_section(const IdentifySummary& s) {
     std::string tab = t.str();
     auto b = tab.find("<table>"), e = tab.find("</table>");
     out += tab.substr(b, e + 8 - b);
-    out += fmt::format(
-        "<p>Predicted RMS error of the calibrated model from the parameter covariance: {:.4f} mm "
-        "(noise excluded).</p>\n",
-        s.predicted_rms_mm);
+    out += "<p>" + report::escape(predicted_sentence(s)) + "</p>\n";
     const calib::Verification& vb = s.has_truth ? s.truth_before : s.before;
     const calib::Verification& va = s.has_truth ? s.truth_after : s.after;
     std::vector<double> mb, ma;

@@ -374,18 +374,79 @@ TEST(CalibrateCli, ResidualBeyondTheStatedNoiseExits5AndTheNoiseFloorIsShown) {
   const double after = j["validation"]["after"]["rms_mm"].get<double>();
   EXPECT_NEAR(after, 0.2 * std::sqrt(3.0), 0.06);
   EXPECT_LT(j["validation"]["model_error_rms_mm"].get<double>(), 0.5 * after);
-  // Without --noise-mm the floor comes from the fitted residual.
-  r = run(identify_args((d / "calibration.csv").string(), (dir / "fit").string()) + val);
+  // The default --tracker-noise is 0.2 mm: the same result, tested adequate.
+  r = run(identify_args((d / "calibration.csv").string(), (dir / "default").string()) + val);
+  ASSERT_EQ(r.status, 0) << r.out;
+  j = nlohmann::json::parse(read_lines(dir / "default" / "calibration.json"));
+  EXPECT_EQ(j["validation"]["noise_floor"]["source"], "--tracker-noise");
+  EXPECT_EQ(j["adequacy"]["adequate"], true);
+  EXPECT_NE(r.out.find("model adequacy"), std::string::npos) << r.out;
+  // With --tracker-noise 0 (unknown) the floor comes from the fitted residual and nothing is tested.
+  r = run(identify_args((d / "calibration.csv").string(), (dir / "fit").string()) + val + " --tracker-noise 0");
   ASSERT_EQ(r.status, 0) << r.out;
   j = nlohmann::json::parse(read_lines(dir / "fit" / "calibration.json"));
   EXPECT_EQ(j["validation"]["noise_floor"]["source"], "fitted residual sigma");
   EXPECT_NEAR(j["validation"]["noise_floor"]["sigma_mm"].get<double>(), 0.2, 0.03);
-  // A tracker claimed 10x better than the data: unreliable, exit 5.
+  EXPECT_TRUE(j["adequacy"]["adequate"].is_null());
+  // A tracker claimed 10x better than the data: inadequate, unreliable, exit 5 with a warning.
   r = run(identify_args((d / "calibration.csv").string(), (dir / "bad").string()) + " --noise-mm 0.02");
   EXPECT_EQ(r.status, 5) << r.out;
-  EXPECT_NE(r.out.find("times the stated tracker noise"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("does not explain the data"), std::string::npos) << r.out;
   j = nlohmann::json::parse(read_lines(dir / "bad" / "calibration.json"));
   EXPECT_EQ(j["reliable"], false);
+  EXPECT_EQ(j["adequacy"]["adequate"], false);
+  EXPECT_NEAR(j["adequacy"]["ratio"].get<double>(), 10.0, 1.0);
+}
+
+TEST(CalibrateCli, CompliantArmIsSimulatedAndTheRigidModelIsReportedInadequate) {
+  const fs::path dir = scratch("compliance");
+  write(dir / "tool.yaml", read_lines(kMarkers) + "mass_kg: 2.0\ncom: [0.0, 0.0, 0.1]\n");
+  const std::string sim = "calibrate simulate --robot " + kPanda + " --markers " + (dir / "tool.yaml").string() +
+                          " --configs 60 --validation-configs 20 --seed 4 --output ";
+  CliResult r = run(sim + (dir / "rigid").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  r = run(sim + (dir / "soft").string() + " --compliance");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("compliant"), std::string::npos) << r.out;
+  const auto truth = nlohmann::json::parse(read_lines(dir / "soft" / "truth.json"));
+  EXPECT_EQ(truth["compliance"]["stiffness_Nm_per_rad"].size(), 7u);
+  EXPECT_DOUBLE_EQ(truth["compliance"]["tool"]["mass_kg"].get<double>(), 2.0);
+  EXPECT_FALSE(nlohmann::json::parse(read_lines(dir / "rigid" / "truth.json")).contains("compliance"));
+  // The same seed, the same configurations and noise: only the deflection differs.
+  const KinematicChain chain = RobotModel::from_urdf_file(kPanda).chain("panda_link8");
+  const auto rigid = calib::read_measurements((dir / "rigid" / "calibration_truth.csv").string(), chain, 7);
+  const auto soft = calib::read_measurements((dir / "soft" / "calibration_truth.csv").string(), chain, 7);
+  ASSERT_EQ(rigid.size(), 60u);
+  ASSERT_EQ(soft.size(), 60u);
+  double moved = 0;
+  for (size_t i = 0; i < rigid.size(); ++i) {
+    EXPECT_EQ(rigid[i].q, soft[i].q);
+    moved = std::max(moved, (rigid[i].markers[0] - soft[i].markers[0]).norm());
+  }
+  EXPECT_GT(moved, 1e-4);  // the 2 kg tool sags by more than 0.1 mm somewhere
+  auto identify = [&](const std::string& which) {
+    const fs::path d = dir / which;
+    return run(identify_args((d / "calibration.csv").string(), (dir / ("cal_" + which)).string(), kPanda, "panda_link8",
+                             (dir / "tool.yaml").string()) +
+               " --validation " + (d / "validation.csv").string() + " --validation-truth " +
+               (d / "validation_truth.csv").string());
+  };
+  r = identify("rigid");
+  EXPECT_EQ(r.status, 0) << r.out;
+  auto j = nlohmann::json::parse(read_lines(dir / "cal_rigid" / "calibration.json"));
+  EXPECT_EQ(j["adequacy"]["adequate"], true);
+  r = identify("soft");
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("WARNING: the model is NOT adequate"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("compliance"), std::string::npos) << r.out;
+  j = nlohmann::json::parse(read_lines(dir / "cal_soft" / "calibration.json"));
+  for (const char* k : {"residual_rms_mm", "expected_rms_mm", "ratio", "adequate"})
+    EXPECT_TRUE(j["adequacy"].contains(k)) << k;
+  EXPECT_EQ(j["adequacy"]["adequate"], false);
+  EXPECT_GT(j["adequacy"]["ratio"].get<double>(), 1.3);
+  EXPECT_GT(j["validation"]["predicted_rms_mm"].get<double>(),
+            j["validation"]["predicted_rms_unscaled_mm"].get<double>());
+  EXPECT_NE(read_lines(dir / "cal_soft" / "report.md").find("NOT ADEQUATE"), std::string::npos);
 }
 
 TEST(CalibrateCli, BadComplianceInputsExit2AndWriteNothing) {

@@ -100,6 +100,46 @@ Verification verify(const CalibrationModel& model, const Iso3& T_tracker_base, c
 /// error measured against tracker data cannot go.
 ErrorStats noise_floor(double sigma_m);
 
+/// Model adequacy: does the fitted model explain the data down to the stated
+/// tracker noise? With sigma the noise per coordinate, the weighted residual
+/// sum chi2 = sum r^2 / sigma^2 over the n observed coordinates (raw
+/// residuals, robust loss or not) follows a chi-square law with
+/// dof = n - p (p estimated parameters) when the model describes the arm and
+/// the noise statement is right. ratio = residual RMS / expected RMS, with
+/// expected RMS = sigma sqrt(dof / n), so ratio^2 = chi2 / dof (the reduced
+/// chi-square). The model is inadequate when the test rejects at `alpha`
+/// (upper tail p-value below it) AND the ratio exceeds `min_ratio`: with
+/// thousands of degrees of freedom the test alone would reject a noise
+/// statement 5 % off, which changes no figure that matters. Then the
+/// first-order covariance (which assumes the model right) understates the
+/// error; see pipelines/calibration_identify.hpp for how it is scaled.
+struct AdequacyOptions {
+  double alpha = 1e-3;     ///< significance of the chi-square test
+  double min_ratio = 1.1;  ///< smallest residual / expected RMS ratio called inadequate
+};
+struct Adequacy {
+  bool tested = false;         ///< false without a stated noise (nothing to test against)
+  double sigma_mm = 0;         ///< stated noise per coordinate
+  double residual_rms_mm = 0;  ///< calibration residual RMS per coordinate
+  double expected_rms_mm = 0;  ///< sigma sqrt(dof / n)
+  double ratio = 1;            ///< residual_rms / expected_rms
+  double chi2 = 0;             ///< sum r^2 / sigma^2
+  int dof = 0;                 ///< n - p
+  double p_value = 1;          ///< P(chi2_dof >= chi2)
+  bool adequate = true;
+  AdequacyOptions options;
+};
+/// The test above for `result` and the stated noise `noise_m` per axis (0:
+/// unknown, not tested).
+Adequacy assess_adequacy(const IdentificationResult& result, double noise_m, const AdequacyOptions& options = {});
+
+/// "= 0.58", "= 3.1e-07" or "< 1e-300" (a p-value that underflows).
+std::string format_p_value(double p);
+
+/// Multiplies the covariance by `variance_factor` (and the standard
+/// deviations by its square root).
+void scale_uncertainty(IdentificationResult& result, double variance_factor);
+
 /// When a calibration must not be trusted (documented in README.md, "Exit
 /// statuses"; each issue becomes one plain sentence in calibration.json's
 /// `reliability_issues`):
@@ -108,8 +148,10 @@ ErrorStats noise_floor(double sigma_m);
 ///    exceeds `max_condition`: noise is then amplified so much along the
 ///    weakest parameter combination that the first-order covariance (and
 ///    the predicted error drawn from it) no longer describes the result;
-///  - with a stated tracker noise: the fitted residual sigma exceeds
-///    `max_sigma_ratio` times it (the model does not fit the data);
+///  - with an adequacy test (`adequacy.tested`): the model is inadequate
+///    (assess_adequacy); without one, with a stated tracker noise: the fitted
+///    residual sigma exceeds `max_sigma_ratio` times it (the model does not
+///    fit the data);
 ///  - with validation data: the calibrated model is worse than the nominal
 ///    one; its RMS error exceeds `max_validation_ratio` times what the noise
 ///    floor and the covariance together predict (hypot of the two); or the
@@ -123,6 +165,7 @@ struct ReliabilityOptions {
   double max_sigma_ratio = 3.0;
   double max_validation_ratio = 2.0;
   double noise_m = 0;  ///< stated tracker noise per axis, m (0: unknown)
+  Adequacy adequacy;   ///< assess_adequacy() of the result (untested: the max_sigma_ratio check instead)
 };
 struct Reliability {
   bool reliable = true;

@@ -51,10 +51,11 @@ pipelines::SimulateSummary run_simulate(const SimulateJob& job);
 struct IdentifyJob {
   std::string robot, tool_link, markers, measurements, validation, validation_truth, output;
   unsigned long seed = 1;
-  /// Stated tracker noise per axis, m (--noise-mm); 0 = unknown. Enables the
-  /// residual-vs-noise check and sets the validation noise floor (otherwise
+  /// Stated tracker noise per axis, m (--tracker-noise, or --noise-mm in mm);
+  /// 0 = unknown. Enables the model adequacy test (chi-square of the
+  /// residual against it) and sets the validation noise floor (otherwise
   /// taken from the fitted residual).
-  double noise_m = 0;
+  double noise_m = 0.2e-3;
   calib::IdentifyOptions identify;
   calib::ModelOptions model;
 };

@@ -28,6 +28,7 @@ struct IdentifyInputs {
   /// comes from the fitted residual) and how the caller names it.
   double noise_m = 0;
   std::string noise_source = "stated tracker noise";
+  calib::AdequacyOptions adequacy;
 };
 
 /// The input files as calibration.json's "options" echo them.
@@ -55,7 +56,20 @@ struct IdentifySummary {
   calib::Verification before, after;  ///< validation vs measurements
   bool has_truth = false;
   calib::Verification truth_before, truth_after;  ///< validation vs noise-free truth (simulation)
+  /// The calibrated model's own error at the validation configurations,
+  /// RMS mm, as the identification predicts it (noise excluded). Adequate
+  /// model: from the covariance of the stated noise (`predicted_rms_unscaled_mm`).
+  /// Inadequate: the covariance scaled by ratio^2 plus the residual's excess
+  /// over the noise, sqrt(ratio^2 u^2 + (ratio^2 - 1) f^2) with u the unscaled
+  /// figure and f the noise floor (sqrt(3) sigma): the validation error vs
+  /// measurements, hypot(f, u), scaled by the ratio, less the noise floor.
   double predicted_rms_mm = 0;
+  double predicted_rms_unscaled_mm = 0;
+  /// The chi-square test of the residual against the stated noise; when it
+  /// fails, result.covariance / stddev are scaled by ratio^2 / ratio (with a
+  /// stated noise they are otherwise those of the stated noise, not of the
+  /// fitted residual).
+  calib::Adequacy adequacy;
   double noise_m = 0;         ///< as stated (0: unknown)
   double noise_sigma_mm = 0;  ///< tracker noise per axis behind the noise floor
   std::string noise_source;   ///< IdentifyInputs::noise_source or "fitted residual sigma"
@@ -81,6 +95,10 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
 
 /// {O1..O5, condition, configurations}.
 nlohmann::json identifiability_json(const calib::Identifiability& i);
+/// calibration.json's `adequacy` block ({adequate: null, note} when untested).
+nlohmann::json adequacy_json(const calib::Adequacy& a);
+/// The terminal's adequacy line(s).
+std::string adequacy_line(const calib::Adequacy& a);
 /// {mean_mm, rms_mm, max_mm, count, per_marker: [...]}.
 nlohmann::json verification_json(const calib::Verification& v);
 
