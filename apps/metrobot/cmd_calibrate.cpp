@@ -194,8 +194,11 @@ void add_identify(CLI::App& cal, Commands& commands) {
       if (s.adequacy.tested && !s.adequacy.adequate)
         std::fprintf(stderr,
                      "metrobot: WARNING: the model is NOT adequate (residual %.2fx the noise): the uncertainty is "
-                     "scaled; consider joint compliance (a heavy tool bends the joints under gravity)\n",
-                     s.adequacy.ratio);
+                     "scaled; %s\n",
+                     s.adequacy.ratio,
+                     s.compliance_check.explains()
+                         ? "joint compliance explains most of it (calibration.json: compliance_check)"
+                         : "consider joint compliance (a heavy tool bends the joints under gravity)");
       return exit_code::kUnreliable;
     }
     return exit_code::kOk;

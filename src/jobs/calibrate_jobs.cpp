@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "metrobot/calibration/compliance.hpp"
 #include "metrobot/calibration/integration.hpp"
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/core/csv.hpp"
@@ -185,6 +186,14 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   ii.model.check_seed = static_cast<unsigned>(job.seed);
   ii.noise_m = job.noise_m;
   ii.noise_source = "--tracker-noise";
+  // The masses the user's files state, for the compliance check: a bad tool
+  // load is an error; a URDF without inertials only skips the check.
+  const calib::ToolLoad tool = calib::read_tool_load(job.markers);
+  try {
+    ii.masses = calib::chain_masses(in.robot, in.chain, tool);
+  } catch (const InputError& e) {
+    ii.masses_note = std::string("the URDF's masses are incomplete (") + e.what() + ")";
+  }
   pipelines::IdentifySummary s =
       with_flag_names([&] { return pipelines::identify_calibration(in.chain, in.markers, ii); }, kFlags);
   spdlog::info("identified {} parameters in {:.3f} s", s.result.estimated.size(), s.result.time_s);

@@ -50,6 +50,10 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
   s.model = calib::CalibrationModel::build(chain, markers, calib::MeasurementKind::Points, in.model);
   s.result = calib::identify(s.model, in.data, in.identify);
   s.adequacy = calib::assess_adequacy(s.result, in.noise_m, in.adequacy);
+  s.compliance_check = calib::check_compliance(s.model, s.result, in.data, in.masses, s.adequacy);
+  s.compliance_note = !s.adequacy.tested  ? "not tested: no tracker noise stated"
+                      : in.masses.empty() ? "not tested: " + in.masses_note
+                                          : "";
   // With a stated noise the covariance is the one that noise implies (the
   // identification's own uses the fitted residual sigma).
   if (s.adequacy.tested && s.result.sigma_m > 0)
@@ -88,6 +92,9 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
   s.max_condition = ro.max_condition;
   s.reliability = calib::assess_reliability(model, res, s.has_validation ? &s.before : nullptr,
                                             s.has_validation ? &s.after : nullptr, 1e-3 * s.predicted_rms_mm, ro);
+  const std::string why = compliance_sentence(s.compliance_check, s.compliance_note);
+  for (auto& issue : s.reliability.issues)  // the inadequacy issue says whether compliance would explain it
+    if (issue.rfind("the model does not explain the data", 0) == 0 && !why.empty()) issue += ". " + why;
   return s;
 }
 
@@ -158,6 +165,49 @@ json adequacy_json(const calib::Adequacy& a) {
            "inadequate when p < alpha and ratio > min_ratio: the covariance is then scaled by ratio^2"}};
 }
 
+json compliance_check_json(const calib::ComplianceCheck& c, const std::string& note) {
+  if (!c.tested) return {{"tested", false}, {"note", note}};
+  json k = json::array(), sd = json::array(), held = json::array();
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json("inf"); };
+  for (int i = 0; i < static_cast<int>(c.joints.size()); ++i) {
+    k.push_back(num(c.stiffness(i)));
+    sd.push_back(num(c.stiffness_std(i)));
+    if (!c.identified[i]) held.push_back({{"joint", c.joints[i]}, {"reason", c.held_reason[i]}});
+  }
+  return {{"tested", true},
+          {"joints", c.joints},
+          {"stiffness_Nm_per_rad", k},
+          {"std", sd},
+          {"identified", c.identified},
+          {"held", held},
+          {"chi2_drop", c.chi2_drop},
+          {"p_value", c.p_value},
+          {"excess_explained", c.excess_explained},
+          {"residual_rms_after_mm", c.residual_rms_after_mm},
+          {"explains", c.explains()},
+          {"note",
+           "rigid residual regressed on the deflections gravity / stiffness would cause (URDF inertials, tool "
+           "mass_kg/com), one Gauss-Newton step from the rigid fit; a diagnostic, not the elastic model"}};
+}
+
+std::string compliance_sentence(const calib::ComplianceCheck& c, const std::string& note) {
+  if (!c.tested) return note.empty() ? "" : "Joint compliance " + note + ".";
+  std::string k;
+  for (int i = 0; i < static_cast<int>(c.joints.size()); ++i)
+    if (c.identified[i]) k += fmt::format("{}{} {:.3g}", k.empty() ? "" : ", ", c.joints[i], c.stiffness(i));
+  if (c.explains())
+    return fmt::format(
+        "Joint compliance explains {:.0f} % of the residual's excess over the noise (chi-square drop {:.4g} on {} "
+        "joints, p {}; residual {:.4f} mm with it; implied stiffness N m/rad: {}): identify the elastic model "
+        "(calibrate identify --compliance is not implemented yet).",
+        100 * c.excess_explained, c.chi2_drop, c.n_identified, calib::format_p_value(c.p_value),
+        c.residual_rms_after_mm, k);
+  return fmt::format(
+      "Joint compliance (with the URDF's masses and the tool's mass_kg) explains {:.0f} % of the residual's excess "
+      "over the noise (chi-square drop {:.4g} on {} joints, p {}): not the cause, or not alone.",
+      100 * c.excess_explained, c.chi2_drop, c.n_identified, calib::format_p_value(c.p_value));
+}
+
 json IdentifySummary::to_json() const {
   const calib::IdentificationResult& res = result;
   json j;
@@ -170,6 +220,7 @@ json IdentifySummary::to_json() const {
   j["reliable"] = reliability.reliable;
   j["reliability_issues"] = reliability.issues;
   j["adequacy"] = adequacy_json(adequacy);
+  j["compliance_check"] = compliance_check_json(compliance_check, compliance_note);
   j["base_in_tracker"] = to_rows(res.T_tracker_base(model));
   j["base_in_tracker_note"] = "maps calibrated-base-frame coordinates to tracker coordinates";
   j["markers"] = json::array();
@@ -237,6 +288,7 @@ std::string IdentifySummary::brief_report() const {
     o += fmt::format("  held at nominal: {} ({})\n", model.parameters()[u.index].name, u.reason);
   o += fmt::format("  condition number of the scaled identification Jacobian: {:.3g}\n", r.condition);
   o += adequacy_line(adequacy);
+  if (adequacy.tested && !adequacy.adequate) o += "  " + compliance_sentence(compliance_check, compliance_note) + "\n";
   if (!has_validation) return o;
   o += fmt::format("validation ({} configurations), marker error mean / RMS / max:\n", n_validation);
   auto line = [&o](const char* name, const calib::ErrorStats& e) {

@@ -68,7 +68,10 @@ std::string calibration_markdown(const IdentifySummary& s) {
                    r.iterations, r.converged ? "converged" : "NOT converged", r.time_s, 1e3 * r.sigma_m);
   o += fmt::format("- Calibration-set RMS residual per coordinate: {:.4f} mm before, {:.4f} mm after.\n",
                    r.initial_rms_mm, r.final_rms_mm);
-  o += "- " + adequacy_sentence(s.adequacy) + "\n\n";
+  o += "- " + adequacy_sentence(s.adequacy) + "\n";
+  if (const std::string c = compliance_sentence(s.compliance_check, s.compliance_note); !c.empty())
+    o += "- " + c + "\n";
+  o += "\n";
   if (!r.unidentifiable.empty()) {
     o += "## Parameters the data cannot identify (held at nominal)\n\n";
     for (const auto& h : r.unidentifiable) o += fmt::format("- `{}`: {}\n", m.parameters()[h.index].name, h.reason);
@@ -123,6 +126,8 @@ std::string calibration_html_section(const IdentifySummary& s) {
     out += "</ul></div>\n";
   }
   out += "<p>" + report::escape(adequacy_sentence(s.adequacy)) + "</p>\n";
+  if (const std::string c = compliance_sentence(s.compliance_check, s.compliance_note); !c.empty())
+    out += "<p>" + report::escape(c) + "</p>\n";
   if (!r.unidentifiable.empty()) {
     out += "<div class=\"note\"><b>Held at nominal (not identifiable from these data):</b><ul>";
     for (const auto& hh : r.unidentifiable)

@@ -447,6 +447,9 @@ TEST(CalibrateCli, CompliantArmIsSimulatedAndTheRigidModelIsReportedInadequate) 
   EXPECT_GT(j["validation"]["predicted_rms_mm"].get<double>(),
             j["validation"]["predicted_rms_unscaled_mm"].get<double>());
   EXPECT_NE(read_lines(dir / "cal_soft" / "report.md").find("NOT ADEQUATE"), std::string::npos);
+  // The URDF's masses and the tool's mass_kg are enough to tell that compliance explains it.
+  EXPECT_EQ(j["compliance_check"]["explains"], true);
+  EXPECT_NE(r.out.find("joint compliance explains most of it"), std::string::npos) << r.out;
 }
 
 TEST(CalibrateCli, BadComplianceInputsExit2AndWriteNothing) {

@@ -39,6 +39,8 @@ IdentifySummary identify_simulated(bool compliant, unsigned long seed) {
   in.data = calib::simulate_measurements(truth, qcal, sim, rng);
   in.validation = calib::simulate_measurements(truth, qval, sim, rng, &in.validation_truth);
   in.noise_m = sim.tracker_noise_m;  // stated as a datasheet would, never the stiffness
+  // What the user's files say: the URDF's masses and the tool's (the markers YAML), not the stiffness.
+  in.masses = calib::chain_masses(robot, chain, {2.0, Vec3(0.0, 0.0, 0.1)});
   return identify_calibration(chain, markers, in);
 }
 }  // namespace
@@ -57,6 +59,10 @@ TEST(CalibrationAdequacy, RigidTruthWithTheStatedNoiseIsAdequate) {
   EXPECT_TRUE(s.reliable()) << (s.reliability.issues.empty() ? "" : s.reliability.issues[0]);
   // Not scaled: the predicted error is the covariance's.
   EXPECT_EQ(s.predicted_rms_mm, s.predicted_rms_unscaled_mm);
+  // Compliance explains nothing there: at most the chance drop of a few chi-square units.
+  ASSERT_TRUE(s.compliance_check.tested);
+  EXPECT_FALSE(s.compliance_check.explains());
+  EXPECT_GT(s.compliance_check.p_value, 1e-4);
   const nlohmann::json j = s.to_json();
   EXPECT_EQ(j["adequacy"]["adequate"], true);
   EXPECT_DOUBLE_EQ(j["adequacy"]["ratio"].get<double>(), a.ratio);
@@ -79,7 +85,19 @@ TEST(CalibrationAdequacy, CompliantArmMakesTheRigidModelInadequateAndTheScaledEr
   EXPECT_LT(raw, 0.5 * real);  // the covariance alone is far too optimistic
   EXPECT_LT(std::abs(scaled - real), 0.3 * std::abs(raw - real)) << "real " << real << " scaled " << scaled;
   EXPECT_GT(scaled, 0.6 * real);
+  // The residual is gravity's: the compliance check explains it and finds the
+  // simulated stiffness it never read (3e4 N m/rad for joints 2-4, 1e4 for 5-6).
+  const calib::ComplianceCheck& c = s.compliance_check;
+  ASSERT_TRUE(c.explains()) << c.excess_explained;
+  EXPECT_GT(c.excess_explained, 0.9);
+  EXPECT_NEAR(c.residual_rms_after_mm, a.expected_rms_mm, 0.05 * a.expected_rms_mm);
+  EXPECT_FALSE(c.identified[0]);  // a vertical first axis: gravity has no torque about it
+  EXPECT_FALSE(c.identified[6]);  // the tool's centre of mass on the last axis: none either
+  const Eigen::VectorXd k_true = calib::default_joint_stiffness(7);
+  for (int i = 1; i <= 3; ++i) EXPECT_NEAR(c.stiffness(i), k_true[i], 0.1 * k_true[i]) << "joint " << i + 1;
+  for (int i = 4; i <= 5; ++i) EXPECT_NEAR(c.stiffness(i), k_true[i], 4 * c.stiffness_std(i)) << "joint " << i + 1;
   const nlohmann::json j = s.to_json();
+  EXPECT_EQ(j["compliance_check"]["explains"], true);
   EXPECT_EQ(j["adequacy"]["adequate"], false);
   EXPECT_EQ(j["adequacy"]["uncertainty_scaled"], true);
   EXPECT_DOUBLE_EQ(j["validation"]["predicted_rms_mm"].get<double>(), scaled);

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "metrobot/calibration/compliance_check.hpp"
 #include "metrobot/calibration/identification.hpp"
 #include "metrobot/calibration/model.hpp"
 #include "metrobot/calibration/selection.hpp"
@@ -29,6 +30,11 @@ struct IdentifyInputs {
   double noise_m = 0;
   std::string noise_source = "stated tracker noise";
   calib::AdequacyOptions adequacy;
+  /// The chain's masses as the user's URDF and markers YAML state them
+  /// (calib::chain_masses); empty: the compliance check is skipped, for
+  /// `masses_note`'s reason.
+  std::vector<ChainMass> masses;
+  std::string masses_note;
 };
 
 /// The input files as calibration.json's "options" echo them.
@@ -70,10 +76,14 @@ struct IdentifySummary {
   /// stated noise they are otherwise those of the stated noise, not of the
   /// fitted residual).
   calib::Adequacy adequacy;
-  double noise_m = 0;         ///< as stated (0: unknown)
-  double noise_sigma_mm = 0;  ///< tracker noise per axis behind the noise floor
-  std::string noise_source;   ///< IdentifyInputs::noise_source or "fitted residual sigma"
-  double max_condition = 0;   ///< calib::ReliabilityOptions used
+  /// Whether joint compliance explains what the rigid fit leaves
+  /// (calib::check_compliance; with a stated noise and the masses).
+  calib::ComplianceCheck compliance_check;
+  std::string compliance_note;  ///< why it was not tested, when it was not
+  double noise_m = 0;           ///< as stated (0: unknown)
+  double noise_sigma_mm = 0;    ///< tracker noise per axis behind the noise floor
+  std::string noise_source;     ///< IdentifyInputs::noise_source or "fitted residual sigma"
+  double max_condition = 0;     ///< calib::ReliabilityOptions used
   calib::Reliability reliability;
 
   bool reliable() const { return reliability.reliable; }
@@ -99,6 +109,10 @@ nlohmann::json identifiability_json(const calib::Identifiability& i);
 nlohmann::json adequacy_json(const calib::Adequacy& a);
 /// The terminal's adequacy line(s).
 std::string adequacy_line(const calib::Adequacy& a);
+/// calibration.json's `compliance_check` block.
+nlohmann::json compliance_check_json(const calib::ComplianceCheck& c, const std::string& note);
+/// One sentence on what the compliance check found ("" when untested and no note).
+std::string compliance_sentence(const calib::ComplianceCheck& c, const std::string& note);
 /// {mean_mm, rms_mm, max_mm, count, per_marker: [...]}.
 nlohmann::json verification_json(const calib::Verification& v);
 
