@@ -41,6 +41,19 @@ void scale_for_inadequacy(IdentifySummary& s) {
   const double u = s.predicted_rms_unscaled_mm, f = std::sqrt(3.0) * s.adequacy.sigma_mm;
   if (s.has_validation) s.predicted_rms_mm = std::sqrt(r2 * u * u + (r2 - 1.0) * f * f);
 }
+
+/// The residual against the stated noise, whether compliance explains it,
+/// and the covariance that noise implies (the identification's own uses the
+/// fitted residual sigma).
+void test_model(IdentifySummary& s, const IdentifyInputs& in) {
+  s.adequacy = calib::assess_adequacy(s.result, in.noise_m, in.adequacy);
+  s.compliance_check = calib::check_compliance(s.model, s.result, in.data, in.masses, s.adequacy);
+  s.compliance_note = !s.adequacy.tested  ? "not tested: no tracker noise stated"
+                      : in.masses.empty() ? "not tested: " + in.masses_note
+                                          : "";
+  if (s.adequacy.tested && s.result.sigma_m > 0)
+    calib::scale_uncertainty(s.result, (in.noise_m / s.result.sigma_m) * (in.noise_m / s.result.sigma_m));
+}
 }  // namespace
 
 IdentifySummary identify_calibration(const KinematicChain& chain, const std::vector<Vec3>& markers,
@@ -49,15 +62,7 @@ IdentifySummary identify_calibration(const KinematicChain& chain, const std::vec
   s.joints = chain.active_joint_names();
   s.model = calib::CalibrationModel::build(chain, markers, calib::MeasurementKind::Points, in.model);
   s.result = calib::identify(s.model, in.data, in.identify);
-  s.adequacy = calib::assess_adequacy(s.result, in.noise_m, in.adequacy);
-  s.compliance_check = calib::check_compliance(s.model, s.result, in.data, in.masses, s.adequacy);
-  s.compliance_note = !s.adequacy.tested  ? "not tested: no tracker noise stated"
-                      : in.masses.empty() ? "not tested: " + in.masses_note
-                                          : "";
-  // With a stated noise the covariance is the one that noise implies (the
-  // identification's own uses the fitted residual sigma).
-  if (s.adequacy.tested && s.result.sigma_m > 0)
-    calib::scale_uncertainty(s.result, (in.noise_m / s.result.sigma_m) * (in.noise_m / s.result.sigma_m));
+  test_model(s, in);
   s.identify = in.identify;
   s.parallel_tolerance = in.model.parallel_tolerance;
   s.n_configurations = static_cast<int>(in.data.size());

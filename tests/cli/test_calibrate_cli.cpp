@@ -475,6 +475,14 @@ TEST(CalibrateCli, BadComplianceInputsExit2AndWriteNothing) {
   expect_bad_input(run("calibrate simulate --robot " + (dir / "noinertial.urdf").string() + " --markers " + kMarkers +
                        " --tool-link panda_link8 --configs 10 --compliance --output " + (dir / "e").string()),
                    dir / "e", {"noinertial.urdf:", "link 'panda_link3'.inertial"});
+  // identify does not need the masses: without them it only skips the compliance check, and says why.
+  const fs::path d = dataset();
+  CliResult r =
+      run(identify_args((d / "calibration.csv").string(), (dir / "f").string(), (dir / "noinertial.urdf").string()));
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto j = nlohmann::json::parse(read_lines(dir / "f" / "calibration.json"));
+  EXPECT_EQ(j["compliance_check"]["tested"], false);
+  EXPECT_NE(j["compliance_check"]["note"].get<std::string>().find("panda_link3"), std::string::npos);
 }
 
 TEST(CalibrateCli, SamplingClearanceAndScanOptionsAreHonoured) {
