@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "metrobot/calibration/compliance.hpp"
 #include "metrobot/calibration/integration.hpp"
 #include "metrobot/calibration/measurements.hpp"
 #include "metrobot/core/csv.hpp"
@@ -34,6 +35,22 @@ const FlagNames kFlags = {{"candidates", "--candidates"},         {"K", "--selec
 
 void require_markers(const RobotInputs& in) {
   if (in.markers.empty()) throw InputError("", 0, "--markers", "a markers YAML file is required");
+}
+
+/// The simulated arm's compliance from the flags, the URDF and the markers YAML.
+calib::JointCompliance simulated_compliance(const SimulateJob& job, const RobotInputs& in) {
+  calib::JointCompliance c;
+  if (!job.compliance && job.joint_stiffness_Nm_per_rad.empty()) return c;
+  const int n = in.chain.dof();
+  c.stiffness =
+      job.joint_stiffness_Nm_per_rad.empty()
+          ? calib::default_joint_stiffness(n)
+          : Eigen::Map<const Eigen::VectorXd>(job.joint_stiffness_Nm_per_rad.data(),
+                                              static_cast<Eigen::Index>(job.joint_stiffness_Nm_per_rad.size()));
+  calib::check_joint_stiffness(c.stiffness, n, "", 0, "--joint-stiffness");
+  c.tool = calib::read_tool_load(job.markers);
+  c.masses = calib::chain_masses(in.robot, in.chain, c.tool);
+  return c;
 }
 
 }  // namespace
@@ -108,6 +125,7 @@ pipelines::SimulateSummary run_simulate(const SimulateJob& job) {
         job.sampling.validate();
       },
       kFlags);
+  const calib::JointCompliance compliance = simulated_compliance(job, in);
   Rng rng(job.seed);
   std::vector<Eigen::VectorXd> qcal;
   if (!job.configs_file.empty())
@@ -120,7 +138,8 @@ pipelines::SimulateSummary run_simulate(const SimulateJob& job) {
     qval = calib::sample_configurations(in.robot, in.chain, in.markers, job.validation_configs, job.sampling, rng,
                                         "--validation-configs")
                .configurations;
-  pipelines::SimulateSummary s = pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng);
+  pipelines::SimulateSummary s =
+      pipelines::simulate_tracker(in.chain, in.markers, qcal, qval, job.simulation, rng, compliance);
   s.seed = job.seed;
   s.output = job.output;
   const int M = static_cast<int>(in.markers.size());
@@ -151,7 +170,7 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   if (job.measurements.empty()) throw InputError("", 0, "--measurements", "a measurement CSV is required");
   with_flag_names([&] { job.identify.validate(); }, kFlags);
   if (!(job.noise_m >= 0 && job.noise_m <= 0.01))
-    throw InputError("", 0, "--noise-mm", "must be in [0, 10] mm per axis", fmt::format("{:g}", 1e3 * job.noise_m));
+    throw InputError("", 0, "--tracker-noise", "must be in [0, 0.01] m per axis", fmt::format("{:g}", job.noise_m));
   const int M = static_cast<int>(in.markers.size());
   pipelines::IdentifyInputs ii;
   ii.data = calib::read_measurements(job.measurements, in.chain, M);
@@ -166,7 +185,15 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   ii.model = job.model;
   ii.model.check_seed = static_cast<unsigned>(job.seed);
   ii.noise_m = job.noise_m;
-  ii.noise_source = "--noise-mm";
+  ii.noise_source = "--tracker-noise";
+  // The masses the user's files state, for the compliance check: a bad tool
+  // load is an error; a URDF without inertials only skips the check.
+  const calib::ToolLoad tool = calib::read_tool_load(job.markers);
+  try {
+    ii.masses = calib::chain_masses(in.robot, in.chain, tool);
+  } catch (const InputError& e) {
+    ii.masses_note = std::string("the URDF's masses are incomplete (") + e.what() + ")";
+  }
   pipelines::IdentifySummary s =
       with_flag_names([&] { return pipelines::identify_calibration(in.chain, in.markers, ii); }, kFlags);
   spdlog::info("identified {} parameters in {:.3f} s", s.result.estimated.size(), s.result.time_s);
