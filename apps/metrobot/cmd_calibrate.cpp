@@ -128,7 +128,8 @@ void add_simulate(CLI::App& cal, Commands& commands) {
                 "YAML (mass_kg, com); stiffness --joint-stiffness (default 3e4 N m/rad, the last three joints 1e4)");
   sim->add_option("--joint-stiffness", a->job.joint_stiffness_Nm_per_rad,
                   "joint stiffnesses K1,...,KN, N m/rad (one per joint; inf = rigid); implies --compliance")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->default_str("none: --compliance's defaults");
   add_sampling(sim, a->job.sampling, a->center, a->sampler);
   sim->add_option("--seed", a->job.seed, "random seed (configurations, true robot, noise), echoed in truth.json")
       ->capture_default_str();
@@ -162,6 +163,7 @@ void add_identify(CLI::App& cal, Commands& commands) {
                  ->capture_default_str()
                  ->check(CLI::Range(0.0, 0.01));
   auto* nm = idf->add_option("--noise-mm", a->noise_mm, "the same as --tracker-noise, in mm")
+                 ->default_str("0.2 (--tracker-noise's)")
                  ->check(CLI::Range(0.0, 10.0))
                  ->excludes(tn);
   idf->add_option("--robust-loss", a->robust_loss, "none | huber | cauchy (per marker observation)")

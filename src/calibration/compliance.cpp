@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <limits>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -29,13 +30,17 @@ ToolLoad read_tool_load(const std::string& path) {
   const YAML::Node root = load_yaml_file(path);
   ToolLoad t;
   if (!root.IsMap()) return t;
-  static const char* known[] = {"markers", "mass_kg", "com"};
-  const std::vector<std::string> keys(std::begin(known), std::end(known));
+  // Other keys are the file's own business (markers files have always been
+  // free to carry more), but a misspelt load would silently weigh nothing.
+  const std::vector<std::string> load_keys = {"mass_kg", "com"};
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string k = it->first.Scalar();
-    if (std::find(keys.begin(), keys.end(), k) == keys.end())  // a misspelt load would silently weigh nothing
+    if (k == "markers" || std::find(load_keys.begin(), load_keys.end(), k) != load_keys.end()) continue;
+    const std::string near = did_you_mean(k, load_keys);
+    if (!near.empty() || k.find("mass") != std::string::npos)
       throw InputError(path, it->first.Mark().line + 1, k,
-                       "unknown key in a markers YAML (markers, mass_kg, com)" + did_you_mean(k, keys));
+                       "unknown key in a markers YAML: the tool load is mass_kg (kg) and com ([x, y, z] m)" +
+                           (near.empty() ? std::string() : near));
   }
   if (const YAML::Node m = root["mass_kg"]) {
     t.mass_kg = yaml_number(m, path, "mass_kg");
@@ -102,13 +107,15 @@ Eigen::VectorXd deflected_configuration(const KinematicChain& chain, const Joint
   MB_EXPECT(c.stiffness.size() == chain.dof(), "deflected_configuration: one stiffness per joint");
   const Eigen::VectorXd compliance = c.stiffness.cwiseInverse();  // +inf -> exactly 0
   Eigen::VectorXd theta = q;
-  for (int it = 0; it < 30; ++it) {
+  for (int it = 0; it < 50; ++it) {
     const Eigen::VectorXd next = q + compliance.cwiseProduct(gravity_torque(chain, c.masses, theta, c.g_base));
     const double step = (next - theta).lpNorm<Eigen::Infinity>();
     theta = next;
-    if (step < 1e-13) break;
+    if (step < 1e-13) return theta;
   }
-  return theta;
+  // No fixed point: the joints are too soft for the load (the deflection's
+  // own derivative K^-1 dtau/dtheta exceeds 1). NaN, which the simulation refuses.
+  return Eigen::VectorXd::Constant(q.size(), std::numeric_limits<double>::quiet_NaN());
 }
 
 }  // namespace metrobot::calib

@@ -378,7 +378,12 @@ Adequacy assess_adequacy(const IdentificationResult& r, double noise_m, const Ad
   a.ratio = a.residual_rms_mm / a.expected_rms_mm;
   a.chi2 = n * (a.residual_rms_mm / a.sigma_mm) * (a.residual_rms_mm / a.sigma_mm);
   a.p_value = boost::math::gamma_q(0.5 * a.dof, 0.5 * a.chi2);
+  if (!std::isfinite(a.chi2)) {  // a residual that is not a number explains nothing
+    a.adequate = false;
+    return a;
+  }
   a.adequate = !(a.p_value < o.alpha && a.ratio > o.min_ratio);
+  a.noise_overstated = boost::math::gamma_p(0.5 * a.dof, 0.5 * a.chi2) < o.alpha && a.ratio * o.min_ratio < 1.0;
   return a;
 }
 
@@ -426,6 +431,12 @@ Reliability assess_reliability(const CalibrationModel& model, const Identificati
                     "more varied configurations (calibrate select with the random sampler)",
                     r.condition, o.max_condition, r.condition));
   if (o.adequacy.tested && !o.adequacy.adequate) issue(adequacy_issue(o.adequacy));
+  if (o.adequacy.tested && o.adequacy.noise_overstated)
+    issue(
+        fmt::format("the calibration residual ({:.4f} mm RMS per coordinate) is {:.2f} times what the stated tracker "
+                    "noise leaves ({:.4f} mm): the stated noise is too large (--tracker-noise), and the "
+                    "uncertainties, which assume it, overstate the error",
+                    o.adequacy.residual_rms_mm, o.adequacy.ratio, o.adequacy.expected_rms_mm));
   if (!o.adequacy.tested && o.noise_m > 0 && r.sigma_m > o.max_sigma_ratio * o.noise_m)
     issue(
         fmt::format("the residual (sigma {:.4f} mm per coordinate) is {:.1f} times the stated tracker noise "

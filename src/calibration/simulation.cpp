@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "metrobot/core/error.hpp"
@@ -76,6 +77,11 @@ std::vector<Observation> simulate_measurements(const TrueRobot& r, const std::ve
   if (truth) truth->clear();
   for (const auto& q : qs) {
     Observation t = true_observation(r, q);
+    if (r.compliance.enabled() && !t.markers.empty() && !t.markers.front().allFinite())
+      throw InputError("", 0, "joint_stiffness",
+                       fmt::format("no equilibrium under gravity at configuration {} of {}: the joints are too soft "
+                                   "for the load (typical arms: 1e4 to 1e5 N m/rad)",
+                                   &q - qs.data() + 1, qs.size()));
     Observation m = t;
     for (auto& p : m.markers) {
       p += random_normal3(rng, o.tracker_noise_m);

@@ -74,6 +74,12 @@ void read_truth(TrackerDeviceOptions& o) {
     if (!o.markers.back().allFinite()) bad("markers", "expected finite numbers");
   }
   if (o.markers.size() < 3) bad("markers", "at least three markers are needed to tell them apart");
+  // The true arm this tracker sees is true.urdf's, rigid: a compliant truth
+  // would be measured as if rigid, and the truth would lie.
+  if (j.contains("compliance"))
+    bad("compliance",
+        "this truth has joint compliance (calibrate simulate --compliance), which the simulated tracker cannot "
+        "reproduce yet: its arm is the rigid true.urdf");
 }
 
 }  // namespace

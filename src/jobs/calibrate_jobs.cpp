@@ -192,6 +192,10 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   try {
     ii.masses = calib::chain_masses(in.robot, in.chain, tool);
   } catch (const InputError& e) {
+    // Only a link without an <inertial> skips the check; a bad mass or
+    // centre of mass is bad input like any other.
+    const std::string f = e.field(), tail = ".inertial";
+    if (f.size() < tail.size() || f.compare(f.size() - tail.size(), tail.size(), tail) != 0) throw;
     ii.masses_note = std::string("the URDF's masses are incomplete (") + e.what() + ")";
   }
   pipelines::IdentifySummary s =

@@ -158,6 +158,7 @@ json adequacy_json(const calib::Adequacy& a) {
           {"expected_rms_mm", a.expected_rms_mm},
           {"ratio", a.ratio},
           {"adequate", a.adequate},
+          {"noise_overstated", a.noise_overstated},
           {"sigma_mm", a.sigma_mm},
           {"chi2", a.chi2},
           {"dof", a.dof},

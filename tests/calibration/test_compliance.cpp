@@ -75,6 +75,22 @@ TEST(Compliance, OneJointDeflectsByTorqueOverStiffness) {
   }
 }
 
+// A joint too soft for its load has no equilibrium the fixed point reaches
+// (mgl / k = 10.6 > 1): NaN from the kernel, not a wrong deflection.
+TEST(Compliance, AJointTooSoftForItsLoadGivesNoDeflection) {
+  const RobotModel r = RobotModel::from_urdf_string(one_link(), "one.urdf");
+  const KinematicChain c = r.chain("l1");
+  JointCompliance jc;
+  jc.stiffness = Eigen::VectorXd::Constant(1, 2.0);
+  jc.tool = {1.5, Vec3(0.1, 0, 0)};
+  jc.masses = chain_masses(r, c, jc.tool);
+  Eigen::VectorXd q(1);
+  q << 0.3;
+  EXPECT_TRUE(deflected_configuration(c, jc, q).hasNaN());
+  jc.stiffness[0] = 2.0e3;
+  EXPECT_TRUE(deflected_configuration(c, jc, q).allFinite());
+}
+
 TEST(Compliance, InfiniteStiffnessIsTheRigidArmExactly) {
   const RobotModel r = RobotModel::from_urdf_file(kData + "/robots/panda.urdf");
   const KinematicChain c = r.chain("panda_link8");
@@ -158,4 +174,11 @@ TEST(Compliance, ToolLoadIsReadFromTheMarkersYamlAndChecked) {
   e = input_error([&] { read_tool_load(com); });
   EXPECT_EQ(e.line(), 4);
   EXPECT_EQ(e.field(), "com");
+  // A misspelt load is refused (it would weigh nothing); the file's other keys are its own.
+  const std::string typo = write_file("typo.yaml", "markers:\n  - [0, 0, 0.1]\nmass: 2.0\n");
+  e = input_error([&] { read_tool_load(typo); });
+  EXPECT_EQ(e.line(), 3);
+  EXPECT_EQ(e.field(), "mass");
+  const std::string other = write_file("other.yaml", "markers:\n  - [0, 0, 0.1]\nvendor: acme\nmass_kg: 1.5\n");
+  EXPECT_DOUBLE_EQ(read_tool_load(other).mass_kg, 1.5);
 }

@@ -183,6 +183,11 @@ TEST(TrackerDevice, BadTruthAndOptionsAreInputErrorsNamingFileAndField) {
   testutil::spit(fx.dir + "/truth.json",
                  json{{"T_tracker_base", to_rows(kTrackerBase)}, {"markers", {{0, 0, 0}, {0.1, 0, 0}}}}.dump());
   EXPECT_EQ(field_of(c), "markers");  // two markers cannot be told apart
+  // A compliant truth (calibrate simulate --compliance) would be measured as if rigid: refused.
+  json soft = json::parse(truth_json());
+  soft["compliance"] = {{"stiffness_Nm_per_rad", {3e4, 3e4, 3e4, 3e4, 1e4, 1e4, 1e4}}};
+  testutil::spit(fx.dir + "/truth.json", soft.dump());
+  EXPECT_EQ(field_of(c), "compliance");
   testutil::spit(fx.dir + "/truth.json", "{not json");
   EXPECT_EQ(field_of(c, &file), "");
   EXPECT_EQ(file, fx.dir + "/truth.json");

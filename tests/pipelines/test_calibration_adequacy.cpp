@@ -20,7 +20,7 @@ using namespace metrobot::pipelines;
 namespace {
 const std::string kData = METROBOT_DATA_DIR;
 
-IdentifySummary identify_simulated(bool compliant, unsigned long seed) {
+IdentifySummary identify_simulated(bool compliant, unsigned long seed, double stated_noise_m = 0.2e-3) {
   const RobotModel robot = RobotModel::from_urdf_file(kData + "/robots/panda.urdf");
   const KinematicChain chain = robot.chain("panda_link8");
   const auto markers = read_point_list_yaml(kData + "/tools/markers7.yaml", "markers");
@@ -38,7 +38,7 @@ IdentifySummary identify_simulated(bool compliant, unsigned long seed) {
   IdentifyInputs in;
   in.data = calib::simulate_measurements(truth, qcal, sim, rng);
   in.validation = calib::simulate_measurements(truth, qval, sim, rng, &in.validation_truth);
-  in.noise_m = sim.tracker_noise_m;  // stated as a datasheet would, never the stiffness
+  in.noise_m = stated_noise_m;  // stated as a datasheet would, never the stiffness
   // What the user's files say: the URDF's masses and the tool's (the markers YAML), not the stiffness.
   in.masses = calib::chain_masses(robot, chain, {2.0, Vec3(0.0, 0.0, 0.1)});
   return identify_calibration(chain, markers, in);
@@ -101,4 +101,21 @@ TEST(CalibrationAdequacy, CompliantArmMakesTheRigidModelInadequateAndTheScaledEr
   EXPECT_EQ(j["adequacy"]["adequate"], false);
   EXPECT_EQ(j["adequacy"]["uncertainty_scaled"], true);
   EXPECT_DOUBLE_EQ(j["validation"]["predicted_rms_mm"].get<double>(), scaled);
+}
+
+// The other tail: a tracker five times better than stated (0.2 mm data, 1 mm
+// stated) leaves a residual far below the noise. Every uncertainty drawn
+// from the stated noise then overstates the error: flagged, not exit 0.
+TEST(CalibrationAdequacy, AResidualFarBelowTheStatedNoiseIsFlagged) {
+  const IdentifySummary s = identify_simulated(false, 21, 1.0e-3);
+  ASSERT_TRUE(s.adequacy.tested);
+  EXPECT_TRUE(s.adequacy.adequate);  // the model explains the data
+  EXPECT_TRUE(s.adequacy.noise_overstated);
+  EXPECT_NEAR(s.adequacy.ratio, 0.2, 0.02);
+  EXPECT_FALSE(s.reliable());
+  bool named = false;
+  for (const auto& i : s.reliability.issues) named |= i.find("stated noise is too large") != std::string::npos;
+  EXPECT_TRUE(named);
+  // Stated right: not flagged.
+  EXPECT_FALSE(identify_simulated(false, 21).adequacy.noise_overstated);
 }

@@ -127,6 +127,10 @@ struct Adequacy {
   int dof = 0;                 ///< n - p
   double p_value = 1;          ///< P(chi2_dof >= chi2)
   bool adequate = true;
+  /// The other tail: the residual far below the stated noise (P(chi2_dof <=
+  /// chi2) < alpha and ratio < 1 / min_ratio). The stated noise is then too
+  /// large, and so is every uncertainty drawn from it.
+  bool noise_overstated = false;
   AdequacyOptions options;
 };
 /// The test above for `result` and the stated noise `noise_m` per axis (0:
