@@ -28,7 +28,7 @@ class CalibrationModel:
 
 class IdentificationResult:
     """values: every candidate parameter (model order); covariance over `estimated`;
-    stddev per candidate (0 when not estimated); SI units."""
+    stddev per candidate (0 when not estimated); values in m and rad, figures named *_mm in mm."""
     def T_tracker_base(self: IdentificationResult, model: CalibrationModel) -> numpy.ndarray:
         """The calibrated T_tracker_base (4 x 4): the fit with the first joint's axis error folded in, the
         base of the calibrated URDF (not the frame of `values`: use T_tracker_base_fit with them)."""
@@ -96,17 +96,17 @@ def identify(model: CalibrationModel, q: numpy.ndarray, markers: numpy.ndarray, 
     """Identifies the model's parameters from q (n, N) and markers (n, M, 3), NaN = not seen.
     InputError when the data cannot define the base or hold too few independent equations."""
 
-def make_true_robot(nominal: KinematicChain, markers: numpy.ndarray, options: SimulationOptions = ..., seed: int = 1) -> TrueRobot:
+def make_true_robot(nominal: KinematicChain, markers: numpy.ndarray, options: SimulationOptions = ..., *, seed: int) -> TrueRobot:
     """A true robot whose origins, offsets and markers differ from the nominal ones by seeded errors."""
 
-def predicted_rms_error(model: CalibrationModel, result: IdentificationResult, q: numpy.ndarray) -> float:
-    """RMS marker error (m) the covariance predicts at q (n, N), noise excluded."""
+def predicted_rms_error_mm(model: CalibrationModel, result: IdentificationResult, q: numpy.ndarray) -> float:
+    """RMS marker error (mm) the covariance predicts at q (n, N), noise excluded."""
 
-def read_measurements(path: str, chain: KinematicChain, n_markers: int) -> tuple:
+def read_measurements(path: object, chain: KinematicChain, n_markers: int) -> tuple:
     """Reads a measurement CSV (q1..qN, m1_x..mM_z): (q (n, N), markers (n, M, 3)). InputError naming
     the file, line and column on bad input."""
 
-def simulate_measurements(robot: TrueRobot, q: numpy.ndarray, options: SimulationOptions = ..., seed: int = 2) -> tuple:
+def simulate_measurements(robot: TrueRobot, q: numpy.ndarray, options: SimulationOptions = ..., *, seed: int) -> tuple:
     """Tracker readings at q (n, N): (measured (n, M, 3) with noise, occlusions as NaN and outliers;
     the noise-free truth (n, M, 3))."""
 

@@ -87,7 +87,7 @@ class SolveOptions:
 def pose_error(estimate: numpy.ndarray, truth: numpy.ndarray) -> tuple:
     """(rotation angle in rad, translation distance in m) between two poses."""
 
-def simulate_half_sphere(options: SimulationOptions = ..., seed: int = 1) -> dict:
+def simulate_half_sphere(options: SimulationOptions = ..., *, seed: int) -> dict:
     """Simulated stations with noise drawn from `seed`: a dict of robot_poses, camera_poses (measured),
     true_robot_poses, true_camera_poses, X and Z."""
 

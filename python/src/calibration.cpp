@@ -48,6 +48,31 @@ std::vector<Eigen::VectorXd> configurations_from(const Array& q, int dof, const 
   return out;
 }
 
+/// A parameter vector of the model (n_candidates entries, finite).
+const Eigen::VectorXd& checked_values(const CalibrationModel& c, const Eigen::VectorXd& v) {
+  if (v.size() != c.n_candidates())
+    throw py::value_error(
+        fmt::format("values: {} entries, but the model has {} candidate parameters (model.parameters)", v.size(),
+                    c.n_candidates()));
+  if (!v.allFinite()) throw py::value_error("values: not finite");
+  return v;
+}
+
+/// One configuration of the model's chain (dof entries, finite).
+const Eigen::VectorXd& checked_q(const CalibrationModel& c, const Eigen::VectorXd& q) {
+  if (q.size() != c.dof())
+    throw py::value_error(fmt::format("q: {} joint values, but the chain has {} joints", q.size(), c.dof()));
+  if (!q.allFinite()) throw py::value_error("q: not finite");
+  return q;
+}
+
+/// A result identified with this model (its values vector fits it).
+const IdentificationResult& checked_result(const CalibrationModel& c, const IdentificationResult& r) {
+  if (r.values.size() != c.n_candidates())
+    throw py::value_error("result: identified with another model (its values do not fit this one)");
+  return r;
+}
+
 /// q (n, N) and markers (n, M, 3) into observations.
 std::vector<Observation> observations_from(const CalibrationModel& model, const Array& q, const Array& markers) {
   const auto qs = configurations_from(q, model.dof(), "q");
@@ -113,7 +138,7 @@ void bind_model(py::module_& m) {
           "predict",
           [](const CalibrationModel& c, const Array& T, const Eigen::VectorXd& values, const Eigen::VectorXd& q) {
             std::vector<Vec3> pts;
-            c.predict(pose_from(T, "T_tracker_base"), values, q, pts);
+            c.predict(pose_from(T, "T_tracker_base"), checked_values(c, values), checked_q(c, q), pts);
             return points_array(pts);
           },
           py::arg("T_tracker_base"), py::arg("values"), py::arg("q"),
@@ -151,7 +176,7 @@ void bind_simulation(py::module_& m) {
         Rng rng(seed);
         return make_true_robot(nominal, points_from(markers, "markers"), o, rng);
       },
-      py::arg("nominal"), py::arg("markers"), py::arg("options") = SimulationOptions{}, py::arg("seed") = 1,
+      py::arg("nominal"), py::arg("markers"), py::arg("options") = SimulationOptions{}, py::kw_only(), py::arg("seed"),
       "A true robot whose origins, offsets and markers differ from the nominal ones by seeded errors.");
   m.def(
       "simulate_measurements",
@@ -163,7 +188,7 @@ void bind_simulation(py::module_& m) {
         const int M = int(robot.markers.size());
         return py::make_tuple(markers_of(obs, M), markers_of(truth, M));
       },
-      py::arg("robot"), py::arg("q"), py::arg("options") = SimulationOptions{}, py::arg("seed") = 2,
+      py::arg("robot"), py::arg("q"), py::arg("options") = SimulationOptions{}, py::kw_only(), py::arg("seed"),
       "Tracker readings at q (n, N): (measured (n, M, 3) with noise, occlusions as NaN and outliers;\n"
       "the noise-free truth (n, M, 3)).");
 }
@@ -176,9 +201,10 @@ void bind_identification(py::module_& m) {
       .def_readwrite("max_iterations", &IdentifyOptions::max_iterations)
       .def_readwrite("rank_tolerance", &IdentifyOptions::rank_tolerance)
       .def_readwrite("threads", &IdentifyOptions::threads);
-  py::class_<IdentificationResult>(m, "IdentificationResult",
-                                   "values: every candidate parameter (model order); covariance over `estimated`;\n"
-                                   "stddev per candidate (0 when not estimated); SI units.")
+  py::class_<IdentificationResult>(
+      m, "IdentificationResult",
+      "values: every candidate parameter (model order); covariance over `estimated`;\n"
+      "stddev per candidate (0 when not estimated); values in m and rad, figures named *_mm in mm.")
       .def_property_readonly(
           "T_tracker_base_fit", [](const IdentificationResult& r) { return to_array(r.T_tracker_base_fit); },
           "the rigid point-set fit of the nominal model: the frame `values` are identified in\n"
@@ -206,11 +232,16 @@ void bind_identification(py::module_& m) {
       .def_readonly("condition", &IdentificationResult::condition)
       .def(
           "T_tracker_base",
-          [](const IdentificationResult& r, const CalibrationModel& c) { return to_array(r.T_tracker_base(c)); },
+          [](const IdentificationResult& r, const CalibrationModel& c) {
+            return to_array(checked_result(c, r).T_tracker_base(c));
+          },
           py::arg("model"),
           "The calibrated T_tracker_base (4 x 4): the fit with the first joint's axis error folded in, the\n"
           "base of the calibrated URDF (not the frame of `values`: use T_tracker_base_fit with them).")
-      .def("brief_report", &IdentificationResult::brief_report, py::arg("model"))
+      .def(
+          "brief_report",
+          [](const IdentificationResult& r, const CalibrationModel& c) { return checked_result(c, r).brief_report(c); },
+          py::arg("model"))
       .def("__repr__", [](const IdentificationResult& r) {
         return fmt::format("IdentificationResult({} parameters, rms {:.4f} -> {:.4f} mm, condition {:.3g}, {})",
                            r.estimated.size(), r.initial_rms_mm, r.final_rms_mm, r.condition,
@@ -230,7 +261,8 @@ void bind_identification(py::module_& m) {
       "verify",
       [](const CalibrationModel& c, const Array& T, const Eigen::VectorXd& values, const Array& q,
          const Array& markers) {
-        const Verification v = verify(c, pose_from(T, "T_tracker_base"), values, observations_from(c, q, markers));
+        const Verification v =
+            verify(c, pose_from(T, "T_tracker_base"), checked_values(c, values), observations_from(c, q, markers));
         py::dict out;
         out["mean_mm"] = v.overall.mean_mm;
         out["rms_mm"] = v.overall.rms_mm;
@@ -242,16 +274,16 @@ void bind_identification(py::module_& m) {
       py::arg("model"), py::arg("T_tracker_base"), py::arg("values"), py::arg("q"), py::arg("markers"),
       "Distances between predicted and observed markers: a dict of mean_mm, rms_mm, max_mm, count, errors_mm.");
   m.def(
-      "predicted_rms_error",
+      "predicted_rms_error_mm",
       [](const CalibrationModel& c, const IdentificationResult& r, const Array& q) {
-        return predicted_rms_error(c, r, configurations_from(q, c.dof(), "q"));
+        return 1e3 * predicted_rms_error(c, checked_result(c, r), configurations_from(q, c.dof(), "q"));
       },
       py::arg("model"), py::arg("result"), py::arg("q"),
-      "RMS marker error (m) the covariance predicts at q (n, N), noise excluded.");
+      "RMS marker error (mm) the covariance predicts at q (n, N), noise excluded.");
   m.def(
       "read_measurements",
-      [](const std::string& path, const KinematicChain& chain, int n_markers) {
-        const auto obs = read_measurements(path, chain, n_markers);
+      [](const py::object& path, const KinematicChain& chain, int n_markers) {
+        const auto obs = read_measurements(path_text(path), chain, n_markers);
         py::array_t<double> q({py::ssize_t(obs.size()), py::ssize_t(chain.dof())});
         for (size_t i = 0; i < obs.size(); ++i)
           for (int j = 0; j < chain.dof(); ++j) q.mutable_at(py::ssize_t(i), j) = obs[i].q(j);

@@ -143,7 +143,7 @@ void bind_handeye(py::module_& m) {
         out["Z"] = to_array(s.Z);
         return out;
       },
-      py::arg("options") = SimulationOptions{}, py::arg("seed") = 1,
+      py::arg("options") = SimulationOptions{}, py::kw_only(), py::arg("seed"),
       "Simulated stations with noise drawn from `seed`: a dict of robot_poses, camera_poses (measured),\n"
       "true_robot_poses, true_camera_poses, X and Z.");
   m.def(

@@ -17,7 +17,8 @@ namespace {
 py::handle input_error_type;
 
 void bind_input_error(py::module_& m) {
-  static py::exception<metrobot::InputError> type(m, "InputError", PyExc_ValueError);
+  // Never destroyed: a static py::object would be released after the interpreter is gone.
+  auto& type = *new py::exception<metrobot::InputError>(m, "InputError", PyExc_ValueError);
   type.doc() =
       "Bad user input (a malformed file, an unknown link, a value out of range).\n\n"
       "Attributes: file (may be empty), line (1-based, 0 when not applicable), field (the offending\n"

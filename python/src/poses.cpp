@@ -45,6 +45,11 @@ std::vector<Iso3> poses_from(const Array& a, const std::string& what) {
   return out;
 }
 
+std::string path_text(const py::object& path) {
+  const py::module_ os = py::module_::import("os");
+  return os.attr("fsdecode")(os.attr("fspath")(path)).cast<std::string>();
+}
+
 py::array_t<double> to_array(const Iso3& T) {
   py::array_t<double> out({4, 4});
   auto o = out.mutable_unchecked<2>();

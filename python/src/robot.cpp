@@ -19,10 +19,6 @@ namespace metrobot::python {
 
 namespace {
 
-std::string path_text(const py::object& path) {
-  return py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
-}
-
 std::string chain_name(const KinematicChain& c) { return fmt::format("{} -> {}", c.base_link, c.tip_link); }
 
 /// The configurations of `q`: one (shape (N,)) or a batch (shape (n, N)),

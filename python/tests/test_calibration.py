@@ -62,7 +62,7 @@ def test_noisy_data_predict_their_own_error(setup):
     assert r.covariance.shape == (model.n_free, model.n_free)
     _, val_truth = cal.simulate_measurements(truth, q_val, sim, seed=9)
     real = cal.verify(model, r.T_tracker_base_fit, r.values, q_val, val_truth)["rms_mm"]
-    predicted = cal.predicted_rms_error(model, r, q_val) * 1e3
+    predicted = cal.predicted_rms_error_mm(model, r, q_val)
     assert 0.5 < real / predicted < 2.0, (real, predicted)
     assert real < 0.15
 
@@ -76,7 +76,7 @@ def test_measurement_files_and_their_errors(setup, tmp_path):
     rows = np.hstack([q[:10], measured.reshape(10, 21)])
     good = tmp_path / "m.csv"
     good.write_text(",".join(header) + "\n" + "\n".join(",".join(repr(v) for v in r) for r in rows) + "\n")
-    q_read, m_read = cal.read_measurements(str(good), chain, 7)
+    q_read, m_read = cal.read_measurements(good, chain, 7)  # a pathlib.Path
     np.testing.assert_array_equal(q_read, q[:10])
     np.testing.assert_array_equal(m_read, measured)
     bad = tmp_path / "bad.csv"
@@ -88,3 +88,14 @@ def test_measurement_files_and_their_errors(setup, tmp_path):
     assert e.value.file == str(bad) and e.value.line == 4 and e.value.field == "q3"
     with pytest.raises(ValueError, match=r"\(10, 7, 3\)"):
         cal.identify(model, q[:10], measured[:, :5])
+    # Vectors of the wrong size are ValueErrors, not reads past their end.
+    r = cal.identify(model, q, cal.simulate_measurements(truth, q, sim, seed=3)[0])
+    with pytest.raises(ValueError, match="candidate parameters"):
+        model.predict(r.T_tracker_base_fit, r.values[:10], q[0])
+    with pytest.raises(ValueError, match="7 joints"):
+        model.predict(r.T_tracker_base_fit, r.values, q[0, :6])
+    other = cal.CalibrationModel.build(chain, markers[:4])
+    with pytest.raises(ValueError, match="another model"):
+        cal.predicted_rms_error_mm(other, r, q[:3])
+    with pytest.raises(TypeError):
+        cal.make_true_robot(chain, markers)  # the seed is not optional

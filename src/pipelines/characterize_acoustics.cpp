@@ -466,8 +466,10 @@ nlohmann::ordered_json characterize_acoustics_summary(const CharacterizeAcoustic
   if (o.uncertainty_draws > 0)
     j["band_note"] =
         "far and near: the posterior band (stated noise, turntable angles, the hole); velocity: the same with the "
-        "velocity stencil's own error (velocity_stencil) in quadrature: on the 25 cm box at 2 kHz it covers the "
-        "errors, its median 1.26 times theirs";
+        "velocity stencil's own error (velocity_stencil) in quadrature. Measured over 20 seeds at 2 kHz "
+        "(tests, bench/characterize_band): on the 25 cm box every band covers the errors; on the shipped cabinet "
+        "the far and velocity bands hold but the near band is short (10 of 20 errors below its p90, their median "
+        "1.07 times the band's); the scan's geometric error is not in the band";
   j["stated_noise"] = {{"sigma_measure", o.sigma_measure},
                        {"sigma_velocity", o.sigma_velocity},
                        {"sigma_position_m", o.sigma_position_m},

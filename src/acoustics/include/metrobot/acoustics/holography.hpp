@@ -169,10 +169,12 @@ struct MeasurementNoise {
 /// velocity errors in quadrature. Measured over 20 seeds (tests): on the
 /// 25 cm box (combined layer, 2 kHz, a hole) 20 of 20 below p90 for the far
 /// field, the near field and the velocity; on a sphere (single layer)
-/// 16 / 18 of 20 below p90 for the far field / velocity; the single layer's
+/// 17 / 19 of 20 below p90 for the far field / velocity; the single layer's
 /// velocity on the box, which reads the P0 density through the jump
 /// sigma / 2, 20 of 20 (2 of 20 with the head's exponent in the tail too);
-/// on the scanned cabinet (bench/characterize_band) see the bench. Not in
+/// on the scanned cabinet at 2 kHz (bench/characterize_band) the far field
+/// and the velocity hold (18 and 20 of 20 below p90) but the near field is
+/// short: 10 of 20 below p90, its errors' median 1.07 times the band's. Not in
 /// it: the geometry's error (small
 /// for the pressure: on the box, a believed mesh 0.43 mm RMS off gave
 /// far-field errors of 1.18e-3 / 1.75e-3 / 2.88e-3 against 1.19e-3 / 1.71e-3
