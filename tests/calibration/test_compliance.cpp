@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "input_error_of.hpp"
 #include "metrobot/calibration/compliance.hpp"
 #include "metrobot/calibration/simulation.hpp"
 #include "metrobot/core/error.hpp"
@@ -44,13 +45,7 @@ std::string write_file(const std::string& name, const std::string& text) {
 
 template <class F>
 InputError input_error(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError";
-  return InputError("", 0, "", "");
+  return testutil::input_error_of(f);
 }
 }  // namespace
 

@@ -10,6 +10,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "input_error_of.hpp"
 #include "metrobot/core/config_archive.hpp"
 #include "metrobot/core/error.hpp"
 #include "metrobot/core/files.hpp"
@@ -33,15 +34,7 @@ std::vector<std::string> yaml_files(const std::string& dir) {
   return out;
 }
 
-InputError error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e;
-  }
-  ADD_FAILURE() << "no InputError";
-  return InputError("", 0, "", "");
-}
+InputError error_of(const std::function<void()>& f) { return testutil::input_error_of(f); }
 
 void expect_same(const TrajectorySpec& a, const TrajectorySpec& b) {
   EXPECT_EQ(a.type, b.type);
