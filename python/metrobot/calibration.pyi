@@ -5,6 +5,20 @@ from typing import Any, Dict, List, Tuple, overload
 
 import numpy
 
+class Adequacy:
+    """The residual against the stated tracker noise: chi2 = sum r^2 / sigma^2 on dof = n - p;
+    inadequate when p_value < 0.001 and ratio > 1.1; noise_overstated on the other tail."""
+    adequate: bool
+    chi2: float
+    dof: int
+    expected_rms_mm: float
+    noise_overstated: bool
+    p_value: float
+    ratio: float
+    residual_rms_mm: float
+    sigma_mm: float
+    tested: bool
+
 class CalibrationModel:
     """The geometric calibration model of a chain: small errors on every movable
     joint's origin and offset, reduced to a minimal identifiable set (4N + 3M for
@@ -91,6 +105,10 @@ class TrueRobot:
     chain: KinematicChain
     joint_offsets: numpy.ndarray
     markers: numpy.ndarray
+
+def assess_adequacy(result: IdentificationResult, noise_m: float) -> Adequacy:
+    """Does the model explain the data down to the stated tracker noise (m per axis)? As calibrate identify's
+    --tracker-noise: when not adequate, its covariance understates the error by about ratio^2."""
 
 def identify(model: CalibrationModel, q: numpy.ndarray, markers: numpy.ndarray, options: IdentifyOptions = ...) -> IdentificationResult:
     """Identifies the model's parameters from q (n, N) and markers (n, M, 3), NaN = not seen.

@@ -61,11 +61,11 @@ class SimulationOptions:
     azimuth_offset_rad: float
     azimuths: int
     cycle_rolls: bool
-    latitudes_rad: List[float]
+    latitudes_rad: tuple
     mode: Mode
     noise: NoiseModel
     radius_m: float
-    rolls_rad: List[float]
+    rolls_rad: tuple
     tilt_rad: float
     def __init__(self, **fields: Any) -> None: ...
 

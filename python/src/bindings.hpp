@@ -19,6 +19,9 @@ Iso3 pose_from(const Array& a, const std::string& what);
 /// (n, 4, 4) -> n transforms (the same checks, naming what[i]).
 std::vector<Iso3> poses_from(const Array& a, const std::string& what);
 pybind11::array_t<double> to_array(const Iso3& T);
+/// `a` marked read-only: a property's fresh copy that an in-place edit
+/// would change without effect fails loudly instead.
+pybind11::array read_only(pybind11::array a);
 /// A path argument: str, bytes or os.PathLike (os.fspath, then os.fsdecode).
 std::string path_text(const pybind11::object& path);
 pybind11::array_t<double> to_array(const std::vector<Iso3>& T);

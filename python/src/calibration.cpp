@@ -257,6 +257,32 @@ void bind_identification(py::module_& m) {
       py::arg("model"), py::arg("q"), py::arg("markers"), py::arg("options") = IdentifyOptions{},
       "Identifies the model's parameters from q (n, N) and markers (n, M, 3), NaN = not seen.\n"
       "InputError when the data cannot define the base or hold too few independent equations.");
+  py::class_<Adequacy>(m, "Adequacy",
+                       "The residual against the stated tracker noise: chi2 = sum r^2 / sigma^2 on dof = n - p;\n"
+                       "inadequate when p_value < 0.001 and ratio > 1.1; noise_overstated on the other tail.")
+      .def_readonly("tested", &Adequacy::tested)
+      .def_readonly("sigma_mm", &Adequacy::sigma_mm)
+      .def_readonly("residual_rms_mm", &Adequacy::residual_rms_mm)
+      .def_readonly("expected_rms_mm", &Adequacy::expected_rms_mm)
+      .def_readonly("ratio", &Adequacy::ratio)
+      .def_readonly("chi2", &Adequacy::chi2)
+      .def_readonly("dof", &Adequacy::dof)
+      .def_readonly("p_value", &Adequacy::p_value)
+      .def_readonly("adequate", &Adequacy::adequate)
+      .def_readonly("noise_overstated", &Adequacy::noise_overstated)
+      .def("__repr__", [](const Adequacy& a) {
+        return fmt::format("Adequacy(ratio={:.3f}, p_value={:.3g}, adequate={}, noise_overstated={})", a.ratio,
+                           a.p_value, a.adequate ? "True" : "False", a.noise_overstated ? "True" : "False");
+      });
+  m.def(
+      "assess_adequacy",
+      [](const IdentificationResult& r, double noise_m) {
+        if (!(noise_m > 0) || !std::isfinite(noise_m)) throw py::value_error("noise_m: a stated noise > 0 m per axis");
+        return assess_adequacy(r, noise_m);
+      },
+      py::arg("result"), py::arg("noise_m"),
+      "Does the model explain the data down to the stated tracker noise (m per axis)? As calibrate identify's\n"
+      "--tracker-noise: when not adequate, its covariance understates the error by about ratio^2.");
   m.def(
       "verify",
       [](const CalibrationModel& c, const Array& T, const Eigen::VectorXd& values, const Array& q,

@@ -52,19 +52,27 @@ void bind_options(py::module_& m) {
                                 "Camera stations on a half-sphere around the target, every camera looking at it.")
       .def(py::init<>())
       .def_readwrite("mode", &SimulationOptions::mode)
-      .def_readwrite("latitudes_rad", &SimulationOptions::latitudes_rad)
+      .def_property(
+          "latitudes_rad", [](const SimulationOptions& o) { return py::tuple(py::cast(o.latitudes_rad)); },
+          [](SimulationOptions& o, const std::vector<double>& v) { o.latitudes_rad = v; },
+          "station latitudes (rad; a tuple: assign a new sequence to change them)")
       .def_readwrite("azimuths", &SimulationOptions::azimuths)
       .def_readwrite("azimuth_offset_rad", &SimulationOptions::azimuth_offset_rad)
       .def_readwrite("radius_m", &SimulationOptions::radius_m)
-      .def_readwrite("rolls_rad", &SimulationOptions::rolls_rad)
+      .def_property(
+          "rolls_rad", [](const SimulationOptions& o) { return py::tuple(py::cast(o.rolls_rad)); },
+          [](SimulationOptions& o, const std::vector<double>& v) { o.rolls_rad = v; },
+          "rolls about the optical axis (rad; a tuple: assign a new sequence to change them)")
       .def_readwrite("cycle_rolls", &SimulationOptions::cycle_rolls)
       .def_readwrite("tilt_rad", &SimulationOptions::tilt_rad)
       .def_property(
-          "X", [](const SimulationOptions& o) { return to_array(o.X); },
-          [](SimulationOptions& o, const Array& a) { o.X = pose_from(a, "X"); }, "the true X (4 x 4)")
+          "X", [](const SimulationOptions& o) { return read_only(to_array(o.X)); },
+          [](SimulationOptions& o, const Array& a) { o.X = pose_from(a, "X"); },
+          "the true X (4 x 4; a read-only copy: assign a new array to change it)")
       .def_property(
-          "Z", [](const SimulationOptions& o) { return to_array(o.Z); },
-          [](SimulationOptions& o, const Array& a) { o.Z = pose_from(a, "Z"); }, "the true Z (4 x 4)")
+          "Z", [](const SimulationOptions& o) { return read_only(to_array(o.Z)); },
+          [](SimulationOptions& o, const Array& a) { o.Z = pose_from(a, "Z"); },
+          "the true Z (4 x 4; a read-only copy: assign a new array to change it)")
       .def_readwrite("noise", &SimulationOptions::noise, "noise added to the measured poses (zero allowed)");
 }
 

@@ -45,6 +45,11 @@ std::vector<Iso3> poses_from(const Array& a, const std::string& what) {
   return out;
 }
 
+py::array read_only(py::array a) {
+  a.attr("flags").attr("writeable") = false;
+  return a;
+}
+
 std::string path_text(const py::object& path) {
   const py::module_ os = py::module_::import("os");
   return os.attr("fsdecode")(os.attr("fspath")(path)).cast<std::string>();

@@ -110,8 +110,12 @@ void bind_chain(py::module_& m) {
       .def_readonly("tip_link", &KinematicChain::tip_link)
       .def_property_readonly("dof", &KinematicChain::dof, "Number of movable joints (the length of q).")
       .def_property_readonly("joint_names", &KinematicChain::active_joint_names, "The movable joints, in q order.")
-      .def_property_readonly("lower", &KinematicChain::lower, "Lower joint limits (rad or m).")
-      .def_property_readonly("upper", &KinematicChain::upper, "Upper joint limits (rad or m).")
+      .def_property_readonly(
+          "lower", [](const KinematicChain& c) { return read_only(py::cast(c.lower())); },
+          "Lower joint limits (rad or m; a read-only copy).")
+      .def_property_readonly(
+          "upper", [](const KinematicChain& c) { return read_only(py::cast(c.upper())); },
+          "Upper joint limits (rad or m; a read-only copy).")
       .def("forward", &forward, py::arg("q"),
            "T_base_tip(q): the tip link's pose in the base frame as a 4 x 4 homogeneous matrix.\n"
            "q of shape (N,) gives (4, 4); a batch of shape (n, N) gives (n, 4, 4) in one call.")

@@ -65,6 +65,11 @@ def test_noisy_data_predict_their_own_error(setup):
     predicted = cal.predicted_rms_error_mm(model, r, q_val)
     assert 0.5 < real / predicted < 2.0, (real, predicted)
     assert real < 0.15
+    # The residual explains itself by the stated noise; a noise stated five times too large is caught.
+    a = cal.assess_adequacy(r, 0.2e-3)
+    assert a.adequate and not a.noise_overstated and abs(a.ratio - 1) < 0.1
+    assert cal.assess_adequacy(r, 1.0e-3).noise_overstated
+    assert not cal.assess_adequacy(r, 0.05e-3).adequate  # understated: the residual is 4x the noise
 
 
 def test_measurement_files_and_their_errors(setup, tmp_path):

@@ -56,6 +56,14 @@ def test_refusals():
         he.solve(bad, d["camera_poses"])
     with pytest.raises(TypeError, match="no field 'sigma'"):
         he.SolveOptions(sigma=1)
+    # Copies that an in-place edit would not reach fail loudly instead.
+    sim = he.SimulationOptions()
+    with pytest.raises(ValueError, match="read-only"):
+        sim.X[0, 3] = 0.1
+    with pytest.raises(AttributeError):
+        sim.latitudes_rad.append(0.2)
+    sim.latitudes_rad = [0.9, 0.5]
+    assert sim.latitudes_rad == (0.9, 0.5)
     # Rows that do not correspond (the camera poses shuffled) are refused, not fitted.
     with pytest.raises(metrobot.InputError):
         he.solve(d["robot_poses"], d["camera_poses"][np.random.default_rng(0).permutation(24)])

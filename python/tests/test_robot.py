@@ -143,6 +143,8 @@ def test_an_analytic_slider_and_turn():
     np.testing.assert_allclose(J[:, 0], [1, 0, 0, 0, 0, 0], atol=1e-15)
     np.testing.assert_allclose(J[:, 1], [-1, 0, 0, 0, 0, 1], atol=1e-15)
     np.testing.assert_array_equal(chain.lower, [-1, -3])
+    with pytest.raises(ValueError, match="read-only"):
+        chain.lower[0] = 0
     assert chain.within_limits([0.3, 1.0]) and not chain.within_limits([1.5, 0])
     assert chain.link_frames([0.3, 0]).shape == (2, 4, 4)
 
