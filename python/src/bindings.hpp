@@ -8,6 +8,7 @@
 #include <pybind11/pybind11.h>
 
 #include "metrobot/core/geometry.hpp"
+#include "metrobot/robot/robot_model.hpp"
 
 namespace metrobot::python {
 
@@ -25,6 +26,16 @@ pybind11::array read_only(pybind11::array a);
 /// A path argument: str, bytes or os.PathLike (os.fspath, then os.fsdecode).
 std::string path_text(const pybind11::object& path);
 pybind11::array_t<double> to_array(const std::vector<Iso3>& T);
+
+/// The configurations of `q` for `chain`: one (shape (N,)) or a batch
+/// (shape (n, N)) of its N joints, every entry finite; ValueError naming
+/// `what` otherwise. `data` points into q (row-major).
+struct Configurations {
+  const double* data = nullptr;
+  long count = 0;
+  bool batch = false;
+};
+Configurations configurations(const KinematicChain& chain, const Array& q, const char* what);
 
 /// Binds metrobot::robot: RobotModel, KinematicChain (FK, Jacobians).
 void bind_robot(pybind11::module_& m);

@@ -37,14 +37,14 @@ py::array_t<double> points_array(const std::vector<Vec3>& p) {
   return out;
 }
 
-std::vector<Eigen::VectorXd> configurations_from(const Array& q, int dof, const std::string& what) {
-  if (q.ndim() != 2 || q.shape(1) != dof)
-    throw py::value_error(fmt::format("{}: expected an (n, {}) array of joint values", what, dof));
+/// A batch of configurations (n, N) of `chain` (the checks of configurations()).
+std::vector<Eigen::VectorXd> configurations_from(const Array& q, const KinematicChain& chain, const char* what) {
+  const Configurations cf = configurations(chain, q, what);
+  if (!cf.batch)
+    throw py::value_error(fmt::format("{}: expected an (n, {}) array of configurations", what, chain.dof()));
   std::vector<Eigen::VectorXd> out;
-  for (py::ssize_t i = 0; i < q.shape(0); ++i) {
-    out.emplace_back(Eigen::Map<const Eigen::VectorXd>(q.data() + i * dof, dof));
-    if (!out.back().allFinite()) throw py::value_error(fmt::format("{}[{}]: not finite", what, i));
-  }
+  for (long i = 0; i < cf.count; ++i)
+    out.emplace_back(Eigen::Map<const Eigen::VectorXd>(cf.data + i * chain.dof(), chain.dof()));
   return out;
 }
 
@@ -75,7 +75,7 @@ const IdentificationResult& checked_result(const CalibrationModel& c, const Iden
 
 /// q (n, N) and markers (n, M, 3) into observations.
 std::vector<Observation> observations_from(const CalibrationModel& model, const Array& q, const Array& markers) {
-  const auto qs = configurations_from(q, model.dof(), "q");
+  const auto qs = configurations_from(q, model.chain(), "q");
   const int M = model.kind() == MeasurementKind::Points ? model.n_markers() : 1;
   if (markers.ndim() != 3 || markers.shape(0) != py::ssize_t(qs.size()) || markers.shape(1) != M ||
       markers.shape(2) != 3)
@@ -184,7 +184,7 @@ void bind_simulation(py::module_& m) {
         o.validate();
         Rng rng(seed);
         std::vector<Observation> truth;
-        const auto obs = simulate_measurements(robot, configurations_from(q, robot.chain.dof(), "q"), o, rng, &truth);
+        const auto obs = simulate_measurements(robot, configurations_from(q, robot.chain, "q"), o, rng, &truth);
         const int M = int(robot.markers.size());
         return py::make_tuple(markers_of(obs, M), markers_of(truth, M));
       },
@@ -302,7 +302,7 @@ void bind_identification(py::module_& m) {
   m.def(
       "predicted_rms_error_mm",
       [](const CalibrationModel& c, const IdentificationResult& r, const Array& q) {
-        return 1e3 * predicted_rms_error(c, checked_result(c, r), configurations_from(q, c.dof(), "q"));
+        return 1e3 * predicted_rms_error(c, checked_result(c, r), configurations_from(q, c.chain(), "q"));
       },
       py::arg("model"), py::arg("result"), py::arg("q"),
       "RMS marker error (mm) the covariance predicts at q (n, N), noise excluded.");

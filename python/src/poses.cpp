@@ -1,5 +1,6 @@
-// Poses between NumPy and Eigen for the bindings (bindings.hpp).
+// Poses and configurations between NumPy and Eigen for the bindings (bindings.hpp).
 #include <cmath>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -42,6 +43,23 @@ std::vector<Iso3> poses_from(const Array& a, const std::string& what) {
   std::vector<Iso3> out;
   for (py::ssize_t i = 0; i < a.shape(0); ++i)
     out.push_back(pose_at(a.data() + 16 * i, fmt::format("{}[{}]", what, i)));
+  return out;
+}
+
+Configurations configurations(const KinematicChain& c, const Array& q, const char* what) {
+  if (q.ndim() != 1 && q.ndim() != 2)
+    throw py::value_error(fmt::format("{}: q must have shape (N,) or (n, N), not {} dimensions", what, q.ndim()));
+  const long cols = long(q.shape(q.ndim() - 1));
+  if (cols != c.dof())
+    throw py::value_error(
+        fmt::format("{}: q has {} joint values per configuration but the chain {} -> {} has {} joints", what, cols,
+                    c.base_link, c.tip_link, c.dof()));
+  Configurations out{q.data(), q.ndim() == 2 ? long(q.shape(0)) : 1, q.ndim() == 2};
+  for (long i = 0; i < out.count * cols; ++i)
+    if (!std::isfinite(out.data[i]))
+      throw py::value_error(fmt::format("{}: q[{}] is not finite ({})", what,
+                                        out.batch ? fmt::format("{}, {}", i / cols, i % cols) : std::to_string(i),
+                                        out.data[i]));
   return out;
 }
 

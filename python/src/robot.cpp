@@ -19,32 +19,6 @@ namespace metrobot::python {
 
 namespace {
 
-std::string chain_name(const KinematicChain& c) { return fmt::format("{} -> {}", c.base_link, c.tip_link); }
-
-/// The configurations of `q`: one (shape (N,)) or a batch (shape (n, N)),
-/// each of the chain's N joints, every entry finite; ValueError otherwise.
-struct Configurations {
-  const double* data = nullptr;
-  long count = 0;
-  bool batch = false;
-};
-
-Configurations configurations(const KinematicChain& c, const Array& q, const char* what) {
-  if (q.ndim() != 1 && q.ndim() != 2)
-    throw py::value_error(fmt::format("{}: q must have shape (N,) or (n, N), not {} dimensions", what, q.ndim()));
-  const long cols = long(q.shape(q.ndim() - 1));
-  if (cols != c.dof())
-    throw py::value_error(fmt::format("{}: q has {} joint values per configuration but the chain {} has {} joints",
-                                      what, cols, chain_name(c), c.dof()));
-  Configurations out{q.data(), q.ndim() == 2 ? long(q.shape(0)) : 1, q.ndim() == 2};
-  for (long i = 0; i < out.count * cols; ++i)
-    if (!std::isfinite(out.data[i]))
-      throw py::value_error(fmt::format("{}: q[{}] is not finite ({})", what,
-                                        out.batch ? fmt::format("{}, {}", i / cols, i % cols) : std::to_string(i),
-                                        out.data[i]));
-  return out;
-}
-
 /// Row-major copy of an Eigen matrix into `out`.
 template <class M>
 void put(const M& a, double* out) {
