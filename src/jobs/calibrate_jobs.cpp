@@ -194,8 +194,7 @@ pipelines::IdentifySummary run_identify(const IdentifyJob& job, std::string* htm
   } catch (const InputError& e) {
     // Only a link without an <inertial> skips the check; a bad mass or
     // centre of mass is bad input like any other.
-    const std::string f = e.field(), tail = ".inertial";
-    if (f.size() < tail.size() || f.compare(f.size() - tail.size(), tail.size(), tail) != 0) throw;
+    if (!e.field().ends_with(".inertial")) throw;
     ii.masses_note = std::string("the URDF's masses are incomplete (") + e.what() + ")";
   }
   pipelines::IdentifySummary s =
